@@ -1,1 +1,569 @@
-//! placeholder
+//! The reference firmware of the Robotat 3pi+ robot: the field firmware's tasks
+//! (SPEC §6) as one poll-driven, sans-IO state machine. [`Firmware::poll`] runs
+//! every task that is due at the given time over the [`FirmwareIo`] links:
+//!
+//! - **uart_tx** every 100 ms: the last wheel command as CBOR float32, clamped;
+//! - **uart_rx** on each complete odometry line: EKF predict, then the controller;
+//! - **robotat** every 100 ms: one pose request, the reply awaited up to 1 s,
+//!   EKF correct with fresh poses; reconnect with backoff when the link drops;
+//! - **waypoints**: every complete 8-byte record replaces the goal;
+//! - **telemetry** every 100 ms: `{"x","y","thetaK","xg","yg"}` over UDP.
+//!
+//! All buffers are fixed: the loop does not touch the heap. The host binary
+//! (`robotat-firmware`, [`host`]) runs it on sockets and a serial port; the
+//! runner steps it in virtual time over [`memory::MemoryIo`].
+
+pub mod control;
+pub mod ekf;
+pub mod host;
+mod json;
+pub mod memory;
+pub mod robotat;
+pub mod wire;
+
+use control::{
+    ExpPid, Geometry, Lookahead, LookaheadConfig, PidGains, Point, Pose, Twist, WheelSpeeds,
+};
+use ekf::{Ekf, EkfConfig};
+use robotat::{parse_first_pose, MocapScreen, MocapVerdict, PoseReplyError, PoseRequest};
+use serde::{Deserialize, Serialize};
+use std::io;
+use std::time::Duration;
+use wire::{encode_telemetry, encode_wheel_command, OdometryReader, Telemetry, WaypointDecoder};
+
+/// Which controller drives the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// The field firmware's exponential-approach PID toward the latest waypoint.
+    #[default]
+    Pid,
+    /// Pure pursuit along the received waypoints with curvature-limited speed.
+    Lookahead,
+}
+
+/// Everything the firmware can be told. The default is the field firmware's
+/// behaviour (agent 125, marker offset 3.2 rad, field gains and σ values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FirmwareConfig {
+    /// The Robotat agent (rigid body) id asked for.
+    pub agent: u32,
+    /// Subtracted from the body yaw to get the robot heading.
+    pub marker_offset_rad: f64,
+    pub controller: ControllerKind,
+    pub pid: PidGains,
+    pub lookahead: LookaheadConfig,
+    /// Top forward speed, m/s.
+    pub v_max: f64,
+    pub ekf: EkfConfig,
+    pub geometry: Geometry,
+    /// Wheel commands are clamped to ±this.
+    pub clamp_rpm: f64,
+    /// Driven to until the first waypoint arrives. Default: the platform centre (0, 0).
+    pub first_goal: Point,
+    pub command_period_ms: u64,
+    pub robotat_period_ms: u64,
+    /// A pose reply not complete this long after its request is given up.
+    pub robotat_timeout_ms: u64,
+    pub telemetry_period_ms: u64,
+    /// First wait before reconnecting to the Robotat server; doubles per failure.
+    pub reconnect_initial_ms: u64,
+    pub reconnect_max_ms: u64,
+    /// With no odometry report for this long, the controller runs at each
+    /// command tick on the mocap-corrected estimate instead.
+    pub odometry_timeout_ms: u64,
+}
+
+impl Default for FirmwareConfig {
+    fn default() -> FirmwareConfig {
+        FirmwareConfig {
+            agent: 125,
+            marker_offset_rad: 3.2,
+            controller: ControllerKind::Pid,
+            pid: PidGains::default(),
+            lookahead: LookaheadConfig::default(),
+            v_max: 0.5,
+            ekf: EkfConfig::default(),
+            geometry: Geometry::default(),
+            clamp_rpm: 850.0,
+            first_goal: Point { x: 0.0, y: 0.0 },
+            command_period_ms: 100,
+            robotat_period_ms: 100,
+            robotat_timeout_ms: 1000,
+            telemetry_period_ms: 100,
+            reconnect_initial_ms: 500,
+            reconnect_max_ms: 5000,
+            odometry_timeout_ms: 300,
+        }
+    }
+}
+
+/// Bytes to the 32U4 and back. Non-blocking: a read returns `Ok(0)` when
+/// nothing is there; an error means the port failed (the adapter reopens it).
+pub trait SerialLink {
+    fn serial_write(&mut self, bytes: &[u8]) -> io::Result<()>;
+    fn serial_read(&mut self, buf: &mut [u8]) -> io::Result<usize>;
+}
+
+/// The TCP connection to the Robotat server. Non-blocking: `robotat_recv`
+/// returns `Ok(0)` when nothing is there and an error when the connection is
+/// closed or broken (an adapter turns end-of-stream into an error).
+pub trait RobotatLink {
+    fn robotat_connect(&mut self) -> io::Result<()>;
+    fn robotat_send(&mut self, bytes: &[u8]) -> io::Result<()>;
+    fn robotat_recv(&mut self, buf: &mut [u8]) -> io::Result<usize>;
+    fn robotat_disconnect(&mut self);
+}
+
+/// The waypoint server's byte stream (one client at a time). Non-blocking:
+/// `Ok(0)` when nothing is there; an error when the client went away (a
+/// partial record is then dropped).
+pub trait WaypointLink {
+    fn waypoint_recv(&mut self, buf: &mut [u8]) -> io::Result<usize>;
+}
+
+/// Telemetry datagrams to the monitor.
+pub trait TelemetryLink {
+    fn telemetry_send(&mut self, bytes: &[u8]) -> io::Result<()>;
+}
+
+/// The whole outside world of the firmware.
+pub trait FirmwareIo: SerialLink + RobotatLink + WaypointLink + TelemetryLink {}
+impl<T: SerialLink + RobotatLink + WaypointLink + TelemetryLink> FirmwareIo for T {}
+
+/// Counters of the Robotat link and the mocap samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct MocapCounters {
+    pub connects: u64,
+    pub connect_failures: u64,
+    pub disconnects: u64,
+    pub requests: u64,
+    pub replies: u64,
+    /// Samples that corrected the estimate.
+    pub corrections: u64,
+    /// Samples identical to the previous one (skipped).
+    pub frozen: u64,
+    /// All-zero samples or replies without a body (skipped).
+    pub untracked: u64,
+    /// Requests with no complete reply within the timeout (skipped).
+    pub timeouts: u64,
+    /// Replies that were not a pose (skipped).
+    pub malformed: u64,
+}
+
+/// Counters of the serial link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct SerialCounters {
+    pub commands_sent: u64,
+    pub write_errors: u64,
+    pub read_errors: u64,
+    pub reports: u64,
+    pub bad_reports: u64,
+    /// Command ticks at which the controller ran without a fresh report.
+    pub stale_odometry_steps: u64,
+}
+
+/// Counters of the waypoint and telemetry links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LinkCounters {
+    pub waypoints: u64,
+    pub bad_waypoints: u64,
+    pub waypoint_client_drops: u64,
+    pub telemetry_sent: u64,
+    pub telemetry_errors: u64,
+}
+
+/// A snapshot of the firmware: estimate, goal, last command, link status.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FirmwareState {
+    pub estimate: Pose,
+    /// Whether a mocap pose has corrected the estimate yet (the robot holds still until then).
+    pub localised: bool,
+    /// The latest waypoint, or the first goal before any.
+    pub goal: Point,
+    pub twist: Twist,
+    /// The wheel command sent every period.
+    pub wheels: WheelSpeeds,
+    pub robotat_connected: bool,
+    pub mocap: MocapCounters,
+    pub serial: SerialCounters,
+    pub links: LinkCounters,
+}
+
+/// The active controller, held inline (a fixed size, no heap).
+#[allow(clippy::large_enum_variant)]
+enum Controller {
+    Pid(ExpPid),
+    Lookahead(Lookahead),
+}
+
+/// Where the Robotat client stands.
+enum RobotatStatus {
+    Disconnected { retry_at: Duration },
+    Idle,
+    Awaiting { deadline: Duration },
+}
+
+/// Receive buffer of the Robotat reply (a one-agent reply is well under 256 bytes).
+const REPLY_CAPACITY: usize = 512;
+/// Chunk size for draining a link in one poll.
+const READ_CHUNK: usize = 256;
+/// Reads per link per poll, so one poll stays bounded whatever arrives.
+const MAX_READS: usize = 64;
+
+/// The firmware.
+pub struct Firmware {
+    config: FirmwareConfig,
+    ekf: Ekf,
+    controller: Controller,
+    localised: bool,
+    goal: Point,
+    waypoint_seen: bool,
+    twist: Twist,
+    wheels: WheelSpeeds,
+    odometry: OdometryReader,
+    last_report_at: Duration,
+    waypoints: WaypointDecoder,
+    screen: MocapScreen,
+    robotat: RobotatStatus,
+    backoff: Duration,
+    reply: [u8; REPLY_CAPACITY],
+    reply_len: usize,
+    next_command: Duration,
+    next_request: Duration,
+    next_telemetry: Duration,
+    mocap: MocapCounters,
+    serial: SerialCounters,
+    links: LinkCounters,
+}
+
+fn ms(v: u64) -> Duration {
+    Duration::from_millis(v)
+}
+
+/// The next deadline of a fixed-period task: one period on, or one period from
+/// now when it fell more than a period behind.
+fn next_period(deadline: Duration, period: Duration, now: Duration) -> Duration {
+    let next = deadline + period;
+    if next <= now {
+        now + period
+    } else {
+        next
+    }
+}
+
+impl Firmware {
+    pub fn new(config: FirmwareConfig) -> Firmware {
+        let mut controller = match config.controller {
+            ControllerKind::Pid => Controller::Pid(ExpPid::new(config.pid, config.v_max)),
+            ControllerKind::Lookahead => {
+                Controller::Lookahead(Lookahead::new(config.lookahead, config.v_max))
+            }
+        };
+        if let Controller::Lookahead(lookahead) = &mut controller {
+            lookahead.push_waypoint(config.first_goal);
+        }
+        Firmware {
+            ekf: Ekf::new(config.ekf, Pose::default()),
+            controller,
+            localised: false,
+            goal: config.first_goal,
+            waypoint_seen: false,
+            twist: Twist::default(),
+            wheels: WheelSpeeds::default(),
+            odometry: OdometryReader::default(),
+            last_report_at: Duration::ZERO,
+            waypoints: WaypointDecoder::default(),
+            screen: MocapScreen::new(config.marker_offset_rad),
+            robotat: RobotatStatus::Disconnected {
+                retry_at: Duration::ZERO,
+            },
+            backoff: ms(config.reconnect_initial_ms),
+            reply: [0; REPLY_CAPACITY],
+            reply_len: 0,
+            next_command: Duration::ZERO,
+            next_request: Duration::ZERO,
+            next_telemetry: Duration::ZERO,
+            mocap: MocapCounters::default(),
+            serial: SerialCounters::default(),
+            links: LinkCounters::default(),
+            config,
+        }
+    }
+
+    pub fn config(&self) -> &FirmwareConfig {
+        &self.config
+    }
+
+    /// Runs every task due at `now`; call it at [`Firmware::next_wakeup`] and
+    /// whenever bytes arrive.
+    pub fn poll(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        self.receive_serial(now, io);
+        self.receive_waypoints(io);
+        self.robotat_task(now, io);
+        if now >= self.next_command {
+            self.command_task(now, io);
+            self.next_command =
+                next_period(self.next_command, ms(self.config.command_period_ms), now);
+        }
+        if now >= self.next_telemetry {
+            self.telemetry_task(io);
+            self.next_telemetry = next_period(
+                self.next_telemetry,
+                ms(self.config.telemetry_period_ms),
+                now,
+            );
+        }
+    }
+
+    /// The earliest time a task falls due.
+    pub fn next_wakeup(&self) -> Duration {
+        let robotat = match self.robotat {
+            RobotatStatus::Disconnected { retry_at } => retry_at,
+            RobotatStatus::Idle => self.next_request,
+            RobotatStatus::Awaiting { deadline } => deadline,
+        };
+        robotat.min(self.next_command).min(self.next_telemetry)
+    }
+
+    pub fn state(&self) -> FirmwareState {
+        FirmwareState {
+            estimate: self.ekf.pose(),
+            localised: self.localised,
+            goal: self.goal,
+            twist: self.twist,
+            wheels: self.wheels,
+            robotat_connected: !matches!(self.robotat, RobotatStatus::Disconnected { .. }),
+            mocap: self.mocap,
+            serial: self.serial,
+            links: self.links,
+        }
+    }
+
+    fn receive_serial(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        let mut buf = [0u8; READ_CHUNK];
+        for _ in 0..MAX_READS {
+            match io.serial_read(&mut buf) {
+                Ok(0) => return,
+                Ok(n) => {
+                    let mut odometry = core::mem::take(&mut self.odometry);
+                    odometry.feed(&buf[..n.min(READ_CHUNK)], |line| match line {
+                        Ok(report) => {
+                            self.serial.reports += 1;
+                            self.last_report_at = now;
+                            self.ekf.predict(report.drho, report.dtheta);
+                            self.run_controller();
+                        }
+                        Err(_) => self.serial.bad_reports += 1,
+                    });
+                    self.odometry = odometry;
+                }
+                Err(_) => {
+                    self.serial.read_errors += 1;
+                    self.odometry.reset();
+                    return;
+                }
+            }
+        }
+    }
+
+    fn receive_waypoints(&mut self, io: &mut impl FirmwareIo) {
+        let mut buf = [0u8; READ_CHUNK];
+        for _ in 0..MAX_READS {
+            match io.waypoint_recv(&mut buf) {
+                Ok(0) => return,
+                Ok(n) => {
+                    let mut decoder = core::mem::take(&mut self.waypoints);
+                    decoder.feed(&buf[..n.min(READ_CHUNK)], |record| match record {
+                        Some(point) => self.accept_waypoint(point),
+                        None => self.links.bad_waypoints += 1,
+                    });
+                    self.waypoints = decoder;
+                }
+                Err(_) => {
+                    self.links.waypoint_client_drops += 1;
+                    self.waypoints.reset();
+                    return;
+                }
+            }
+        }
+    }
+
+    fn accept_waypoint(&mut self, point: Point) {
+        self.links.waypoints += 1;
+        self.goal = point;
+        if let Controller::Lookahead(lookahead) = &mut self.controller {
+            if !self.waypoint_seen {
+                lookahead.clear();
+            }
+            lookahead.push_waypoint(point);
+        }
+        self.waypoint_seen = true;
+    }
+
+    /// The controller's command for the current estimate (zero until localised).
+    fn run_controller(&mut self) {
+        let pose = self.ekf.pose();
+        self.twist = match (&mut self.controller, self.localised) {
+            (_, false) => Twist::default(),
+            (Controller::Pid(pid), true) => pid.step(pose, self.goal),
+            (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
+        };
+        self.wheels = self
+            .config
+            .geometry
+            .wheel_speeds(self.twist, self.config.clamp_rpm);
+    }
+
+    fn command_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        if now.saturating_sub(self.last_report_at) >= ms(self.config.odometry_timeout_ms) {
+            self.serial.stale_odometry_steps += 1;
+            self.run_controller();
+        }
+        let bytes = encode_wheel_command(self.wheels.left_rpm as f32, self.wheels.right_rpm as f32);
+        match io.serial_write(&bytes) {
+            Ok(()) => self.serial.commands_sent += 1,
+            Err(_) => self.serial.write_errors += 1,
+        }
+    }
+
+    fn telemetry_task(&mut self, io: &mut impl FirmwareIo) {
+        let pose = self.ekf.pose();
+        let packet = encode_telemetry(&Telemetry {
+            x: pose.x,
+            y: pose.y,
+            theta_k: pose.theta,
+            xg: self.goal.x,
+            yg: self.goal.y,
+        });
+        match io.telemetry_send(packet.as_bytes()) {
+            Ok(()) => self.links.telemetry_sent += 1,
+            Err(_) => self.links.telemetry_errors += 1,
+        }
+    }
+
+    fn robotat_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        if let RobotatStatus::Disconnected { retry_at } = self.robotat {
+            if now < retry_at {
+                return;
+            }
+            match io.robotat_connect() {
+                Ok(()) => {
+                    self.mocap.connects += 1;
+                    self.backoff = ms(self.config.reconnect_initial_ms);
+                    self.robotat = RobotatStatus::Idle;
+                    self.next_request = now;
+                }
+                Err(_) => {
+                    self.mocap.connect_failures += 1;
+                    self.schedule_reconnect(now);
+                    return;
+                }
+            }
+        }
+        if let RobotatStatus::Awaiting { deadline } = self.robotat {
+            if self.receive_reply(io).is_err() {
+                self.drop_robotat(now, io);
+                return;
+            }
+            if matches!(self.robotat, RobotatStatus::Awaiting { .. }) && now >= deadline {
+                self.mocap.timeouts += 1;
+                self.robotat = RobotatStatus::Idle;
+            }
+        }
+        if matches!(self.robotat, RobotatStatus::Idle) && now >= self.next_request {
+            self.next_request =
+                next_period(self.next_request, ms(self.config.robotat_period_ms), now);
+            if self.send_request(now, io).is_err() {
+                self.drop_robotat(now, io);
+            }
+        }
+    }
+
+    fn schedule_reconnect(&mut self, now: Duration) {
+        self.robotat = RobotatStatus::Disconnected {
+            retry_at: now + self.backoff,
+        };
+        self.backoff = (self.backoff * 2).min(ms(self.config.reconnect_max_ms));
+    }
+
+    fn drop_robotat(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        io.robotat_disconnect();
+        self.mocap.disconnects += 1;
+        self.reply_len = 0;
+        self.schedule_reconnect(now);
+    }
+
+    /// Flushes whatever arrived late, then sends one request.
+    fn send_request(&mut self, now: Duration, io: &mut impl FirmwareIo) -> io::Result<()> {
+        let mut sink = [0u8; READ_CHUNK];
+        for _ in 0..MAX_READS {
+            if io.robotat_recv(&mut sink)? == 0 {
+                break;
+            }
+        }
+        self.reply_len = 0;
+        io.robotat_send(PoseRequest::new(self.config.agent).as_bytes())?;
+        self.mocap.requests += 1;
+        self.robotat = RobotatStatus::Awaiting {
+            deadline: now + ms(self.config.robotat_timeout_ms),
+        };
+        Ok(())
+    }
+
+    /// Reads what has arrived of the reply and handles it once complete.
+    fn receive_reply(&mut self, io: &mut impl FirmwareIo) -> io::Result<()> {
+        for _ in 0..MAX_READS {
+            if self.reply_len == REPLY_CAPACITY {
+                self.mocap.malformed += 1;
+                self.reply_len = 0;
+                self.robotat = RobotatStatus::Idle;
+                return Ok(());
+            }
+            let n = io.robotat_recv(&mut self.reply[self.reply_len..])?;
+            if n == 0 {
+                return Ok(());
+            }
+            self.reply_len = (self.reply_len + n).min(REPLY_CAPACITY);
+            match parse_first_pose(&self.reply[..self.reply_len]) {
+                Err(PoseReplyError::Incomplete) => continue,
+                outcome => {
+                    self.reply_len = 0;
+                    self.robotat = RobotatStatus::Idle;
+                    self.handle_reply(outcome.map(|(pose, _)| pose));
+                    return Ok(());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn handle_reply(&mut self, reply: Result<[f64; 7], PoseReplyError>) {
+        self.mocap.replies += 1;
+        let sample = match reply {
+            Ok(sample) => sample,
+            Err(PoseReplyError::WrongLength) => {
+                self.mocap.untracked += 1;
+                return;
+            }
+            Err(_) => {
+                self.mocap.malformed += 1;
+                return;
+            }
+        };
+        match self.screen.judge(sample) {
+            MocapVerdict::Fresh(pose) => {
+                if self.ekf.correct(pose) {
+                    self.mocap.corrections += 1;
+                    self.localised = true;
+                } else {
+                    self.mocap.malformed += 1;
+                }
+            }
+            MocapVerdict::Frozen => self.mocap.frozen += 1,
+            MocapVerdict::Untracked => self.mocap.untracked += 1,
+            MocapVerdict::Invalid => self.mocap.malformed += 1,
+        }
+    }
+}

@@ -1,0 +1,195 @@
+//! The extended Kalman filter of the field firmware (SPEC §6) on the state
+//! (x, y, θ): predict with each odometry report's (δρ, δθ), correct with a mocap
+//! pose measured directly (H = I), the angle innovation wrapped. Fixed 3×3
+//! arithmetic, no allocation.
+
+use crate::control::{wrap_angle, Pose};
+use serde::{Deserialize, Serialize};
+
+/// Noise of the filter. The default is the field firmware's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EkfConfig {
+    pub sigma_drho: f64,
+    pub sigma_dtheta: f64,
+    pub sigma_x: f64,
+    pub sigma_y: f64,
+    pub sigma_theta: f64,
+    /// Initial covariance, times the identity.
+    pub initial_p: f64,
+}
+
+impl Default for EkfConfig {
+    fn default() -> EkfConfig {
+        EkfConfig {
+            sigma_drho: 0.018_937_577_0,
+            sigma_dtheta: 0.000_010_589_1,
+            sigma_x: 0.000_000_009_8,
+            sigma_y: 0.000_000_002_6,
+            sigma_theta: 0.016_285_3,
+            initial_p: 1.0,
+        }
+    }
+}
+
+pub type Matrix3 = [[f64; 3]; 3];
+
+fn mul(a: &Matrix3, b: &Matrix3) -> Matrix3 {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            *cell = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    out
+}
+
+fn transpose(a: &Matrix3) -> Matrix3 {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            *cell = a[j][i];
+        }
+    }
+    out
+}
+
+fn inverse(a: &Matrix3) -> Option<Matrix3> {
+    let cofactor =
+        |r0: usize, r1: usize, c0: usize, c1: usize| a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0];
+    let adjugate = [
+        [
+            cofactor(1, 2, 1, 2),
+            -cofactor(0, 2, 1, 2),
+            cofactor(0, 1, 1, 2),
+        ],
+        [
+            -cofactor(1, 2, 0, 2),
+            cofactor(0, 2, 0, 2),
+            -cofactor(0, 1, 0, 2),
+        ],
+        [
+            cofactor(1, 2, 0, 1),
+            -cofactor(0, 2, 0, 1),
+            cofactor(0, 1, 0, 1),
+        ],
+    ];
+    let det = a[0][0] * adjugate[0][0] + a[0][1] * adjugate[1][0] + a[0][2] * adjugate[2][0];
+    if !det.is_finite() || det.abs() < f64::MIN_POSITIVE {
+        return None;
+    }
+    Some(adjugate.map(|row| row.map(|v| v / det)))
+}
+
+fn is_finite(m: &Matrix3) -> bool {
+    m.iter().flatten().all(|v| v.is_finite())
+}
+
+/// The filter: estimate and covariance.
+#[derive(Debug, Clone)]
+pub struct Ekf {
+    config: EkfConfig,
+    state: Pose,
+    covariance: Matrix3,
+}
+
+impl Ekf {
+    pub fn new(config: EkfConfig, initial: Pose) -> Ekf {
+        let p = config.initial_p;
+        Ekf {
+            config,
+            state: initial,
+            covariance: [[p, 0.0, 0.0], [0.0, p, 0.0], [0.0, 0.0, p]],
+        }
+    }
+
+    pub fn pose(&self) -> Pose {
+        self.state
+    }
+
+    pub fn covariance(&self) -> Matrix3 {
+        self.covariance
+    }
+
+    /// x += δρ cos θ, y += δρ sin θ, θ += δθ; P = A P Aᵀ + F Qw Fᵀ with
+    /// A = ∂F/∂ξ = [[1, 0, −δρ sin θ], [0, 1, δρ cos θ], [0, 0, 1]] and
+    /// F = ∂F/∂w = [[cos θ, 0], [sin θ, 0], [0, 1]].
+    pub fn predict(&mut self, drho: f64, dtheta: f64) {
+        let (sin, cos) = self.state.theta.sin_cos();
+        let a = [
+            [1.0, 0.0, -drho * sin],
+            [0.0, 1.0, drho * cos],
+            [0.0, 0.0, 1.0],
+        ];
+        let q_rho = self.config.sigma_drho * self.config.sigma_drho;
+        let q_theta = self.config.sigma_dtheta * self.config.sigma_dtheta;
+        // F Qw Fᵀ written out: the δρ noise moves along the heading, the δθ noise turns.
+        let noise = [
+            [q_rho * cos * cos, q_rho * cos * sin, 0.0],
+            [q_rho * sin * cos, q_rho * sin * sin, 0.0],
+            [0.0, 0.0, q_theta],
+        ];
+        let propagated = mul(&mul(&a, &self.covariance), &transpose(&a));
+        let mut covariance = propagated;
+        for (row, noise_row) in covariance.iter_mut().zip(noise) {
+            for (cell, q) in row.iter_mut().zip(noise_row) {
+                *cell += q;
+            }
+        }
+        self.state = Pose {
+            x: self.state.x + drho * cos,
+            y: self.state.y + drho * sin,
+            theta: wrap_angle(self.state.theta + dtheta),
+        };
+        self.covariance = covariance;
+    }
+
+    /// Corrects with a measured pose: K = P (P + Qv)⁻¹, ξ += K (z − ξ) with the
+    /// angle difference wrapped, P = (I − K) P. Returns false (and changes
+    /// nothing) when the numbers would not stay finite.
+    pub fn correct(&mut self, measured: Pose) -> bool {
+        let c = &self.config;
+        let mut innovation_cov = self.covariance;
+        innovation_cov[0][0] += c.sigma_x * c.sigma_x;
+        innovation_cov[1][1] += c.sigma_y * c.sigma_y;
+        innovation_cov[2][2] += c.sigma_theta * c.sigma_theta;
+        let Some(inverse) = inverse(&innovation_cov) else {
+            return false;
+        };
+        let gain = mul(&self.covariance, &inverse);
+        let innovation = [
+            measured.x - self.state.x,
+            measured.y - self.state.y,
+            wrap_angle(measured.theta - self.state.theta),
+        ];
+        let step: [f64; 3] = gain.map(|row| row.iter().zip(innovation).map(|(k, e)| k * e).sum());
+        let mut i_minus_k = gain.map(|row| row.map(|v| -v));
+        for (i, row) in i_minus_k.iter_mut().enumerate() {
+            row[i] += 1.0;
+        }
+        let updated = mul(&i_minus_k, &self.covariance);
+        // Keep P symmetric against rounding: (P + Pᵀ) / 2.
+        let mirrored = transpose(&updated);
+        let mut covariance = updated;
+        for (row, mirror_row) in covariance.iter_mut().zip(mirrored) {
+            for (cell, mirror) in row.iter_mut().zip(mirror_row) {
+                *cell = (*cell + mirror) / 2.0;
+            }
+        }
+        let state = Pose {
+            x: self.state.x + step[0],
+            y: self.state.y + step[1],
+            theta: wrap_angle(self.state.theta + step[2]),
+        };
+        if !(is_finite(&covariance)
+            && state.x.is_finite()
+            && state.y.is_finite()
+            && state.theta.is_finite())
+        {
+            return false;
+        }
+        self.state = state;
+        self.covariance = covariance;
+        true
+    }
+}

@@ -1,0 +1,1 @@
+//! Host adapters: the firmware's links on std sockets and a serial port.

@@ -1,0 +1,2 @@
+//! The `robotat-firmware` host binary.
+fn main() {}
