@@ -1,1 +1,25 @@
-//! placeholder
+//! Fake Robotat: a software stand-in for the Robotat lab's motion-capture server.
+//!
+//! - [`protocol`]: the request parser and reply encoder (SPEC §3), sans-IO;
+//! - [`camera`], [`visibility`], [`mocap`]: cameras, markers, tracking, frames and noise;
+//! - [`robotat`]: the server core ([`Robotat`], [`Session`], [`Outcome`]) with faults and counters;
+//! - [`pose`]: the [`PoseSource`] trait and the standalone sources;
+//! - [`server`]: the tokio adapter that serves the core over TCP.
+
+pub mod camera;
+pub mod config;
+pub mod mocap;
+pub mod pose;
+pub mod protocol;
+pub mod robotat;
+pub mod server;
+pub mod visibility;
+
+pub use camera::{Camera, CameraLayout, CameraLayoutError};
+pub use config::{
+    AgentConfig, ConfigError, DeadZone, Framing, MarkerLayout, MocapConfig, MocapNoise,
+    RobotatConfig, RobotatFaults, StallWindow, UntrackedMode, VisibilityMode,
+};
+pub use pose::{Motion, PlanarPose, PoseSource, ScriptedPoses, Trajectory, TrajectoryError};
+pub use robotat::{BodySample, CloseReason, Counters, Outcome, Robotat, Session};
+pub use visibility::{Visibility, VisibilityMap};

@@ -1,0 +1,337 @@
+//! Configuration of the fake Robotat server, as a scenario TOML section gives it.
+//!
+//! Every struct deserialises with `#[serde(default, deny_unknown_fields)]`, and its
+//! `Default` is the documented default, so `[robotat]` in a scenario maps straight here.
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::CameraLayout;
+
+/// Everything the server core needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotatConfig {
+    /// How replies are framed (SPEC §3); default `array`.
+    pub framing: Framing,
+    /// Cameras, bodies, frame rate, noise.
+    pub mocap: MocapConfig,
+    /// Reply latency, drops, resets, stalls.
+    pub faults: RobotatFaults,
+    /// Largest request the server buffers on one connection before closing it (64 KiB).
+    pub max_request_bytes: usize,
+}
+
+impl Default for RobotatConfig {
+    fn default() -> Self {
+        RobotatConfig {
+            framing: Framing::Array,
+            mocap: MocapConfig::default(),
+            faults: RobotatFaults::default(),
+            max_request_bytes: 64 * 1024,
+        }
+    }
+}
+
+/// Reply framing: a bare array (MATLAB/Python toolboxes) or `{"data":[…]}` (field firmware).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Framing {
+    #[default]
+    Array,
+    Object,
+}
+
+/// The motion-capture model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MocapConfig {
+    /// Camera layout; default: `fixtures/cameras.toml` ([`CameraLayout::builtin`]).
+    pub cameras: CameraLayout,
+    /// Frames per second (180 nominal, at most 250).
+    pub frame_rate_hz: f64,
+    /// Per-frame measurement noise.
+    pub noise: MocapNoise,
+    /// What an untracked body's reply holds.
+    pub untracked: UntrackedMode,
+    /// How tracking is decided.
+    pub visibility: VisibilityMode,
+    /// Extra dead zones (polygons in platform metres) added to the camera model.
+    pub dead_zones: Vec<DeadZone>,
+    /// The rigid bodies the server knows.
+    pub agents: Vec<AgentConfig>,
+}
+
+impl Default for MocapConfig {
+    fn default() -> Self {
+        MocapConfig {
+            cameras: CameraLayout::builtin(),
+            frame_rate_hz: 180.0,
+            noise: MocapNoise::default(),
+            untracked: UntrackedMode::Freeze,
+            visibility: VisibilityMode::Cameras,
+            dead_zones: Vec::new(),
+            agents: Vec::new(),
+        }
+    }
+}
+
+/// Gaussian noise drawn once per frame and body (SPEC §2: 0.1 mm, 0.5°).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MocapNoise {
+    /// Standard deviation of x, y and z, in millimetres.
+    pub position_sigma_mm: f64,
+    /// Standard deviation of the yaw, in degrees.
+    pub yaw_sigma_deg: f64,
+}
+
+impl Default for MocapNoise {
+    fn default() -> Self {
+        MocapNoise {
+            position_sigma_mm: 0.1,
+            yaw_sigma_deg: 0.5,
+        }
+    }
+}
+
+impl MocapNoise {
+    /// No noise at all: replies carry the true pose.
+    pub const OFF: MocapNoise = MocapNoise {
+        position_sigma_mm: 0.0,
+        yaw_sigma_deg: 0.0,
+    };
+}
+
+/// What the server replies for a body it does not track (the real behaviour is unknown).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UntrackedMode {
+    /// The last tracked pose (zeros if the body was never tracked).
+    #[default]
+    Freeze,
+    /// Seven zeros.
+    Zeros,
+    /// No reply at all to a request naming the body.
+    Silent,
+}
+
+/// How the server decides whether a body is tracked.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VisibilityMode {
+    /// From the camera layout and marker layout (plus `dead_zones`).
+    #[default]
+    Cameras,
+    /// Every body is always tracked, except inside `dead_zones`.
+    Everywhere,
+}
+
+/// A polygon (platform metres) inside which no body is tracked.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeadZone {
+    pub polygon: Vec<[f64; 2]>,
+}
+
+impl DeadZone {
+    /// Even-odd point-in-polygon test.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let n = self.polygon.len();
+        let mut inside = false;
+        for i in 0..n {
+            let [xi, yi] = self.polygon[i];
+            let [xj, yj] = self.polygon[(i + n - 1) % n];
+            if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+}
+
+/// One rigid body (robot) the server reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AgentConfig {
+    /// Rigid-body id clients ask for (positive).
+    pub id: u32,
+    /// Markers on the robot; TOML `3`, `4` or `[[x, y], …]` in the robot frame (metres).
+    pub markers: MarkerLayout,
+    /// Height of the markers above the platform; the reported z.
+    pub marker_height_m: f64,
+    /// Marker body yaw minus robot heading (the field firmware subtracts 3.2 rad).
+    pub marker_yaw_offset_rad: f64,
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        AgentConfig {
+            id: 1,
+            markers: MarkerLayout::Four,
+            marker_height_m: 0.06,
+            marker_yaw_offset_rad: 0.0,
+        }
+    }
+}
+
+/// Marker positions on the robot, in the robot frame (x forward, metres).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "MarkerRepr", into = "MarkerRepr")]
+pub enum MarkerLayout {
+    /// The robot's first, three-marker layout.
+    Three,
+    /// The current four-marker layout (the three plus one).
+    #[default]
+    Four,
+    /// Explicit positions.
+    Custom(Vec<[f64; 2]>),
+}
+
+/// Standard three-marker layout: an asymmetric triangle on the 97 mm 3pi+ top plate.
+const THREE_MARKERS: [[f64; 2]; 3] = [[0.035, 0.0], [-0.022, 0.030], [-0.025, -0.022]];
+/// The fourth marker added to the three.
+const FOURTH_MARKER: [f64; 2] = [0.008, -0.036];
+
+impl MarkerLayout {
+    /// Marker positions in the robot frame.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        match self {
+            MarkerLayout::Three => THREE_MARKERS.to_vec(),
+            MarkerLayout::Four => {
+                let mut markers = THREE_MARKERS.to_vec();
+                markers.push(FOURTH_MARKER);
+                markers
+            }
+            MarkerLayout::Custom(markers) => markers.clone(),
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum MarkerRepr {
+    Count(u32),
+    Positions(Vec<[f64; 2]>),
+}
+
+impl TryFrom<MarkerRepr> for MarkerLayout {
+    type Error = String;
+    fn try_from(repr: MarkerRepr) -> Result<Self, String> {
+        match repr {
+            MarkerRepr::Count(3) => Ok(MarkerLayout::Three),
+            MarkerRepr::Count(4) => Ok(MarkerLayout::Four),
+            MarkerRepr::Count(n) => Err(format!(
+                "markers = {n}: the standard layouts are 3 and 4 (or give positions)"
+            )),
+            MarkerRepr::Positions(p) if p.len() < 3 => Err(format!(
+                "markers: {} positions given, a rigid body needs at least 3",
+                p.len()
+            )),
+            MarkerRepr::Positions(p) => Ok(MarkerLayout::Custom(p)),
+        }
+    }
+}
+
+impl From<MarkerLayout> for MarkerRepr {
+    fn from(layout: MarkerLayout) -> Self {
+        match layout {
+            MarkerLayout::Three => MarkerRepr::Count(3),
+            MarkerLayout::Four => MarkerRepr::Count(4),
+            MarkerLayout::Custom(p) => MarkerRepr::Positions(p),
+        }
+    }
+}
+
+/// Faults applied to replies (ARCHITECTURE: faults are data).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotatFaults {
+    /// Fixed delay added to every reply.
+    pub latency_ms: f64,
+    /// Extra delay, uniform in `[0, jitter_ms]`, drawn per reply.
+    pub jitter_ms: f64,
+    /// Probability that a reply is dropped.
+    pub drop_probability: f64,
+    /// Probability that a request makes the server reset the connection.
+    pub reset_probability: f64,
+    /// Windows during which no request gets a reply.
+    pub stalls: Vec<StallWindow>,
+}
+
+/// `[start_s, end_s)`: requests arriving in this window get no reply.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StallWindow {
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+/// A configuration the core cannot run with.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("agent id {0} is defined twice")]
+    DuplicateAgent(u32),
+    #[error("agent id 0 is not allowed: rigid-body ids are positive")]
+    ZeroAgentId,
+    #[error("frame_rate_hz = {0}: must be in (0, 250]")]
+    FrameRate(f64),
+    #[error("{name} = {value}: must be a probability in [0, 1]")]
+    Probability { name: &'static str, value: f64 },
+    #[error("{name} = {value}: must be finite and not negative")]
+    Negative { name: &'static str, value: f64 },
+    #[error("stall window [{start_s}, {end_s}) is empty or reversed")]
+    Stall { start_s: f64, end_s: f64 },
+    #[error("max_request_bytes = {0}: must be at least 64")]
+    RequestCap(usize),
+    #[error("camera layout: {0}")]
+    Cameras(String),
+}
+
+impl RobotatConfig {
+    /// Checks the values the types cannot.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let mocap = &self.mocap;
+        if !(mocap.frame_rate_hz > 0.0 && mocap.frame_rate_hz <= 250.0) {
+            return Err(ConfigError::FrameRate(mocap.frame_rate_hz));
+        }
+        let mut ids: Vec<u32> = mocap.agents.iter().map(|a| a.id).collect();
+        ids.sort_unstable();
+        if ids.first() == Some(&0) {
+            return Err(ConfigError::ZeroAgentId);
+        }
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(ConfigError::DuplicateAgent(w[0]));
+        }
+        let faults = &self.faults;
+        for (name, value) in [
+            ("latency_ms", faults.latency_ms),
+            ("jitter_ms", faults.jitter_ms),
+            ("position_sigma_mm", mocap.noise.position_sigma_mm),
+            ("yaw_sigma_deg", mocap.noise.yaw_sigma_deg),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ConfigError::Negative { name, value });
+            }
+        }
+        for (name, value) in [
+            ("drop_probability", faults.drop_probability),
+            ("reset_probability", faults.reset_probability),
+        ] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(ConfigError::Probability { name, value });
+            }
+        }
+        for s in &faults.stalls {
+            if !(s.start_s.is_finite() && s.end_s.is_finite() && s.start_s < s.end_s) {
+                return Err(ConfigError::Stall {
+                    start_s: s.start_s,
+                    end_s: s.end_s,
+                });
+            }
+        }
+        if self.max_request_bytes < 64 {
+            return Err(ConfigError::RequestCap(self.max_request_bytes));
+        }
+        mocap.cameras.validate().map_err(ConfigError::Cameras)
+    }
+}

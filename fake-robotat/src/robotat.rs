@@ -1,0 +1,288 @@
+//! The server core (sans-IO): sessions turn received bytes into outcomes — replies with the
+//! time they are due, dropped or silent replies, resets and closes — applying the mocap
+//! model and the scenario's faults, and counting everything.
+//!
+//! Policy for input that is not a pose request (each counted):
+//! - `EXIT`: close after the replies already due (`Close { Exit }`).
+//! - malformed input (not JSON, not an object, missing or non-integer `dst`/`cmd`, bad
+//!   `pld`, more than 256 ids): close at once (`Close { Malformed }`) — a stream of
+//!   undelimited objects cannot be resynchronised.
+//! - more than `max_request_bytes` buffered without a complete request: `Close { Oversized }`.
+//! - a well-formed request with another `dst`/`cmd`: no reply, the connection goes on
+//!   (`Ignored`).
+//! - ids the scenario does not define: seven zeros in their place, so the reply keeps the
+//!   n × 7 shape clients reshape it to.
+
+use std::time::Duration;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{ConfigError, Framing, RobotatConfig, RobotatFaults};
+use crate::mocap::{mix, Mocap, Observation};
+use crate::pose::{PlanarPose, PoseSource};
+use crate::protocol::{encode_reply, Request, RequestError, RequestParser};
+
+/// One body in a reply.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BodySample {
+    pub id: u32,
+    pub tracked: bool,
+    /// x y z qw qx qy qz as sent.
+    pub pose: [f64; 7],
+}
+
+/// What the adapter must do after some bytes arrived.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Write `bytes` in one write at `send_at` (never earlier than a previous reply's).
+    Reply {
+        send_at: Duration,
+        bytes: Vec<u8>,
+        samples: Vec<BodySample>,
+    },
+    /// Fault: the reply to this request is dropped.
+    Dropped { ids: Vec<u32> },
+    /// Fault: the request arrived inside a stall window; no reply.
+    Stalled { ids: Vec<u32> },
+    /// Some requested body is untracked in `silent` mode: no reply.
+    Silent { ids: Vec<u32> },
+    /// A well-formed request for another `dst`/`cmd`: no reply, the session goes on.
+    Ignored { dst: i64, cmd: i64 },
+    /// Fault: reset the connection (TCP RST) now.
+    Reset,
+    /// Close the connection after the replies already due.
+    Close { reason: CloseReason },
+}
+
+/// Why a session ends.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CloseReason {
+    /// The client sent `EXIT`.
+    Exit,
+    /// Input that is not a request (the text says what).
+    Malformed(String),
+    /// More than `max_request_bytes` without a complete request.
+    Oversized { bytes: usize },
+}
+
+/// Everything the server counted since it started.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Counters {
+    pub sessions: u64,
+    /// Pose requests parsed.
+    pub requests: u64,
+    /// Replies handed to the adapter.
+    pub replies: u64,
+    /// Replies dropped by the drop fault.
+    pub dropped: u64,
+    /// Requests unanswered because of a stall window.
+    pub stalled: u64,
+    /// Connections reset by the reset fault.
+    pub resets: u64,
+    /// Requests unanswered because a body was untracked in `silent` mode.
+    pub silent: u64,
+    /// Untracked bodies in replies (or silenced).
+    pub untracked: u64,
+    /// Requested ids the scenario does not define.
+    pub undefined_ids: u64,
+    /// Requests for another `dst`/`cmd`.
+    pub unknown_commands: u64,
+    /// Sessions closed for malformed input.
+    pub malformed: u64,
+    /// Sessions closed for oversized input.
+    pub oversized: u64,
+    /// Sessions ended by `EXIT`.
+    pub exits: u64,
+    /// Clients the adapter dropped because they did not read their replies.
+    pub slow_clients: u64,
+}
+
+impl Counters {
+    /// Input that was not a valid pose request.
+    pub fn bad_input(&self) -> u64 {
+        self.unknown_commands + self.malformed + self.oversized
+    }
+}
+
+/// The server core: mocap model, faults, counters. Shared by all sessions.
+#[derive(Debug)]
+pub struct Robotat {
+    framing: Framing,
+    max_request_bytes: usize,
+    faults: RobotatFaults,
+    mocap: Mocap,
+    fault_rng: ChaCha8Rng,
+    counters: Counters,
+}
+
+impl Robotat {
+    pub fn new(config: RobotatConfig, seed: u64) -> Result<Robotat, ConfigError> {
+        config.validate()?;
+        Ok(Robotat {
+            framing: config.framing,
+            max_request_bytes: config.max_request_bytes,
+            mocap: Mocap::new(&config.mocap, mix(seed, 1)),
+            fault_rng: ChaCha8Rng::seed_from_u64(mix(seed, 2)),
+            faults: config.faults,
+            counters: Counters::default(),
+        })
+    }
+
+    /// A new connection's protocol state.
+    pub fn session(&mut self) -> Session {
+        self.counters.sessions += 1;
+        Session {
+            parser: RequestParser::new(self.max_request_bytes),
+            last_send_at: Duration::ZERO,
+            closed: false,
+        }
+    }
+
+    pub fn counters(&self) -> Counters {
+        self.counters.clone()
+    }
+
+    /// Whether body `id` (if defined) would be tracked at this true pose.
+    pub fn is_tracked(&self, id: u32, pose: PlanarPose) -> Option<bool> {
+        self.mocap.is_tracked(id, pose)
+    }
+
+    /// Counts a client the adapter dropped for not reading.
+    pub fn record_slow_client(&mut self) {
+        self.counters.slow_clients += 1;
+    }
+
+    /// Answers one pose request received at `now`; `earliest` keeps replies in order.
+    fn answer(
+        &mut self,
+        source: &mut dyn PoseSource,
+        now: Duration,
+        ids: Vec<u32>,
+        earliest: Duration,
+    ) -> Outcome {
+        self.counters.requests += 1;
+        let now_s = now.as_secs_f64();
+        if self
+            .faults
+            .stalls
+            .iter()
+            .any(|s| s.start_s <= now_s && now_s < s.end_s)
+        {
+            self.counters.stalled += 1;
+            return Outcome::Stalled { ids };
+        }
+        // Both draws happen for every request, so one fault's setting does not shift the other's.
+        let reset = self.fault_rng.random::<f64>() < self.faults.reset_probability;
+        let drop = self.fault_rng.random::<f64>() < self.faults.drop_probability;
+        let jitter_ms = self.faults.jitter_ms * self.fault_rng.random::<f64>();
+        if reset {
+            self.counters.resets += 1;
+            return Outcome::Reset;
+        }
+        let mut samples = Vec::with_capacity(ids.len());
+        let mut silenced = Vec::new();
+        for &id in &ids {
+            let (tracked, pose) = match self.mocap.observe(source, now, id) {
+                Observation::Tracked(pose) => (true, Some(pose)),
+                Observation::Untracked(pose) => {
+                    self.counters.untracked += 1;
+                    (false, pose)
+                }
+                Observation::Undefined => {
+                    self.counters.undefined_ids += 1;
+                    (false, Some([0.0; 7]))
+                }
+            };
+            match pose {
+                Some(pose) => samples.push(BodySample { id, tracked, pose }),
+                None => silenced.push(id),
+            }
+        }
+        if !silenced.is_empty() {
+            self.counters.silent += 1;
+            return Outcome::Silent { ids: silenced };
+        }
+        if drop {
+            self.counters.dropped += 1;
+            return Outcome::Dropped { ids };
+        }
+        self.counters.replies += 1;
+        let poses: Vec<[f64; 7]> = samples.iter().map(|s| s.pose).collect();
+        let delay = Duration::from_secs_f64((self.faults.latency_ms + jitter_ms) / 1000.0);
+        Outcome::Reply {
+            send_at: (now + delay).max(earliest),
+            bytes: encode_reply(self.framing, &poses),
+            samples,
+        }
+    }
+}
+
+/// One connection's protocol state (sans-IO).
+#[derive(Debug)]
+pub struct Session {
+    parser: RequestParser,
+    last_send_at: Duration,
+    closed: bool,
+}
+
+impl Session {
+    /// Handles bytes received at `now`; returns what the adapter must do, in order.
+    /// After a `Close` or `Reset` the session is over and further bytes are ignored.
+    pub fn receive(
+        &mut self,
+        server: &mut Robotat,
+        source: &mut dyn PoseSource,
+        now: Duration,
+        bytes: &[u8],
+    ) -> Vec<Outcome> {
+        let mut outcomes = Vec::new();
+        if self.closed {
+            return outcomes;
+        }
+        self.parser.feed(bytes);
+        while let Some(next) = self.parser.next_request() {
+            let outcome = match next {
+                Ok(Request::Pose { ids }) => server.answer(source, now, ids, self.last_send_at),
+                Ok(Request::Exit) => {
+                    server.counters.exits += 1;
+                    Outcome::Close {
+                        reason: CloseReason::Exit,
+                    }
+                }
+                Err(RequestError::UnknownCommand { dst, cmd }) => {
+                    server.counters.unknown_commands += 1;
+                    Outcome::Ignored { dst, cmd }
+                }
+                Err(RequestError::Malformed(why)) => {
+                    server.counters.malformed += 1;
+                    Outcome::Close {
+                        reason: CloseReason::Malformed(why),
+                    }
+                }
+                Err(RequestError::Oversized { bytes }) => {
+                    server.counters.oversized += 1;
+                    Outcome::Close {
+                        reason: CloseReason::Oversized { bytes },
+                    }
+                }
+            };
+            if let Outcome::Reply { send_at, .. } = &outcome {
+                self.last_send_at = *send_at;
+            }
+            let ends = matches!(outcome, Outcome::Close { .. } | Outcome::Reset);
+            outcomes.push(outcome);
+            if ends {
+                self.closed = true;
+                break;
+            }
+        }
+        outcomes
+    }
+
+    /// Whether the session has ended (closed or reset).
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+}

@@ -1,0 +1,256 @@
+//! Which markers the cameras see, whether a body is tracked, and maps of that over the platform.
+//!
+//! A camera sees a marker when the marker lies inside its horizontal and vertical field of
+//! view and range, the camera stands at least `min_elevation_deg` above the marker's horizon,
+//! and no other marker of the same body lies within one marker diameter of the line of
+//! sight (their images would merge into one blob). A marker counts when at least two cameras
+//! see it; a body is tracked when at least three of its markers count (SPEC §2).
+
+use crate::camera::{cross, dot, norm, sub, unit, CameraLayout};
+use crate::config::MarkerLayout;
+use crate::pose::PlanarPose;
+
+/// Cameras needed to triangulate one marker.
+const CAMERAS_PER_MARKER: usize = 2;
+/// Counted markers needed for a rigid-body pose.
+const MARKERS_PER_BODY: usize = 3;
+/// Headings tried by [`VisibilityMap::compute`] (every 5°).
+const MAP_HEADINGS: usize = 72;
+
+/// A camera with its optical frame precomputed.
+#[derive(Clone, Debug)]
+struct CameraFrame {
+    position: [f64; 3],
+    forward: [f64; 3],
+    right: [f64; 3],
+    up: [f64; 3],
+    tan_half_h: f64,
+    tan_half_v: f64,
+    range_m: f64,
+}
+
+/// The camera layout ready for visibility queries.
+#[derive(Clone, Debug)]
+pub struct Visibility {
+    cameras: Vec<CameraFrame>,
+    sin_min_elevation: f64,
+    marker_diameter_m: f64,
+}
+
+impl Visibility {
+    pub fn new(layout: &CameraLayout) -> Visibility {
+        let cameras = layout
+            .cameras
+            .iter()
+            .map(|c| {
+                let forward = unit(sub(c.aim, c.position));
+                let right = unit(cross(forward, [0.0, 0.0, 1.0]));
+                CameraFrame {
+                    position: c.position,
+                    forward,
+                    right,
+                    up: cross(right, forward),
+                    tan_half_h: (c.hfov_deg.to_radians() / 2.0).tan(),
+                    tan_half_v: (c.vfov_deg.to_radians() / 2.0).tan(),
+                    range_m: c.range_m,
+                }
+            })
+            .collect();
+        Visibility {
+            cameras,
+            sin_min_elevation: layout.min_elevation_deg.to_radians().sin(),
+            marker_diameter_m: layout.marker_diameter_m,
+        }
+    }
+
+    /// World positions of a body's markers at a pose (markers turn with the robot's heading).
+    pub fn marker_positions(
+        markers: &[[f64; 2]],
+        marker_height_m: f64,
+        pose: PlanarPose,
+    ) -> Vec<[f64; 3]> {
+        let (s, c) = pose.yaw.sin_cos();
+        markers
+            .iter()
+            .map(|[mx, my]| {
+                [
+                    pose.x + c * mx - s * my,
+                    pose.y + s * mx + c * my,
+                    marker_height_m,
+                ]
+            })
+            .collect()
+    }
+
+    /// How many cameras see each marker (given in world coordinates).
+    pub fn cameras_per_marker(&self, markers: &[[f64; 3]]) -> Vec<usize> {
+        let mut counts = vec![0; markers.len()];
+        for camera in &self.cameras {
+            let in_view: Vec<bool> = markers.iter().map(|m| self.in_view(camera, *m)).collect();
+            for (i, marker) in markers.iter().enumerate() {
+                let merged = || {
+                    markers.iter().enumerate().any(|(j, other)| {
+                        j != i
+                            && in_view[j]
+                            && distance_to_sightline(camera.position, *marker, *other)
+                                < self.marker_diameter_m
+                    })
+                };
+                if in_view[i] && !merged() {
+                    counts[i] += 1;
+                }
+            }
+        }
+        counts
+    }
+
+    /// Whether a body with these markers is tracked at this pose.
+    pub fn is_tracked(&self, markers: &[[f64; 2]], marker_height_m: f64, pose: PlanarPose) -> bool {
+        let world = Self::marker_positions(markers, marker_height_m, pose);
+        let counted = self
+            .cameras_per_marker(&world)
+            .into_iter()
+            .filter(|&n| n >= CAMERAS_PER_MARKER)
+            .count();
+        counted >= MARKERS_PER_BODY
+    }
+
+    fn in_view(&self, camera: &CameraFrame, point: [f64; 3]) -> bool {
+        let d = sub(point, camera.position);
+        let distance = norm(d);
+        let depth = dot(d, camera.forward);
+        depth > 0.0
+            && distance <= camera.range_m
+            && (camera.position[2] - point[2]) >= self.sin_min_elevation * distance
+            && dot(d, camera.right).abs() <= camera.tan_half_h * depth
+            && dot(d, camera.up).abs() <= camera.tan_half_v * depth
+    }
+}
+
+/// Distance of `other` from the line through `eye` and `target`.
+fn distance_to_sightline(eye: [f64; 3], target: [f64; 3], other: [f64; 3]) -> f64 {
+    let axis = unit(sub(target, eye));
+    let d = sub(other, eye);
+    let along = dot(d, axis);
+    let perpendicular = [
+        d[0] - along * axis[0],
+        d[1] - along * axis[1],
+        d[2] - along * axis[2],
+    ];
+    norm(perpendicular)
+}
+
+/// Tracked/untracked cells over the whole platform.
+///
+/// A cell is tracked when the body at its centre is tracked at **every** heading tried
+/// (every 5°): the map shows where a robot is reliably reported whichever way it faces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisibilityMap {
+    cell_m: f64,
+    columns: usize,
+    rows: usize,
+    half_x: f64,
+    half_y: f64,
+    /// Row-major from the bottom row (y = −half_y) up.
+    tracked: Vec<bool>,
+}
+
+impl VisibilityMap {
+    /// Computes the map with cells of `cell_m` (the last row/column may be cut by the edge).
+    pub fn compute(
+        cameras: &CameraLayout,
+        markers: &MarkerLayout,
+        marker_height_m: f64,
+        cell_m: f64,
+    ) -> VisibilityMap {
+        let visibility = Visibility::new(cameras);
+        let positions = markers.positions();
+        let (half_x, half_y) = cameras.half_platform();
+        let columns = (2.0 * half_x / cell_m).ceil() as usize;
+        let rows = (2.0 * half_y / cell_m).ceil() as usize;
+        let mut tracked = Vec::with_capacity(columns * rows);
+        for row in 0..rows {
+            for column in 0..columns {
+                let (x, y) = Self::centre(half_x, half_y, cell_m, column, row);
+                tracked.push((0..MAP_HEADINGS).all(|k| {
+                    let yaw = k as f64 * std::f64::consts::TAU / MAP_HEADINGS as f64;
+                    visibility.is_tracked(&positions, marker_height_m, PlanarPose { x, y, yaw })
+                }));
+            }
+        }
+        VisibilityMap {
+            cell_m,
+            columns,
+            rows,
+            half_x,
+            half_y,
+            tracked,
+        }
+    }
+
+    fn centre(half_x: f64, half_y: f64, cell_m: f64, column: usize, row: usize) -> (f64, f64) {
+        let x = (-half_x + (column as f64 + 0.5) * cell_m).min(half_x);
+        let y = (-half_y + (row as f64 + 0.5) * cell_m).min(half_y);
+        (x, y)
+    }
+
+    /// Whether the cell holding (x, y) is tracked; false off the platform.
+    pub fn is_tracked(&self, x: f64, y: f64) -> bool {
+        if x.abs() > self.half_x || y.abs() > self.half_y {
+            return false;
+        }
+        let column = (((x + self.half_x) / self.cell_m) as usize).min(self.columns - 1);
+        let row = (((y + self.half_y) / self.cell_m) as usize).min(self.rows - 1);
+        self.tracked[row * self.columns + column]
+    }
+
+    /// Every cell: centre x, centre y, tracked.
+    pub fn cells(&self) -> impl Iterator<Item = (f64, f64, bool)> + '_ {
+        self.tracked.iter().enumerate().map(|(i, &t)| {
+            let (x, y) = Self::centre(
+                self.half_x,
+                self.half_y,
+                self.cell_m,
+                i % self.columns,
+                i / self.columns,
+            );
+            (x, y, t)
+        })
+    }
+
+    /// Area of the untracked cells (clipped at the platform edge), in m².
+    pub fn dead_area_m2(&self) -> f64 {
+        let extent = |index: usize, count: usize, half: f64| {
+            if index + 1 == count {
+                2.0 * half - index as f64 * self.cell_m
+            } else {
+                self.cell_m
+            }
+        };
+        self.tracked
+            .iter()
+            .enumerate()
+            .filter(|(_, &t)| !t)
+            .map(|(i, _)| {
+                extent(i % self.columns, self.columns, self.half_x)
+                    * extent(i / self.columns, self.rows, self.half_y)
+            })
+            .sum()
+    }
+
+    /// The map as text: one line per row, top (y = +half) first; `.` tracked, `#` dead.
+    pub fn to_ascii(&self) -> String {
+        let mut out = String::with_capacity((self.columns + 1) * self.rows);
+        for row in (0..self.rows).rev() {
+            for column in 0..self.columns {
+                out.push(if self.tracked[row * self.columns + column] {
+                    '.'
+                } else {
+                    '#'
+                });
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
