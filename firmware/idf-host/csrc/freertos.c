@@ -1,0 +1,711 @@
+/* FreeRTOS on pthreads: every task is a thread, and a single CPU token makes them run one at a
+ * time like on one core. The highest-priority ready task holds the token; a task gives it up only
+ * at a blocking point (delays, queue/semaphore/event-group waits, UART reads, blocking socket
+ * calls) or when it readies a task of higher priority. One global lock guards all of it. */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "hil_internal.h"
+#include "freertos/event_groups.h"
+#include "freertos/queue.h"
+#include "freertos/semphr.h"
+
+enum task_state { TASK_READY, TASK_RUNNING, TASK_BLOCKED, TASK_IN_OS, TASK_DEAD };
+
+struct tskTaskControlBlock {
+    char name[configMAX_TASK_NAME_LEN];
+    UBaseType_t priority;
+    TaskFunction_t code;
+    void *param;
+    enum task_state state;
+    uint64_t ready_seq; /* FIFO among ready tasks of equal priority */
+    pthread_cond_t wake;
+    const void *waiting_on; /* object a BLOCKED task waits on (NULL: a delay) */
+    struct timespec deadline; /* when a BLOCKED task times out, if has_deadline */
+    bool has_deadline, timed_out;
+    bool deleted;           /* vTaskDelete from another task: exit at the next blocking point */
+    /* event-group wait, satisfied atomically by the setter like in FreeRTOS */
+    EventBits_t wait_bits;
+    bool wait_all, wait_clear, wait_satisfied;
+    EventBits_t wait_result;
+    /* direct-to-task notification */
+    uint32_t notify_value;
+    bool notify_pending;
+    struct tskTaskControlBlock *next;
+};
+
+static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t all_done = PTHREAD_COND_INITIALIZER;
+static struct tskTaskControlBlock *tasks;   /* every task ever created */
+static struct tskTaskControlBlock *running; /* holder of the CPU token */
+static uint64_t ready_counter;
+static int live_tasks;
+static int suspend_depth;
+static uint64_t start_ns;
+static __thread struct tskTaskControlBlock *self;
+
+static uint64_t mono_ns(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
+}
+
+uint64_t hil_now_ns(void) { return mono_ns() - start_ns; }
+
+#define TICK_NS (1000000000ull / configTICK_RATE_HZ)
+
+static TickType_t tick_now(void) { return (TickType_t)(hil_now_ns() / TICK_NS); }
+
+static void ns_to_timespec(uint64_t ns, struct timespec *ts) {
+    ts->tv_sec = (time_t)(ns / 1000000000ull);
+    ts->tv_nsec = (long)(ns % 1000000000ull);
+}
+
+/* The absolute time at which tick count `tick` (which may have wrapped) begins. */
+static void tick_to_deadline(TickType_t tick, struct timespec *deadline) {
+    uint64_t now_ticks = hil_now_ns() / TICK_NS;
+    uint64_t base = now_ticks & ~0xffffffffull;
+    uint64_t abs_tick = base | tick;
+    if (abs_tick + 0x80000000ull < now_ticks) abs_tick += 0x100000000ull;
+    ns_to_timespec(start_ns + abs_tick * TICK_NS, deadline);
+}
+
+bool hil_tick_deadline(TickType_t ticks, struct timespec *deadline) {
+    if (ticks == portMAX_DELAY) return false;
+    tick_to_deadline(tick_now() + ticks, deadline);
+    return true;
+}
+
+int hil_ms_until(const struct timespec *deadline) {
+    uint64_t d = (uint64_t)deadline->tv_sec * 1000000000ull + (uint64_t)deadline->tv_nsec;
+    uint64_t now = mono_ns();
+    if (d <= now) return 0;
+    return (int)((d - now + 999999ull) / 1000000ull);
+}
+
+static void cond_init_monotonic(pthread_cond_t *cond) {
+    pthread_condattr_t attr;
+    pthread_condattr_init(&attr);
+    pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
+    pthread_cond_init(cond, &attr);
+    pthread_condattr_destroy(&attr);
+}
+
+/* ---- the CPU token (all with `lock` held) ---- */
+
+static struct tskTaskControlBlock *highest_ready(void) {
+    struct tskTaskControlBlock *best = NULL;
+    for (struct tskTaskControlBlock *t = tasks; t; t = t->next) {
+        if (t->state != TASK_READY) continue;
+        if (!best || t->priority > best->priority ||
+            (t->priority == best->priority && t->ready_seq < best->ready_seq))
+            best = t;
+    }
+    return best;
+}
+
+static void dispatch(void) {
+    if (running) return;
+    struct tskTaskControlBlock *t = highest_ready();
+    if (!t) return;
+    t->state = TASK_RUNNING;
+    running = t;
+    pthread_cond_signal(&t->wake);
+}
+
+static void make_ready(struct tskTaskControlBlock *t) {
+    t->state = TASK_READY;
+    t->waiting_on = NULL;
+    t->ready_seq = ++ready_counter;
+}
+
+static void release_token(struct tskTaskControlBlock *t) {
+    if (running == t) running = NULL;
+    dispatch();
+}
+
+static void task_exit_locked(struct tskTaskControlBlock *t) __attribute__((noreturn));
+
+/* Waits (as READY) until the token is handed to `t`. */
+static void wait_for_token(struct tskTaskControlBlock *t) {
+    dispatch();
+    while (running != t) pthread_cond_wait(&t->wake, &lock);
+    if (t->deleted) task_exit_locked(t);
+}
+
+static void acquire_token(struct tskTaskControlBlock *t) {
+    make_ready(t);
+    wait_for_token(t);
+}
+
+/* Gives the token to a ready task of higher priority, FreeRTOS's preemption on readying. */
+static void preempt_if_higher_ready(void) {
+    struct tskTaskControlBlock *t = highest_ready();
+    if (self && running == self && t && t->priority > self->priority && suspend_depth == 0) {
+        release_token(self);
+        acquire_token(self);
+    }
+}
+
+static bool deadline_passed(const struct timespec *deadline, uint64_t now) {
+    return (uint64_t)deadline->tv_sec * 1000000000ull + (uint64_t)deadline->tv_nsec <= now;
+}
+
+/* Like the tick interrupt: every blocked task whose timeout has come becomes ready at once, so
+ * the highest-priority one runs first whichever thread woke first. */
+static void expire_timeouts(void) {
+    uint64_t now = mono_ns();
+    for (struct tskTaskControlBlock *t = tasks; t; t = t->next) {
+        if (t->state == TASK_BLOCKED && t->has_deadline && deadline_passed(&t->deadline, now)) {
+            make_ready(t);
+            t->timed_out = true;
+        }
+    }
+}
+
+/* Blocks the running task on `object` (NULL: pure delay) until woken or the deadline.
+ * Returns false on timeout. The token is held again on return. */
+static bool block_on(const void *object, const struct timespec *deadline) {
+    struct tskTaskControlBlock *t = self;
+    t->state = TASK_BLOCKED;
+    t->waiting_on = object;
+    t->has_deadline = deadline != NULL;
+    t->timed_out = false;
+    if (deadline) t->deadline = *deadline;
+    release_token(t);
+    while (t->state == TASK_BLOCKED) {
+        int rc = deadline ? pthread_cond_timedwait(&t->wake, &lock, deadline) : pthread_cond_wait(&t->wake, &lock);
+        if (rc == ETIMEDOUT && t->state == TASK_BLOCKED) expire_timeouts();
+    }
+    wait_for_token(t);
+    return !t->timed_out;
+}
+
+static void wake_waiters(const void *object) {
+    for (struct tskTaskControlBlock *t = tasks; t; t = t->next)
+        if (t->state == TASK_BLOCKED && t->waiting_on == object) make_ready(t);
+}
+
+static void task_exit_locked(struct tskTaskControlBlock *t) {
+    t->state = TASK_DEAD;
+    live_tasks--;
+    if (live_tasks == 0) pthread_cond_broadcast(&all_done);
+    release_token(t);
+    if (t->code == NULL) { /* the main task: its thread keeps the process alive */
+        while (live_tasks > 0) pthread_cond_wait(&all_done, &lock);
+        pthread_mutex_unlock(&lock);
+        fflush(stdout);
+        exit(0);
+    }
+    pthread_mutex_unlock(&lock);
+    pthread_exit(NULL);
+}
+
+bool hil_os_enter(void) {
+    if (!self) return false;
+    pthread_mutex_lock(&lock);
+    bool held = running == self;
+    if (held) {
+        self->state = TASK_IN_OS;
+        release_token(self);
+    }
+    pthread_mutex_unlock(&lock);
+    return held;
+}
+
+void hil_os_leave(bool released) {
+    if (!released) return;
+    pthread_mutex_lock(&lock);
+    acquire_token(self);
+    pthread_mutex_unlock(&lock);
+}
+
+const char *hil_current_task_name(void) { return self ? self->name : "?"; }
+
+/* ---- tasks ---- */
+
+static struct tskTaskControlBlock *new_task(const char *name, UBaseType_t priority) {
+    struct tskTaskControlBlock *t = calloc(1, sizeof *t);
+    if (!t) return NULL;
+    snprintf(t->name, sizeof t->name, "%s", name ? name : "");
+    t->priority = priority >= configMAX_PRIORITIES ? configMAX_PRIORITIES - 1 : priority;
+    cond_init_monotonic(&t->wake);
+    t->next = tasks;
+    tasks = t;
+    live_tasks++;
+    return t;
+}
+
+void hil_sched_init(void) {
+    start_ns = mono_ns();
+    pthread_mutex_lock(&lock);
+    self = new_task("main", 1);
+    acquire_token(self);
+    pthread_mutex_unlock(&lock);
+}
+
+void hil_main_task_done(void) {
+    pthread_mutex_lock(&lock);
+    task_exit_locked(self);
+}
+
+static void *task_thread(void *arg) {
+    struct tskTaskControlBlock *t = arg;
+    self = t;
+    pthread_mutex_lock(&lock);
+    wait_for_token(t);
+    pthread_mutex_unlock(&lock);
+    t->code(t->param);
+    hil_log('E', "FreeRTOS", "FreeRTOS Task \"%s\" should not return, Aborting now!", t->name);
+    abort();
+}
+
+BaseType_t xTaskCreatePinnedToCore(TaskFunction_t code, const char *name, uint32_t stack_depth, void *param,
+                                   UBaseType_t priority, TaskHandle_t *created, BaseType_t core) {
+    (void)stack_depth;
+    (void)core;
+    pthread_mutex_lock(&lock);
+    struct tskTaskControlBlock *t = new_task(name, priority);
+    if (!t) {
+        pthread_mutex_unlock(&lock);
+        return errCOULD_NOT_ALLOCATE_REQUIRED_MEMORY;
+    }
+    t->code = code;
+    t->param = param;
+    make_ready(t);
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    pthread_attr_setdetachstate(&attr, PTHREAD_CREATE_DETACHED);
+    pthread_attr_setstacksize(&attr, 1024 * 1024);
+    pthread_t thread;
+    int rc = pthread_create(&thread, &attr, task_thread, t);
+    pthread_attr_destroy(&attr);
+    if (rc != 0) {
+        t->state = TASK_DEAD;
+        live_tasks--;
+        pthread_mutex_unlock(&lock);
+        return errCOULD_NOT_ALLOCATE_REQUIRED_MEMORY;
+    }
+    if (created) *created = t;
+    preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return pdPASS;
+}
+
+BaseType_t xTaskCreate(TaskFunction_t code, const char *name, uint32_t stack_depth, void *param,
+                       UBaseType_t priority, TaskHandle_t *created) {
+    return xTaskCreatePinnedToCore(code, name, stack_depth, param, priority, created, tskNO_AFFINITY);
+}
+
+void vTaskDelete(TaskHandle_t task) {
+    pthread_mutex_lock(&lock);
+    if (!task || task == self) task_exit_locked(self);
+    if (task->state != TASK_DEAD) {
+        task->deleted = true;
+        if (task->state == TASK_BLOCKED) make_ready(task);
+        if (task->state == TASK_READY) pthread_cond_signal(&task->wake);
+    }
+    pthread_mutex_unlock(&lock);
+}
+
+void vTaskDelay(TickType_t ticks) {
+    struct timespec deadline;
+    pthread_mutex_lock(&lock);
+    if (ticks == 0) {
+        release_token(self);
+        acquire_token(self);
+    } else {
+        bool finite = hil_tick_deadline(ticks, &deadline);
+        block_on(NULL, finite ? &deadline : NULL);
+    }
+    pthread_mutex_unlock(&lock);
+}
+
+BaseType_t xTaskDelayUntil(TickType_t *previous_wake, TickType_t increment) {
+    TickType_t now = xTaskGetTickCount();
+    TickType_t wake = *previous_wake + increment;
+    *previous_wake = wake;
+    /* Delay only when `wake` is still ahead of now (wrap-safe, like FreeRTOS). */
+    if ((TickType_t)(wake - now) == 0 || (TickType_t)(wake - now) > 0x80000000u) return pdFALSE;
+    struct timespec deadline;
+    tick_to_deadline(wake, &deadline);
+    pthread_mutex_lock(&lock);
+    block_on(NULL, &deadline);
+    pthread_mutex_unlock(&lock);
+    return pdTRUE;
+}
+
+void vTaskDelayUntil(TickType_t *previous_wake, TickType_t increment) {
+    (void)xTaskDelayUntil(previous_wake, increment);
+}
+
+TickType_t xTaskGetTickCount(void) { return tick_now(); }
+TickType_t xTaskGetTickCountFromISR(void) { return tick_now(); }
+TaskHandle_t xTaskGetCurrentTaskHandle(void) { return self; }
+char *pcTaskGetName(TaskHandle_t task) { return (task ? task : self)->name; }
+UBaseType_t uxTaskGetStackHighWaterMark(TaskHandle_t task) {
+    (void)task;
+    return 1024;
+}
+BaseType_t xPortGetCoreID(void) { return 0; }
+
+UBaseType_t uxTaskPriorityGet(TaskHandle_t task) {
+    pthread_mutex_lock(&lock);
+    UBaseType_t p = (task ? task : self)->priority;
+    pthread_mutex_unlock(&lock);
+    return p;
+}
+
+void vTaskPrioritySet(TaskHandle_t task, UBaseType_t priority) {
+    pthread_mutex_lock(&lock);
+    struct tskTaskControlBlock *t = task ? task : self;
+    t->priority = priority >= configMAX_PRIORITIES ? configMAX_PRIORITIES - 1 : priority;
+    preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+}
+
+UBaseType_t uxTaskGetNumberOfTasks(void) {
+    pthread_mutex_lock(&lock);
+    UBaseType_t n = (UBaseType_t)live_tasks;
+    pthread_mutex_unlock(&lock);
+    return n;
+}
+
+eTaskState eTaskGetState(TaskHandle_t task) {
+    pthread_mutex_lock(&lock);
+    eTaskState s;
+    switch (task->state) {
+    case TASK_RUNNING: s = eRunning; break;
+    case TASK_READY: s = eReady; break;
+    case TASK_DEAD: s = eDeleted; break;
+    default: s = eBlocked; break;
+    }
+    pthread_mutex_unlock(&lock);
+    return s;
+}
+
+/* The token already excludes other tasks; suspending only defers preemption. */
+void vTaskSuspendAll(void) {
+    pthread_mutex_lock(&lock);
+    suspend_depth++;
+    pthread_mutex_unlock(&lock);
+}
+
+BaseType_t xTaskResumeAll(void) {
+    pthread_mutex_lock(&lock);
+    if (suspend_depth > 0) suspend_depth--;
+    preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return pdFALSE;
+}
+
+void hil_task_yield(void) {
+    pthread_mutex_lock(&lock);
+    release_token(self);
+    acquire_token(self);
+    pthread_mutex_unlock(&lock);
+}
+
+/* ---- task notifications ---- */
+
+BaseType_t xTaskGenericNotify(TaskHandle_t task, uint32_t value, eNotifyAction action, uint32_t *previous) {
+    BaseType_t result = pdPASS;
+    pthread_mutex_lock(&lock);
+    if (previous) *previous = task->notify_value;
+    switch (action) {
+    case eSetBits: task->notify_value |= value; break;
+    case eIncrement: task->notify_value++; break;
+    case eSetValueWithOverwrite: task->notify_value = value; break;
+    case eSetValueWithoutOverwrite:
+        if (task->notify_pending) result = pdFAIL;
+        else task->notify_value = value;
+        break;
+    case eNoAction: break;
+    }
+    task->notify_pending = true;
+    wake_waiters(&task->notify_value);
+    preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return result;
+}
+
+BaseType_t xTaskNotifyWait(uint32_t clear_on_entry, uint32_t clear_on_exit, uint32_t *value, TickType_t ticks) {
+    struct timespec deadline;
+    bool finite = hil_tick_deadline(ticks, &deadline);
+    pthread_mutex_lock(&lock);
+    if (!self->notify_pending) self->notify_value &= ~clear_on_entry;
+    while (!self->notify_pending && ticks != 0 && block_on(&self->notify_value, finite ? &deadline : NULL)) {
+    }
+    BaseType_t got = self->notify_pending ? pdTRUE : pdFALSE;
+    if (value) *value = self->notify_value;
+    if (got) {
+        self->notify_value &= ~clear_on_exit;
+        self->notify_pending = false;
+    }
+    pthread_mutex_unlock(&lock);
+    return got;
+}
+
+uint32_t ulTaskNotifyTake(BaseType_t clear_on_exit, TickType_t ticks) {
+    struct timespec deadline;
+    bool finite = hil_tick_deadline(ticks, &deadline);
+    pthread_mutex_lock(&lock);
+    while (self->notify_value == 0 && ticks != 0 && block_on(&self->notify_value, finite ? &deadline : NULL)) {
+    }
+    uint32_t v = self->notify_value;
+    if (v != 0) self->notify_value = clear_on_exit ? 0 : v - 1;
+    self->notify_pending = false;
+    pthread_mutex_unlock(&lock);
+    return v;
+}
+
+/* ---- queues, semaphores, mutexes ---- */
+
+struct QueueDefinition {
+    UBaseType_t length, item_size;
+    UBaseType_t count, head; /* ring of `length` items starting at `head` */
+    uint8_t *storage;
+    int kind; /* -1: queue; else HIL_SEM_* */
+    struct tskTaskControlBlock *holder;
+    UBaseType_t recursion;
+    /* waiters block on &q->count (data or tokens) or &q->head (space) */
+};
+
+static QueueHandle_t queue_new(UBaseType_t length, UBaseType_t item_size, int kind) {
+    struct QueueDefinition *q = calloc(1, sizeof *q);
+    if (!q) return NULL;
+    q->length = length;
+    q->item_size = item_size;
+    q->kind = kind;
+    if (item_size > 0) {
+        q->storage = calloc(length, item_size);
+        if (!q->storage) {
+            free(q);
+            return NULL;
+        }
+    }
+    return q;
+}
+
+QueueHandle_t xQueueCreate(UBaseType_t length, UBaseType_t item_size) {
+    if (length == 0) return NULL;
+    return queue_new(length, item_size, -1);
+}
+
+void vQueueDelete(QueueHandle_t q) {
+    if (!q) return;
+    free(q->storage);
+    free(q);
+}
+
+static void queue_put(QueueHandle_t q, const void *item, BaseType_t position) {
+    if (position == queueOVERWRITE && q->count == q->length) q->count = 0;
+    if (q->item_size > 0) {
+        UBaseType_t slot;
+        if (position == queueSEND_TO_FRONT) {
+            q->head = (q->head + q->length - 1) % q->length;
+            slot = q->head;
+        } else {
+            slot = (q->head + q->count) % q->length;
+        }
+        memcpy(q->storage + (size_t)slot * q->item_size, item, q->item_size);
+    }
+    q->count++;
+    wake_waiters(&q->count);
+}
+
+BaseType_t xQueueGenericSend(QueueHandle_t q, const void *item, TickType_t ticks, BaseType_t position) {
+    struct timespec deadline;
+    bool finite = hil_tick_deadline(ticks, &deadline);
+    BaseType_t sent = pdFALSE;
+    pthread_mutex_lock(&lock);
+    for (;;) {
+        if (q->count < q->length || position == queueOVERWRITE) {
+            queue_put(q, item, position);
+            sent = pdTRUE;
+            break;
+        }
+        if (ticks == 0 || !self || !block_on(&q->head, finite ? &deadline : NULL)) break;
+    }
+    if (sent) preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return sent;
+}
+
+static BaseType_t queue_take(QueueHandle_t q, void *buffer, TickType_t ticks, bool remove) {
+    struct timespec deadline;
+    bool finite = hil_tick_deadline(ticks, &deadline);
+    BaseType_t got = pdFALSE;
+    pthread_mutex_lock(&lock);
+    for (;;) {
+        if (q->count > 0) {
+            if (q->item_size > 0) memcpy(buffer, q->storage + (size_t)q->head * q->item_size, q->item_size);
+            if (remove) {
+                q->head = (q->head + 1) % q->length;
+                q->count--;
+                wake_waiters(&q->head);
+            }
+            got = pdTRUE;
+            break;
+        }
+        if (ticks == 0 || !self || !block_on(&q->count, finite ? &deadline : NULL)) break;
+    }
+    if (got) preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return got;
+}
+
+BaseType_t xQueueReceive(QueueHandle_t q, void *buffer, TickType_t ticks) { return queue_take(q, buffer, ticks, true); }
+BaseType_t xQueuePeek(QueueHandle_t q, void *buffer, TickType_t ticks) { return queue_take(q, buffer, ticks, false); }
+
+UBaseType_t uxQueueMessagesWaiting(QueueHandle_t q) {
+    pthread_mutex_lock(&lock);
+    UBaseType_t n = q->count;
+    pthread_mutex_unlock(&lock);
+    return n;
+}
+
+UBaseType_t uxQueueSpacesAvailable(QueueHandle_t q) {
+    pthread_mutex_lock(&lock);
+    UBaseType_t n = q->length - q->count;
+    pthread_mutex_unlock(&lock);
+    return n;
+}
+
+BaseType_t xQueueReset(QueueHandle_t q) {
+    pthread_mutex_lock(&lock);
+    q->count = 0;
+    q->head = 0;
+    wake_waiters(&q->head);
+    preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return pdPASS;
+}
+
+QueueHandle_t hil_semaphore_create(UBaseType_t max_count, UBaseType_t initial_count, int kind) {
+    if (max_count == 0 || initial_count > max_count) return NULL;
+    QueueHandle_t q = queue_new(max_count, 0, kind);
+    if (q) q->count = initial_count;
+    return q;
+}
+
+BaseType_t hil_semaphore_take(QueueHandle_t q, TickType_t ticks, bool recursive) {
+    if (recursive && q->kind == HIL_SEM_RECURSIVE_MUTEX) {
+        pthread_mutex_lock(&lock);
+        bool mine = q->holder == self && self;
+        if (mine) q->recursion++;
+        pthread_mutex_unlock(&lock);
+        if (mine) return pdTRUE;
+    }
+    BaseType_t got = queue_take(q, NULL, ticks, true);
+    if (got && q->kind != HIL_SEM_COUNTING) {
+        pthread_mutex_lock(&lock);
+        q->holder = self;
+        q->recursion = 1;
+        pthread_mutex_unlock(&lock);
+    }
+    return got;
+}
+
+BaseType_t hil_semaphore_give(QueueHandle_t q, bool recursive) {
+    if (q->kind != HIL_SEM_COUNTING) {
+        pthread_mutex_lock(&lock);
+        bool mine = q->holder == self;
+        bool still_held = mine && recursive && q->recursion > 1;
+        if (still_held) q->recursion--;
+        else if (mine) q->holder = NULL;
+        pthread_mutex_unlock(&lock);
+        if (!mine) return pdFALSE;
+        if (still_held) return pdTRUE;
+    }
+    return xQueueGenericSend(q, NULL, 0, queueSEND_TO_BACK);
+}
+
+UBaseType_t hil_semaphore_count(QueueHandle_t q) { return uxQueueMessagesWaiting(q); }
+
+TaskHandle_t hil_semaphore_holder(QueueHandle_t q) {
+    pthread_mutex_lock(&lock);
+    TaskHandle_t h = q->holder;
+    pthread_mutex_unlock(&lock);
+    return h;
+}
+
+/* ---- event groups ---- */
+
+struct EventGroupDef_t {
+    EventBits_t bits;
+};
+
+#define EVENT_BITS_MASK 0x00ffffffu
+
+EventGroupHandle_t xEventGroupCreate(void) { return calloc(1, sizeof(struct EventGroupDef_t)); }
+void vEventGroupDelete(EventGroupHandle_t g) { free(g); }
+
+static bool bits_met(EventBits_t have, EventBits_t want, bool all) {
+    return all ? (have & want) == want : (have & want) != 0;
+}
+
+EventBits_t xEventGroupSetBits(EventGroupHandle_t g, EventBits_t bits) {
+    pthread_mutex_lock(&lock);
+    g->bits |= bits & EVENT_BITS_MASK;
+    EventBits_t to_clear = 0;
+    for (struct tskTaskControlBlock *t = tasks; t; t = t->next) {
+        if (t->state != TASK_BLOCKED || t->waiting_on != g) continue;
+        if (!bits_met(g->bits, t->wait_bits, t->wait_all)) continue;
+        t->wait_satisfied = true;
+        t->wait_result = g->bits;
+        if (t->wait_clear) to_clear |= t->wait_bits;
+        make_ready(t);
+    }
+    g->bits &= ~to_clear;
+    EventBits_t now = g->bits;
+    preempt_if_higher_ready();
+    pthread_mutex_unlock(&lock);
+    return now;
+}
+
+EventBits_t xEventGroupClearBits(EventGroupHandle_t g, EventBits_t bits) {
+    pthread_mutex_lock(&lock);
+    EventBits_t before = g->bits;
+    g->bits &= ~bits;
+    pthread_mutex_unlock(&lock);
+    return before;
+}
+
+EventBits_t xEventGroupGetBits(EventGroupHandle_t g) {
+    pthread_mutex_lock(&lock);
+    EventBits_t b = g->bits;
+    pthread_mutex_unlock(&lock);
+    return b;
+}
+
+EventBits_t xEventGroupWaitBits(EventGroupHandle_t g, EventBits_t bits, BaseType_t clear_on_exit,
+                                BaseType_t wait_for_all, TickType_t ticks) {
+    struct timespec deadline;
+    bool finite = hil_tick_deadline(ticks, &deadline);
+    pthread_mutex_lock(&lock);
+    EventBits_t result;
+    if (bits_met(g->bits, bits, wait_for_all)) {
+        result = g->bits;
+        if (clear_on_exit) g->bits &= ~bits;
+    } else if (ticks == 0 || !self) {
+        result = g->bits;
+    } else {
+        self->wait_bits = bits;
+        self->wait_all = wait_for_all;
+        self->wait_clear = clear_on_exit;
+        self->wait_satisfied = false;
+        block_on(g, finite ? &deadline : NULL);
+        result = self->wait_satisfied ? self->wait_result : g->bits;
+    }
+    pthread_mutex_unlock(&lock);
+    return result;
+}
+
+EventBits_t xEventGroupSync(EventGroupHandle_t g, EventBits_t set, EventBits_t wait, TickType_t ticks) {
+    xEventGroupSetBits(g, set);
+    return xEventGroupWaitBits(g, wait, pdTRUE, pdTRUE, ticks);
+}

@@ -1,0 +1,77 @@
+/* The process entry point of a host-built app: runtime start-up, the crash report, SIGTERM and
+ * SIGINT handling, then app_main in the "main" task (priority 1) like ESP-IDF. */
+#define _GNU_SOURCE
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "hil_internal.h"
+
+void app_main(void);
+
+static void write_str(const char *s) {
+    ssize_t r = write(2, s, strlen(s));
+    (void)r;
+}
+
+/* Like the chip's panic handler: say what happened and in which task, then die of the signal. */
+static void on_crash(int sig) {
+    char num[12];
+    int n = sig, i = (int)sizeof num - 1;
+    num[i] = '\0';
+    do {
+        num[--i] = (char)('0' + n % 10);
+        n /= 10;
+    } while (n > 0 && i > 0);
+    write_str("\nGuru Meditation Error: host signal ");
+    write_str(num + i);
+    write_str(" (");
+    write_str(sigabbrev_np(sig) ? sigabbrev_np(sig) : "?");
+    write_str(") in task \"");
+    write_str(hil_current_task_name());
+    write_str("\"\n");
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+static void install_crash_handlers(void) {
+    static const int signals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
+    for (size_t i = 0; i < sizeof signals / sizeof signals[0]; i++) {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_crash;
+        sa.sa_flags = SA_RESETHAND | SA_NODEFER;
+        sigaction(signals[i], &sa, NULL);
+    }
+    signal(SIGPIPE, SIG_IGN);
+}
+
+static sigset_t stop_signals;
+
+static void *stop_watcher(void *arg) {
+    (void)arg;
+    int sig = 0;
+    sigwait(&stop_signals, &sig);
+    fflush(stdout);
+    _exit(0);
+}
+
+int main(void) {
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    install_crash_handlers();
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, NULL);
+    pthread_t watcher;
+    if (pthread_create(&watcher, NULL, stop_watcher, NULL) != 0) {
+        fprintf(stderr, "hil: cannot start the signal thread\n");
+        return 2;
+    }
+    hil_sched_init();
+    if (!hil_net_init()) return 2;
+    app_main();
+    hil_main_task_done();
+}

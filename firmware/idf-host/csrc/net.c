@@ -1,0 +1,188 @@
+/* The network boundary of a host-built app. HIL_NET_MAP (`LABIP:PORT=HOSTIP:PORT,…`) rewrites lab
+ * addresses in connect, sendto and bind (`0.0.0.0:PORT` keys rewrite binds of that port); any other
+ * non-loopback destination is refused with ENETUNREACH and a log line, so nothing leaves loopback.
+ * The blocking socket calls are linked with -Wl,--wrap so they give up the CPU token while they block. */
+#define _GNU_SOURCE
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+#include "hil_internal.h"
+
+#define MAX_MAPPINGS 64
+
+struct mapping {
+    struct sockaddr_in lab, host;
+    bool logged;
+};
+
+static struct mapping mappings[MAX_MAPPINGS];
+static int mapping_count;
+
+static bool parse_endpoint(const char *text, size_t len, struct sockaddr_in *out) {
+    char buf[64];
+    if (len == 0 || len >= sizeof buf) return false;
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    char *colon = strrchr(buf, ':');
+    if (!colon) return false;
+    *colon = '\0';
+    char *end;
+    long port = strtol(colon + 1, &end, 10);
+    if (*end != '\0' || colon[1] == '\0' || port < 0 || port > 65535) return false;
+    memset(out, 0, sizeof *out);
+    out->sin_family = AF_INET;
+    out->sin_port = htons((uint16_t)port);
+    return inet_pton(AF_INET, buf, &out->sin_addr) == 1;
+}
+
+bool hil_net_init(void) {
+    const char *map = getenv("HIL_NET_MAP");
+    if (!map) return true;
+    const char *p = map;
+    while (*p) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        const char *eq = memchr(p, '=', len);
+        if (len > 0) {
+            if (mapping_count == MAX_MAPPINGS) {
+                fprintf(stderr, "hil: HIL_NET_MAP has more than %d entries\n", MAX_MAPPINGS);
+                return false;
+            }
+            struct mapping *m = &mappings[mapping_count];
+            if (!eq || !parse_endpoint(p, (size_t)(eq - p), &m->lab) ||
+                !parse_endpoint(eq + 1, len - (size_t)(eq + 1 - p), &m->host)) {
+                fprintf(stderr, "hil: bad HIL_NET_MAP entry '%.*s': expected LABIP:PORT=HOSTIP:PORT\n", (int)len, p);
+                return false;
+            }
+            mapping_count++;
+        }
+        p += len;
+        if (*p == ',') p++;
+    }
+    return true;
+}
+
+static bool is_loopback(const struct sockaddr_in *a) { return (ntohl(a->sin_addr.s_addr) >> 24) == 127; }
+
+static struct mapping *find_mapping(in_addr_t addr, in_port_t port) {
+    for (int i = 0; i < mapping_count; i++)
+        if (mappings[i].lab.sin_addr.s_addr == addr && mappings[i].lab.sin_port == port) return &mappings[i];
+    return NULL;
+}
+
+static void format_endpoint(const struct sockaddr_in *a, char *buf, size_t len) {
+    char ip[INET_ADDRSTRLEN];
+    inet_ntop(AF_INET, &a->sin_addr, ip, sizeof ip);
+    snprintf(buf, len, "%s:%u", ip, (unsigned)ntohs(a->sin_port));
+}
+
+/* Decides where `addr` really goes. Returns the address to use (`addr` itself or `*scratch`),
+ * or NULL with errno set when the call must be refused. */
+static const struct sockaddr *route(const char *call, const struct sockaddr *addr, socklen_t len,
+                                    struct sockaddr_in *scratch, bool is_bind) {
+    if (!addr) return addr;
+    if (addr->sa_family == AF_INET6) {
+        const struct sockaddr_in6 *a6 = (const struct sockaddr_in6 *)addr;
+        if (len >= sizeof *a6 && (IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr) || (is_bind && IN6_IS_ADDR_UNSPECIFIED(&a6->sin6_addr))))
+            return addr;
+        hil_log('E', "hil-net", "%s to an IPv6 address refused: only IPv4 lab addresses are mapped", call);
+        errno = is_bind ? EADDRNOTAVAIL : ENETUNREACH;
+        return NULL;
+    }
+    if (addr->sa_family != AF_INET || len < sizeof(struct sockaddr_in)) return addr;
+    const struct sockaddr_in *in = (const struct sockaddr_in *)addr;
+    struct mapping *m = find_mapping(in->sin_addr.s_addr, in->sin_port);
+    if (!m && is_bind) m = find_mapping(htonl(INADDR_ANY), in->sin_port);
+    char from[32], to[32];
+    format_endpoint(in, from, sizeof from);
+    if (m) {
+        *scratch = *in;
+        scratch->sin_addr = m->host.sin_addr;
+        scratch->sin_port = m->host.sin_port;
+        if (!m->logged) {
+            m->logged = true;
+            format_endpoint(scratch, to, sizeof to);
+            hil_log('I', "hil-net", "%s %s -> %s", call, from, to);
+        }
+        return (const struct sockaddr *)scratch;
+    }
+    if (is_loopback(in)) return addr;
+    if (is_bind && in->sin_addr.s_addr == htonl(INADDR_ANY)) {
+        /* an unmapped wildcard bind stays on loopback */
+        *scratch = *in;
+        scratch->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        return (const struct sockaddr *)scratch;
+    }
+    hil_log('E', "hil-net", "%s %s refused: not in HIL_NET_MAP (nothing leaves loopback)", call, from);
+    errno = is_bind ? EADDRNOTAVAIL : ENETUNREACH;
+    return NULL;
+}
+
+int __real_connect(int fd, const struct sockaddr *addr, socklen_t len);
+int __real_bind(int fd, const struct sockaddr *addr, socklen_t len);
+ssize_t __real_sendto(int fd, const void *buf, size_t n, int flags, const struct sockaddr *addr, socklen_t len);
+int __real_accept(int fd, struct sockaddr *addr, socklen_t *len);
+int __real_accept4(int fd, struct sockaddr *addr, socklen_t *len, int flags);
+ssize_t __real_recv(int fd, void *buf, size_t n, int flags);
+ssize_t __real_recvfrom(int fd, void *buf, size_t n, int flags, struct sockaddr *addr, socklen_t *len);
+ssize_t __real_send(int fd, const void *buf, size_t n, int flags);
+int __real_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout);
+unsigned int __real_sleep(unsigned int seconds);
+int __real_usleep(useconds_t usec);
+
+/* Runs `call` with the CPU token given up, keeping its errno. */
+#define OFF_CPU(type, call)                 \
+    do {                                    \
+        bool released_ = hil_os_enter();    \
+        type result_ = (call);              \
+        int errno_ = errno;                 \
+        hil_os_leave(released_);            \
+        errno = errno_;                     \
+        return result_;                     \
+    } while (0)
+
+int __wrap_connect(int fd, const struct sockaddr *addr, socklen_t len) {
+    struct sockaddr_in scratch;
+    const struct sockaddr *to = route("connect", addr, len, &scratch, false);
+    if (addr && !to) return -1;
+    OFF_CPU(int, __real_connect(fd, to, len));
+}
+
+int __wrap_bind(int fd, const struct sockaddr *addr, socklen_t len) {
+    struct sockaddr_in scratch;
+    const struct sockaddr *to = route("bind", addr, len, &scratch, true);
+    if (addr && !to) return -1;
+    return __real_bind(fd, to, len);
+}
+
+ssize_t __wrap_sendto(int fd, const void *buf, size_t n, int flags, const struct sockaddr *addr, socklen_t len) {
+    struct sockaddr_in scratch;
+    const struct sockaddr *to = route("sendto", addr, len, &scratch, false);
+    if (addr && !to) return -1;
+    OFF_CPU(ssize_t, __real_sendto(fd, buf, n, flags, to, len));
+}
+
+int __wrap_accept(int fd, struct sockaddr *addr, socklen_t *len) { OFF_CPU(int, __real_accept(fd, addr, len)); }
+int __wrap_accept4(int fd, struct sockaddr *addr, socklen_t *len, int flags) {
+    OFF_CPU(int, __real_accept4(fd, addr, len, flags));
+}
+ssize_t __wrap_recv(int fd, void *buf, size_t n, int flags) { OFF_CPU(ssize_t, __real_recv(fd, buf, n, flags)); }
+ssize_t __wrap_recvfrom(int fd, void *buf, size_t n, int flags, struct sockaddr *addr, socklen_t *len) {
+    OFF_CPU(ssize_t, __real_recvfrom(fd, buf, n, flags, addr, len));
+}
+ssize_t __wrap_send(int fd, const void *buf, size_t n, int flags) { OFF_CPU(ssize_t, __real_send(fd, buf, n, flags)); }
+ssize_t __wrap_read(int fd, void *buf, size_t n) { OFF_CPU(ssize_t, __real_read(fd, buf, n)); }
+int __wrap_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout) {
+    OFF_CPU(int, __real_select(nfds, r, w, e, timeout));
+}
+int __wrap_poll(struct pollfd *fds, nfds_t nfds, int timeout) { OFF_CPU(int, __real_poll(fds, nfds, timeout)); }
+unsigned int __wrap_sleep(unsigned int seconds) { OFF_CPU(unsigned int, __real_sleep(seconds)); }
+int __wrap_usleep(useconds_t usec) { OFF_CPU(int, __real_usleep(usec)); }
+int __wrap_nanosleep(const struct timespec *req, struct timespec *rem) {
+    OFF_CPU(int, __real_nanosleep(req, rem));
+}

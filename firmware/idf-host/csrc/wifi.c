@@ -1,0 +1,338 @@
+/* WiFi, netif and the default event loop. There is no radio: esp_wifi_start posts STA_START and
+ * esp_wifi_connect posts STA_CONNECTED then IP_EVENT_STA_GOT_IP (with the interface address), all
+ * delivered in order by the event-loop task so apps waiting on event-group bits proceed. */
+#define _GNU_SOURCE
+#include <arpa/inet.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "hil_internal.h"
+#include "esp_event.h"
+#include "esp_netif.h"
+#include "esp_wifi.h"
+#include "freertos/queue.h"
+
+ESP_EVENT_DEFINE_BASE(WIFI_EVENT);
+ESP_EVENT_DEFINE_BASE(IP_EVENT);
+
+/* ---- event loop ---- */
+
+#define MAX_HANDLERS 32
+#define MAX_EVENT_DATA 128
+#define EVENT_TASK_PRIORITY 20
+
+struct handler {
+    esp_event_base_t base;
+    int32_t id;
+    esp_event_handler_t fn;
+    void *arg;
+    bool in_use;
+};
+
+struct event {
+    esp_event_base_t base;
+    int32_t id;
+    size_t size;
+    uint8_t data[MAX_EVENT_DATA];
+};
+
+static struct handler handlers[MAX_HANDLERS];
+static QueueHandle_t event_queue;
+static void dispatch_event(struct event *ev);
+
+static void event_task(void *arg) {
+    (void)arg;
+    struct event ev;
+    for (;;) {
+        if (xQueueReceive(event_queue, &ev, portMAX_DELAY) != pdTRUE) continue;
+        dispatch_event(&ev);
+    }
+}
+
+static void dispatch_event(struct event *ev) {
+    if (ev->base == IP_EVENT && ev->id == IP_EVENT_STA_GOT_IP) {
+        /* the address as it is now: apps may set a static IP in their STA_CONNECTED handler */
+        ip_event_got_ip_t *got_ip = (ip_event_got_ip_t *)ev->data;
+        esp_netif_get_ip_info(got_ip->esp_netif, &got_ip->ip_info);
+    }
+    for (int i = 0; i < MAX_HANDLERS; i++) {
+        struct handler *h = &handlers[i];
+        if (!h->in_use) continue;
+        if (h->base != ESP_EVENT_ANY_BASE && h->base != ev->base) continue;
+        if (h->id != ESP_EVENT_ANY_ID && h->id != ev->id) continue;
+        h->fn(h->arg, ev->base, ev->id, ev->size ? ev->data : NULL);
+    }
+}
+
+esp_err_t esp_event_loop_create_default(void) {
+    if (event_queue) return ESP_ERR_INVALID_STATE;
+    event_queue = xQueueCreate(32, sizeof(struct event));
+    if (!event_queue) return ESP_ERR_NO_MEM;
+    if (xTaskCreate(event_task, "sys_evt", 2304, NULL, EVENT_TASK_PRIORITY, NULL) != pdPASS) return ESP_ERR_NO_MEM;
+    return ESP_OK;
+}
+
+esp_err_t esp_event_loop_delete_default(void) { return ESP_OK; }
+
+esp_err_t esp_event_handler_instance_register(esp_event_base_t base, int32_t id, esp_event_handler_t fn, void *arg,
+                                              esp_event_handler_instance_t *instance) {
+    if (!fn) return ESP_ERR_INVALID_ARG;
+    for (int i = 0; i < MAX_HANDLERS; i++) {
+        if (handlers[i].in_use) continue;
+        handlers[i] = (struct handler){.base = base, .id = id, .fn = fn, .arg = arg, .in_use = true};
+        if (instance) *instance = &handlers[i];
+        return ESP_OK;
+    }
+    return ESP_ERR_NO_MEM;
+}
+
+esp_err_t esp_event_handler_register(esp_event_base_t base, int32_t id, esp_event_handler_t fn, void *arg) {
+    return esp_event_handler_instance_register(base, id, fn, arg, NULL);
+}
+
+esp_err_t esp_event_handler_instance_unregister(esp_event_base_t base, int32_t id,
+                                                esp_event_handler_instance_t instance) {
+    (void)base;
+    (void)id;
+    struct handler *h = instance;
+    if (!h) return ESP_ERR_INVALID_ARG;
+    h->in_use = false;
+    return ESP_OK;
+}
+
+esp_err_t esp_event_handler_unregister(esp_event_base_t base, int32_t id, esp_event_handler_t fn) {
+    for (int i = 0; i < MAX_HANDLERS; i++)
+        if (handlers[i].in_use && handlers[i].base == base && handlers[i].id == id && handlers[i].fn == fn)
+            handlers[i].in_use = false;
+    return ESP_OK;
+}
+
+esp_err_t esp_event_post(esp_event_base_t base, int32_t id, const void *data, size_t size, TickType_t ticks) {
+    if (!event_queue) {
+        hil_log('E', "event", "event posted before esp_event_loop_create_default()");
+        return ESP_ERR_INVALID_STATE;
+    }
+    if (size > MAX_EVENT_DATA) return ESP_ERR_INVALID_ARG;
+    struct event e = {.base = base, .id = id, .size = size};
+    if (size) memcpy(e.data, data, size);
+    return xQueueSend(event_queue, &e, ticks) == pdTRUE ? ESP_OK : ESP_ERR_TIMEOUT;
+}
+
+/* ---- netif ---- */
+
+struct esp_netif_obj {
+    const char *if_key;
+    esp_netif_ip_info_t ip_info;
+    bool dhcpc_running;
+};
+
+static struct esp_netif_obj sta_netif = {.if_key = "WIFI_STA_DEF", .dhcpc_running = true};
+static struct esp_netif_obj ap_netif = {.if_key = "WIFI_AP_DEF"};
+static bool sta_created, ap_created;
+
+esp_err_t esp_netif_init(void) { return ESP_OK; }
+esp_err_t esp_netif_deinit(void) { return ESP_OK; }
+
+esp_netif_t *esp_netif_create_default_wifi_sta(void) {
+    sta_created = true;
+    /* The address a DHCP server of the lab would hand out; a static IP set by the app replaces it. */
+    sta_netif.ip_info.ip.addr = ESP_IP4TOADDR(192, 168, 50, 100);
+    sta_netif.ip_info.netmask.addr = ESP_IP4TOADDR(255, 255, 255, 0);
+    sta_netif.ip_info.gw.addr = ESP_IP4TOADDR(192, 168, 50, 1);
+    return &sta_netif;
+}
+
+esp_netif_t *esp_netif_create_default_wifi_ap(void) {
+    ap_created = true;
+    ap_netif.ip_info.ip.addr = ESP_IP4TOADDR(192, 168, 4, 1);
+    ap_netif.ip_info.netmask.addr = ESP_IP4TOADDR(255, 255, 255, 0);
+    ap_netif.ip_info.gw.addr = ESP_IP4TOADDR(192, 168, 4, 1);
+    return &ap_netif;
+}
+
+void esp_netif_destroy(esp_netif_t *netif) { (void)netif; }
+void esp_netif_destroy_default_wifi(void *netif) { (void)netif; }
+
+esp_netif_t *esp_netif_get_handle_from_ifkey(const char *if_key) {
+    if (sta_created && strcmp(if_key, sta_netif.if_key) == 0) return &sta_netif;
+    if (ap_created && strcmp(if_key, ap_netif.if_key) == 0) return &ap_netif;
+    return NULL;
+}
+
+esp_err_t esp_netif_dhcpc_stop(esp_netif_t *netif) {
+    if (!netif) return ESP_ERR_ESP_NETIF_INVALID_PARAMS;
+    if (!netif->dhcpc_running) return ESP_ERR_ESP_NETIF_DHCP_ALREADY_STOPPED;
+    netif->dhcpc_running = false;
+    return ESP_OK;
+}
+
+esp_err_t esp_netif_dhcpc_start(esp_netif_t *netif) {
+    if (!netif) return ESP_ERR_ESP_NETIF_INVALID_PARAMS;
+    if (netif->dhcpc_running) return ESP_ERR_ESP_NETIF_DHCP_ALREADY_STARTED;
+    netif->dhcpc_running = true;
+    return ESP_OK;
+}
+
+esp_err_t esp_netif_set_ip_info(esp_netif_t *netif, const esp_netif_ip_info_t *ip_info) {
+    if (!netif || !ip_info) return ESP_ERR_ESP_NETIF_INVALID_PARAMS;
+    netif->ip_info = *ip_info;
+    return ESP_OK;
+}
+
+esp_err_t esp_netif_get_ip_info(esp_netif_t *netif, esp_netif_ip_info_t *ip_info) {
+    if (!netif || !ip_info) return ESP_ERR_ESP_NETIF_INVALID_PARAMS;
+    *ip_info = netif->ip_info;
+    return ESP_OK;
+}
+
+esp_err_t esp_netif_set_dns_info(esp_netif_t *netif, esp_netif_dns_type_t type, esp_netif_dns_info_t *dns) {
+    (void)type;
+    return netif && dns ? ESP_OK : ESP_ERR_ESP_NETIF_INVALID_PARAMS;
+}
+
+esp_err_t esp_netif_set_hostname(esp_netif_t *netif, const char *hostname) {
+    return netif && hostname ? ESP_OK : ESP_ERR_ESP_NETIF_INVALID_PARAMS;
+}
+
+void esp_netif_set_ip4_addr(esp_ip4_addr_t *addr, uint8_t a, uint8_t b, uint8_t c, uint8_t d) {
+    addr->addr = ESP_IP4TOADDR(a, b, c, d);
+}
+
+char *esp_ip4addr_ntoa(const esp_ip4_addr_t *addr, char *buf, int buflen) {
+    struct in_addr in = {.s_addr = addr->addr};
+    return inet_ntop(AF_INET, &in, buf, (socklen_t)buflen) ? buf : NULL;
+}
+
+uint32_t esp_ip4addr_aton(const char *addr) { return ipaddr_addr(addr); }
+
+esp_err_t esp_netif_str_to_ip4(const char *src, esp_ip4_addr_t *dst) {
+    struct in_addr in;
+    if (!src || !dst || inet_pton(AF_INET, src, &in) != 1) return ESP_FAIL;
+    dst->addr = in.s_addr;
+    return ESP_OK;
+}
+
+uint32_t ipaddr_addr(const char *cp) {
+    struct in_addr in;
+    return inet_pton(AF_INET, cp, &in) == 1 ? in.s_addr : 0xffffffffu;
+}
+
+/* ---- WiFi ---- */
+
+static bool wifi_inited, wifi_started, wifi_connected;
+static wifi_mode_t wifi_mode = WIFI_MODE_NULL;
+static wifi_config_t sta_config, ap_config;
+
+esp_err_t esp_wifi_init(const wifi_init_config_t *config) {
+    if (!config || config->magic != WIFI_INIT_CONFIG_MAGIC) return ESP_ERR_INVALID_ARG;
+    wifi_inited = true;
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_deinit(void) {
+    if (wifi_started) return ESP_ERR_WIFI_NOT_STOPPED;
+    wifi_inited = false;
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_set_mode(wifi_mode_t mode) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (mode >= WIFI_MODE_MAX) return ESP_ERR_INVALID_ARG;
+    wifi_mode = mode;
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_get_mode(wifi_mode_t *mode) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!mode) return ESP_ERR_INVALID_ARG;
+    *mode = wifi_mode;
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_set_config(wifi_interface_t interface, wifi_config_t *conf) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!conf) return ESP_ERR_INVALID_ARG;
+    if (interface == WIFI_IF_STA) sta_config = *conf;
+    else if (interface == WIFI_IF_AP) ap_config = *conf;
+    else return ESP_ERR_WIFI_IF;
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_get_config(wifi_interface_t interface, wifi_config_t *conf) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!conf) return ESP_ERR_INVALID_ARG;
+    if (interface == WIFI_IF_STA) *conf = sta_config;
+    else if (interface == WIFI_IF_AP) *conf = ap_config;
+    else return ESP_ERR_WIFI_IF;
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_set_storage(wifi_storage_t storage) {
+    (void)storage;
+    return wifi_inited ? ESP_OK : ESP_ERR_WIFI_NOT_INIT;
+}
+
+esp_err_t esp_wifi_set_ps(wifi_ps_type_t type) {
+    (void)type;
+    return ESP_OK;
+}
+
+static bool sta_mode(void) { return wifi_mode == WIFI_MODE_STA || wifi_mode == WIFI_MODE_APSTA; }
+
+esp_err_t esp_wifi_start(void) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (wifi_started) return ESP_OK;
+    wifi_started = true;
+    if (sta_mode()) esp_event_post(WIFI_EVENT, WIFI_EVENT_STA_START, NULL, 0, portMAX_DELAY);
+    if (wifi_mode == WIFI_MODE_AP || wifi_mode == WIFI_MODE_APSTA)
+        esp_event_post(WIFI_EVENT, WIFI_EVENT_AP_START, NULL, 0, portMAX_DELAY);
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_stop(void) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!wifi_started) return ESP_OK;
+    if (wifi_connected) esp_wifi_disconnect();
+    wifi_started = false;
+    if (sta_mode()) esp_event_post(WIFI_EVENT, WIFI_EVENT_STA_STOP, NULL, 0, portMAX_DELAY);
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_connect(void) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!wifi_started) return ESP_ERR_WIFI_NOT_STARTED;
+    if (!sta_mode()) return ESP_ERR_WIFI_MODE;
+    if (wifi_connected) return ESP_OK;
+    wifi_connected = true;
+    wifi_event_sta_connected_t connected = {.channel = 6, .authmode = sta_config.sta.threshold.authmode, .aid = 1};
+    size_t ssid_len = strnlen((const char *)sta_config.sta.ssid, sizeof connected.ssid);
+    memcpy(connected.ssid, sta_config.sta.ssid, ssid_len);
+    connected.ssid_len = (uint8_t)ssid_len;
+    esp_event_post(WIFI_EVENT, WIFI_EVENT_STA_CONNECTED, &connected, sizeof connected, portMAX_DELAY);
+    ip_event_got_ip_t got_ip = {.esp_netif = &sta_netif, .ip_info = sta_netif.ip_info, .ip_changed = true};
+    esp_event_post(IP_EVENT, IP_EVENT_STA_GOT_IP, &got_ip, sizeof got_ip, portMAX_DELAY);
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_disconnect(void) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!wifi_started) return ESP_ERR_WIFI_NOT_STARTED;
+    if (!wifi_connected) return ESP_OK;
+    wifi_connected = false;
+    wifi_event_sta_disconnected_t disconnected = {.reason = WIFI_REASON_ASSOC_LEAVE, .rssi = -40};
+    size_t ssid_len = strnlen((const char *)sta_config.sta.ssid, sizeof disconnected.ssid);
+    memcpy(disconnected.ssid, sta_config.sta.ssid, ssid_len);
+    disconnected.ssid_len = (uint8_t)ssid_len;
+    esp_event_post(WIFI_EVENT, WIFI_EVENT_STA_DISCONNECTED, &disconnected, sizeof disconnected, portMAX_DELAY);
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_sta_get_ap_info(wifi_ap_record_t *ap_info) {
+    if (!wifi_connected) return ESP_ERR_WIFI_CONN;
+    memset(ap_info, 0, sizeof *ap_info);
+    ap_info->primary = 6;
+    ap_info->rssi = -40;
+    memcpy(ap_info->ssid, sta_config.sta.ssid, sizeof sta_config.sta.ssid);
+    ap_info->authmode = sta_config.sta.threshold.authmode;
+    return ESP_OK;
+}

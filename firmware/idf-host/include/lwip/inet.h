@@ -1,0 +1,3 @@
+/* lwip/inet.h for the host build: address conversion. */
+#pragma once
+#include "lwip/sockets.h"

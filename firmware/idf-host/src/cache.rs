@@ -1,0 +1,62 @@
+//! The build cache: one directory per content hash of compiler, flags, runtime and app files,
+//! under the workspace's target directory.
+
+use std::path::PathBuf;
+
+/// FNV-1a, 64 bit: a stable content hash (the cache key need not resist attacks).
+struct Fnv(u64);
+
+impl Fnv {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+        // length-delimit fields so ("ab","c") and ("a","bc") differ
+        for b in (bytes.len() as u64).to_le_bytes() {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+}
+
+/// Cache key of a build: hex hash of everything that goes into it.
+pub fn key(
+    cc: &str,
+    flags: &[String],
+    runtime: &[(&str, &str)],
+    app_files: &[(String, Vec<u8>)],
+) -> String {
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    h.write(cc.as_bytes());
+    for f in flags {
+        h.write(f.as_bytes());
+    }
+    for (path, text) in runtime {
+        h.write(path.as_bytes());
+        h.write(text.as_bytes());
+    }
+    for (path, bytes) in app_files {
+        h.write(path.as_bytes());
+        h.write(bytes);
+    }
+    format!("{:016x}", h.0)
+}
+
+/// `$HIL_IDF_CACHE`, else `<target dir>/idf-host` (CARGO_TARGET_DIR, or the directory holding
+/// CACHEDIR.TAG above the running executable), else `<tmp>/idf-host`.
+pub fn root() -> PathBuf {
+    if let Some(dir) = std::env::var_os("HIL_IDF_CACHE") {
+        return PathBuf::from(dir);
+    }
+    if let Some(dir) = std::env::var_os("CARGO_TARGET_DIR") {
+        return PathBuf::from(dir).join("idf-host");
+    }
+    let target = std::env::current_exe().ok().and_then(|exe| {
+        exe.ancestors()
+            .skip(1)
+            .find(|d| d.join("CACHEDIR.TAG").is_file())
+            .map(PathBuf::from)
+    });
+    target.unwrap_or_else(std::env::temp_dir).join("idf-host")
+}

@@ -1,0 +1,167 @@
+//! The host runtime (C headers under `include/`, implementation under `csrc/`), embedded in the
+//! crate so a build needs nothing but the compiler, and the flags it is compiled with.
+
+use std::fs;
+use std::path::Path;
+
+use crate::IdfError;
+
+/// Every runtime file, by path relative to the crate: (path, contents).
+pub const FILES: &[(&str, &str)] = &[
+    ("csrc/cbor.c", include_str!("../csrc/cbor.c")),
+    ("csrc/esp.c", include_str!("../csrc/esp.c")),
+    ("csrc/freertos.c", include_str!("../csrc/freertos.c")),
+    (
+        "csrc/hil_internal.h",
+        include_str!("../csrc/hil_internal.h"),
+    ),
+    ("csrc/main.c", include_str!("../csrc/main.c")),
+    ("csrc/net.c", include_str!("../csrc/net.c")),
+    ("csrc/uart.c", include_str!("../csrc/uart.c")),
+    ("csrc/wifi.c", include_str!("../csrc/wifi.c")),
+    ("include/cbor.h", include_str!("../include/cbor.h")),
+    (
+        "include/driver/gpio.h",
+        include_str!("../include/driver/gpio.h"),
+    ),
+    (
+        "include/driver/uart.h",
+        include_str!("../include/driver/uart.h"),
+    ),
+    ("include/esp_err.h", include_str!("../include/esp_err.h")),
+    (
+        "include/esp_event.h",
+        include_str!("../include/esp_event.h"),
+    ),
+    ("include/esp_log.h", include_str!("../include/esp_log.h")),
+    (
+        "include/esp_netif.h",
+        include_str!("../include/esp_netif.h"),
+    ),
+    (
+        "include/esp_system.h",
+        include_str!("../include/esp_system.h"),
+    ),
+    (
+        "include/esp_timer.h",
+        include_str!("../include/esp_timer.h"),
+    ),
+    ("include/esp_wifi.h", include_str!("../include/esp_wifi.h")),
+    (
+        "include/freertos/FreeRTOS.h",
+        include_str!("../include/freertos/FreeRTOS.h"),
+    ),
+    (
+        "include/freertos/event_groups.h",
+        include_str!("../include/freertos/event_groups.h"),
+    ),
+    (
+        "include/freertos/queue.h",
+        include_str!("../include/freertos/queue.h"),
+    ),
+    (
+        "include/freertos/semphr.h",
+        include_str!("../include/freertos/semphr.h"),
+    ),
+    (
+        "include/freertos/task.h",
+        include_str!("../include/freertos/task.h"),
+    ),
+    ("include/lwip/err.h", include_str!("../include/lwip/err.h")),
+    (
+        "include/lwip/inet.h",
+        include_str!("../include/lwip/inet.h"),
+    ),
+    (
+        "include/lwip/netdb.h",
+        include_str!("../include/lwip/netdb.h"),
+    ),
+    (
+        "include/lwip/sockets.h",
+        include_str!("../include/lwip/sockets.h"),
+    ),
+    ("include/lwip/sys.h", include_str!("../include/lwip/sys.h")),
+    (
+        "include/nvs_flash.h",
+        include_str!("../include/nvs_flash.h"),
+    ),
+    (
+        "include/sdkconfig.h",
+        include_str!("../include/sdkconfig.h"),
+    ),
+];
+
+/// The runtime's C sources, compiled with every app.
+pub const SOURCES: &[&str] = &[
+    "csrc/cbor.c",
+    "csrc/esp.c",
+    "csrc/freertos.c",
+    "csrc/main.c",
+    "csrc/net.c",
+    "csrc/uart.c",
+    "csrc/wifi.c",
+];
+
+/// Where Debian's libcjson-dev puts `cJSON.h`.
+pub const CJSON_INCLUDE: &str = "/usr/include/cjson";
+
+/// Compiler flags of every build: debug info for gdb, no fortify (it would bypass the wrappers).
+pub const CFLAGS: &[&str] = &[
+    "-std=gnu11",
+    "-g",
+    "-O1",
+    "-pthread",
+    "-U_FORTIFY_SOURCE",
+    "-D_FORTIFY_SOURCE=0",
+    "-DESP_PLATFORM=1",
+    "-DHIL_HOST=1",
+];
+
+/// Libraries every app links.
+pub const LIBS: &[&str] = &["-lcjson", "-lm", "-pthread"];
+
+/// Blocking libc calls routed to wrappers that give up the FreeRTOS CPU token (csrc/net.c).
+const WRAPPED: &[&str] = &[
+    "connect",
+    "bind",
+    "sendto",
+    "accept",
+    "accept4",
+    "recv",
+    "recvfrom",
+    "send",
+    "read",
+    "select",
+    "poll",
+    "sleep",
+    "usleep",
+    "nanosleep",
+];
+
+/// The linker flag redirecting [`WRAPPED`] calls to their `__wrap_` versions.
+pub fn wrap_flags() -> String {
+    let mut flag = String::from("-Wl");
+    for name in WRAPPED {
+        flag.push_str(",--wrap=");
+        flag.push_str(name);
+    }
+    flag
+}
+
+/// Writes the runtime files under `dir` (idempotent: same content, same cache key).
+pub fn unpack(dir: &Path) -> Result<(), IdfError> {
+    for (rel, text) in FILES {
+        let path = dir.join(rel);
+        if let Some(parent) = path.parent() {
+            fs::create_dir_all(parent).map_err(crate::io_error(parent))?;
+        }
+        if fs::read_to_string(&path)
+            .map(|t| t == *text)
+            .unwrap_or(false)
+        {
+            continue;
+        }
+        fs::write(&path, text).map_err(crate::io_error(&path))?;
+    }
+    Ok(())
+}

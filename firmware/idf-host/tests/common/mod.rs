@@ -1,0 +1,143 @@
+//! Shared by the idf-host tests: build a test app from tests/apps/, run it with a time limit and
+//! collect its output, and make pty pairs to stand in for the 3pi's serial line.
+#![allow(dead_code)]
+
+use std::io::Read;
+use std::os::fd::{AsRawFd, OwnedFd};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+pub fn app_dir(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/apps")
+        .join(name)
+}
+
+pub fn build(name: &str) -> PathBuf {
+    match idf_host::build(&app_dir(name)) {
+        Ok(exe) => exe,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// A running app whose stdout lines arrive on a channel.
+pub struct Running {
+    pub child: Child,
+    lines: mpsc::Receiver<String>,
+    pub seen: Vec<String>,
+}
+
+pub fn spawn(exe: &Path, env: &[(&str, String)]) -> Running {
+    let mut cmd = Command::new(exe);
+    cmd.stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .stdin(Stdio::null());
+    cmd.env_remove("HIL_NET_MAP").env_remove("HIL_SERIAL");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd.spawn().expect("spawn app");
+    let (tx, lines) = mpsc::channel();
+    for stream in [
+        Box::new(child.stdout.take().unwrap()) as Box<dyn Read + Send>,
+        Box::new(child.stderr.take().unwrap()),
+    ] {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            let mut reader = std::io::BufReader::new(stream);
+            let mut line = String::new();
+            while std::io::BufRead::read_line(&mut reader, &mut line)
+                .map(|n| n > 0)
+                .unwrap_or(false)
+            {
+                if tx.send(line.trim_end().to_string()).is_err() {
+                    break;
+                }
+                line.clear();
+            }
+        });
+    }
+    Running {
+        child,
+        lines,
+        seen: Vec::new(),
+    }
+}
+
+impl Running {
+    /// Waits for a line containing `needle`; panics with everything seen after `timeout`.
+    pub fn expect_line(&mut self, needle: &str, timeout: Duration) -> String {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    self.seen.push(line.clone());
+                    if line.contains(needle) {
+                        return line;
+                    }
+                }
+                Err(_) => panic!(
+                    "no line with {needle:?} within {timeout:?}; output:\n{}",
+                    self.seen.join("\n")
+                ),
+            }
+        }
+    }
+
+    /// Waits for the process to end by itself.
+    pub fn wait_exit(&mut self, timeout: Duration) -> std::process::ExitStatus {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.child.try_wait().expect("wait") {
+                return status;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "app still running after {timeout:?}; output:\n{}",
+                self.seen.join("\n")
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Drains what the app printed so far (until it is quiet for `quiet`).
+    pub fn drain(&mut self, quiet: Duration) {
+        while let Ok(line) = self.lines.recv_timeout(quiet) {
+            self.seen.push(line);
+        }
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A pty pair in raw mode: the master for the test, the slave's path for the app.
+pub struct Pty {
+    pub master: std::fs::File,
+    _slave: OwnedFd,
+    pub path: String,
+}
+
+pub fn pty() -> Pty {
+    use nix::sys::termios;
+    let pair = nix::pty::openpty(None, None).expect("openpty");
+    let mut tio = termios::tcgetattr(&pair.slave).expect("tcgetattr");
+    termios::cfmakeraw(&mut tio);
+    termios::tcsetattr(&pair.slave, termios::SetArg::TCSANOW, &tio).expect("tcsetattr");
+    let path = std::fs::read_link(format!("/proc/self/fd/{}", pair.slave.as_raw_fd()))
+        .expect("slave path")
+        .to_string_lossy()
+        .into_owned();
+    Pty {
+        master: std::fs::File::from(pair.master),
+        _slave: pair.slave,
+        path,
+    }
+}
