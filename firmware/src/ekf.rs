@@ -17,6 +17,12 @@ pub struct EkfConfig {
     pub sigma_theta: f64,
     /// Initial covariance, times the identity.
     pub initial_p: f64,
+    /// Advance the position along the mid-step heading θ + δθ/2 (exact to
+    /// second order on an arc) instead of the start heading θ as the field
+    /// firmware does: at 0.7 m/s in a 0.3 m curve the field form puts each
+    /// 100 ms step ~7 mm off to the side, and with the field's trust in the
+    /// mocap position the filter turns that into a heading error.
+    pub midpoint_heading: bool,
 }
 
 impl Default for EkfConfig {
@@ -28,6 +34,7 @@ impl Default for EkfConfig {
             sigma_y: 0.000_000_002_6,
             sigma_theta: 0.016_285_3,
             initial_p: 1.0,
+            midpoint_heading: true,
         }
     }
 }
@@ -111,24 +118,35 @@ impl Ekf {
         self.covariance
     }
 
-    /// x += δρ cos θ, y += δρ sin θ, θ += δθ; P = A P Aᵀ + F Qw Fᵀ with
-    /// A = ∂F/∂ξ = [[1, 0, −δρ sin θ], [0, 1, δρ cos θ], [0, 0, 1]] and
-    /// F = ∂F/∂w = [[cos θ, 0], [sin θ, 0], [0, 1]].
+    /// x += δρ cos φ, y += δρ sin φ, θ += δθ with φ the heading the step is
+    /// taken along (θ, or θ + δθ/2 with `midpoint_heading`); P = A P Aᵀ + F Qw Fᵀ
+    /// with A = ∂F/∂ξ = [[1, 0, −δρ sin φ], [0, 1, δρ cos φ], [0, 0, 1]] and
+    /// F = ∂F/∂w = [[cos φ, −c δρ sin φ], [sin φ, c δρ cos φ], [0, 1]], c = ∂φ/∂δθ
+    /// (0 or ½).
     pub fn predict(&mut self, drho: f64, dtheta: f64) {
-        let (sin, cos) = self.state.theta.sin_cos();
+        let c = if self.config.midpoint_heading {
+            0.5
+        } else {
+            0.0
+        };
+        let (sin, cos) = (self.state.theta + c * dtheta).sin_cos();
         let a = [
             [1.0, 0.0, -drho * sin],
             [0.0, 1.0, drho * cos],
             [0.0, 0.0, 1.0],
         ];
-        let q_rho = self.config.sigma_drho * self.config.sigma_drho;
-        let q_theta = self.config.sigma_dtheta * self.config.sigma_dtheta;
-        // F Qw Fᵀ written out: the δρ noise moves along the heading, the δθ noise turns.
-        let noise = [
-            [q_rho * cos * cos, q_rho * cos * sin, 0.0],
-            [q_rho * sin * cos, q_rho * sin * sin, 0.0],
-            [0.0, 0.0, q_theta],
+        let f = [[cos, -c * drho * sin], [sin, c * drho * cos], [0.0, 1.0]];
+        let q = [
+            self.config.sigma_drho * self.config.sigma_drho,
+            self.config.sigma_dtheta * self.config.sigma_dtheta,
         ];
+        // F Qw Fᵀ with Qw diagonal.
+        let mut noise = [[0.0; 3]; 3];
+        for (i, row) in noise.iter_mut().enumerate() {
+            for (j, cell) in row.iter_mut().enumerate() {
+                *cell = f[i][0] * q[0] * f[j][0] + f[i][1] * q[1] * f[j][1];
+            }
+        }
         let propagated = mul(&mul(&a, &self.covariance), &transpose(&a));
         let mut covariance = propagated;
         for (row, noise_row) in covariance.iter_mut().zip(noise) {
@@ -167,13 +185,20 @@ impl Ekf {
         for (i, row) in i_minus_k.iter_mut().enumerate() {
             row[i] += 1.0;
         }
-        let updated = mul(&i_minus_k, &self.covariance);
-        // Keep P symmetric against rounding: (P + Pᵀ) / 2.
-        let mirrored = transpose(&updated);
-        let mut covariance = updated;
-        for (row, mirror_row) in covariance.iter_mut().zip(mirrored) {
-            for (cell, mirror) in row.iter_mut().zip(mirror_row) {
-                *cell = (*cell + mirror) / 2.0;
+        // Joseph form, (I − K) P (I − K)ᵀ + K Qv Kᵀ: equal to (I − K) P in exact
+        // arithmetic, but stays symmetric and positive with the field's 10⁻¹⁶
+        // position variances next to 10⁻⁴ heading variances.
+        let kept = mul(&mul(&i_minus_k, &self.covariance), &transpose(&i_minus_k));
+        let measurement_noise = [
+            [c.sigma_x * c.sigma_x, 0.0, 0.0],
+            [0.0, c.sigma_y * c.sigma_y, 0.0],
+            [0.0, 0.0, c.sigma_theta * c.sigma_theta],
+        ];
+        let added = mul(&mul(&gain, &measurement_noise), &transpose(&gain));
+        let mut covariance = kept;
+        for (row, added_row) in covariance.iter_mut().zip(added) {
+            for (cell, a) in row.iter_mut().zip(added_row) {
+                *cell += a;
             }
         }
         let state = Pose {

@@ -4,8 +4,9 @@
 //!
 //! - **uart_tx** every 100 ms: the last wheel command as CBOR float32, clamped;
 //! - **uart_rx** on each complete odometry line: EKF predict, then the controller;
-//! - **robotat** every 100 ms: one pose request, the reply awaited up to 1 s,
-//!   EKF correct with fresh poses; reconnect with backoff when the link drops;
+//! - **robotat** every 100 ms (right after an odometry report, so both describe
+//!   the same moment): one pose request, the reply awaited up to 1 s, EKF
+//!   correct with fresh poses; reconnect with backoff when the link drops;
 //! - **waypoints**: every complete 8-byte record replaces the goal;
 //! - **telemetry** every 100 ms: `{"x","y","thetaK","xg","yg"}` over UDP.
 //!
@@ -70,6 +71,8 @@ pub struct FirmwareConfig {
     /// First wait before reconnecting to the Robotat server; doubles per failure.
     pub reconnect_initial_ms: u64,
     pub reconnect_max_ms: u64,
+    /// Serial line rate, used to estimate when a report line left the 32U4.
+    pub serial_baud: u32,
     /// With no odometry report for this long, the controller runs at each
     /// command tick on the mocap-corrected estimate instead.
     pub odometry_timeout_ms: u64,
@@ -94,6 +97,7 @@ impl Default for FirmwareConfig {
             telemetry_period_ms: 100,
             reconnect_initial_ms: 500,
             reconnect_max_ms: 5000,
+            serial_baud: 115_200,
             odometry_timeout_ms: 300,
         }
     }
@@ -207,6 +211,8 @@ enum RobotatStatus {
 
 /// Receive buffer of the Robotat reply (a one-agent reply is well under 256 bytes).
 const REPLY_CAPACITY: usize = 512;
+/// Mocap and odometry further apart than this are not aligned further.
+const MAX_ALIGNMENT_S: f64 = 0.25;
 /// Chunk size for draining a link in one poll.
 const READ_CHUNK: usize = 256;
 /// Reads per link per poll, so one poll stays bounded whatever arrives.
@@ -224,6 +230,10 @@ pub struct Firmware {
     wheels: WheelSpeeds,
     odometry: OdometryReader,
     last_report_at: Duration,
+    /// When the last report line started on the wire: the moment the estimate describes.
+    report_generated_at: Duration,
+    /// Body velocity of the last command sent: the motion since that moment.
+    applied: Twist,
     waypoints: WaypointDecoder,
     screen: MocapScreen,
     robotat: RobotatStatus,
@@ -231,7 +241,10 @@ pub struct Firmware {
     reply: [u8; REPLY_CAPACITY],
     reply_len: usize,
     next_command: Duration,
-    next_request: Duration,
+    /// When the last pose request went out.
+    last_request: Option<Duration>,
+    /// An odometry report arrived since the last pose request.
+    report_since_request: bool,
     next_telemetry: Duration,
     mocap: MocapCounters,
     serial: SerialCounters,
@@ -274,6 +287,8 @@ impl Firmware {
             wheels: WheelSpeeds::default(),
             odometry: OdometryReader::default(),
             last_report_at: Duration::ZERO,
+            report_generated_at: Duration::ZERO,
+            applied: Twist::default(),
             waypoints: WaypointDecoder::default(),
             screen: MocapScreen::new(config.marker_offset_rad),
             robotat: RobotatStatus::Disconnected {
@@ -283,7 +298,8 @@ impl Firmware {
             reply: [0; REPLY_CAPACITY],
             reply_len: 0,
             next_command: Duration::ZERO,
-            next_request: Duration::ZERO,
+            last_request: None,
+            report_since_request: false,
             next_telemetry: Duration::ZERO,
             mocap: MocapCounters::default(),
             serial: SerialCounters::default(),
@@ -321,7 +337,7 @@ impl Firmware {
     pub fn next_wakeup(&self) -> Duration {
         let robotat = match self.robotat {
             RobotatStatus::Disconnected { retry_at } => retry_at,
-            RobotatStatus::Idle => self.next_request,
+            RobotatStatus::Idle => self.request_fallback_at(),
             RobotatStatus::Awaiting { deadline } => deadline,
         };
         robotat.min(self.next_command).min(self.next_telemetry)
@@ -348,10 +364,12 @@ impl Firmware {
                 Ok(0) => return,
                 Ok(n) => {
                     let mut odometry = core::mem::take(&mut self.odometry);
-                    odometry.feed(&buf[..n.min(READ_CHUNK)], |line| match line {
+                    odometry.feed(&buf[..n.min(READ_CHUNK)], |line, len| match line {
                         Ok(report) => {
                             self.serial.reports += 1;
                             self.last_report_at = now;
+                            self.report_generated_at = now.saturating_sub(self.line_transit(len));
+                            self.report_since_request = true;
                             self.ekf.predict(report.drho, report.dtheta);
                             self.run_controller();
                         }
@@ -422,6 +440,7 @@ impl Firmware {
             self.run_controller();
         }
         let bytes = encode_wheel_command(self.wheels.left_rpm as f32, self.wheels.right_rpm as f32);
+        self.applied = self.config.geometry.twist(self.wheels);
         match io.serial_write(&bytes) {
             Ok(()) => self.serial.commands_sent += 1,
             Err(_) => self.serial.write_errors += 1,
@@ -453,7 +472,6 @@ impl Firmware {
                     self.mocap.connects += 1;
                     self.backoff = ms(self.config.reconnect_initial_ms);
                     self.robotat = RobotatStatus::Idle;
-                    self.next_request = now;
                 }
                 Err(_) => {
                     self.mocap.connect_failures += 1;
@@ -463,7 +481,7 @@ impl Firmware {
             }
         }
         if let RobotatStatus::Awaiting { deadline } = self.robotat {
-            if self.receive_reply(io).is_err() {
+            if self.receive_reply(now, io).is_err() {
                 self.drop_robotat(now, io);
                 return;
             }
@@ -472,13 +490,32 @@ impl Firmware {
                 self.robotat = RobotatStatus::Idle;
             }
         }
-        if matches!(self.robotat, RobotatStatus::Idle) && now >= self.next_request {
-            self.next_request =
-                next_period(self.next_request, ms(self.config.robotat_period_ms), now);
-            if self.send_request(now, io).is_err() {
-                self.drop_robotat(now, io);
-            }
+        if matches!(self.robotat, RobotatStatus::Idle)
+            && self.request_due(now)
+            && self.send_request(now, io).is_err()
+        {
+            self.drop_robotat(now, io);
         }
+    }
+
+    /// A pose request is due once per period, sent right after an odometry
+    /// report so the mocap pose and the odometry-predicted estimate describe the
+    /// same moment (the field firmware's free-running tasks compare poses up to a
+    /// period apart, and the EKF then double-counts that motion). Without
+    /// reports it goes out on a slightly longer fallback period.
+    fn request_due(&self, now: Duration) -> bool {
+        let Some(last) = self.last_request else {
+            return true;
+        };
+        let period = ms(self.config.robotat_period_ms);
+        (self.report_since_request && now >= last + period * 4 / 5)
+            || now >= self.request_fallback_at()
+    }
+
+    fn request_fallback_at(&self) -> Duration {
+        let period = ms(self.config.robotat_period_ms);
+        self.last_request
+            .map_or(Duration::ZERO, |last| last + period * 6 / 5)
     }
 
     fn schedule_reconnect(&mut self, now: Duration) {
@@ -506,6 +543,8 @@ impl Firmware {
         self.reply_len = 0;
         io.robotat_send(PoseRequest::new(self.config.agent).as_bytes())?;
         self.mocap.requests += 1;
+        self.last_request = Some(now);
+        self.report_since_request = false;
         self.robotat = RobotatStatus::Awaiting {
             deadline: now + ms(self.config.robotat_timeout_ms),
         };
@@ -513,7 +552,7 @@ impl Firmware {
     }
 
     /// Reads what has arrived of the reply and handles it once complete.
-    fn receive_reply(&mut self, io: &mut impl FirmwareIo) -> io::Result<()> {
+    fn receive_reply(&mut self, now: Duration, io: &mut impl FirmwareIo) -> io::Result<()> {
         for _ in 0..MAX_READS {
             if self.reply_len == REPLY_CAPACITY {
                 self.mocap.malformed += 1;
@@ -531,7 +570,7 @@ impl Firmware {
                 outcome => {
                     self.reply_len = 0;
                     self.robotat = RobotatStatus::Idle;
-                    self.handle_reply(outcome.map(|(pose, _)| pose));
+                    self.handle_reply(now, outcome.map(|(pose, _)| pose));
                     return Ok(());
                 }
             }
@@ -539,7 +578,34 @@ impl Firmware {
         Ok(())
     }
 
-    fn handle_reply(&mut self, reply: Result<[f64; 7], PoseReplyError>) {
+    /// How long a report line of `len` bytes takes on the wire (10 bits a byte).
+    fn line_transit(&self, len: usize) -> Duration {
+        let baud = u64::from(self.config.serial_baud.max(1));
+        Duration::from_micros(len as u64 * 10 * 1_000_000 / baud)
+    }
+
+    /// The mocap pose moved back to the moment the estimate describes: the
+    /// sample was taken about half-way through the request's round trip, the
+    /// estimate holds odometry up to the last report, and in between the robot
+    /// moved with the last command. Without this the EKF (trusting the mocap
+    /// position to 10⁻⁸ m) reads the gap as a heading error.
+    fn align_to_estimate(&self, now: Duration, measured: Pose) -> Pose {
+        let Some(request) = self.last_request else {
+            return measured;
+        };
+        let sampled_at = request + (now.saturating_sub(request)) / 2;
+        let lead = (sampled_at.as_secs_f64() - self.report_generated_at.as_secs_f64())
+            .clamp(-MAX_ALIGNMENT_S, MAX_ALIGNMENT_S);
+        let Twist { v, omega } = self.applied;
+        let heading = measured.theta - omega * lead / 2.0;
+        Pose {
+            x: measured.x - v * lead * heading.cos(),
+            y: measured.y - v * lead * heading.sin(),
+            theta: control::wrap_angle(measured.theta - omega * lead),
+        }
+    }
+
+    fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
         self.mocap.replies += 1;
         let sample = match reply {
             Ok(sample) => sample,
@@ -554,7 +620,8 @@ impl Firmware {
         };
         match self.screen.judge(sample) {
             MocapVerdict::Fresh(pose) => {
-                if self.ekf.correct(pose) {
+                let aligned = self.align_to_estimate(now, pose);
+                if self.ekf.correct(aligned) {
                     self.mocap.corrections += 1;
                     self.localised = true;
                 } else {

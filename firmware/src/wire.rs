@@ -109,18 +109,19 @@ impl Default for OdometryReader {
 }
 
 impl OdometryReader {
-    /// Feeds received bytes; `on_line` gets the outcome of each complete line.
+    /// Feeds received bytes; `on_line` gets the outcome of each complete line
+    /// and the line's length in bytes with its newline.
     pub fn feed(
         &mut self,
         bytes: &[u8],
-        mut on_line: impl FnMut(Result<OdometryReport, ReportError>),
+        mut on_line: impl FnMut(Result<OdometryReport, ReportError>, usize),
     ) {
         for &byte in bytes {
             if byte == b'\n' {
                 if self.overflowed {
-                    on_line(Err(ReportError::TooLong));
+                    on_line(Err(ReportError::TooLong), LINE_CAPACITY + 1);
                 } else if let Some(outcome) = self.parse_line() {
-                    on_line(outcome);
+                    on_line(outcome, self.len + 1);
                 }
                 self.len = 0;
                 self.overflowed = false;

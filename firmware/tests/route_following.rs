@@ -1,0 +1,68 @@
+//! Both controllers follow a streamed route through the whole firmware (EKF,
+//! links, codecs) in virtual time, and the look-ahead tracks tighter curves.
+
+mod common;
+
+use common::{curvy_route, Tracking, World};
+use robotat_firmware::control::{PidGains, Pose};
+use robotat_firmware::{ControllerKind, FirmwareConfig};
+use std::f64::consts::PI;
+use std::time::Duration;
+
+fn run(controller: ControllerKind, pid: PidGains, v_max: f64, radius: f64) -> Tracking {
+    let route = curvy_route(radius);
+    let start = Pose {
+        x: route[0].x,
+        y: route[0].y,
+        theta: PI / 2.0,
+    };
+    let config = FirmwareConfig {
+        controller,
+        pid,
+        v_max,
+        first_goal: route[0],
+        ..FirmwareConfig::default()
+    };
+    let mut world = World::new(config, start);
+    world.follow(&route, 0.7, Duration::from_millis(500))
+}
+
+#[test]
+fn lookahead_beats_the_pid_on_tight_curves_at_0_7_m_s() {
+    let pid = run(ControllerKind::Pid, PidGains::default(), 0.7, 0.3);
+    let lookahead = run(ControllerKind::Lookahead, PidGains::default(), 0.7, 0.3);
+    eprintln!("0.3 m curves, 0.7 m/s: pid {pid:?}, lookahead {lookahead:?}");
+    for t in [pid, lookahead] {
+        assert!(t.end_distance_m < 0.15, "reaches the end: {t:?}");
+        assert!(t.max_m < 0.5, "follows: {t:?}");
+    }
+    assert!(
+        lookahead.max_m < pid.max_m,
+        "lookahead {lookahead:?} vs pid {pid:?}"
+    );
+}
+
+/// The figures for the report: `cargo test -p robotat-firmware --test route_following -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn tracking_table() {
+    for radius in [0.3, 0.35] {
+        for (name, kind, gains) in [
+            ("pid field", ControllerKind::Pid, PidGains::default()),
+            (
+                "pid published-sim",
+                ControllerKind::Pid,
+                PidGains::published_sim(),
+            ),
+            ("lookahead", ControllerKind::Lookahead, PidGains::default()),
+        ] {
+            for v_max in [0.5, 0.7, 1.0] {
+                let t = run(kind, gains, v_max, radius);
+                eprintln!(
+                    "radius {radius:.2} {name:18} vMax {v_max:.1}: max {:.3} m mean {:.3} m end {:.3} m",
+                    t.max_m, t.mean_m, t.end_distance_m
+                );
+            }
+        }
+    }
+}
