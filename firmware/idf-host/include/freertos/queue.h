@@ -1,6 +1,7 @@
 /* queue.h for the host build: FreeRTOS queues (copy-in, copy-out, bounded, priority-ordered wake-up). */
 #pragma once
 #include "freertos/FreeRTOS.h"
+#include "freertos/task.h"
 
 #ifdef __cplusplus
 extern "C" {
