@@ -103,6 +103,105 @@ impl Default for FirmwareConfig {
     }
 }
 
+/// A configuration value out of range.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("firmware config: `{field}` {problem}")]
+pub struct ConfigError {
+    pub field: &'static str,
+    pub problem: &'static str,
+}
+
+impl FirmwareConfig {
+    /// Checks every value is usable (finite, positive where it must be).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |field, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be a positive number",
+                })
+            }
+        };
+        let non_negative = |field, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be a number ≥ 0",
+                })
+            }
+        };
+        let finite = |field, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be a finite number",
+                })
+            }
+        };
+        let period = |field, v: u64| {
+            if v > 0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be at least 1 ms",
+                })
+            }
+        };
+        finite("marker_offset_rad", self.marker_offset_rad)?;
+        positive("v_max", self.v_max)?;
+        positive("clamp_rpm", self.clamp_rpm)?;
+        finite("pid.alpha", self.pid.alpha)?;
+        finite("pid.kp_o", self.pid.kp_o)?;
+        finite("pid.ki_o", self.pid.ki_o)?;
+        finite("pid.kd_o", self.pid.kd_o)?;
+        positive("lookahead.lookahead_m", self.lookahead.lookahead_m)?;
+        positive(
+            "lookahead.max_lateral_accel",
+            self.lookahead.max_lateral_accel,
+        )?;
+        positive("lookahead.max_decel", self.lookahead.max_decel)?;
+        non_negative("lookahead.preview_m", self.lookahead.preview_m)?;
+        non_negative("lookahead.latency_ms", self.lookahead.latency_ms)?;
+        positive("lookahead.turn_rate", self.lookahead.turn_rate)?;
+        non_negative("ekf.sigma_drho", self.ekf.sigma_drho)?;
+        non_negative("ekf.sigma_dtheta", self.ekf.sigma_dtheta)?;
+        non_negative("ekf.sigma_x", self.ekf.sigma_x)?;
+        non_negative("ekf.sigma_y", self.ekf.sigma_y)?;
+        non_negative("ekf.sigma_theta", self.ekf.sigma_theta)?;
+        positive("ekf.initial_p", self.ekf.initial_p)?;
+        positive("geometry.wheel_radius_mm", self.geometry.wheel_radius_mm)?;
+        positive("geometry.half_axle_mm", self.geometry.half_axle_mm)?;
+        finite("first_goal.x", self.first_goal.x)?;
+        finite("first_goal.y", self.first_goal.y)?;
+        period("command_period_ms", self.command_period_ms)?;
+        period("robotat_period_ms", self.robotat_period_ms)?;
+        period("robotat_timeout_ms", self.robotat_timeout_ms)?;
+        period("telemetry_period_ms", self.telemetry_period_ms)?;
+        period("reconnect_initial_ms", self.reconnect_initial_ms)?;
+        period("odometry_timeout_ms", self.odometry_timeout_ms)?;
+        if self.reconnect_max_ms < self.reconnect_initial_ms {
+            return Err(ConfigError {
+                field: "reconnect_max_ms",
+                problem: "must be at least reconnect_initial_ms",
+            });
+        }
+        if self.serial_baud == 0 {
+            return Err(ConfigError {
+                field: "serial_baud",
+                problem: "must be positive",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Bytes to the 32U4 and back. Non-blocking: a read returns `Ok(0)` when
 /// nothing is there; an error means the port failed (the adapter reopens it).
 pub trait SerialLink {
@@ -490,6 +589,10 @@ impl Firmware {
                 self.robotat = RobotatStatus::Idle;
             }
         }
+        if matches!(self.robotat, RobotatStatus::Idle) && self.discard_unsolicited(io).is_err() {
+            self.drop_robotat(now, io);
+            return;
+        }
         if matches!(self.robotat, RobotatStatus::Idle)
             && self.request_due(now)
             && self.send_request(now, io).is_err()
@@ -532,14 +635,8 @@ impl Firmware {
         self.schedule_reconnect(now);
     }
 
-    /// Flushes whatever arrived late, then sends one request.
+    /// Sends one pose request.
     fn send_request(&mut self, now: Duration, io: &mut impl FirmwareIo) -> io::Result<()> {
-        let mut sink = [0u8; READ_CHUNK];
-        for _ in 0..MAX_READS {
-            if io.robotat_recv(&mut sink)? == 0 {
-                break;
-            }
-        }
         self.reply_len = 0;
         io.robotat_send(PoseRequest::new(self.config.agent).as_bytes())?;
         self.mocap.requests += 1;
@@ -548,6 +645,18 @@ impl Firmware {
         self.robotat = RobotatStatus::Awaiting {
             deadline: now + ms(self.config.robotat_timeout_ms),
         };
+        Ok(())
+    }
+
+    /// Drops bytes that arrive with no request outstanding (a late reply after a
+    /// timeout, or noise), so the next reply starts clean.
+    fn discard_unsolicited(&mut self, io: &mut impl FirmwareIo) -> io::Result<()> {
+        let mut sink = [0u8; READ_CHUNK];
+        for _ in 0..MAX_READS {
+            if io.robotat_recv(&mut sink)? == 0 {
+                break;
+            }
+        }
         Ok(())
     }
 
