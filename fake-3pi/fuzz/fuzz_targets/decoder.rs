@@ -25,7 +25,10 @@ fuzz_target!(|data: &[u8]| {
     let mut robot = Fake3pi::new(Fake3piConfig::default(), TruePose::default(), 1);
     for (i, chunk) in bytes.chunks(7).enumerate() {
         robot.receive(Duration::from_millis(i as u64 * 30), chunk);
-        while robot.poll_transmit(Duration::from_millis(i as u64 * 30)).is_some() {}
+        while robot
+            .poll_transmit(Duration::from_millis(i as u64 * 30))
+            .is_some()
+        {}
     }
     for event in robot.drain_events() {
         if let DeviceEvent::Report { line, .. } = event {
