@@ -207,6 +207,10 @@ impl Default for LookaheadConfig {
     }
 }
 
+/// With the target further off the heading than this, the look-ahead turns on
+/// the spot rather than driving a wide arc toward it.
+pub const TURN_ON_THE_SPOT_RAD: f64 = PI / 3.0;
+
 /// How many waypoints the look-ahead keeps (10 cm apart: 12.7 m of path).
 pub const PATH_CAPACITY: usize = 128;
 
@@ -273,7 +277,7 @@ impl WaypointPath {
 /// along the path as the target and steers on the arc through it
 /// (κ = 2 sin α / d). The speed is the least of `v_max`, √(a_lat/κ) over the
 /// path ahead and the commanded arc, and √(2·a_dec·remaining), scaled by cos α.
-/// With the target behind (|α| > π/2) it turns on the spot. It stops within
+/// With the target well off the heading (|α| > π/3) it turns on the spot. It stops within
 /// [`STOP_RADIUS_M`] of the last point.
 #[derive(Debug, Clone)]
 pub struct Lookahead {
@@ -350,7 +354,7 @@ impl Lookahead {
         let dy = target.y - pose.y;
         let distance = dx.hypot(dy).max(1e-6);
         let alpha = wrap_angle(dy.atan2(dx) - pose.theta);
-        if alpha.abs() > PI / 2.0 {
+        if alpha.abs() > TURN_ON_THE_SPOT_RAD {
             return Twist {
                 v: 0.0,
                 omega: self.config.turn_rate.copysign(alpha),

@@ -1,0 +1,232 @@
+//! The EKF against hand-computed steps: the Jacobians of predict, a correction
+//! with tiny σ landing on the measurement, and angles wrapping across ±π.
+
+use robotat_firmware::control::Pose;
+use robotat_firmware::ekf::{Ekf, EkfConfig};
+use std::f64::consts::PI;
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+fn assert_matrix(actual: [[f64; 3]; 3], expected: [[f64; 3]; 3], tol: f64) {
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!(
+                close(actual[i][j], expected[i][j], tol),
+                "P[{i}][{j}] = {} expected {}\n{actual:?}",
+                actual[i][j],
+                expected[i][j]
+            );
+        }
+    }
+}
+
+#[test]
+fn predict_with_the_field_form_matches_the_hand_computed_step() {
+    let config = EkfConfig {
+        sigma_drho: 0.02,
+        sigma_dtheta: 0.01,
+        midpoint_heading: false,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(
+        config,
+        Pose {
+            x: 1.0,
+            y: 2.0,
+            theta: 0.5,
+        },
+    );
+    ekf.predict(0.1, 0.2);
+    let p = ekf.pose();
+    assert!(close(p.x, 1.0 + 0.1 * 0.5f64.cos(), 1e-12));
+    assert!(close(p.y, 2.0 + 0.1 * 0.5f64.sin(), 1e-12));
+    assert!(close(p.theta, 0.7, 1e-12));
+    // A = [[1, 0, s], [0, 1, c], [0, 0, 1]] with s = −δρ sin θ, c = δρ cos θ; P = I:
+    // A Aᵀ = [[1 + s², s c, s], [s c, 1 + c², c], [s, c, 1]].
+    let (s, c) = (-0.1 * 0.5f64.sin(), 0.1 * 0.5f64.cos());
+    // F = [[cos θ, 0], [sin θ, 0], [0, 1]]: F Qw Fᵀ puts σδρ² along the heading, σδθ² on θ.
+    let (q_rho, q_theta) = (0.02f64.powi(2), 0.01f64.powi(2));
+    let (cos, sin) = (0.5f64.cos(), 0.5f64.sin());
+    let expected = [
+        [
+            1.0 + s * s + q_rho * cos * cos,
+            s * c + q_rho * cos * sin,
+            s,
+        ],
+        [
+            s * c + q_rho * cos * sin,
+            1.0 + c * c + q_rho * sin * sin,
+            c,
+        ],
+        [s, c, 1.0 + q_theta],
+    ];
+    assert_matrix(ekf.covariance(), expected, 1e-12);
+}
+
+#[test]
+fn predict_along_the_mid_step_heading_adds_the_turn_jacobian() {
+    let config = EkfConfig {
+        sigma_drho: 0.02,
+        sigma_dtheta: 0.01,
+        midpoint_heading: true,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(
+        config,
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        },
+    );
+    ekf.predict(0.1, 0.2);
+    let p = ekf.pose();
+    // φ = θ + δθ/2 = 0.1.
+    assert!(close(p.x, 0.1 * 0.1f64.cos(), 1e-12) && close(p.y, 0.1 * 0.1f64.sin(), 1e-12));
+    let (s, c) = (-0.1 * 0.1f64.sin(), 0.1 * 0.1f64.cos());
+    let (q_rho, q_theta) = (0.02f64.powi(2), 0.01f64.powi(2));
+    let (cos, sin) = (0.1f64.cos(), 0.1f64.sin());
+    // F = [[cos φ, s/2], [sin φ, c/2], [0, 1]].
+    let f = [[cos, s / 2.0], [sin, c / 2.0], [0.0, 1.0]];
+    let fqf = |i: usize, j: usize| f[i][0] * q_rho * f[j][0] + f[i][1] * q_theta * f[j][1];
+    let expected = [
+        [1.0 + s * s + fqf(0, 0), s * c + fqf(0, 1), s + fqf(0, 2)],
+        [s * c + fqf(1, 0), 1.0 + c * c + fqf(1, 1), c + fqf(1, 2)],
+        [s + fqf(2, 0), c + fqf(2, 1), 1.0 + fqf(2, 2)],
+    ];
+    assert_matrix(ekf.covariance(), expected, 1e-12);
+}
+
+#[test]
+fn a_correction_with_tiny_sigma_lands_on_the_measurement() {
+    let config = EkfConfig {
+        sigma_x: 1e-6,
+        sigma_y: 1e-6,
+        sigma_theta: 1e-6,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(
+        config,
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        },
+    );
+    ekf.predict(0.05, 0.01);
+    let measured = Pose {
+        x: 1.0,
+        y: -2.0,
+        theta: 0.3,
+    };
+    assert!(ekf.correct(measured));
+    let p = ekf.pose();
+    assert!(
+        close(p.x, 1.0, 1e-9) && close(p.y, -2.0, 1e-9) && close(p.theta, 0.3, 1e-9),
+        "{p:?}"
+    );
+    let cov = ekf.covariance();
+    assert!(
+        cov[0][0] < 1e-11 && cov[1][1] < 1e-11 && cov[2][2] < 1e-11,
+        "{cov:?}"
+    );
+}
+
+#[test]
+fn a_correction_with_the_field_sigmas_weighs_heading_by_its_variance() {
+    // P = I, so K = I (I + Qv)⁻¹: diagonal, 1/(1 + σ²).
+    let mut ekf = Ekf::new(EkfConfig::default(), Pose::default());
+    assert!(ekf.correct(Pose {
+        x: 0.5,
+        y: 0.25,
+        theta: 1.0
+    }));
+    let p = ekf.pose();
+    let sigma_theta = EkfConfig::default().sigma_theta;
+    assert!(close(p.x, 0.5, 1e-12) && close(p.y, 0.25, 1e-12));
+    assert!(
+        close(p.theta, 1.0 / (1.0 + sigma_theta * sigma_theta), 1e-12),
+        "{p:?}"
+    );
+}
+
+#[test]
+fn the_angle_innovation_wraps_across_pi() {
+    let config = EkfConfig {
+        sigma_theta: 1e-6,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(
+        config,
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 3.1,
+        },
+    );
+    assert!(ekf.correct(Pose {
+        x: 0.0,
+        y: 0.0,
+        theta: -3.1
+    }));
+    // The short way round is +0.083 rad, not −6.2 rad.
+    assert!(close(ekf.pose().theta, -3.1, 1e-6), "{:?}", ekf.pose());
+    // Halfway: P = I, σθ = 1 gives K = ½ on the wrapped innovation.
+    let config = EkfConfig {
+        sigma_theta: 1.0,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(
+        config,
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: PI - 0.1,
+        },
+    );
+    assert!(ekf.correct(Pose {
+        x: 0.0,
+        y: 0.0,
+        theta: -PI + 0.1
+    }));
+    assert!(close(ekf.pose().theta.abs(), PI, 1e-9), "{:?}", ekf.pose());
+}
+
+#[test]
+fn predict_wraps_the_heading() {
+    let mut ekf = Ekf::new(
+        EkfConfig::default(),
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 3.1,
+        },
+    );
+    ekf.predict(0.0, 0.1);
+    assert!(
+        close(ekf.pose().theta, 3.2 - 2.0 * PI, 1e-12),
+        "{:?}",
+        ekf.pose()
+    );
+}
+
+#[test]
+fn a_non_finite_measurement_changes_nothing() {
+    let mut ekf = Ekf::new(
+        EkfConfig::default(),
+        Pose {
+            x: 1.0,
+            y: 1.0,
+            theta: 0.0,
+        },
+    );
+    let before = (ekf.pose(), ekf.covariance());
+    assert!(!ekf.correct(Pose {
+        x: f64::NAN,
+        y: 0.0,
+        theta: 0.0
+    }));
+    assert_eq!((ekf.pose(), ekf.covariance()), before);
+}
