@@ -60,17 +60,20 @@ fn the_pid_step_matches_the_field_formula() {
 
 #[test]
 fn within_a_tenth_of_a_metre_both_stop() {
-    let goal = Point { x: 0.09, y: 0.0 };
+    let goal = Point {
+        x: STOP_RADIUS_M - 0.01,
+        y: 0.0,
+    };
     let mut pid = ExpPid::new(PidGains::default(), 0.5);
     assert_eq!(pid.step(ORIGIN, goal), Twist::default());
     let mut lookahead = Lookahead::new(LookaheadConfig::default(), 0.5);
     lookahead.push_waypoint(Point { x: -0.5, y: 0.0 });
     lookahead.push_waypoint(goal);
     assert_eq!(lookahead.step(ORIGIN), Twist::default());
-    assert!(STOP_RADIUS_M == 0.1);
     // Just outside, they move.
     let mut pid = ExpPid::new(PidGains::default(), 0.5);
     assert!(pid.step(ORIGIN, Point { x: 0.11, y: 0.0 }).v > 0.0);
+    assert_eq!(STOP_RADIUS_M, 0.1, "the field firmware's stop radius");
 }
 
 #[test]
