@@ -75,7 +75,10 @@ pub fn build(app_dir: &Path) -> Result<PathBuf, IdfError> {
     }
     let runtime_dir = dir.join("runtime");
     runtime::unpack(&runtime_dir)?;
-    let tmp = dir.join(format!("app.{}.tmp", std::process::id()));
+    // unique per build in flight, so concurrent builds of one app never share a file
+    static BUILDS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!("app.{}.{n}.tmp", std::process::id()));
     let mut cmd = Command::new(&cc);
     cmd.args(runtime::CFLAGS)
         .arg(format!("-I{}", runtime_dir.join("include").display()))

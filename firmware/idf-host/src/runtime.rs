@@ -165,3 +165,42 @@ pub fn unpack(dir: &Path) -> Result<(), IdfError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn on_disk(dir: &Path, out: &mut Vec<String>) {
+        for entry in fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                on_disk(&path, out);
+            } else {
+                let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+                out.push(
+                    path.strip_prefix(root)
+                        .unwrap()
+                        .to_string_lossy()
+                        .into_owned(),
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_runtime_file_is_embedded() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files = Vec::new();
+        on_disk(&root.join("include"), &mut files);
+        on_disk(&root.join("csrc"), &mut files);
+        files.sort();
+        let embedded: Vec<&str> = FILES.iter().map(|(p, _)| *p).collect();
+        assert_eq!(files, embedded);
+        let c_files: Vec<&str> = embedded
+            .iter()
+            .copied()
+            .filter(|p| p.ends_with(".c"))
+            .collect();
+        assert_eq!(c_files, SOURCES);
+    }
+}

@@ -22,6 +22,24 @@ pub fn build(name: &str) -> PathBuf {
     }
 }
 
+/// Replaces the number before `unit` in `line` with `~expected` after checking it lies in
+/// expected..=expected+2: real time on a loaded machine may wake a task a tick or two late.
+pub fn ticks_about(line: &str, unit: &str, expected: u32) -> String {
+    let Some(end) = line.find(unit) else {
+        return line.to_string();
+    };
+    let start = line[..end].trim_end().rfind(' ').map_or(0, |i| i + 1);
+    let n: u32 = line[start..end]
+        .trim()
+        .parse()
+        .unwrap_or_else(|_| panic!("no count before {unit:?} in {line:?}"));
+    assert!(
+        (expected..=expected + 2).contains(&n),
+        "{line:?}: expected {expected} (+2 for load)"
+    );
+    format!("{}~{expected} {}", &line[..start], &line[end..])
+}
+
 /// A running app whose stdout lines arrive on a channel.
 pub struct Running {
     pub child: Child,

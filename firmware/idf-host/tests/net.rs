@@ -1,0 +1,96 @@
+//! Sockets of host-built apps: HIL_NET_MAP rewrites lab addresses in connect, sendto and bind;
+//! unmapped ones are refused with ENETUNREACH and a log line; blocking calls free the CPU.
+
+mod common;
+
+use std::io::{Read, Write};
+use std::net::{TcpListener, TcpStream, UdpSocket};
+use std::time::Duration;
+
+#[test]
+fn lab_addresses_are_mapped_to_loopback_and_others_refused() {
+    let exe = common::build("net");
+    let robotat = TcpListener::bind("127.0.0.1:0").unwrap();
+    let monitor = UdpSocket::bind("127.0.0.1:0").unwrap();
+    monitor
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let server_port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let map = idf_host::net_map(&[
+        (
+            "192.168.50.200:1883".parse().unwrap(),
+            robotat.local_addr().unwrap().to_string().parse().unwrap(),
+        ),
+        (
+            "192.168.50.116:8888".parse().unwrap(),
+            monitor.local_addr().unwrap().to_string().parse().unwrap(),
+        ),
+        (
+            "0.0.0.0:5005".parse().unwrap(),
+            format!("127.0.0.1:{server_port}").parse().unwrap(),
+        ),
+    ]);
+    let mut app = common::spawn(&exe, &[(idf_host::NET_MAP_ENV, map)]);
+    let t = Duration::from_secs(10);
+
+    let (mut conn, _) = robotat.accept().unwrap();
+    conn.set_read_timeout(Some(t)).unwrap();
+    let mut buf = [0u8; 16];
+    let n = conn.read(&mut buf).unwrap();
+    assert_eq!(&buf[..n], b"hello");
+    assert_eq!(app.expect_line("connect mapped", t), "connect mapped: 0");
+    app.expect_line("background ran", t); // while app_main waits in recv
+    conn.write_all(b"world").unwrap();
+    assert_eq!(app.expect_line("recv", t), "recv 5 'world'");
+
+    assert_eq!(
+        app.expect_line("connect unmapped", t),
+        "connect unmapped: -1 ENETUNREACH"
+    );
+    assert!(
+        app.seen
+            .iter()
+            .any(|l| l.contains("hil-net: connect 192.168.50.7:80 refused: not in HIL_NET_MAP")),
+        "{:?}",
+        app.seen
+    );
+    let n = monitor.recv(&mut buf).unwrap();
+    assert_eq!(&buf[..n], b"telemetry");
+    assert_eq!(app.expect_line("sendto mapped", t), "sendto mapped: 9");
+    assert_eq!(
+        app.expect_line("sendto unmapped", t),
+        "sendto unmapped: -1 ENETUNREACH"
+    );
+
+    assert_eq!(app.expect_line("bind mapped", t), "bind mapped: 0");
+    app.expect_line("listening on 5005", t);
+    let mut client = TcpStream::connect(("127.0.0.1", server_port))
+        .expect("the app's server is on the mapped port");
+    client.write_all(b"ping").unwrap();
+    assert_eq!(app.expect_line("server got", t), "server got 4 'ping'");
+    app.expect_line("done", t);
+}
+
+#[test]
+fn a_malformed_net_map_stops_the_app_with_a_message() {
+    let exe = common::build("net");
+    let mut app = common::spawn(
+        &exe,
+        &[(
+            idf_host::NET_MAP_ENV,
+            "192.168.50.200=127.0.0.1:1".to_string(),
+        )],
+    );
+    let status = app.wait_exit(Duration::from_secs(10));
+    app.drain(Duration::from_millis(200));
+    assert_eq!(status.code(), Some(2));
+    assert!(
+        app.seen.iter().any(|l| l == "hil: bad HIL_NET_MAP entry '192.168.50.200=127.0.0.1:1': expected LABIP:PORT=HOSTIP:PORT"),
+        "{:?}",
+        app.seen
+    );
+}
