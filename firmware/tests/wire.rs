@@ -250,13 +250,13 @@ fn telemetry_is_the_field_json() {
     let packet = encode_telemetry(&Telemetry {
         x: 0.12345,
         y: -1.5,
-        theta_k: 2.71828,
+        theta_k: 1.23456,
         xg: 0.0,
         yg: 2.25,
     });
     assert_eq!(
         std::str::from_utf8(packet.as_bytes()).unwrap(),
-        r#"{"x":0.1235,"y":-1.5000,"thetaK":2.7183,"xg":0.0000,"yg":2.2500}"#
+        r#"{"x":0.1235,"y":-1.5000,"thetaK":1.2346,"xg":0.0000,"yg":2.2500}"#
     );
     let packet = encode_telemetry(&Telemetry {
         x: f64::NAN,
