@@ -1,0 +1,300 @@
+//! The firmware's tasks over in-memory links in virtual time: command and
+//! telemetry cadence, the pose request and its reply, skipped stale poses,
+//! timeouts, reconnecting with backoff, serial errors and waypoint streams.
+
+mod common;
+
+use common::{decode_command, yaw_quaternion};
+use robotat_firmware::control::Point;
+use robotat_firmware::memory::MemoryIo;
+use robotat_firmware::wire::encode_waypoint;
+use robotat_firmware::{Firmware, FirmwareConfig};
+use std::io;
+use std::time::Duration;
+
+fn ms(v: u64) -> Duration {
+    Duration::from_millis(v)
+}
+
+/// Polls every millisecond from `from` to `to` (inclusive), answering nothing.
+fn run(firmware: &mut Firmware, io: &mut MemoryIo, from: u64, to: u64) {
+    for t in from..=to {
+        firmware.poll(ms(t), io);
+    }
+}
+
+fn pose_reply(x: f64, y: f64, body_yaw: f64) -> Vec<u8> {
+    let [qw, qx, qy, qz] = yaw_quaternion(body_yaw);
+    format!("[{x},{y},0.04,{qw},{qx},{qy},{qz}]").into_bytes()
+}
+
+fn report(drho: f64, dtheta: f64) -> Vec<u8> {
+    format!("{{\"x\":0.000,\"y\":0.000,\"theta\":0.0000,\"drho\":{drho},\"dtheta\":{dtheta}}}\n")
+        .into_bytes()
+}
+
+#[test]
+fn commands_and_telemetry_go_out_every_100_ms() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    run(&mut firmware, &mut io, 0, 1000);
+    let serial = io.take_serial();
+    assert_eq!(serial.len(), 11 * 11, "commands at 0, 100, …, 1000 ms");
+    for command in serial.chunks(11) {
+        assert_eq!(
+            decode_command(command).left_rpm,
+            0.0,
+            "holds still until localised"
+        );
+    }
+    let telemetry = io.take_telemetry();
+    assert_eq!(telemetry.len(), 11);
+    let value: serde_json::Value = serde_json::from_slice(&telemetry[0]).unwrap();
+    let keys: Vec<_> = value.as_object().unwrap().keys().cloned().collect();
+    assert_eq!(keys.len(), 5);
+    for key in ["x", "y", "thetaK", "xg", "yg"] {
+        assert!(value[key].is_number(), "{key} in {value}");
+    }
+    assert_eq!(firmware.next_wakeup(), ms(1100));
+}
+
+#[test]
+fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
+    let config = FirmwareConfig {
+        first_goal: Point { x: 1.0, y: 0.0 },
+        ..FirmwareConfig::default()
+    };
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    assert_eq!(io.take_robotat(), br#"{"dst":1,"cmd":1,"pld":125}"#);
+    // Body yaw 3.2 + 0 → robot heading 0, facing the goal.
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    firmware.poll(ms(5), &mut io);
+    let state = firmware.state();
+    assert!(state.localised && state.mocap.corrections == 1, "{state:?}");
+    assert!(state.estimate.theta.abs() < 1e-3, "{:?}", state.estimate);
+    // The controller runs on the next odometry report; the command goes out at 100 ms.
+    io.serial_to_firmware.extend(report(0.0, 0.0));
+    firmware.poll(ms(20), &mut io);
+    io.take_serial();
+    firmware.poll(ms(100), &mut io);
+    let command = decode_command(&io.take_serial());
+    assert!(
+        command.left_rpm > 100.0 && (command.left_rpm - command.right_rpm).abs() < 1.0,
+        "{command:?}"
+    );
+}
+
+#[test]
+fn frozen_zero_and_missing_poses_are_skipped_and_counted() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    let mut t = 0;
+    let mut answer = |firmware: &mut Firmware, io: &mut MemoryIo, reply: &[u8]| {
+        // Each request follows a report (or the 120 ms fallback).
+        io.serial_to_firmware.extend(report(0.01, 0.0));
+        for _ in 0..200 {
+            t += 1;
+            firmware.poll(ms(t), io);
+            if !io.take_robotat().is_empty() {
+                io.robotat_to_firmware.extend(reply);
+                t += 2;
+                firmware.poll(ms(t), io);
+                return;
+            }
+        }
+        panic!("no request within 200 ms at {t} ms");
+    };
+    let fresh = pose_reply(0.5, 0.5, 1.0);
+    answer(&mut firmware, &mut io, &fresh);
+    answer(&mut firmware, &mut io, &fresh);
+    answer(&mut firmware, &mut io, b"[0,0,0,0,0,0,0]");
+    answer(&mut firmware, &mut io, br#"{"data":[]}"#);
+    answer(&mut firmware, &mut io, b"not json at all");
+    let estimate = firmware.state().estimate;
+    answer(&mut firmware, &mut io, &pose_reply(0.6, 0.5, 1.0));
+    let mocap = firmware.state().mocap;
+    assert_eq!(
+        (
+            mocap.corrections,
+            mocap.frozen,
+            mocap.untracked,
+            mocap.malformed
+        ),
+        (2, 1, 2, 1),
+        "{mocap:?}"
+    );
+    assert_eq!(mocap.replies, 6);
+    // The skipped ones left the estimate to odometry; the fresh one moved it.
+    assert!((firmware.state().estimate.x - estimate.x).abs() > 0.05);
+}
+
+#[test]
+fn a_missing_reply_times_out_after_a_second_and_odometry_carries_on() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    firmware.poll(ms(3), &mut io);
+    io.take_robotat();
+    // The next request (the 120 ms fallback without reports), then silence.
+    let mut t = 3;
+    while io.take_robotat().is_empty() {
+        t += 1;
+        assert!(t < 200, "no second request");
+        firmware.poll(ms(t), &mut io);
+    }
+    let asked_at = t;
+    let requests = firmware.state().mocap.requests;
+    for _ in 0..10 {
+        io.serial_to_firmware.extend(report(0.01, 0.0));
+        run(&mut firmware, &mut io, t + 1, t + 99);
+        t += 99;
+    }
+    run(&mut firmware, &mut io, t + 1, asked_at + 999);
+    let state = firmware.state();
+    assert_eq!(state.mocap.timeouts, 0, "not before 1 s");
+    assert_eq!(state.mocap.requests, requests, "one request outstanding");
+    assert!(
+        (state.estimate.x - 0.1).abs() < 1e-9,
+        "odometry carried on: {:?}",
+        state.estimate
+    );
+    firmware.poll(ms(asked_at + 1000), &mut io);
+    let state = firmware.state();
+    assert_eq!(state.mocap.timeouts, 1);
+    assert_eq!(state.mocap.requests, requests + 1, "asks again at once");
+}
+
+#[test]
+fn a_split_reply_is_reassembled_and_a_late_one_discarded() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    let reply = pose_reply(0.25, -0.5, 3.2);
+    io.robotat_to_firmware.extend(&reply[..10]);
+    firmware.poll(ms(1), &mut io);
+    assert_eq!(firmware.state().mocap.replies, 0);
+    io.robotat_to_firmware.extend(&reply[10..]);
+    firmware.poll(ms(2), &mut io);
+    assert_eq!(firmware.state().mocap.corrections, 1);
+    assert!((firmware.state().estimate.x - 0.25).abs() < 1e-6);
+    // Bytes with no request outstanding are dropped, not taken for the next reply.
+    io.robotat_to_firmware.extend(b"[9,9,0");
+    firmware.poll(ms(50), &mut io);
+    assert!(io.robotat_to_firmware.is_empty());
+}
+
+#[test]
+fn the_robotat_link_reconnects_with_backoff() {
+    let config = FirmwareConfig {
+        reconnect_initial_ms: 500,
+        reconnect_max_ms: 2000,
+        ..FirmwareConfig::default()
+    };
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    io.robotat_reachable = false;
+    run(&mut firmware, &mut io, 0, 4000);
+    // Attempts at 0, 0.5, 1.5, 3.5 s (waits 0.5, 1, 2, then capped at 2).
+    let state = firmware.state();
+    assert_eq!(state.mocap.connect_failures, 4, "{:?}", state.mocap);
+    assert!(!state.robotat_connected);
+    assert_eq!(
+        io.take_serial().len() / 11,
+        41,
+        "commands go on without the server"
+    );
+    io.robotat_reachable = true;
+    run(&mut firmware, &mut io, 4001, 5600);
+    assert_eq!(firmware.state().mocap.connects, 1);
+    assert!(firmware.state().robotat_connected);
+    // The server drops the connection: the next read fails, the firmware reconnects.
+    io.close_robotat();
+    run(&mut firmware, &mut io, 5601, 6400);
+    let mocap = firmware.state().mocap;
+    assert_eq!(mocap.disconnects, 1, "{mocap:?}");
+    assert_eq!(
+        mocap.connects, 2,
+        "back after the initial backoff: {mocap:?}"
+    );
+}
+
+#[test]
+fn serial_errors_are_counted_and_the_firmware_resumes() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    io.serial_fault = Some(io::ErrorKind::BrokenPipe);
+    run(&mut firmware, &mut io, 0, 300);
+    io.serial_to_firmware.extend(report(0.02, 0.0));
+    run(&mut firmware, &mut io, 301, 400);
+    let serial = firmware.state().serial;
+    assert_eq!(serial.read_errors + serial.write_errors, 1, "{serial:?}");
+    assert_eq!(serial.reports, 1);
+    assert!(serial.commands_sent >= 3);
+}
+
+#[test]
+fn waypoints_replace_the_goal_however_the_packets_fall() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    let points = [
+        Point { x: 0.5, y: 0.25 },
+        Point { x: 0.75, y: 0.5 },
+        Point { x: 1.0, y: 0.75 },
+    ];
+    let mut bytes = Vec::new();
+    for p in points {
+        bytes.extend_from_slice(&encode_waypoint(p));
+    }
+    firmware.poll(ms(0), &mut io);
+    // Two records coalesced plus half of the third.
+    io.waypoints_to_firmware.extend(&bytes[..20]);
+    firmware.poll(ms(1), &mut io);
+    assert_eq!(firmware.state().goal, points[1]);
+    io.waypoints_to_firmware.extend(&bytes[20..]);
+    firmware.poll(ms(2), &mut io);
+    assert_eq!(firmware.state().goal, points[2]);
+    assert_eq!(firmware.state().links.waypoints, 3);
+    // A client that leaves mid-record: the partial record is dropped.
+    io.waypoints_to_firmware.extend(&bytes[..4]);
+    firmware.poll(ms(3), &mut io);
+    io.waypoint_client_dropped = true;
+    firmware.poll(ms(4), &mut io);
+    io.waypoints_to_firmware.extend(&bytes[..8]);
+    firmware.poll(ms(5), &mut io);
+    assert_eq!(firmware.state().goal, points[0]);
+    assert_eq!(firmware.state().links.waypoint_client_drops, 1);
+    let telemetry = io.take_telemetry();
+    let first: serde_json::Value = serde_json::from_slice(&telemetry[0]).unwrap();
+    assert_eq!(
+        (first["xg"].as_f64(), first["yg"].as_f64()),
+        (Some(0.0), Some(0.0)),
+        "the first goal at 0 ms"
+    );
+    firmware.poll(ms(100), &mut io);
+    let telemetry = io.take_telemetry();
+    let next: serde_json::Value = serde_json::from_slice(&telemetry[0]).unwrap();
+    assert_eq!(
+        (next["xg"].as_f64(), next["yg"].as_f64()),
+        (Some(0.5), Some(0.25)),
+        "the latest waypoint"
+    );
+}
+
+#[test]
+fn without_odometry_the_controller_runs_on_the_mocap_estimate() {
+    let config = FirmwareConfig {
+        first_goal: Point { x: 1.0, y: 0.0 },
+        ..FirmwareConfig::default()
+    };
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    run(&mut firmware, &mut io, 1, 400);
+    let state = firmware.state();
+    assert!(state.serial.stale_odometry_steps >= 1, "{:?}", state.serial);
+    assert!(state.wheels.left_rpm > 100.0, "{:?}", state.wheels);
+}
