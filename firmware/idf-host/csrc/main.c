@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 #include "hil_internal.h"
 
@@ -58,8 +59,27 @@ static void *stop_watcher(void *arg) {
     _exit(0);
 }
 
+/* HIL_GDB_WAIT=1: hold start-up until a debugger is attached (TracerPid in /proc/self/status). */
+static void wait_for_debugger(void) {
+    const char *wait = getenv("HIL_GDB_WAIT");
+    if (!wait || !*wait || strcmp(wait, "0") == 0) return;
+    fprintf(stderr, "hil: pid %d waits for gdb: gdb -p %d\n", (int)getpid(), (int)getpid());
+    for (;;) {
+        FILE *status = fopen("/proc/self/status", "r");
+        char line[128];
+        int tracer = 0;
+        while (status && fgets(line, sizeof line, status))
+            if (sscanf(line, "TracerPid: %d", &tracer) == 1) break;
+        if (status) fclose(status);
+        if (tracer != 0) return;
+        struct timespec pause = {.tv_sec = 0, .tv_nsec = 100 * 1000000L};
+        nanosleep(&pause, NULL);
+    }
+}
+
 int main(void) {
     setvbuf(stdout, NULL, _IOLBF, 0);
+    wait_for_debugger();
     install_crash_handlers();
     sigemptyset(&stop_signals);
     sigaddset(&stop_signals, SIGTERM);
