@@ -18,8 +18,8 @@ pub struct CameraLayout {
     /// A camera sees a marker only from at least this far above the marker's horizon:
     /// the sphere sits on the robot's top plate, which hides it at grazing angles.
     pub min_elevation_deg: f64,
-    /// Marker sphere diameter: two markers whose images overlap (one passes within this
-    /// distance of the other's line of sight) merge into one blob, and the camera loses both.
+    /// Marker sphere diameter: a marker within this distance of the line of sight to a
+    /// farther marker hides it from that camera.
     pub marker_diameter_m: f64,
     pub cameras: Vec<Camera>,
 }

@@ -2,8 +2,11 @@
 //!
 //! A camera sees a marker when the marker lies inside its horizontal and vertical field of
 //! view and range, the camera stands at least `min_elevation_deg` above the marker's horizon,
-//! and no other marker of the same body lies within one marker diameter of the line of
-//! sight (their images would merge into one blob). A marker counts when at least two cameras
+//! no nearer marker of the same body lies within one marker diameter of the line of sight,
+//! and the line of sight does not pass through the robot's electronics stack, which stands
+//! in the middle of the top plate a little above the markers. From a low camera the stack
+//! hides the markers behind it; that is why a fourth marker shrinks the dead zones
+//! (three of four still count when one is hidden). A marker counts when at least two cameras
 //! see it; a body is tracked when at least three of its markers count (SPEC §2).
 
 use crate::camera::{cross, dot, norm, sub, unit, CameraLayout};
@@ -14,6 +17,10 @@ use crate::pose::PlanarPose;
 const CAMERAS_PER_MARKER: usize = 2;
 /// Counted markers needed for a rigid-body pose.
 const MARKERS_PER_BODY: usize = 3;
+/// The electronics stack (ESP32 board, wiring) standing in the middle of the robot's top
+/// plate: a cylinder of this radius rising this far above the markers.
+const MAST_RADIUS_M: f64 = 0.02;
+const MAST_RISE_M: f64 = 0.01;
 /// Headings tried by [`VisibilityMap::compute`] (every 5°).
 const MAP_HEADINGS: usize = 72;
 
@@ -82,21 +89,15 @@ impl Visibility {
             .collect()
     }
 
-    /// How many cameras see each marker (given in world coordinates).
-    pub fn cameras_per_marker(&self, markers: &[[f64; 3]]) -> Vec<usize> {
+    /// How many cameras see each marker (world coordinates) of a body centred at `centre`.
+    pub fn cameras_per_marker(&self, markers: &[[f64; 3]], centre: [f64; 2]) -> Vec<usize> {
         let mut counts = vec![0; markers.len()];
         for camera in &self.cameras {
-            let in_view: Vec<bool> = markers.iter().map(|m| self.in_view(camera, *m)).collect();
             for (i, marker) in markers.iter().enumerate() {
-                let merged = || {
-                    markers.iter().enumerate().any(|(j, other)| {
-                        j != i
-                            && in_view[j]
-                            && distance_to_sightline(camera.position, *marker, *other)
-                                < self.marker_diameter_m
-                    })
-                };
-                if in_view[i] && !merged() {
+                let seen = self.in_view(camera, *marker)
+                    && !behind_marker(camera.position, markers, i, self.marker_diameter_m)
+                    && !behind_mast(camera.position, *marker, centre);
+                if seen {
                     counts[i] += 1;
                 }
             }
@@ -108,7 +109,7 @@ impl Visibility {
     pub fn is_tracked(&self, markers: &[[f64; 2]], marker_height_m: f64, pose: PlanarPose) -> bool {
         let world = Self::marker_positions(markers, marker_height_m, pose);
         let counted = self
-            .cameras_per_marker(&world)
+            .cameras_per_marker(&world, [pose.x, pose.y])
             .into_iter()
             .filter(|&n| n >= CAMERAS_PER_MARKER)
             .count();
@@ -127,17 +128,39 @@ impl Visibility {
     }
 }
 
-/// Distance of `other` from the line through `eye` and `target`.
-fn distance_to_sightline(eye: [f64; 3], target: [f64; 3], other: [f64; 3]) -> f64 {
+/// Whether a marker nearer to the eye lies within one marker diameter of the line of sight
+/// to marker `i` (its image covers marker `i`'s).
+fn behind_marker(eye: [f64; 3], markers: &[[f64; 3]], i: usize, diameter: f64) -> bool {
+    let target = markers[i];
     let axis = unit(sub(target, eye));
-    let d = sub(other, eye);
-    let along = dot(d, axis);
-    let perpendicular = [
-        d[0] - along * axis[0],
-        d[1] - along * axis[1],
-        d[2] - along * axis[2],
-    ];
-    norm(perpendicular)
+    let range = norm(sub(target, eye));
+    markers.iter().enumerate().any(|(j, other)| {
+        let d = sub(*other, eye);
+        let along = dot(d, axis);
+        let across = [
+            d[0] - along * axis[0],
+            d[1] - along * axis[1],
+            d[2] - along * axis[2],
+        ];
+        j != i && norm(d) < range && norm(across) < diameter
+    })
+}
+
+/// Whether the robot's electronics stack (a cylinder at the body centre) hides `marker`
+/// from `eye`: the line of sight enters the cylinder below its top.
+fn behind_mast(eye: [f64; 3], marker: [f64; 3], centre: [f64; 2]) -> bool {
+    let (hx, hy) = (eye[0] - marker[0], eye[1] - marker[1]);
+    let horizontal = hx.hypot(hy);
+    let (ux, uy) = (hx / horizontal, hy / horizontal);
+    let (cx, cy) = (centre[0] - marker[0], centre[1] - marker[1]);
+    let ahead = cx * ux + cy * uy;
+    let off_axis_sq = cx * cx + cy * cy - ahead * ahead;
+    if off_axis_sq >= MAST_RADIUS_M * MAST_RADIUS_M {
+        return false;
+    }
+    let entry = ahead - (MAST_RADIUS_M * MAST_RADIUS_M - off_axis_sq).sqrt();
+    let rise_at_entry = entry * (eye[2] - marker[2]) / horizontal;
+    entry > 0.0 && rise_at_entry < MAST_RISE_M
 }
 
 /// Tracked/untracked cells over the whole platform.

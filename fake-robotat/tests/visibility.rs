@@ -1,0 +1,123 @@
+//! The camera model reproduces the observed dead zones (SPEC §2) on a 5 cm map of the
+//! platform, and the fourth marker shrinks them.
+
+use fake_robotat::{
+    AgentConfig, CameraLayout, MarkerLayout, PlanarPose, Visibility, VisibilityMap,
+};
+
+const CELL_M: f64 = 0.05;
+
+fn map(markers: MarkerLayout) -> VisibilityMap {
+    VisibilityMap::compute(
+        &CameraLayout::builtin(),
+        &markers,
+        AgentConfig::default().marker_height_m,
+        CELL_M,
+    )
+}
+
+/// Depth of the dead band below the top edge (y = +2.4) and above the bottom edge, at `x`.
+fn dead_depths(map: &VisibilityMap, x: f64) -> (f64, f64) {
+    let steps = (4.8 / CELL_M) as usize;
+    let depth = |sign: f64| {
+        let dead = (0..steps)
+            .take_while(|k| !map.is_tracked(x, sign * (2.4 - (*k as f64 + 0.5) * CELL_M)))
+            .count();
+        dead as f64 * CELL_M
+    };
+    (depth(1.0), depth(-1.0))
+}
+
+#[test]
+fn four_markers_dead_zones_are_the_corners_and_the_top_and_bottom_edges() {
+    let map = map(MarkerLayout::Four);
+    for x in [-1.0, -0.5, 0.5, 1.0] {
+        let (top, bottom) = dead_depths(&map, x);
+        for depth in [top, bottom] {
+            assert!(
+                (0.4..=0.75).contains(&depth),
+                "dead band at x = {x} is {depth} m deep"
+            );
+        }
+    }
+    let (top, bottom) = dead_depths(&map, 0.0);
+    assert!(
+        (0.4..=0.8).contains(&top) && (0.4..=0.8).contains(&bottom),
+        "at x = 0: {top}, {bottom}"
+    );
+    for x in [-1.85, 1.85] {
+        let (top, bottom) = dead_depths(&map, x);
+        assert!(
+            top >= 0.8 && bottom >= 0.8,
+            "corners at x = {x}: {top}, {bottom}"
+        );
+    }
+    // No dead zone in the middle of the lateral edges, nor in the central band.
+    for (x, y, tracked) in map.cells() {
+        if y.abs() < 1.3 {
+            assert!(tracked, "({x:.3}, {y:.3}) should be tracked");
+        }
+    }
+    let area = map.dead_area_m2();
+    assert!((5.0..6.0).contains(&area), "dead area {area} m²");
+}
+
+#[test]
+fn a_fourth_marker_noticeably_shrinks_the_dead_zones() {
+    let three = map(MarkerLayout::Three).dead_area_m2();
+    let four = map(MarkerLayout::Four).dead_area_m2();
+    assert!(
+        four * 1.2 < three,
+        "3 markers: {three} m², 4 markers: {four} m²"
+    );
+}
+
+#[test]
+fn visibility_maps_snapshot() {
+    let three = map(MarkerLayout::Three);
+    let four = map(MarkerLayout::Four);
+    let text = format!(
+        "'.' tracked at every heading, '#' dead; 5 cm cells, top row y = +2.4, left column x = -1.9\n\n\
+         3 markers: dead area {:.3} m²\n{}\n4 markers: dead area {:.3} m²\n{}",
+        three.dead_area_m2(),
+        three.to_ascii(),
+        four.dead_area_m2(),
+        four.to_ascii()
+    );
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn a_camera_sees_nothing_behind_it_and_a_lost_body_is_untracked() {
+    let layout = CameraLayout::builtin();
+    let visibility = Visibility::new(&layout);
+    let markers = MarkerLayout::Four.positions();
+    let centre = PlanarPose {
+        x: 0.0,
+        y: 0.0,
+        yaw: 0.3,
+    };
+    assert!(visibility.is_tracked(&markers, 0.06, centre));
+    let corner = PlanarPose {
+        x: 1.85,
+        y: 2.35,
+        yaw: 0.3,
+    };
+    assert!(!visibility.is_tracked(&markers, 0.06, corner));
+    // A body far off the platform, below every camera's view.
+    let away = PlanarPose {
+        x: 30.0,
+        y: 0.0,
+        yaw: 0.0,
+    };
+    assert!(!visibility.is_tracked(&markers, 0.06, away));
+}
+
+#[test]
+fn map_queries_off_the_platform_are_untracked() {
+    let map = map(MarkerLayout::Four);
+    assert!(!map.is_tracked(2.0, 0.0));
+    assert!(!map.is_tracked(0.0, -2.5));
+    assert!(map.is_tracked(0.0, 0.0));
+    assert_eq!(map.cells().count(), 76 * 96);
+}
