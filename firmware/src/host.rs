@@ -32,6 +32,15 @@ pub struct HostConfig {
     pub telemetry: SocketAddr,
 }
 
+/// How the serial device was opened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SerialBackend {
+    /// Through the `serialport` crate.
+    SerialPort,
+    /// As a raw non-blocking file with termios set raw.
+    RawFile,
+}
+
 /// An open serial device.
 enum SerialDevice {
     Port(serialport::TTYPort),
@@ -154,8 +163,12 @@ impl HostIo {
         self.waypoints.local_addr()
     }
 
-    pub fn serial_open(&self) -> bool {
-        self.serial.is_some()
+    /// How the serial device is open, if it is.
+    pub fn serial_backend(&self) -> Option<SerialBackend> {
+        self.serial.as_ref().map(|device| match device {
+            SerialDevice::Port(_) => SerialBackend::SerialPort,
+            SerialDevice::Raw(_) => SerialBackend::RawFile,
+        })
     }
 
     /// Messages about link problems since the last call.
@@ -362,22 +375,21 @@ impl TelemetryLink for HostIo {
     }
 }
 
-/// Runs the firmware in real time until `until` (since `start`) or forever;
-/// `on_tick` sees the firmware and the links after each poll.
+/// Runs the firmware in real time: polls it whenever a link has bytes or a
+/// task falls due. After each poll `on_tick` sees the firmware, the links and
+/// the time since `start`, and returns whether to go on.
 pub fn run(
     firmware: &mut Firmware,
     io: &mut HostIo,
     start: Instant,
-    until: Option<Duration>,
-    mut on_tick: impl FnMut(&Firmware, &mut HostIo),
+    mut on_tick: impl FnMut(&Firmware, &mut HostIo, Duration) -> bool,
 ) {
     loop {
         let now = start.elapsed();
-        if until.is_some_and(|end| now >= end) {
+        firmware.poll(now, io);
+        if !on_tick(firmware, io, now) {
             return;
         }
-        firmware.poll(now, io);
-        on_tick(firmware, io);
         let wait = firmware
             .next_wakeup()
             .saturating_sub(start.elapsed())

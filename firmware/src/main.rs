@@ -208,15 +208,17 @@ fn main() -> ExitCode {
     let start = Instant::now();
     let mut next_status = Duration::from_secs(5);
     let quiet = args.quiet;
-    host::run(&mut firmware, &mut io, start, until, |firmware, io| {
+    host::run(&mut firmware, &mut io, start, |firmware, io, now| {
         let messages = io.take_log();
+        if until.is_some_and(|end| now >= end) {
+            return false;
+        }
         if quiet {
-            return;
+            return true;
         }
         for message in messages {
             eprintln!("robotat-firmware: {message}");
         }
-        let now = start.elapsed();
         if now >= next_status {
             next_status = now + Duration::from_secs(5);
             let s = firmware.state();
@@ -237,6 +239,7 @@ fn main() -> ExitCode {
                 s.serial.reports
             );
         }
+        true
     });
     ExitCode::SUCCESS
 }

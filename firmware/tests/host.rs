@@ -1,0 +1,195 @@
+//! The host links over real loopback sockets and a pty: the pose request on
+//! TCP, wheel commands and odometry on the pty, waypoints on TCP, telemetry on
+//! UDP, and a reconnect after the Robotat server drops the connection.
+
+mod common;
+
+use common::{decode_command, yaw_quaternion};
+use nix::fcntl::{fcntl, FcntlArg, OFlag};
+use nix::pty::openpty;
+use robotat_firmware::control::Point;
+use robotat_firmware::host::{self, HostConfig, HostIo};
+use robotat_firmware::wire::encode_waypoint;
+use robotat_firmware::{Firmware, FirmwareConfig};
+use std::fs::File;
+use std::io::{Read, Write};
+use std::net::{TcpListener, TcpStream, UdpSocket};
+use std::os::fd::AsRawFd;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::thread;
+use std::time::{Duration, Instant};
+
+const DEADLINE: Duration = Duration::from_secs(10);
+
+/// A Robotat server stand-in: answers every request on each connection with
+/// the same pose; reports requests, and drops the first connection after
+/// `drop_after` replies.
+fn robotat_server(
+    listener: TcpListener,
+    drop_after: usize,
+    events: mpsc::Sender<String>,
+    stop: Arc<AtomicBool>,
+) {
+    listener.set_nonblocking(true).unwrap();
+    let [qw, qx, qy, qz] = yaw_quaternion(3.2);
+    let reply = format!("[0.0,0.0,0.04,{qw},{qx},{qy},{qz}]");
+    let started = Instant::now();
+    let mut connection = 0;
+    while !stop.load(Ordering::Relaxed) && started.elapsed() < DEADLINE {
+        let Ok((mut stream, _)) = listener.accept() else {
+            thread::sleep(Duration::from_millis(2));
+            continue;
+        };
+        connection += 1;
+        let _ = events.send(format!("connect {connection}"));
+        stream
+            .set_read_timeout(Some(Duration::from_millis(50)))
+            .unwrap();
+        let mut replies = 0;
+        let mut buf = [0u8; 256];
+        while !stop.load(Ordering::Relaxed) && started.elapsed() < DEADLINE {
+            match stream.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => {
+                    let _ = events.send(String::from_utf8_lossy(&buf[..n]).into_owned());
+                    if connection == 1 && replies == drop_after {
+                        break;
+                    }
+                    stream.write_all(reply.as_bytes()).unwrap();
+                    replies += 1;
+                }
+                Err(_) => continue,
+            }
+        }
+    }
+}
+
+#[test]
+fn the_host_links_carry_the_field_bytes() {
+    let pty = openpty(None, None).expect("openpty");
+    let slave_path = nix::unistd::ttyname(&pty.slave).expect("pty slave name");
+    let flags =
+        OFlag::from_bits_truncate(fcntl(pty.master.as_raw_fd(), FcntlArg::F_GETFL).unwrap());
+    fcntl(
+        pty.master.as_raw_fd(),
+        FcntlArg::F_SETFL(flags | OFlag::O_NONBLOCK),
+    )
+    .unwrap();
+    let mut master = File::from(pty.master);
+
+    let robotat = TcpListener::bind("127.0.0.1:0").unwrap();
+    let robotat_addr = robotat.local_addr().unwrap();
+    let telemetry = UdpSocket::bind("127.0.0.1:0").unwrap();
+    telemetry
+        .set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    let (events_tx, events) = mpsc::channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    let server = {
+        let stop = stop.clone();
+        thread::spawn(move || robotat_server(robotat, 5, events_tx, stop))
+    };
+
+    let mut io = HostIo::new(HostConfig {
+        robotat: robotat_addr,
+        serial: slave_path.clone(),
+        waypoints_bind: "127.0.0.1:0".parse().unwrap(),
+        telemetry: telemetry.local_addr().unwrap(),
+    })
+    .expect("host links");
+    let backend = io.serial_backend();
+    assert!(
+        backend.is_some(),
+        "opens the pty slave {}",
+        slave_path.display()
+    );
+    eprintln!("pty slave {} opened with {backend:?}", slave_path.display());
+    let waypoints_addr = io.waypoints_addr().unwrap();
+    let firmware_thread = {
+        let stop = stop.clone();
+        thread::spawn(move || {
+            let config = FirmwareConfig {
+                first_goal: Point { x: 1.0, y: 0.0 },
+                ..FirmwareConfig::default()
+            };
+            let mut firmware = Firmware::new(config);
+            host::run(&mut firmware, &mut io, Instant::now(), |_, _, now| {
+                !stop.load(Ordering::Relaxed) && now < DEADLINE
+            });
+            firmware.state()
+        })
+    };
+
+    // The robot side: answer every command with a report; wait for a driving command.
+    let started = Instant::now();
+    let mut pending = Vec::new();
+    let mut driving = None;
+    let mut buf = [0u8; 256];
+    while driving.is_none() && started.elapsed() < DEADLINE {
+        match master.read(&mut buf) {
+            Ok(n) => pending.extend_from_slice(&buf[..n]),
+            Err(_) => thread::sleep(Duration::from_millis(2)),
+        }
+        while pending.len() >= 11 {
+            let command = decode_command(&pending[..11]);
+            pending.drain(..11);
+            master.write_all(b"{\"x\":0.000,\"y\":0.000,\"theta\":0.0000,\"drho\":0.0000,\"dtheta\":0.0000}\n").unwrap();
+            if command.left_rpm > 100.0 {
+                driving = Some(command);
+            }
+        }
+    }
+    let command = driving.expect("a driving command on the pty within the deadline");
+    assert!(
+        (command.left_rpm - command.right_rpm).abs() < 1.0,
+        "straight to the goal ahead: {command:?}"
+    );
+
+    // A waypoint over TCP shows up as the goal in the telemetry.
+    let mut client = TcpStream::connect(waypoints_addr).unwrap();
+    client
+        .write_all(&encode_waypoint(Point { x: -0.5, y: 1.25 }))
+        .unwrap();
+    let mut seen_goal = false;
+    let mut datagram = [0u8; 256];
+    while !seen_goal && started.elapsed() < DEADLINE {
+        if let Ok(n) = telemetry.recv(&mut datagram) {
+            let value: serde_json::Value =
+                serde_json::from_slice(&datagram[..n]).expect("telemetry JSON");
+            seen_goal = value["xg"] == -0.5 && value["yg"] == 1.25;
+        }
+    }
+    assert!(seen_goal, "telemetry carries the waypoint");
+
+    // Requests were exact; after the server dropped the first connection the firmware came back.
+    let mut requests = 0;
+    let mut second_connection = false;
+    while !second_connection && started.elapsed() < DEADLINE {
+        match events.recv_timeout(Duration::from_millis(100)) {
+            Ok(event) if event == "connect 2" => second_connection = true,
+            Ok(event) if event.starts_with("connect") => {}
+            Ok(event) => {
+                assert_eq!(event, r#"{"dst":1,"cmd":1,"pld":125}"#);
+                requests += 1;
+            }
+            Err(_) => {}
+        }
+    }
+    assert!(
+        requests >= 6 && second_connection,
+        "{requests} requests, reconnected: {second_connection}"
+    );
+    stop.store(true, Ordering::Relaxed);
+    let state = firmware_thread.join().expect("firmware thread");
+    server.join().unwrap();
+    assert!(
+        state.mocap.disconnects >= 1 && state.mocap.connects >= 2,
+        "{:?}",
+        state.mocap
+    );
+    assert!(
+        state.serial.reports >= 1 && state.links.waypoints == 1,
+        "{state:?}"
+    );
+}
