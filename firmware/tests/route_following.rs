@@ -3,18 +3,22 @@
 
 mod common;
 
-use common::{curvy_route, Tracking, World};
-use robotat_firmware::control::{PidGains, Pose};
+use common::{curvy_route, fixture_route, tightest_radius, Tracking, World};
+use robotat_firmware::control::{PidGains, Point, Pose};
 use robotat_firmware::{ControllerKind, FirmwareConfig};
-use std::f64::consts::PI;
 use std::time::Duration;
 
 fn run(controller: ControllerKind, pid: PidGains, v_max: f64, radius: f64) -> Tracking {
-    let route = curvy_route(radius);
+    follow(&curvy_route(radius), controller, pid, v_max)
+}
+
+/// Streams `route` at 0.7 m/s to a robot standing on its first point, facing along it.
+fn follow(route: &[Point], controller: ControllerKind, pid: PidGains, v_max: f64) -> Tracking {
+    let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
     let start = Pose {
         x: route[0].x,
         y: route[0].y,
-        theta: PI / 2.0,
+        theta: heading,
     };
     let config = FirmwareConfig {
         controller,
@@ -24,7 +28,7 @@ fn run(controller: ControllerKind, pid: PidGains, v_max: f64, radius: f64) -> Tr
         ..FirmwareConfig::default()
     };
     let mut world = World::new(config, start);
-    world.follow(&route, 0.7, Duration::from_millis(500))
+    world.follow(route, 0.7, Duration::from_millis(500))
 }
 
 #[test]
@@ -35,6 +39,24 @@ fn lookahead_beats_the_pid_on_tight_curves_at_0_7_m_s() {
     for t in [pid, lookahead] {
         assert!(t.end_distance_m < 0.15, "reaches the end: {t:?}");
         assert!(t.max_m < 0.5, "follows: {t:?}");
+    }
+    assert!(
+        lookahead.max_m < pid.max_m,
+        "lookahead {lookahead:?} vs pid {pid:?}"
+    );
+}
+
+#[test]
+fn lookahead_beats_the_pid_on_route_2_at_0_7_m_s() {
+    let route = fixture_route(2);
+    let pid = follow(&route, ControllerKind::Pid, PidGains::default(), 0.7);
+    let lookahead = follow(&route, ControllerKind::Lookahead, PidGains::default(), 0.7);
+    eprintln!(
+        "route 2 (tightest radius {:.2} m), 0.7 m/s: pid {pid:?}, lookahead {lookahead:?}",
+        tightest_radius(&route)
+    );
+    for t in [pid, lookahead] {
+        assert!(t.end_distance_m < 0.15, "reaches the end: {t:?}");
     }
     assert!(
         lookahead.max_m < pid.max_m,
@@ -61,6 +83,29 @@ fn tracking_table() {
                 eprintln!(
                     "radius {radius:.2} {name:18} vMax {v_max:.1}: max {:.3} m mean {:.3} m end {:.3} m",
                     t.max_m, t.mean_m, t.end_distance_m
+                );
+            }
+        }
+    }
+    for n in 1..=3 {
+        let route = fixture_route(n);
+        for (name, kind, gains) in [
+            ("pid field", ControllerKind::Pid, PidGains::default()),
+            (
+                "pid published-sim",
+                ControllerKind::Pid,
+                PidGains::published_sim(),
+            ),
+            ("lookahead", ControllerKind::Lookahead, PidGains::default()),
+        ] {
+            for v_max in [0.5, 0.7] {
+                let t = follow(&route, kind, gains, v_max);
+                eprintln!(
+                    "route {n} (R {:.2}) {name:18} vMax {v_max:.1}: max {:.3} m mean {:.3} m end {:.3} m",
+                    tightest_radius(&route),
+                    t.max_m,
+                    t.mean_m,
+                    t.end_distance_m
                 );
             }
         }

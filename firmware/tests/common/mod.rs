@@ -87,6 +87,40 @@ pub fn curvy_route(radius: f64) -> Vec<Point> {
     )
 }
 
+/// A route from the rig's fixtures (`fixtures/routes/routeN.csv`, `x,y` per line).
+pub fn fixture_route(n: u8) -> Vec<Point> {
+    let path = format!(
+        "{}/../fixtures/routes/route{n}.csv",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (x, y) = l
+                .split_once(',')
+                .unwrap_or_else(|| panic!("{path}: bad line {l:?}"));
+            Point {
+                x: x.trim().parse().unwrap(),
+                y: y.trim().parse().unwrap(),
+            }
+        })
+        .collect()
+}
+
+/// The largest curvature of a route, 1/m (through consecutive point triples).
+pub fn tightest_radius(route: &[Point]) -> f64 {
+    route
+        .windows(3)
+        .map(|w| {
+            let (a, b, c) = (w[0], w[1], w[2]);
+            let cross = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+            a.distance(b) * b.distance(c) * c.distance(a) / (2.0 * cross.abs()).max(1e-12)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Distance from `p` to the polyline.
 pub fn cross_track(route: &[Point], p: Point) -> f64 {
     route
