@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{curvy_route, fixture_route, tightest_radius, Tracking, World};
+use common::{curvy_route, fixture_route, tightest_radius, Tracking, Untracked, World};
 use robotat_firmware::control::{PidGains, Point, Pose};
 use robotat_firmware::{ControllerKind, FirmwareConfig};
 use std::time::Duration;
@@ -62,6 +62,52 @@ fn lookahead_beats_the_pid_on_route_2_at_0_7_m_s() {
         lookahead.max_m < pid.max_m,
         "lookahead {lookahead:?} vs pid {pid:?}"
     );
+}
+
+#[test]
+fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
+    let route = fixture_route(2);
+    // A 0.6 m stretch of the route's middle goes dark.
+    let middle = route[route.len() / 2];
+    for untracked in [Untracked::Freeze, Untracked::Zeros, Untracked::Silent] {
+        let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
+        let config = FirmwareConfig {
+            controller: ControllerKind::Lookahead,
+            v_max: 0.7,
+            first_goal: route[0],
+            ..FirmwareConfig::default()
+        };
+        let mut world = World::new(
+            config,
+            Pose {
+                x: route[0].x,
+                y: route[0].y,
+                theta: heading,
+            },
+        );
+        world.robot.slip = 0.03;
+        world.dead_zone = Some([
+            middle.x - 0.3,
+            middle.x + 0.3,
+            middle.y - 0.3,
+            middle.y + 0.3,
+        ]);
+        world.untracked = untracked;
+        let t = world.follow(&route, 0.7, Duration::from_millis(500));
+        let mocap = world.firmware.state().mocap;
+        eprintln!("{untracked:?}: {t:?} {mocap:?}");
+        // About 0.9 s in the dark: nine requests, or one 1 s timeout when silent.
+        let skipped_enough = match untracked {
+            Untracked::Freeze => mocap.frozen >= 5,
+            Untracked::Zeros => mocap.untracked >= 5,
+            Untracked::Silent => mocap.timeouts >= 1,
+        };
+        assert!(skipped_enough, "{untracked:?}: {mocap:?}");
+        assert!(
+            t.end_distance_m < 0.15 && t.max_m < 0.1,
+            "{untracked:?}: {t:?}"
+        );
+    }
 }
 
 /// The figures for the report: `cargo test -p robotat-firmware --test route_following -- --ignored --nocapture`.

@@ -147,6 +147,8 @@ pub struct Robot {
     pub pose: Pose,
     pub geometry: Geometry,
     pub wheel_lag_s: f64,
+    /// Reported distance = true distance × (1 + slip) (the wrinkled canvas).
+    pub slip: f64,
     target: WheelSpeeds,
     wheels: WheelSpeeds,
     /// Motion since the last report.
@@ -162,6 +164,7 @@ impl Robot {
             pose,
             geometry: Geometry::default(),
             wheel_lag_s: 0.05,
+            slip: 0.0,
             target: WheelSpeeds::default(),
             wheels: WheelSpeeds::default(),
             drho: 0.0,
@@ -187,7 +190,7 @@ impl Robot {
             pose.y += ds * mid.sin();
             pose.theta += dth;
         }
-        self.drho += ds;
+        self.drho += ds * (1.0 + self.slip);
         self.dtheta += dth;
     }
 
@@ -223,8 +226,22 @@ pub struct World {
     pub robot: Robot,
     pub now: Duration,
     pub marker_offset_rad: f64,
+    /// Where the mocap does not see the robot: (x_min, x_max, y_min, y_max).
+    pub dead_zone: Option<[f64; 4]>,
+    /// What the server sends for an untracked robot.
+    pub untracked: Untracked,
+    /// The last pose sent while tracked (for `Untracked::Freeze`).
+    last_tracked: Option<String>,
     /// Bytes scheduled for the firmware: (due, to serial?, bytes).
     pending: Vec<(Duration, Channel, Vec<u8>)>,
+}
+
+/// The server's reply for an untracked body (SPEC §2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Untracked {
+    Freeze,
+    Zeros,
+    Silent,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,6 +261,9 @@ impl World {
             io: MemoryIo::new(),
             robot: Robot::new(start),
             now: Duration::ZERO,
+            dead_zone: None,
+            untracked: Untracked::Freeze,
+            last_tracked: None,
             pending: Vec::new(),
         }
     }
@@ -284,21 +304,38 @@ impl World {
                 ));
             }
             if !self.io.take_robotat().is_empty() && self.io.robotat_connected {
-                let p = self.robot.pose;
-                let [qw, qx, qy, qz] = yaw_quaternion(p.theta + self.marker_offset_rad);
-                let reply = format!(
-                    "[{:.4},{:.4},0.04,{qw:.6},{qx:.6},{qy:.6},{qz:.6}]",
-                    p.x, p.y
-                );
-                self.pending.push((
-                    now + Duration::from_millis(5),
-                    Channel::Robotat,
-                    reply.into_bytes(),
-                ));
+                if let Some(reply) = self.mocap_reply() {
+                    self.pending.push((
+                        now + Duration::from_millis(5),
+                        Channel::Robotat,
+                        reply.into_bytes(),
+                    ));
+                }
             }
             self.io.take_telemetry();
             each_tick(self);
         }
+    }
+
+    fn mocap_reply(&mut self) -> Option<String> {
+        let p = self.robot.pose;
+        let hidden = self
+            .dead_zone
+            .is_some_and(|[x0, x1, y0, y1]| (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y));
+        if hidden {
+            return match self.untracked {
+                Untracked::Freeze => self.last_tracked.clone(),
+                Untracked::Zeros => Some("[0,0,0,0,0,0,0]".to_string()),
+                Untracked::Silent => None,
+            };
+        }
+        let [qw, qx, qy, qz] = yaw_quaternion(p.theta + self.marker_offset_rad);
+        let reply = format!(
+            "[{:.4},{:.4},0.04,{qw:.6},{qx:.6},{qy:.6},{qz:.6}]",
+            p.x, p.y
+        );
+        self.last_tracked = Some(reply.clone());
+        Some(reply)
     }
 
     /// Streams `route` as the lab's route sender does (one point every
