@@ -69,7 +69,7 @@ fn parsers(c: &mut Criterion) {
     c.bench_function("read odometry line", |b| {
         b.iter(|| {
             reader.feed(black_box(REPORT), |outcome, _| {
-                black_box(outcome);
+                let _ = black_box(outcome);
             })
         })
     });
