@@ -1,0 +1,252 @@
+//! The track as data: roads (for drawing), directed lanes forming the lane
+//! graph (road lanes and the connections through junctions), junction areas,
+//! lane lines, zones and features. Loaded from `fixtures/track/*.json`.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::{self, Point};
+
+/// The built-in track, `fixtures/track/guatemala.json`.
+const GUATEMALA_JSON: &str = include_str!("../../fixtures/track/guatemala.json");
+
+/// A rectangle given by its corners.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rect {
+    pub min: Point,
+    pub max: Point,
+}
+
+impl Rect {
+    pub fn contains(&self, p: Point) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+}
+
+/// A city area of the track.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Zone {
+    /// Short identifier: `obelisco`, `muxbal`, `reforma`, `zona1`.
+    pub id: String,
+    /// The name drawn on the map.
+    pub name: String,
+    pub area: Rect,
+    /// Where the name is drawn.
+    pub label_at: Point,
+}
+
+/// A stretch of asphalt between junctions, for drawing: a centre line and a
+/// width (the lanes on it are in [`Track::lanes`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Road {
+    pub name: String,
+    pub zone: String,
+    pub width_m: f64,
+    pub centre: Vec<Point>,
+}
+
+/// Whether a lane runs along a road or through a junction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LaneKind {
+    Road,
+    Junction,
+}
+
+/// One directed lane of the lane graph: its centre line in the direction of
+/// travel, its width and the lanes that may follow it (each starts where this
+/// one ends).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lane {
+    pub kind: LaneKind,
+    /// The road (index into [`Track::roads`]) or junction (into
+    /// [`Track::junctions`]) the lane belongs to.
+    pub on: usize,
+    pub width_m: f64,
+    pub centre: Vec<Point>,
+    pub next: Vec<usize>,
+}
+
+impl Lane {
+    pub fn length(&self) -> f64 {
+        geometry::length(&self.centre)
+    }
+}
+
+/// An area where lanes cross or meet (intersections, roundabout entries).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Junction {
+    pub name: String,
+    pub zone: String,
+    pub area: Vec<Point>,
+}
+
+/// How a painted line looks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LineStyle {
+    /// Road edge or no-overtaking line.
+    Solid,
+    /// Between lanes that may be changed.
+    Dashed,
+}
+
+/// A painted lane line (8 mm wide on the real canvas).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaneLine {
+    pub style: LineStyle,
+    /// Yellow centre line between opposite directions (white otherwise).
+    pub centre_line: bool,
+    pub points: Vec<Point>,
+}
+
+/// Something placed on the track.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeatureKind {
+    TrafficLight,
+    ZebraCrossing,
+    Monument,
+}
+
+/// A traffic light (facing the traffic it controls), a zebra crossing
+/// (across a road, `heading` along the road, `size_m` its length across) or
+/// the Obelisco monument.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Feature {
+    pub kind: FeatureKind,
+    pub at: Point,
+    pub heading: f64,
+    pub size_m: f64,
+}
+
+/// The whole track.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Track {
+    pub name: String,
+    pub platform: Rect,
+    pub zones: Vec<Zone>,
+    pub roads: Vec<Road>,
+    pub junctions: Vec<Junction>,
+    pub lanes: Vec<Lane>,
+    pub lane_lines: Vec<LaneLine>,
+    pub features: Vec<Feature>,
+}
+
+/// Why a track file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackError {
+    #[error("cannot read track file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("track file {path}: {source}")]
+    Parse {
+        path: String,
+        source: serde_json::Error,
+    },
+    #[error("track file {path}: {problem}")]
+    Invalid { path: String, problem: String },
+}
+
+impl Track {
+    /// The scaled Guatemala City track (`fixtures/track/guatemala.json`,
+    /// embedded at build time).
+    pub fn builtin() -> Track {
+        Track::parse(GUATEMALA_JSON, "fixtures/track/guatemala.json")
+            .expect("the embedded track fixture is valid (checked by tests)")
+    }
+
+    /// Reads a track from a JSON file.
+    pub fn load(path: &Path) -> Result<Track, TrackError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| TrackError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        Track::parse(&text, &shown)
+    }
+
+    /// Parses and validates a track from JSON text; `path` names it in errors.
+    pub fn parse(text: &str, path: &str) -> Result<Track, TrackError> {
+        let track: Track = serde_json::from_str(text).map_err(|source| TrackError::Parse {
+            path: path.to_string(),
+            source,
+        })?;
+        track.validate().map_err(|problem| TrackError::Invalid {
+            path: path.to_string(),
+            problem,
+        })?;
+        Ok(track)
+    }
+
+    /// Checks the references and the geometry the planner relies on.
+    fn validate(&self) -> Result<(), String> {
+        for (i, lane) in self.lanes.iter().enumerate() {
+            if lane.centre.len() < 2 {
+                return Err(format!("lane {i} has fewer than two points"));
+            }
+            let owners = match lane.kind {
+                LaneKind::Road => self.roads.len(),
+                LaneKind::Junction => self.junctions.len(),
+            };
+            if lane.on >= owners {
+                return Err(format!(
+                    "lane {i} belongs to a missing {:?} {}",
+                    lane.kind, lane.on
+                ));
+            }
+            let end = *lane.centre.last().expect("two points");
+            for &n in &lane.next {
+                let Some(next) = self.lanes.get(n) else {
+                    return Err(format!("lane {i} is followed by missing lane {n}"));
+                };
+                if next.centre[0].distance(end) > 1e-3 {
+                    return Err(format!("lane {n} does not start where lane {i} ends"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// True when `p` (the robot's centre) is outside every lane: farther than
+    /// half a lane's width from each lane's centre line and outside every
+    /// junction area.
+    pub fn lane_departure(&self, p: Point) -> bool {
+        let in_lane = self.lanes.iter().any(|lane| {
+            geometry::project(&lane.centre, p).is_some_and(|pr| pr.distance <= lane.width_m / 2.0)
+        });
+        let in_junction = || {
+            self.junctions
+                .iter()
+                .any(|j| geometry::polygon_contains(&j.area, p))
+        };
+        !(in_lane || in_junction())
+    }
+
+    /// The lanes that lead into each lane (the lane graph reversed).
+    pub fn predecessors(&self) -> Vec<Vec<usize>> {
+        let mut pred = vec![Vec::new(); self.lanes.len()];
+        for (i, lane) in self.lanes.iter().enumerate() {
+            for &n in &lane.next {
+                pred[n].push(i);
+            }
+        }
+        pred
+    }
+
+    /// The zone whose area holds `p`, if any.
+    pub fn zone_at(&self, p: Point) -> Option<&Zone> {
+        self.zones.iter().find(|z| z.area.contains(p))
+    }
+}
