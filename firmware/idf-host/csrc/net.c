@@ -81,20 +81,20 @@ static void format_endpoint(const struct sockaddr_in *a, char *buf, size_t len) 
     snprintf(buf, len, "%s:%u", ip, (unsigned)ntohs(a->sin_port));
 }
 
-/* Decides where `addr` really goes. Returns the address to use (`addr` itself or `*scratch`),
- * or NULL with errno set when the call must be refused. */
-static const struct sockaddr *route(const char *call, const struct sockaddr *addr, socklen_t len,
+/* Decides where `addr` really goes. Returns the address to use (`addr` itself or `*scratch`, then
+ * with `*len` its size), or NULL with errno set when the call must be refused. */
+static const struct sockaddr *route(const char *call, const struct sockaddr *addr, socklen_t *len,
                                     struct sockaddr_in *scratch, bool is_bind) {
     if (!addr) return addr;
     if (addr->sa_family == AF_INET6) {
         const struct sockaddr_in6 *a6 = (const struct sockaddr_in6 *)addr;
-        if (len >= sizeof *a6 && (IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr) || (is_bind && IN6_IS_ADDR_UNSPECIFIED(&a6->sin6_addr))))
+        if (*len >= sizeof *a6 && (IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr) || (is_bind && IN6_IS_ADDR_UNSPECIFIED(&a6->sin6_addr))))
             return addr;
         hil_log('E', "hil-net", "%s to an IPv6 address refused: only IPv4 lab addresses are mapped", call);
         errno = is_bind ? EADDRNOTAVAIL : ENETUNREACH;
         return NULL;
     }
-    if (addr->sa_family != AF_INET || len < sizeof(struct sockaddr_in)) return addr;
+    if (addr->sa_family != AF_INET || *len < sizeof(struct sockaddr_in)) return addr;
     const struct sockaddr_in *in = (const struct sockaddr_in *)addr;
     struct mapping *m = find_mapping(in->sin_addr.s_addr, in->sin_port);
     if (!m && is_bind) m = find_mapping(htonl(INADDR_ANY), in->sin_port);
@@ -104,6 +104,7 @@ static const struct sockaddr *route(const char *call, const struct sockaddr *add
         *scratch = *in;
         scratch->sin_addr = m->host.sin_addr;
         scratch->sin_port = m->host.sin_port;
+        *len = sizeof *scratch; /* apps may pass a larger sockaddr_storage/sockaddr_in6 */
         if (!m->logged) {
             m->logged = true;
             format_endpoint(scratch, to, sizeof to);
@@ -116,6 +117,7 @@ static const struct sockaddr *route(const char *call, const struct sockaddr *add
         /* an unmapped wildcard bind stays on loopback */
         *scratch = *in;
         scratch->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        *len = sizeof *scratch;
         return (const struct sockaddr *)scratch;
     }
     hil_log('E', "hil-net", "%s %s refused: not in HIL_NET_MAP (nothing leaves loopback)", call, from);
@@ -148,21 +150,21 @@ int __real_usleep(useconds_t usec);
 
 int __wrap_connect(int fd, const struct sockaddr *addr, socklen_t len) {
     struct sockaddr_in scratch;
-    const struct sockaddr *to = route("connect", addr, len, &scratch, false);
+    const struct sockaddr *to = route("connect", addr, &len, &scratch, false);
     if (addr && !to) return -1;
     OFF_CPU(int, __real_connect(fd, to, len));
 }
 
 int __wrap_bind(int fd, const struct sockaddr *addr, socklen_t len) {
     struct sockaddr_in scratch;
-    const struct sockaddr *to = route("bind", addr, len, &scratch, true);
+    const struct sockaddr *to = route("bind", addr, &len, &scratch, true);
     if (addr && !to) return -1;
     return __real_bind(fd, to, len);
 }
 
 ssize_t __wrap_sendto(int fd, const void *buf, size_t n, int flags, const struct sockaddr *addr, socklen_t len) {
     struct sockaddr_in scratch;
-    const struct sockaddr *to = route("sendto", addr, len, &scratch, false);
+    const struct sockaddr *to = route("sendto", addr, &len, &scratch, false);
     if (addr && !to) return -1;
     OFF_CPU(ssize_t, __real_sendto(fd, buf, n, flags, to, len));
 }

@@ -1,5 +1,6 @@
 /* esp_err.h for the host build: ESP-IDF error codes, esp_err_to_name and ESP_ERROR_CHECK. */
 #pragma once
+#include <assert.h>
 #include <stdint.h>
 #include <stdio.h>
 

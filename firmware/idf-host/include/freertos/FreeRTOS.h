@@ -1,9 +1,12 @@
 /* FreeRTOS.h for the host build of ESP-IDF apps: types, configuration and port macros.
  * Tasks are pthreads scheduled like FreeRTOS on one core (see idf-host/README.md). */
 #pragma once
+#include <assert.h>
 #include <stdint.h>
 #include <stddef.h>
 #include <stdbool.h>
+#include <stdlib.h>
+#include <string.h>
 #include "sdkconfig.h"
 
 #ifdef __cplusplus
