@@ -127,27 +127,26 @@ impl CommandDecoder {
 
     /// Decides on the buffered bytes until they are an incomplete frame or empty.
     fn settle(&mut self, out: &mut Vec<Decoded>) {
-        while !self.buf.is_empty() {
+        while let Some(&first) = self.buf.first() {
+            if first != FRAME_START {
+                let skipped = self.buf.iter().take_while(|&&b| b != FRAME_START).count();
+                self.buf.drain(..skipped);
+                self.skip(skipped, out);
+                continue;
+            }
             match self.attempt() {
                 Attempt::Incomplete => return,
                 Attempt::Malformed => {
-                    // Skip the frame start, rescan the rest for the next one.
-                    let rest = self.buf.split_off(1);
-                    self.buf.clear();
+                    // Skip the frame start; the rest is rescanned for the next one.
+                    self.buf.remove(0);
                     self.skip(1, out);
-                    let skipped = rest.iter().take_while(|&&b| b != FRAME_START).count();
-                    if skipped > 0 {
-                        self.skip(skipped, out);
-                    }
-                    self.buf.extend_from_slice(&rest[skipped..]);
                 }
                 Attempt::Complete {
                     consumed,
                     left,
                     right,
                 } => {
-                    debug_assert_eq!(consumed, self.buf.len());
-                    self.buf.clear();
+                    self.buf.drain(..consumed);
                     self.in_garbage = false;
                     out.push(self.judge(left, right));
                 }
@@ -324,6 +323,28 @@ mod tests {
                     new_run: true
                 },
                 cmd(1.0, 2.0)
+            ]
+        );
+    }
+
+    #[test]
+    fn frame_inside_a_late_malformed_frame_is_found() {
+        // Malformed only at its 7th byte (text where the second number should be); inside it
+        // a complete frame [1, 2] starts, followed by two garbage bytes.
+        let bytes = [0x82, 0xFA, 0x82, 0x01, 0x02, 0x00, 0x61, 0x82, 0x03, 0x04];
+        assert_eq!(
+            decode(&bytes),
+            vec![
+                Decoded::Garbage {
+                    bytes: 2,
+                    new_run: true
+                },
+                cmd(1.0, 2.0),
+                Decoded::Garbage {
+                    bytes: 2,
+                    new_run: true
+                },
+                cmd(3.0, 4.0)
             ]
         );
     }
