@@ -3,9 +3,9 @@
 //!
 //! Isolation: the core and pose-source mutexes are held only while a read's bytes are
 //! handled, never across an await; each connection buffers at most one read chunk of input
-//! plus the parser's cap, and at most [`MAX_PENDING_REPLIES`] replies; a write that does not
-//! finish within [`WRITE_TIMEOUT`], or a queue over that bound, drops the client (counted
-//! as `slow_clients`). So slow, silent or abusive clients cannot delay the others.
+//! plus the parser's cap, and at most [`MAX_PENDING_REPLIES`] delayed replies; a write that
+//! does not finish within [`WRITE_TIMEOUT`] (a client that does not read fills the socket
+//! buffers), or a queue over that bound, drops the client (counted as `slow_clients`). So slow, silent or abusive clients cannot delay the others.
 
 use std::collections::VecDeque;
 use std::future::Future;
@@ -25,8 +25,9 @@ use crate::robotat::{CloseReason, Outcome, Robotat, Session};
 
 /// Bytes read from a client at a time.
 pub const READ_CHUNK: usize = 4096;
-/// Replies queued for one client before it is dropped as not reading.
-pub const MAX_PENDING_REPLIES: usize = 256;
+/// Replies waiting for their `send_at` (latency faults) on one connection before the client is
+/// dropped: a client pipelining faster than the latency lets replies drain.
+pub const MAX_PENDING_REPLIES: usize = 1024;
 /// Longest a single reply write may take before the client is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 /// How long shutdown waits for connections to finish.
@@ -106,22 +107,27 @@ impl Client {
         let mut buf = vec![0u8; READ_CHUNK];
         let mut pending: VecDeque<Action> = VecDeque::new();
         let mut reading = true;
-        loop {
-            let due = pending.front().map(|action| match action {
-                Action::Write { at, .. } => self.start + *at,
-                Action::Reset | Action::Close(_) => self.start,
-            });
+        'connection: loop {
+            // Everything already due goes out now, in order, one write per reply.
+            while let Some(due) = pending.front().map(|action| self.due(action)) {
+                if due > Instant::now() {
+                    break;
+                }
+                let action = pending.pop_front().expect("front exists");
+                if !self.perform(action).await {
+                    break 'connection;
+                }
+            }
+            if !reading && pending.is_empty() {
+                break;
+            }
+            let next_due = pending.front().map(|action| self.due(action));
             tokio::select! {
                 _ = stop.changed() => {
                     debug!(%peer, "closed by shutdown");
                     break;
                 }
-                _ = tokio::time::sleep_until(due.unwrap_or(self.start).into()), if due.is_some() => {
-                    let action = pending.pop_front().expect("an action is due");
-                    if !self.perform(action).await {
-                        break;
-                    }
-                }
+                _ = tokio::time::sleep_until(next_due.unwrap_or(self.start).into()), if next_due.is_some() => {}
                 read = self.stream.read(&mut buf), if reading => match read {
                     Ok(0) => {
                         debug!(%peer, "client closed its side");
@@ -146,7 +152,7 @@ impl Client {
                             reading = false;
                         }
                         if pending.len() > MAX_PENDING_REPLIES {
-                            warn!(%peer, queued = pending.len(), "client does not read its replies; dropping it");
+                            warn!(%peer, queued = pending.len(), "too many replies waiting for this client; dropping it");
                             lock(&self.core).record_slow_client();
                             break;
                         }
@@ -157,11 +163,16 @@ impl Client {
                     }
                 },
             }
-            if !reading && pending.is_empty() {
-                break;
-            }
         }
         info!(%peer, "client disconnected");
+    }
+
+    /// When an action is due: replies at their `send_at`, resets and closes after them.
+    fn due(&self, action: &Action) -> Instant {
+        match action {
+            Action::Write { at, .. } => self.start + *at,
+            Action::Reset | Action::Close(_) => self.start,
+        }
     }
 
     /// Carries out one action; false when the connection is over.
