@@ -342,8 +342,8 @@ pub struct Firmware {
     next_command: Duration,
     /// When the last pose request went out.
     last_request: Option<Duration>,
-    /// An odometry report arrived since the last pose request.
-    report_since_request: bool,
+    /// An odometry report arrived in this poll.
+    fresh_report: bool,
     next_telemetry: Duration,
     mocap: MocapCounters,
     serial: SerialCounters,
@@ -398,7 +398,7 @@ impl Firmware {
             reply_len: 0,
             next_command: Duration::ZERO,
             last_request: None,
-            report_since_request: false,
+            fresh_report: false,
             next_telemetry: Duration::ZERO,
             mocap: MocapCounters::default(),
             serial: SerialCounters::default(),
@@ -414,6 +414,7 @@ impl Firmware {
     /// Runs every task due at `now`; call it at [`Firmware::next_wakeup`] and
     /// whenever bytes arrive.
     pub fn poll(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        self.fresh_report = false;
         self.receive_serial(now, io);
         self.receive_waypoints(io);
         self.robotat_task(now, io);
@@ -468,7 +469,7 @@ impl Firmware {
                             self.serial.reports += 1;
                             self.last_report_at = now;
                             self.report_generated_at = now.saturating_sub(self.line_transit(len));
-                            self.report_since_request = true;
+                            self.fresh_report = true;
                             self.ekf.predict(report.drho, report.dtheta);
                             self.run_controller();
                         }
@@ -601,8 +602,8 @@ impl Firmware {
         }
     }
 
-    /// A pose request is due once per period, sent right after an odometry
-    /// report so the mocap pose and the odometry-predicted estimate describe the
+    /// A pose request is due once per period, sent in the poll that handles an
+    /// odometry report so the mocap pose and the odometry-predicted estimate describe the
     /// same moment (the field firmware's free-running tasks compare poses up to a
     /// period apart, and the EKF then double-counts that motion). Without
     /// reports it goes out on a slightly longer fallback period.
@@ -611,8 +612,7 @@ impl Firmware {
             return true;
         };
         let period = ms(self.config.robotat_period_ms);
-        (self.report_since_request && now >= last + period * 4 / 5)
-            || now >= self.request_fallback_at()
+        (self.fresh_report && now >= last + period * 4 / 5) || now >= self.request_fallback_at()
     }
 
     fn request_fallback_at(&self) -> Duration {
@@ -641,7 +641,6 @@ impl Firmware {
         io.robotat_send(PoseRequest::new(self.config.agent).as_bytes())?;
         self.mocap.requests += 1;
         self.last_request = Some(now);
-        self.report_since_request = false;
         self.robotat = RobotatStatus::Awaiting {
             deadline: now + ms(self.config.robotat_timeout_ms),
         };

@@ -298,3 +298,34 @@ fn without_odometry_the_controller_runs_on_the_mocap_estimate() {
     assert!(state.serial.stale_odometry_steps >= 1, "{:?}", state.serial);
     assert!(state.wheels.left_rpm > 100.0, "{:?}", state.wheels);
 }
+
+#[test]
+fn the_pose_request_follows_an_odometry_report_not_the_clock() {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    assert_eq!(io.take_robotat().len(), 27, "first request at once");
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    // A report soon after the request is too early to trigger the next one.
+    io.serial_to_firmware.extend(report(0.0, 0.0));
+    firmware.poll(ms(2), &mut io);
+    // Polls between reports send nothing, even once 80 ms have passed.
+    for t in [50, 85, 99] {
+        firmware.poll(ms(t), &mut io);
+        assert!(io.take_robotat().is_empty(), "no request at {t} ms");
+    }
+    io.serial_to_firmware.extend(report(0.01, 0.0));
+    firmware.poll(ms(101), &mut io);
+    assert_eq!(
+        io.take_robotat(),
+        br#"{"dst":1,"cmd":1,"pld":125}"#,
+        "request with the report"
+    );
+    // Without reports, the fallback period (120 ms) still asks.
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    firmware.poll(ms(103), &mut io);
+    firmware.poll(ms(220), &mut io);
+    assert!(io.take_robotat().is_empty());
+    firmware.poll(ms(221), &mut io);
+    assert!(!io.take_robotat().is_empty(), "fallback at 101 + 120 ms");
+}
