@@ -184,6 +184,7 @@ impl Builder {
                 lanes: Vec::new(),
                 lane_lines: Vec::new(),
                 features: Vec::new(),
+                bounds: Default::default(),
             },
             built: Vec::new(),
         }

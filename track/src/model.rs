@@ -3,6 +3,7 @@
 //! lane lines, zones and features. Loaded from `fixtures/track/*.json`.
 
 use std::path::Path;
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
@@ -129,6 +130,10 @@ pub struct Feature {
 }
 
 /// The whole track.
+///
+/// Lane queries cache each lane's bounding box on first use; edit the lanes
+/// of a track that was already queried through a clone (a clone starts with
+/// an empty cache).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Track {
@@ -140,6 +145,31 @@ pub struct Track {
     pub lanes: Vec<Lane>,
     pub lane_lines: Vec<LaneLine>,
     pub features: Vec<Feature>,
+    #[serde(skip)]
+    pub(crate) bounds: LaneBounds,
+}
+
+/// Bounding boxes of the lanes, grown by half their width, computed on first
+/// use. Not data: a clone starts empty and equality ignores it.
+#[derive(Default)]
+pub(crate) struct LaneBounds(OnceLock<Vec<Rect>>);
+
+impl Clone for LaneBounds {
+    fn clone(&self) -> Self {
+        LaneBounds::default()
+    }
+}
+
+impl PartialEq for LaneBounds {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for LaneBounds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("LaneBounds")
+    }
 }
 
 /// Why a track file could not be used.
@@ -223,8 +253,30 @@ impl Track {
     /// half a lane's width from each lane's centre line and outside every
     /// junction area.
     pub fn lane_departure(&self, p: Point) -> bool {
-        let in_lane = self.lanes.iter().any(|lane| {
-            geometry::project(&lane.centre, p).is_some_and(|pr| pr.distance <= lane.width_m / 2.0)
+        let bounds = self.bounds.0.get_or_init(|| {
+            self.lanes
+                .iter()
+                .map(|lane| {
+                    let grow = lane.width_m / 2.0;
+                    let (mut min, mut max) = (
+                        Point::new(f64::MAX, f64::MAX),
+                        Point::new(f64::MIN, f64::MIN),
+                    );
+                    for q in &lane.centre {
+                        min = Point::new(min.x.min(q.x), min.y.min(q.y));
+                        max = Point::new(max.x.max(q.x), max.y.max(q.y));
+                    }
+                    Rect {
+                        min: Point::new(min.x - grow, min.y - grow),
+                        max: Point::new(max.x + grow, max.y + grow),
+                    }
+                })
+                .collect()
+        });
+        let in_lane = self.lanes.iter().zip(bounds).any(|(lane, b)| {
+            b.contains(p)
+                && geometry::project(&lane.centre, p)
+                    .is_some_and(|pr| pr.distance <= lane.width_m / 2.0)
         });
         let in_junction = || {
             self.junctions

@@ -118,7 +118,9 @@ impl<'a> MapSvg<'a> {
         self
     }
 
-    /// Draws a polyline in `style`, named `label` in the legend.
+    /// Draws a polyline in `style`, its start marked with a dot and named
+    /// `label` in the legend. An empty label draws the bare line only (for
+    /// many lines in one style).
     pub fn polyline(mut self, pts: &[Point], style: PathStyle, label: &str) -> MapSvg<'a> {
         let dash = if style.dashed {
             " stroke-dasharray=\"8 5\""
@@ -135,6 +137,9 @@ impl<'a> MapSvg<'a> {
             "<path d=\"{}\" {stroke}/>",
             self.path_data(pts, false)
         );
+        if label.is_empty() {
+            return self;
+        }
         if let Some(&start) = pts.first() {
             let (x, y) = self.px(start);
             let _ = writeln!(

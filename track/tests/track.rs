@@ -507,4 +507,15 @@ proptest! {
             prop_assert!(!track.lane_departure(*p));
         }
     }
+
+    #[test]
+    fn lane_departure_matches_a_scan_of_every_lane(x in -1.95f64..1.95, y in -2.45f64..2.45) {
+        let track = Track::builtin();
+        let p = Point::new(x, y);
+        let in_lane = track.lanes.iter().any(|l| {
+            track::geometry::project(&l.centre, p).is_some_and(|pr| pr.distance <= l.width_m / 2.0)
+        });
+        let in_junction = track.junctions.iter().any(|j| polygon_contains(&j.area, p));
+        prop_assert_eq!(track.lane_departure(p), !(in_lane || in_junction));
+    }
 }
