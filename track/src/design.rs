@@ -396,7 +396,10 @@ impl Builder {
         self.track.zones.push(Zone {
             id: id.into(),
             name: name.into(),
-            area: Rect { min, max },
+            area: Rect {
+                min: min.rounded(),
+                max: max.rounded(),
+            },
             label_at,
         });
     }
@@ -982,12 +985,27 @@ pub fn guatemala() -> Track {
     b.track
 }
 
-/// The track as the fixture stores it: pretty JSON, one lane point a line
-/// kept short by compact arrays, ending in a newline.
+/// The track as the fixture stores it: a JSON object with one field a line
+/// and, in each list, one item a line (so diffs show which lane changed).
 pub fn to_json(track: &Track) -> String {
-    let mut s = serde_json::to_string(track).expect("a track serialises");
-    s.push('\n');
-    s
+    fn compact<T: serde::Serialize>(v: &T) -> String {
+        serde_json::to_string(v).expect("track data serialises")
+    }
+    fn list<T: serde::Serialize>(key: &str, items: &[T]) -> String {
+        let lines: Vec<String> = items.iter().map(compact).collect();
+        format!("\"{key}\": [\n{}\n]", lines.join(",\n"))
+    }
+    let fields = [
+        format!("\"name\": {}", compact(&track.name)),
+        format!("\"platform\": {}", compact(&track.platform)),
+        list("zones", &track.zones),
+        list("roads", &track.roads),
+        list("junctions", &track.junctions),
+        list("lanes", &track.lanes),
+        list("lane_lines", &track.lane_lines),
+        list("features", &track.features),
+    ];
+    format!("{{\n{}\n}}\n", fields.join(",\n"))
 }
 
 /// The three validation routes planned on `track` from [`ROUTE_ENDS`].
