@@ -204,6 +204,7 @@ impl Builder {
     fn line(&mut self, style: LineStyle, centre_line: bool, points: Vec<Point>) {
         self.track.lane_lines.push(LaneLine {
             style,
+            width_m: LINE_M,
             centre_line,
             points: round_all(points),
         });

@@ -103,6 +103,7 @@ pub enum LineStyle {
 #[serde(deny_unknown_fields)]
 pub struct LaneLine {
     pub style: LineStyle,
+    pub width_m: f64,
     /// Yellow centre line between opposite directions (white otherwise).
     pub centre_line: bool,
     pub points: Vec<Point>,

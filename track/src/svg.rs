@@ -214,8 +214,9 @@ impl<'a> MapSvg<'a> {
             };
             let _ = writeln!(
                 s,
-                "<path d=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.4\"{dash}/>",
-                self.path_data(&l.points, false)
+                "<path d=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"{:.2}\"{dash}/>",
+                self.path_data(&l.points, false),
+                l.width_m * SCALE
             );
         }
         // Features.
