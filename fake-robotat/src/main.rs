@@ -22,8 +22,8 @@ use tokio::io::AsyncWriteExt;
 #[derive(Parser, Debug)]
 #[command(name = "fake-robotat", version)]
 struct Args {
-    /// Address to listen on (`:0` picks a free port).
-    #[arg(long, default_value = "127.0.0.1:1883")]
+    /// Address to listen on; port 0 picks a free one; `:PORT` means 127.0.0.1:PORT.
+    #[arg(long, default_value = "127.0.0.1:1883", value_parser = parse_bind)]
     bind: SocketAddr,
     /// Reply framing: `array` (MATLAB/Python toolboxes) or `object` (`{"data":[…]}`, field firmware).
     #[arg(long, default_value = "array", value_parser = parse_framing)]
@@ -55,6 +55,16 @@ struct Args {
     /// Seed of the noise and fault randomness.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+}
+
+fn parse_bind(text: &str) -> Result<SocketAddr, String> {
+    let full = if text.starts_with(':') {
+        format!("127.0.0.1{text}")
+    } else {
+        text.to_string()
+    };
+    full.parse()
+        .map_err(|_| format!("`{text}`: expected IP:PORT (or :PORT for loopback)"))
 }
 
 fn parse_framing(text: &str) -> Result<Framing, String> {

@@ -5,8 +5,8 @@
 //! Policy for input that is not a pose request (each counted):
 //! - `EXIT`: close after the replies already due (`Close { Exit }`).
 //! - malformed input (not JSON, not an object, missing or non-integer `dst`/`cmd`, bad
-//!   `pld`, more than 256 ids): close at once (`Close { Malformed }`) — a stream of
-//!   undelimited objects cannot be resynchronised.
+//!   `pld`, more than 256 ids): close after the replies to earlier requests, reading nothing
+//!   more (`Close { Malformed }`) — a stream of undelimited objects cannot be resynchronised.
 //! - more than `max_request_bytes` buffered without a complete request: `Close { Oversized }`.
 //! - a well-formed request with another `dst`/`cmd`: no reply, the connection goes on
 //!   (`Ignored`).

@@ -85,6 +85,7 @@ fn bad_flags_get_clear_errors() {
         String::from_utf8_lossy(&output.stderr).into_owned()
     };
     assert!(run(&["--static", "125=1,2"]).contains("expected three numbers"));
+    assert!(run(&["--bind", "localhost"]).contains("expected IP:PORT"));
     assert!(run(&["--static", "0=1,2,3"]).contains("not a positive rigid-body id"));
     assert!(run(&["--markers", "5"]).contains("5 is not in 3..=4"));
     assert!(run(&["--framing", "json"]).contains("expected `array` or `object`"));
