@@ -248,7 +248,19 @@ fn cross_track(route: &[Point], p: Point) -> f64 {
 /// every 142 ms at 0.7 m/s); (max, mean) cross-track error of the true pose
 /// until the robot reaches the end.
 fn follow_route_2(controller: ControllerKind) -> (f64, f64) {
-    let route = fixture_route(2);
+    follow_route(
+        2,
+        FirmwareConfig {
+            controller,
+            ..FirmwareConfig::default()
+        },
+    )
+}
+
+/// Route `n` streamed at 0.7 m/s to a firmware configured by `config` (its
+/// first goal and top speed set here); (max, mean) cross-track error.
+fn follow_route(n: u8, config: FirmwareConfig) -> (f64, f64) {
+    let route = fixture_route(n);
     let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
     let rig = Rig::new(
         Pose {
@@ -280,10 +292,9 @@ fn follow_route_2(controller: ControllerKind) -> (f64, f64) {
     };
     let end = *route.last().unwrap();
     let config = FirmwareConfig {
-        controller,
         first_goal: route[0],
         v_max: 0.7,
-        ..FirmwareConfig::default()
+        ..config
     };
     let errors = Arc::new(Mutex::new((0.0f64, 0.0f64, 0u32, Duration::ZERO)));
     let errors_in = errors.clone();
@@ -320,4 +331,33 @@ fn on_route_2_at_0_7_m_s_the_lookahead_beats_the_pid_on_the_rig() {
         lookahead.0 < pid.0,
         "lookahead {lookahead:?} vs pid {pid:?}"
     );
+}
+
+/// The figures for the report, on the rig: `cargo test -p robotat-firmware
+/// --test loop_e2e -- --ignored --nocapture` (about a minute).
+#[test]
+#[ignore]
+fn rig_tracking_table() {
+    for n in 1..=3 {
+        for (name, config) in [
+            ("pid field", FirmwareConfig::default()),
+            (
+                "pid published-sim",
+                FirmwareConfig {
+                    pid: robotat_firmware::control::PidGains::published_sim(),
+                    ..FirmwareConfig::default()
+                },
+            ),
+            (
+                "lookahead",
+                FirmwareConfig {
+                    controller: ControllerKind::Lookahead,
+                    ..FirmwareConfig::default()
+                },
+            ),
+        ] {
+            let (max, mean) = follow_route(n, config);
+            eprintln!("rig route {n} {name:18} 0.7 m/s: max {max:.3} m mean {mean:.3} m");
+        }
+    }
 }
