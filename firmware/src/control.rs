@@ -211,6 +211,10 @@ impl Default for LookaheadConfig {
 /// the spot rather than driving a wide arc toward it.
 pub const TURN_ON_THE_SPOT_RAD: f64 = PI / 3.0;
 
+/// The projection is searched this far along the path from the last one, so a
+/// route that later passes close by is not jumped to.
+pub const PROJECTION_WINDOW_M: f64 = 1.0;
+
 /// How many waypoints the look-ahead keeps (10 cm apart: 12.7 m of path).
 pub const PATH_CAPACITY: usize = 128;
 
@@ -272,13 +276,14 @@ impl WaypointPath {
 /// Pure pursuit along the received waypoints with curvature-limited speed.
 ///
 /// Each step projects the pose ahead by the command latency, finds the robot's
-/// projection on the path (searching forward from the last one, so a path that
-/// crosses itself is followed in order), takes the point `lookahead_m` further
+/// projection on the path (searching up to 1 m forward from the last one, so a
+/// path that crosses itself or comes back close is followed in order), takes the point `lookahead_m` further
 /// along the path as the target and steers on the arc through it
 /// (κ = 2 sin α / d). The speed is the least of `v_max`, √(a_lat/κ) over the
 /// path ahead and the commanded arc, and √(2·a_dec·remaining), scaled by cos α.
-/// With the target well off the heading (|α| > π/3) it turns on the spot. It stops within
-/// [`STOP_RADIUS_M`] of the last point.
+/// With the target well off the heading (|α| > π/3) it turns on the spot. It
+/// stops within [`STOP_RADIUS_M`] of the path's end (measured along the path,
+/// so a route ending near its start is still driven).
 #[derive(Debug, Clone)]
 pub struct Lookahead {
     config: LookaheadConfig,
@@ -332,14 +337,14 @@ impl Lookahead {
     }
 
     fn compute(&mut self, pose: Pose) -> Twist {
-        let Some(end) = self.path.last() else {
+        if self.path.is_empty() {
             return Twist::default();
-        };
+        }
         let here = Point {
             x: pose.x,
             y: pose.y,
         };
-        if here.distance(end) < STOP_RADIUS_M {
+        if self.distance_to_end(here, &self.project(here)) < STOP_RADIUS_M {
             return Twist::default();
         }
         let pose = self.projected(pose);
@@ -367,8 +372,7 @@ impl Lookahead {
         if bend > 1e-9 {
             v = v.min((self.config.max_lateral_accel / bend).sqrt());
         }
-        let off_path = position.distance(self.walk(&projection, 0.0));
-        let to_stop = (self.remaining(&projection) + off_path - STOP_RADIUS_M).max(0.0);
+        let to_stop = (self.distance_to_end(position, &projection) - STOP_RADIUS_M).max(0.0);
         v = v.min((2.0 * self.config.max_decel * to_stop).sqrt());
         v *= alpha.cos();
         Twist {
@@ -389,7 +393,8 @@ impl Lookahead {
         }
     }
 
-    /// The closest point of the path at or after the last projection.
+    /// The closest point of the path within [`PROJECTION_WINDOW_M`] after the
+    /// last projection.
     fn project(&self, p: Point) -> Projection {
         let segments = self.path.len().saturating_sub(1);
         if segments == 0 {
@@ -404,9 +409,14 @@ impl Lookahead {
             along: 0.0,
         };
         let mut best_distance = f64::INFINITY;
+        let mut searched = 0.0;
         for segment in first..segments {
             let a = self.path.get(segment);
             let b = self.path.get(segment + 1);
+            if searched > PROJECTION_WINDOW_M {
+                break;
+            }
+            searched += a.distance(b);
             let (abx, aby) = (b.x - a.x, b.y - a.y);
             let length_sq = abx * abx + aby * aby;
             let along = if length_sq > 0.0 {
@@ -447,6 +457,12 @@ impl Lookahead {
             along = 0.0;
         }
         self.path.last().unwrap_or_default()
+    }
+
+    /// How far `p` is from the path's end: to its projection, then along the
+    /// path (for a one-point path, the distance to that point).
+    fn distance_to_end(&self, p: Point, projection: &Projection) -> f64 {
+        p.distance(self.walk(projection, 0.0)) + self.remaining(projection)
     }
 
     /// Path length from the projection to the last point.

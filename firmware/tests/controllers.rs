@@ -227,3 +227,43 @@ fn the_lookahead_slows_for_curvature() {
     // √(a/κ) = √(0.5 · 0.3) ≈ 0.39 m/s.
     assert!(v_curved < 0.4 && v_curved > 0.3, "{v_curved}");
 }
+
+#[test]
+fn the_lookahead_follows_a_route_that_comes_back_close_in_order() {
+    // Out along y = 0 for 2 m, a tight U-turn, back along y = 0.12: at the
+    // start the return leg is as close as the outward one.
+    let mut lookahead = Lookahead::new(
+        LookaheadConfig {
+            latency_ms: 0.0,
+            ..LookaheadConfig::default()
+        },
+        0.5,
+    );
+    for i in 0..=20 {
+        lookahead.push_waypoint(Point {
+            x: f64::from(i) * 0.1,
+            y: 0.0,
+        });
+    }
+    for i in (0..=20).rev() {
+        lookahead.push_waypoint(Point {
+            x: f64::from(i) * 0.1,
+            y: 0.12,
+        });
+    }
+    let mut furthest = 0.0f64;
+    drive(
+        &mut lookahead,
+        Pose {
+            x: 0.0,
+            y: 0.06,
+            theta: 0.0,
+        },
+        30,
+        |p| furthest = furthest.max(p.x),
+    );
+    assert!(
+        furthest > 1.4,
+        "went out along the first leg first: reached x = {furthest}"
+    );
+}
