@@ -186,6 +186,31 @@ impl VisibilityMap {
         marker_height_m: f64,
         cell_m: f64,
     ) -> VisibilityMap {
+        let headings: Vec<f64> = (0..MAP_HEADINGS)
+            .map(|k| k as f64 * std::f64::consts::TAU / MAP_HEADINGS as f64)
+            .collect();
+        Self::compute_over(cameras, markers, marker_height_m, cell_m, &headings)
+    }
+
+    /// The map for a body facing `heading` (radians) everywhere.
+    pub fn compute_at_heading(
+        cameras: &CameraLayout,
+        markers: &MarkerLayout,
+        marker_height_m: f64,
+        cell_m: f64,
+        heading: f64,
+    ) -> VisibilityMap {
+        Self::compute_over(cameras, markers, marker_height_m, cell_m, &[heading])
+    }
+
+    /// Cells tracked at every one of `headings`.
+    fn compute_over(
+        cameras: &CameraLayout,
+        markers: &MarkerLayout,
+        marker_height_m: f64,
+        cell_m: f64,
+        headings: &[f64],
+    ) -> VisibilityMap {
         let visibility = Visibility::new(cameras);
         let positions = markers.positions();
         let (half_x, half_y) = cameras.half_platform();
@@ -195,8 +220,7 @@ impl VisibilityMap {
         for row in 0..rows {
             for column in 0..columns {
                 let (x, y) = Self::centre(half_x, half_y, cell_m, column, row);
-                tracked.push((0..MAP_HEADINGS).all(|k| {
-                    let yaw = k as f64 * std::f64::consts::TAU / MAP_HEADINGS as f64;
+                tracked.push(headings.iter().all(|&yaw| {
                     visibility.is_tracked(&positions, marker_height_m, PlanarPose { x, y, yaw })
                 }));
             }

@@ -121,3 +121,15 @@ fn map_queries_off_the_platform_are_untracked() {
     assert!(map.is_tracked(0.0, 0.0));
     assert_eq!(map.cells().count(), 76 * 96);
 }
+
+#[test]
+fn a_map_at_one_heading_is_tracked_wherever_the_every_heading_map_is() {
+    let every = map(MarkerLayout::Four);
+    let layout = CameraLayout::builtin();
+    for heading in [0.0, std::f64::consts::FRAC_PI_2] {
+        let one =
+            VisibilityMap::compute_at_heading(&layout, &MarkerLayout::Four, 0.06, CELL_M, heading);
+        assert!(every.cells().zip(one.cells()).all(|(e, o)| !e.2 || o.2));
+        assert!(one.dead_area_m2() < every.dead_area_m2());
+    }
+}
