@@ -397,3 +397,39 @@ pub fn run(
         io.wait(wait);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nix::pty::openpty;
+
+    /// The fallback path on its own: a pty slave opened as a raw file carries
+    /// bytes both ways and reads nothing as "nothing there".
+    #[test]
+    fn a_pty_slave_opens_as_a_raw_file() {
+        let pty = openpty(None, None).expect("openpty");
+        let path = nix::unistd::ttyname(&pty.slave).expect("slave name");
+        let mut master = File::from(pty.master);
+        let mut file = open_raw(&path).expect("raw open");
+        let mut buf = [0u8; 16];
+        let idle = file.read(&mut buf).unwrap_err();
+        assert!(is_idle(&idle), "{idle}");
+        file.write_all(b"\x82\xfa\x00").unwrap();
+        let n = master.read(&mut buf).unwrap();
+        assert_eq!(&buf[..n], b"\x82\xfa\x00", "raw: no output processing");
+        master.write_all(b"{\"drho\":0}\r\n").unwrap();
+        let deadline = Instant::now() + Duration::from_secs(2);
+        let mut got = Vec::new();
+        while got.len() < 12 && Instant::now() < deadline {
+            match file.read(&mut buf) {
+                Ok(n) => got.extend_from_slice(&buf[..n]),
+                Err(e) if is_idle(&e) => std::thread::sleep(Duration::from_millis(1)),
+                Err(e) => panic!("{e}"),
+            }
+        }
+        assert_eq!(
+            got, b"{\"drho\":0}\r\n",
+            "raw: no input processing (CR kept)"
+        );
+    }
+}
