@@ -45,7 +45,9 @@ pub enum Framing {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MocapConfig {
-    /// Camera layout; default: `fixtures/cameras.toml` ([`CameraLayout::builtin`]).
+    /// Camera layout, inline or as a path to a layout file (relative to the working
+    /// directory); default: `fixtures/cameras.toml` ([`CameraLayout::builtin`]).
+    #[serde(deserialize_with = "layout_or_path")]
     pub cameras: CameraLayout,
     /// Frames per second (180 nominal, at most 250).
     pub frame_rate_hz: f64,
@@ -72,6 +74,22 @@ impl Default for MocapConfig {
             dead_zones: Vec::new(),
             agents: Vec::new(),
         }
+    }
+}
+
+/// Reads `cameras = "path/to/cameras.toml"` or an inline layout table.
+fn layout_or_path<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<CameraLayout, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum LayoutOrPath {
+        Path(std::path::PathBuf),
+        Layout(CameraLayout),
+    }
+    match LayoutOrPath::deserialize(deserializer)? {
+        LayoutOrPath::Path(path) => CameraLayout::load(&path).map_err(serde::de::Error::custom),
+        LayoutOrPath::Layout(layout) => Ok(layout),
     }
 }
 

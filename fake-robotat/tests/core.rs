@@ -455,3 +455,26 @@ fn trajectories_interpolate_and_loop() {
         Err(TrajectoryError::Empty)
     );
 }
+
+#[test]
+fn cameras_come_inline_or_from_a_file() {
+    let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/cameras.toml");
+    let config: RobotatConfig =
+        toml::from_str(&format!("[mocap]\ncameras = {fixture:?}\n")).expect("path form");
+    assert_eq!(config.mocap.cameras, fake_robotat::CameraLayout::builtin());
+    let inline = format!(
+        "[mocap.cameras]\n{}",
+        std::fs::read_to_string(fixture)
+            .unwrap()
+            .replace("[[cameras]]", "[[mocap.cameras.cameras]]")
+    );
+    let config: RobotatConfig = toml::from_str(&inline).expect("inline form");
+    assert_eq!(config.mocap.cameras.cameras.len(), 6);
+    let error = toml::from_str::<RobotatConfig>("[mocap]\ncameras = \"/nonexistent.toml\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("cannot read camera layout /nonexistent.toml"),
+        "{error}"
+    );
+}
