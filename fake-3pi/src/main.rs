@@ -31,9 +31,9 @@ struct Cli {
     /// Serve on a serial device, e.g. /dev/ttyUSB0 (bench: the ESP32's UART2).
     #[arg(long, value_name = "DEV")]
     serial: Option<String>,
-    /// Baud rate of the serial device.
-    #[arg(long, value_name = "N", default_value_t = 115_200, requires = "serial")]
-    baud: u32,
+    /// With --serial: baud rate of the device (default 115200).
+    #[arg(long, value_name = "N", requires = "serial")]
+    baud: Option<u32>,
     /// Serve the Robotat TCP agent port at ADDR (e.g. 127.0.0.1:9090; a bare port means 127.0.0.1).
     #[arg(long, value_name = "ADDR")]
     tcp: Option<String>,
@@ -76,7 +76,17 @@ fn agent_addr(text: &str) -> anyhow::Result<SocketAddr> {
         .with_context(|| format!("--tcp {text}: expected HOST:PORT with a numeric host, or a port"))
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fake-3pi: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(
@@ -92,10 +102,11 @@ fn main() -> anyhow::Result<()> {
         } else {
             ReportMode::Reply
         }),
-        baud: cli.baud,
+        baud: cli.baud.unwrap_or(Fake3piConfig::default().baud),
         ..Fake3piConfig::default()
     };
     config.validate()?;
+    let baud = config.baud;
     catch_signals()?;
 
     let core = Arc::new(Mutex::new(Fake3pi::new(
@@ -107,7 +118,7 @@ fn main() -> anyhow::Result<()> {
     let running: Running = if cli.pty {
         Pty::open(cli.link.as_deref())?.spawn(Arc::clone(&core), start)?
     } else if let Some(dev) = &cli.serial {
-        SerialDevice::open(dev, cli.baud)?.spawn(Arc::clone(&core), start)?
+        SerialDevice::open(dev, baud)?.spawn(Arc::clone(&core), start)?
     } else if let Some(addr) = &cli.tcp {
         AgentPort::bind(agent_addr(addr)?)?.spawn(Arc::clone(&core), start)?
     } else {
