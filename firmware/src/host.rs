@@ -192,10 +192,16 @@ impl HostIo {
         }
         match SerialDevice::open(&self.config.serial) {
             Ok(device) => {
+                let backend = match device {
+                    SerialDevice::Port(_) => "serialport",
+                    SerialDevice::Raw(_) => "raw termios",
+                };
+                self.log.push(format!(
+                    "serial {} open ({backend})",
+                    self.config.serial.display()
+                ));
                 self.serial = Some(device);
                 self.serial_backoff = SERIAL_RETRY_INITIAL;
-                self.log
-                    .push(format!("serial {} open", self.config.serial.display()));
             }
             Err(e) => {
                 self.log

@@ -193,3 +193,70 @@ fn the_host_links_carry_the_field_bytes() {
         "{state:?}"
     );
 }
+
+/// The serial device goes away (the far end closes) and comes back at the same
+/// path: the firmware reopens it and carries on.
+#[test]
+fn the_serial_device_is_reopened_after_it_goes_away() {
+    let dir = std::env::temp_dir().join(format!("robotat-firmware-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let link = dir.join("uart");
+    let open_pty = || {
+        let pty = openpty(None, None).expect("openpty");
+        let slave = nix::unistd::ttyname(&pty.slave).expect("pty slave name");
+        let flags =
+            OFlag::from_bits_truncate(fcntl(pty.master.as_raw_fd(), FcntlArg::F_GETFL).unwrap());
+        fcntl(
+            pty.master.as_raw_fd(),
+            FcntlArg::F_SETFL(flags | OFlag::O_NONBLOCK),
+        )
+        .unwrap();
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink(&slave, &link).unwrap();
+        (File::from(pty.master), pty.slave)
+    };
+    // Reads commands off a master until one arrives or the deadline passes.
+    let command_arrives = |master: &mut File| {
+        let started = Instant::now();
+        let mut buf = [0u8; 64];
+        while started.elapsed() < DEADLINE {
+            match master.read(&mut buf) {
+                Ok(n) if n >= 11 => return true,
+                _ => thread::sleep(Duration::from_millis(2)),
+            }
+        }
+        false
+    };
+    let (mut master, slave) = open_pty();
+    let mut io = HostIo::new(HostConfig {
+        robotat: "127.0.0.1:1".parse().unwrap(),
+        serial: link.clone(),
+        waypoints_bind: "127.0.0.1:0".parse().unwrap(),
+        telemetry: "127.0.0.1:9".parse().unwrap(),
+    })
+    .expect("host links");
+    drop(slave);
+    let stop = Arc::new(AtomicBool::new(false));
+    let firmware_thread = {
+        let stop = stop.clone();
+        thread::spawn(move || {
+            let mut firmware = Firmware::new(FirmwareConfig::default());
+            let mut log = Vec::new();
+            host::run(&mut firmware, &mut io, Instant::now(), |_, io, now| {
+                log.extend(io.take_log());
+                !stop.load(Ordering::Relaxed) && now < DEADLINE
+            });
+            (firmware.state(), log)
+        })
+    };
+    assert!(command_arrives(&mut master), "commands on the first pty");
+    drop(master);
+    let (mut master, _slave) = open_pty();
+    assert!(command_arrives(&mut master), "commands on the second pty");
+    stop.store(true, Ordering::Relaxed);
+    let (state, log) = firmware_thread.join().expect("firmware thread");
+    let _ = std::fs::remove_dir_all(&dir);
+    let opened = log.iter().filter(|m| m.contains("open (")).count();
+    assert!(opened >= 2, "reopened: {log:#?}");
+    assert!(state.serial.commands_sent >= 2, "{state:?}");
+}
