@@ -1,11 +1,16 @@
 //! Throughput of the sans-IO core: decoding command frames, and simulating a field run
 //! (a command every 100 ms, a reply to each, physics at 1 ms sub-steps with slip noise).
+//! And the real-time pty adapter's round trip (command written → report read).
 //! `cargo bench -p fake-3pi --bench core`.
 
+use std::fs::OpenOptions;
 use std::hint::black_box;
-use std::time::Duration;
+use std::io::{Read, Write};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use fake_3pi::adapters::Pty;
 use fake_3pi::{CommandDecoder, Fake3pi, Fake3piConfig, TruePose, WheelCommand};
 
 fn frames(n: usize) -> Vec<u8> {
@@ -57,5 +62,39 @@ fn field_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, decode, field_run);
+fn pty_round_trip(c: &mut Criterion) {
+    let core = Arc::new(Mutex::new(Fake3pi::new(
+        Fake3piConfig::default(),
+        TruePose::default(),
+        1,
+    )));
+    let pty = Pty::open(None).expect("pty");
+    let path = pty.path().to_path_buf();
+    let running = pty.spawn(core, Instant::now()).expect("adapter");
+    let mut uart = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)
+        .expect("slave");
+    let frame = WheelCommand {
+        left_rpm: 100.0,
+        right_rpm: 100.0,
+    }
+    .encode();
+    c.bench_function("pty command → report", |b| {
+        b.iter(|| {
+            uart.write_all(&frame).unwrap();
+            let mut line = Vec::new();
+            let mut buf = [0u8; 128];
+            while !line.ends_with(b"\n") {
+                let n = uart.read(&mut buf).unwrap();
+                line.extend_from_slice(&buf[..n]);
+            }
+            black_box(line)
+        })
+    });
+    running.join().unwrap();
+}
+
+criterion_group!(benches, decode, field_run, pty_round_trip);
 criterion_main!(benches);
