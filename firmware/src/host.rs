@@ -231,28 +231,31 @@ impl HostIo {
     /// Waits until a link has bytes, a device hangs up, or `timeout` passes.
     pub fn wait(&mut self, timeout: Duration) {
         let readable = PollFlags::POLLIN;
-        let mut fds = Vec::with_capacity(4);
-        let serial_index = self.serial.as_ref().map(|s| {
-            fds.push(PollFd::new(s.fd(), readable));
-            fds.len() - 1
-        });
-        if let Some(stream) = &self.robotat {
-            fds.push(PollFd::new(stream.as_fd(), readable));
-        }
-        fds.push(PollFd::new(self.waypoints.as_fd(), readable));
-        if let Some(client) = &self.waypoint_client {
-            fds.push(PollFd::new(client.as_fd(), readable));
-        }
-        let ms = u16::try_from(timeout.as_millis()).unwrap_or(u16::MAX);
-        let hung_up = match poll(&mut fds, PollTimeout::from(ms)) {
-            Ok(_) => serial_index.is_some_and(|i| {
-                fds[i].revents().is_some_and(|r| {
-                    r.intersects(PollFlags::POLLHUP | PollFlags::POLLERR | PollFlags::POLLNVAL)
-                })
-            }),
-            Err(_) => false,
-        };
-        drop(fds);
+        // A fixed set, no allocation: an absent link is stood in for by the listener.
+        let listener = self.waypoints.as_fd();
+        let mut fds = [
+            PollFd::new(
+                self.serial.as_ref().map_or(listener, SerialDevice::fd),
+                readable,
+            ),
+            PollFd::new(
+                self.robotat.as_ref().map_or(listener, |s| s.as_fd()),
+                readable,
+            ),
+            PollFd::new(listener, readable),
+            PollFd::new(
+                self.waypoint_client
+                    .as_ref()
+                    .map_or(listener, |c| c.as_fd()),
+                readable,
+            ),
+        ];
+        // Rounded up, so a task is never polled for before it is due.
+        let ms = u16::try_from(timeout.as_micros().div_ceil(1000)).unwrap_or(u16::MAX);
+        let failed = PollFlags::POLLHUP | PollFlags::POLLERR | PollFlags::POLLNVAL;
+        let woke = poll(&mut fds, PollTimeout::from(ms)).is_ok();
+        let hung_up =
+            woke && self.serial.is_some() && fds[0].revents().is_some_and(|r| r.intersects(failed));
         if hung_up {
             self.serial_failed(&io::Error::new(
                 io::ErrorKind::BrokenPipe,
