@@ -121,3 +121,40 @@ proptest! {
         prop_assert_eq!(decoded, (expected, garbage, runs));
     }
 }
+
+/// Decisions on `bytes` fed in pieces cut at `cuts`: frames (commands and rejections) in
+/// order, and garbage as (bytes, runs).
+fn decisions_in_pieces(bytes: &[u8], cuts: &[usize]) -> (Vec<Decoded>, (usize, usize)) {
+    let mut decoder = CommandDecoder::new(10_000.0, Duration::from_millis(50));
+    let mut cuts: Vec<usize> = cuts.iter().map(|c| c % (bytes.len() + 1)).collect();
+    cuts.sort_unstable();
+    let mut frames = Vec::new();
+    let (mut garbage, mut runs) = (0, 0);
+    let mut from = 0;
+    for cut in cuts.into_iter().chain([bytes.len()]) {
+        for decision in decoder.push(Duration::ZERO, &bytes[from..cut]) {
+            match decision {
+                Decoded::Garbage { bytes, new_run } => {
+                    garbage += bytes;
+                    runs += usize::from(new_run);
+                }
+                frame => frames.push(frame),
+            }
+        }
+        from = cut;
+    }
+    (frames, (garbage, runs))
+}
+
+proptest! {
+    #[test]
+    fn arbitrary_bytes_decode_the_same_however_split(
+        bytes in prop::collection::vec(
+            prop_oneof![3 => Just(0x82u8), 1 => Just(0xFAu8), 1 => Just(0xF9u8), 8 => any::<u8>()],
+            0..200,
+        ),
+        cuts in prop::collection::vec(any::<usize>(), 0..30),
+    ) {
+        prop_assert_eq!(decisions_in_pieces(&bytes, &cuts), decisions_in_pieces(&bytes, &[]));
+    }
+}
