@@ -1,1 +1,40 @@
-//! placeholder
+//! hil-runner: takes a firmware around a route of the scaled Guatemala City
+//! track with the fake Robotat and the fake 3pi wired to it, and says how well
+//! it drove (cross-track error, lane departures, completion).
+//!
+//! The library API runs a scenario from your own tests:
+//!
+//! ```no_run
+//! use hil_runner::{FirmwareTarget, Scenario};
+//!
+//! let summary = Scenario::load("fixtures/scenarios/route1.toml")?
+//!     .firmware(FirmwareTarget::Reference)
+//!     .run()?;
+//! assert!(summary.cross_track_error_m.mean < 0.05);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Modules: [`scenario`] (the TOML format), [`run`] (the API and outputs),
+//! [`sim`] (virtual time), [`realtime`] (processes, sockets, ptys, bench),
+//! [`world`] (true poses and metrics), [`feeder`], [`telemetry`], [`remote`]
+//! (the PC controller), [`trace`], [`summary`], [`plots`], [`junit`].
+
+pub mod cli;
+pub mod feeder;
+pub mod junit;
+pub mod plant;
+pub mod plots;
+pub mod progress;
+pub mod realtime;
+pub mod remote;
+pub mod run;
+pub mod scenario;
+pub mod seeds;
+pub mod sim;
+pub mod summary;
+pub mod telemetry;
+pub mod trace;
+pub mod world;
+
+pub use run::{exit_code, ClockKind, FirmwareTarget, RunError, RunOutput, Scenario};
+pub use summary::Summary;

@@ -1,1 +1,80 @@
-//! End-to-end tests across the rig's crates live in tests/tests/.
+//! End-to-end tests across the rig's crates live in tests/tests/; this
+//! library holds what they share: where the fixtures are, fresh output
+//! directories, loading a scenario with overrides, and the path of the
+//! host-built reference firmware.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use hil_runner::Scenario;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the workspace")
+        .to_path_buf()
+}
+
+/// `fixtures/scenarios/<name>.toml`.
+pub fn scenario_path(name: &str) -> PathBuf {
+    root()
+        .join("fixtures/scenarios")
+        .join(format!("{name}.toml"))
+}
+
+/// Loads `fixtures/scenarios/<name>.toml` with `--set` overrides.
+pub fn scenario(name: &str, overrides: &[&str]) -> Scenario {
+    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scenario::load_with(scenario_path(name), &overrides)
+        .unwrap_or_else(|e| panic!("loading {name}: {e}"))
+}
+
+/// A fresh, empty directory under the target directory for one test's outputs.
+pub fn out_dir(test: &str) -> PathBuf {
+    let dir = target_dir().join("rig-tests").join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("creating the test output directory");
+    dir
+}
+
+/// The cargo target directory these tests were built into (CARGO_TARGET_DIR
+/// or `<root>/target`), found from the test executable's own path:
+/// `<target>/debug/deps/<test>-<hash>`.
+pub fn target_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("the test executable has a path");
+    exe.parent()
+        .and_then(Path::parent)
+        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| root().join("target"))
+}
+
+/// The host-built reference firmware (`robotat-firmware`), built once per
+/// test process with `cargo build -p robotat-firmware` into the same target
+/// directory and profile as the tests (so nothing is built twice).
+pub fn reference_firmware() -> &'static Path {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let target = target_dir();
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .current_dir(root())
+            .args([
+                "build",
+                "-q",
+                "-p",
+                "robotat-firmware",
+                "--bin",
+                "robotat-firmware",
+            ])
+            .env("CARGO_TARGET_DIR", &target)
+            .status()
+            .expect("running cargo build -p robotat-firmware");
+        assert!(status.success(), "cargo build -p robotat-firmware failed");
+        let exe = target.join("debug/robotat-firmware");
+        assert!(exe.exists(), "{} missing after the build", exe.display());
+        exe
+    })
+}

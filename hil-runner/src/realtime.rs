@@ -1,0 +1,630 @@
+//! Real-time runs of firmware outside the runner's process: a host-built
+//! executable (`exec:`), an ESP-IDF app built for the host (`idf:`) or a real
+//! ESP32 on the bench (`bench`).
+//!
+//! The rig's parts run on their real adapters: fake-robotat's tokio server
+//! (127.0.0.1:0, or the bench address), fake-3pi on a pty (or the bench's
+//! serial device), the route feeder as a TCP client (TCP_NODELAY, one
+//! waypoint per write) and the telemetry monitor on a UDP socket. The child
+//! process is watched: an exit or 2 s without any wheel command or pose
+//! request ends the run with the failure recorded (exit code 3).
+
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream, UdpSocket};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use fake_3pi::adapters::{Pty, Running, SerialDevice, SharedFake3pi};
+use fake_3pi::Fake3pi;
+use fake_robotat::{PlanarPose, PoseSource, Robotat};
+
+use crate::feeder::{decode_waypoint, RouteFeeder};
+use crate::plots::GoalSample;
+use crate::run::{FirmwareTarget, Record, RunError, Setup};
+use crate::sim::device_events;
+use crate::telemetry;
+use crate::trace::TraceStep;
+use crate::world::Metrics;
+
+/// How often the runner looks at the world.
+const TICK: Duration = Duration::from_millis(5);
+/// Silence (no wheel command, no pose request) that counts as a hang.
+const HANG_AFTER: Duration = Duration::from_secs(2);
+/// Time a firmware has to show first signs of life (WiFi, 2 s pause, connect).
+const STARTUP_GRACE: Duration = Duration::from_secs(10);
+/// How often the feeder retries connecting to the waypoint port.
+const CONNECT_RETRY: Duration = Duration::from_millis(50);
+/// Lines of the child's output kept for the failure report.
+const KEPT_LINES: usize = 20;
+
+/// The robot's true pose, read live from the shared fake-3pi core.
+struct LivePoses {
+    core: SharedFake3pi,
+    agent: u32,
+}
+
+impl PoseSource for LivePoses {
+    fn pose(&mut self, id: u32, t: Duration) -> Option<PlanarPose> {
+        if id != self.agent {
+            return None;
+        }
+        let p = self.core.lock().ok()?.true_pose_at(t);
+        Some(PlanarPose {
+            x: p.x,
+            y: p.y,
+            yaw: p.theta,
+        })
+    }
+}
+
+/// Addresses the firmware is handed.
+struct Wiring {
+    robotat: SocketAddr,
+    serial: String,
+    waypoints: SocketAddr,
+    telemetry: SocketAddr,
+}
+
+/// Runs `target` on the real clock.
+pub fn run(
+    setup: &Setup,
+    target: &FirmwareTarget,
+    gdb: bool,
+    progress: &mut dyn FnMut(Duration),
+) -> Result<Record, RunError> {
+    let setup_err = |what: &str| {
+        let what = what.to_string();
+        move |e: std::io::Error| RunError::Setup(format!("{what}: {e}"))
+    };
+    let bench = matches!(target, FirmwareTarget::Bench);
+    // The executable first: a build may take a while and must not eat run time.
+    let program = match target {
+        FirmwareTarget::Idf(dir) => Some(
+            idf_host::build(dir)
+                .map_err(|e| RunError::Setup(format!("idf build {}: {e}", dir.display())))?
+                .display()
+                .to_string(),
+        ),
+        FirmwareTarget::Exec(cmd) => Some(cmd.clone()),
+        _ => None,
+    };
+    let start = Instant::now();
+    let core: SharedFake3pi = Arc::new(Mutex::new(Fake3pi::new(
+        setup.robot.clone(),
+        setup.start,
+        setup.seeds.robot,
+    )));
+    let serial: Running = if bench {
+        SerialDevice::open(&setup.bench.serial, setup.robot.baud)
+            .map_err(setup_err(&format!("serial device {}", setup.bench.serial)))?
+            .spawn(core.clone(), start)
+    } else {
+        Pty::open(None)
+            .map_err(setup_err("pty"))?
+            .spawn(core.clone(), start)
+    }
+    .map_err(setup_err("fake-3pi adapter"))?;
+
+    let robotat_bind = if bench {
+        setup.bench.robotat_bind.as_str()
+    } else {
+        "127.0.0.1:0"
+    };
+    let telemetry_bind = if bench {
+        setup.bench.telemetry_bind.as_str()
+    } else {
+        "127.0.0.1:0"
+    };
+    let robotat = Arc::new(Mutex::new(
+        Robotat::new(setup.robotat.clone(), setup.seeds.robotat)
+            .map_err(|e| RunError::Config(format!("mocap: {e}")))?,
+    ));
+    let server = RobotatServer::start(
+        robotat_bind,
+        robotat.clone(),
+        core.clone(),
+        setup.agent,
+        start,
+    )?;
+    let monitor = UdpSocket::bind(telemetry_bind)
+        .map_err(setup_err(&format!("telemetry monitor {telemetry_bind}")))?;
+    monitor
+        .set_nonblocking(true)
+        .map_err(setup_err("telemetry monitor"))?;
+    let waypoints = if bench {
+        setup
+            .bench
+            .waypoints
+            .parse()
+            .map_err(|e| RunError::Config(format!("bench.waypoints: {e}")))?
+    } else {
+        free_loopback_port().map_err(setup_err("waypoint port"))?
+    };
+    let wiring = Wiring {
+        robotat: server.addr,
+        serial: serial.location().to_string(),
+        waypoints,
+        telemetry: monitor
+            .local_addr()
+            .map_err(setup_err("telemetry monitor"))?,
+    };
+    let mut child = match (&program, target) {
+        (Some(program), FirmwareTarget::Idf(_)) => Some(FirmwareProcess::spawn(
+            &shell_quote(program),
+            &wiring,
+            &idf_env(&wiring),
+        )?),
+        (Some(cmd), _) => Some(FirmwareProcess::spawn(
+            &substitute(cmd, &wiring),
+            &wiring,
+            &[],
+        )?),
+        (None, _) => None,
+    };
+    if let (true, Some(c)) = (gdb, &child) {
+        eprintln!(
+            "hil-runner: firmware pid {pid}; attach with `gdb -p {pid}` (or `sudo gdb -p {pid}`); hang detection is off",
+            pid = c.pid()
+        );
+    }
+    let wait_limit = if bench {
+        Duration::from_secs_f64(setup.bench.wait_s)
+    } else {
+        STARTUP_GRACE
+    };
+    let watch = Watch {
+        hang: !gdb,
+        first_activity_by: wait_limit,
+    };
+    let outcome = drive(
+        setup,
+        start,
+        &core,
+        &robotat,
+        &monitor,
+        waypoints,
+        child.as_mut(),
+        watch,
+        progress,
+    );
+    let (duration, record_parts, mut failure) = outcome;
+    if let Some(c) = child.as_mut() {
+        let exited = c.stop();
+        if failure.is_none() {
+            if let Some(status) =
+                exited.filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))
+            {
+                failure = Some(c.describe_exit(status));
+            }
+        }
+        if let Some(f) = failure.as_mut() {
+            f.push_str(&c.last_output());
+        }
+    }
+    server.stop();
+    let lost = serial.lost_output_bytes();
+    drop(serial);
+    let (trace, goals, feeder, metrics) = record_parts;
+    let mut trace = trace;
+    if lost > 0 {
+        if let Some(last) = trace.last_mut() {
+            last.events
+                .push(format!("3pi: {lost} output bytes found no reader"));
+        }
+    }
+    let mocap = robotat
+        .lock()
+        .map(|r| r.counters())
+        .unwrap_or_default()
+        .into();
+    let serial_counts = core.lock().map(|c| c.counters()).unwrap_or_default().into();
+    Ok(Record {
+        duration,
+        trace,
+        goals,
+        waypoints_sent: feeder.sent(),
+        mocap,
+        serial: serial_counts,
+        metrics,
+        failure,
+    })
+}
+
+/// What the watchdog looks for.
+#[derive(Clone, Copy)]
+struct Watch {
+    /// Whether silence counts as a hang (off under a debugger).
+    hang: bool,
+    /// The firmware must show life by then.
+    first_activity_by: Duration,
+}
+
+type Parts = (Vec<TraceStep>, Vec<GoalSample>, RouteFeeder, Metrics);
+
+/// The run loop: feeds waypoints, reads telemetry, samples the world and
+/// watches the firmware until the route is done, the time is up or the
+/// firmware fails.
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    setup: &Setup,
+    start: Instant,
+    core: &SharedFake3pi,
+    robotat: &Arc<Mutex<Robotat>>,
+    monitor: &UdpSocket,
+    waypoints: SocketAddr,
+    mut child: Option<&mut FirmwareProcess>,
+    watch: Watch,
+    progress: &mut dyn FnMut(Duration),
+) -> (Duration, Parts, Option<String>) {
+    let mut feeder = RouteFeeder::new(&setup.route, setup.speed);
+    let mut metrics = Metrics::new(setup.route.clone(), setup.completion_radius_m);
+    let mut trace = Vec::new();
+    let mut goals = Vec::new();
+    let mut stream: Option<TcpStream> = None;
+    let mut next_connect = Duration::ZERO;
+    let mut next_sample: Option<Duration> = None;
+    let mut last_activity: Option<(Duration, u64)> = None;
+    let mut failure = None;
+    let mut now = start.elapsed();
+    while now <= setup.duration {
+        let mut step = TraceStep {
+            t: now.as_secs_f64(),
+            ..TraceStep::default()
+        };
+        if let Some(c) = child.as_deref_mut() {
+            if let Some(status) = c.exited() {
+                failure = Some(c.describe_exit(status));
+                step.events.push("firmware: process ended".into());
+                trace.push(step);
+                break;
+            }
+        }
+        // One lock at a time: the Robotat server locks the robot inside its own lock.
+        let requests = robotat.lock().map_or(0, |r| r.counters().requests);
+        let (pose, events, commands) = {
+            let Ok(mut robot) = core.lock() else {
+                failure = Some("fake-3pi core poisoned".into());
+                break;
+            };
+            let pose = robot.true_pose_at(now);
+            (pose, robot.drain_events(), robot.counters().commands)
+        };
+        let activity = commands + requests;
+        step.pose = [pose.x, pose.y, pose.theta];
+        step.wheel = device_events(events, &mut step.events);
+        match last_activity {
+            Some((_, seen)) if seen == activity => {}
+            _ if activity > 0 => last_activity = Some((now, activity)),
+            _ => {}
+        }
+        if watch.hang {
+            let silent_since =
+                last_activity.map_or(watch.first_activity_by, |(t, _)| t + HANG_AFTER);
+            if now > silent_since {
+                failure = Some(match last_activity {
+                    Some(_) => format!(
+                        "firmware hung: no wheel command or pose request for {} s",
+                        HANG_AFTER.as_secs()
+                    ),
+                    None => format!(
+                        "firmware never started: no wheel command or pose request within {:.0} s",
+                        watch.first_activity_by.as_secs_f64()
+                    ),
+                });
+                step.events.push("firmware: hung".into());
+                trace.push(step);
+                break;
+            }
+        }
+        if stream.is_none() && now >= next_connect && !feeder.all_sent() {
+            next_connect = now + CONNECT_RETRY;
+            if let Ok(s) = TcpStream::connect_timeout(&waypoints, CONNECT_RETRY) {
+                let _ = s.set_nodelay(true);
+                step.events
+                    .push(format!("feeder: connected to {waypoints}"));
+                stream = Some(s);
+                feeder.connected(start.elapsed());
+            }
+        }
+        if let Some(s) = stream.as_mut() {
+            if let Some(bytes) = feeder.poll(now) {
+                let p = decode_waypoint(bytes);
+                step.waypoint = Some([p.x as f32, p.y as f32]);
+                goals.push(GoalSample {
+                    t: now.as_secs_f64(),
+                    x: p.x,
+                    y: p.y,
+                });
+                if let Err(e) = s.write_all(&bytes) {
+                    step.events
+                        .push(format!("feeder: write failed ({e}); reconnecting"));
+                    stream = None;
+                }
+            }
+        }
+        let mut datagram = [0u8; 512];
+        for _ in 0..64 {
+            let Ok((n, _)) = monitor.recv_from(&mut datagram) else {
+                break;
+            };
+            match telemetry::decode(&datagram[..n]) {
+                Some(t) => step.telemetry = Some(t),
+                None => step
+                    .events
+                    .push(format!("telemetry: undecodable datagram ({n} bytes)")),
+            }
+        }
+        let sampled = match next_sample {
+            Some(at) => at <= now,
+            None => feeder.first_sent_at().is_some(),
+        };
+        if sampled {
+            metrics.sample(&setup.track, now, pose, feeder.all_sent());
+            next_sample = Some(now + Metrics::PERIOD);
+        }
+        if sampled || !step.is_idle() {
+            trace.push(step);
+        }
+        if metrics.completed() {
+            break;
+        }
+        progress(now);
+        let next = now + TICK;
+        if let Some(wait) = next.checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        now = start.elapsed();
+    }
+    (
+        now.min(setup.duration),
+        (trace, goals, feeder, metrics),
+        failure,
+    )
+}
+
+/// fake-robotat's tokio server on its own runtime thread.
+struct RobotatServer {
+    addr: SocketAddr,
+    shutdown: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl RobotatServer {
+    fn start(
+        bind: &str,
+        core: Arc<Mutex<Robotat>>,
+        robot: SharedFake3pi,
+        agent: u32,
+        start: Instant,
+    ) -> Result<RobotatServer, RunError> {
+        let listener = TcpListener::bind(bind)
+            .map_err(|e| RunError::Setup(format!("fake-robotat on {bind}: {e}")))?;
+        let addr = listener
+            .local_addr()
+            .and_then(|a| listener.set_nonblocking(true).map(|()| a))
+            .map_err(|e| RunError::Setup(format!("fake-robotat on {bind}: {e}")))?;
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        let source: Arc<Mutex<dyn PoseSource>> =
+            Arc::new(Mutex::new(LivePoses { core: robot, agent }));
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| RunError::Setup(format!("tokio runtime: {e}")))?;
+        let thread = std::thread::Builder::new()
+            .name("fake-robotat".into())
+            .spawn(move || {
+                runtime.block_on(async move {
+                    let listener = match tokio::net::TcpListener::from_std(listener) {
+                        Ok(l) => l,
+                        Err(e) => return tracing::error!("fake-robotat listener: {e}"),
+                    };
+                    let shutdown = async {
+                        let _ = rx.await;
+                    };
+                    if let Err(e) =
+                        fake_robotat::server::serve(listener, core, source, start, shutdown).await
+                    {
+                        tracing::error!("fake-robotat server: {e}");
+                    }
+                })
+            })
+            .map_err(|e| RunError::Setup(format!("fake-robotat thread: {e}")))?;
+        Ok(RobotatServer {
+            addr,
+            shutdown: Some(tx),
+            thread: Some(thread),
+        })
+    }
+
+    fn stop(mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The firmware under test as a child process, with its last output lines.
+struct FirmwareProcess {
+    child: Child,
+    output: Arc<Mutex<VecDeque<String>>>,
+    readers: Vec<std::thread::JoinHandle<()>>,
+}
+
+impl FirmwareProcess {
+    /// Starts `command` (a shell command line) in its own process group.
+    fn spawn(
+        command: &str,
+        wiring: &Wiring,
+        extra_env: &[(String, String)],
+    ) -> Result<FirmwareProcess, RunError> {
+        let mut cmd = Command::new("/bin/sh");
+        cmd.arg("-c")
+            .arg(format!("exec {command}"))
+            .env("HIL_ROBOTAT", wiring.robotat.to_string())
+            .env("HIL_SERIAL", &wiring.serial)
+            .env("HIL_WAYPOINTS", wiring.waypoints.to_string())
+            .env("HIL_TELEMETRY", wiring.telemetry.to_string())
+            .envs(extra_env.iter().map(|(k, v)| (k, v)))
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .process_group(0);
+        let mut child = cmd
+            .spawn()
+            .map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+        let output = Arc::new(Mutex::new(VecDeque::new()));
+        let mut readers = Vec::new();
+        let pipes: [Option<Box<dyn Read + Send>>; 2] = [
+            child
+                .stdout
+                .take()
+                .map(|p| Box::new(p) as Box<dyn Read + Send>),
+            child
+                .stderr
+                .take()
+                .map(|p| Box::new(p) as Box<dyn Read + Send>),
+        ];
+        for pipe in pipes.into_iter().flatten() {
+            let output = output.clone();
+            readers.push(std::thread::spawn(move || {
+                for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                    tracing::debug!(target: "firmware", "{line}");
+                    if let Ok(mut o) = output.lock() {
+                        if o.len() == KEPT_LINES {
+                            o.pop_front();
+                        }
+                        o.push_back(line);
+                    }
+                }
+            }));
+        }
+        Ok(FirmwareProcess {
+            child,
+            output,
+            readers,
+        })
+    }
+
+    fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The exit status if the process has ended.
+    fn exited(&mut self) -> Option<std::process::ExitStatus> {
+        self.child.try_wait().ok().flatten()
+    }
+
+    /// How it ended, in words.
+    fn describe_exit(&self, status: std::process::ExitStatus) -> String {
+        match (status.signal(), status.code()) {
+            (Some(sig), _) => {
+                let name = nix::sys::signal::Signal::try_from(sig)
+                    .map_or_else(|_| format!("signal {sig}"), |s| s.to_string());
+                format!("firmware crashed: killed by {name}")
+            }
+            (None, Some(code)) => format!("firmware exited with status {code}"),
+            (None, None) => "firmware ended".into(),
+        }
+    }
+
+    /// Ends the process group (SIGKILL) unless it already ended; returns
+    /// how it had ended on its own, if it had.
+    fn stop(&mut self) -> Option<std::process::ExitStatus> {
+        let ended = self.exited();
+        if ended.is_none() {
+            let pgid = nix::unistd::Pid::from_raw(self.child.id() as i32);
+            let _ = nix::sys::signal::killpg(pgid, nix::sys::signal::Signal::SIGKILL);
+            let _ = self.child.wait();
+        }
+        for r in self.readers.drain(..) {
+            let _ = r.join();
+        }
+        ended
+    }
+
+    /// The last lines it printed, as a block to append to a failure.
+    fn last_output(&self) -> String {
+        let lines = self
+            .output
+            .lock()
+            .map(|o| o.iter().cloned().collect::<Vec<_>>())
+            .unwrap_or_default();
+        if lines.is_empty() {
+            return "; it printed nothing".into();
+        }
+        format!("; its last output:\n  {}", lines.join("\n  "))
+    }
+}
+
+/// CMD with `{robotat}`, `{serial}`, `{waypoints}` and `{telemetry}` filled in.
+fn substitute(cmd: &str, w: &Wiring) -> String {
+    cmd.replace("{robotat}", &w.robotat.to_string())
+        .replace("{serial}", &w.serial)
+        .replace("{waypoints}", &w.waypoints.to_string())
+        .replace("{telemetry}", &w.telemetry.to_string())
+}
+
+/// The environment of a host-built ESP-IDF app: UART2 on the pty and the
+/// lab's addresses mapped onto the rig's loopback ones.
+fn idf_env(w: &Wiring) -> Vec<(String, String)> {
+    vec![
+        ("HIL_UART_2".into(), w.serial.clone()),
+        (
+            "HIL_NET_MAP".into(),
+            format!(
+                "192.168.50.200:1883={},192.168.50.116:8888={},0.0.0.0:5005={}",
+                w.robotat, w.telemetry, w.waypoints
+            ),
+        ),
+    ]
+}
+
+/// A loopback port free right now, for a server the firmware will bind.
+fn free_loopback_port() -> std::io::Result<SocketAddr> {
+    TcpListener::bind("127.0.0.1:0")?.local_addr()
+}
+
+/// `path` quoted for `sh -c`.
+fn shell_quote(path: &str) -> String {
+    format!("'{}'", path.replace('\'', r"'\''"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wiring() -> Wiring {
+        Wiring {
+            robotat: "127.0.0.1:4000".parse().unwrap(),
+            serial: "/dev/pts/9".into(),
+            waypoints: "127.0.0.1:4001".parse().unwrap(),
+            telemetry: "127.0.0.1:4002".parse().unwrap(),
+        }
+    }
+
+    #[test]
+    fn placeholders_are_filled() {
+        let cmd = substitute("fw --robotat {robotat} --serial {serial} --waypoints-bind {waypoints} --telemetry {telemetry}", &wiring());
+        assert_eq!(
+            cmd,
+            "fw --robotat 127.0.0.1:4000 --serial /dev/pts/9 --waypoints-bind 127.0.0.1:4001 --telemetry 127.0.0.1:4002"
+        );
+    }
+
+    #[test]
+    fn idf_apps_get_the_lab_addresses_mapped() {
+        let env = idf_env(&wiring());
+        assert_eq!(env[0], ("HIL_UART_2".into(), "/dev/pts/9".into()));
+        assert_eq!(
+            env[1].1,
+            "192.168.50.200:1883=127.0.0.1:4000,192.168.50.116:8888=127.0.0.1:4002,0.0.0.0:5005=127.0.0.1:4001"
+        );
+        assert_eq!(shell_quote("/a b/it's"), r"'/a b/it'\''s'");
+    }
+}

@@ -1,0 +1,486 @@
+//! A scenario ready to run — the library API — and what a run leaves:
+//! the record, the summary, the files in the output directory and the exit
+//! code.
+//!
+//! ```no_run
+//! use hil_runner::{FirmwareTarget, Scenario};
+//!
+//! let summary = Scenario::load("fixtures/scenarios/route1.toml")?
+//!     .firmware(FirmwareTarget::Reference)
+//!     .run()?;
+//! assert!(summary.passed(), "{}", summary.to_json());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::{Duration, Instant};
+
+use fake_3pi::{Fake3piConfig, ReportMode, SerialFaults, TruePose};
+use fake_robotat::{AgentConfig, RobotatConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use robotat_firmware::FirmwareConfig;
+use track::{Route, Track};
+
+use crate::plots::{self, GoalSample};
+use crate::scenario::{self, Control, RemoteSection, ScenarioError, ScenarioFile};
+use crate::seeds::Seeds;
+use crate::summary::{self, MocapCounts, SerialCounts, Summary};
+use crate::trace::{self, TraceStep};
+use crate::world::Metrics;
+
+/// Which firmware drives the robot.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FirmwareTarget {
+    /// The reference firmware, in-process.
+    Reference,
+    /// A host-built firmware process: the command line, with `{robotat}`,
+    /// `{serial}`, `{waypoints}` and `{telemetry}` placeholders.
+    Exec(String),
+    /// An ESP-IDF app built for the host by `idf_host::build`, run like `Exec`.
+    Idf(PathBuf),
+    /// A real ESP32 wired to the rig (see the README).
+    Bench,
+}
+
+impl FromStr for FirmwareTarget {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "reference" => Ok(FirmwareTarget::Reference),
+            "bench" => Ok(FirmwareTarget::Bench),
+            _ => match s.split_once(':') {
+                Some(("exec", cmd)) if !cmd.trim().is_empty() => {
+                    Ok(FirmwareTarget::Exec(cmd.to_string()))
+                }
+                Some(("idf", dir)) if !dir.is_empty() => Ok(FirmwareTarget::Idf(dir.into())),
+                _ => Err(format!(
+                    "unknown firmware `{s}` (expected reference, exec:CMD, idf:DIR or bench)"
+                )),
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for FirmwareTarget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FirmwareTarget::Reference => f.write_str("reference"),
+            FirmwareTarget::Exec(cmd) => write!(f, "exec:{cmd}"),
+            FirmwareTarget::Idf(dir) => write!(f, "idf:{}", dir.display()),
+            FirmwareTarget::Bench => f.write_str("bench"),
+        }
+    }
+}
+
+/// The clock a run keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClockKind {
+    /// Simulated time, as fast as the machine goes; deterministic.
+    Virtual,
+    /// Wall time.
+    Real,
+}
+
+impl FromStr for ClockKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "virtual" => Ok(ClockKind::Virtual),
+            "real" => Ok(ClockKind::Real),
+            _ => Err(format!("unknown clock `{s}` (expected virtual or real)")),
+        }
+    }
+}
+
+impl std::fmt::Display for ClockKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ClockKind::Virtual => "virtual",
+            ClockKind::Real => "real",
+        })
+    }
+}
+
+/// A run that could not be carried out (exit code 2), as opposed to a run
+/// whose assertions failed (1) or whose firmware crashed (3): those still
+/// give a [`Summary`].
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("{0}")]
+    Config(String),
+    #[error("{0}")]
+    Setup(String),
+    #[error("simulation stalled: {0}")]
+    Stalled(String),
+    #[error("writing outputs to {path}: {source}")]
+    Output {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// A loaded scenario and how to run it: the library API.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Name (the file stem), as written in the summary.
+    pub name: String,
+    /// The file it came from; relative paths in it resolve against its folder.
+    pub path: PathBuf,
+    pub file: ScenarioFile,
+    target: FirmwareTarget,
+    clock: ClockKind,
+    out: Option<PathBuf>,
+    progress: bool,
+    gdb: bool,
+}
+
+impl Scenario {
+    /// Loads a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+        Scenario::load_with(path, &[])
+    }
+
+    /// Loads a scenario file and applies `--set key=value` overrides.
+    pub fn load_with(
+        path: impl AsRef<Path>,
+        overrides: &[String],
+    ) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let file = scenario::load_file(path, overrides)?;
+        let name = path
+            .file_stem()
+            .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+        Ok(Scenario {
+            name,
+            path: path.to_path_buf(),
+            file,
+            target: FirmwareTarget::Reference,
+            clock: ClockKind::Virtual,
+            out: None,
+            progress: false,
+            gdb: false,
+        })
+    }
+
+    /// The firmware under test (default: the reference firmware in-process).
+    pub fn firmware(mut self, target: FirmwareTarget) -> Scenario {
+        self.target = target;
+        self
+    }
+
+    /// The clock (default virtual; `exec`, `idf` and `bench` always run on
+    /// the real one).
+    pub fn clock(mut self, clock: ClockKind) -> Scenario {
+        self.clock = clock;
+        self
+    }
+
+    /// Writes trace.jsonl, summary.json, route.svg and errors.svg there.
+    pub fn out_dir(mut self, dir: impl Into<PathBuf>) -> Scenario {
+        self.out = Some(dir.into());
+        self
+    }
+
+    /// Shows a progress bar on stderr when it is a terminal.
+    pub fn progress(mut self, on: bool) -> Scenario {
+        self.progress = on;
+        self
+    }
+
+    /// `exec`/`idf`: start the firmware stopped and print how to attach gdb.
+    pub fn gdb(mut self, on: bool) -> Scenario {
+        self.gdb = on;
+        self
+    }
+
+    /// Whether the firmware process is to wait for a debugger.
+    pub fn wants_gdb(&self) -> bool {
+        self.gdb
+    }
+
+    /// The clock this run will actually keep.
+    pub fn effective_clock(&self) -> ClockKind {
+        match self.target {
+            FirmwareTarget::Reference => self.clock,
+            _ => ClockKind::Real,
+        }
+    }
+
+    /// Runs the scenario and returns its summary (writing the outputs when an
+    /// output directory is set).
+    pub fn run(&self) -> Result<Summary, RunError> {
+        Ok(self.run_full()?.summary)
+    }
+
+    /// Runs the scenario and returns the summary with the full record.
+    pub fn run_full(&self) -> Result<RunOutput, RunError> {
+        let setup = Setup::resolve(self)?;
+        let wall = Instant::now();
+        let bar = crate::progress::Progress::new(self.progress, setup.duration);
+        let mut tick = |t: Duration| bar.set(t);
+        let record = match (&self.target, self.effective_clock()) {
+            (FirmwareTarget::Reference, clock) => crate::sim::run(&setup, clock, &mut tick)?,
+            (target, _) => crate::realtime::run(&setup, target, self.gdb, &mut tick)?,
+        };
+        bar.finish();
+        let wall_s = wall.elapsed().as_secs_f64();
+        let summary = self.summarise(&setup, &record, wall_s);
+        let output = RunOutput {
+            summary,
+            record,
+            setup,
+        };
+        if let Some(dir) = &self.out {
+            output.write(dir)?;
+        }
+        Ok(output)
+    }
+
+    fn summarise(&self, setup: &Setup, record: &Record, wall_s: f64) -> Summary {
+        let errors = record.metrics.errors();
+        let completed = record.metrics.completed();
+        let departures = record.metrics.lane_departures();
+        Summary {
+            scenario: self.name.clone(),
+            firmware: self.target.to_string(),
+            clock: self.effective_clock().to_string(),
+            seed: setup.seed,
+            duration_s: record.duration.as_secs_f64(),
+            wall_s,
+            waypoints_sent: record.waypoints_sent,
+            completed,
+            cross_track_error_m: errors,
+            lane_departures: departures,
+            mocap: record.mocap,
+            serial: record.serial,
+            assertions: summary::check(&self.file.assertions, errors, completed, departures),
+            firmware_failure: record.failure.clone(),
+        }
+    }
+}
+
+/// Everything a run needs, resolved from a scenario: loaded track and route,
+/// the components' configurations, start pose and seeds.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub seed: u64,
+    pub seeds: Seeds,
+    pub control: Control,
+    pub track: Track,
+    pub route: Route,
+    pub speed: f64,
+    pub duration: Duration,
+    pub completion_radius_m: f64,
+    pub start: TruePose,
+    pub agent: u32,
+    pub robot: Fake3piConfig,
+    pub robotat: RobotatConfig,
+    pub firmware: FirmwareConfig,
+    pub remote: RemoteSection,
+    pub bench: scenario::BenchSection,
+}
+
+impl Setup {
+    /// Resolves `scenario`: loads the track and route and assembles and
+    /// checks the components' configurations.
+    pub fn resolve(scenario: &Scenario) -> Result<Setup, RunError> {
+        let f = &scenario.file;
+        let invalid = |message: String| {
+            RunError::Scenario(ScenarioError::Invalid {
+                path: scenario.path.clone(),
+                message,
+            })
+        };
+        let dir = scenario.path.parent().unwrap_or(Path::new("."));
+        let track = match f.track.as_str() {
+            "builtin" => Track::builtin(),
+            path => Track::load(&dir.join(path)).map_err(|e| invalid(format!("track: {e}")))?,
+        };
+        let route = load_route(dir, &f.route).map_err(|e| invalid(format!("route: {e}")))?;
+        if route.points.len() < 2 {
+            return Err(invalid("route: needs at least two points".into()));
+        }
+        if !(f.speed.is_finite() && f.speed > 0.0) {
+            return Err(invalid(format!("speed = {}: must be positive", f.speed)));
+        }
+        if !(f.duration.is_finite() && f.duration > 0.0) {
+            return Err(invalid(format!(
+                "duration = {}: must be positive",
+                f.duration
+            )));
+        }
+        let seeds = Seeds::split(f.seed);
+        let mut robot = f.robot.model.clone();
+        if f.faults.serial != SerialFaults::default() {
+            robot.faults = f.faults.serial.clone();
+        }
+        if f.control == Control::Remote {
+            robot.report = ReportMode::Off;
+        }
+        robot.validate().map_err(|e| invalid(e.to_string()))?;
+        let mut firmware = f.firmware.clone();
+        firmware.v_max = f.speed;
+        let (agent, marker_offset_rad) = match f.control {
+            Control::Onboard => (firmware.agent, firmware.marker_offset_rad),
+            Control::Remote => (f.remote.agent, f.remote.marker_offset_rad),
+        };
+        let mut mocap = f.mocap.model.clone();
+        if mocap.agents.is_empty() {
+            mocap.agents.push(AgentConfig {
+                id: agent,
+                marker_yaw_offset_rad: marker_offset_rad,
+                ..AgentConfig::default()
+            });
+        }
+        let robotat = RobotatConfig {
+            framing: f.mocap.framing,
+            mocap,
+            faults: f.faults.robotat.clone(),
+            ..RobotatConfig::default()
+        };
+        robotat
+            .validate()
+            .map_err(|e| invalid(format!("mocap: {e}")))?;
+        let (p0, p1) = (route.points[0], route.points[1]);
+        let along = (p1.y - p0.y).atan2(p1.x - p0.x);
+        let mut start = match f.robot.start {
+            Some(s) => TruePose {
+                x: s.x,
+                y: s.y,
+                theta: s.theta.unwrap_or(along),
+            },
+            None => TruePose {
+                x: p0.x,
+                y: p0.y,
+                theta: along,
+            },
+        };
+        if f.control == Control::Remote && f.remote.random_heading {
+            start.theta = ChaCha8Rng::seed_from_u64(seeds.runner).random_range(-PI..PI);
+        }
+        Ok(Setup {
+            seed: f.seed,
+            seeds,
+            control: f.control,
+            track,
+            route,
+            speed: f.speed,
+            duration: Duration::from_secs_f64(f.duration),
+            completion_radius_m: f.assertions.completion_radius_m,
+            start,
+            agent,
+            robot,
+            robotat,
+            firmware,
+            remote: f.remote.clone(),
+            bench: f.bench.clone(),
+        })
+    }
+}
+
+/// `route1`…`route3` or a CSV path relative to `dir`.
+fn load_route(dir: &Path, spec: &str) -> Result<Route, String> {
+    if let Some(n) = spec
+        .strip_prefix("route")
+        .and_then(|n| n.parse::<u8>().ok())
+    {
+        return Route::builtin(n).ok_or_else(|| format!("no built-in route {n} (1..=3)"));
+    }
+    Route::load_csv(&dir.join(spec)).map_err(|e| e.to_string())
+}
+
+/// What one run recorded.
+pub struct Record {
+    /// Run time at the end (simulated or elapsed).
+    pub duration: Duration,
+    pub trace: Vec<TraceStep>,
+    pub goals: Vec<GoalSample>,
+    pub waypoints_sent: usize,
+    pub mocap: MocapCounts,
+    pub serial: SerialCounts,
+    pub metrics: Metrics,
+    /// The firmware crashed or hung: how, and its last output.
+    pub failure: Option<String>,
+}
+
+/// A finished run: summary, record and the setup it ran.
+pub struct RunOutput {
+    pub summary: Summary,
+    pub record: Record,
+    pub setup: Setup,
+}
+
+impl RunOutput {
+    /// The run's events, one line each: `t event`.
+    pub fn event_log(&self) -> Vec<String> {
+        self.record
+            .trace
+            .iter()
+            .flat_map(|s| s.events.iter().map(move |e| format!("{:9.3} {e}", s.t)))
+            .collect()
+    }
+
+    /// Writes trace.jsonl, summary.json, route.svg and errors.svg into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<(), RunError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| RunError::Output { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let p = dir.join("trace.jsonl");
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&p).map_err(io(&p))?);
+        trace::write_jsonl(&mut w, &self.record.trace).map_err(io(&p))?;
+        let p = dir.join("summary.json");
+        std::fs::write(&p, self.summary.to_json() + "\n").map_err(io(&p))?;
+        let path = self.record.metrics.path();
+        let p = dir.join("route.svg");
+        let svg = plots::route_svg(&self.setup.track, &self.setup.route.points, path);
+        std::fs::write(&p, svg).map_err(io(&p))?;
+        let p = dir.join("errors.svg");
+        let svg = plots::errors_svg(path, &self.record.goals).map_err(|e| RunError::Output {
+            path: p.clone(),
+            source: std::io::Error::other(e),
+        })?;
+        std::fs::write(&p, svg).map_err(io(&p))?;
+        Ok(())
+    }
+}
+
+/// The process exit code of a finished run: 3 the firmware crashed or hung,
+/// 1 an assertion failed, 0 all held. (2, usage or config error, is for runs
+/// that could not start.)
+pub fn exit_code(summary: &Summary) -> i32 {
+    if summary.firmware_failure.is_some() {
+        3
+    } else if !summary.passed() {
+        1
+    } else {
+        0
+    }
+}
+
+impl From<fake_robotat::Counters> for MocapCounts {
+    fn from(c: fake_robotat::Counters) -> Self {
+        MocapCounts {
+            requests: c.requests,
+            replies: c.replies,
+            dropped: c.dropped,
+            untracked: c.untracked,
+        }
+    }
+}
+
+impl From<fake_3pi::Counters> for SerialCounts {
+    fn from(c: fake_3pi::Counters) -> Self {
+        SerialCounts {
+            commands: c.commands,
+            reports: c.reports,
+            decode_errors: c.decode_errors,
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! Per-component seeds split from the run seed, so each part of a run draws
+//! from its own ChaCha stream and adding a draw in one part never shifts
+//! another's.
+
+/// The seeds of one run's components.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Seeds {
+    /// fake-robotat: mocap noise and network faults.
+    pub robotat: u64,
+    /// fake-3pi: wheel slip, encoder noise and serial faults.
+    pub robot: u64,
+    /// The runner's own draws (the remote controller's initial heading).
+    pub runner: u64,
+}
+
+impl Seeds {
+    /// Splits `run_seed` into one seed per component.
+    pub fn split(run_seed: u64) -> Seeds {
+        Seeds {
+            robotat: derive(run_seed, "fake-robotat"),
+            robot: derive(run_seed, "fake-3pi"),
+            runner: derive(run_seed, "hil-runner"),
+        }
+    }
+}
+
+/// The seed of `component` in a run seeded with `run_seed`: FNV-1a of the
+/// name mixed with the run seed through SplitMix64 (stable across platforms
+/// and releases, unlike `std`'s hashers).
+pub fn derive(run_seed: u64, component: &str) -> u64 {
+    let name = component.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    splitmix64(run_seed ^ name)
+}
+
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn components_get_distinct_stable_seeds() {
+        let s = Seeds::split(7);
+        assert_ne!(s.robotat, s.robot);
+        assert_ne!(s.robot, s.runner);
+        assert_eq!(s, Seeds::split(7));
+        assert_ne!(Seeds::split(8).robotat, s.robotat);
+    }
+}

@@ -1,0 +1,244 @@
+//! The in-process run on the virtual clock: event-driven and deterministic.
+//! Each step jumps to the earliest of the firmware's next wakeup, the next
+//! Robotat reply's arrival, fake-3pi's next deadline, the feeder's next
+//! waypoint and the next metrics sample; moves the physics there; carries the
+//! bytes across the links; and polls whoever has work. The same loop paces
+//! itself to the wall clock for `--clock real`.
+
+use std::time::{Duration, Instant};
+
+use fake_3pi::{DeviceEvent, Fake3pi};
+use fake_robotat::Robotat;
+use robotat_firmware::{Firmware, FirmwareState};
+
+use crate::feeder::RouteFeeder;
+use crate::plant::Plant;
+use crate::plots::GoalSample;
+use crate::remote::RemotePc;
+use crate::run::{ClockKind, Record, RunError, Setup};
+use crate::scenario::Control;
+use crate::trace::TraceStep;
+use crate::world::{Metrics, PoseHistory};
+
+/// Polls of the firmware within one step while bytes keep arriving.
+const MAX_POLLS_PER_STEP: usize = 8;
+/// Steps in a row at the same instant before the run is declared stalled.
+const MAX_STEPS_AT_ONE_INSTANT: usize = 10_000;
+
+/// Who drives the robot.
+enum Driver {
+    Onboard(Box<Firmware>),
+    Remote(Box<RemotePc>),
+}
+
+/// Runs `setup` on the virtual clock; `progress` is told the simulated time.
+/// On the real clock each step waits for its wall time.
+pub fn run(
+    setup: &Setup,
+    clock: ClockKind,
+    progress: &mut dyn FnMut(Duration),
+) -> Result<Record, RunError> {
+    let wall_start = Instant::now();
+    let robot = Fake3pi::new(setup.robot.clone(), setup.start, setup.seeds.robot);
+    let robotat = Robotat::new(setup.robotat.clone(), setup.seeds.robotat)
+        .map_err(|e| RunError::Config(format!("mocap: {e}")))?;
+    let poses = PoseHistory::new(setup.agent, Duration::ZERO, setup.start);
+    let mut plant = Plant::new(robot, robotat, poses);
+    let mut feeder = RouteFeeder::new(&setup.route, setup.speed);
+    let mut metrics = Metrics::new(setup.route.clone(), setup.completion_radius_m);
+    let mut driver = match setup.control {
+        Control::Onboard => Driver::Onboard(Box::new(Firmware::new(setup.firmware.clone()))),
+        Control::Remote => Driver::Remote(Box::new(RemotePc::new(&setup.remote, setup.speed))),
+    };
+    // Both the reference firmware and the PC read their waypoint port from
+    // the first instant: the feeder is accepted at once.
+    feeder.connected(Duration::ZERO);
+    let end = setup.duration;
+    let mut trace = Vec::new();
+    let mut goals = Vec::new();
+    let mut next_sample: Option<Duration> = None;
+    let mut t = Duration::ZERO;
+    let mut steps_here = 0;
+    loop {
+        if clock == ClockKind::Real {
+            if let Some(wait) = t.checked_sub(wall_start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        plant.now = t;
+        plant.robot.advance(t);
+        let pose = plant.robot.true_pose();
+        plant.poses.record(t, pose);
+        let mut odometry = drain_serial(&mut plant, matches!(driver, Driver::Onboard(_)));
+        let mut waypoint = None;
+        if let Some(bytes) = feeder.poll(t) {
+            let p = crate::feeder::decode_waypoint(bytes);
+            waypoint = Some([p.x as f32, p.y as f32]);
+            goals.push(GoalSample {
+                t: t.as_secs_f64(),
+                x: p.x,
+                y: p.y,
+            });
+            match &mut driver {
+                Driver::Onboard(_) => plant.waypoint_from_feeder(bytes),
+                Driver::Remote(pc) => pc.waypoint(bytes),
+            }
+        }
+        match &mut driver {
+            Driver::Onboard(fw) => {
+                plant.deliver_replies();
+                let before = fw.state();
+                for _ in 0..MAX_POLLS_PER_STEP {
+                    plant.step.delivered = false;
+                    fw.poll(t, &mut plant.io);
+                    plant.carry();
+                    odometry = odometry.or(drain_serial(&mut plant, true));
+                    if !plant.step.delivered {
+                        break;
+                    }
+                }
+                firmware_events(&before, &fw.state(), &mut plant.step.events);
+            }
+            Driver::Remote(pc) => pc.poll(&mut plant),
+        }
+        let mut step = plant.take_step();
+        let wheel = device_events(plant.robot.drain_events(), &mut step.events);
+        let sampled = match next_sample {
+            Some(at) if at <= t => true,
+            None if feeder.first_sent_at().is_some() => true,
+            _ => false,
+        };
+        if sampled {
+            metrics.sample(&setup.track, t, pose, feeder.all_sent());
+            next_sample = Some(t + Metrics::PERIOD);
+        }
+        let record = TraceStep {
+            t: t.as_secs_f64(),
+            pose: [pose.x, pose.y, pose.theta],
+            mocap: step.mocap,
+            odometry,
+            wheel,
+            telemetry: step.telemetry,
+            waypoint,
+            events: step.events,
+        };
+        if sampled || !record.is_idle() {
+            trace.push(record);
+        }
+        if metrics.completed() {
+            break;
+        }
+        let wakeup = match &driver {
+            Driver::Onboard(fw) => fw.next_wakeup(),
+            Driver::Remote(pc) => pc.next_wakeup(),
+        };
+        let next = [
+            Some(wakeup),
+            plant.next_reply_at(),
+            plant.robot.next_deadline(),
+            feeder.next_due(),
+            next_sample,
+        ]
+        .into_iter()
+        .flatten()
+        .min()
+        .expect("the driver always has a wakeup");
+        if next > end {
+            break;
+        }
+        if next <= t {
+            steps_here += 1;
+            if steps_here > MAX_STEPS_AT_ONE_INSTANT {
+                return Err(RunError::Stalled(format!(
+                    "no progress past t = {:.6} s",
+                    t.as_secs_f64()
+                )));
+            }
+        } else {
+            steps_here = 0;
+            t = next;
+            progress(t);
+        }
+    }
+    Ok(Record {
+        duration: t,
+        trace,
+        goals,
+        waypoints_sent: feeder.sent(),
+        mocap: plant.robotat.counters().into(),
+        serial: plant.robot.counters().into(),
+        metrics,
+        failure: None,
+    })
+}
+
+/// What the firmware counted during a step, as events.
+fn firmware_events(before: &FirmwareState, after: &FirmwareState, log: &mut Vec<String>) {
+    let changes = [
+        (
+            before.mocap.timeouts,
+            after.mocap.timeouts,
+            "pose reply timed out",
+        ),
+        (
+            before.mocap.malformed,
+            after.mocap.malformed,
+            "malformed pose reply",
+        ),
+        (
+            before.mocap.untracked,
+            after.mocap.untracked,
+            "untracked pose skipped",
+        ),
+        (
+            before.mocap.frozen,
+            after.mocap.frozen,
+            "frozen pose skipped",
+        ),
+        (
+            before.serial.bad_reports,
+            after.serial.bad_reports,
+            "bad odometry report",
+        ),
+        (
+            before.links.bad_waypoints,
+            after.links.bad_waypoints,
+            "bad waypoint",
+        ),
+    ];
+    for (was, is, what) in changes {
+        if is > was {
+            log.push(format!("firmware: {what}"));
+        }
+    }
+}
+
+/// Sorts fake-3pi's events: returns the last wheel command accepted and
+/// logs everything else but the (separately traced) reports.
+pub fn device_events(events: Vec<DeviceEvent>, log: &mut Vec<String>) -> Option<[f32; 2]> {
+    let mut wheel = None;
+    for event in events {
+        match event {
+            DeviceEvent::CommandAccepted { command, .. } => {
+                wheel = Some([command.left_rpm, command.right_rpm])
+            }
+            DeviceEvent::Report { .. } => {}
+            other => log.push(format!("3pi: {other:?}")),
+        }
+    }
+    wheel
+}
+
+/// Moves what fake-3pi wrote by now onto the serial line (to the firmware
+/// when one listens: on the agent port nobody does) and returns it as text.
+fn drain_serial(plant: &mut Plant, to_firmware: bool) -> Option<String> {
+    let mut text: Option<String> = None;
+    while let Some(bytes) = plant.robot.poll_transmit(plant.now) {
+        text.get_or_insert_with(String::new)
+            .push_str(&String::from_utf8_lossy(&bytes));
+        if to_firmware {
+            plant.serial_from_robot(&bytes);
+        }
+    }
+    text
+}

@@ -1,0 +1,169 @@
+//! The run summary (`summary.json`) and the assertions checked against it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::Assertions;
+use crate::world::ErrorStats;
+
+/// What a run did, as written to `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub firmware: String,
+    pub clock: String,
+    pub seed: u64,
+    /// Simulated (virtual clock) or elapsed (real clock) run time.
+    pub duration_s: f64,
+    /// Wall-clock time the run took.
+    pub wall_s: f64,
+    pub waypoints_sent: usize,
+    pub completed: bool,
+    pub cross_track_error_m: ErrorStats,
+    pub lane_departures: u64,
+    pub mocap: MocapCounts,
+    pub serial: SerialCounts,
+    pub assertions: Vec<AssertionResult>,
+    /// Why the firmware stopped, when it crashed or hung.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub firmware_failure: Option<String>,
+}
+
+/// fake-robotat's view of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MocapCounts {
+    pub requests: u64,
+    pub replies: u64,
+    pub dropped: u64,
+    pub untracked: u64,
+}
+
+/// fake-3pi's view of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SerialCounts {
+    pub commands: u64,
+    pub reports: u64,
+    pub decode_errors: u64,
+}
+
+/// One checked assertion.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AssertionResult {
+    pub name: String,
+    pub ok: bool,
+    pub value: f64,
+    pub limit: f64,
+}
+
+impl Summary {
+    /// Every assertion holds.
+    pub fn passed(&self) -> bool {
+        self.assertions.iter().all(|a| a.ok)
+    }
+
+    /// The summary as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("summaries serialise")
+    }
+
+    /// A copy with every float rounded to `decimals` and `wall_s` zeroed, for
+    /// snapshots that must not move with the last bits or with machine speed.
+    pub fn rounded(&self, decimals: i32) -> Summary {
+        let r = |v: f64| round(v, decimals);
+        let mut s = self.clone();
+        s.wall_s = 0.0;
+        s.duration_s = r(s.duration_s);
+        let e = &mut s.cross_track_error_m;
+        (e.max, e.mean, e.p95) = (r(e.max), r(e.mean), r(e.p95));
+        for a in &mut s.assertions {
+            (a.value, a.limit) = (r(a.value), r(a.limit));
+        }
+        s
+    }
+}
+
+fn round(v: f64, decimals: i32) -> f64 {
+    let f = 10f64.powi(decimals);
+    (v * f).round() / f
+}
+
+/// Checks `limits` against a run's figures.
+pub fn check(
+    limits: &Assertions,
+    errors: ErrorStats,
+    completed: bool,
+    lane_departures: u64,
+) -> Vec<AssertionResult> {
+    let mut out = Vec::new();
+    let mut push = |name: &str, ok: bool, value: f64, limit: f64| {
+        out.push(AssertionResult {
+            name: name.into(),
+            ok,
+            value,
+            limit,
+        })
+    };
+    if let Some(limit) = limits.max_cross_track_m {
+        push("max_cross_track_m", errors.max <= limit, errors.max, limit);
+    }
+    if let Some(limit) = limits.mean_cross_track_m {
+        push(
+            "mean_cross_track_m",
+            errors.mean <= limit,
+            errors.mean,
+            limit,
+        );
+    }
+    if let Some(limit) = limits.min_mean_cross_track_m {
+        push(
+            "min_mean_cross_track_m",
+            errors.mean >= limit,
+            errors.mean,
+            limit,
+        );
+    }
+    if let Some(want) = limits.completed {
+        let v = |b: bool| if b { 1.0 } else { 0.0 };
+        push("completed", completed == want, v(completed), v(want));
+    }
+    if let Some(limit) = limits.max_lane_departures {
+        push(
+            "max_lane_departures",
+            lane_departures <= limit,
+            lane_departures as f64,
+            limit as f64,
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assertions_compare_against_limits() {
+        let limits = Assertions {
+            max_cross_track_m: Some(0.1),
+            mean_cross_track_m: Some(0.05),
+            completed: Some(true),
+            max_lane_departures: Some(0),
+            ..Assertions::default()
+        };
+        let errors = ErrorStats {
+            max: 0.12,
+            mean: 0.03,
+            p95: 0.08,
+        };
+        let r = check(&limits, errors, true, 1);
+        let ok: Vec<(&str, bool)> = r.iter().map(|a| (a.name.as_str(), a.ok)).collect();
+        assert_eq!(
+            ok,
+            [
+                ("max_cross_track_m", false),
+                ("mean_cross_track_m", true),
+                ("completed", true),
+                ("max_lane_departures", false)
+            ]
+        );
+    }
+}

@@ -1,0 +1,75 @@
+//! `trace.jsonl`: one JSON line per run step — true pose, mocap reply (or
+//! drop / untracked), odometry report, wheel command, firmware telemetry,
+//! waypoint fed and events. Deterministic on the virtual clock.
+
+use std::io::Write;
+
+use serde::Serialize;
+
+use crate::telemetry::Telemetry;
+
+/// One step of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct TraceStep {
+    /// Run time (s).
+    pub t: f64,
+    /// True pose x, y, θ (world frame).
+    pub pose: [f64; 3],
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mocap: Vec<MocapRecord>,
+    /// Odometry report as fake-3pi sent it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub odometry: Option<String>,
+    /// Wheel command (left, right rpm) fake-3pi accepted.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wheel: Option<[f32; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub telemetry: Option<Telemetry>,
+    /// Waypoint fed to the firmware (x, y).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub waypoint: Option<[f32; 2]>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<String>,
+}
+
+impl TraceStep {
+    /// Nothing but the pose happened.
+    pub fn is_idle(&self) -> bool {
+        self.mocap.is_empty()
+            && self.odometry.is_none()
+            && self.wheel.is_none()
+            && self.telemetry.is_none()
+            && self.waypoint.is_none()
+            && self.events.is_empty()
+    }
+}
+
+/// What the fake Robotat did with one request.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MocapRecord {
+    /// A reply went out: bodies as sent (x y z qw qx qy qz) and whether tracked.
+    Reply { bodies: Vec<MocapBody> },
+    /// The reply was dropped (fault).
+    Dropped { ids: Vec<u32> },
+    /// No reply: the request came inside a stall window (fault).
+    Stalled { ids: Vec<u32> },
+    /// No reply: untracked body in `silent` mode.
+    Untracked { ids: Vec<u32> },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MocapBody {
+    pub id: u32,
+    pub tracked: bool,
+    pub pose: [f64; 7],
+}
+
+/// Writes `steps` as JSON lines.
+pub fn write_jsonl(out: &mut impl Write, steps: &[TraceStep]) -> std::io::Result<()> {
+    for s in steps {
+        serde_json::to_writer(&mut *out, s)?;
+        out.write_all(b"\n")?;
+    }
+    out.flush()
+}

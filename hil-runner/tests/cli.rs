@@ -1,0 +1,168 @@
+//! The command line's contract: exit codes (0 pass, 1 assertion failed,
+//! 2 usage or config error, 3 firmware crashed or hung), file:line:column
+//! for bad scenarios, the outputs and --junit, `route` and `map`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn hil_runner(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("running hil-runner")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn a_passing_run_exits_0_and_writes_its_outputs() {
+    let out = scratch("pass");
+    let junit = out.join("junit.xml");
+    let o = hil_runner(&[
+        "run",
+        "fixtures/scenarios/route1.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+    for f in ["trace.jsonl", "summary.json", "route.svg", "errors.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let xml = std::fs::read_to_string(junit).unwrap();
+    assert!(xml.contains("failures=\"0\""), "{xml}");
+    assert!(
+        o.stderr.is_empty(),
+        "no progress bar off a terminal: {}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn a_failed_assertion_exits_1() {
+    let out = scratch("fail");
+    let o = hil_runner(&[
+        "run",
+        "fixtures/scenarios/route1.toml",
+        "--set",
+        "assertions.max_cross_track_m=0.0001",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stdout));
+    assert!(text(&o.stdout).contains("FAIL max_cross_track_m"));
+}
+
+#[test]
+fn config_and_usage_errors_exit_2() {
+    let dir = scratch("bad");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "seed = 1\n\n[mocap]\nframing = \"xml\"\n").unwrap();
+    let o = hil_runner(&["run", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(err.contains("bad.toml:4:11:"), "{err}");
+    let o = hil_runner(&[
+        "run",
+        "fixtures/scenarios/route1.toml",
+        "--set",
+        "speed=fast",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("--set speed=fast"));
+    let o = hil_runner(&[
+        "run",
+        "fixtures/scenarios/route1.toml",
+        "--firmware",
+        "flash",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = hil_runner(&["run", "no/such/scenario.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn a_crashing_firmware_exits_3_with_its_signal_and_last_words() {
+    let out = scratch("crash");
+    let o = hil_runner(&[
+        "run",
+        "fixtures/scenarios/route1.toml",
+        "--firmware",
+        "exec:sh -c 'echo booting on {serial}; sleep 0.5; kill -SEGV $$'",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}{}",
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let failure = summary["firmware_failure"].as_str().unwrap();
+    assert!(failure.contains("SIGSEGV"), "{failure}");
+    assert!(failure.contains("booting on /dev/pts/"), "{failure}");
+    assert!(
+        summary["duration_s"].as_f64().unwrap() < 2.5,
+        "noticed within 2 s"
+    );
+    assert!(out.join("trace.jsonl").exists());
+}
+
+#[test]
+fn route_reports_the_tightest_radius_and_writes_csv() {
+    let dir = scratch("route");
+    let csv = dir.join("r.csv");
+    let o = hil_runner(&[
+        "route",
+        "--from",
+        "-0.45,-1.76",
+        "--to",
+        "0.12,-0.96",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("tightest radius"));
+    let rows = std::fs::read_to_string(csv).unwrap();
+    assert!(rows.lines().count() > 3);
+    let o = hil_runner(&["route", "--from", "1", "--to", "0,0"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn map_draws_the_dead_zones() {
+    let dir = scratch("map");
+    let svg = dir.join("map.svg");
+    let o = hil_runner(&["map", "--out", svg.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let drawing = std::fs::read_to_string(svg).unwrap();
+    assert!(drawing.starts_with("<svg") || drawing.starts_with("<?xml"));
+    assert!(drawing.contains("mocap dead zone"));
+}

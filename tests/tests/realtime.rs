@@ -1,0 +1,62 @@
+//! Real-time runs with a firmware process: the host-built reference firmware
+//! completes route 1 under `exec:` on the real clock (acceptance: mean ≤
+//! 0.06 m), and a firmware that stops talking is reported as hung within
+//! about 2 s, with the trace and summary still written.
+
+use hil_runner::{exit_code, ClockKind, FirmwareTarget};
+use rig_tests::{out_dir, reference_firmware, scenario};
+
+#[test]
+fn host_built_reference_firmware_completes_route1() {
+    let fw = reference_firmware();
+    let dir = out_dir("exec-route1");
+    let cmd = format!(
+        "exec:{} --controller lookahead --v-max 0.7 --quiet --robotat {{robotat}} --serial {{serial}} --waypoints-bind {{waypoints}} --telemetry {{telemetry}}",
+        fw.display()
+    );
+    let summary = scenario("route1", &["duration=60"])
+        .firmware(cmd.parse::<FirmwareTarget>().unwrap())
+        .clock(ClockKind::Real)
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    assert_eq!(summary.clock, "real");
+    assert!(summary.firmware_failure.is_none(), "{summary:?}");
+    assert!(summary.completed, "{summary:?}");
+    assert!(
+        summary.cross_track_error_m.mean <= 0.06,
+        "{:?}",
+        summary.cross_track_error_m
+    );
+    assert!(
+        summary.mocap.requests > 50 && summary.serial.commands > 50,
+        "{summary:?}"
+    );
+    let trace = std::fs::read_to_string(dir.join("trace.jsonl")).unwrap();
+    assert!(
+        trace.contains("\"telemetry\""),
+        "the monitor heard the firmware"
+    );
+}
+
+#[test]
+fn a_silent_firmware_is_reported_hung() {
+    // Asks for one pose over bash's /dev/tcp, then says nothing more.
+    let cmd = r#"exec:bash -c 'exec 3<>/dev/tcp/${HIL_ROBOTAT%:*}/${HIL_ROBOTAT##*:}; printf "{\"dst\":1,\"cmd\":1,\"pld\":125}" >&3; echo asked; sleep 30'"#;
+    let dir = out_dir("exec-hang");
+    let summary = scenario("route1", &["duration=20"])
+        .firmware(cmd.parse::<FirmwareTarget>().unwrap())
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    let failure = summary.firmware_failure.clone().unwrap_or_default();
+    assert!(failure.contains("hung"), "{summary:?}");
+    assert!(failure.contains("asked"), "last output kept: {failure}");
+    assert!(
+        summary.duration_s < 4.0,
+        "noticed within about 2 s: {}",
+        summary.duration_s
+    );
+    assert_eq!(exit_code(&summary), 3);
+    assert!(dir.join("summary.json").exists() && dir.join("trace.jsonl").exists());
+}
