@@ -301,6 +301,15 @@ enum Controller {
     Lookahead(Lookahead),
 }
 
+/// The estimate when a pose request went out, to line its reply up with.
+struct RequestAnchor {
+    estimate: Pose,
+    /// Request time minus the last report's moment.
+    lead_s: f64,
+    /// Body velocity of the command in force then.
+    applied: Twist,
+}
+
 /// Where the Robotat client stands.
 enum RobotatStatus {
     Disconnected { retry_at: Duration },
@@ -342,6 +351,8 @@ pub struct Firmware {
     next_command: Duration,
     /// When the last pose request went out.
     last_request: Option<Duration>,
+    /// Where the estimate stood when the last request went out.
+    request_anchor: Option<RequestAnchor>,
     /// An odometry report arrived in this poll.
     fresh_report: bool,
     next_telemetry: Duration,
@@ -398,6 +409,7 @@ impl Firmware {
             reply_len: 0,
             next_command: Duration::ZERO,
             last_request: None,
+            request_anchor: None,
             fresh_report: false,
             next_telemetry: Duration::ZERO,
             mocap: MocapCounters::default(),
@@ -581,7 +593,7 @@ impl Firmware {
             }
         }
         if let RobotatStatus::Awaiting { deadline } = self.robotat {
-            if self.receive_reply(now, io).is_err() {
+            if self.receive_reply(io).is_err() {
                 self.drop_robotat(now, io);
                 return;
             }
@@ -615,10 +627,14 @@ impl Firmware {
         (self.fresh_report && now >= last + period * 4 / 5) || now >= self.request_fallback_at()
     }
 
+    /// When a request goes out without a report: 1.2 periods after the last
+    /// request, and only once reports have stopped for a period (while they
+    /// flow, the next one is waited for).
     fn request_fallback_at(&self) -> Duration {
         let period = ms(self.config.robotat_period_ms);
-        self.last_request
-            .map_or(Duration::ZERO, |last| last + period * 6 / 5)
+        self.last_request.map_or(Duration::ZERO, |last| {
+            (last + period * 6 / 5).max(self.last_report_at + period)
+        })
     }
 
     fn schedule_reconnect(&mut self, now: Duration) {
@@ -641,6 +657,12 @@ impl Firmware {
         io.robotat_send(PoseRequest::new(self.config.agent).as_bytes())?;
         self.mocap.requests += 1;
         self.last_request = Some(now);
+        self.request_anchor = Some(RequestAnchor {
+            estimate: self.ekf.pose(),
+            lead_s: (now.as_secs_f64() - self.report_generated_at.as_secs_f64())
+                .clamp(-MAX_ALIGNMENT_S, MAX_ALIGNMENT_S),
+            applied: self.applied,
+        });
         self.robotat = RobotatStatus::Awaiting {
             deadline: now + ms(self.config.robotat_timeout_ms),
         };
@@ -660,7 +682,7 @@ impl Firmware {
     }
 
     /// Reads what has arrived of the reply and handles it once complete.
-    fn receive_reply(&mut self, now: Duration, io: &mut impl FirmwareIo) -> io::Result<()> {
+    fn receive_reply(&mut self, io: &mut impl FirmwareIo) -> io::Result<()> {
         for _ in 0..MAX_READS {
             if self.reply_len == REPLY_CAPACITY {
                 self.mocap.malformed += 1;
@@ -678,7 +700,7 @@ impl Firmware {
                 outcome => {
                     self.reply_len = 0;
                     self.robotat = RobotatStatus::Idle;
-                    self.handle_reply(now, outcome.map(|(pose, _)| pose));
+                    self.handle_reply(outcome.map(|(pose, _)| pose));
                     return Ok(());
                 }
             }
@@ -692,28 +714,42 @@ impl Firmware {
         Duration::from_micros(len as u64 * 10 * 1_000_000 / baud)
     }
 
-    /// The mocap pose moved back to the moment the estimate describes: the
-    /// sample was taken about half-way through the request's round trip, the
-    /// estimate holds odometry up to the last report, and in between the robot
-    /// moved with the last command. Without this the EKF (trusting the mocap
-    /// position to 10⁻⁸ m) reads the gap as a heading error.
-    fn align_to_estimate(&self, now: Duration, measured: Pose) -> Pose {
-        let Some(request) = self.last_request else {
+    /// The mocap pose moved to the moment the estimate describes. The server
+    /// answers with its latest frame when the request arrives (a slow reply is
+    /// late, not newer); the estimate then held odometry up to the last report,
+    /// and the robot moved with the last command in between: that gap is taken
+    /// back with the command's velocity. Whatever the estimate moved since the
+    /// request (reports that arrived while the reply was on its way) is added
+    /// on, as a displacement in the robot's frame. Without this the EKF
+    /// (trusting the mocap position to 10⁻⁸ m) reads the gaps as heading errors.
+    fn align_to_estimate(&self, measured: Pose) -> Pose {
+        let Some(anchor) = &self.request_anchor else {
             return measured;
         };
-        let sampled_at = request + (now.saturating_sub(request)) / 2;
-        let lead = (sampled_at.as_secs_f64() - self.report_generated_at.as_secs_f64())
-            .clamp(-MAX_ALIGNMENT_S, MAX_ALIGNMENT_S);
-        let Twist { v, omega } = self.applied;
+        let Twist { v, omega } = anchor.applied;
+        let lead = anchor.lead_s;
         let heading = measured.theta - omega * lead / 2.0;
-        Pose {
+        let at_anchor = Pose {
             x: measured.x - v * lead * heading.cos(),
             y: measured.y - v * lead * heading.sin(),
-            theta: control::wrap_angle(measured.theta - omega * lead),
+            theta: measured.theta - omega * lead,
+        };
+        let now = self.ekf.pose();
+        let (sin_a, cos_a) = anchor.estimate.theta.sin_cos();
+        let (dx, dy) = (now.x - anchor.estimate.x, now.y - anchor.estimate.y);
+        let forward = cos_a * dx + sin_a * dy;
+        let left = -sin_a * dx + cos_a * dy;
+        let (sin_m, cos_m) = at_anchor.theta.sin_cos();
+        Pose {
+            x: at_anchor.x + cos_m * forward - sin_m * left,
+            y: at_anchor.y + sin_m * forward + cos_m * left,
+            theta: control::wrap_angle(
+                at_anchor.theta + control::wrap_angle(now.theta - anchor.estimate.theta),
+            ),
         }
     }
 
-    fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
+    fn handle_reply(&mut self, reply: Result<[f64; 7], PoseReplyError>) {
         self.mocap.replies += 1;
         let sample = match reply {
             Ok(sample) => sample,
@@ -728,7 +764,7 @@ impl Firmware {
         };
         match self.screen.judge(sample) {
             MocapVerdict::Fresh(pose) => {
-                let aligned = self.align_to_estimate(now, pose);
+                let aligned = self.align_to_estimate(pose);
                 if self.ekf.correct(aligned) {
                     self.mocap.corrections += 1;
                     self.localised = true;

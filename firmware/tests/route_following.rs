@@ -110,6 +110,36 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
     }
 }
 
+#[test]
+fn slow_mocap_replies_are_aligned_by_their_request_time() {
+    let route = fixture_route(2);
+    for latency_ms in [5, 150, 400] {
+        let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
+        let config = FirmwareConfig {
+            controller: ControllerKind::Lookahead,
+            v_max: 0.7,
+            first_goal: route[0],
+            ..FirmwareConfig::default()
+        };
+        let mut world = World::new(
+            config,
+            Pose {
+                x: route[0].x,
+                y: route[0].y,
+                theta: heading,
+            },
+        );
+        world.robot.slip = 0.02;
+        world.mocap_latency = Duration::from_millis(latency_ms);
+        let t = world.follow(&route, 0.7, Duration::from_millis(1000));
+        eprintln!("mocap latency {latency_ms} ms: {t:?}");
+        assert!(
+            t.end_distance_m < 0.15 && t.max_m < 0.06,
+            "latency {latency_ms} ms: {t:?}"
+        );
+    }
+}
+
 /// The figures for the report: `cargo test -p robotat-firmware --test route_following -- --ignored --nocapture`.
 #[test]
 #[ignore]

@@ -230,6 +230,8 @@ pub struct World {
     pub dead_zone: Option<[f64; 4]>,
     /// What the server sends for an untracked robot.
     pub untracked: Untracked,
+    /// How long a pose reply takes (the pose is sampled when the request arrives).
+    pub mocap_latency: Duration,
     /// The last pose sent while tracked (for `Untracked::Freeze`).
     last_tracked: Option<String>,
     /// Bytes scheduled for the firmware: (due, to serial?, bytes).
@@ -263,6 +265,7 @@ impl World {
             now: Duration::ZERO,
             dead_zone: None,
             untracked: Untracked::Freeze,
+            mocap_latency: Duration::from_millis(5),
             last_tracked: None,
             pending: Vec::new(),
         }
@@ -306,7 +309,7 @@ impl World {
             if !self.io.take_robotat().is_empty() && self.io.robotat_connected {
                 if let Some(reply) = self.mocap_reply() {
                     self.pending.push((
-                        now + Duration::from_millis(5),
+                        now + self.mocap_latency,
                         Channel::Robotat,
                         reply.into_bytes(),
                     ));
