@@ -301,8 +301,9 @@ enum Controller {
     Lookahead(Lookahead),
 }
 
-/// The estimate when a pose request went out, to line its reply up with.
+/// A pose request: when it went out and the estimate then, to line its reply up with.
 struct RequestAnchor {
+    sent_at: Duration,
     estimate: Pose,
     /// Request time minus the last report's moment.
     lead_s: f64,
@@ -349,10 +350,8 @@ pub struct Firmware {
     reply: [u8; REPLY_CAPACITY],
     reply_len: usize,
     next_command: Duration,
-    /// When the last pose request went out.
-    last_request: Option<Duration>,
-    /// Where the estimate stood when the last request went out.
-    request_anchor: Option<RequestAnchor>,
+    /// The last pose request: when it went out and where the estimate stood.
+    last_request: Option<RequestAnchor>,
     /// An odometry report arrived in this poll.
     fresh_report: bool,
     next_telemetry: Duration,
@@ -409,7 +408,6 @@ impl Firmware {
             reply_len: 0,
             next_command: Duration::ZERO,
             last_request: None,
-            request_anchor: None,
             fresh_report: false,
             next_telemetry: Duration::ZERO,
             mocap: MocapCounters::default(),
@@ -620,7 +618,7 @@ impl Firmware {
     /// period apart, and the EKF then double-counts that motion). Without
     /// reports it goes out on a slightly longer fallback period.
     fn request_due(&self, now: Duration) -> bool {
-        let Some(last) = self.last_request else {
+        let Some(last) = self.last_request.as_ref().map(|r| r.sent_at) else {
             return true;
         };
         let period = ms(self.config.robotat_period_ms);
@@ -632,8 +630,8 @@ impl Firmware {
     /// flow, the next one is waited for).
     fn request_fallback_at(&self) -> Duration {
         let period = ms(self.config.robotat_period_ms);
-        self.last_request.map_or(Duration::ZERO, |last| {
-            (last + period * 6 / 5).max(self.last_report_at + period)
+        self.last_request.as_ref().map_or(Duration::ZERO, |last| {
+            (last.sent_at + period * 6 / 5).max(self.last_report_at + period)
         })
     }
 
@@ -656,8 +654,8 @@ impl Firmware {
         self.reply_len = 0;
         io.robotat_send(PoseRequest::new(self.config.agent).as_bytes())?;
         self.mocap.requests += 1;
-        self.last_request = Some(now);
-        self.request_anchor = Some(RequestAnchor {
+        self.last_request = Some(RequestAnchor {
+            sent_at: now,
             estimate: self.ekf.pose(),
             lead_s: (now.as_secs_f64() - self.report_generated_at.as_secs_f64())
                 .clamp(-MAX_ALIGNMENT_S, MAX_ALIGNMENT_S),
@@ -723,7 +721,7 @@ impl Firmware {
     /// on, as a displacement in the robot's frame. Without this the EKF
     /// (trusting the mocap position to 10⁻⁸ m) reads the gaps as heading errors.
     fn align_to_estimate(&self, measured: Pose) -> Pose {
-        let Some(anchor) = &self.request_anchor else {
+        let Some(anchor) = &self.last_request else {
             return measured;
         };
         let Twist { v, omega } = anchor.applied;
