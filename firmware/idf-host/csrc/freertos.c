@@ -79,11 +79,12 @@ bool hil_tick_deadline(TickType_t ticks, struct timespec *deadline) {
     return true;
 }
 
-int hil_ms_until(const struct timespec *deadline) {
+bool hil_time_left(const struct timespec *deadline, struct timespec *left) {
     uint64_t d = (uint64_t)deadline->tv_sec * 1000000000ull + (uint64_t)deadline->tv_nsec;
     uint64_t now = mono_ns();
-    if (d <= now) return 0;
-    return (int)((d - now + 999999ull) / 1000000ull);
+    if (d <= now) return false;
+    ns_to_timespec(d - now, left);
+    return true;
 }
 
 static void cond_init_monotonic(pthread_cond_t *cond) {

@@ -15,8 +15,8 @@ uint64_t hil_now_ns(void);
 /* Absolute CLOCK_MONOTONIC deadline `ticks` ticks after the current tick boundary;
  * false when ticks is portMAX_DELAY (wait forever). */
 bool hil_tick_deadline(TickType_t ticks, struct timespec *deadline);
-/* Milliseconds left until `deadline` (rounded up, 0 when passed). */
-int hil_ms_until(const struct timespec *deadline);
+/* Time left until `deadline` into `*left`; false once it has passed. */
+bool hil_time_left(const struct timespec *deadline, struct timespec *left);
 
 /* A blocking OS call is about to happen: the calling task gives up the CPU token.
  * Returns whether the token was released (false outside tasks). */

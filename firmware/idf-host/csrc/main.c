@@ -50,11 +50,20 @@ static void install_crash_handlers(void) {
 }
 
 static sigset_t stop_signals;
+static pid_t parent;
 
+/* Ends the app on SIGTERM/SIGINT, and when the process that started it is gone (an orphaned
+ * firmware must not hold the rig's pty and ports). */
 static void *stop_watcher(void *arg) {
     (void)arg;
-    int sig = 0;
-    sigwait(&stop_signals, &sig);
+    const struct timespec period = {.tv_sec = 0, .tv_nsec = 500 * 1000000L};
+    for (;;) {
+        if (sigtimedwait(&stop_signals, NULL, &period) > 0) break;
+        if (getppid() != parent) {
+            fprintf(stderr, "hil: the parent process is gone; stopping\n");
+            break;
+        }
+    }
     fflush(stdout);
     _exit(0);
 }
@@ -78,6 +87,10 @@ static void wait_for_debugger(void) {
 }
 
 int main(void) {
+    parent = getppid();
+    /* Start like the chip, with nothing open but the console: descriptors a launcher leaked
+     * (its pty master, sockets) would otherwise keep the rig's ends alive. */
+    closefrom(3);
     setvbuf(stdout, NULL, _IOLBF, 0);
     wait_for_debugger();
     install_crash_handlers();

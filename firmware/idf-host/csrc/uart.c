@@ -184,24 +184,31 @@ int uart_read_bytes(uart_port_t n, void *buf, uint32_t length, TickType_t ticks_
     uint8_t *p = buf;
     uint32_t got = 0;
     bool released = hil_os_enter();
+    bool first = true;
+    struct timespec left;
     while (got < length) {
+        /* Strict deadline, like the driver's tick timeout: bytes that arrive after it wait for the
+         * next read (on the chip a reply to a command sent at that very tick comes later). */
+        if (!first && finite && !hil_time_left(&deadline, &left)) break;
+        first = false;
         ssize_t r = __real_read(fd, p + got, length - got);
         if (r > 0) {
             got += (uint32_t)r;
             continue;
         }
         if (r < 0 && errno == EINTR) continue;
-        int wait_ms = finite ? hil_ms_until(&deadline) : -1;
-        if (wait_ms == 0) break;
-        bool hung_up = r == 0 || (r < 0 && errno != EAGAIN);
+        if (finite && !hil_time_left(&deadline, &left)) break;
+        /* r == 0 is "no data yet" on a raw tty (VMIN = VTIME = 0); EAGAIN likewise */
+        struct pollfd pfd = {.fd = fd, .events = POLLIN};
+        bool hung_up = r < 0 && errno != EAGAIN;
+        if (!hung_up) hung_up = ppoll(&pfd, 1, finite ? &left : NULL, NULL) > 0 && !(pfd.revents & POLLIN);
         if (hung_up) {
             /* no peer on the device: nothing can arrive, so the wait just runs out */
             struct timespec pause = {.tv_sec = 0, .tv_nsec = 10 * 1000000L};
+            if (finite && hil_time_left(&deadline, &left) && left.tv_sec == 0 && left.tv_nsec < pause.tv_nsec)
+                pause = left;
             __real_nanosleep(&pause, NULL);
-            continue;
         }
-        struct pollfd pfd = {.fd = fd, .events = POLLIN};
-        __real_poll(&pfd, 1, wait_ms);
     }
     hil_os_leave(released);
     return (int)got;

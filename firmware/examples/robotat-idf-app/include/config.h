@@ -25,6 +25,12 @@
 #define ODOMETRY_READ_MAX 199
 
 #define PERIOD_MS 100
+/* From an odometry report to the wheels turning at the command it led to: the wait for the next
+ * uart_tx tick plus the 32U4's own speed loop. The controller steers from the pose projected
+ * this far ahead. */
+#ifndef COMMAND_LATENCY_S
+#define COMMAND_LATENCY_S 0.15
+#endif
 
 /* Pololu 3pi+ 32U4: wheel radius and half the wheel separation, metres. */
 #define WHEEL_RADIUS 0.016
@@ -38,6 +44,10 @@
 #define KI_O 0.0001
 #define KD_O (-1.0)
 #define GOAL_RADIUS 0.1
+/* A queued waypoint this close is passed for the next one. */
+#ifndef WAYPOINT_REACHED
+#define WAYPOINT_REACHED 0.2
+#endif
 
 /* EKF noise, field values. */
 #define SIGMA_DRHO 0.0189375770

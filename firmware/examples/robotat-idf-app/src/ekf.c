@@ -1,4 +1,5 @@
-/* EKF of the field firmware: Qw = diag(σδρ², σδθ²), Qv = diag(σx², σy², σθ²), P0 = I. */
+/* EKF of the field firmware: Qw = diag(σδρ², σδθ²), Qv = diag(σx², σy², σθ²), P0 = I; the
+ * corrected heading is the measured one, as in the field firmware's generated filter. */
 #include <math.h>
 #include <string.h>
 #include "config.h"
@@ -70,8 +71,8 @@ void ekf_correct(ekf_t *ekf, double x, double y, double theta) {
     if (!mat_inverse(S, Sinv)) return;
     mat_mul(ekf->P, Sinv, K);
     double innovation[3] = {x - ekf->x, y - ekf->y, wrap_angle(theta - ekf->theta)};
-    double step[3] = {0, 0, 0};
-    for (int i = 0; i < 3; i++)
+    double step[2] = {0, 0};
+    for (int i = 0; i < 2; i++)
         for (int j = 0; j < 3; j++) step[i] += K[i][j] * innovation[j];
     double IK[3][3];
     for (int i = 0; i < 3; i++)
@@ -79,5 +80,8 @@ void ekf_correct(ekf_t *ekf, double x, double y, double theta) {
     mat_mul(IK, ekf->P, ekf->P);
     ekf->x += step[0];
     ekf->y += step[1];
-    ekf->theta = wrap_angle(ekf->theta + step[2]);
+    /* Like the field firmware's generated EKF: the corrected heading is the mocap heading. With
+     * the field noise values the filter would otherwise trust odometry's heading ever more and
+     * never take back wheel slip. */
+    ekf->theta = wrap_angle(theta);
 }

@@ -3,8 +3,8 @@
  *
  *   uart_tx     20  every 100 ms: CBOR [phiL, phiR] (float32 rpm) to the 32U4 on UART2
  *   uart_rx     19  odometry JSON from the 32U4: EKF predict, controller
- *   robotat     18  every 100 ms: pose of agent 125 from the Robotat server, EKF correct
- *   tcp_receive 17  waypoint server on TCP 5005: 8-byte (xg, yg) little-endian float pairs
+ *   robotat     18  after each odometry report (at most 100 ms apart): pose of agent 125, EKF correct
+ *   tcp_receive 17  waypoint server on TCP 5005: 8-byte (xg, yg) little-endian float pairs, queued
  *   udp_send    16  every 100 ms: telemetry JSON to the monitor PC
  */
 #include <math.h>
@@ -14,6 +14,7 @@
 #include "cbor.h"
 #include "config.h"
 #include "controller.h"
+#include "waypoints.h"
 #include "driver/gpio.h"
 #include "driver/uart.h"
 #include "ekf.h"
@@ -32,10 +33,11 @@ static const char *TAG = "robotat-app";
 /* Shared by the tasks, under `state_lock`. */
 static SemaphoreHandle_t state_lock;
 static ekf_t ekf;
+static bool have_pose; /* the robot holds still until the first mocap pose... */
 static controller_t controller;
 static float phi_left, phi_right;
-static double goal_x, goal_y;
-static bool have_goal; /* the robot holds still until the first waypoint */
+static waypoints_t waypoints; /* ...and until the first waypoint */
+static TaskHandle_t robotat_handle; /* woken by uart_rx after each odometry report */
 
 /* ---- UART link to the 32U4 ---- */
 
@@ -72,6 +74,17 @@ static void uart_tx_task(void *arg) {
     }
 }
 
+/* The pose `dt` seconds ahead if the wheels keep turning at (left, right) rpm. */
+static void predict_pose(const ekf_t *e, float left, float right, double dt, double *x, double *y, double *theta) {
+    double to_rad_s = 2.0 * M_PI / 60.0;
+    double v = WHEEL_RADIUS * (left + right) * to_rad_s / 2.0;
+    double w = WHEEL_RADIUS * (right - left) * to_rad_s / (2.0 * HALF_WHEEL_BASE);
+    double mid = e->theta + w * dt / 2.0;
+    *x = e->x + v * dt * cos(mid);
+    *y = e->y + v * dt * sin(mid);
+    *theta = wrap_angle(e->theta + w * dt);
+}
+
 static bool read_number(const cJSON *report, const char *key, double *value) {
     const cJSON *item = cJSON_GetObjectItem(report, key);
     if (!cJSON_IsNumber(item)) return false;
@@ -98,12 +111,16 @@ static void uart_rx_task(void *arg) {
         }
         xSemaphoreTake(state_lock, portMAX_DELAY);
         ekf_predict(&ekf, drho, dtheta);
-        if (have_goal) {
-            controller_step(&controller, ekf.x, ekf.y, ekf.theta, goal_x, goal_y, &phi_left, &phi_right);
+        double goal_x, goal_y, x, y, theta;
+        /* the command goes out at the next uart_tx tick: steer from where the robot will be then */
+        predict_pose(&ekf, phi_left, phi_right, COMMAND_LATENCY_S, &x, &y, &theta);
+        if (have_pose && waypoints_goal(&waypoints, x, y, theta, &goal_x, &goal_y)) {
+            controller_step(&controller, x, y, theta, goal_x, goal_y, &phi_left, &phi_right);
         } else {
             phi_left = phi_right = 0.0f;
         }
         xSemaphoreGive(state_lock);
+        if (robotat_handle) xTaskNotifyGive(robotat_handle);
     }
 }
 
@@ -145,9 +162,10 @@ static void robotat_task(void *arg) {
     int request_len = snprintf(request, sizeof request, "{\"dst\":1,\"cmd\":1,\"pld\":%d}", AGENT_ID);
     char reply[256];
     double previous[7] = {0};
-    TickType_t last_wake = xTaskGetTickCount();
     for (;;) {
-        vTaskDelayUntil(&last_wake, pdMS_TO_TICKS(PERIOD_MS));
+        /* Right after each odometry report (or every 100 ms without one): the pose then comes
+         * from the start of the next report's interval, so predict never counts motion twice. */
+        ulTaskNotifyTake(pdTRUE, pdMS_TO_TICKS(PERIOD_MS));
         if (send(sock, request, request_len, 0) != request_len) {
             ESP_LOGE(TAG, "robotat: send failed: errno %d", errno);
             continue;
@@ -182,6 +200,7 @@ static void robotat_task(void *arg) {
         double yaw = atan2(qz - qx, qw - qy) + atan2(qx + qz, qy + qw);
         xSemaphoreTake(state_lock, portMAX_DELAY);
         ekf_correct(&ekf, pose[0], pose[1], wrap_angle(yaw - MARKER_YAW_OFFSET));
+        have_pose = true;
         xSemaphoreGive(state_lock);
     }
     close(sock);
@@ -212,14 +231,16 @@ static void tcp_receive_task(void *arg) {
         for (;;) {
             int len = recv(client, buf, sizeof buf, 0);
             if (len <= 0) break;
-            if (len % 8 == 0) { /* the newest (xg, yg) pair replaces the goal */
-                float xy[2];
-                memcpy(xy, buf + len - 8, sizeof xy);
+            if (len % 8 == 0) { /* (xg, yg) pairs, queued in order */
                 xSemaphoreTake(state_lock, portMAX_DELAY);
-                goal_x = xy[0];
-                goal_y = xy[1];
-                have_goal = true;
+                for (int i = 0; i < len; i += 8) {
+                    float xy[2];
+                    memcpy(xy, buf + i, sizeof xy);
+                    if (!waypoints_push(&waypoints, xy[0], xy[1])) ESP_LOGW(TAG, "waypoints: queue full");
+                }
                 xSemaphoreGive(state_lock);
+            } else {
+                ESP_LOGW(TAG, "waypoints: dropped %d bytes (not whole pairs)", len);
             }
             vTaskDelay(pdMS_TO_TICKS(PERIOD_MS));
         }
@@ -241,6 +262,8 @@ static void udp_send_task(void *arg) {
     TickType_t last_wake = xTaskGetTickCount();
     for (;;) {
         xSemaphoreTake(state_lock, portMAX_DELAY);
+        double goal_x = 0, goal_y = 0;
+        waypoints_current(&waypoints, &goal_x, &goal_y);
         int len = snprintf(msg, sizeof msg, "{\"x\":%.4f,\"y\":%.4f,\"thetaK\":%.4f,\"xg\":%.4f,\"yg\":%.4f}", ekf.x,
                            ekf.y, ekf.theta, goal_x, goal_y);
         xSemaphoreGive(state_lock);
@@ -264,7 +287,7 @@ void app_main(void) {
     uart_init();
     xTaskCreate(uart_tx_task, "uart_tx", 4096, NULL, 20, NULL);
     xTaskCreate(uart_rx_task, "uart_rx", 8192, NULL, 19, NULL);
-    xTaskCreate(robotat_task, "robotat", 8192, &sock, 18, NULL);
+    xTaskCreate(robotat_task, "robotat", 8192, &sock, 18, &robotat_handle);
     xTaskCreate(tcp_receive_task, "tcp_receive", 4096, NULL, 17, NULL);
     xTaskCreate(udp_send_task, "udp_send", 4096, NULL, 16, NULL);
     ESP_LOGI(TAG, "running");
