@@ -531,17 +531,27 @@ impl Firmware {
     }
 
     /// The controller's command for the current estimate (zero until localised).
+    /// With a configuration that fails [`FirmwareConfig::validate`] the
+    /// numbers may not be finite: the wheels then stay stopped.
     fn run_controller(&mut self) {
         let pose = self.ekf.pose();
-        self.twist = match (&mut self.controller, self.localised) {
+        let twist = match (&mut self.controller, self.localised) {
             (_, false) => Twist::default(),
             (Controller::Pid(pid), true) => pid.step(pose, self.goal),
             (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
         };
-        self.wheels = self
+        let wheels = self
             .config
             .geometry
-            .wheel_speeds(self.twist, self.config.clamp_rpm);
+            .wheel_speeds(twist, self.config.clamp_rpm);
+        let finite = [twist.v, twist.omega, wheels.left_rpm, wheels.right_rpm]
+            .iter()
+            .all(|v| v.is_finite());
+        (self.twist, self.wheels) = if finite {
+            (twist, wheels)
+        } else {
+            (Twist::default(), WheelSpeeds::default())
+        };
     }
 
     fn command_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {

@@ -329,3 +329,24 @@ fn the_pose_request_follows_an_odometry_report_not_the_clock() {
     firmware.poll(ms(221), &mut io);
     assert!(!io.take_robotat().is_empty(), "fallback at 101 + 120 ms");
 }
+
+#[test]
+fn an_unvalidated_bad_config_keeps_the_wheels_stopped() {
+    let config = FirmwareConfig {
+        v_max: f64::NAN,
+        first_goal: Point { x: 1.0, y: 0.0 },
+        ..FirmwareConfig::default()
+    };
+    assert!(config.validate().is_err());
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    io.serial_to_firmware.extend(report(0.0, 0.0));
+    firmware.poll(ms(5), &mut io);
+    firmware.poll(ms(100), &mut io);
+    for command in io.take_serial().chunks(11) {
+        let wheels = decode_command(command);
+        assert_eq!((wheels.left_rpm, wheels.right_rpm), (0.0, 0.0));
+    }
+}
