@@ -171,6 +171,12 @@ static void expire_timeouts(void) {
  * Returns false on timeout. The token is held again on return. */
 static bool block_on(const void *object, const struct timespec *deadline) {
     struct tskTaskControlBlock *t = self;
+    if (!t) { /* a thread the app made itself: no token to give up, just wait out the time */
+        pthread_mutex_unlock(&lock);
+        if (deadline) clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, deadline, NULL);
+        pthread_mutex_lock(&lock);
+        return false;
+    }
     t->state = TASK_BLOCKED;
     t->waiting_on = object;
     t->has_deadline = deadline != NULL;
@@ -315,7 +321,7 @@ void vTaskDelete(TaskHandle_t task) {
 void vTaskDelay(TickType_t ticks) {
     struct timespec deadline;
     pthread_mutex_lock(&lock);
-    if (ticks == 0) {
+    if (ticks == 0 && self) {
         release_token(self);
         acquire_token(self);
     } else {
@@ -404,6 +410,7 @@ BaseType_t xTaskResumeAll(void) {
 }
 
 void hil_task_yield(void) {
+    if (!self) return;
     pthread_mutex_lock(&lock);
     release_token(self);
     acquire_token(self);
