@@ -29,10 +29,14 @@ fn the_app_lives_after_app_main_and_exits_cleanly_on_sigterm() {
 #[test]
 fn an_orphaned_app_stops_by_itself() {
     let exe = common::build("idle");
-    // sh starts the app in the background, prints its pid and exits: the app is orphaned.
+    // sh starts the app in the background, prints its pid and exits a little later (the app
+    // then knows its parent): the app is orphaned mid-run, as when the runner dies.
     let out = Command::new("sh")
         .arg("-c")
-        .arg(format!("'{}' >/dev/null 2>&1 & echo $!", exe.display()))
+        .arg(format!(
+            "'{}' >/dev/null 2>&1 & echo $!; sleep 0.5",
+            exe.display()
+        ))
         .stdout(Stdio::piped())
         .output()
         .unwrap();
