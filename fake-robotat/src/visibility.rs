@@ -4,10 +4,12 @@
 //! view and range, the camera stands at least `min_elevation_deg` above the marker's horizon,
 //! no nearer marker of the same body lies within one marker diameter of the line of sight,
 //! and the line of sight does not pass through the robot's electronics stack, which stands
-//! in the middle of the top plate a little above the markers. From a low camera the stack
-//! hides the markers behind it; that is why a fourth marker shrinks the dead zones
-//! (three of four still count when one is hidden). A marker counts when at least two cameras
-//! see it; a body is tracked when at least three of its markers count (SPEC §2).
+//! in the middle of the top plate a little above the markers. From a camera that sees the
+//! robot at a low elevation (below 30–37°, by marker: the lateral cameras, the high cameras
+//! of the far edge) the stack hides the marker behind it; that is why a fourth marker shrinks
+//! the dead zones (three of four still count when one is hidden). A marker counts when at
+//! least two cameras see it; a body is tracked when at least three of its markers count
+//! (SPEC §2).
 
 use crate::camera::{cross, dot, norm, sub, unit, CameraLayout};
 use crate::config::MarkerLayout;

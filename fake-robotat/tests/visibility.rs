@@ -31,45 +31,62 @@ fn dead_depths(map: &VisibilityMap, x: f64) -> (f64, f64) {
 #[test]
 fn four_markers_dead_zones_are_the_corners_and_the_top_and_bottom_edges() {
     let map = map(MarkerLayout::Four);
-    for x in [-1.0, -0.5, 0.5, 1.0] {
+    // Every column: a dead band about 0.5 m deep under the top and above the bottom edge.
+    for column in 0..76 {
+        let x = -1.875 + column as f64 * CELL_M;
         let (top, bottom) = dead_depths(&map, x);
         for depth in [top, bottom] {
             assert!(
-                (0.4..=0.75).contains(&depth),
-                "dead band at x = {x} is {depth} m deep"
+                (0.45..=0.55).contains(&depth),
+                "dead band at x = {x:.3} is {depth} m deep"
             );
         }
     }
-    let (top, bottom) = dead_depths(&map, 0.0);
-    assert!(
-        (0.4..=0.8).contains(&top) && (0.4..=0.8).contains(&bottom),
-        "at x = 0: {top}, {bottom}"
-    );
-    for x in [-1.85, 1.85] {
-        let (top, bottom) = dead_depths(&map, x);
-        assert!(
-            top >= 0.8 && bottom >= 0.8,
-            "corners at x = {x}: {top}, {bottom}"
-        );
+    // The middle of the bands is exactly the strip beyond |y| = 1.9.
+    for x in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+        assert_eq!(dead_depths(&map, x), (0.5, 0.5), "at x = {x}");
     }
-    // No dead zone in the middle of the lateral edges, nor in the central band.
+    // The corner cells are dead (their depth is checked with the other columns above).
+    for (x, y) in [(-1.85, 2.35), (1.85, 2.35), (-1.85, -2.35), (1.85, -2.35)] {
+        assert!(!map.is_tracked(x, y), "corner ({x}, {y})");
+    }
+    // Everything else is tracked, the lateral edges included (no dead cell for |y| < 1.85).
     for (x, y, tracked) in map.cells() {
-        if y.abs() < 1.3 {
+        if y.abs() < 1.85 {
             assert!(tracked, "({x:.3}, {y:.3}) should be tracked");
         }
     }
     let area = map.dead_area_m2();
-    assert!((5.0..6.0).contains(&area), "dead area {area} m²");
+    assert!((3.75..3.95).contains(&area), "dead area {area} m²");
 }
 
 #[test]
 fn a_fourth_marker_noticeably_shrinks_the_dead_zones() {
-    let three = map(MarkerLayout::Three).dead_area_m2();
-    let four = map(MarkerLayout::Four).dead_area_m2();
+    let three = map(MarkerLayout::Three);
+    let four = map(MarkerLayout::Four);
+    let (three_area, four_area) = (three.dead_area_m2(), four.dead_area_m2());
     assert!(
-        four * 1.2 < three,
-        "3 markers: {three} m², 4 markers: {four} m²"
+        four_area * 1.5 < three_area,
+        "3 markers: {three_area} m², 4 markers: {four_area} m²"
     );
+    // The fourth marker only adds: wherever three markers are tracked, four are too.
+    for (with_three, with_four) in three.cells().zip(four.cells()) {
+        assert!(
+            !with_three.2 || with_four.2,
+            "({:.3}, {:.3}) tracked with 3 markers but not with 4",
+            with_three.0,
+            with_three.1
+        );
+    }
+    // Three markers lose the sides of the bands' edges: there the near high camera sees the
+    // robot steeply, every other camera at a low elevation, from one side, so the electronics
+    // stack hides the same marker from all of them; four markers keep three counted.
+    for (x, y) in [(-1.2, 1.6), (1.2, -1.6), (1.85, 1.7), (-1.85, -1.7)] {
+        assert!(
+            four.is_tracked(x, y) && !three.is_tracked(x, y),
+            "({x}, {y})"
+        );
+    }
 }
 
 #[test]
