@@ -68,7 +68,8 @@ static void *stop_watcher(void *arg) {
     _exit(0);
 }
 
-/* HIL_GDB_WAIT=1: hold start-up until a debugger is attached (TracerPid in /proc/self/status). */
+/* HIL_GDB_WAIT=1: hold start-up until a debugger is attached (TracerPid in /proc/self/status,
+ * polled every 20 ms; an interactive gdb stays attached, so the app then runs under it). */
 static void wait_for_debugger(void) {
     const char *wait = getenv("HIL_GDB_WAIT");
     if (!wait || !*wait || strcmp(wait, "0") == 0) return;
@@ -81,7 +82,7 @@ static void wait_for_debugger(void) {
             if (sscanf(line, "TracerPid: %d", &tracer) == 1) break;
         if (status) fclose(status);
         if (tracer != 0) return;
-        struct timespec pause = {.tv_sec = 0, .tv_nsec = 100 * 1000000L};
+        struct timespec pause = {.tv_sec = 0, .tv_nsec = 20 * 1000000L};
         nanosleep(&pause, NULL);
     }
 }
