@@ -56,12 +56,23 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
     let out = std::process::Command::new(&changed).output().unwrap();
     assert_eq!(String::from_utf8_lossy(&out.stdout), "bye lab\n");
 
-    // ESP-IDF layout: main/ with a Kconfig value from sdkconfig.
+    // ESP-IDF layout: main/ with a Kconfig value from sdkconfig, a component with its header.
     let idf = scratch("idf");
     fs::create_dir_all(idf.join("main")).unwrap();
+    fs::create_dir_all(idf.join("components/agent/include")).unwrap();
+    fs::write(
+        idf.join("components/agent/include/agent.h"),
+        "int agent_id(void);\n",
+    )
+    .unwrap();
+    fs::write(
+        idf.join("components/agent/agent.c"),
+        "#include \"agent.h\"\nint agent_id(void) { return CONFIG_AGENT_ID; }\n",
+    )
+    .unwrap();
     fs::write(
         idf.join("main/app.c"),
-        "#include <stdio.h>\nvoid app_main(void) { printf(\"%d\\n\", CONFIG_AGENT_ID); }\n",
+        "#include <stdio.h>\n#include \"agent.h\"\nvoid app_main(void) { printf(\"%d\\n\", agent_id()); }\n",
     )
     .unwrap();
     fs::write(idf.join("sdkconfig"), "CONFIG_AGENT_ID=125\n").unwrap();
