@@ -13,6 +13,7 @@ use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream, UdpSocket};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -155,7 +156,7 @@ pub fn run(
         (Some(program), FirmwareTarget::Idf(_)) => Some(FirmwareProcess::spawn(
             &shell_quote(program),
             &wiring,
-            &idf_env(&wiring),
+            &idf_env(&wiring, gdb)?,
         )?),
         (Some(cmd), _) => Some(FirmwareProcess::spawn(
             &substitute(cmd, &wiring),
@@ -165,9 +166,13 @@ pub fn run(
         (None, _) => None,
     };
     if let (true, Some(c)) = (gdb, &child) {
+        let hint = match (target, &program) {
+            (FirmwareTarget::Idf(_), Some(exe)) => idf_host::gdb_hint(Path::new(exe), c.pid()),
+            _ => format!("attach with: gdb -p {}", c.pid()),
+        };
         eprintln!(
-            "hil-runner: firmware pid {pid}; attach with `gdb -p {pid}` (or `sudo gdb -p {pid}`); hang detection is off",
-            pid = c.pid()
+            "hil-runner: firmware pid {}; {hint}; hang detection is off",
+            c.pid()
         );
     }
     let wait_limit = if bench {
@@ -520,17 +525,9 @@ impl FirmwareProcess {
         self.child.try_wait().ok().flatten()
     }
 
-    /// How it ended, in words.
+    /// How it ended, in words ("firmware killed by signal 11 (SIGSEGV, …)").
     fn describe_exit(&self, status: std::process::ExitStatus) -> String {
-        match (status.signal(), status.code()) {
-            (Some(sig), _) => {
-                let name = nix::sys::signal::Signal::try_from(sig)
-                    .map_or_else(|_| format!("signal {sig}"), |s| s.to_string());
-                format!("firmware crashed: killed by {name}")
-            }
-            (None, Some(code)) => format!("firmware exited with status {code}"),
-            (None, None) => "firmware ended".into(),
-        }
+        format!("firmware {}", idf_host::describe_exit(status))
     }
 
     /// Ends the process group (SIGKILL) unless it already ended; returns
@@ -571,18 +568,31 @@ fn substitute(cmd: &str, w: &Wiring) -> String {
 }
 
 /// The environment of a host-built ESP-IDF app: UART2 on the pty and the
-/// lab's addresses mapped onto the rig's loopback ones.
-fn idf_env(w: &Wiring) -> Vec<(String, String)> {
-    vec![
-        ("HIL_UART_2".into(), w.serial.clone()),
-        (
-            "HIL_NET_MAP".into(),
-            format!(
-                "192.168.50.200:1883={},192.168.50.116:8888={},0.0.0.0:5005={}",
-                w.robotat, w.telemetry, w.waypoints
-            ),
-        ),
-    ]
+/// lab's addresses (Robotat server, monitor PC, the app's waypoint server
+/// bind) mapped onto the rig's loopback ones; with `gdb`, the app waits for
+/// a debugger at start-up.
+fn idf_env(w: &Wiring, gdb: bool) -> Result<Vec<(String, String)>, RunError> {
+    let v4 = |a: SocketAddr| match a {
+        SocketAddr::V4(a) => Ok(a),
+        SocketAddr::V6(_) => Err(RunError::Setup(format!("{a}: idf apps need IPv4"))),
+    };
+    let lab = |s: &str| {
+        s.parse::<std::net::SocketAddrV4>()
+            .expect("valid lab address")
+    };
+    let map = idf_host::net_map(&[
+        (lab("192.168.50.200:1883"), v4(w.robotat)?),
+        (lab("192.168.50.116:8888"), v4(w.telemetry)?),
+        (lab("0.0.0.0:5005"), v4(w.waypoints)?),
+    ]);
+    let mut env = vec![
+        (idf_host::uart_env_var(2), w.serial.clone()),
+        (idf_host::NET_MAP_ENV.to_string(), map),
+    ];
+    if gdb {
+        env.push(("HIL_GDB_WAIT".into(), "1".into()));
+    }
+    Ok(env)
 }
 
 /// A loopback port free right now, for a server the firmware will bind.
@@ -619,7 +629,7 @@ mod tests {
 
     #[test]
     fn idf_apps_get_the_lab_addresses_mapped() {
-        let env = idf_env(&wiring());
+        let env = idf_env(&wiring(), false).unwrap();
         assert_eq!(env[0], ("HIL_UART_2".into(), "/dev/pts/9".into()));
         assert_eq!(
             env[1].1,

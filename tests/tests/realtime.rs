@@ -60,3 +60,27 @@ fn a_silent_firmware_is_reported_hung() {
     assert_eq!(exit_code(&summary), 3);
     assert!(dir.join("summary.json").exists() && dir.join("trace.jsonl").exists());
 }
+
+#[test]
+fn host_built_idf_app_drives_route1() {
+    // The unmodified ESP-IDF example app, built for the host by idf-host
+    // (needs `cc` and libcjson-dev: scripts/setup installs them).
+    let app = rig_tests::root().join("firmware/examples/robotat-idf-app");
+    let dir = out_dir("idf-route1");
+    let summary = scenario("route1", &["duration=60"])
+        .firmware(FirmwareTarget::Idf(app))
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    assert!(summary.firmware_failure.is_none(), "{summary:?}");
+    assert!(summary.completed, "{summary:?}");
+    assert!(
+        summary.cross_track_error_m.mean <= 0.10,
+        "{:?}",
+        summary.cross_track_error_m
+    );
+    assert!(
+        summary.serial.reports > 50,
+        "reply-mode odometry reached the app: {summary:?}"
+    );
+}
