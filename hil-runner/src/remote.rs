@@ -2,10 +2,10 @@
 //! `loop_ms` it asks the fake Robotat for the robot's pose (request and reply
 //! bytes through a Robotat session), runs the exponential-approach PID toward
 //! the latest fed waypoint and sends the wheel speeds as CBOR to fake-3pi
-//! (the agent port: no odometry reports). The toolbox's timing is part of the
-//! model: it reads the reply only `pose_read_ms` after the request (its
-//! 100 ms polling step) and a command takes `command_latency_ms` to reach the
-//! robot (agent port, WiFi, the robot's serial link).
+//! (the agent port: no odometry reports). The PC's timing is part of the
+//! model: it reads the reply only `pose_read_ms` after the request (the
+//! toolboxes poll for it) and a command takes `command_latency_ms` to reach
+//! the robot (agent port, WiFi, the robot's serial link).
 
 use std::collections::VecDeque;
 use std::time::Duration;

@@ -135,8 +135,8 @@ pub struct RemoteSection {
     pub marker_offset_rad: f64,
     /// One control loop (read pose, compute, send wheel speeds) every `loop_ms`.
     pub loop_ms: u64,
-    /// The toolbox reads the pose reply this long after its request (its
-    /// receive loop polls in 100 ms steps).
+    /// The PC reads the pose reply this long after its request (the
+    /// toolboxes poll for it).
     pub pose_read_ms: u64,
     /// Time for a wheel command to reach the robot (TCP to the agent, WiFi,
     /// the robot's serial link).
@@ -157,7 +157,7 @@ impl Default for RemoteSection {
             agent: 1,
             marker_offset_rad: 0.0,
             loop_ms: 300,
-            pose_read_ms: 50,
+            pose_read_ms: 60,
             command_latency_ms: 50,
             pid: PidGains::published_sim(),
             geometry: Geometry::default(),
