@@ -69,3 +69,13 @@ fn every_output_is_written() {
     let step: serde_json::Value = serde_json::from_str(first.lines().next().unwrap()).unwrap();
     assert!(step["pose"].is_array() && step["t"] == 0.0);
 }
+
+#[test]
+fn remote_control_is_deterministic_too() {
+    let run = |dir: &str| {
+        let dir = out_dir(dir);
+        scenario("remote-route2", &[]).out_dir(&dir).run().unwrap();
+        std::fs::read(dir.join("trace.jsonl")).unwrap()
+    };
+    assert!(run("determinism-remote-a") == run("determinism-remote-b"));
+}
