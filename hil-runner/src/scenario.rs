@@ -6,7 +6,6 @@
 //! Sections embed the components' own serde config structs, so every key a
 //! component documents is a scenario key.
 
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use fake_robotat::{Framing, MocapConfig, RobotatFaults};
@@ -73,8 +72,7 @@ pub enum Control {
 }
 
 /// The robot: fake-3pi's configuration plus where it starts.
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
-#[serde(default)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct RobotSection {
     /// Start pose in the world frame; default: the route's first point,
     /// facing along the route.
@@ -83,6 +81,39 @@ pub struct RobotSection {
     /// come from the scenario's `[faults.serial]`.
     #[serde(flatten)]
     pub model: fake_3pi::Fake3piConfig,
+}
+
+impl<'de> Deserialize<'de> for RobotSection {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut table = toml::Table::deserialize(d)?;
+        let start = take::<StartPose, D>(&mut table, "start")?;
+        let model = rest::<fake_3pi::Fake3piConfig, D>(table, "robot")?;
+        Ok(RobotSection { start, model })
+    }
+}
+
+/// Takes `key` out of `table` and deserialises it.
+fn take<'de, T: serde::de::DeserializeOwned, D: serde::Deserializer<'de>>(
+    table: &mut toml::Table,
+    key: &str,
+) -> Result<Option<T>, D::Error> {
+    table
+        .remove(key)
+        .map(|v| v.try_into::<T>())
+        .transpose()
+        .map_err(|e| serde::de::Error::custom(format!("{key}: {}", e.message())))
+}
+
+/// Deserialises what is left of a section into a component's config, so its
+/// `deny_unknown_fields` still catches misspelt keys (serde's `flatten` would
+/// let them through).
+fn rest<'de, T: serde::de::DeserializeOwned, D: serde::Deserializer<'de>>(
+    table: toml::Table,
+    section: &str,
+) -> Result<T, D::Error> {
+    toml::Value::Table(table)
+        .try_into::<T>()
+        .map_err(|e| serde::de::Error::custom(format!("[{section}]: {}", e.message())))
 }
 
 /// A start pose (metres, radians).
@@ -97,12 +128,23 @@ pub struct StartPose {
 
 /// Motion capture: fake-robotat's reply framing plus its mocap model
 /// (cameras, frame rate, noise, untracked mode, agents and their markers).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(default)]
+#[derive(Clone, Debug, Serialize)]
 pub struct MocapSection {
     pub framing: Framing,
     #[serde(flatten)]
     pub model: MocapConfig,
+}
+
+impl<'de> Deserialize<'de> for MocapSection {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut table = toml::Table::deserialize(d)?;
+        let framing = take::<Framing, D>(&mut table, "framing")?;
+        let model = rest::<MocapConfig, D>(table, "mocap")?;
+        Ok(MocapSection {
+            framing: framing.unwrap_or_default(),
+            model,
+        })
+    }
 }
 
 impl Default for MocapSection {
@@ -261,7 +303,10 @@ pub fn load_file(path: &Path, overrides: &[String]) -> Result<ScenarioFile, Scen
 /// Parses scenario `text` (named `path` in errors), then applies `overrides`.
 pub fn parse(path: &Path, text: &str, overrides: &[String]) -> Result<ScenarioFile, ScenarioError> {
     let syntax = |e: toml::de::Error| {
-        let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s));
+        let at = e
+            .span()
+            .map_or(0, |s| key_position(text, s.start, e.message()));
+        let (line, column) = line_column(text, at);
         ScenarioError::Syntax {
             path: path.to_path_buf(),
             line,
@@ -324,10 +369,37 @@ fn parse_value(text: &str) -> toml::Value {
         .unwrap_or_else(|| toml::Value::String(text.to_string()))
 }
 
-/// 1-based line and column (in characters) of a byte span's start.
-fn line_column(text: &str, span: Range<usize>) -> (usize, usize) {
-    let start = span.start.min(text.len());
-    let before = &text[..start];
+/// Where an error inside a section is: the section's span starts at
+/// `start`; when the message names a key of it (`unknown field `k``, or
+/// `k: …` from the sections that split their keys), the position of that key
+/// after `start`, else `start`.
+fn key_position(text: &str, start: usize, message: &str) -> usize {
+    let key = message
+        .split_once("unknown field `")
+        .and_then(|(_, rest)| rest.split_once('`'))
+        .map(|(k, _)| k)
+        .or_else(|| message.split_once(": ").map(|(k, _)| k))
+        .filter(|k| !k.is_empty() && k.chars().all(|c| c.is_alphanumeric() || c == '_'));
+    let Some(key) = key else {
+        return start;
+    };
+    let tail = &text[start.min(text.len())..];
+    let mut offset = 0;
+    for line in tail.split_inclusive('\n') {
+        let trimmed = line.trim_start();
+        if let Some(after) = trimmed.strip_prefix(key) {
+            if after.trim_start().starts_with('=') {
+                return start + offset + (line.len() - trimmed.len());
+            }
+        }
+        offset += line.len();
+    }
+    start
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+fn line_column(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..at.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, column)
@@ -362,6 +434,25 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.starts_with("bad.toml:2:9:"), "{err}");
+    }
+
+    #[test]
+    fn misspelt_component_keys_are_errors() {
+        for text in [
+            "[robot]\nwheel_radius = 0.02\n",
+            "[mocap]\nframingg = \"object\"\n",
+        ] {
+            let err = parse(Path::new("s.toml"), text, &[])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("unknown field"), "{text}: {err}");
+        }
+        let ok = "[robot]\nstart = { x = 1.0, y = 2.0 }\nedition = \"turtle\"\n[mocap]\nframing = \"object\"\nuntracked = \"zeros\"\n";
+        let f = parse(Path::new("s.toml"), ok, &[]).unwrap();
+        assert_eq!(f.robot.start.map(|s| (s.x, s.theta)), Some((1.0, None)));
+        assert_eq!(f.robot.model.edition, fake_3pi::Edition::Turtle);
+        assert_eq!(f.mocap.framing, Framing::Object);
+        assert_eq!(f.mocap.model.untracked, fake_robotat::UntrackedMode::Zeros);
     }
 
     #[test]
