@@ -272,6 +272,7 @@ fn drive(
     let mut next_connect = Duration::ZERO;
     let mut next_sample: Option<Duration> = None;
     let mut last_activity: Option<(Duration, u64)> = None;
+    let mut seen = fake_robotat::Counters::default();
     let mut failure = None;
     let mut now = start.elapsed();
     while now <= setup.duration {
@@ -288,7 +289,10 @@ fn drive(
             }
         }
         // One lock at a time: the Robotat server locks the robot inside its own lock.
-        let requests = robotat.lock().map_or(0, |r| r.counters().requests);
+        let counters = robotat.lock().map(|r| r.counters()).unwrap_or_default();
+        robotat_events(&seen, &counters, &mut step.events);
+        let requests = counters.requests;
+        seen = counters;
         let (pose, events, commands) = {
             let Ok(mut robot) = core.lock() else {
                 failure = Some("fake-3pi core poisoned".into());
@@ -388,6 +392,37 @@ fn drive(
         (trace, goals, feeder, metrics),
         failure,
     )
+}
+
+/// What the Robotat server counted since the last look, as events (the
+/// server answers on its own thread, so the trace sees its counters only).
+fn robotat_events(
+    was: &fake_robotat::Counters,
+    is: &fake_robotat::Counters,
+    log: &mut Vec<String>,
+) {
+    let changes = [
+        (was.sessions, is.sessions, "robotat: firmware connected"),
+        (was.dropped, is.dropped, "robotat: reply dropped"),
+        (was.stalled, is.stalled, "robotat: stalled, no reply"),
+        (was.silent, is.silent, "robotat: untracked, no reply"),
+        (was.resets, is.resets, "robotat: connection reset"),
+        (
+            was.malformed,
+            is.malformed,
+            "robotat: malformed request, connection closed",
+        ),
+        (
+            was.slow_clients,
+            is.slow_clients,
+            "robotat: client not reading, dropped",
+        ),
+    ];
+    for (before, after, what) in changes {
+        for _ in before..after {
+            log.push(what.to_string());
+        }
+    }
 }
 
 /// fake-robotat's tokio server on its own runtime thread.
