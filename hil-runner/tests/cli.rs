@@ -166,3 +166,31 @@ fn map_draws_the_dead_zones() {
     assert!(drawing.starts_with("<svg") || drawing.starts_with("<?xml"));
     assert!(drawing.contains("mocap dead zone"));
 }
+
+#[test]
+fn bench_without_its_serial_device_is_a_clear_setup_error() {
+    let o = hil_runner(&[
+        "run",
+        "fixtures/scenarios/route1.toml",
+        "--firmware",
+        "bench",
+        "--set",
+        "bench.serial=/nonexistent/ttyUSB9",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("/nonexistent/ttyUSB9"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn idf_build_prints_the_executable() {
+    let o = hil_runner(&["idf", "build", "firmware/examples/robotat-idf-app"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let exe = text(&o.stdout);
+    assert!(Path::new(exe.trim()).is_file(), "{exe}");
+    let o = hil_runner(&["idf", "build", "no/such/app"]);
+    assert_eq!(o.status.code(), Some(2));
+}
