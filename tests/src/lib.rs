@@ -39,14 +39,22 @@ pub fn out_dir(test: &str) -> PathBuf {
     dir
 }
 
-/// The cargo target directory these tests were built into (CARGO_TARGET_DIR
-/// or `<root>/target`), found from the test executable's own path:
-/// `<target>/debug/deps/<test>-<hash>`.
-pub fn target_dir() -> PathBuf {
+/// The profile directory these tests were built into (`<target>/debug`
+/// for the dev profile), found from the test executable's own path:
+/// `<target>/<profile>/deps/<test>-<hash>`. CARGO_TARGET_DIR is honoured
+/// that way without reading it.
+pub fn profile_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("the test executable has a path");
     exe.parent()
         .and_then(Path::parent)
-        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| root().join("target/debug"))
+}
+
+/// The cargo target directory (the profile directory's parent).
+pub fn target_dir() -> PathBuf {
+    profile_dir()
+        .parent()
         .map(Path::to_path_buf)
         .unwrap_or_else(|| root().join("target"))
 }
@@ -57,7 +65,11 @@ pub fn target_dir() -> PathBuf {
 pub fn reference_firmware() -> &'static Path {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
     PATH.get_or_init(|| {
-        let target = target_dir();
+        let profile_dir = profile_dir();
+        let profile = match profile_dir.file_name().and_then(|n| n.to_str()) {
+            Some("debug") | None => "dev".to_string(),
+            Some(name) => name.to_string(),
+        };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(cargo)
             .current_dir(root())
@@ -69,11 +81,12 @@ pub fn reference_firmware() -> &'static Path {
                 "--bin",
                 "robotat-firmware",
             ])
-            .env("CARGO_TARGET_DIR", &target)
+            .args(["--profile", &profile])
+            .env("CARGO_TARGET_DIR", target_dir())
             .status()
             .expect("running cargo build -p robotat-firmware");
         assert!(status.success(), "cargo build -p robotat-firmware failed");
-        let exe = target.join("debug/robotat-firmware");
+        let exe = profile_dir.join("robotat-firmware");
         assert!(exe.exists(), "{} missing after the build", exe.display());
         exe
     })
