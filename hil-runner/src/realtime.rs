@@ -497,7 +497,8 @@ struct FirmwareProcess {
 }
 
 impl FirmwareProcess {
-    /// Starts `command` (a shell command line) in its own process group.
+    /// Starts `command` (a shell command line) in its own process group,
+    /// killed if the runner dies.
     fn spawn(
         command: &str,
         wiring: &Wiring,
@@ -515,6 +516,17 @@ impl FirmwareProcess {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .process_group(0);
+        // SAFETY: prctl is async-signal-safe; nothing else runs between fork
+        // and exec. The firmware dies with the runner (a killed or crashed
+        // runner leaves no orphan driving a pty nobody reads).
+        unsafe {
+            cmd.pre_exec(|| {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
         let mut child = cmd
             .spawn()
             .map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
