@@ -7,7 +7,9 @@
 //! serial device), the route feeder as a TCP client (TCP_NODELAY, one
 //! waypoint per write) and the telemetry monitor on a UDP socket. The child
 //! process is watched: an exit or 2 s without any wheel command or pose
-//! request ends the run with the failure recorded (exit code 3).
+//! request ends the run with the failure recorded (exit code 3). Remote
+//! control scenarios on the real clock run the PC here too, on real TCP to
+//! fake-robotat and to fake-3pi's agent port.
 
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -18,13 +20,15 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use fake_3pi::adapters::{Pty, Running, SerialDevice, SharedFake3pi};
+use fake_3pi::adapters::{AgentPort, Pty, Running, SerialDevice, SharedFake3pi};
 use fake_3pi::Fake3pi;
 use fake_robotat::{PlanarPose, PoseSource, Robotat};
 
 use crate::feeder::{decode_waypoint, RouteFeeder};
 use crate::plots::GoalSample;
+use crate::remote::{PcController, PcSchedule};
 use crate::run::{FirmwareTarget, Record, RunError, Setup};
+use crate::scenario::Control;
 use crate::sim::device_events;
 use crate::telemetry;
 use crate::trace::TraceStep;
@@ -98,9 +102,14 @@ pub fn run(
         setup.start,
         setup.seeds.robot,
     )));
+    let remote = setup.control == Control::Remote;
     let serial: Running = if bench {
         SerialDevice::open(&setup.bench.serial, setup.robot.baud)
             .map_err(setup_err(&format!("serial device {}", setup.bench.serial)))?
+            .spawn(core.clone(), start)
+    } else if remote {
+        AgentPort::bind(([127, 0, 0, 1], 0).into())
+            .map_err(setup_err("agent port"))?
             .spawn(core.clone(), start)
     } else {
         Pty::open(None)
@@ -180,21 +189,23 @@ pub fn run(
     } else {
         STARTUP_GRACE
     };
-    let watch = Watch {
-        hang: !gdb,
-        first_activity_by: wait_limit,
+    let driven = if remote {
+        let agent: SocketAddr = serial
+            .location()
+            .parse()
+            .map_err(|e| RunError::Setup(format!("agent port address: {e}")))?;
+        Driven::Pc(Box::new(TcpPc::connect(setup, server.addr, agent)?))
+    } else {
+        Driven::Firmware {
+            waypoints,
+            child: child.as_mut(),
+            watch: Watch {
+                hang: !gdb,
+                first_activity_by: wait_limit,
+            },
+        }
     };
-    let outcome = drive(
-        setup,
-        start,
-        &core,
-        &robotat,
-        &monitor,
-        waypoints,
-        child.as_mut(),
-        watch,
-        progress,
-    );
+    let outcome = drive(setup, start, &core, &robotat, &monitor, driven, progress);
     let (duration, record_parts, mut failure) = outcome;
     if let Some(c) = child.as_mut() {
         let exited = c.stop();
@@ -249,19 +260,28 @@ struct Watch {
 
 type Parts = (Vec<TraceStep>, Vec<GoalSample>, RouteFeeder, Metrics);
 
+/// Who drives the robot in a real-time run.
+enum Driven<'a> {
+    /// A firmware (a child process, or the bench ESP32) with its waypoint port.
+    Firmware {
+        waypoints: SocketAddr,
+        child: Option<&'a mut FirmwareProcess>,
+        watch: Watch,
+    },
+    /// The runner as the remote PC, over TCP.
+    Pc(Box<TcpPc>),
+}
+
 /// The run loop: feeds waypoints, reads telemetry, samples the world and
-/// watches the firmware until the route is done, the time is up or the
-/// firmware fails.
-#[allow(clippy::too_many_arguments)]
+/// watches the firmware (or runs the PC) until the route is done, the time is
+/// up or the firmware fails.
 fn drive(
     setup: &Setup,
     start: Instant,
     core: &SharedFake3pi,
     robotat: &Arc<Mutex<Robotat>>,
     monitor: &UdpSocket,
-    waypoints: SocketAddr,
-    mut child: Option<&mut FirmwareProcess>,
-    watch: Watch,
+    mut driven: Driven,
     progress: &mut dyn FnMut(Duration),
 ) -> (Duration, Parts, Option<String>) {
     let mut feeder = RouteFeeder::new(&setup.route, setup.speed);
@@ -274,13 +294,17 @@ fn drive(
     let mut last_activity: Option<(Duration, u64)> = None;
     let mut seen = fake_robotat::Counters::default();
     let mut failure = None;
+    if let Driven::Pc(_) = driven {
+        // The PC is its own route sender.
+        feeder.connected(Duration::ZERO);
+    }
     let mut now = start.elapsed();
     while now <= setup.duration {
         let mut step = TraceStep {
             t: now.as_secs_f64(),
             ..TraceStep::default()
         };
-        if let Some(c) = child.as_deref_mut() {
+        if let Driven::Firmware { child: Some(c), .. } = &mut driven {
             if let Some(status) = c.exited() {
                 failure = Some(c.describe_exit(status));
                 step.events.push("firmware: process ended".into());
@@ -309,49 +333,41 @@ fn drive(
             _ if activity > 0 => last_activity = Some((now, activity)),
             _ => {}
         }
-        if watch.hang {
-            let silent_since =
-                last_activity.map_or(watch.first_activity_by, |(t, _)| t + HANG_AFTER);
-            if now > silent_since {
-                failure = Some(match last_activity {
-                    Some(_) => format!(
-                        "firmware hung: no wheel command or pose request for {} s",
-                        HANG_AFTER.as_secs()
-                    ),
-                    None => format!(
-                        "firmware never started: no wheel command or pose request within {:.0} s",
-                        watch.first_activity_by.as_secs_f64()
-                    ),
-                });
-                step.events.push("firmware: hung".into());
-                trace.push(step);
-                break;
-            }
-        }
-        if stream.is_none() && now >= next_connect && !feeder.all_sent() {
-            next_connect = now + CONNECT_RETRY;
-            if let Ok(s) = TcpStream::connect_timeout(&waypoints, CONNECT_RETRY) {
-                let _ = s.set_nodelay(true);
-                step.events
-                    .push(format!("feeder: connected to {waypoints}"));
-                stream = Some(s);
-                feeder.connected(start.elapsed());
-            }
-        }
-        if let Some(s) = stream.as_mut() {
-            if let Some(bytes) = feeder.poll(now) {
-                let p = decode_waypoint(bytes);
-                step.waypoint = Some([p.x as f32, p.y as f32]);
-                goals.push(GoalSample {
-                    t: now.as_secs_f64(),
-                    x: p.x,
-                    y: p.y,
-                });
-                if let Err(e) = s.write_all(&bytes) {
-                    step.events
-                        .push(format!("feeder: write failed ({e}); reconnecting"));
-                    stream = None;
+        match &mut driven {
+            Driven::Firmware {
+                waypoints, watch, ..
+            } => {
+                if let Some(hung) = hang(*watch, last_activity, now) {
+                    failure = Some(hung);
+                    step.events.push("firmware: hung".into());
+                    trace.push(step);
+                    break;
                 }
+                if stream.is_none() && now >= next_connect && !feeder.all_sent() {
+                    next_connect = now + CONNECT_RETRY;
+                    if let Ok(s) = TcpStream::connect_timeout(waypoints, CONNECT_RETRY) {
+                        let _ = s.set_nodelay(true);
+                        step.events
+                            .push(format!("feeder: connected to {waypoints}"));
+                        stream = Some(s);
+                        feeder.connected(start.elapsed());
+                    }
+                }
+                if let Some(s) = stream.as_mut() {
+                    if let Some(bytes) = feed(&mut feeder, now, &mut step, &mut goals) {
+                        if let Err(e) = s.write_all(&bytes) {
+                            step.events
+                                .push(format!("feeder: write failed ({e}); reconnecting"));
+                            stream = None;
+                        }
+                    }
+                }
+            }
+            Driven::Pc(pc) => {
+                if let Some(bytes) = feed(&mut feeder, now, &mut step, &mut goals) {
+                    pc.pc.waypoint(bytes);
+                }
+                pc.poll(now, &mut step.events);
             }
         }
         let mut datagram = [0u8; 512];
@@ -394,6 +410,110 @@ fn drive(
     )
 }
 
+/// The next waypoint if due, recorded in the step and the goal series.
+fn feed(
+    feeder: &mut RouteFeeder,
+    now: Duration,
+    step: &mut TraceStep,
+    goals: &mut Vec<GoalSample>,
+) -> Option<[u8; 8]> {
+    let bytes = feeder.poll(now)?;
+    let p = decode_waypoint(bytes);
+    step.waypoint = Some([p.x as f32, p.y as f32]);
+    goals.push(GoalSample {
+        t: now.as_secs_f64(),
+        x: p.x,
+        y: p.y,
+    });
+    Some(bytes)
+}
+
+/// The hang verdict: silence for [`HANG_AFTER`] after the last activity, or
+/// no activity at all by `watch.first_activity_by`.
+fn hang(watch: Watch, last_activity: Option<(Duration, u64)>, now: Duration) -> Option<String> {
+    if !watch.hang {
+        return None;
+    }
+    let silent_since = last_activity.map_or(watch.first_activity_by, |(t, _)| t + HANG_AFTER);
+    (now > silent_since).then(|| match last_activity {
+        Some(_) => format!(
+            "firmware hung: no wheel command or pose request for {} s",
+            HANG_AFTER.as_secs()
+        ),
+        None => format!(
+            "firmware never started: no wheel command or pose request within {:.0} s",
+            watch.first_activity_by.as_secs_f64()
+        ),
+    })
+}
+
+/// The remote PC on real sockets: pose requests to the fake Robotat over
+/// TCP, CBOR wheel commands to fake-3pi's agent port over TCP.
+struct TcpPc {
+    pc: PcController,
+    schedule: PcSchedule,
+    robotat: TcpStream,
+    agent: TcpStream,
+    reply: Vec<u8>,
+    awaiting: bool,
+}
+
+impl TcpPc {
+    fn connect(setup: &Setup, robotat: SocketAddr, agent: SocketAddr) -> Result<TcpPc, RunError> {
+        let connect = |addr: SocketAddr, what: &str| {
+            TcpStream::connect_timeout(&addr, Duration::from_secs(2))
+                .and_then(|s| s.set_nodelay(true).map(|()| s))
+                .map_err(|e| RunError::Setup(format!("PC to the {what} at {addr}: {e}")))
+        };
+        let robotat = connect(robotat, "Robotat")?;
+        robotat
+            .set_nonblocking(true)
+            .map_err(|e| RunError::Setup(format!("PC Robotat socket: {e}")))?;
+        Ok(TcpPc {
+            pc: PcController::new(&setup.remote, setup.speed),
+            schedule: PcSchedule::new(&setup.remote),
+            robotat,
+            agent: connect(agent, "agent port")?,
+            reply: Vec::new(),
+            awaiting: false,
+        })
+    }
+
+    /// Runs what is due at `now`: commands land, the reply is read, a loop
+    /// that is due sends the next request.
+    fn poll(&mut self, now: Duration, log: &mut Vec<String>) {
+        for command in self.schedule.landed(now) {
+            if let Err(e) = self.agent.write_all(&command) {
+                log.push(format!("remote: agent port write failed: {e}"));
+            }
+        }
+        if self.awaiting && now >= self.schedule.read_at() {
+            let mut buf = [0u8; 1024];
+            while let Ok(n @ 1..) = self.robotat.read(&mut buf) {
+                self.reply.extend_from_slice(&buf[..n]);
+            }
+            if !self.reply.is_empty() {
+                if let Ok(command) = self.pc.command(&self.reply) {
+                    self.awaiting = false;
+                    if let Some(command) = command {
+                        self.schedule.send(now, command);
+                    }
+                }
+            }
+        }
+        if self.schedule.loop_due(now) {
+            if self.awaiting {
+                log.push("remote: no pose reply within the loop".into());
+            }
+            self.reply.clear();
+            self.awaiting = true;
+            if let Err(e) = self.robotat.write_all(&self.pc.request()) {
+                log.push(format!("remote: Robotat write failed: {e}"));
+            }
+        }
+    }
+}
+
 /// What the Robotat server counted since the last look, as events (the
 /// server answers on its own thread, so the trace sees its counters only).
 fn robotat_events(
@@ -402,7 +522,7 @@ fn robotat_events(
     log: &mut Vec<String>,
 ) {
     let changes = [
-        (was.sessions, is.sessions, "robotat: firmware connected"),
+        (was.sessions, is.sessions, "robotat: client connected"),
         (was.dropped, is.dropped, "robotat: reply dropped"),
         (was.stalled, is.stalled, "robotat: stalled, no reply"),
         (was.silent, is.silent, "robotat: untracked, no reply"),

@@ -224,6 +224,9 @@ impl Scenario {
         let bar = crate::progress::Progress::new(self.progress, setup.duration);
         let mut tick = |t: Duration| bar.set(t);
         let record = match (&self.target, self.effective_clock()) {
+            (FirmwareTarget::Reference, ClockKind::Real) if setup.control == Control::Remote => {
+                crate::realtime::run(&setup, &self.target, self.gdb, &mut tick)?
+            }
             (FirmwareTarget::Reference, clock) => crate::sim::run(&setup, clock, &mut tick)?,
             (target, _) => crate::realtime::run(&setup, target, self.gdb, &mut tick)?,
         };

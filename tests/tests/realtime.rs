@@ -84,3 +84,27 @@ fn host_built_idf_app_drives_route1() {
         "reply-mode odometry reached the app: {summary:?}"
     );
 }
+
+#[test]
+fn remote_control_over_tcp_on_the_real_clock() {
+    // The PC on real sockets: pose requests to fake-robotat's server, CBOR
+    // wheel speeds to fake-3pi's agent port.
+    let dir = out_dir("remote-real");
+    let summary = scenario("remote-route1", &[])
+        .clock(ClockKind::Real)
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    assert_eq!(summary.clock, "real");
+    assert!(summary.completed, "{summary:?}");
+    assert_eq!(summary.serial.reports, 0, "agent port: no reports");
+    assert!(
+        summary.mocap.requests >= 25 && summary.serial.commands >= 25,
+        "{summary:?}"
+    );
+    let e = summary.cross_track_error_m;
+    assert!(
+        e.mean > 0.05 && e.mean < 0.4,
+        "degraded but following: {e:?}"
+    );
+}
