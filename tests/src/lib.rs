@@ -91,3 +91,11 @@ pub fn reference_firmware() -> &'static Path {
         exe
     })
 }
+
+/// Held by each real-time run for its whole length: runs on the real clock
+/// measure how well a firmware keeps time, so they take turns instead of
+/// sharing the machine's cores with each other.
+pub fn real_time_turn() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}

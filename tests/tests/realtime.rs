@@ -1,13 +1,16 @@
 //! Real-time runs with a firmware process: the host-built reference firmware
 //! completes route 1 under `exec:` on the real clock (acceptance: mean ≤
 //! 0.06 m), and a firmware that stops talking is reported as hung within
-//! about 2 s, with the trace and summary still written.
+//! about 2 s, with the trace and summary still written; the host-built
+//! ESP-IDF example app follows route 1 (mean ≤ 0.08 m). Real-time runs
+//! take turns so they don't skew each other's timing.
 
 use hil_runner::{exit_code, ClockKind, FirmwareTarget};
-use rig_tests::{out_dir, reference_firmware, scenario};
+use rig_tests::{out_dir, real_time_turn, reference_firmware, scenario};
 
 #[test]
 fn host_built_reference_firmware_completes_route1() {
+    let _turn = real_time_turn();
     let fw = reference_firmware();
     let dir = out_dir("exec-route1");
     let cmd = format!(
@@ -41,6 +44,7 @@ fn host_built_reference_firmware_completes_route1() {
 
 #[test]
 fn a_silent_firmware_is_reported_hung() {
+    let _turn = real_time_turn();
     // Asks for one pose over bash's /dev/tcp, then says nothing more.
     let cmd = r#"exec:bash -c 'exec 3<>/dev/tcp/${HIL_ROBOTAT%:*}/${HIL_ROBOTAT##*:}; printf "{\"dst\":1,\"cmd\":1,\"pld\":125}" >&3; echo asked; sleep 30'"#;
     let dir = out_dir("exec-hang");
@@ -63,6 +67,7 @@ fn a_silent_firmware_is_reported_hung() {
 
 #[test]
 fn host_built_idf_app_drives_route1() {
+    let _turn = real_time_turn();
     // The unmodified ESP-IDF example app, built for the host by idf-host
     // (needs `cc` and libcjson-dev: scripts/setup installs them).
     let app = rig_tests::root().join("firmware/examples/robotat-idf-app");
@@ -75,7 +80,7 @@ fn host_built_idf_app_drives_route1() {
     assert!(summary.firmware_failure.is_none(), "{summary:?}");
     assert!(summary.completed, "{summary:?}");
     assert!(
-        summary.cross_track_error_m.mean <= 0.10,
+        summary.cross_track_error_m.mean <= 0.08,
         "{:?}",
         summary.cross_track_error_m
     );
@@ -87,6 +92,7 @@ fn host_built_idf_app_drives_route1() {
 
 #[test]
 fn remote_control_over_tcp_on_the_real_clock() {
+    let _turn = real_time_turn();
     // The PC on real sockets: pose requests to fake-robotat's server, CBOR
     // wheel speeds to fake-3pi's agent port.
     let dir = out_dir("remote-real");

@@ -8,7 +8,7 @@ use std::os::fd::{AsFd, AsRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use nix::fcntl::{fcntl, FcntlArg, OFlag};
+use nix::fcntl::{fcntl, FcntlArg, FdFlag, OFlag};
 use nix::poll::{poll, PollFd, PollFlags};
 use nix::sys::termios::{cfmakeraw, tcgetattr, tcsetattr, SetArg};
 
@@ -43,6 +43,12 @@ impl Pty {
             FcntlArg::F_SETFL(OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK),
         )
         .map_err(nix_err("fcntl O_NONBLOCK"))?;
+        // openpty(3) leaves both ends inheritable: a firmware child process must not
+        // hold the master (or our slave) open after the rig closes them.
+        for fd in [pair.master.as_raw_fd(), pair.slave.as_raw_fd()] {
+            fcntl(fd, FcntlArg::F_SETFD(FdFlag::FD_CLOEXEC))
+                .map_err(nix_err("fcntl FD_CLOEXEC"))?;
+        }
         let slave_path = nix::unistd::ttyname(pair.slave.as_fd()).map_err(nix_err("ttyname"))?;
         if let Some(link) = link {
             make_link(&slave_path, link)?;
