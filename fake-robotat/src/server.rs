@@ -36,6 +36,11 @@ const SHUTDOWN_GRACE: Duration = Duration::from_secs(1);
 const ACCEPT_BACKOFF: Duration = Duration::from_millis(50);
 
 /// Serves the core on `listener` until `shutdown` completes, then closes every connection.
+///
+/// Lock order: a request locks `core`, then `source`, and releases both before any I/O.
+/// A caller that holds both (for example a runner reading counters while its world moves)
+/// must take them in the same order; a `source` that locks other state must never be
+/// held while that state's owner waits for `core`.
 pub async fn serve(
     listener: TcpListener,
     core: Arc<Mutex<Robotat>>,
