@@ -72,7 +72,7 @@ fn host_built_idf_app_drives_route1() {
     // (needs `cc` and libcjson-dev: scripts/setup installs them).
     let app = rig_tests::root().join("firmware/examples/robotat-idf-app");
     let dir = out_dir("idf-route1");
-    let summary = scenario("route1", &["duration=60"])
+    let summary = scenario("idf-route1", &[])
         .firmware(FirmwareTarget::Idf(app))
         .out_dir(&dir)
         .run()
@@ -88,6 +88,7 @@ fn host_built_idf_app_drives_route1() {
         summary.serial.reports > 50,
         "reply-mode odometry reached the app: {summary:?}"
     );
+    assert_eq!(exit_code(&summary), 0, "the scenario's assertions hold");
 }
 
 #[test]
