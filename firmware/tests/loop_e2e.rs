@@ -3,6 +3,9 @@
 //! 3.2 rad, mocap noise and odometry slip on), the robot's true pose from
 //! fake-3pi feeding the mocap, waypoints over TCP and telemetry over UDP.
 
+mod common;
+
+use common::{cross_track, fixture_route};
 use fake_3pi::adapters::{Pty, Running, SharedFake3pi};
 use fake_3pi::{Fake3pi, Fake3piConfig, TruePose};
 use fake_robotat::{
@@ -212,41 +215,6 @@ fn the_lookahead_reaches_a_goal_a_metre_away() {
     reaches_a_goal_a_metre_away(ControllerKind::Lookahead);
 }
 
-fn fixture_route(n: u8) -> Vec<Point> {
-    let path = format!(
-        "{}/../fixtures/routes/route{n}.csv",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    text.lines()
-        .skip(1)
-        .filter_map(|l| l.split_once(','))
-        .map(|(x, y)| Point {
-            x: x.trim().parse().unwrap(),
-            y: y.trim().parse().unwrap(),
-        })
-        .collect()
-}
-
-fn cross_track(route: &[Point], p: Point) -> f64 {
-    route
-        .windows(2)
-        .map(|w| {
-            let (a, b) = (w[0], w[1]);
-            let (dx, dy) = (b.x - a.x, b.y - a.y);
-            let t = (((p.x - a.x) * dx + (p.y - a.y) * dy) / (dx * dx + dy * dy).max(1e-12))
-                .clamp(0.0, 1.0);
-            p.distance(Point {
-                x: a.x + t * dx,
-                y: a.y + t * dy,
-            })
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Route 2 streamed as the lab's sender does (one point per write, TCP_NODELAY,
-/// every 142 ms at 0.7 m/s); (max, mean) cross-track error of the true pose
-/// until the robot reaches the end.
 fn follow_route_2(controller: ControllerKind) -> (f64, f64) {
     follow_route(
         2,
