@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{cross_track, fixture_route};
+use common::{cross_track, fixture_route, start_of};
 use fake_3pi::adapters::{Pty, Running, SharedFake3pi};
 use fake_3pi::{Fake3pi, Fake3piConfig, TruePose};
 use fake_robotat::{
@@ -229,15 +229,7 @@ fn follow_route_2(controller: ControllerKind) -> (f64, f64) {
 /// first goal and top speed set here); (max, mean) cross-track error.
 fn follow_route(n: u8, config: FirmwareConfig) -> (f64, f64) {
     let route = fixture_route(n);
-    let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
-    let rig = Rig::new(
-        Pose {
-            x: route[0].x,
-            y: route[0].y,
-            theta: heading,
-        },
-        5,
-    );
+    let rig = Rig::new(start_of(&route), 5);
     let feeder = {
         let addr = rig.waypoints_addr();
         let route = route.clone();

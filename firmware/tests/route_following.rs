@@ -3,8 +3,8 @@
 
 mod common;
 
-use common::{curvy_route, fixture_route, tightest_radius, Tracking, Untracked, World};
-use robotat_firmware::control::{PidGains, Point, Pose};
+use common::{curvy_route, fixture_route, start_of, tightest_radius, Tracking, Untracked, World};
+use robotat_firmware::control::{PidGains, Point};
 use robotat_firmware::{ControllerKind, FirmwareConfig};
 use std::time::Duration;
 
@@ -14,12 +14,12 @@ fn run(controller: ControllerKind, pid: PidGains, v_max: f64, radius: f64) -> Tr
 
 /// Streams `route` at 0.7 m/s to a robot standing on its first point, facing along it.
 fn follow(route: &[Point], controller: ControllerKind, pid: PidGains, v_max: f64) -> Tracking {
-    let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
-    let start = Pose {
-        x: route[0].x,
-        y: route[0].y,
-        theta: heading,
-    };
+    world_at_start(route, controller, pid, v_max).follow(route, 0.7, Duration::from_millis(500))
+}
+
+/// A world whose firmware (`controller`, `pid`, `v_max`, first goal the route's
+/// start) drives a robot standing on the route's first point, facing along it.
+fn world_at_start(route: &[Point], controller: ControllerKind, pid: PidGains, v_max: f64) -> World {
     let config = FirmwareConfig {
         controller,
         pid,
@@ -27,8 +27,7 @@ fn follow(route: &[Point], controller: ControllerKind, pid: PidGains, v_max: f64
         first_goal: route[0],
         ..FirmwareConfig::default()
     };
-    let mut world = World::new(config, start);
-    world.follow(route, 0.7, Duration::from_millis(500))
+    World::new(config, start_of(route))
 }
 
 #[test]
@@ -70,21 +69,7 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
     // A 0.6 m stretch of the route's middle goes dark.
     let middle = route[route.len() / 2];
     for untracked in [Untracked::Freeze, Untracked::Zeros, Untracked::Silent] {
-        let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
-        let config = FirmwareConfig {
-            controller: ControllerKind::Lookahead,
-            v_max: 0.7,
-            first_goal: route[0],
-            ..FirmwareConfig::default()
-        };
-        let mut world = World::new(
-            config,
-            Pose {
-                x: route[0].x,
-                y: route[0].y,
-                theta: heading,
-            },
-        );
+        let mut world = world_at_start(&route, ControllerKind::Lookahead, PidGains::default(), 0.7);
         world.robot.slip = 0.03;
         world.dead_zone = Some([
             middle.x - 0.3,
@@ -114,21 +99,7 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
 fn slow_mocap_replies_are_aligned_by_their_request_time() {
     let route = fixture_route(2);
     for latency_ms in [5, 150, 400] {
-        let heading = (route[1].y - route[0].y).atan2(route[1].x - route[0].x);
-        let config = FirmwareConfig {
-            controller: ControllerKind::Lookahead,
-            v_max: 0.7,
-            first_goal: route[0],
-            ..FirmwareConfig::default()
-        };
-        let mut world = World::new(
-            config,
-            Pose {
-                x: route[0].x,
-                y: route[0].y,
-                theta: heading,
-            },
-        );
+        let mut world = world_at_start(&route, ControllerKind::Lookahead, PidGains::default(), 0.7);
         world.robot.slip = 0.02;
         world.mocap_latency = Duration::from_millis(latency_ms);
         let t = world.follow(&route, 0.7, Duration::from_millis(1000));

@@ -87,6 +87,15 @@ pub fn curvy_route(radius: f64) -> Vec<Point> {
     )
 }
 
+/// A robot standing on the route's first point, facing along its first segment.
+pub fn start_of(route: &[Point]) -> Pose {
+    Pose {
+        x: route[0].x,
+        y: route[0].y,
+        theta: (route[1].y - route[0].y).atan2(route[1].x - route[0].x),
+    }
+}
+
 /// A route from the rig's fixtures (`fixtures/routes/routeN.csv`, `x,y` per line).
 pub fn fixture_route(n: u8) -> Vec<Point> {
     let path = format!(
