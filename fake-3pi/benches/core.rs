@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use fake_3pi::adapters::Pty;
-use fake_3pi::{CommandDecoder, Fake3pi, Fake3piConfig, TruePose, WheelCommand};
+use fake_3pi::{Fake3pi, Fake3piConfig, TruePose, WheelCommand, WheelCommandDecoder};
 
 fn frames(n: usize) -> Vec<u8> {
     (0..n)
@@ -31,8 +31,10 @@ fn decode(c: &mut Criterion) {
     group.throughput(Throughput::Bytes(stream.len() as u64));
     group.bench_function("1000 frames", |b| {
         b.iter(|| {
-            let mut decoder = CommandDecoder::new(10_000.0, Duration::from_millis(50));
-            black_box(decoder.push(Duration::ZERO, black_box(&stream)).len())
+            let mut decoder = WheelCommandDecoder::new(10_000.0, Duration::from_millis(50));
+            let mut decisions = 0;
+            decoder.feed(Duration::ZERO, black_box(&stream), |_| decisions += 1);
+            black_box(decisions)
         })
     });
     group.finish();

@@ -9,7 +9,6 @@
 
 pub mod adapters;
 pub mod config;
-pub mod decoder;
 pub mod drive;
 pub mod motion;
 pub mod odometry;
@@ -23,10 +22,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 pub use config::{ConfigError, Edition, Fake3piConfig, OdometryOrigin, ReportMode, SerialFaults};
-pub use decoder::{CommandDecoder, Decoded, RejectReason, WheelCommand};
 pub use drive::Drive;
 pub use motion::TruePose;
-pub use odometry::{DeadReckoning, OdometryReport};
+pub use odometry::DeadReckoning;
+/// The wire formats of the 32U4's serial link.
+pub use robot_wire::{Decoded, OdometryReport, RejectReason, WheelCommand, WheelCommandDecoder};
 pub use transmit::{FaultCounters, FaultKind, Transmitter};
 
 /// Received bytes waiting for their time on the wire (wire timing), at most this many.
@@ -89,7 +89,7 @@ pub struct Fake3pi {
     config: Fake3piConfig,
     drive: Drive,
     odometry: DeadReckoning,
-    decoder: CommandDecoder,
+    decoder: WheelCommandDecoder,
     transmitter: Transmitter,
     byte_time: Option<Duration>,
     /// Time processed up to.
@@ -135,7 +135,7 @@ impl Fake3pi {
                     }
                 }
             },
-            decoder: CommandDecoder::new(
+            decoder: WheelCommandDecoder::new(
                 config.max_command_rpm,
                 Duration::from_secs_f64(config.frame_timeout_ms.max(0.0) / 1000.0),
             ),
@@ -284,7 +284,10 @@ impl Fake3pi {
     }
 
     fn decode(&mut self, now: Duration, bytes: &[u8]) {
-        for decision in self.decoder.push(now, bytes) {
+        let mut decisions = Vec::new();
+        self.decoder
+            .feed(now, bytes, |decision| decisions.push(decision));
+        for decision in decisions {
             match decision {
                 Decoded::Command(command) => {
                     self.drive
@@ -316,7 +319,7 @@ impl Fake3pi {
 
     fn report(&mut self, now: Duration) {
         let report = self.odometry.take_report();
-        let line = report.to_line();
+        let line = report.encode().as_str().to_string();
         let mut faults = Vec::new();
         self.transmitter
             .send(now, line.as_bytes(), |fault| faults.push(fault));

@@ -42,13 +42,7 @@ impl Default for RobotatConfig {
 }
 
 /// Reply framing: a bare array (MATLAB/Python toolboxes) or `{"data":[…]}` (field firmware).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Framing {
-    #[default]
-    Array,
-    Object,
-}
+pub use robot_wire::Framing;
 
 /// The motion-capture model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -11,6 +11,8 @@ use std::time::Duration;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use robot_wire::hash::{splitmix64_mix, GOLDEN_GAMMA};
+use robot_wire::wrap_angle;
 
 use crate::config::{
     AgentConfig, DeadZone, MocapConfig, MocapNoise, UntrackedMode, VisibilityMode,
@@ -169,23 +171,11 @@ pub fn band_shifted_y(y: f64, band_depth_m: f64) -> f64 {
     y + edge * band_depth_m
 }
 
-/// The angle in (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let wrapped =
-        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    if wrapped == -std::f64::consts::PI {
-        std::f64::consts::PI
-    } else {
-        wrapped
-    }
-}
-
 /// SplitMix64 finaliser of `a` and `b`: independent seeds for (seed, frame, body).
 pub(crate) fn mix(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b
-        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add(0x6A09_E667_F3BC_C909);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    splitmix64_mix(
+        a ^ b
+            .wrapping_mul(GOLDEN_GAMMA)
+            .wrapping_add(0x6A09_E667_F3BC_C909),
+    )
 }

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
+use robot_wire::wrap_angle;
 use serde::{Deserialize, Serialize};
 
 /// A robot's pose on the platform: metres, and heading in radians in the mocap frame.
@@ -143,8 +144,7 @@ impl Trajectory {
         let (t0, a) = self.samples[next - 1];
         let (t1, b) = self.samples[next];
         let u = ((local - t0) / (t1 - t0)).clamp(0.0, 1.0);
-        let turn = (b.yaw - a.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
+        let turn = wrap_angle(b.yaw - a.yaw);
         PlanarPose {
             x: a.x + u * (b.x - a.x),
             y: a.y + u * (b.y - a.y),

@@ -297,7 +297,9 @@ impl Session {
         self.parser.feed(bytes);
         while let Some(next) = self.parser.next_request() {
             let outcome = match next {
-                Ok(Request::Pose { ids }) => server.answer(source, now, ids, self.last_send_at),
+                Ok(Request::Pose(ids)) => {
+                    server.answer(source, now, ids.as_slice().to_vec(), self.last_send_at)
+                }
                 Ok(Request::Exit) => {
                     server.counters.exits += 1;
                     Outcome::Close {
@@ -311,7 +313,7 @@ impl Session {
                 Err(RequestError::Malformed(why)) => {
                     server.counters.malformed += 1;
                     Outcome::Close {
-                        reason: CloseReason::Malformed(why),
+                        reason: CloseReason::Malformed(why.to_string()),
                     }
                 }
                 Err(RequestError::Oversized { bytes }) => {

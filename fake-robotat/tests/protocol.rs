@@ -173,7 +173,7 @@ fn too_many_ids_is_malformed() {
     let mut parser = RequestParser::new(64 * 1024);
     parser.feed(format!("{{\"dst\":1,\"cmd\":1,\"pld\":[{ids}]}}").as_bytes());
     assert!(
-        matches!(parser.next_request(), Some(Err(RequestError::Malformed(m))) if m.contains("at most 256"))
+        matches!(parser.next_request(), Some(Err(RequestError::Malformed(m))) if m.to_string().contains("at most 256"))
     );
     assert_eq!(
         parser.next_request(),

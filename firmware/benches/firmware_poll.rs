@@ -3,10 +3,9 @@
 //! parsers. `cargo bench -p robotat-firmware`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use robot_wire::{parse_first_pose, OdometryReader};
 use robotat_firmware::control::{Lookahead, LookaheadConfig, Point, Pose, PATH_CAPACITY};
 use robotat_firmware::memory::MemoryIo;
-use robotat_firmware::robotat::parse_first_pose;
-use robotat_firmware::wire::OdometryReader;
 use robotat_firmware::{ControllerKind, Firmware, FirmwareConfig};
 use std::time::Duration;
 

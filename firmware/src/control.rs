@@ -7,15 +7,7 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(angle: f64) -> f64 {
-    let wrapped = (angle + PI).rem_euclid(2.0 * PI) - PI;
-    if wrapped == -PI {
-        PI
-    } else {
-        wrapped
-    }
-}
+pub use robot_wire::{wrap_angle, Point};
 
 /// A planar pose in the mocap frame: metres and radians.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -23,20 +15,6 @@ pub struct Pose {
     pub x: f64,
     pub y: f64,
     pub theta: f64,
-}
-
-/// A point in the mocap frame, metres.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Point {
-    pub x: f64,
-    pub y: f64,
-}
-
-impl Point {
-    pub fn distance(self, other: Point) -> f64 {
-        (other.x - self.x).hypot(other.y - self.y)
-    }
 }
 
 /// Body velocity: forward speed (m/s) and turn rate (rad/s).

@@ -10,6 +10,24 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+/// The controller, as the command line names it.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Controller {
+    /// The field firmware's exponential-approach PID toward the latest waypoint.
+    Pid,
+    /// Pure pursuit along the received waypoints with curvature-limited speed.
+    Lookahead,
+}
+
+impl From<Controller> for ControllerKind {
+    fn from(controller: Controller) -> ControllerKind {
+        match controller {
+            Controller::Pid => ControllerKind::Pid,
+            Controller::Lookahead => ControllerKind::Lookahead,
+        }
+    }
+}
+
 /// Gain presets of the exponential-approach PID.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum GainPreset {
@@ -65,7 +83,7 @@ struct Args {
     marker_offset: Option<f64>,
     /// Controller [default: pid].
     #[arg(long, value_enum)]
-    controller: Option<ControllerKind>,
+    controller: Option<Controller>,
     /// PID gain preset; the single-gain flags override it [default: field].
     #[arg(long, value_enum, value_name = "PRESET")]
     gains: Option<GainPreset>,
@@ -91,7 +109,7 @@ struct Args {
     #[arg(long, value_name = "M_PER_S2", allow_negative_numbers = true)]
     max_lateral_accel: Option<f64>,
     /// Goal driven to until the first waypoint arrives, "X,Y" in m [default: 0,0].
-    #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
+    #[arg(long, value_name = "X,Y", value_parser = point, allow_hyphen_values = true)]
     first_goal: Option<Point>,
     /// Stop after this many seconds (default: run until killed).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
@@ -101,21 +119,8 @@ struct Args {
     quiet: bool,
 }
 
-fn parse_point(text: &str) -> Result<Point, String> {
-    let (x, y) = text
-        .split_once(',')
-        .ok_or_else(|| format!("`{text}` is not X,Y"))?;
-    let coordinate = |v: &str| {
-        v.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{v}` is not a number"))
-    };
-    Ok(Point {
-        x: coordinate(x)?,
-        y: coordinate(y)?,
-    })
+fn point(text: &str) -> Result<Point, String> {
+    robot_wire::parse_point(text).map_err(|e| e.to_string())
 }
 
 fn firmware_config(args: &Args) -> Result<FirmwareConfig, String> {
@@ -154,7 +159,7 @@ fn firmware_config(args: &Args) -> Result<FirmwareConfig, String> {
         config.agent = agent;
     }
     if let Some(controller) = args.controller {
-        config.controller = controller;
+        config.controller = controller.into();
     }
     if let Some(goal) = args.first_goal {
         config.first_goal = goal;

@@ -5,9 +5,9 @@
 mod common;
 
 use common::{decode_command, yaw_quaternion};
+use robot_wire::encode_waypoint;
 use robotat_firmware::control::Point;
 use robotat_firmware::memory::MemoryIo;
-use robotat_firmware::wire::encode_waypoint;
 use robotat_firmware::{Firmware, FirmwareConfig};
 use std::io;
 use std::time::Duration;

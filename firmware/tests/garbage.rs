@@ -3,9 +3,8 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
+use robot_wire::{parse_first_pose, parse_odometry_report, parse_poses, OdometryReader};
 use robotat_firmware::memory::MemoryIo;
-use robotat_firmware::robotat::{parse_first_pose, parse_pose_reply};
-use robotat_firmware::wire::{parse_odometry_report, OdometryReader};
 use robotat_firmware::{ControllerKind, Firmware, FirmwareConfig};
 use std::time::Duration;
 
@@ -39,7 +38,7 @@ proptest! {
     #[test]
     fn parsers_take_any_bytes(bytes in noisy_bytes()) {
         let _ = parse_first_pose(&bytes);
-        let _ = parse_pose_reply(&bytes);
+        let _ = parse_poses(&bytes, &mut [[0.0; 7]; 3]);
         let _ = parse_odometry_report(&bytes);
         let mut reader = OdometryReader::default();
         reader.feed(&bytes, |outcome, _| {

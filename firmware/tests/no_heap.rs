@@ -3,8 +3,8 @@
 //! makes no allocation. Alone in its binary: the allocator counts only on the
 //! test's own thread.
 
+use robot_wire::encode_waypoint;
 use robotat_firmware::control::Point;
-use robotat_firmware::wire::encode_waypoint;
 use robotat_firmware::{
     ControllerKind, Firmware, FirmwareConfig, RobotatLink, SerialLink, TelemetryLink, WaypointLink,
 };

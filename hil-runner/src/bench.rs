@@ -14,6 +14,8 @@ use std::net::{IpAddr, SocketAddr, TcpListener, UdpSocket};
 use std::os::unix::fs::{FileTypeExt, MetadataExt};
 use std::time::{Duration, Instant};
 
+use robot_wire::{Decoded, WheelCommandDecoder};
+
 use crate::scenario::BenchSection;
 
 /// One step of the check.
@@ -296,7 +298,7 @@ fn esp32_answers(path: &str, baud: u32, wait: Duration) -> Step {
         Ok(p) => p,
         Err(e) => return Step::fail(what, e.to_string(), "see the serial device step"),
     };
-    let mut decoder = fake_3pi::decoder::CommandDecoder::new(10_000.0, Duration::from_millis(50));
+    let mut decoder = WheelCommandDecoder::new(10_000.0, Duration::from_millis(50));
     let start = Instant::now();
     let mut buf = [0u8; 256];
     let mut garbage = 0usize;
@@ -321,22 +323,22 @@ fn esp32_answers(path: &str, baud: u32, wait: Duration) -> Step {
             }
         };
         bytes += n;
-        for d in decoder.push(start.elapsed(), &buf[..n]) {
-            match d {
-                fake_3pi::decoder::Decoded::Command(c) => {
-                    return Step::pass(
-                        what,
-                        format!(
-                            "wheel command after {:.1} s: left {:.1} rpm, right {:.1} rpm",
-                            start.elapsed().as_secs_f64(),
-                            c.left_rpm,
-                            c.right_rpm
-                        ),
-                    )
-                }
-                fake_3pi::decoder::Decoded::Garbage { bytes, .. } => garbage += bytes,
-                fake_3pi::decoder::Decoded::Rejected(_) => {}
-            }
+        let mut command = None;
+        decoder.feed(start.elapsed(), &buf[..n], |d| match d {
+            Decoded::Command(c) => command = command.or(Some(c)),
+            Decoded::Garbage { bytes, .. } => garbage += bytes,
+            Decoded::Rejected(_) => {}
+        });
+        if let Some(c) = command {
+            return Step::pass(
+                what,
+                format!(
+                    "wheel command after {:.1} s: left {:.1} rpm, right {:.1} rpm",
+                    start.elapsed().as_secs_f64(),
+                    c.left_rpm,
+                    c.right_rpm
+                ),
+            );
         }
     }
     let found = match (bytes, garbage) {

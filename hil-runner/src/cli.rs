@@ -186,19 +186,10 @@ struct RunArgs {
 /// Where the view listens unless told: loopback.
 const DEFAULT_VIEW: &str = "127.0.0.1:8700";
 
+/// `X,Y` in metres (robot-wire's validating parser).
 fn parse_point(s: &str) -> Result<Point, String> {
-    let (x, y) = s
-        .split_once(',')
-        .ok_or_else(|| format!("`{s}`: expected X,Y"))?;
-    let num = |v: &str| {
-        v.trim()
-            .parse::<f64>()
-            .map_err(|_| format!("`{v}`: not a number"))
-    };
-    Ok(Point {
-        x: num(x)?,
-        y: num(y)?,
-    })
+    let p = robot_wire::parse_point(s).map_err(|e| e.to_string())?;
+    Ok(Point { x: p.x, y: p.y })
 }
 
 /// Runs the command line; returns the process exit code.

@@ -5,6 +5,7 @@
 
 use std::time::Duration;
 
+use robot_wire::encode_waypoint;
 use track::{Point, Route};
 
 /// Feeds a route's points at a fixed interval.
@@ -53,7 +54,7 @@ impl RouteFeeder {
         self.sent += 1;
         self.first_sent_at.get_or_insert(due);
         self.next_at = Some(due + self.interval);
-        Some(encode_waypoint(p))
+        Some(encode_waypoint(robot_wire::Point { x: p.x, y: p.y }))
     }
 
     pub fn sent(&self) -> usize {
@@ -74,23 +75,6 @@ impl RouteFeeder {
 pub fn spacing(route: &Route) -> f64 {
     let gaps = route.points.len().saturating_sub(1).max(1);
     (route.length() / gaps as f64).max(1e-3)
-}
-
-/// The 8 bytes of one waypoint.
-pub fn encode_waypoint(p: Point) -> [u8; 8] {
-    let mut b = [0; 8];
-    b[..4].copy_from_slice(&(p.x as f32).to_le_bytes());
-    b[4..].copy_from_slice(&(p.y as f32).to_le_bytes());
-    b
-}
-
-/// The point in a waypoint's 8 bytes.
-pub fn decode_waypoint(b: [u8; 8]) -> Point {
-    let f = |b: &[u8]| f64::from(f32::from_le_bytes(b.try_into().expect("4 bytes")));
-    Point {
-        x: f(&b[..4]),
-        y: f(&b[4..]),
-    }
 }
 
 #[cfg(test)]
@@ -116,7 +100,7 @@ mod tests {
         let t0 = Duration::from_secs(2);
         f.connected(t0);
         let first = f.poll(t0).unwrap();
-        assert_eq!(first, encode_waypoint(Point { x: 0.0, y: 0.0 }));
+        assert_eq!(first, [0; 8], "(0, 0) as two float32");
         assert!(f.poll(t0 + Duration::from_millis(100)).is_none());
         assert_eq!(f.next_due(), Some(t0 + f.interval()));
         assert!(f.poll(t0 + f.interval()).is_some());
@@ -124,13 +108,5 @@ mod tests {
         assert!(f.all_sent());
         assert_eq!(f.next_due(), None);
         assert_eq!(f.first_sent_at(), Some(t0));
-    }
-
-    #[test]
-    fn waypoint_bytes_are_little_endian_f32() {
-        let b = encode_waypoint(Point { x: 1.5, y: -0.25 });
-        assert_eq!(f32::from_le_bytes(b[..4].try_into().unwrap()), 1.5);
-        assert_eq!(f32::from_le_bytes(b[4..].try_into().unwrap()), -0.25);
-        assert_eq!(decode_waypoint(b), Point { x: 1.5, y: -0.25 });
     }
 }

@@ -18,6 +18,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use track::escape_xml;
+
 use crate::report::{summary_line, verdict_line};
 use crate::summary::Summary;
 
@@ -155,7 +157,7 @@ impl Suite {
     }
 
     fn write(&self, xml: &mut String) {
-        let name = escape(&self.name);
+        let name = escape_xml(&self.name);
         let _ = writeln!(
             xml,
             "  <testsuite name=\"{name}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" time=\"{:.3}\">",
@@ -169,7 +171,7 @@ impl Suite {
             let _ = writeln!(
                 xml,
                 "    <testcase classname=\"hil-runner.{name}\" name=\"{}\" time=\"{:.3}\">",
-                escape(&case.name),
+                escape_xml(&case.name),
                 case.time
             );
             if let Some((kind, message, text)) = &case.outcome {
@@ -181,43 +183,25 @@ impl Suite {
                 let _ = writeln!(
                     xml,
                     "      <{tag} message=\"{}\" type=\"{}\">{}</{tag}>",
-                    escape(message),
+                    escape_xml(message),
                     match kind {
                         Kind::Failure => "assertion",
                         Kind::Error if case.name == "firmware_alive" => "firmware_failure",
                         Kind::Error => "run_error",
                         Kind::Skipped => "target_unavailable",
                     },
-                    escape(text)
+                    escape_xml(text)
                 );
             }
-            let _ = writeln!(xml, "      <system-out>{}</system-out>", escape(&self.out));
+            let _ = writeln!(
+                xml,
+                "      <system-out>{}</system-out>",
+                escape_xml(&self.out)
+            );
             xml.push_str("    </testcase>\n");
         }
         xml.push_str("  </testsuite>\n");
     }
-}
-
-/// Text for XML content and attributes: markup escaped, and the characters
-/// XML 1.0 cannot carry (control characters from a firmware's output) shown
-/// as `\u{…}`.
-fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\n' | '\t' => out.push(c),
-            '\r' => out.push_str("&#13;"),
-            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => {
-                let _ = write!(out, "\\u{{{:x}}}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 #[cfg(test)]

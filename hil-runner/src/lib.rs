@@ -18,7 +18,7 @@
 //! [`sim`] (virtual time), [`link`] (the Wi-Fi link's latency), [`idf_app`] (an ESP-IDF app on the virtual clock),
 //! [`realtime`] (processes, sockets, ptys, bench), [`process`] (the firmware
 //! process), [`signals`], [`search`] (fault search and shrinking),
-//! [`world`] (true poses and metrics), [`feeder`], [`telemetry`], [`remote`]
+//! [`world`] (true poses and metrics), [`feeder`], [`remote`]
 //! (the PC controller), [`trace`], [`summary`], [`console`] (console expectations), [`plots`],
 //! [`report_html`] (the run's page), [`junit`], `view` (the browser view, feature `cli`).
 
@@ -47,7 +47,6 @@ pub mod seeds;
 pub mod signals;
 pub mod sim;
 pub mod summary;
-pub mod telemetry;
 pub mod trace;
 pub mod verdict;
 #[cfg(feature = "cli")]

@@ -18,9 +18,9 @@ use fake_robotat::{Outcome, Robotat, Session};
 use robotat_firmware::memory::MemoryIo;
 
 use crate::link::{Direction, WifiLink};
-use crate::telemetry::{self, Telemetry};
 use crate::trace::{MocapBody, MocapRecord, UntrackedSent};
 use crate::world::PoseHistory;
+use robot_wire::{decode_telemetry, Telemetry};
 
 /// The world the firmware sees, at time `now`.
 pub struct Plant {
@@ -225,7 +225,7 @@ impl Plant {
                 break;
             }
             let (_, datagram) = self.telemetry.pop_front().expect("front exists");
-            match telemetry::decode(&datagram) {
+            match decode_telemetry(&datagram) {
                 Some(t) => self.step.telemetry = Some(t),
                 None => self.step.events.push(format!(
                     "telemetry: undecodable datagram ({} bytes)",

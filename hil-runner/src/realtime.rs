@@ -31,8 +31,8 @@ use crate::remote::{PcController, PcSchedule};
 use crate::run::{FirmwareTarget, Record, RunError, Setup};
 use crate::scenario::Control;
 use crate::sim::device_events;
-use crate::telemetry;
 use crate::trace::TraceStep;
+use robot_wire::decode_telemetry;
 
 /// How often the runner looks at the world.
 const TICK: Duration = Duration::from_millis(5);
@@ -520,7 +520,7 @@ fn drive(
             let Ok((n, _)) = monitor.recv_from(&mut datagram) else {
                 break;
             };
-            match telemetry::decode(&datagram[..n]) {
+            match decode_telemetry(&datagram[..n]) {
                 Some(t) => step.telemetry = Some(t),
                 None => step
                     .events

@@ -6,8 +6,8 @@
 use std::time::Duration;
 
 use fake_3pi::TruePose;
+use robot_wire::wrap_angle;
 use serde::{Deserialize, Serialize};
-use track::geometry::wrap_angle;
 use track::Point;
 
 use crate::feeder::RouteFeeder;
@@ -143,9 +143,12 @@ impl Recorder {
         self.metrics.path().last().copied()
     }
 
-    /// A waypoint fed at `t`: recorded in `step` and the goal series.
+    /// A waypoint fed at `t`: recorded in `step` and the goal series (a record the firmware
+    /// would refuse, off any platform, is no goal).
     pub fn fed(&mut self, t: Duration, bytes: [u8; 8], step: &mut TraceStep) {
-        let p = crate::feeder::decode_waypoint(bytes);
+        let Some(p) = robot_wire::decode_waypoint(&bytes) else {
+            return;
+        };
         step.waypoint = Some([p.x as f32, p.y as f32]);
         self.goals.push(GoalSample {
             t: t.as_secs_f64(),

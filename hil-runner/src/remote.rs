@@ -16,11 +16,12 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use fake_robotat::Session;
-use robotat_firmware::control::{wrap_angle, ExpPid, Geometry, Point, Pose};
-use robotat_firmware::robotat::{encode_pose_request, parse_pose_reply, yaw_from_quaternion};
-use robotat_firmware::wire::encode_wheel_command;
+use robot_wire::{
+    decode_waypoint, encode_pose_request, parse_first_pose, wrap_angle, yaw_from_quaternion,
+    WheelCommand,
+};
+use robotat_firmware::control::{ExpPid, Geometry, Point, Pose};
 
-use crate::feeder::decode_waypoint;
 use crate::plant::{record_outcomes, Plant};
 use crate::scenario::RemoteSection;
 
@@ -48,20 +49,22 @@ impl PcController {
 
     /// The pose request the PC sends.
     pub fn request(&self) -> Vec<u8> {
-        encode_pose_request(self.agent)
+        encode_pose_request(self.agent).as_bytes().to_vec()
     }
 
-    /// A new goal from the route feeder (the waypoint's bytes).
+    /// A new goal from the route feeder (the waypoint's bytes; a record off
+    /// any platform is ignored, as the firmware does).
     pub fn waypoint(&mut self, bytes: [u8; 8]) {
-        let p = decode_waypoint(bytes);
-        self.goal = Some(Point { x: p.x, y: p.y });
+        if let Some(goal) = decode_waypoint(&bytes) {
+            self.goal = Some(goal);
+        }
     }
 
     /// One control step on a pose reply: the wheel command to send, if there
-    /// is a goal and a body in the reply.
+    /// is a goal (a reply always holds a body).
     pub fn command(&mut self, reply: &[u8]) -> Result<Option<[u8; 11]>, String> {
-        let bodies = parse_pose_reply(reply).map_err(|e| format!("bad pose reply: {e:?}"))?;
-        let (Some(q), Some(goal)) = (bodies.first(), self.goal) else {
+        let (q, _) = parse_first_pose(reply).map_err(|e| format!("bad pose reply: {e:?}"))?;
+        let Some(goal) = self.goal else {
             return Ok(None);
         };
         let pose = Pose {
@@ -71,10 +74,13 @@ impl PcController {
         };
         let twist = self.controller.step(pose, goal);
         let w = self.geometry.wheel_speeds(twist, self.clamp_rpm);
-        Ok(Some(encode_wheel_command(
-            w.left_rpm as f32,
-            w.right_rpm as f32,
-        )))
+        Ok(Some(
+            WheelCommand {
+                left_rpm: w.left_rpm as f32,
+                right_rpm: w.right_rpm as f32,
+            }
+            .encode(),
+        ))
     }
 }
 

@@ -7,6 +7,8 @@
 
 use std::fmt::Write;
 
+use track::escape_xml;
+
 use crate::summary::Summary;
 use crate::trace::TraceStep;
 
@@ -24,22 +26,6 @@ pub struct RunReport<'a> {
     /// `route.svg` and `errors.svg` as written.
     pub route_svg: &'a str,
     pub errors_svg: &'a str,
-}
-
-/// Escapes text for HTML content and attributes.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 /// An SVG document as an inline element: without its XML declaration.
@@ -93,8 +79,8 @@ pub fn report_html(r: &RunReport) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>{} — {} · hil-runner report</title>\n<style>{STYLE}</style></head><body>\n",
-        escape(&s.scenario),
-        escape(&verdict)
+        escape_xml(&s.scenario),
+        escape_xml(&verdict)
     );
     let _ = write!(
         h,
@@ -102,9 +88,9 @@ pub fn report_html(r: &RunReport) -> String {
          {:.1} s run time (wall {:.2} s)</p>\n\
          <div id=\"verdict\" class=\"verdict {}\" data-verdict=\"{}\"><span class=\"name\">{}</span> \
          at t = {:.1} s — <span id=\"cause\">{}</span></div></header>\n",
-        escape(&s.scenario),
-        escape(&s.firmware),
-        escape(&s.clock),
+        escape_xml(&s.scenario),
+        escape_xml(&s.firmware),
+        escape_xml(&s.clock),
         s.seed,
         s.duration_s,
         s.wall_s,
@@ -113,10 +99,10 @@ pub fn report_html(r: &RunReport) -> String {
         } else {
             "bad"
         },
-        escape(&verdict),
-        escape(&verdict),
+        escape_xml(&verdict),
+        escape_xml(&verdict),
         s.verdict_at_s,
-        escape(&s.cause)
+        escape_xml(&s.cause)
     );
     let _ = write!(
         h,
@@ -150,7 +136,7 @@ pub fn report_html(r: &RunReport) -> String {
             h,
             "<tr class=\"{}\"><td>{}</td><td>{:.4}</td><td>{:.4}</td><td>{}</td></tr>",
             if a.ok { "ok" } else { "bad" },
-            escape(&a.name),
+            escape_xml(&a.name),
             a.value,
             a.limit,
             if a.ok { "ok" } else { "FAIL" }
@@ -164,7 +150,7 @@ pub fn report_html(r: &RunReport) -> String {
         let _ = writeln!(
             h,
             "<section><h2>Firmware failure</h2><pre class=\"log\">{}</pre></section>",
-            escape(failure)
+            escape_xml(failure)
         );
     }
     let _ = write!(
@@ -183,14 +169,14 @@ pub fn report_html(r: &RunReport) -> String {
         let _ = write!(
             h,
             "<pre id=\"firmware-log\" class=\"log\">{}</pre>",
-            escape(&tail.join("\n"))
+            escape_xml(&tail.join("\n"))
         );
     }
     h.push_str("</section>\n");
     let _ = write!(
         h,
         "<section><h2>Reproduce</h2><pre id=\"command\" class=\"command\">{}</pre></section>",
-        escape(&reproduce_command(s))
+        escape_xml(&reproduce_command(s))
     );
     let _ = write!(h, "<script>{SCRIPT}</script>\n</body></html>\n");
     h
@@ -208,7 +194,11 @@ fn events_section(h: &mut String, trace: &[TraceStep]) {
         .iter()
         .flat_map(|s| s.events.iter().map(move |e| (s.t, e)));
     for (t, e) in events.take(MAX_EVENTS) {
-        let _ = writeln!(h, "<li><span class=\"t\">{t:9.3}</span> {}</li>", escape(e));
+        let _ = writeln!(
+            h,
+            "<li><span class=\"t\">{t:9.3}</span> {}</li>",
+            escape_xml(e)
+        );
     }
     h.push_str("</ol>");
     if total > MAX_EVENTS {
@@ -246,7 +236,7 @@ mod tests {
 
     #[test]
     fn text_is_escaped_and_svg_inlined_without_its_declaration() {
-        assert_eq!(escape("<a & \"b\">"), "&lt;a &amp; &quot;b&quot;&gt;");
+        assert_eq!(escape_xml("<a & \"b\">"), "&lt;a &amp; &quot;b&quot;&gt;");
         assert_eq!(
             inline_svg("<?xml version=\"1.0\"?>\n<svg/>"),
             "<svg/>",

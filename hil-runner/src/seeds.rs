@@ -2,6 +2,8 @@
 //! from its own ChaCha stream and adding a draw in one part never shifts
 //! another's.
 
+use robot_wire::hash::{fnv1a, splitmix64};
+
 /// The seeds of one run's components.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Seeds {
@@ -31,17 +33,7 @@ impl Seeds {
 /// name mixed with the run seed through SplitMix64 (stable across platforms
 /// and releases, unlike `std`'s hashers).
 pub fn derive(run_seed: u64, component: &str) -> u64 {
-    let name = component.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    });
-    splitmix64(run_seed ^ name)
-}
-
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    splitmix64(run_seed ^ fnv1a(component.as_bytes()))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use std::io::Write;
 
 use serde::{Deserialize, Serialize};
 
-use crate::telemetry::Telemetry;
+use robot_wire::Telemetry;
 
 /// One step of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

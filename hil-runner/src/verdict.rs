@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use track::geometry::wrap_angle;
+use robot_wire::wrap_angle;
 
 use crate::scenario::VerdictRules;
 

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use fake_3pi::TruePose;
 use fake_robotat::{PlanarPose, PoseSource};
-use robotat_firmware::control::wrap_angle;
+use robot_wire::wrap_angle;
 use track::{Point, Route, Track};
 
 /// How much true-pose history is kept for the Robotat's frame times.

@@ -390,7 +390,12 @@ mod tests {
             );
             let fault = scanner.fault().expect("a fault");
             assert_eq!(fault.syntax, syntax, "{}", String::from_utf8_lossy(doc));
-            assert_eq!(fault.line_column(doc), at, "{}", String::from_utf8_lossy(doc));
+            assert_eq!(
+                fault.line_column(doc),
+                at,
+                "{}",
+                String::from_utf8_lossy(doc)
+            );
         }
     }
 
@@ -413,7 +418,10 @@ mod tests {
         let mut doc = br#"{"a":"#.to_vec();
         doc.extend_from_slice(&deep);
         let mut scanner = Scanner::new(&doc);
-        assert_eq!(scanner.object(|_, s| s.skip_value()), Err(JsonError::Invalid));
+        assert_eq!(
+            scanner.object(|_, s| s.skip_value()),
+            Err(JsonError::Invalid)
+        );
         assert_eq!(scanner.fault().map(|f| f.syntax), Some(Syntax::TooDeep));
     }
 }

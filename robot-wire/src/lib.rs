@@ -37,8 +37,8 @@ pub use odometry::{
 };
 pub use point::{parse_point, Point, PointError};
 pub use robotat::{
-    encode_pose_reply, encode_pose_request, parse_first_pose, parse_poses, Framing,
-    PoseReplyError, PoseRequest,
+    encode_pose_reply, encode_pose_request, parse_first_pose, parse_poses, Framing, PoseReplyError,
+    PoseRequest,
 };
 pub use telemetry::{decode_telemetry, encode_telemetry, Telemetry, TelemetryPacket};
 pub use waypoint::{decode_waypoint, encode_waypoint, WaypointDecoder, WAYPOINT_LEN};

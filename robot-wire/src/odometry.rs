@@ -37,9 +37,9 @@ impl OdometryReport {
     pub fn encode(&self) -> OdometryLine {
         let mut line = OdometryLine::new();
         // Five clamped numbers of these widths always fit the 90 bytes.
-        let _ = write!(
+        let _ = writeln!(
             line,
-            "{{\"x\":{:.1},\"y\":{:.1},\"theta\":{:.4},\"drho\":{:.5},\"dtheta\":{:.5}}}\n",
+            "{{\"x\":{:.1},\"y\":{:.1},\"theta\":{:.4},\"drho\":{:.5},\"dtheta\":{:.5}}}",
             fixed(self.x_mm, 10.0, 999_999.9),
             fixed(self.y_mm, 10.0, 999_999.9),
             fixed(self.theta, 1e4, PI),

@@ -36,7 +36,10 @@ pub type PoseRequest = FixedText<POSE_REQUEST_CAPACITY>;
 pub fn encode_pose_request(id: u32) -> PoseRequest {
     let mut request = PoseRequest::new();
     // 34 bytes at the most.
-    let _ = write!(request, r#"{{"dst":{DST_ROBOTAT},"cmd":{CMD_GET_POSE},"pld":{id}}}"#);
+    let _ = write!(
+        request,
+        r#"{{"dst":{DST_ROBOTAT},"cmd":{CMD_GET_POSE},"pld":{id}}}"#
+    );
     request
 }
 
@@ -66,7 +69,8 @@ impl fmt::Debug for PoseIds {
     }
 }
 
-/// One request read off the stream.
+/// One request read off the stream (held inline: no heap, 1 KiB).
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Request {
     /// Get the poses of these ids, in this order.
@@ -260,6 +264,7 @@ struct Scan {
 }
 
 /// What the buffered bytes hold.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Framed {
     /// No complete request yet; the first `skip` bytes (whitespace) may be dropped.

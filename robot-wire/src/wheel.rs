@@ -8,9 +8,12 @@
 //! - a frame whose items are not both numbers is malformed: its leading `0x82` is skipped as
 //!   garbage and the search for a frame start resumes at the next byte (resynchronisation);
 //! - a well-formed frame with a NaN, an infinity or a value beyond the decoder's limit is
-//!   consumed whole and rejected.
+//!   consumed whole and rejected;
+//! - a partial frame older than the frame timeout when new bytes arrive is discarded as garbage.
 //!
-//! Decisions depend only on the bytes, never on how they were split.
+//! Decisions depend only on the bytes (and the frame timeout), never on how they were split.
+
+use core::time::Duration;
 
 /// Length of the firmware's wheel command: `0x82`, then two `0xFA` + big-endian float32.
 pub const WHEEL_COMMAND_LEN: usize = 11;
@@ -87,6 +90,9 @@ pub struct WheelCommandDecoder {
     buf: [u8; MAX_FRAME],
     len: usize,
     max_abs_rpm: f64,
+    frame_timeout: Duration,
+    /// When the partial frame's first byte arrived.
+    partial_since: Duration,
     in_garbage: bool,
     /// Skipped bytes not yet reported (adjacent skips are reported as one).
     unreported: usize,
@@ -94,12 +100,15 @@ pub struct WheelCommandDecoder {
 }
 
 impl WheelCommandDecoder {
-    /// `max_abs_rpm`: larger magnitudes are absurd.
-    pub fn new(max_abs_rpm: f64) -> WheelCommandDecoder {
+    /// `max_abs_rpm`: larger magnitudes are absurd; `frame_timeout`: age after which a partial
+    /// frame is dropped when new bytes arrive.
+    pub fn new(max_abs_rpm: f64, frame_timeout: Duration) -> WheelCommandDecoder {
         WheelCommandDecoder {
             buf: [0; MAX_FRAME],
             len: 0,
             max_abs_rpm,
+            frame_timeout,
+            partial_since: Duration::ZERO,
             in_garbage: false,
             unreported: 0,
             unreported_new_run: false,
@@ -111,22 +120,20 @@ impl WheelCommandDecoder {
         self.len
     }
 
-    /// Gives up the unfinished frame: its bytes count as garbage, reported
-    /// with the next [`feed`](Self::feed).
-    pub fn abandon_partial(&mut self) {
-        let stale = self.len;
-        self.len = 0;
-        if stale > 0 {
+    /// Feeds bytes received at `now`; `decision` gets every decision they complete, in order.
+    pub fn feed(&mut self, now: Duration, bytes: &[u8], mut decision: impl FnMut(Decoded)) {
+        if self.len > 0 && now.saturating_sub(self.partial_since) > self.frame_timeout {
+            let stale = self.len;
+            self.len = 0;
             self.skip(stale);
         }
-    }
-
-    /// Feeds received bytes; `decision` gets every decision they complete, in order.
-    pub fn feed(&mut self, bytes: &[u8], mut decision: impl FnMut(Decoded)) {
         for &byte in bytes {
-            if self.len == 0 && byte != FRAME_START {
-                self.skip(1);
-                continue;
+            if self.len == 0 {
+                if byte != FRAME_START {
+                    self.skip(1);
+                    continue;
+                }
+                self.partial_since = now;
             }
             self.buf[self.len] = byte;
             self.len += 1;
@@ -302,9 +309,13 @@ mod tests {
     use std::vec;
     use std::vec::Vec;
 
+    fn decoder() -> WheelCommandDecoder {
+        WheelCommandDecoder::new(10_000.0, Duration::from_millis(50))
+    }
+
     fn decode(bytes: &[u8]) -> Vec<Decoded> {
         let mut out = Vec::new();
-        WheelCommandDecoder::new(10_000.0).feed(bytes, |d| out.push(d));
+        decoder().feed(Duration::ZERO, bytes, |d| out.push(d));
         out
     }
 
@@ -411,22 +422,45 @@ mod tests {
     }
 
     #[test]
-    fn an_abandoned_partial_frame_is_garbage_joined_to_what_follows() {
-        let mut decoder = WheelCommandDecoder::new(10_000.0);
+    fn stale_partial_frame_is_dropped() {
+        let mut decoder = decoder();
         let mut out = Vec::new();
-        decoder.feed(&[0x82, 0xFA, 0x00], |d| out.push(d));
+        decoder.feed(Duration::ZERO, &[0x82, 0xFA, 0x00], |d| out.push(d));
         assert_eq!((out.len(), decoder.pending()), (0, 3));
-        decoder.abandon_partial();
-        decoder.feed(&[0x00, 0x82, 0x01, 0x02], |d| out.push(d));
+        let frame = WheelCommand {
+            left_rpm: 1.0,
+            right_rpm: 2.0,
+        }
+        .encode();
+        decoder.feed(Duration::from_millis(100), &frame, |d| out.push(d));
         assert_eq!(
             out,
             vec![
                 Decoded::Garbage {
-                    bytes: 4,
+                    bytes: 3,
                     new_run: true
                 },
                 cmd(1.0, 2.0)
             ]
         );
+    }
+
+    #[test]
+    fn a_frame_is_timed_from_its_own_first_byte() {
+        let mut decoder = decoder();
+        let mut out = Vec::new();
+        let frame = WheelCommand {
+            left_rpm: 3.0,
+            right_rpm: -4.0,
+        }
+        .encode();
+        // A frame completes at 40 ms and the next starts then: at 80 ms it is 40 ms old.
+        let mut bytes = frame[..5].to_vec();
+        decoder.feed(Duration::ZERO, &bytes, |d| out.push(d));
+        bytes = frame[5..].to_vec();
+        bytes.extend_from_slice(&frame[..5]);
+        decoder.feed(Duration::from_millis(40), &bytes, |d| out.push(d));
+        decoder.feed(Duration::from_millis(80), &frame[5..], |d| out.push(d));
+        assert_eq!(out, vec![cmd(3.0, -4.0), cmd(3.0, -4.0)]);
     }
 }

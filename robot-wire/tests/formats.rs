@@ -5,7 +5,9 @@
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
-use robot_wire::robotat::{decode_request, Framed, Malformed, Request, RequestError, RequestFramer};
+use robot_wire::robotat::{
+    decode_request, Framed, Malformed, Request, RequestError, RequestFramer,
+};
 use robot_wire::{
     decode_telemetry, encode_pose_reply, encode_pose_request, encode_telemetry, encode_waypoint,
     parse_first_pose, parse_odometry_report, parse_poses, yaw_from_quaternion, Framing,
@@ -15,9 +17,18 @@ use robot_wire::{
 
 #[test]
 fn the_pose_request_is_exact() {
-    assert_eq!(encode_pose_request(125).as_bytes(), br#"{"dst":1,"cmd":1,"pld":125}"#);
-    assert_eq!(encode_pose_request(0).as_bytes(), br#"{"dst":1,"cmd":1,"pld":0}"#);
-    assert_eq!(encode_pose_request(7).as_bytes(), br#"{"dst":1,"cmd":1,"pld":7}"#);
+    assert_eq!(
+        encode_pose_request(125).as_bytes(),
+        br#"{"dst":1,"cmd":1,"pld":125}"#
+    );
+    assert_eq!(
+        encode_pose_request(0).as_bytes(),
+        br#"{"dst":1,"cmd":1,"pld":0}"#
+    );
+    assert_eq!(
+        encode_pose_request(7).as_bytes(),
+        br#"{"dst":1,"cmd":1,"pld":7}"#
+    );
     assert_eq!(
         encode_pose_request(u32::MAX).as_bytes(),
         br#"{"dst":1,"cmd":1,"pld":4294967295}"#
@@ -49,7 +60,10 @@ fn both_reply_framings_parse() {
             [4.0, 5.0, 6.0, 0.0, 0.0, 0.0, 1.0]
         ]
     );
-    assert_eq!(parse_first_pose(two).unwrap().0, [1.0, 2.0, 3.0, 1.0, 0.0, 0.0, 0.0]);
+    assert_eq!(
+        parse_first_pose(two).unwrap().0,
+        [1.0, 2.0, 3.0, 1.0, 0.0, 0.0, 0.0]
+    );
     // Bodies beyond the room given are counted, not kept.
     let mut one = [[0.0; 7]];
     assert_eq!(parse_poses(two, &mut one).unwrap().bodies, 2);
@@ -72,23 +86,37 @@ fn bad_replies_are_told_apart() {
         (b"[1,2,3,4,5,6,7,]", Malformed),
     ];
     for (bytes, error) in cases {
-        assert_eq!(parse_first_pose(bytes), Err(error), "{}", String::from_utf8_lossy(bytes));
+        assert_eq!(
+            parse_first_pose(bytes),
+            Err(error),
+            "{}",
+            String::from_utf8_lossy(bytes)
+        );
     }
 }
 
 #[test]
 fn replies_are_written_in_both_framings() {
-    let poses = [[0.5, -0.25, 0.04, 0.965926, 0.0, -0.0, 0.258819], [1e-7, -1e-7, 2.0, f64::NAN, 1.0, 0.0, 0.0]];
+    let poses = [
+        [0.5, -0.25, 0.04, 0.965926, 0.0, -0.0, 0.258819],
+        [1e-7, -1e-7, 2.0, f64::NAN, 1.0, 0.0, 0.0],
+    ];
     let mut array = String::new();
     encode_pose_reply(Framing::Array, &poses, &mut array).unwrap();
-    assert_eq!(array, "[0.5,-0.25,0.04,0.965926,0,0,0.258819,0,0,2,0,1,0,0]");
+    assert_eq!(
+        array,
+        "[0.5,-0.25,0.04,0.965926,0,0,0.258819,0,0,2,0,1,0,0]"
+    );
     let mut object = String::new();
     encode_pose_reply(Framing::Object, &poses[..1], &mut object).unwrap();
     assert_eq!(object, r#"{"data":[0.5,-0.25,0.04,0.965926,0,0,0.258819]}"#);
     // Large values are written out in full and read back.
     let mut large = String::new();
     encode_pose_reply(Framing::Array, &[[1e30; 7]], &mut large).unwrap();
-    assert!(large.starts_with("[1000000000000000019884624838656,"), "{large}");
+    assert!(
+        large.starts_with("[1000000000000000019884624838656,"),
+        "{large}"
+    );
     assert_eq!(poses_of(&large)[0], [1e30; 7]);
 }
 
@@ -100,7 +128,10 @@ fn poses_of(text: &str) -> Vec<[f64; 7]> {
 fn yaw_follows_the_firmware_formula() {
     for yaw in [-3.0, -PI / 2.0, -0.4, 0.0, 0.3, 1.0, PI / 2.0, 2.9] {
         let (qw, qz) = ((yaw / 2.0f64).cos(), (yaw / 2.0f64).sin());
-        assert!((yaw_from_quaternion(qw, 0.0, 0.0, qz) - yaw).abs() < 1e-12, "{yaw}");
+        assert!(
+            (yaw_from_quaternion(qw, 0.0, 0.0, qz) - yaw).abs() < 1e-12,
+            "{yaw}"
+        );
     }
     // The formula itself, on a quaternion with every component set.
     let (qw, qx, qy, qz): (f64, f64, f64, f64) = (0.8, 0.1, -0.2, 0.55);
@@ -110,7 +141,13 @@ fn yaw_follows_the_firmware_formula() {
 
 #[test]
 fn the_wheel_command_is_cbor_float32() {
-    let frame = |left_rpm, right_rpm| WheelCommand { left_rpm, right_rpm }.encode();
+    let frame = |left_rpm, right_rpm| {
+        WheelCommand {
+            left_rpm,
+            right_rpm,
+        }
+        .encode()
+    };
     assert_eq!(
         frame(100.0, -50.5),
         [0x82, 0xFA, 0x42, 0xC8, 0x00, 0x00, 0xFA, 0xC2, 0x4A, 0x00, 0x00]
@@ -132,12 +169,27 @@ fn odometry_lines_parse_and_garbage_is_counted() {
     let line = br#"{"x":12.500,"y":-3.000,"theta":0.1000,"drho":0.0100,"dtheta":-0.0020}"#;
     let report = parse_odometry_report(line).unwrap();
     assert_eq!(
-        (report.x_mm, report.y_mm, report.theta, report.drho, report.dtheta),
+        (
+            report.x_mm,
+            report.y_mm,
+            report.theta,
+            report.drho,
+            report.dtheta
+        ),
         (12.5, -3.0, 0.1, 0.01, -0.002)
     );
-    assert_eq!(parse_odometry_report(br#"{"x":1,"y":2,"theta":0}"#), Err(ReportError::MissingKey));
-    assert_eq!(parse_odometry_report(br#"{"drho":5,"dtheta":0}"#), Err(ReportError::Implausible));
-    assert_eq!(parse_odometry_report(br#"{"drho":"a","dtheta":0}"#), Err(ReportError::Malformed));
+    assert_eq!(
+        parse_odometry_report(br#"{"x":1,"y":2,"theta":0}"#),
+        Err(ReportError::MissingKey)
+    );
+    assert_eq!(
+        parse_odometry_report(br#"{"drho":5,"dtheta":0}"#),
+        Err(ReportError::Implausible)
+    );
+    assert_eq!(
+        parse_odometry_report(br#"{"drho":"a","dtheta":0}"#),
+        Err(ReportError::Malformed)
+    );
 
     let mut reader = OdometryReader::default();
     let mut outcomes = Vec::new();
@@ -154,7 +206,13 @@ fn odometry_lines_parse_and_garbage_is_counted() {
     }
     assert_eq!(
         outcomes,
-        vec![Err(ReportError::Malformed), Ok(0.01), Ok(0.03), Err(ReportError::Malformed), Ok(0.04)]
+        vec![
+            Err(ReportError::Malformed),
+            Ok(0.01),
+            Ok(0.03),
+            Err(ReportError::Malformed),
+            Ok(0.04)
+        ]
     );
     let mut long = vec![b'{'; 300];
     long.push(b'\n');
@@ -166,12 +224,25 @@ fn odometry_lines_parse_and_garbage_is_counted() {
 
 #[test]
 fn the_32u4_line_reads_back() {
-    let report = OdometryReport { x_mm: -1234.5, y_mm: 0.04, theta: 3.0, drho: 0.012345, dtheta: -0.5 };
+    let report = OdometryReport {
+        x_mm: -1234.5,
+        y_mm: 0.04,
+        theta: 3.0,
+        drho: 0.012345,
+        dtheta: -0.5,
+    };
     let line = report.encode();
-    assert_eq!(line.as_str(), "{\"x\":-1234.5,\"y\":0.0,\"theta\":3.0000,\"drho\":0.01235,\"dtheta\":-0.50000}\n");
+    assert_eq!(
+        line.as_str(),
+        "{\"x\":-1234.5,\"y\":0.0,\"theta\":3.0000,\"drho\":0.01235,\"dtheta\":-0.50000}\n"
+    );
     let mut got = Vec::new();
     OdometryReader::default().feed(line.as_bytes(), |outcome, len| got.push((outcome, len)));
-    let expected = OdometryReport { y_mm: 0.0, drho: 0.01235, ..report };
+    let expected = OdometryReport {
+        y_mm: 0.0,
+        drho: 0.01235,
+        ..report
+    };
     assert_eq!(got, vec![(Ok(expected), line.len())]);
 }
 
@@ -191,7 +262,12 @@ fn coalesced_and_split_waypoint_packets_all_count() {
     decoder.feed(&stream[27..], |p| got.push(p));
     let expected: Vec<_> = points
         .iter()
-        .map(|p| Some(Point { x: f64::from(p.x as f32), y: f64::from(p.y as f32) }))
+        .map(|p| {
+            Some(Point {
+                x: f64::from(p.x as f32),
+                y: f64::from(p.y as f32),
+            })
+        })
         .collect();
     assert_eq!(got, expected);
     // Non-finite or off-platform records are refused, and the stream stays aligned.
@@ -208,7 +284,13 @@ fn coalesced_and_split_waypoint_packets_all_count() {
 
 #[test]
 fn telemetry_is_the_field_json() {
-    let t = Telemetry { x: 0.12345, y: -1.5, theta_k: 1.23456, xg: 0.0, yg: 2.25 };
+    let t = Telemetry {
+        x: 0.12345,
+        y: -1.5,
+        theta_k: 1.23456,
+        xg: 0.0,
+        yg: 2.25,
+    };
     let packet = encode_telemetry(&t);
     assert_eq!(
         packet.as_str(),
@@ -216,9 +298,19 @@ fn telemetry_is_the_field_json() {
     );
     assert_eq!(
         decode_telemetry(packet.as_bytes()),
-        Some(Telemetry { x: 0.1235, theta_k: 1.2346, ..t })
+        Some(Telemetry {
+            x: 0.1235,
+            theta_k: 1.2346,
+            ..t
+        })
     );
-    let packet = encode_telemetry(&Telemetry { x: f64::NAN, y: f64::INFINITY, theta_k: -1e300, xg: 0.0, yg: 0.0 });
+    let packet = encode_telemetry(&Telemetry {
+        x: f64::NAN,
+        y: f64::INFINITY,
+        theta_k: -1e300,
+        xg: 0.0,
+        yg: 0.0,
+    });
     let value: serde_json::Value = serde_json::from_slice(packet.as_bytes()).expect("valid JSON");
     assert_eq!(value["x"], 0.0);
     assert_eq!(value["y"], 0.0);
@@ -228,7 +320,13 @@ fn telemetry_is_the_field_json() {
 #[cfg(feature = "serde")]
 #[test]
 fn the_serde_names_are_the_wires() {
-    let t = Telemetry { x: 0.5, y: -1.0, theta_k: 0.25, xg: 0.0, yg: 2.0 };
+    let t = Telemetry {
+        x: 0.5,
+        y: -1.0,
+        theta_k: 0.25,
+        xg: 0.0,
+        yg: 2.0,
+    };
     assert_eq!(
         serde_json::to_string(&t).unwrap(),
         r#"{"x":0.5,"y":-1.0,"thetaK":0.25,"xg":0.0,"yg":2.0}"#
@@ -242,7 +340,8 @@ fn the_serde_names_are_the_wires() {
 
 #[test]
 fn only_telemetry_decodes_as_telemetry() {
-    let t = decode_telemetry(br#"{"x":0.5,"y":-1,"thetaK":0.1,"xg":0.6,"yg":-1.1, "extra":[1]} "#).unwrap();
+    let t = decode_telemetry(br#"{"x":0.5,"y":-1,"thetaK":0.1,"xg":0.6,"yg":-1.1, "extra":[1]} "#)
+        .unwrap();
     assert_eq!((t.theta_k, t.yg), (0.1, -1.1));
     for bad in [
         &br#"{"x":1}"#[..],
@@ -251,7 +350,12 @@ fn only_telemetry_decodes_as_telemetry() {
         br#"{"x":0.5,"x":0.5,"y":-1,"thetaK":0.1,"xg":0.6,"yg":-1.1}"#,
         br#"{"x":"0.5","y":-1,"thetaK":0.1,"xg":0.6,"yg":-1.1}"#,
     ] {
-        assert_eq!(decode_telemetry(bad), None, "{}", String::from_utf8_lossy(bad));
+        assert_eq!(
+            decode_telemetry(bad),
+            None,
+            "{}",
+            String::from_utf8_lossy(bad)
+        );
     }
 }
 
@@ -268,21 +372,59 @@ fn request(bytes: &[u8]) -> Result<Vec<u32>, String> {
 #[test]
 fn requests_decode_and_bad_ones_say_why() {
     assert_eq!(request(br#"{"dst":1,"cmd":1,"pld":125}"#), Ok(vec![125]));
-    assert_eq!(request(br#"{ "pld" : [2, 125,1] , "cmd":1, "dst":1, "x":{"y":[null]} }"#), Ok(vec![2, 125, 1]));
-    assert_eq!(request(br#"{"dst":1,"cmd":1,"pld":7,"pld":[]}"#), Ok(vec![]));
+    assert_eq!(
+        request(br#"{ "pld" : [2, 125,1] , "cmd":1, "dst":1, "x":{"y":[null]} }"#),
+        Ok(vec![2, 125, 1])
+    );
+    assert_eq!(
+        request(br#"{"dst":1,"cmd":1,"pld":7,"pld":[]}"#),
+        Ok(vec![])
+    );
     let cases: [(&[u8], &str); 9] = [
-        (br#"{"dst":1,"cmd":1,"pld":1,}"#, "invalid JSON: trailing comma at line 1 column 26"),
-        (b"{\"dst\":1,\n\"cmd\" 1}", "invalid JSON: expected `:` at line 2 column 7"),
-        (br#"{"dst":"1","cmd":1,"pld":1}"#, "`dst` and `cmd` must be integers"),
-        (br#"{"dst":1.0,"cmd":1,"pld":1}"#, "`dst` and `cmd` must be integers"),
-        (br#"{"dst":1,"cmd":1}"#, "`pld` must be a non-negative integer id or a list of them"),
-        (br#"{"dst":1,"cmd":1,"pld":-3}"#, "`pld` must be a non-negative integer id or a list of them"),
-        (br#"{"dst":1,"cmd":1,"pld":4294967296}"#, "`pld` must be a non-negative integer id or a list of them"),
-        (br#"{"dst":1,"cmd":1,"pld":[1,"2"]}"#, "`pld` must be a non-negative integer id or a list of them"),
-        (br#"{"dst":2,"cmd":5,"pld":1}"#, "UnknownCommand { dst: 2, cmd: 5 }"),
+        (
+            br#"{"dst":1,"cmd":1,"pld":1,}"#,
+            "invalid JSON: trailing comma at line 1 column 26",
+        ),
+        (
+            b"{\"dst\":1,\n\"cmd\" 1}",
+            "invalid JSON: expected `:` at line 2 column 7",
+        ),
+        (
+            br#"{"dst":"1","cmd":1,"pld":1}"#,
+            "`dst` and `cmd` must be integers",
+        ),
+        (
+            br#"{"dst":1.0,"cmd":1,"pld":1}"#,
+            "`dst` and `cmd` must be integers",
+        ),
+        (
+            br#"{"dst":1,"cmd":1}"#,
+            "`pld` must be a non-negative integer id or a list of them",
+        ),
+        (
+            br#"{"dst":1,"cmd":1,"pld":-3}"#,
+            "`pld` must be a non-negative integer id or a list of them",
+        ),
+        (
+            br#"{"dst":1,"cmd":1,"pld":4294967296}"#,
+            "`pld` must be a non-negative integer id or a list of them",
+        ),
+        (
+            br#"{"dst":1,"cmd":1,"pld":[1,"2"]}"#,
+            "`pld` must be a non-negative integer id or a list of them",
+        ),
+        (
+            br#"{"dst":2,"cmd":5,"pld":1}"#,
+            "UnknownCommand { dst: 2, cmd: 5 }",
+        ),
     ];
     for (bytes, why) in cases {
-        assert_eq!(request(bytes), Err(why.to_string()), "{}", String::from_utf8_lossy(bytes));
+        assert_eq!(
+            request(bytes),
+            Err(why.to_string()),
+            "{}",
+            String::from_utf8_lossy(bytes)
+        );
     }
     let ids = vec!["1"; 257].join(",");
     assert_eq!(
@@ -293,21 +435,33 @@ fn requests_decode_and_bad_ones_say_why() {
 
 #[test]
 fn a_bad_start_shows_its_first_bytes_as_rust_would() {
-    for start in [&b"hello"[..], b"[1,2,3]", b"\xff\xfe{}", b"it's \"quoted\"\t\x01 and more than sixteen", b"e\xcc\x81\xe2\x82"] {
+    for start in [
+        &b"hello"[..],
+        b"[1,2,3]",
+        b"\xff\xfe{}",
+        b"it's \"quoted\"\t\x01 and more than sixteen",
+        b"e\xcc\x81\xe2\x82",
+    ] {
         let mut framer = RequestFramer::new(1024);
-        let Framed::Done { outcome: Err(RequestError::Malformed(m @ Malformed::BadStart { .. })), .. } =
-            framer.next(start)
+        let Framed::Done {
+            outcome: Err(RequestError::Malformed(m @ Malformed::BadStart { .. })),
+            ..
+        } = framer.next(start)
         else {
             panic!("{start:?} is not a request start");
         };
         let shown = String::from_utf8_lossy(&start[..start.len().min(16)]);
-        assert_eq!(m.to_string(), format!("expected a JSON object or EXIT, got {shown:?}"));
+        assert_eq!(
+            m.to_string(),
+            format!("expected a JSON object or EXIT, got {shown:?}")
+        );
     }
 }
 
 #[test]
 fn the_framer_cuts_requests_and_exit_out_of_a_stream() {
-    let stream = b" {\"dst\":1,\"cmd\":1,\"pld\":1}\n{\"a\":\"}{\",\"dst\":1,\"cmd\":1,\"pld\":[2]}EXIT{";
+    let stream =
+        b" {\"dst\":1,\"cmd\":1,\"pld\":1}\n{\"a\":\"}{\",\"dst\":1,\"cmd\":1,\"pld\":[2]}EXIT{";
     let mut framer = RequestFramer::new(1024);
     let mut at = 0;
     let mut got = Vec::new();
@@ -331,12 +485,18 @@ fn the_framer_cuts_requests_and_exit_out_of_a_stream() {
     let mut framer = RequestFramer::new(8);
     assert_eq!(
         framer.next(br#"{"dst":1,"cmd":1}"#),
-        Framed::Done { len: 0, outcome: Err(RequestError::Oversized { bytes: 17 }) }
+        Framed::Done {
+            len: 0,
+            outcome: Err(RequestError::Oversized { bytes: 17 })
+        }
     );
     let mut framer = RequestFramer::new(8);
     assert_eq!(
         framer.next(br#"  {"dst":1,"#),
-        Framed::Done { len: 2, outcome: Err(RequestError::Oversized { bytes: 9 }) }
+        Framed::Done {
+            len: 2,
+            outcome: Err(RequestError::Oversized { bytes: 9 })
+        }
     );
     let mut text = String::new();
     write!(text, "{:?}", RequestFramer::new(1).next(b"EX")).unwrap();

@@ -85,15 +85,7 @@ impl Point {
 }
 
 /// Angle `a` wrapped into (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let mut a = a % std::f64::consts::TAU;
-    if a <= -std::f64::consts::PI {
-        a += std::f64::consts::TAU;
-    } else if a > std::f64::consts::PI {
-        a -= std::f64::consts::TAU;
-    }
-    a
-}
+pub use robot_wire::wrap_angle;
 
 /// Total length of a polyline.
 pub fn length(points: &[Point]) -> f64 {

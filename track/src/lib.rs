@@ -24,4 +24,4 @@ pub use model::{
 };
 pub use plan::{LanePosition, PlanError};
 pub use route::{Route, RouteError, RADIUS_WINDOW_M};
-pub use svg::{MapFrame, MapSvg, Marker, PathStyle};
+pub use svg::{escape_xml, MapFrame, MapSvg, Marker, PathStyle};

@@ -106,14 +106,14 @@ fn stroke(style: &PathStyle) -> String {
     };
     format!(
         "fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" stroke-linejoin=\"round\" stroke-linecap=\"round\"{dash}",
-        escape(&style.colour),
+        escape_xml(&style.colour),
         style.width_px
     )
 }
 
 /// One marker centred at pixel (x, y).
 fn marker_svg(x: f64, y: f64, shape: Marker, colour: &str) -> String {
-    let c = escape(colour);
+    let c = escape_xml(colour);
     match shape {
         Marker::Circle => format!("<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"6\" fill=\"{c}\" stroke=\"white\" stroke-width=\"1.5\"/>"),
         Marker::Square => format!("<rect x=\"{:.1}\" y=\"{:.1}\" width=\"11\" height=\"11\" fill=\"{c}\" stroke=\"white\" stroke-width=\"1.5\"/>", x - 5.5, y - 5.5),
@@ -122,12 +122,28 @@ fn marker_svg(x: f64, y: f64, shape: Marker, colour: &str) -> String {
     }
 }
 
-/// Escapes text for SVG content and attributes.
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+/// Text for XML or HTML content and attributes (the rig's SVG maps, HTML
+/// reports and JUnit files): markup and quotes escaped, and the characters
+/// XML 1.0 cannot carry (control characters from a firmware's output) shown
+/// as `\u{…}`.
+pub fn escape_xml(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            '\n' | '\t' => out.push(c),
+            '\r' => out.push_str("&#13;"),
+            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => {
+                let _ = write!(out, "\\u{{{:x}}}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 impl<'a> MapSvg<'a> {
@@ -290,7 +306,7 @@ impl<'a> MapSvg<'a> {
                         let _ = writeln!(
                             self.overlays,
                             "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"4\" fill=\"{}\"/>",
-                            escape(&style.colour)
+                            escape_xml(&style.colour)
                         );
                     }
                 }
@@ -330,7 +346,7 @@ impl<'a> MapSvg<'a> {
         let _ = writeln!(
             s,
             "<title>{}</title>",
-            escape(self.title.as_deref().unwrap_or(&t.name))
+            escape_xml(self.title.as_deref().unwrap_or(&t.name))
         );
         let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
         for (k, line) in self.title_lines().iter().enumerate() {
@@ -339,7 +355,7 @@ impl<'a> MapSvg<'a> {
                 "<text class=\"title\" x=\"{MARGIN_PX}\" y=\"{:.0}\" font-size=\"15\"{}>{}</text>",
                 MARGIN_PX + 6.0 + TITLE_PX * k as f64,
                 if k == 0 { " font-weight=\"bold\"" } else { "" },
-                escape(line)
+                escape_xml(line)
             );
         }
         // Platform: green areas everywhere roads are not.
@@ -446,7 +462,7 @@ impl<'a> MapSvg<'a> {
             let _ = writeln!(
                 s,
                 "<text x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"15\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"#123\" stroke=\"white\" stroke-width=\"3\" paint-order=\"stroke\">{}</text>",
-                escape(&z.name)
+                escape_xml(&z.name)
             );
         }
         // Legend.
@@ -459,7 +475,7 @@ impl<'a> MapSvg<'a> {
         let _ = writeln!(
             s,
             "<text x=\"0\" y=\"0\" font-weight=\"bold\">{}</text>",
-            escape(&t.name)
+            escape_xml(&t.name)
         );
         let fixed = [
             (format!("<rect x=\"0\" y=\"-8\" width=\"22\" height=\"14\" fill=\"{ASPHALT}\"/>"), "road".to_string()),
@@ -483,7 +499,7 @@ impl<'a> MapSvg<'a> {
             let _ = writeln!(
                 s,
                 "<g transform=\"translate(0,{y:.0})\">{icon}<text x=\"30\" y=\"5\">{}</text></g>",
-                escape(label)
+                escape_xml(label)
             );
         }
         s.push_str("</g>\n</svg>\n");

@@ -407,7 +407,7 @@ fn check_well_formed(svg: &str) -> Result<(), String> {
         }
         for (i, _) in text.match_indices('&') {
             let ent = &text[i..];
-            if !["&amp;", "&lt;", "&gt;", "&quot;"]
+            if !["&amp;", "&lt;", "&gt;", "&quot;", "&#"]
                 .iter()
                 .any(|e| ent.starts_with(e))
             {

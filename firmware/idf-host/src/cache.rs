@@ -3,20 +3,17 @@
 
 use std::path::PathBuf;
 
-/// FNV-1a, 64 bit: a stable content hash (the cache key need not resist attacks).
-struct Fnv(u64);
+use robot_wire::hash::Fnv1a;
 
-impl Fnv {
+/// FNV-1a, 64 bit, over length-delimited fields: a stable content hash (the cache key need not
+/// resist attacks).
+struct Fields(Fnv1a);
+
+impl Fields {
     fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
+        self.0.write(bytes);
         // length-delimit fields so ("ab","c") and ("a","bc") differ
-        for b in (bytes.len() as u64).to_le_bytes() {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
+        self.0.write(&(bytes.len() as u64).to_le_bytes());
     }
 }
 
@@ -27,7 +24,7 @@ pub fn key(
     runtime: &[(&str, &str)],
     app_files: &[(String, Vec<u8>)],
 ) -> String {
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    let mut h = Fields(Fnv1a::new());
     h.write(cc.as_bytes());
     for f in flags {
         h.write(f.as_bytes());
@@ -40,7 +37,7 @@ pub fn key(
         h.write(path.as_bytes());
         h.write(bytes);
     }
-    format!("{:016x}", h.0)
+    format!("{:016x}", h.0.finish())
 }
 
 /// `$HIL_IDF_CACHE`, else `<target dir>/idf-host` (CARGO_TARGET_DIR, or the directory holding

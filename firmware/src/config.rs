@@ -1,0 +1,177 @@
+//! What the firmware can be told ([`FirmwareConfig`], the keys of its TOML
+//! file) and the check that every value is usable before it runs.
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Geometry, LookaheadConfig, PidGains, Point};
+use crate::ekf::EkfConfig;
+
+/// Which controller drives the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// The field firmware's exponential-approach PID toward the latest waypoint.
+    #[default]
+    Pid,
+    /// Pure pursuit along the received waypoints with curvature-limited speed.
+    Lookahead,
+}
+
+/// Everything the firmware can be told. The default is the field firmware's
+/// behaviour (agent 125, marker offset 3.2 rad, field gains and σ values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FirmwareConfig {
+    /// The Robotat agent (rigid body) id asked for.
+    pub agent: u32,
+    /// Subtracted from the body yaw to get the robot heading.
+    pub marker_offset_rad: f64,
+    pub controller: ControllerKind,
+    pub pid: PidGains,
+    pub lookahead: LookaheadConfig,
+    /// Top forward speed, m/s.
+    pub v_max: f64,
+    pub ekf: EkfConfig,
+    pub geometry: Geometry,
+    /// Wheel commands are clamped to ±this.
+    pub clamp_rpm: f64,
+    /// Driven to until the first waypoint arrives. Default: the platform centre (0, 0).
+    pub first_goal: Point,
+    pub command_period_ms: u64,
+    pub robotat_period_ms: u64,
+    /// A pose reply not complete this long after its request is given up.
+    pub robotat_timeout_ms: u64,
+    pub telemetry_period_ms: u64,
+    /// First wait before reconnecting to the Robotat server; doubles per failure.
+    pub reconnect_initial_ms: u64,
+    pub reconnect_max_ms: u64,
+    /// Serial line rate, used to estimate when a report line left the 32U4.
+    pub serial_baud: u32,
+    /// With no odometry report for this long, the controller runs at each
+    /// command tick on the mocap-corrected estimate instead.
+    pub odometry_timeout_ms: u64,
+}
+
+impl Default for FirmwareConfig {
+    fn default() -> FirmwareConfig {
+        FirmwareConfig {
+            agent: 125,
+            marker_offset_rad: 3.2,
+            controller: ControllerKind::Pid,
+            pid: PidGains::default(),
+            lookahead: LookaheadConfig::default(),
+            v_max: 0.5,
+            ekf: EkfConfig::default(),
+            geometry: Geometry::default(),
+            clamp_rpm: 850.0,
+            first_goal: Point { x: 0.0, y: 0.0 },
+            command_period_ms: 100,
+            robotat_period_ms: 100,
+            robotat_timeout_ms: 1000,
+            telemetry_period_ms: 100,
+            reconnect_initial_ms: 500,
+            reconnect_max_ms: 5000,
+            serial_baud: 115_200,
+            odometry_timeout_ms: 300,
+        }
+    }
+}
+
+/// A configuration value out of range.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("firmware config: `{field}` {problem}")]
+pub struct ConfigError {
+    pub field: &'static str,
+    pub problem: &'static str,
+}
+
+impl FirmwareConfig {
+    /// Checks every value is usable (finite, positive where it must be).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |field, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be a positive number",
+                })
+            }
+        };
+        let non_negative = |field, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be a number ≥ 0",
+                })
+            }
+        };
+        let finite = |field, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be a finite number",
+                })
+            }
+        };
+        let period = |field, v: u64| {
+            if v > 0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    problem: "must be at least 1 ms",
+                })
+            }
+        };
+        finite("marker_offset_rad", self.marker_offset_rad)?;
+        positive("v_max", self.v_max)?;
+        positive("clamp_rpm", self.clamp_rpm)?;
+        finite("pid.alpha", self.pid.alpha)?;
+        finite("pid.kp_o", self.pid.kp_o)?;
+        finite("pid.ki_o", self.pid.ki_o)?;
+        finite("pid.kd_o", self.pid.kd_o)?;
+        positive("lookahead.lookahead_m", self.lookahead.lookahead_m)?;
+        positive(
+            "lookahead.max_lateral_accel",
+            self.lookahead.max_lateral_accel,
+        )?;
+        positive("lookahead.max_decel", self.lookahead.max_decel)?;
+        non_negative("lookahead.preview_m", self.lookahead.preview_m)?;
+        non_negative("lookahead.latency_ms", self.lookahead.latency_ms)?;
+        positive("lookahead.turn_rate", self.lookahead.turn_rate)?;
+        non_negative("ekf.sigma_drho", self.ekf.sigma_drho)?;
+        non_negative("ekf.sigma_dtheta", self.ekf.sigma_dtheta)?;
+        non_negative("ekf.sigma_x", self.ekf.sigma_x)?;
+        non_negative("ekf.sigma_y", self.ekf.sigma_y)?;
+        non_negative("ekf.sigma_theta", self.ekf.sigma_theta)?;
+        positive("ekf.initial_p", self.ekf.initial_p)?;
+        positive("geometry.wheel_radius_mm", self.geometry.wheel_radius_mm)?;
+        positive("geometry.half_axle_mm", self.geometry.half_axle_mm)?;
+        finite("first_goal.x", self.first_goal.x)?;
+        finite("first_goal.y", self.first_goal.y)?;
+        period("command_period_ms", self.command_period_ms)?;
+        period("robotat_period_ms", self.robotat_period_ms)?;
+        period("robotat_timeout_ms", self.robotat_timeout_ms)?;
+        period("telemetry_period_ms", self.telemetry_period_ms)?;
+        period("reconnect_initial_ms", self.reconnect_initial_ms)?;
+        period("odometry_timeout_ms", self.odometry_timeout_ms)?;
+        if self.reconnect_max_ms < self.reconnect_initial_ms {
+            return Err(ConfigError {
+                field: "reconnect_max_ms",
+                problem: "must be at least reconnect_initial_ms",
+            });
+        }
+        if self.serial_baud == 0 {
+            return Err(ConfigError {
+                field: "serial_baud",
+                problem: "must be positive",
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,46 @@
+//! What the firmware counts on each link: the Robotat client and its mocap
+//! samples, the serial link, the waypoint and telemetry links.
+
+use serde::{Deserialize, Serialize};
+
+/// Counters of the Robotat link and the mocap samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct MocapCounters {
+    pub connects: u64,
+    pub connect_failures: u64,
+    pub disconnects: u64,
+    pub requests: u64,
+    pub replies: u64,
+    /// Samples that corrected the estimate.
+    pub corrections: u64,
+    /// Samples identical to the previous one (skipped).
+    pub frozen: u64,
+    /// All-zero samples or replies without a body (skipped).
+    pub untracked: u64,
+    /// Requests with no complete reply within the timeout (skipped).
+    pub timeouts: u64,
+    /// Replies that were not a pose (skipped).
+    pub malformed: u64,
+}
+
+/// Counters of the serial link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct SerialCounters {
+    pub commands_sent: u64,
+    pub write_errors: u64,
+    pub read_errors: u64,
+    pub reports: u64,
+    pub bad_reports: u64,
+    /// Command ticks at which the controller ran without a fresh report.
+    pub stale_odometry_steps: u64,
+}
+
+/// Counters of the waypoint and telemetry links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LinkCounters {
+    pub waypoints: u64,
+    pub bad_waypoints: u64,
+    pub waypoint_client_drops: u64,
+    pub telemetry_sent: u64,
+    pub telemetry_errors: u64,
+}

@@ -1,0 +1,79 @@
+//! What the firmware trusts of its inputs: mocap samples screened for frozen,
+//! untracked or invalid poses before they reach the EKF, and odometry reports
+//! screened for motion the robot cannot have made.
+
+use std::time::Duration;
+
+use robot_wire::{wrap_angle, yaw_from_quaternion, OdometryReport};
+
+use crate::control::{Pose, Twist};
+
+/// What a mocap sample is worth to the estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MocapVerdict {
+    /// A new pose of the robot (heading = body yaw − marker offset).
+    Fresh(Pose),
+    /// Identical to the previous sample: the server is repeating a lost body.
+    Frozen,
+    /// All zeros: the server's untracked body.
+    Untracked,
+    /// Not a usable pose (a quaternion far from unit length).
+    Invalid,
+}
+
+/// Screens samples: remembers the previous one to spot frozen poses.
+#[derive(Debug, Clone)]
+pub struct MocapScreen {
+    marker_offset_rad: f64,
+    previous: Option<[f64; 7]>,
+}
+
+impl MocapScreen {
+    pub fn new(marker_offset_rad: f64) -> MocapScreen {
+        MocapScreen {
+            marker_offset_rad,
+            previous: None,
+        }
+    }
+
+    pub fn judge(&mut self, sample: [f64; 7]) -> MocapVerdict {
+        let previous = self.previous.replace(sample);
+        if sample.iter().all(|&v| v == 0.0) {
+            return MocapVerdict::Untracked;
+        }
+        if previous == Some(sample) {
+            return MocapVerdict::Frozen;
+        }
+        let [x, y, _z, qw, qx, qy, qz] = sample;
+        let norm = (qw * qw + qx * qx + qy * qy + qz * qz).sqrt();
+        if !(0.5..=1.5).contains(&norm) {
+            return MocapVerdict::Invalid;
+        }
+        MocapVerdict::Fresh(Pose {
+            x,
+            y,
+            theta: wrap_angle(yaw_from_quaternion(qw, qx, qy, qz) - self.marker_offset_rad),
+        })
+    }
+}
+
+/// How much faster than commanded the wheels may turn between two reports (the 32U4's speed
+/// loop lags a change of command; the canvas makes the encoders slip): m/s and rad/s.
+const REPORT_SLACK_M_S: f64 = 0.5;
+const REPORT_SLACK_RAD_S: f64 = 5.0;
+
+/// Whether a report's motion is one the robot can have made in `elapsed` since the previous
+/// report, driven by the last command `applied` (with slack for the speed loop and slip): a
+/// bit error in a digit still parses (`"drho":8.03956`), and one such report throws the
+/// estimate metres or radians off, which the field EKF's tiny odometry noise then keeps.
+pub(crate) fn plausible(report: &OdometryReport, elapsed: Duration, applied: Twist) -> bool {
+    let dt = elapsed.as_secs_f64().min(1.0);
+    report.drho.abs() <= (applied.v.abs() + REPORT_SLACK_M_S) * dt + 0.02
+        && report.dtheta.abs() <= (applied.omega.abs() + REPORT_SLACK_RAD_S) * dt + 0.1
+}
+
+/// How long a report line of `len` bytes takes on the wire at `baud` (10 bits a byte).
+pub(crate) fn line_transit(len: usize, baud: u32) -> Duration {
+    let baud = u64::from(baud.max(1));
+    Duration::from_micros(len as u64 * 10 * 1_000_000 / baud)
+}

@@ -1,0 +1,359 @@
+//! The firmware's tasks over its links (SPEC §6), as one poll-driven, sans-IO
+//! state machine: [`Firmware::poll`] runs every task due at the given time.
+
+use std::time::Duration;
+
+use robot_wire::{
+    encode_telemetry, OdometryReader, OdometryReport, PoseReplyError, Telemetry, WaypointDecoder,
+    WheelCommand,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::alignment::{align_to_estimate, motion_between, RequestAnchor, MAX_ALIGNMENT_S};
+use crate::config::{ControllerKind, FirmwareConfig};
+use crate::control::{ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
+use crate::counters::{LinkCounters, MocapCounters, SerialCounters};
+use crate::ekf::Ekf;
+use crate::links::FirmwareIo;
+use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
+use crate::schedule::{ms, Periodic};
+use crate::screening::{line_transit, plausible, MocapScreen, MocapVerdict};
+
+/// A snapshot of the firmware: estimate, goal, last command, link status.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FirmwareState {
+    pub estimate: Pose,
+    /// Whether a mocap pose has corrected the estimate yet (the robot holds still until then).
+    pub localised: bool,
+    /// The latest waypoint, or the first goal before any.
+    pub goal: Point,
+    pub twist: Twist,
+    /// The wheel command sent every period.
+    pub wheels: WheelSpeeds,
+    pub robotat_connected: bool,
+    pub mocap: MocapCounters,
+    pub serial: SerialCounters,
+    pub links: LinkCounters,
+}
+
+/// The active controller, held inline (a fixed size, no heap).
+#[allow(clippy::large_enum_variant)]
+enum Controller {
+    Pid(ExpPid),
+    Lookahead(Lookahead),
+}
+
+/// The firmware.
+pub struct Firmware {
+    config: FirmwareConfig,
+    ekf: Ekf,
+    controller: Controller,
+    localised: bool,
+    goal: Point,
+    waypoint_seen: bool,
+    twist: Twist,
+    wheels: WheelSpeeds,
+    odometry: OdometryReader,
+    last_report_at: Duration,
+    /// The last good report, and whether reports were lost since.
+    last_odometry: Option<OdometryReport>,
+    odometry_gap: bool,
+    /// When the last report line started on the wire: the moment the estimate describes.
+    report_generated_at: Duration,
+    /// Body velocity of the last command sent: the motion since that moment.
+    applied: Twist,
+    waypoints: WaypointDecoder,
+    screen: MocapScreen,
+    robotat: RobotatClient,
+    command: Periodic,
+    /// An odometry report arrived in this poll.
+    fresh_report: bool,
+    telemetry: Periodic,
+    mocap: MocapCounters,
+    serial: SerialCounters,
+    links: LinkCounters,
+}
+
+impl Firmware {
+    pub fn new(config: FirmwareConfig) -> Firmware {
+        let mut controller = match config.controller {
+            ControllerKind::Pid => Controller::Pid(ExpPid::new(config.pid, config.v_max)),
+            ControllerKind::Lookahead => {
+                Controller::Lookahead(Lookahead::new(config.lookahead, config.v_max))
+            }
+        };
+        if let Controller::Lookahead(lookahead) = &mut controller {
+            lookahead.push_waypoint(config.first_goal);
+        }
+        Firmware {
+            ekf: Ekf::new(config.ekf, Pose::default()),
+            controller,
+            localised: false,
+            goal: config.first_goal,
+            waypoint_seen: false,
+            twist: Twist::default(),
+            wheels: WheelSpeeds::default(),
+            odometry: OdometryReader::default(),
+            last_report_at: Duration::ZERO,
+            report_generated_at: Duration::ZERO,
+            applied: Twist::default(),
+            last_odometry: None,
+            odometry_gap: false,
+            waypoints: WaypointDecoder::default(),
+            screen: MocapScreen::new(config.marker_offset_rad),
+            robotat: RobotatClient::new(&config),
+            command: Periodic::new(ms(config.command_period_ms)),
+            fresh_report: false,
+            telemetry: Periodic::new(ms(config.telemetry_period_ms)),
+            mocap: MocapCounters::default(),
+            serial: SerialCounters::default(),
+            links: LinkCounters::default(),
+            config,
+        }
+    }
+
+    pub fn config(&self) -> &FirmwareConfig {
+        &self.config
+    }
+
+    /// Runs every task due at `now`; call it at [`Firmware::next_wakeup`] and
+    /// whenever bytes arrive.
+    pub fn poll(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        self.fresh_report = false;
+        self.receive_serial(now, io);
+        self.receive_waypoints(io);
+        self.robotat_task(now, io);
+        if self.command.take(now) {
+            self.command_task(now, io);
+        }
+        if self.telemetry.take(now) {
+            self.telemetry_task(io);
+        }
+    }
+
+    /// The earliest time a task falls due.
+    pub fn next_wakeup(&self) -> Duration {
+        self.robotat
+            .next_wakeup(self.last_report_at)
+            .min(self.command.next())
+            .min(self.telemetry.next())
+    }
+
+    pub fn state(&self) -> FirmwareState {
+        FirmwareState {
+            estimate: self.ekf.pose(),
+            localised: self.localised,
+            goal: self.goal,
+            twist: self.twist,
+            wheels: self.wheels,
+            robotat_connected: self.robotat.connected(),
+            mocap: self.mocap,
+            serial: self.serial,
+            links: self.links,
+        }
+    }
+
+    /// uart_rx: each complete odometry line predicts the estimate and runs the controller.
+    fn receive_serial(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        let mut buf = [0u8; READ_CHUNK];
+        for _ in 0..MAX_READS {
+            match io.serial_read(&mut buf) {
+                Ok(0) => return,
+                Ok(n) => {
+                    let mut odometry = core::mem::take(&mut self.odometry);
+                    odometry.feed(&buf[..n.min(READ_CHUNK)], |line, len| match line {
+                        Ok(report) => self.accept_report(now, report, len),
+                        Err(_) => {
+                            self.serial.bad_reports += 1;
+                            self.odometry_gap = true;
+                        }
+                    });
+                    self.odometry = odometry;
+                }
+                Err(_) => {
+                    self.serial.read_errors += 1;
+                    self.odometry.reset();
+                    return;
+                }
+            }
+        }
+    }
+
+    fn accept_report(&mut self, now: Duration, report: OdometryReport, len: usize) {
+        let elapsed = now.saturating_sub(self.last_report_at);
+        // after a lost report, the motion since the last good one comes
+        // from the 32U4's own pose: the deltas alone would lose it
+        let (drho, dtheta) = match (self.odometry_gap, self.last_odometry) {
+            (true, Some(previous)) => motion_between(&previous, &report),
+            _ => (report.drho, report.dtheta),
+        };
+        let moved = OdometryReport {
+            drho,
+            dtheta,
+            ..report
+        };
+        if plausible(&moved, elapsed, self.applied) {
+            self.serial.reports += 1;
+            self.last_report_at = now;
+            self.report_generated_at =
+                now.saturating_sub(line_transit(len, self.config.serial_baud));
+            self.fresh_report = true;
+            self.odometry_gap = false;
+            self.last_odometry = Some(report);
+            self.ekf.predict(drho, dtheta);
+            self.run_controller();
+        } else {
+            // a corrupted digit can still make valid JSON: drho = 8.04 m
+            self.serial.bad_reports += 1;
+            self.odometry_gap = true;
+        }
+    }
+
+    /// waypoints: every complete 8-byte record replaces the goal.
+    fn receive_waypoints(&mut self, io: &mut impl FirmwareIo) {
+        let mut buf = [0u8; READ_CHUNK];
+        for _ in 0..MAX_READS {
+            match io.waypoint_recv(&mut buf) {
+                Ok(0) => return,
+                Ok(n) => {
+                    let mut decoder = core::mem::take(&mut self.waypoints);
+                    decoder.feed(&buf[..n.min(READ_CHUNK)], |record| match record {
+                        Some(point) => self.accept_waypoint(point),
+                        None => self.links.bad_waypoints += 1,
+                    });
+                    self.waypoints = decoder;
+                }
+                Err(_) => {
+                    self.links.waypoint_client_drops += 1;
+                    self.waypoints.reset();
+                    return;
+                }
+            }
+        }
+    }
+
+    fn accept_waypoint(&mut self, point: Point) {
+        self.links.waypoints += 1;
+        self.goal = point;
+        if let Controller::Lookahead(lookahead) = &mut self.controller {
+            if !self.waypoint_seen {
+                lookahead.clear();
+            }
+            lookahead.push_waypoint(point);
+        }
+        self.waypoint_seen = true;
+    }
+
+    /// The controller's command for the current estimate (zero until localised).
+    /// With a configuration that fails [`FirmwareConfig::validate`] the
+    /// numbers may not be finite: the wheels then stay stopped.
+    fn run_controller(&mut self) {
+        let pose = self.ekf.pose();
+        let twist = match (&mut self.controller, self.localised) {
+            (_, false) => Twist::default(),
+            (Controller::Pid(pid), true) => pid.step(pose, self.goal),
+            (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
+        };
+        let wheels = self
+            .config
+            .geometry
+            .wheel_speeds(twist, self.config.clamp_rpm);
+        let finite = [twist.v, twist.omega, wheels.left_rpm, wheels.right_rpm]
+            .iter()
+            .all(|v| v.is_finite());
+        (self.twist, self.wheels) = if finite {
+            (twist, wheels)
+        } else {
+            (Twist::default(), WheelSpeeds::default())
+        };
+    }
+
+    /// uart_tx: the last wheel command as CBOR float32 (the controller runs
+    /// here on the mocap-corrected estimate when reports have stopped).
+    fn command_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        if now.saturating_sub(self.last_report_at) >= ms(self.config.odometry_timeout_ms) {
+            self.serial.stale_odometry_steps += 1;
+            self.run_controller();
+        }
+        let bytes = WheelCommand {
+            left_rpm: self.wheels.left_rpm as f32,
+            right_rpm: self.wheels.right_rpm as f32,
+        }
+        .encode();
+        self.applied = self.config.geometry.twist(self.wheels);
+        match io.serial_write(&bytes) {
+            Ok(()) => self.serial.commands_sent += 1,
+            Err(_) => self.serial.write_errors += 1,
+        }
+    }
+
+    /// telemetry: the estimate and the goal as the field JSON.
+    fn telemetry_task(&mut self, io: &mut impl FirmwareIo) {
+        let pose = self.ekf.pose();
+        let packet = encode_telemetry(&Telemetry {
+            x: pose.x,
+            y: pose.y,
+            theta_k: pose.theta,
+            xg: self.goal.x,
+            yg: self.goal.y,
+        });
+        match io.telemetry_send(packet.as_bytes()) {
+            Ok(()) => self.links.telemetry_sent += 1,
+            Err(_) => self.links.telemetry_errors += 1,
+        }
+    }
+
+    /// robotat: the client's connection and reply handling, then a request when one is due.
+    fn robotat_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        let serviced = self.robotat.service(now, io, &mut self.mocap);
+        if let Some(reply) = serviced.reply {
+            self.handle_reply(reply);
+        }
+        if serviced.ready
+            && self
+                .robotat
+                .request_due(now, self.fresh_report, self.last_report_at)
+        {
+            let anchor = RequestAnchor {
+                sent_at: now,
+                estimate: self.ekf.pose(),
+                lead_s: (now.as_secs_f64() - self.report_generated_at.as_secs_f64())
+                    .clamp(-MAX_ALIGNMENT_S, MAX_ALIGNMENT_S),
+                applied: self.applied,
+            };
+            self.robotat.send_request(anchor, io, &mut self.mocap);
+        }
+    }
+
+    fn handle_reply(&mut self, reply: Result<[f64; 7], PoseReplyError>) {
+        self.mocap.replies += 1;
+        let sample = match reply {
+            Ok(sample) => sample,
+            Err(PoseReplyError::WrongLength) => {
+                self.mocap.untracked += 1;
+                return;
+            }
+            Err(_) => {
+                self.mocap.malformed += 1;
+                return;
+            }
+        };
+        match self.screen.judge(sample) {
+            MocapVerdict::Fresh(pose) => {
+                let aligned = match self.robotat.last_request() {
+                    Some(anchor) => align_to_estimate(anchor, pose, self.ekf.pose()),
+                    None => pose,
+                };
+                if self.ekf.correct(aligned) {
+                    self.mocap.corrections += 1;
+                    self.localised = true;
+                } else {
+                    self.mocap.malformed += 1;
+                }
+            }
+            MocapVerdict::Frozen => self.mocap.frozen += 1,
+            MocapVerdict::Untracked => self.mocap.untracked += 1,
+            MocapVerdict::Invalid => self.mocap.malformed += 1,
+        }
+    }
+}
