@@ -1,6 +1,7 @@
-//! Fuzz target: arbitrary bytes, split into reads at arbitrary points, through the request
-//! parser and a whole server session. Nothing may panic, the parser's buffer stays within its
-//! cap, and a session that closed stays closed.
+//! Fuzz target: arbitrary bytes, split into reads at arbitrary points, through a whole server
+//! session and the connection's request parser. Nothing may panic, the parser's buffer stays
+//! within its cap, a session that closed stays closed and replies are arrays. (The request
+//! framing and decoding alone are fuzzed in robot-wire/fuzz, `robotat_request`.)
 #![no_main]
 
 use std::time::Duration;
@@ -35,13 +36,8 @@ fuzz_target!(|data: &[u8]| {
         ended |= outcomes.iter().any(|o| matches!(o, Outcome::Close { .. } | Outcome::Reset));
         for outcome in outcomes {
             if let Outcome::Reply { bytes, .. } = outcome {
-                assert!(serde_json_like(&bytes), "reply is not an array of numbers");
+                assert!(bytes.first() == Some(&b'[') && bytes.last() == Some(&b']'), "reply is not an array");
             }
         }
     }
 });
-
-/// Replies are `[` numbers `]` in the default array framing.
-fn serde_json_like(bytes: &[u8]) -> bool {
-    bytes.first() == Some(&b'[') && bytes.last() == Some(&b']')
-}
