@@ -330,6 +330,25 @@ impl<'a> Scanner<'a> {
     }
 }
 
+/// The number members of one object named in `keys` (other members are
+/// skipped), and whether any of them appeared twice (the last one counts).
+pub fn named_numbers<const N: usize>(
+    scanner: &mut Scanner<'_>,
+    keys: [&[u8]; N],
+) -> Result<([Option<f64>; N], bool), JsonError> {
+    let mut values = [None; N];
+    let mut repeated = false;
+    scanner.object(|key, s| match keys.iter().position(|k| *k == key) {
+        Some(slot) => {
+            repeated |= values[slot].is_some();
+            values[slot] = Some(s.number()?);
+            Ok(())
+        }
+        None => s.skip_value(),
+    })?;
+    Ok((values, repeated))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,7 +8,7 @@
 use core::f64::consts::PI;
 use core::fmt::{self, Write as _};
 
-use crate::json::{JsonError, Scanner};
+use crate::json::{named_numbers, JsonError, Scanner};
 use crate::{math, FixedText};
 
 /// One report of the 32U4: pose since power-on (mm, mm, rad wrapped to (−π, π]) and the
@@ -90,23 +90,9 @@ const MAX_STEP_RAD: f64 = 2.0 * PI;
 /// Reads one report object from the start of `bytes`; drho and dtheta are
 /// required, the pose keys optional (0 when absent), other keys ignored.
 pub fn parse_odometry_report(bytes: &[u8]) -> Result<OdometryReport, ReportError> {
-    let mut fields = [None::<f64>; 5];
-    let mut scanner = Scanner::new(bytes);
-    scanner
-        .object(|key, s| {
-            let slot = match key {
-                b"x" => 0,
-                b"y" => 1,
-                b"theta" => 2,
-                b"drho" => 3,
-                b"dtheta" => 4,
-                _ => return s.skip_value(),
-            };
-            fields[slot] = Some(s.number()?);
-            Ok(())
-        })
+    let keys: [&[u8]; 5] = [b"x", b"y", b"theta", b"drho", b"dtheta"];
+    let ([x_mm, y_mm, theta, drho, dtheta], _) = named_numbers(&mut Scanner::new(bytes), keys)
         .map_err(|_: JsonError| ReportError::Malformed)?;
-    let [x_mm, y_mm, theta, drho, dtheta] = fields;
     let (Some(drho), Some(dtheta)) = (drho, dtheta) else {
         return Err(ReportError::MissingKey);
     };

@@ -4,7 +4,7 @@
 
 use core::fmt::Write as _;
 
-use crate::json::Scanner;
+use crate::json::{named_numbers, Scanner};
 use crate::FixedText;
 
 /// What the telemetry datagram carries.
@@ -52,29 +52,14 @@ pub fn encode_telemetry(t: &Telemetry) -> TelemetryPacket {
 /// Reads one datagram: an object with the five keys, each once (others are
 /// ignored), and nothing after it; `None` for anything that is not telemetry.
 pub fn decode_telemetry(datagram: &[u8]) -> Option<Telemetry> {
-    let mut fields = [None::<f64>; 5];
-    let mut duplicate = false;
+    let keys: [&[u8]; 5] = [b"x", b"y", b"thetaK", b"xg", b"yg"];
     let mut scanner = Scanner::new(datagram);
-    scanner
-        .object(|key, s| {
-            let slot = match key {
-                b"x" => 0,
-                b"y" => 1,
-                b"thetaK" => 2,
-                b"xg" => 3,
-                b"yg" => 4,
-                _ => return s.skip_value(),
-            };
-            duplicate |= fields[slot].is_some();
-            fields[slot] = Some(s.number()?);
-            Ok(())
-        })
-        .ok()?;
+    let (fields, repeated) = named_numbers(&mut scanner, keys).ok()?;
     scanner.end().ok()?;
     let [Some(x), Some(y), Some(theta_k), Some(xg), Some(yg)] = fields else {
         return None;
     };
-    (!duplicate).then_some(Telemetry {
+    (!repeated).then_some(Telemetry {
         x,
         y,
         theta_k,
