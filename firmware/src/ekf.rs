@@ -23,6 +23,16 @@ pub struct EkfConfig {
     /// 100 ms step ~7 mm off to the side, and with the field's trust in the
     /// mocap position the filter turns that into a heading error.
     pub midpoint_heading: bool,
+    /// A correction that leaves the heading farther than this (rad) from the
+    /// mocap heading it was given is taken as a broken model, not a
+    /// measurement: the heading is set to the mocap's and its covariance to
+    /// σθ² with no cross terms. The field tuning trusts the mocap position to
+    /// 10⁻⁸ m and the odometry heading to 10⁻⁵ rad, so a sideways position
+    /// innovation can only be explained by the heading, with gain ≈ 1/δρ: a
+    /// few centimetres of misalignment (a lost report, a late reply, a turn on
+    /// the spot) become a radian. 0 turns the gate off (the field firmware has
+    /// none).
+    pub heading_gate_rad: f64,
 }
 
 impl Default for EkfConfig {
@@ -35,6 +45,7 @@ impl Default for EkfConfig {
             sigma_theta: 0.016_285_3,
             initial_p: 1.0,
             midpoint_heading: true,
+            heading_gate_rad: 0.3,
         }
     }
 }
@@ -163,16 +174,17 @@ impl Ekf {
     }
 
     /// Corrects with a measured pose: K = P (P + Qv)⁻¹, ξ += K (z − ξ) with the
-    /// angle difference wrapped, P = (I − K) P. Returns false (and changes
-    /// nothing) when the numbers would not stay finite.
-    pub fn correct(&mut self, measured: Pose) -> bool {
+    /// angle difference wrapped, P = (I − K) P; then the heading gate (see
+    /// [`EkfConfig::heading_gate_rad`]). Changes nothing when the numbers would
+    /// not stay finite.
+    pub fn correct(&mut self, measured: Pose) -> Correction {
         let c = &self.config;
         let mut innovation_cov = self.covariance;
         innovation_cov[0][0] += c.sigma_x * c.sigma_x;
         innovation_cov[1][1] += c.sigma_y * c.sigma_y;
         innovation_cov[2][2] += c.sigma_theta * c.sigma_theta;
         let Some(inverse) = inverse(&innovation_cov) else {
-            return false;
+            return Correction::Refused;
         };
         let gain = mul(&self.covariance, &inverse);
         let innovation = [
@@ -201,7 +213,7 @@ impl Ekf {
                 *cell += a;
             }
         }
-        let state = Pose {
+        let mut state = Pose {
             x: self.state.x + step[0],
             y: self.state.y + step[1],
             theta: wrap_angle(self.state.theta + step[2]),
@@ -211,10 +223,33 @@ impl Ekf {
             && state.y.is_finite()
             && state.theta.is_finite())
         {
-            return false;
+            return Correction::Refused;
         }
+        let gate = c.heading_gate_rad;
+        let outcome = if gate > 0.0 && wrap_angle(state.theta - measured.theta).abs() > gate {
+            state.theta = wrap_angle(measured.theta);
+            for i in 0..2 {
+                covariance[i][2] = 0.0;
+                covariance[2][i] = 0.0;
+            }
+            covariance[2][2] = c.sigma_theta * c.sigma_theta;
+            Correction::HeadingReset
+        } else {
+            Correction::Applied
+        };
         self.state = state;
         self.covariance = covariance;
-        true
+        outcome
     }
+}
+
+/// What a correction did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Correction {
+    /// The Kalman update.
+    Applied,
+    /// The Kalman update, then the heading set to the mocap's (the gate).
+    HeadingReset,
+    /// Nothing: the numbers would not have stayed finite.
+    Refused,
 }

@@ -25,7 +25,7 @@ pub mod wire;
 use control::{
     ExpPid, Geometry, Lookahead, LookaheadConfig, PidGains, Point, Pose, Twist, WheelSpeeds,
 };
-use ekf::{Ekf, EkfConfig};
+use ekf::{Correction, Ekf, EkfConfig};
 use robotat::{parse_first_pose, MocapScreen, MocapVerdict, PoseReplyError, PoseRequest};
 use serde::{Deserialize, Serialize};
 use std::io;
@@ -180,6 +180,7 @@ impl FirmwareConfig {
         non_negative("ekf.sigma_y", self.ekf.sigma_y)?;
         non_negative("ekf.sigma_theta", self.ekf.sigma_theta)?;
         positive("ekf.initial_p", self.ekf.initial_p)?;
+        non_negative("ekf.heading_gate_rad", self.ekf.heading_gate_rad)?;
         positive("geometry.wheel_radius_mm", self.geometry.wheel_radius_mm)?;
         positive("geometry.half_axle_mm", self.geometry.half_axle_mm)?;
         finite("first_goal.x", self.first_goal.x)?;
@@ -249,6 +250,9 @@ pub struct MocapCounters {
     pub replies: u64,
     /// Samples that corrected the estimate.
     pub corrections: u64,
+    /// Corrections that left the heading beyond the EKF's heading gate, so
+    /// the heading was set to the mocap's (counted in `corrections` too).
+    pub heading_resets: u64,
     /// Samples identical to the previous one (skipped).
     pub frozen: u64,
     /// All-zero samples or replies without a body (skipped).
@@ -343,9 +347,10 @@ pub struct Firmware {
     wheels: WheelSpeeds,
     odometry: OdometryReader,
     last_report_at: Duration,
-    /// The last good report, and whether reports were lost since.
+    /// The last good report, and how many report lines were lost (refused or
+    /// unreadable) since.
     last_odometry: Option<OdometryReport>,
-    odometry_gap: bool,
+    lost_reports: u32,
     /// When the last report line started on the wire: the moment the estimate describes.
     report_generated_at: Duration,
     /// Body velocity of the last command sent: the motion since that moment.
@@ -406,7 +411,7 @@ impl Firmware {
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
             last_odometry: None,
-            odometry_gap: false,
+            lost_reports: 0,
             waypoints: WaypointDecoder::default(),
             screen: MocapScreen::new(config.marker_offset_rad),
             robotat: RobotatStatus::Disconnected {
@@ -485,37 +490,24 @@ impl Firmware {
                     let mut odometry = core::mem::take(&mut self.odometry);
                     odometry.feed(&buf[..n.min(READ_CHUNK)], |line, len| match line {
                         Ok(report) => {
-                            let elapsed = now.saturating_sub(self.last_report_at);
-                            // after a lost report, the motion since the last good one comes
-                            // from the 32U4's own pose: the deltas alone would lose it
-                            let (drho, dtheta) = match (self.odometry_gap, self.last_odometry) {
-                                (true, Some(previous)) => motion_between(&previous, &report),
-                                _ => (report.drho, report.dtheta),
-                            };
-                            let moved = OdometryReport {
-                                drho,
-                                dtheta,
-                                ..report
-                            };
-                            if plausible(&moved, elapsed, self.applied) {
+                            if let Some((drho, dtheta)) = self.judge_report(&report, now) {
                                 self.serial.reports += 1;
                                 self.last_report_at = now;
                                 self.report_generated_at =
                                     now.saturating_sub(self.line_transit(len));
                                 self.fresh_report = true;
-                                self.odometry_gap = false;
+                                self.lost_reports = 0;
                                 self.last_odometry = Some(report);
                                 self.ekf.predict(drho, dtheta);
                                 self.run_controller();
                             } else {
-                                // a corrupted digit can still make valid JSON: drho = 8.04 m
                                 self.serial.bad_reports += 1;
-                                self.odometry_gap = true;
+                                self.lost_reports = self.lost_reports.saturating_add(1);
                             }
                         }
                         Err(_) => {
                             self.serial.bad_reports += 1;
-                            self.odometry_gap = true;
+                            self.lost_reports = self.lost_reports.saturating_add(1);
                         }
                     });
                     self.odometry = odometry;
@@ -613,6 +605,36 @@ impl Firmware {
             Ok(()) => self.links.telemetry_sent += 1,
             Err(_) => self.links.telemetry_errors += 1,
         }
+    }
+
+    /// The motion (δρ, δθ) a report stands for, or None when it is refused. A
+    /// corrupted digit can still make valid JSON (`"drho":8.04`), and one such
+    /// report throws the estimate metres or radians off, which the field EKF's
+    /// tiny odometry noise then keeps: a report must be a motion the robot can
+    /// have made, and its deltas must agree with the 32U4's own pose since the
+    /// last good report (a flipped bit changes one field, not both).
+    fn judge_report(&self, report: &OdometryReport, now: Duration) -> Option<(f64, f64)> {
+        // lines that queued up arrive in one read, but the 32U4 wrote them a
+        // report period apart (or more): a line is at least one command period,
+        // plus one per line lost since the last good one, later
+        let elapsed = now
+            .saturating_sub(self.last_report_at)
+            .max(ms(self.config.command_period_ms) * (self.lost_reports + 1));
+        let deltas = (report.drho, report.dtheta);
+        let motion = match self.last_odometry {
+            Some(previous) if self.lost_reports == 0 => {
+                deltas_agree(&previous, report).then_some(deltas)?
+            }
+            // after a lost report, the motion since the last good one comes from
+            // the 32U4's own pose: the deltas alone would lose it; but when that
+            // pose was itself corrupted (a flipped bit in x that left the deltas
+            // intact) the span is implausible, and the deltas are all there is
+            Some(previous) => Some(motion_between(&previous, report))
+                .filter(|&span| plausible(span, elapsed, self.applied))
+                .unwrap_or(deltas),
+            None => deltas,
+        };
+        plausible(motion, elapsed, self.applied).then_some(motion)
     }
 
     fn robotat_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
@@ -806,11 +828,17 @@ impl Firmware {
         match self.screen.judge(sample) {
             MocapVerdict::Fresh(pose) => {
                 let aligned = self.align_to_estimate(pose);
-                if self.ekf.correct(aligned) {
-                    self.mocap.corrections += 1;
-                    self.localised = true;
-                } else {
-                    self.mocap.malformed += 1;
+                match self.ekf.correct(aligned) {
+                    Correction::Applied => {
+                        self.mocap.corrections += 1;
+                        self.localised = true;
+                    }
+                    Correction::HeadingReset => {
+                        self.mocap.corrections += 1;
+                        self.mocap.heading_resets += 1;
+                        self.localised = true;
+                    }
+                    Correction::Refused => self.mocap.malformed += 1,
                 }
             }
             MocapVerdict::Frozen => self.mocap.frozen += 1,
@@ -835,17 +863,31 @@ fn motion_between(from: &OdometryReport, to: &OdometryReport) -> (f64, f64) {
     (if forward { distance } else { -distance }, dtheta)
 }
 
+/// Whether a report's (δρ, δθ) is the step between the 32U4 poses of `previous` and `report`:
+/// the position moved the chord of the arc δρ long turning δθ (to 1 mm + 1 % for the printed
+/// decimals and the 32U4's integration), the heading δθ (to 0.005 rad).
+fn deltas_agree(previous: &OdometryReport, report: &OdometryReport) -> bool {
+    let (distance, turn) = motion_between(previous, report);
+    let half_turn = report.dtheta / 2.0;
+    let chord_per_arc = if half_turn.abs() < 1e-6 {
+        1.0
+    } else {
+        half_turn.sin() / half_turn
+    };
+    let chord = report.drho.abs() * chord_per_arc;
+    (distance.abs() - chord).abs() <= 0.001 + 0.01 * report.drho.abs()
+        && control::wrap_angle(turn - report.dtheta).abs() <= 0.005
+}
+
 /// How much faster than commanded the wheels may turn between two reports (the 32U4's speed
 /// loop lags a change of command; the canvas makes the encoders slip): m/s and rad/s.
 const REPORT_SLACK_M_S: f64 = 0.5;
 const REPORT_SLACK_RAD_S: f64 = 5.0;
 
-/// Whether a report's motion is one the robot can have made in `elapsed` since the previous
-/// report, driven by the last command `applied` (with slack for the speed loop and slip): a
-/// bit error in a digit still parses (`"drho":8.03956`), and one such report throws the
-/// estimate metres or radians off, which the field EKF's tiny odometry noise then keeps.
-fn plausible(report: &OdometryReport, elapsed: Duration, applied: Twist) -> bool {
+/// Whether a motion (δρ, δθ) is one the robot can have made in `elapsed` since the previous
+/// report, driven by the last command `applied` (with slack for the speed loop and slip).
+fn plausible((drho, dtheta): (f64, f64), elapsed: Duration, applied: Twist) -> bool {
     let dt = elapsed.as_secs_f64().min(1.0);
-    report.drho.abs() <= (applied.v.abs() + REPORT_SLACK_M_S) * dt + 0.02
-        && report.dtheta.abs() <= (applied.omega.abs() + REPORT_SLACK_RAD_S) * dt + 0.1
+    drho.abs() <= (applied.v.abs() + REPORT_SLACK_M_S) * dt + 0.02
+        && dtheta.abs() <= (applied.omega.abs() + REPORT_SLACK_RAD_S) * dt + 0.1
 }

@@ -1,8 +1,9 @@
 //! The EKF against hand-computed steps: the Jacobians of predict, a correction
-//! with tiny σ landing on the measurement, and angles wrapping across ±π.
+//! with tiny σ landing on the measurement, angles wrapping across ±π, and the
+//! heading gate.
 
 use robotat_firmware::control::Pose;
-use robotat_firmware::ekf::{Ekf, EkfConfig};
+use robotat_firmware::ekf::{Correction, Ekf, EkfConfig};
 use std::f64::consts::PI;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -121,7 +122,7 @@ fn a_correction_with_tiny_sigma_lands_on_the_measurement() {
         y: -2.0,
         theta: 0.3,
     };
-    assert!(ekf.correct(measured));
+    assert_eq!(ekf.correct(measured), Correction::Applied);
     let p = ekf.pose();
     assert!(
         close(p.x, 1.0, 1e-9) && close(p.y, -2.0, 1e-9) && close(p.theta, 0.3, 1e-9),
@@ -138,11 +139,11 @@ fn a_correction_with_tiny_sigma_lands_on_the_measurement() {
 fn a_correction_with_the_field_sigmas_weighs_heading_by_its_variance() {
     // P = I, so K = I (I + Qv)⁻¹: diagonal, 1/(1 + σ²).
     let mut ekf = Ekf::new(EkfConfig::default(), Pose::default());
-    assert!(ekf.correct(Pose {
+    assert_eq!(ekf.correct(Pose {
         x: 0.5,
         y: 0.25,
         theta: 1.0
-    }));
+    }), Correction::Applied);
     let p = ekf.pose();
     let sigma_theta = EkfConfig::default().sigma_theta;
     assert!(close(p.x, 0.5, 1e-12) && close(p.y, 0.25, 1e-12));
@@ -166,11 +167,11 @@ fn the_angle_innovation_wraps_across_pi() {
             theta: 3.1,
         },
     );
-    assert!(ekf.correct(Pose {
+    assert_eq!(ekf.correct(Pose {
         x: 0.0,
         y: 0.0,
         theta: -3.1
-    }));
+    }), Correction::Applied);
     // The short way round is +0.083 rad, not −6.2 rad.
     assert!(close(ekf.pose().theta, -3.1, 1e-6), "{:?}", ekf.pose());
     // Halfway: P = I, σθ = 1 gives K = ½ on the wrapped innovation.
@@ -186,11 +187,11 @@ fn the_angle_innovation_wraps_across_pi() {
             theta: PI - 0.1,
         },
     );
-    assert!(ekf.correct(Pose {
+    assert_eq!(ekf.correct(Pose {
         x: 0.0,
         y: 0.0,
         theta: -PI + 0.1
-    }));
+    }), Correction::Applied);
     assert!(close(ekf.pose().theta.abs(), PI, 1e-9), "{:?}", ekf.pose());
 }
 
@@ -223,10 +224,77 @@ fn a_non_finite_measurement_changes_nothing() {
         },
     );
     let before = (ekf.pose(), ekf.covariance());
-    assert!(!ekf.correct(Pose {
+    assert_eq!(ekf.correct(Pose {
         x: f64::NAN,
         y: 0.0,
         theta: 0.0
-    }));
+    }), Correction::Refused);
     assert_eq!((ekf.pose(), ekf.covariance()), before);
+}
+
+/// The field filter after driving straight along +x for a while with exact
+/// mocap fixes: position and heading variances tiny, as on the track.
+fn converged(config: EkfConfig) -> Ekf {
+    let mut ekf = Ekf::new(config, Pose::default());
+    for step in 1..=50 {
+        ekf.predict(0.07, 0.0);
+        let fix = Pose {
+            x: 0.07 * f64::from(step),
+            y: 0.0,
+            theta: 0.0,
+        };
+        assert_eq!(ekf.correct(fix), Correction::Applied, "step {step}");
+    }
+    ekf
+}
+
+/// One short step, then a fix 5 cm to the side of it with the heading unchanged
+/// (the kind of misalignment a lost report or a late reply makes).
+fn sideways_fix(ekf: &mut Ekf, side_m: f64) -> Correction {
+    let x = ekf.pose().x + 0.02;
+    ekf.predict(0.02, 0.0);
+    ekf.correct(Pose {
+        x,
+        y: side_m,
+        theta: 0.0,
+    })
+}
+
+#[test]
+fn without_the_gate_a_sideways_fix_turns_the_heading_by_radians() {
+    let mut ekf = converged(EkfConfig {
+        heading_gate_rad: 0.0,
+        ..EkfConfig::default()
+    });
+    assert_eq!(sideways_fix(&mut ekf, 0.05), Correction::Applied);
+    // the field tuning explains 5 cm sideways by the heading of a 2 cm step
+    assert!(ekf.pose().theta.abs() > 1.0, "{:?}", ekf.pose());
+}
+
+#[test]
+fn the_gate_sets_the_heading_to_the_mocap_heading_when_a_fix_would_turn_it_away() {
+    let config = EkfConfig::default();
+    let mut ekf = converged(config);
+    assert_eq!(sideways_fix(&mut ekf, 0.05), Correction::HeadingReset);
+    let pose = ekf.pose();
+    assert_eq!(pose.theta, 0.0);
+    assert!(close(pose.y, 0.05, 1e-4), "{pose:?}");
+    let p = ekf.covariance();
+    assert_eq!(p[2][2], config.sigma_theta * config.sigma_theta);
+    assert_eq!([p[0][2], p[1][2], p[2][0], p[2][1]], [0.0; 4]);
+}
+
+#[test]
+fn a_fix_within_the_gate_is_the_plain_kalman_update() {
+    let mut gated = converged(EkfConfig::default());
+    let mut plain = converged(EkfConfig {
+        heading_gate_rad: 0.0,
+        ..EkfConfig::default()
+    });
+    // 2 mm sideways over a 2 cm step: about 0.1 rad, inside the 0.3 rad gate
+    assert_eq!(sideways_fix(&mut gated, 0.002), Correction::Applied);
+    assert_eq!(sideways_fix(&mut plain, 0.002), Correction::Applied);
+    assert_eq!(gated.pose(), plain.pose());
+    assert_eq!(gated.covariance(), plain.covariance());
+    assert!(gated.pose().theta.abs() > 0.01, "{:?}", gated.pose());
 }

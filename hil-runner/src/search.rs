@@ -780,12 +780,21 @@ fn write_reproducer(
         .parent()
         .map(|d| std::fs::canonicalize(d).unwrap_or_else(|_| d.to_path_buf()))
         .unwrap_or_default();
+    // a route prefix the search wrote stays beside the reproducer (`routes/…`), so DIR can move
+    let out = std::fs::canonicalize(&s.req.out).unwrap_or_else(|_| s.req.out.clone());
     for key in ["route", "track"] {
         if let Some(toml::Value::String(v)) = table.get(key) {
             let builtin = v == "builtin" || (v.starts_with("route") && !v.ends_with(".csv"));
-            if !builtin && Path::new(v).is_relative() {
-                let abs = dir.join(v);
-                table.insert(key.into(), toml::Value::String(abs.display().to_string()));
+            let path = Path::new(v);
+            let fixed = if let Ok(inside) = path.strip_prefix(&out) {
+                Some(inside.to_path_buf())
+            } else if !builtin && path.is_relative() {
+                Some(dir.join(v))
+            } else {
+                None
+            };
+            if let Some(fixed) = fixed {
+                table.insert(key.into(), toml::Value::String(fixed.display().to_string()));
             }
         }
     }

@@ -289,6 +289,11 @@ fn firmware_events(before: &FirmwareState, after: &FirmwareState, log: &mut Vec<
             "malformed pose reply",
         ),
         (
+            before.mocap.heading_resets,
+            after.mocap.heading_resets,
+            "heading reset to the mocap heading",
+        ),
+        (
             before.mocap.untracked,
             after.mocap.untracked,
             "untracked pose skipped",

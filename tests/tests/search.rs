@@ -1,7 +1,8 @@
 //! `hil-runner search`: finds the planted fragility of the fragile example app
 //! (a JSON read that assumes one whole report per read), shrinks the plan to
 //! the fault that matters, and writes a reproducer that fails the same way,
-//! byte for byte; plans and shrinking are deterministic; budgets hold.
+//! byte for byte; the reference firmware survives it; plans and shrinking are
+//! deterministic; budgets hold.
 
 use std::time::{Duration, Instant};
 
@@ -78,6 +79,17 @@ fn the_fragile_app_is_found_out_and_the_reproducer_fails_the_same_way() {
     let again = search::search(&request(fragile(), "search-fragile-again", 40, &[])).unwrap();
     assert_eq!(again.minimal_plan, summary.minimal_plan);
     assert_eq!(again.shrink_steps, summary.shrink_steps);
+}
+
+#[test]
+fn the_reference_firmware_survives_the_search_on_route1() {
+    // five bugs this search found in it, fixed (fixtures/regressions/); five times the demo's
+    // budget finds nothing more
+    let req = request(FirmwareTarget::Reference, "search-reference", 200, &[]);
+    let summary = search::search(&req).unwrap();
+    assert!(!summary.found, "{summary:?}");
+    assert_eq!(summary.runs, 200, "{summary:?}");
+    assert!(!req.out.join("minimal.toml").exists());
 }
 
 #[test]

@@ -1,0 +1,68 @@
+//! The failures `hil-runner search` found in the reference firmware, kept as
+//! scenarios (`fixtures/regressions/`): each failed (`left_platform`) before
+//! its fix and must pass now; the one the EKF's heading gate fixes still fails
+//! with the gate off, so the gate is what holds it.
+
+use hil_runner::verdict::Verdict;
+use rig_tests::{out_dir, root};
+
+fn regression_files() -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(root().join("fixtures/regressions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn every_regression_found_by_search_passes() {
+    let files = regression_files();
+    assert!(files.len() >= 4, "{files:?}");
+    for path in files {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let summary = hil_runner::Scenario::load(&path)
+            .unwrap()
+            .out_dir(out_dir(&format!("regression-{name}")))
+            .run()
+            .unwrap();
+        assert_eq!(summary.verdict, Verdict::Passed, "{name}: {}", summary.cause);
+        assert!(summary.completed, "{name}: {summary:?}");
+    }
+}
+
+#[test]
+fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
+    let path = root().join("fixtures/regressions/late-mocap-heading.toml");
+    let summary =
+        hil_runner::Scenario::load_with(&path, &["firmware.ekf.heading_gate_rad=0".into()])
+            .unwrap()
+            .out_dir(out_dir("regression-no-heading-gate"))
+            .run()
+            .unwrap();
+    assert_eq!(summary.verdict, Verdict::LeftPlatform, "{}", summary.cause);
+    assert!(
+        summary.cause.contains("the estimate diverged while tracked")
+            && summary.cause.contains("heading error"),
+        "{}",
+        summary.cause
+    );
+}
+
+#[test]
+fn the_heading_gate_fires_and_says_so() {
+    let path = root().join("fixtures/regressions/late-mocap-heading.toml");
+    let dir = out_dir("regression-heading-gate-log");
+    let summary = hil_runner::Scenario::load(&path)
+        .unwrap()
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    assert_eq!(summary.verdict, Verdict::Passed, "{}", summary.cause);
+    let log = std::fs::read_to_string(dir.join("firmware.log")).unwrap();
+    assert!(
+        log.contains("firmware: heading reset to the mocap heading"),
+        "{log}"
+    );
+}
