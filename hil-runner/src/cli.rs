@@ -400,7 +400,14 @@ fn run(args: RunArgs) -> Result<i32, String> {
         std::fs::write(path, crate::junit::junit_xml_runs(&runs))
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
-    if let Some(signal) = crate::signals::interrupted() {
+    // a signal that came after every run had ended and written its summary cut nothing short:
+    // the exit code then says how the runs went, as their summaries do
+    let cut_short = ended.iter().any(|e| match e {
+        None => true,
+        Some(Ended::Ran(summary)) => summary.interrupted,
+        Some(_) => false,
+    });
+    if let Some(signal) = crate::signals::interrupted().filter(|_| cut_short) {
         say(format!("interrupted by {}", signal.name()));
         return Ok(signal.exit_code());
     }
