@@ -139,11 +139,14 @@ fn a_correction_with_tiny_sigma_lands_on_the_measurement() {
 fn a_correction_with_the_field_sigmas_weighs_heading_by_its_variance() {
     // P = I, so K = I (I + Qv)⁻¹: diagonal, 1/(1 + σ²).
     let mut ekf = Ekf::new(EkfConfig::default(), Pose::default());
-    assert_eq!(ekf.correct(Pose {
-        x: 0.5,
-        y: 0.25,
-        theta: 1.0
-    }), Correction::Applied);
+    assert_eq!(
+        ekf.correct(Pose {
+            x: 0.5,
+            y: 0.25,
+            theta: 1.0
+        }),
+        Correction::Applied
+    );
     let p = ekf.pose();
     let sigma_theta = EkfConfig::default().sigma_theta;
     assert!(close(p.x, 0.5, 1e-12) && close(p.y, 0.25, 1e-12));
@@ -167,11 +170,14 @@ fn the_angle_innovation_wraps_across_pi() {
             theta: 3.1,
         },
     );
-    assert_eq!(ekf.correct(Pose {
-        x: 0.0,
-        y: 0.0,
-        theta: -3.1
-    }), Correction::Applied);
+    assert_eq!(
+        ekf.correct(Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: -3.1
+        }),
+        Correction::Applied
+    );
     // The short way round is +0.083 rad, not −6.2 rad.
     assert!(close(ekf.pose().theta, -3.1, 1e-6), "{:?}", ekf.pose());
     // Halfway: P = I, σθ = 1 gives K = ½ on the wrapped innovation.
@@ -187,11 +193,14 @@ fn the_angle_innovation_wraps_across_pi() {
             theta: PI - 0.1,
         },
     );
-    assert_eq!(ekf.correct(Pose {
-        x: 0.0,
-        y: 0.0,
-        theta: -PI + 0.1
-    }), Correction::Applied);
+    assert_eq!(
+        ekf.correct(Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: -PI + 0.1
+        }),
+        Correction::Applied
+    );
     assert!(close(ekf.pose().theta.abs(), PI, 1e-9), "{:?}", ekf.pose());
 }
 
@@ -224,11 +233,14 @@ fn a_non_finite_measurement_changes_nothing() {
         },
     );
     let before = (ekf.pose(), ekf.covariance());
-    assert_eq!(ekf.correct(Pose {
-        x: f64::NAN,
-        y: 0.0,
-        theta: 0.0
-    }), Correction::Refused);
+    assert_eq!(
+        ekf.correct(Pose {
+            x: f64::NAN,
+            y: 0.0,
+            theta: 0.0
+        }),
+        Correction::Refused
+    );
     assert_eq!((ekf.pose(), ekf.covariance()), before);
 }
 
@@ -297,4 +309,98 @@ fn a_fix_within_the_gate_is_the_plain_kalman_update() {
     assert_eq!(gated.pose(), plain.pose());
     assert_eq!(gated.covariance(), plain.covariance());
     assert!(gated.pose().theta.abs() > 0.01, "{:?}", gated.pose());
+}
+
+#[test]
+fn a_correction_weighs_each_axis_by_its_variance() {
+    // P = I and every σ = 1: K = ½ I, halfway to the measurement on each axis.
+    let config = EkfConfig {
+        sigma_x: 1.0,
+        sigma_y: 1.0,
+        sigma_theta: 1.0,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(config, Pose::default());
+    let measured = Pose {
+        x: 0.4,
+        y: -0.2,
+        theta: 0.1,
+    };
+    assert_eq!(ekf.correct(measured), Correction::Applied);
+    let p = ekf.pose();
+    assert!(
+        close(p.x, 0.2, 1e-12) && close(p.y, -0.1, 1e-12) && close(p.theta, 0.05, 1e-12),
+        "{p:?}"
+    );
+    let cov = ekf.covariance();
+    assert_matrix(
+        cov,
+        [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+        1e-12,
+    );
+}
+
+#[test]
+fn a_correction_with_correlated_covariance_matches_the_matrix_formula() {
+    // predict along a heading so x, y and θ are correlated, then check the update against
+    // K = P (P + R)⁻¹ solved independently
+    let config = EkfConfig {
+        sigma_drho: 0.1,
+        sigma_dtheta: 0.2,
+        sigma_x: 0.3,
+        sigma_y: 0.2,
+        sigma_theta: 0.4,
+        initial_p: 0.5,
+        heading_gate_rad: 0.0,
+        ..EkfConfig::default()
+    };
+    let start = Pose {
+        x: 0.1,
+        y: 0.2,
+        theta: 0.7,
+    };
+    let mut ekf = Ekf::new(config, start);
+    ekf.predict(0.3, 0.2);
+    ekf.predict(0.2, -0.1);
+    let p = nalgebra::Matrix3::from_fn(|i, j| ekf.covariance()[i][j]);
+    assert!(p[(0, 2)].abs() > 0.01 && p[(1, 2)].abs() > 0.01, "{p}");
+    let before = ekf.pose();
+    let measured = Pose {
+        x: before.x + 0.05,
+        y: before.y - 0.03,
+        theta: before.theta + 0.02,
+    };
+    let r = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.09, 0.04, 0.16));
+    let k = p * (p + r).try_inverse().unwrap();
+    let step = k * nalgebra::Vector3::new(0.05, -0.03, 0.02);
+    let expected_p = (nalgebra::Matrix3::identity() - k) * p;
+    assert_eq!(ekf.correct(measured), Correction::Applied);
+    let after = ekf.pose();
+    assert!(
+        close(after.x, before.x + step[0], 1e-12)
+            && close(after.y, before.y + step[1], 1e-12)
+            && close(after.theta, before.theta + step[2], 1e-12),
+        "{after:?} vs step {step}"
+    );
+    let expected: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|j| expected_p[(i, j)]));
+    assert_matrix(ekf.covariance(), expected, 1e-12);
+}
+
+#[test]
+fn a_covariance_too_large_to_invert_is_refused() {
+    // the determinant of P + R overflows: no update, nothing changes
+    let config = EkfConfig {
+        initial_p: 1e120,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(config, Pose::default());
+    let before = (ekf.pose(), ekf.covariance());
+    let outcome = ekf.correct(Pose {
+        x: 1.0,
+        y: 1.0,
+        theta: 0.5,
+    });
+    assert_eq!(outcome, Correction::Refused);
+    assert_eq!((ekf.pose(), ekf.covariance()), before);
 }
