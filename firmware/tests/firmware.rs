@@ -2,9 +2,11 @@
 //! telemetry cadence, the pose request and its reply, skipped stale poses,
 //! timeouts, reconnecting with backoff, serial errors and waypoint streams.
 
-mod common;
-
-use common::{decode_command, yaw_quaternion};
+use fake_3pi::{CommandDecoder, Decoded, Fake3piConfig, OdometryReport, WheelCommand};
+use fake_robotat::{
+    AgentConfig, MocapNoise, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
+    VisibilityMode,
+};
 use robotat_firmware::control::Point;
 use robotat_firmware::memory::MemoryIo;
 use robotat_firmware::wire::encode_waypoint;
@@ -23,14 +25,63 @@ fn run(firmware: &mut Firmware, io: &mut MemoryIo, from: u64, to: u64) {
     }
 }
 
+/// The firmware's pose request for agent 125 (tests/wire.rs checks its bytes).
+const REQUEST: &[u8] = br#"{"dst":1,"cmd":1,"pld":125}"#;
+
+/// fake-robotat's reply to [`REQUEST`] for agent 125 standing at (x, y) with body yaw
+/// `body_yaw` (noise off, tracked everywhere).
 fn pose_reply(x: f64, y: f64, body_yaw: f64) -> Vec<u8> {
-    let [qw, qx, qy, qz] = yaw_quaternion(body_yaw);
-    format!("[{x},{y},0.04,{qw},{qx},{qy},{qz}]").into_bytes()
+    let mut config = RobotatConfig::default();
+    config.mocap.noise = MocapNoise::OFF;
+    config.mocap.visibility = VisibilityMode::Everywhere;
+    config.mocap.agents.push(AgentConfig {
+        id: 125,
+        marker_yaw_offset_rad: 0.0,
+        ..AgentConfig::default()
+    });
+    let mut robotat = Robotat::new(config, 1).expect("valid mocap config");
+    let mut poses = ScriptedPoses::new();
+    poses.insert(
+        125,
+        Motion::Static(PlanarPose {
+            x,
+            y,
+            yaw: body_yaw,
+        }),
+    );
+    let mut session = robotat.session();
+    match &session.receive(&mut robotat, &mut poses, Duration::ZERO, REQUEST)[..] {
+        [Outcome::Reply { bytes, .. }] => bytes.clone(),
+        other => panic!("fake-robotat did not answer the request: {other:?}"),
+    }
 }
 
+/// fake-3pi's report line for a move of `drho` m and `dtheta` rad (its pose left at zero).
 fn report(drho: f64, dtheta: f64) -> Vec<u8> {
-    format!("{{\"x\":0.000,\"y\":0.000,\"theta\":0.0000,\"drho\":{drho},\"dtheta\":{dtheta}}}\n")
-        .into_bytes()
+    OdometryReport {
+        drho,
+        dtheta,
+        ..OdometryReport::default()
+    }
+    .to_line()
+    .into_bytes()
+}
+
+/// The wheel commands in `bytes` as fake-3pi's decoder reads them; anything else fails the test.
+fn commands(bytes: &[u8]) -> Vec<WheelCommand> {
+    let mut decoder = CommandDecoder::new(
+        Fake3piConfig::default().max_command_rpm,
+        Duration::from_secs(1),
+    );
+    let decoded = decoder.push(Duration::ZERO, bytes);
+    assert_eq!(decoder.pending(), 0, "a partial command in {bytes:02x?}");
+    decoded
+        .into_iter()
+        .map(|d| match d {
+            Decoded::Command(command) => command,
+            other => panic!("not a wheel command: {other:?} in {bytes:02x?}"),
+        })
+        .collect()
 }
 
 #[test]
@@ -40,12 +91,10 @@ fn commands_and_telemetry_go_out_every_100_ms() {
     run(&mut firmware, &mut io, 0, 1000);
     let serial = io.take_serial();
     assert_eq!(serial.len(), 11 * 11, "commands at 0, 100, …, 1000 ms");
-    for command in serial.chunks(11) {
-        assert_eq!(
-            decode_command(command).left_rpm,
-            0.0,
-            "holds still until localised"
-        );
+    let commands = commands(&serial);
+    assert_eq!(commands.len(), 11);
+    for command in commands {
+        assert_eq!(command.left_rpm, 0.0, "holds still until localised");
     }
     let telemetry = io.take_telemetry();
     assert_eq!(telemetry.len(), 11);
@@ -67,7 +116,7 @@ fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
     let mut firmware = Firmware::new(config);
     let mut io = MemoryIo::new();
     firmware.poll(ms(0), &mut io);
-    assert_eq!(io.take_robotat(), br#"{"dst":1,"cmd":1,"pld":125}"#);
+    assert_eq!(io.take_robotat(), REQUEST);
     // Body yaw 3.2 + 0 → robot heading 0, facing the goal.
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
     firmware.poll(ms(5), &mut io);
@@ -79,7 +128,9 @@ fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
     firmware.poll(ms(20), &mut io);
     io.take_serial();
     firmware.poll(ms(100), &mut io);
-    let command = decode_command(&io.take_serial());
+    let [command] = commands(&io.take_serial())[..] else {
+        panic!("one command at 100 ms");
+    };
     assert!(
         command.left_rpm > 100.0 && (command.left_rpm - command.right_rpm).abs() < 1.0,
         "{command:?}"
@@ -316,11 +367,7 @@ fn the_pose_request_follows_an_odometry_report_not_the_clock() {
     }
     io.serial_to_firmware.extend(report(0.01, 0.0));
     firmware.poll(ms(101), &mut io);
-    assert_eq!(
-        io.take_robotat(),
-        br#"{"dst":1,"cmd":1,"pld":125}"#,
-        "request with the report"
-    );
+    assert_eq!(io.take_robotat(), REQUEST, "request with the report");
     // Without reports, the fallback period (120 ms) still asks.
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
     firmware.poll(ms(103), &mut io);
@@ -345,8 +392,9 @@ fn an_unvalidated_bad_config_keeps_the_wheels_stopped() {
     io.serial_to_firmware.extend(report(0.0, 0.0));
     firmware.poll(ms(5), &mut io);
     firmware.poll(ms(100), &mut io);
-    for command in io.take_serial().chunks(11) {
-        let wheels = decode_command(command);
+    let commands = commands(&io.take_serial());
+    assert_eq!(commands.len(), 2, "at 0 and 100 ms");
+    for wheels in commands {
         assert_eq!((wheels.left_rpm, wheels.right_rpm), (0.0, 0.0));
     }
 }

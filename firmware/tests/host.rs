@@ -2,9 +2,11 @@
 //! TCP, wheel commands and odometry on the pty, waypoints on TCP, telemetry on
 //! UDP, and a reconnect after the Robotat server drops the connection.
 
-mod common;
-
-use common::{decode_command, yaw_quaternion};
+use fake_3pi::{CommandDecoder, Decoded, Fake3piConfig, OdometryReport};
+use fake_robotat::{
+    AgentConfig, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
+    VisibilityMode,
+};
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::pty::openpty;
 use robotat_firmware::control::Point;
@@ -22,9 +24,9 @@ use std::time::{Duration, Instant};
 
 const DEADLINE: Duration = Duration::from_secs(10);
 
-/// A Robotat server stand-in: answers every request on each connection with
-/// the same pose; reports requests, and drops the first connection after
-/// `drop_after` replies.
+/// A Robotat server: fake-robotat's core (agent 125 at the origin, heading 0, marker offset
+/// 3.2 rad) behind a blocking loop that reports what it reads and drops the first connection
+/// after `drop_after` replies.
 fn robotat_server(
     listener: TcpListener,
     drop_after: usize,
@@ -32,8 +34,16 @@ fn robotat_server(
     stop: Arc<AtomicBool>,
 ) {
     listener.set_nonblocking(true).unwrap();
-    let [qw, qx, qy, qz] = yaw_quaternion(3.2);
-    let reply = format!("[0.0,0.0,0.04,{qw},{qx},{qy},{qz}]");
+    let mut config = RobotatConfig::default();
+    config.mocap.visibility = VisibilityMode::Everywhere;
+    config.mocap.agents.push(AgentConfig {
+        id: 125,
+        marker_yaw_offset_rad: 3.2,
+        ..AgentConfig::default()
+    });
+    let mut robotat = Robotat::new(config, 1).expect("valid mocap config");
+    let mut poses = ScriptedPoses::new();
+    poses.insert(125, Motion::Static(PlanarPose::default()));
     let started = Instant::now();
     let mut connection = 0;
     while !stop.load(Ordering::Relaxed) && started.elapsed() < DEADLINE {
@@ -46,6 +56,7 @@ fn robotat_server(
         stream
             .set_read_timeout(Some(Duration::from_millis(50)))
             .unwrap();
+        let mut session = robotat.session();
         let mut replies = 0;
         let mut buf = [0u8; 256];
         while !stop.load(Ordering::Relaxed) && started.elapsed() < DEADLINE {
@@ -56,8 +67,13 @@ fn robotat_server(
                     if connection == 1 && replies == drop_after {
                         break;
                     }
-                    stream.write_all(reply.as_bytes()).unwrap();
-                    replies += 1;
+                    let now = started.elapsed();
+                    for outcome in session.receive(&mut robotat, &mut poses, now, &buf[..n]) {
+                        if let Outcome::Reply { bytes, .. } = outcome {
+                            stream.write_all(&bytes).unwrap();
+                            replies += 1;
+                        }
+                    }
                 }
                 Err(_) => continue,
             }
@@ -121,20 +137,29 @@ fn the_host_links_carry_the_field_bytes() {
         })
     };
 
-    // The robot side: answer every command with a report; wait for a driving command.
+    // The robot side: fake-3pi's decoder reads the commands, each answered with a report of
+    // no motion; wait for a driving command.
     let started = Instant::now();
-    let mut pending = Vec::new();
+    let mut decoder = CommandDecoder::new(
+        Fake3piConfig::default().max_command_rpm,
+        Duration::from_millis(50),
+    );
+    let still = OdometryReport::default().to_line();
     let mut driving = None;
     let mut buf = [0u8; 256];
     while driving.is_none() && started.elapsed() < DEADLINE {
-        match master.read(&mut buf) {
-            Ok(n) => pending.extend_from_slice(&buf[..n]),
-            Err(_) => thread::sleep(Duration::from_millis(2)),
-        }
-        while pending.len() >= 11 {
-            let command = decode_command(&pending[..11]);
-            pending.drain(..11);
-            master.write_all(b"{\"x\":0.000,\"y\":0.000,\"theta\":0.0000,\"drho\":0.0000,\"dtheta\":0.0000}\n").unwrap();
+        let n = match master.read(&mut buf) {
+            Ok(n) => n,
+            Err(_) => {
+                thread::sleep(Duration::from_millis(2));
+                continue;
+            }
+        };
+        for decoded in decoder.push(started.elapsed(), &buf[..n]) {
+            let Decoded::Command(command) = decoded else {
+                panic!("not a wheel command on the pty: {decoded:?}");
+            };
+            master.write_all(still.as_bytes()).unwrap();
             if command.left_rpm > 100.0 {
                 driving = Some(command);
             }

@@ -1,7 +1,8 @@
 //! End-to-end tests across the rig's crates live in tests/tests/; this
 //! library holds what they share: where the fixtures are, fresh output
-//! directories, loading a scenario with overrides, and the path of the
-//! host-built reference firmware.
+//! directories, loading a scenario with overrides, the path of the
+//! host-built reference firmware, and the routes and set-ups the
+//! controllers' tests drive (the S-curves, a goal a metre away).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -92,10 +93,83 @@ pub fn reference_firmware() -> &'static Path {
     })
 }
 
-/// Held by each real-time run for its whole length: runs on the real clock
-/// measure how well a firmware keeps time, so they take turns instead of
-/// sharing the machine's cores with each other.
-pub fn real_time_turn() -> std::sync::MutexGuard<'static, ()> {
-    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    TURN.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+/// An S-shaped route of four 90° curves of `radius` (m) joined by straights,
+/// points every 0.1 m (as the planned routes), from (0, −1.5) heading north:
+/// left, right, right, left. The controllers' test of tight curves.
+pub fn s_curves(radius: f64) -> track::Route {
+    use std::f64::consts::FRAC_PI_2;
+    use track::geometry::{resample, trace, Piece, Pose};
+    let arc = |angle: f64| Piece::Arc { radius, angle };
+    let pieces = [
+        Piece::Straight(0.5),
+        arc(FRAC_PI_2),
+        Piece::Straight(0.3),
+        arc(-FRAC_PI_2),
+        Piece::Straight(0.3),
+        arc(-FRAC_PI_2),
+        Piece::Straight(0.3),
+        arc(FRAC_PI_2),
+        Piece::Straight(0.5),
+    ];
+    let (line, _) = trace(Pose::new(0.0, -1.5, FRAC_PI_2), &pieces, 0.0);
+    track::Route {
+        points: resample(&line, 0.1),
+    }
+}
+
+/// `scenario` following `route` instead of its own: the route is written to
+/// `dir/name.csv` and the scenario's `route` key names it.
+pub fn on_route(mut scenario: Scenario, route: &track::Route, dir: &Path, name: &str) -> Scenario {
+    let path = dir.join(format!("{name}.csv"));
+    std::fs::write(&path, route.to_csv()).expect("writing the route CSV");
+    scenario.file.route = path.display().to_string();
+    scenario
+}
+
+/// A goal a metre away, in the field set-up (`route2.toml`): the robot at
+/// (−0.5, 0) heading 0.4 rad, the firmware's first goal (0.5, 0) with
+/// `controller`, vMax 0.5 m/s; the feeder's route is the last 10 cm before
+/// the goal (waypoints (0.4, 0), then (0.5, 0) 0.2 s later). The run lasts
+/// `duration_s` whatever happens: the route's end never counts as reached
+/// (radius 1 mm), so the trace shows the robot stop and stay.
+pub fn goal_a_metre_away(
+    controller: robotat_firmware::ControllerKind,
+    duration_s: f64,
+    dir: &Path,
+) -> Scenario {
+    let duration = format!("duration={duration_s}");
+    let mut s = scenario(
+        "route2",
+        &[
+            &duration,
+            "speed=0.5",
+            "robot.start={x=-0.5,y=0.0,theta=0.4}",
+            "firmware.first_goal={x=0.5,y=0.0}",
+        ],
+    );
+    s.file.firmware.controller = controller;
+    s.file.assertions = hil_runner::scenario::Assertions {
+        completion_radius_m: 0.001,
+        ..hil_runner::scenario::Assertions::default()
+    };
+    let last_stretch = track::Route {
+        points: vec![track::Point::new(0.4, 0.0), track::Point::new(0.5, 0.0)],
+    };
+    on_route(s, &last_stretch, dir, "goal-a-metre-away")
+}
+
+/// Where a goal run ended: the distance of the true pose from the goal (m), and
+/// whether every wheel command of the last `stay_s` seconds was a stop.
+pub fn arrived_and_stayed(run: &hil_runner::RunOutput, stay_s: f64) -> (f64, bool) {
+    let goal = *run.setup.route.points.last().expect("routes have points");
+    let trace = &run.record.trace;
+    let last = trace.last().expect("a run has steps");
+    let distance = (last.pose[0] - goal.x).hypot(last.pose[1] - goal.y);
+    let mut lately = trace
+        .iter()
+        .filter(|s| s.t >= last.t - stay_s)
+        .filter_map(|s| s.wheel)
+        .peekable();
+    let stopped = lately.peek().is_some() && lately.all(|w| w == [0.0, 0.0]);
+    (distance, stopped)
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 use hil_runner::verdict::Verdict;
 use hil_runner::{exit_code, FirmwareTarget};
 use quick_xml::events::Event;
-use rig_tests::{out_dir, real_time_turn, scenario};
+use rig_tests::{out_dir, scenario};
 
 /// Every text node of an SVG document (it must parse as XML).
 fn svg_texts(path: &Path) -> Vec<String> {
@@ -153,7 +153,7 @@ fn untracked_answers_are_counted_by_what_was_sent() {
 
 #[test]
 fn the_console_is_kept_and_bounded() {
-    let _turn = real_time_turn();
+    let _turn = realtime_turn::take();
     // one 50 MB line, then silence: the run is cut short by the hang rule or the duration
     let cmd = r#"exec:sh -c 'head -c 50000000 /dev/zero | tr "\0" x; echo; echo after the flood; sleep 30'"#;
     let dir = out_dir("explain-console");

@@ -27,7 +27,7 @@ use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use rig_tests::{out_dir, profile_dir, real_time_turn, root, target_dir};
+use rig_tests::{out_dir, profile_dir, root, target_dir};
 
 /// The READMEs whose commands must run.
 const READMES: &[&str] = &[
@@ -319,7 +319,7 @@ fn every_readme_command_runs_as_written() {
             let _ = child.wait();
             assert!(line.contains("/tmp/ttyFAKE3PI"), "{place}: {line}");
         } else {
-            let _turn = real_time_turn();
+            let _turn = realtime_turn::take();
             let started = Instant::now();
             let (code, output) = run(&cmd);
             // a command the README says fails ends with `# exit N`

@@ -8,11 +8,11 @@
 //! take turns so they don't skew each other's timing.
 
 use hil_runner::{exit_code, ClockKind, FirmwareTarget};
-use rig_tests::{out_dir, real_time_turn, reference_firmware, scenario};
+use rig_tests::{out_dir, reference_firmware, scenario};
 
 #[test]
 fn host_built_reference_firmware_completes_route1() {
-    let _turn = real_time_turn();
+    let _turn = realtime_turn::take();
     let fw = reference_firmware();
     let dir = out_dir("exec-route1");
     let cmd = format!(
@@ -46,7 +46,7 @@ fn host_built_reference_firmware_completes_route1() {
 
 #[test]
 fn a_silent_firmware_is_reported_hung() {
-    let _turn = real_time_turn();
+    let _turn = realtime_turn::take();
     // Asks for one pose over bash's /dev/tcp, then says nothing more.
     let cmd = r#"exec:bash -c 'exec 3<>/dev/tcp/${HIL_ROBOTAT%:*}/${HIL_ROBOTAT##*:}; printf "{\"dst\":1,\"cmd\":1,\"pld\":125}" >&3; echo asked; sleep 30'"#;
     let dir = out_dir("exec-hang");
@@ -69,7 +69,7 @@ fn a_silent_firmware_is_reported_hung() {
 
 #[test]
 fn host_built_idf_app_drives_route1() {
-    let _turn = real_time_turn();
+    let _turn = realtime_turn::take();
     // The unmodified ESP-IDF example app, built for the host by idf-host
     // (needs `cc` and libcjson-dev: scripts/setup installs them).
     let app = rig_tests::root().join("firmware/examples/robotat-idf-app");
@@ -159,7 +159,7 @@ fn record_types(path: &std::path::Path) -> std::collections::BTreeSet<String> {
 
 #[test]
 fn remote_control_over_tcp_on_the_real_clock() {
-    let _turn = real_time_turn();
+    let _turn = realtime_turn::take();
     // The PC on real sockets: pose requests to fake-robotat's server, CBOR
     // wheel speeds to fake-3pi's agent port.
     let dir = out_dir("remote-real");

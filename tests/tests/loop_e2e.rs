@@ -1,0 +1,95 @@
+//! The whole loop over real parts on the real clock, as hil-runner's real-time
+//! rig runs it: the host-built reference firmware (a process) on a pty against
+//! fake-3pi (default physics: wheel lag, scale error, slip) and on loopback TCP
+//! against fake-robotat (object framing, marker offset 3.2 rad, mocap noise,
+//! camera dead zones), waypoints over TCP, telemetry over UDP. Both controllers
+//! reach a goal a metre away and stay there; on route 2 at 0.7 m/s the
+//! look-ahead beats the PID. Real-time runs take turns (`realtime_turn`).
+
+use hil_runner::{ClockKind, FirmwareTarget, RunOutput, Scenario};
+use robotat_firmware::ControllerKind;
+use rig_tests::{arrived_and_stayed, goal_a_metre_away, out_dir, reference_firmware, scenario};
+
+/// The host-built reference firmware, configured by the run: every address and
+/// the scenario's `[firmware]` section come in `HIL_*` variables.
+fn host_firmware() -> FirmwareTarget {
+    FirmwareTarget::Exec(format!("{} --quiet", reference_firmware().display()))
+}
+
+fn on_the_rig(s: Scenario) -> RunOutput {
+    let name = s.name.clone();
+    s.firmware(host_firmware())
+        .clock(ClockKind::Real)
+        .run_full()
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn reaches_a_goal_a_metre_away(controller: ControllerKind) {
+    let _turn = realtime_turn::take();
+    let dir = out_dir(&format!("loop-goal-{controller:?}"));
+    let out = on_the_rig(goal_a_metre_away(controller, 5.0, &dir));
+    let s = &out.summary;
+    assert_eq!(s.clock, "real");
+    assert!(s.firmware_failure.is_none(), "{s:?}");
+    let (distance, stayed) = arrived_and_stayed(&out, 1.0);
+    eprintln!("{controller:?} on the rig: {distance:.3} m from the goal, stopped {stayed}");
+    assert!(
+        distance < 0.15 && stayed,
+        "{controller:?} did not reach the goal and stay: {distance:.3} m, stopped {stayed}; {s:?}"
+    );
+    assert!(
+        s.mocap.replies > 5 && s.serial.reports > 5,
+        "{controller:?}: {:?} {:?}",
+        s.mocap,
+        s.serial
+    );
+    assert_eq!(s.serial.decode_errors, 0, "every command decoded: {s:?}");
+    // the telemetry's estimate follows the truth: the firmware read the fakes' poses and reports
+    let estimate = s.estimate_error_m.expect("the firmware's telemetry");
+    assert!(estimate.mean < 0.1, "{controller:?} localised: {estimate:?}");
+}
+
+#[test]
+fn the_pid_reaches_a_goal_a_metre_away() {
+    reaches_a_goal_a_metre_away(ControllerKind::Pid);
+}
+
+#[test]
+fn the_lookahead_reaches_a_goal_a_metre_away() {
+    reaches_a_goal_a_metre_away(ControllerKind::Lookahead);
+}
+
+/// Route 2 streamed at 0.7 m/s; the run ends when the robot reaches the end.
+fn follow_route_2(controller: ControllerKind) -> RunOutput {
+    let mut s = scenario("route2", &[]);
+    s.file.firmware.controller = controller;
+    let out = on_the_rig(s);
+    let s = &out.summary;
+    let end = *out.setup.route.points.last().unwrap();
+    let got_the_end = out
+        .record
+        .trace
+        .iter()
+        .filter_map(|step| step.telemetry.as_ref())
+        .any(|t| (t.xg - end.x).abs() < 1e-3 && (t.yg - end.y).abs() < 1e-3);
+    assert!(s.firmware_failure.is_none(), "{controller:?}: {s:?}");
+    assert_eq!(s.waypoints_sent, out.setup.route.points.len(), "{s:?}");
+    assert!(
+        got_the_end,
+        "{controller:?}: the firmware's goal reached the route's last point"
+    );
+    out
+}
+
+#[test]
+fn on_route_2_at_0_7_m_s_the_lookahead_beats_the_pid_on_the_rig() {
+    let _turn = realtime_turn::take();
+    let pid = follow_route_2(ControllerKind::Pid).summary;
+    let lookahead = follow_route_2(ControllerKind::Lookahead).summary;
+    let (p, l) = (pid.cross_track_error_m, lookahead.cross_track_error_m);
+    eprintln!(
+        "route 2, 0.7 m/s over fake-robotat + fake-3pi: pid max {:.3} mean {:.3}; lookahead max {:.3} mean {:.3}",
+        p.max, p.mean, l.max, l.mean
+    );
+    assert!(l.max < p.max, "lookahead {l:?} vs pid {p:?}");
+}
