@@ -4,8 +4,7 @@
 
 use fake_3pi::{CommandDecoder, Decoded, Fake3piConfig, OdometryReport};
 use fake_robotat::{
-    AgentConfig, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
-    VisibilityMode,
+    AgentConfig, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses, VisibilityMode,
 };
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::pty::openpty;

@@ -136,6 +136,7 @@ fn a_failed_assertion_beside_passing_runs_exits_1() {
 
 #[test]
 fn a_crashed_firmware_is_a_junit_error_and_exit_3() {
+    let _turn = realtime_turn::take();
     let out = scratch("ci-crash");
     let junit = out.join("junit.xml");
     let o = hil_runner(&[

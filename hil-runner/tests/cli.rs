@@ -87,6 +87,7 @@ fn config_and_usage_errors_exit_2() {
 
 #[test]
 fn a_crashing_firmware_exits_3_with_its_signal_and_last_words() {
+    let _turn = realtime_turn::take();
     let out = scratch("crash");
     let o = hil_runner(&[
         "run",

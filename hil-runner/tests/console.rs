@@ -79,6 +79,7 @@ fn bad_console_tables_name_file_line_and_column() {
 
 #[test]
 fn process_lines_carry_the_wall_time_they_were_read_at() {
+    let _turn = realtime_turn::take();
     let start = Instant::now();
     let mut p = FirmwareProcess::spawn_timed(
         "sh -c 'echo boot; sleep 0.3; echo ready; echo oops >&2'",
@@ -107,6 +108,7 @@ fn process_lines_carry_the_wall_time_they_were_read_at() {
 
 #[test]
 fn the_bench_console_is_read_from_its_serial_device() {
+    let _turn = realtime_turn::take();
     let pair = nix::pty::openpty(None, None).unwrap();
     let slave = std::fs::read_link(format!("/proc/self/fd/{}", pair.slave.as_raw_fd())).unwrap();
     // raw mode on the device side, as a USB-UART adapter would be

@@ -71,6 +71,7 @@ const FIRMWARES: &[&str] = &[
 
 #[test]
 fn fault_soak() {
+    let _turn = realtime_turn::take();
     let seconds: f64 = std::env::var("HIL_SOAK_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -70,6 +70,7 @@ fn failure(summary: &serde_json::Value) -> String {
 
 #[test]
 fn a_firmware_that_exits_leaving_a_background_child_ends_at_once() {
+    let _turn = realtime_turn::take();
     let (o, took, summary) = run("bg-child", "exec:sh -c 'sleep 1001.25 & exit 0'", 20.0);
     assert_eq!(
         o.status.code(),
@@ -88,6 +89,7 @@ fn a_firmware_that_exits_leaving_a_background_child_ends_at_once() {
 
 #[test]
 fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
+    let _turn = realtime_turn::take();
     let (o, took, _) = run(
         "setsid",
         "exec:sh -c 'setsid sleep 1002.25 & (sleep 1003.25; true) & exit 1'",
@@ -111,6 +113,7 @@ fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
 
 #[test]
 fn a_firmware_that_floods_its_output_keeps_memory_and_summary_bounded() {
+    let _turn = realtime_turn::take();
     // Never a wheel command: the run ends at its duration (3 s) or as never started.
     let (o, took, summary) = run(
         "flood",
@@ -217,6 +220,7 @@ fn signalled(
 
 #[test]
 fn sigint_sigterm_and_sighup_end_the_run_cleanly() {
+    let _turn = realtime_turn::take();
     for (signal, code, marker) in [
         (libc::SIGINT, 130, "1005.25"),
         (libc::SIGTERM, 143, "1006.25"),
@@ -241,6 +245,7 @@ fn sigint_sigterm_and_sighup_end_the_run_cleanly() {
 
 #[test]
 fn a_second_ctrl_c_exits_at_once_leaving_nothing() {
+    let _turn = realtime_turn::take();
     // The firmware ignores SIGTERM, so a clean stop would take the whole grace.
     let marker = "1008.25";
     let cmd = format!("sh -c 'trap \"\" TERM; setsid sleep {marker} & sleep {marker}'");
@@ -256,6 +261,7 @@ fn a_second_ctrl_c_exits_at_once_leaving_nothing() {
 
 #[test]
 fn random_bytes_on_the_serial_line_are_a_hang_not_a_live_firmware() {
+    let _turn = realtime_turn::take();
     let (o, took, summary) = run("urandom", "exec:sh -c 'cat /dev/urandom > {serial}'", 30.0);
     assert_eq!(
         o.status.code(),

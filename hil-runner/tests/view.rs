@@ -268,6 +268,8 @@ fn a_live_real_clock_run_moves_the_robot_and_ends_with_its_verdict() {
         return;
     }
     let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
+    // the browser first, then the real-time turn, in every test that takes both
+    let _turn = realtime_turn::take();
     let browser = Browser::start("live");
     let out = scratch("view-live");
     let mut child = hil_runner()
@@ -514,6 +516,7 @@ fn report_html_shows_the_verdict_both_plots_and_needs_no_network() {
 
 #[test]
 fn a_virtual_run_is_paced_for_the_view_and_browsers_that_never_read_or_leave_do_not_hold_it() {
+    let _turn = realtime_turn::take();
     use std::io::Write;
     let out = scratch("view-paced");
     let started = Instant::now();
@@ -632,6 +635,7 @@ fn view_usage_errors_exit_2_with_a_message() {
 
 #[test]
 fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
+    let _turn = realtime_turn::take();
     use std::io::{Read, Write};
     // remote control on the real clock runs the sockets-and-processes loop (realtime.rs),
     // the one exec: and bench runs go through

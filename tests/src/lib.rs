@@ -173,3 +173,23 @@ pub fn arrived_and_stayed(run: &hil_runner::RunOutput, stay_s: f64) -> (f64, boo
     let stopped = lately.peek().is_some() && lately.all(|w| w == [0.0, 0.0]);
     (distance, stopped)
 }
+
+/// The reference firmware's controllers as its figures compare them (firmware/README.md):
+/// a name, the controller and the PID gains.
+pub fn controllers() -> [(
+    &'static str,
+    robotat_firmware::ControllerKind,
+    robotat_firmware::control::PidGains,
+); 3] {
+    use robotat_firmware::control::PidGains;
+    use robotat_firmware::ControllerKind;
+    [
+        ("pid field", ControllerKind::Pid, PidGains::default()),
+        (
+            "pid published-sim",
+            ControllerKind::Pid,
+            PidGains::published_sim(),
+        ),
+        ("lookahead", ControllerKind::Lookahead, PidGains::default()),
+    ]
+}

@@ -7,8 +7,8 @@
 //! look-ahead beats the PID. Real-time runs take turns (`realtime_turn`).
 
 use hil_runner::{ClockKind, FirmwareTarget, RunOutput, Scenario};
-use robotat_firmware::ControllerKind;
 use rig_tests::{arrived_and_stayed, goal_a_metre_away, out_dir, reference_firmware, scenario};
+use robotat_firmware::ControllerKind;
 
 /// The host-built reference firmware, configured by the run: every address and
 /// the scenario's `[firmware]` section come in `HIL_*` variables.
@@ -46,7 +46,10 @@ fn reaches_a_goal_a_metre_away(controller: ControllerKind) {
     assert_eq!(s.serial.decode_errors, 0, "every command decoded: {s:?}");
     // the telemetry's estimate follows the truth: the firmware read the fakes' poses and reports
     let estimate = s.estimate_error_m.expect("the firmware's telemetry");
-    assert!(estimate.mean < 0.1, "{controller:?} localised: {estimate:?}");
+    assert!(
+        estimate.mean < 0.1,
+        "{controller:?} localised: {estimate:?}"
+    );
 }
 
 #[test]

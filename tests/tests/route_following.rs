@@ -9,8 +9,8 @@
 
 use hil_runner::trace::MocapRecord;
 use hil_runner::{RunOutput, Scenario};
-use robotat_firmware::ControllerKind;
 use rig_tests::{arrived_and_stayed, goal_a_metre_away, on_route, out_dir, s_curves, scenario};
+use robotat_firmware::ControllerKind;
 
 /// The field set-up with `controller`, and `overrides` on top.
 fn field(controller: ControllerKind, overrides: &[&str]) -> Scenario {
@@ -20,8 +20,7 @@ fn field(controller: ControllerKind, overrides: &[&str]) -> Scenario {
 }
 
 fn run(s: &Scenario) -> RunOutput {
-    s.run_full()
-        .unwrap_or_else(|e| panic!("{}: {e}", s.name))
+    s.run_full().unwrap_or_else(|e| panic!("{}: {e}", s.name))
 }
 
 /// Run `s` with either controller: (pid, lookahead).
@@ -80,7 +79,10 @@ fn both_controllers_reach_a_goal_a_metre_away() {
             s.serial
         );
         let estimate = s.estimate_error_m.expect("the firmware's telemetry");
-        assert!(estimate.mean < 0.1, "{controller:?} localised: {estimate:?}");
+        assert!(
+            estimate.mean < 0.1,
+            "{controller:?} localised: {estimate:?}"
+        );
         for bad in ["malformed pose reply", "bad odometry report"] {
             assert_eq!(firmware_counted(&out, bad), 0, "{controller:?}: {bad}");
         }
@@ -136,7 +138,8 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
     // A 0.6 m square around the route's middle point goes dark; the mocap sees everywhere else.
     let m = route.points[route.points.len() / 2];
     let (x0, x1, y0, y1) = (m.x - 0.3, m.x + 0.3, m.y - 0.3, m.y + 0.3);
-    let zone = format!("mocap.dead_zones=[{{polygon=[[{x0},{y0}],[{x1},{y0}],[{x1},{y1}],[{x0},{y1}]]}}]");
+    let zone =
+        format!("mocap.dead_zones=[{{polygon=[[{x0},{y0}],[{x1},{y0}],[{x1},{y1}],[{x0},{y1}]]}}]");
     let [radius, separation] = slip(0.03);
     for untracked in ["freeze", "zeros", "silent"] {
         let mode = format!("mocap.untracked=\"{untracked}\"");
@@ -160,7 +163,11 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
         );
         // About 0.9 s in the dark: nine requests, or one 1 s timeout when silent.
         let enough = if untracked == "silent" { 1 } else { 5 };
-        assert!(skipped >= enough, "{untracked}: {skipped} skipped: {:?}", s.mocap);
+        assert!(
+            skipped >= enough,
+            "{untracked}: {skipped} skipped: {:?}",
+            s.mocap
+        );
         assert!(
             s.mocap.longest_untracked_s > 0.5,
             "{untracked}: the robot was in the dark: {:?}",
@@ -184,13 +191,15 @@ fn slow_mocap_replies_are_aligned_by_their_request_time() {
         let latency = format!("faults.robotat.latency_ms={latency_ms}");
         let out = run(&field(
             ControllerKind::Lookahead,
-            &[&latency, &radius, &separation, "robot.wheel_scale_error=[0,0]"],
+            &[
+                &latency,
+                &radius,
+                &separation,
+                "robot.wheel_scale_error=[0,0]",
+            ],
         ));
         let s = &out.summary;
-        eprintln!(
-            "mocap latency {latency_ms} ms: {:?}",
-            s.cross_track_error_m
-        );
+        eprintln!("mocap latency {latency_ms} ms: {:?}", s.cross_track_error_m);
         let latencies: Vec<f64> = out
             .record
             .trace

@@ -104,6 +104,7 @@ fn recv_until<T>(
 
 #[test]
 fn example_app_asks_for_poses_and_drives_toward_a_waypoint() {
+    let _turn = realtime_turn::take();
     let app = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/robotat-idf-app");
     let exe = idf_host::build(&app).unwrap_or_else(|e| panic!("{e}"));
 

@@ -7,6 +7,7 @@ use std::time::Duration;
 
 #[test]
 fn event_groups_queues_semaphores_and_mutexes_behave_like_freertos() {
+    let _turn = realtime_turn::take();
     let exe = common::build("sync");
     let mut app = common::spawn(&exe, &[]);
     app.expect_line("done", Duration::from_secs(10));

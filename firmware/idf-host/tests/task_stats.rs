@@ -69,6 +69,7 @@ fn system_state_on_the_virtual_clock() {
 
 #[test]
 fn run_time_counters_count_cpu_time_on_the_real_clock() {
+    let _turn = realtime_turn::take();
     let exe = common::build("task_stats");
     let mut app = common::spawn(&exe, &[]);
     let t = Duration::from_secs(20);

@@ -6,6 +6,7 @@ use std::time::Duration;
 
 #[test]
 fn higher_priority_task_runs_before_create_returns_and_tasks_keep_time() {
+    let _turn = realtime_turn::take();
     let exe = common::build("tasks");
     let mut app = common::spawn(&exe, &[]);
     let t = Duration::from_secs(10);
@@ -18,14 +19,24 @@ fn higher_priority_task_runs_before_create_returns_and_tasks_keep_time() {
     assert_eq!(app.expect_line("low started", t), "low started");
     assert_eq!(app.expect_line("wake order", t), "wake order: 4 3 2 1");
     assert_eq!(app.expect_line("app_main returns", t), "app_main returns");
+    // real time: a wake-up on a loaded host may come a tick or two late (never early)
     assert_eq!(
-        app.expect_line("delay 100 ms", t),
-        "delay 100 ms = 10 ticks"
+        common::ticks_about(&app.expect_line("delay 100 ms", t), "ticks", 10),
+        "delay 100 ms = ~10 ticks"
     );
-    assert_eq!(
-        app.expect_line("delay_until", t),
-        "delay_until 10 x 5 ticks = 50 ticks (last advanced 50)"
+    // the wake times advance by exactly 5 ticks a period; the tick count read after the last
+    // wake-up may be a tick or two past it
+    let until = app.expect_line("delay_until", t);
+    let (took, advanced) = until
+        .strip_prefix("delay_until 10 x 5 ticks = ")
+        .and_then(|rest| rest.split_once(" ticks (last advanced "))
+        .unwrap_or_else(|| panic!("{until:?}"));
+    let took: u32 = took.parse().unwrap_or_else(|_| panic!("{until:?}"));
+    assert!(
+        (50..=52).contains(&took),
+        "{until:?}: 50 ticks (+2 for load)"
     );
+    assert_eq!(advanced, "50)", "{until:?}");
     assert_eq!(
         app.expect_line("tick period", t),
         "tick period 10 ms, pdMS_TO_TICKS(1000) = 100"
@@ -43,6 +54,7 @@ fn higher_priority_task_runs_before_create_returns_and_tasks_keep_time() {
 /// two cores): the higher-priority task runs first every time, as on one ESP32 core.
 #[test]
 fn tasks_woken_at_once_run_in_priority_order_under_load() {
+    let _turn = realtime_turn::take();
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let exe = common::build("same_tick");

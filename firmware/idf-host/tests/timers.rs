@@ -106,6 +106,7 @@ fn two_virtual_runs_are_identical() {
 /// stays drift-free (its 100th call within the same slack of due).
 #[test]
 fn timers_run_on_the_real_clock() {
+    let _turn = realtime_turn::take();
     let exe = common::build("timers");
     let mut app = common::spawn(&exe, &[]);
     let t = Duration::from_secs(20);

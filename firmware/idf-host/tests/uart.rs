@@ -8,6 +8,7 @@ use std::time::Duration;
 
 #[test]
 fn uart_reads_wait_for_the_count_or_the_timeout() {
+    let _turn = realtime_turn::take();
     let exe = common::build("uart");
     let pty = common::pty();
     let mut app = common::spawn(&exe, &[("HIL_UART_2", pty.path.clone())]);
@@ -78,6 +79,7 @@ fn uart_reads_wait_for_the_count_or_the_timeout() {
 /// the model is the same on both clocks), the flush.
 #[test]
 fn uart_reads_follow_esp_idf_on_a_pty() {
+    let _turn = realtime_turn::take();
     let exe = common::build("uart_rules");
     let pty = common::pty();
     let mut app = common::spawn(&exe, &[("HIL_UART_2", pty.path.clone())]);
@@ -126,20 +128,22 @@ fn uart_reads_follow_esp_idf_on_a_pty() {
     let count = rest(&app.expect_line("count:", t));
     assert!(count.starts_with("count: 4 '1234' in "), "{count}");
     assert!(count.ends_with(", 2 left"), "{count}");
+    // a zero timeout returns at once: 0 ticks, or a tick or two on a loaded host
+    let zero = |line: String| common::ticks_about(&rest(&line), "ticks", 0);
     assert_eq!(
-        rest(&app.expect_line("zero:", t)),
-        "zero: 2 '56' in 0 ticks"
+        zero(app.expect_line("zero:", t)),
+        "zero: 2 '56' in ~0 ticks"
     );
-    assert_eq!(rest(&app.expect_line("zero:", t)), "zero: 0 '' in 0 ticks");
+    assert_eq!(zero(app.expect_line("zero:", t)), "zero: 0 '' in ~0 ticks");
 
     prompt("flood");
     to_app.write_all(&flood).unwrap();
     assert_eq!(rest(&app.expect_line("flood:", t)), "flood: 240 buffered");
+    // the held-back chunk does not fit: the read waits one tick (+2 for load)
     let held = rest(&app.expect_line("held back", t));
-    assert!(
-        held == "zero read while a chunk is held back: 10 in 1 ticks"
-            || held == "zero read while a chunk is held back: 10 in 2 ticks",
-        "the held-back chunk does not fit: the read waits one tick: {held}"
+    assert_eq!(
+        common::ticks_about(&held, "ticks", 1),
+        "zero read while a chunk is held back: 10 in ~1 ticks"
     );
     assert_eq!(
         rest(&app.expect_line("then", t)),

@@ -85,10 +85,7 @@ pub fn wait_at(path: &Path, limit: Duration) -> Result<Turn, String> {
             });
             Ok(Turn { _lock: lock })
         }
-        Ok(Err(errno)) => Err(format!(
-            "real-time turn: flock {}: {errno}",
-            path.display()
-        )),
+        Ok(Err(errno)) => Err(format!("real-time turn: flock {}: {errno}", path.display())),
         Err(_) => {
             let mut holder = String::new();
             let _ = open().map(|mut f| f.read_to_string(&mut holder));

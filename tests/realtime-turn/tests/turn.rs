@@ -46,7 +46,11 @@ fn another_process_cannot_take_a_held_turn() {
             .expect("running flock(1) (util-linux)")
     };
     let turn = realtime_turn::take_at(&path);
-    assert_eq!(try_lock().code(), Some(1), "held: another process is refused");
+    assert_eq!(
+        try_lock().code(),
+        Some(1),
+        "held: another process is refused"
+    );
     drop(turn);
     assert!(try_lock().success(), "dropped: another process gets it");
 }
