@@ -193,3 +193,46 @@ pub fn controllers() -> [(
         ("lookahead", ControllerKind::Lookahead, PidGains::default()),
     ]
 }
+
+/// What the summary of a clean run that completed says of itself, checked apart from its
+/// snapshot: every waypoint of `route` fed, every pose request answered (none dropped), one
+/// odometry report per accepted command (reply mode) and nothing undecodable, each
+/// assertion's value the figure it names and judged against its limit, the error statistics
+/// in order, and a run no shorter than feeding the route took.
+pub fn assert_clean_completed_run(s: &hil_runner::Summary, route: &track::Route) {
+    use hil_runner::verdict::Verdict;
+    let name = &s.scenario;
+    assert!(
+        s.completed && s.verdict == Verdict::Passed && s.passed(),
+        "{name}: {s:?}"
+    );
+    assert_eq!(
+        s.waypoints_sent,
+        route.points.len(),
+        "{name}: every waypoint fed"
+    );
+    let m = s.mocap;
+    assert!(m.requests > 0 && m.requests == m.replies, "{name}: {m:?}");
+    assert_eq!(m.dropped, 0, "{name}: {m:?}");
+    let c = s.serial;
+    assert!(c.commands > 0 && c.commands == c.reports, "{name}: {c:?}");
+    assert_eq!(c.decode_errors, 0, "{name}: {c:?}");
+    let e = s.cross_track_error_m;
+    assert!(e.mean <= e.p95 && e.p95 <= e.max, "{name}: {e:?}");
+    for a in &s.assertions {
+        let (value, holds) = match a.name.as_str() {
+            "max_cross_track_m" => (e.max, e.max <= a.limit),
+            "mean_cross_track_m" => (e.mean, e.mean <= a.limit),
+            "completed" => (1.0, true),
+            other => panic!("{name}: an assertion this check does not know: {other}"),
+        };
+        assert_eq!((a.value, a.ok), (value, holds), "{name}: {a:?}");
+    }
+    let feed_s =
+        hil_runner::feeder::spacing(route) * (route.points.len() - 1) as f64 / s.feed_speed_m_s;
+    assert!(
+        s.duration_s >= feed_s,
+        "{name}: done in {} s, before the last waypoint was fed at {feed_s:.2} s",
+        s.duration_s
+    );
+}

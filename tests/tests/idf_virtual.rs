@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use hil_runner::{exit_code, ClockKind, FirmwareTarget, Summary};
-use rig_tests::{out_dir, root, scenario};
+use rig_tests::{assert_clean_completed_run, out_dir, root, scenario};
 
 fn example_app() -> FirmwareTarget {
     FirmwareTarget::Idf(root().join("firmware/examples/robotat-idf-app"))
@@ -45,6 +45,7 @@ fn example_app_route_summaries() {
             "odometry and poses reached the app: {summary:?}"
         );
         assert_eq!(exit_code(&summary), 0, "{summary:?}");
+        assert_clean_completed_run(&summary, &track::Route::builtin(n).unwrap());
         // the app's path without the checkout's folder, so the snapshot holds anywhere
         let mut rounded = summary.rounded(3);
         rounded.firmware = rounded
@@ -86,6 +87,11 @@ fn the_virtual_clock_is_the_default_for_idf_and_real_stays_available() {
 #[test]
 fn a_task_that_never_blocks_is_named_and_the_run_kept() {
     let dir = out_dir("idf-busy");
+    // built first (the run finds it in idf-host's cache): the wall time below is the run's
+    let app = root().join("firmware/idf-host/tests/apps/busy");
+    idf_host::build(&app).unwrap_or_else(|e| panic!("{e}"));
+    // the hang is noticed on the wall clock: a real-time check
+    let _turn = realtime_turn::take();
     let started = std::time::Instant::now();
     let summary = scenario("idf-route1", &[])
         .firmware(test_app("busy"))

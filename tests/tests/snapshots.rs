@@ -3,24 +3,79 @@
 //! in any component that moves these figures shows up as a snapshot diff to
 //! review (`cargo insta review`).
 
-use rig_tests::scenario;
+use rig_tests::{assert_clean_completed_run, scenario};
 
 #[test]
 fn route_summaries() {
     for n in 1..=3 {
         let summary = scenario(&format!("route{n}"), &[]).run().unwrap();
         insta::assert_json_snapshot!(format!("route{n}_summary"), summary.rounded(3));
+        assert_clean_completed_run(&summary, &track::Route::builtin(n).unwrap());
     }
+}
+
+/// The run's events as (time, text).
+fn events(log: &[String]) -> Vec<(f64, &str)> {
+    log.iter()
+        .map(|line| {
+            let (t, text) = line.trim_start().split_once(' ').expect("`t event`");
+            (t.parse().expect("the event's time"), text)
+        })
+        .collect()
 }
 
 #[test]
 fn faulted_run_event_log() {
     let run = scenario("faulted-route1", &[]).run_full().unwrap();
-    insta::assert_snapshot!("faulted_route1_events", run.event_log().join("\n"));
+    let log = run.event_log();
+    insta::assert_snapshot!("faulted_route1_events", log.join("\n"));
     let s = &run.summary;
     assert!(s.mocap.dropped > 0, "drops were injected: {s:?}");
     assert!(
         s.serial.decode_errors == 0,
         "bit flips hit reports, not commands: {s:?}"
     );
+    // independent of the snapshot: what the faults did, as the log shows it
+    let events = events(&log);
+    let at = |what: &str| -> Vec<f64> {
+        events
+            .iter()
+            .filter(|(_, e)| e.starts_with(what))
+            .map(|(t, _)| *t)
+            .collect()
+    };
+    let near = |times: &[f64], t: f64| times.iter().any(|u| (u - t).abs() < 0.05);
+    let timeouts = at("firmware: pose reply timed out");
+    // a dropped reply, or the stall (3–4 s), times out 1 s after the request
+    let drops = at("robotat: reply dropped");
+    assert_eq!(drops.len() as u64, s.mocap.dropped);
+    for t in drops.iter().filter(|t| **t + 1.0 < s.duration_s) {
+        assert!(
+            near(&timeouts, t + 1.0),
+            "drop at {t} s: timeouts {timeouts:?}"
+        );
+    }
+    assert_eq!(at("robotat: stalled"), [3.0]);
+    assert!(near(&timeouts, 4.0), "{timeouts:?}");
+    assert_eq!(timeouts.len(), drops.len() + 1, "nothing else timed out");
+    // the reset is followed by the firmware's reconnect within a second
+    let [reset] = at("robotat: connection reset")[..] else {
+        panic!("one reset: {log:#?}");
+    };
+    assert!(
+        at("robotat: firmware connected")
+            .iter()
+            .any(|t| *t > reset && *t < reset + 1.0),
+        "{log:#?}"
+    );
+    // the firmware refuses only damaged odometry: each bad report within 0.3 s of a serial fault
+    let faults = at("3pi: Fault");
+    let bad = at("firmware: bad odometry report");
+    assert!(!bad.is_empty() && faults.len() >= 7, "{log:#?}");
+    for t in bad {
+        assert!(
+            faults.iter().any(|f| *f <= t + 1e-9 && t - f < 0.3),
+            "bad report at {t} s with no fault before it: {faults:?}"
+        );
+    }
 }
