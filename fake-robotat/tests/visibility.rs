@@ -102,6 +102,18 @@ fn visibility_maps_snapshot() {
         four.to_ascii()
     );
     insta::assert_snapshot!(text);
+    // the pictures and the figures agree: 76 × 96 cells of 5 cm over the 3.8 × 4.8 m platform,
+    // the '#' cells the dead area; a fourth marker only ever helps
+    for m in [&three, &four] {
+        let ascii = m.to_ascii();
+        let rows: Vec<&str> = ascii.lines().collect();
+        assert_eq!(rows.len(), 96);
+        assert!(rows.iter().all(|r| r.len() == 76));
+        let dead = rows.iter().map(|r| r.matches('#').count()).sum::<usize>();
+        assert!((dead as f64 * CELL_M * CELL_M - m.dead_area_m2()).abs() < 1e-9);
+    }
+    assert!(four.dead_area_m2() < three.dead_area_m2());
+    assert!(four.cells().all(|(x, y, tracked)| tracked || !three.is_tracked(x, y)));
 }
 
 #[test]
