@@ -113,7 +113,9 @@ fn visibility_maps_snapshot() {
         assert!((dead as f64 * CELL_M * CELL_M - m.dead_area_m2()).abs() < 1e-9);
     }
     assert!(four.dead_area_m2() < three.dead_area_m2());
-    assert!(four.cells().all(|(x, y, tracked)| tracked || !three.is_tracked(x, y)));
+    assert!(four
+        .cells()
+        .all(|(x, y, tracked)| tracked || !three.is_tracked(x, y)));
 }
 
 #[test]

@@ -236,3 +236,45 @@ pub fn assert_clean_completed_run(s: &hil_runner::Summary, route: &track::Route)
         s.duration_s
     );
 }
+
+/// A goal run (see [`goal_a_metre_away`]) that reached its goal: the robot ended within
+/// 0.15 m of it and every wheel command of the last second was a stop; poses and reports
+/// flowed, every command decoded, and the firmware's telemetry followed the truth (it read
+/// the fakes' poses and reports).
+pub fn assert_reached_the_goal(run: &hil_runner::RunOutput, who: &str) {
+    let s = &run.summary;
+    assert!(s.firmware_failure.is_none(), "{who}: {s:?}");
+    let (distance, stayed) = arrived_and_stayed(run, 1.0);
+    eprintln!("{who}: {distance:.3} m from the goal, stopped {stayed}");
+    assert!(
+        distance < 0.15 && stayed,
+        "{who} did not reach the goal and stay: {distance:.3} m, stopped {stayed}; {s:?}"
+    );
+    assert!(
+        s.mocap.replies > 5 && s.serial.reports > 5,
+        "{who}: {:?} {:?}",
+        s.mocap,
+        s.serial
+    );
+    assert_eq!(s.serial.decode_errors, 0, "{who}: every command decoded");
+    let estimate = s.estimate_error_m.expect("the firmware's telemetry");
+    assert!(estimate.mean < 0.1, "{who} localised: {estimate:?}");
+}
+
+/// Both runs reached the route's end and the look-ahead's largest cross-track error is
+/// below the PID's.
+pub fn assert_lookahead_beats_the_pid(
+    what: &str,
+    pid: &hil_runner::Summary,
+    lookahead: &hil_runner::Summary,
+) {
+    let (p, l) = (pid.cross_track_error_m, lookahead.cross_track_error_m);
+    eprintln!(
+        "{what}: pid max {:.3} mean {:.3}; lookahead max {:.3} mean {:.3}",
+        p.max, p.mean, l.max, l.mean
+    );
+    for s in [pid, lookahead] {
+        assert!(s.completed, "{what}: reaches the end: {s:?}");
+    }
+    assert!(l.max < p.max, "{what}: lookahead {l:?} vs pid {p:?}");
+}

@@ -7,7 +7,10 @@
 //! look-ahead beats the PID. Real-time runs take turns (`realtime_turn`).
 
 use hil_runner::{ClockKind, FirmwareTarget, RunOutput, Scenario};
-use rig_tests::{arrived_and_stayed, goal_a_metre_away, out_dir, reference_firmware, scenario};
+use rig_tests::{
+    assert_lookahead_beats_the_pid, assert_reached_the_goal, goal_a_metre_away, out_dir,
+    reference_firmware, scenario,
+};
 use robotat_firmware::ControllerKind;
 
 /// The host-built reference firmware, configured by the run: every address and
@@ -28,28 +31,8 @@ fn reaches_a_goal_a_metre_away(controller: ControllerKind) {
     let _turn = realtime_turn::take();
     let dir = out_dir(&format!("loop-goal-{controller:?}"));
     let out = on_the_rig(goal_a_metre_away(controller, 5.0, &dir));
-    let s = &out.summary;
-    assert_eq!(s.clock, "real");
-    assert!(s.firmware_failure.is_none(), "{s:?}");
-    let (distance, stayed) = arrived_and_stayed(&out, 1.0);
-    eprintln!("{controller:?} on the rig: {distance:.3} m from the goal, stopped {stayed}");
-    assert!(
-        distance < 0.15 && stayed,
-        "{controller:?} did not reach the goal and stay: {distance:.3} m, stopped {stayed}; {s:?}"
-    );
-    assert!(
-        s.mocap.replies > 5 && s.serial.reports > 5,
-        "{controller:?}: {:?} {:?}",
-        s.mocap,
-        s.serial
-    );
-    assert_eq!(s.serial.decode_errors, 0, "every command decoded: {s:?}");
-    // the telemetry's estimate follows the truth: the firmware read the fakes' poses and reports
-    let estimate = s.estimate_error_m.expect("the firmware's telemetry");
-    assert!(
-        estimate.mean < 0.1,
-        "{controller:?} localised: {estimate:?}"
-    );
+    assert_eq!(out.summary.clock, "real");
+    assert_reached_the_goal(&out, &format!("{controller:?} on the rig"));
 }
 
 #[test]
@@ -89,10 +72,9 @@ fn on_route_2_at_0_7_m_s_the_lookahead_beats_the_pid_on_the_rig() {
     let _turn = realtime_turn::take();
     let pid = follow_route_2(ControllerKind::Pid).summary;
     let lookahead = follow_route_2(ControllerKind::Lookahead).summary;
-    let (p, l) = (pid.cross_track_error_m, lookahead.cross_track_error_m);
-    eprintln!(
-        "route 2, 0.7 m/s over fake-robotat + fake-3pi: pid max {:.3} mean {:.3}; lookahead max {:.3} mean {:.3}",
-        p.max, p.mean, l.max, l.mean
+    assert_lookahead_beats_the_pid(
+        "route 2, 0.7 m/s over fake-robotat + fake-3pi",
+        &pid,
+        &lookahead,
     );
-    assert!(l.max < p.max, "lookahead {l:?} vs pid {p:?}");
 }

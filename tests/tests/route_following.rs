@@ -9,7 +9,10 @@
 
 use hil_runner::trace::MocapRecord;
 use hil_runner::{RunOutput, Scenario};
-use rig_tests::{arrived_and_stayed, goal_a_metre_away, on_route, out_dir, s_curves, scenario};
+use rig_tests::{
+    assert_lookahead_beats_the_pid, assert_reached_the_goal, goal_a_metre_away, on_route, out_dir,
+    s_curves, scenario,
+};
 use robotat_firmware::ControllerKind;
 
 /// The field set-up with `controller`, and `overrides` on top.
@@ -65,24 +68,7 @@ fn both_controllers_reach_a_goal_a_metre_away() {
     let dir = out_dir("route-following-goal");
     for controller in [ControllerKind::Pid, ControllerKind::Lookahead] {
         let out = run(&goal_a_metre_away(controller, 5.0, &dir));
-        let s = &out.summary;
-        let (distance, stayed) = arrived_and_stayed(&out, 1.0);
-        eprintln!("{controller:?}: {distance:.3} m from the goal, stopped {stayed}; {s:?}");
-        assert!(
-            distance < 0.15 && stayed,
-            "{controller:?} did not reach the goal and stay: {distance:.3} m, stopped {stayed}"
-        );
-        assert!(
-            s.mocap.replies > 5 && s.serial.reports > 5,
-            "{controller:?}: {:?} {:?}",
-            s.mocap,
-            s.serial
-        );
-        let estimate = s.estimate_error_m.expect("the firmware's telemetry");
-        assert!(
-            estimate.mean < 0.1,
-            "{controller:?} localised: {estimate:?}"
-        );
+        assert_reached_the_goal(&out, &format!("{controller:?}"));
         for bad in ["malformed pose reply", "bad odometry report"] {
             assert_eq!(firmware_counted(&out, bad), 0, "{controller:?}: {bad}");
         }
@@ -95,41 +81,20 @@ fn lookahead_beats_the_pid_on_tight_curves_at_0_7_m_s() {
     let route = s_curves(0.3);
     let (pid, lookahead) = both(|c| on_route(field(c, &[]), &route, &dir, "s-curves-0.30"));
     let (p, l) = (&pid.summary, &lookahead.summary);
-    eprintln!(
-        "0.3 m curves, 0.7 m/s: pid {:?}, lookahead {:?}",
-        p.cross_track_error_m, l.cross_track_error_m
-    );
+    assert_lookahead_beats_the_pid("0.3 m curves, 0.7 m/s", p, l);
     for s in [p, l] {
-        assert!(s.completed, "reaches the end: {s:?}");
         assert!(s.cross_track_error_m.max < 0.5, "follows: {s:?}");
     }
-    assert!(
-        l.cross_track_error_m.max < p.cross_track_error_m.max,
-        "lookahead {:?} vs pid {:?}",
-        l.cross_track_error_m,
-        p.cross_track_error_m
-    );
 }
 
 #[test]
 fn lookahead_beats_the_pid_on_route_2_at_0_7_m_s() {
     let (pid, lookahead) = both(|c| field(c, &[]));
-    let (p, l) = (&pid.summary, &lookahead.summary);
-    eprintln!(
-        "route 2 (tightest radius {:.2} m), 0.7 m/s: pid {:?}, lookahead {:?}",
-        pid.setup.route.tightest_radius().0,
-        p.cross_track_error_m,
-        l.cross_track_error_m
+    let what = format!(
+        "route 2 (tightest radius {:.2} m), 0.7 m/s",
+        pid.setup.route.tightest_radius().0
     );
-    for s in [p, l] {
-        assert!(s.completed, "reaches the end: {s:?}");
-    }
-    assert!(
-        l.cross_track_error_m.max < p.cross_track_error_m.max,
-        "lookahead {:?} vs pid {:?}",
-        l.cross_track_error_m,
-        p.cross_track_error_m
-    );
+    assert_lookahead_beats_the_pid(&what, &pid.summary, &lookahead.summary);
 }
 
 #[test]
