@@ -150,6 +150,7 @@ impl FirmwareConfig {
         non_negative("ekf.sigma_y", self.ekf.sigma_y)?;
         non_negative("ekf.sigma_theta", self.ekf.sigma_theta)?;
         positive("ekf.initial_p", self.ekf.initial_p)?;
+        non_negative("ekf.heading_gate_rad", self.ekf.heading_gate_rad)?;
         positive("geometry.wheel_radius_mm", self.geometry.wheel_radius_mm)?;
         positive("geometry.half_axle_mm", self.geometry.half_axle_mm)?;
         finite("first_goal.x", self.first_goal.x)?;

@@ -13,6 +13,9 @@ pub struct MocapCounters {
     pub replies: u64,
     /// Samples that corrected the estimate.
     pub corrections: u64,
+    /// Corrections that left the heading beyond the EKF's heading gate, so
+    /// the heading was set to the mocap's (counted in `corrections` too).
+    pub heading_resets: u64,
     /// Samples identical to the previous one (skipped).
     pub frozen: u64,
     /// All-zero samples or replies without a body (skipped).

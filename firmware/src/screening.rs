@@ -1,11 +1,13 @@
 //! What the firmware trusts of its inputs: mocap samples screened for frozen,
 //! untracked or invalid poses before they reach the EKF, and odometry reports
-//! screened for motion the robot cannot have made.
+//! screened for motion the robot cannot have made or deltas that disagree with
+//! the 32U4's own pose.
 
 use std::time::Duration;
 
 use robot_wire::{wrap_angle, yaw_from_quaternion, OdometryReport};
 
+use crate::alignment::motion_between;
 use crate::control::{Pose, Twist};
 
 /// What a mocap sample is worth to the estimator.
@@ -62,14 +64,28 @@ impl MocapScreen {
 const REPORT_SLACK_M_S: f64 = 0.5;
 const REPORT_SLACK_RAD_S: f64 = 5.0;
 
-/// Whether a report's motion is one the robot can have made in `elapsed` since the previous
-/// report, driven by the last command `applied` (with slack for the speed loop and slip): a
-/// bit error in a digit still parses (`"drho":8.03956`), and one such report throws the
-/// estimate metres or radians off, which the field EKF's tiny odometry noise then keeps.
-pub(crate) fn plausible(report: &OdometryReport, elapsed: Duration, applied: Twist) -> bool {
+/// Whether a motion (δρ, δθ) is one the robot can have made in `elapsed` since the previous
+/// report, driven by the last command `applied` (with slack for the speed loop and slip).
+pub(crate) fn plausible((drho, dtheta): (f64, f64), elapsed: Duration, applied: Twist) -> bool {
     let dt = elapsed.as_secs_f64().min(1.0);
-    report.drho.abs() <= (applied.v.abs() + REPORT_SLACK_M_S) * dt + 0.02
-        && report.dtheta.abs() <= (applied.omega.abs() + REPORT_SLACK_RAD_S) * dt + 0.1
+    drho.abs() <= (applied.v.abs() + REPORT_SLACK_M_S) * dt + 0.02
+        && dtheta.abs() <= (applied.omega.abs() + REPORT_SLACK_RAD_S) * dt + 0.1
+}
+
+/// Whether a report's (δρ, δθ) is the step between the 32U4 poses of `previous` and `report`:
+/// the position moved the chord of the arc δρ long turning δθ (to 1 mm + 1 % for the printed
+/// decimals and the 32U4's integration), the heading δθ (to 0.005 rad).
+pub(crate) fn deltas_agree(previous: &OdometryReport, report: &OdometryReport) -> bool {
+    let (distance, turn) = motion_between(previous, report);
+    let half_turn = report.dtheta / 2.0;
+    let chord_per_arc = if half_turn.abs() < 1e-6 {
+        1.0
+    } else {
+        half_turn.sin() / half_turn
+    };
+    let chord = report.drho.abs() * chord_per_arc;
+    (distance.abs() - chord).abs() <= 0.001 + 0.01 * report.drho.abs()
+        && wrap_angle(turn - report.dtheta).abs() <= 0.005
 }
 
 /// How long a report line of `len` bytes takes on the wire at `baud` (10 bits a byte).

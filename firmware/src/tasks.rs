@@ -13,11 +13,11 @@ use crate::alignment::{align_to_estimate, motion_between, RequestAnchor, MAX_ALI
 use crate::config::{ControllerKind, FirmwareConfig};
 use crate::control::{ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
 use crate::counters::{LinkCounters, MocapCounters, SerialCounters};
-use crate::ekf::Ekf;
+use crate::ekf::{Correction, Ekf};
 use crate::links::FirmwareIo;
 use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
 use crate::schedule::{ms, Periodic};
-use crate::screening::{line_transit, plausible, MocapScreen, MocapVerdict};
+use crate::screening::{deltas_agree, line_transit, plausible, MocapScreen, MocapVerdict};
 
 /// A snapshot of the firmware: estimate, goal, last command, link status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,9 +55,10 @@ pub struct Firmware {
     wheels: WheelSpeeds,
     odometry: OdometryReader,
     last_report_at: Duration,
-    /// The last good report, and whether reports were lost since.
+    /// The last good report, and how many report lines were lost (refused or
+    /// unreadable) since.
     last_odometry: Option<OdometryReport>,
-    odometry_gap: bool,
+    lost_reports: u32,
     /// When the last report line started on the wire: the moment the estimate describes.
     report_generated_at: Duration,
     /// Body velocity of the last command sent: the motion since that moment.
@@ -98,7 +99,7 @@ impl Firmware {
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
             last_odometry: None,
-            odometry_gap: false,
+            lost_reports: 0,
             waypoints: WaypointDecoder::default(),
             screen: MocapScreen::new(config.marker_offset_rad),
             robotat: RobotatClient::new(&config),
@@ -165,7 +166,7 @@ impl Firmware {
                         Ok(report) => self.accept_report(now, report, len),
                         Err(_) => {
                             self.serial.bad_reports += 1;
-                            self.odometry_gap = true;
+                            self.lost_reports = self.lost_reports.saturating_add(1);
                         }
                     });
                     self.odometry = odometry;
@@ -180,33 +181,50 @@ impl Firmware {
     }
 
     fn accept_report(&mut self, now: Duration, report: OdometryReport, len: usize) {
-        let elapsed = now.saturating_sub(self.last_report_at);
-        // after a lost report, the motion since the last good one comes
-        // from the 32U4's own pose: the deltas alone would lose it
-        let (drho, dtheta) = match (self.odometry_gap, self.last_odometry) {
-            (true, Some(previous)) => motion_between(&previous, &report),
-            _ => (report.drho, report.dtheta),
-        };
-        let moved = OdometryReport {
-            drho,
-            dtheta,
-            ..report
-        };
-        if plausible(&moved, elapsed, self.applied) {
+        if let Some((drho, dtheta)) = self.judge_report(&report, now) {
             self.serial.reports += 1;
             self.last_report_at = now;
             self.report_generated_at =
                 now.saturating_sub(line_transit(len, self.config.serial_baud));
             self.fresh_report = true;
-            self.odometry_gap = false;
+            self.lost_reports = 0;
             self.last_odometry = Some(report);
             self.ekf.predict(drho, dtheta);
             self.run_controller();
         } else {
-            // a corrupted digit can still make valid JSON: drho = 8.04 m
             self.serial.bad_reports += 1;
-            self.odometry_gap = true;
+            self.lost_reports = self.lost_reports.saturating_add(1);
         }
+    }
+
+    /// The motion (δρ, δθ) a report stands for, or None when it is refused. A
+    /// corrupted digit can still make valid JSON (`"drho":8.04`), and one such
+    /// report throws the estimate metres or radians off, which the field EKF's
+    /// tiny odometry noise then keeps: a report must be a motion the robot can
+    /// have made, and its deltas must agree with the 32U4's own pose since the
+    /// last good report (a flipped bit changes one field, not both).
+    fn judge_report(&self, report: &OdometryReport, now: Duration) -> Option<(f64, f64)> {
+        // lines that queued up arrive in one read, but the 32U4 wrote them a
+        // report period apart (or more): a line is at least one command period,
+        // plus one per line lost since the last good one, later
+        let elapsed = now
+            .saturating_sub(self.last_report_at)
+            .max(ms(self.config.command_period_ms) * (self.lost_reports + 1));
+        let deltas = (report.drho, report.dtheta);
+        let motion = match self.last_odometry {
+            Some(previous) if self.lost_reports == 0 => {
+                deltas_agree(&previous, report).then_some(deltas)?
+            }
+            // after a lost report, the motion since the last good one comes from
+            // the 32U4's own pose: the deltas alone would lose it; but when that
+            // pose was itself corrupted (a flipped bit in x that left the deltas
+            // intact) the span is implausible, and the deltas are all there is
+            Some(previous) => Some(motion_between(&previous, report))
+                .filter(|&span| plausible(span, elapsed, self.applied))
+                .unwrap_or(deltas),
+            None => deltas,
+        };
+        plausible(motion, elapsed, self.applied).then_some(motion)
     }
 
     /// waypoints: every complete 8-byte record replaces the goal.
@@ -344,11 +362,17 @@ impl Firmware {
                     Some(anchor) => align_to_estimate(anchor, pose, self.ekf.pose()),
                     None => pose,
                 };
-                if self.ekf.correct(aligned) {
-                    self.mocap.corrections += 1;
-                    self.localised = true;
-                } else {
-                    self.mocap.malformed += 1;
+                match self.ekf.correct(aligned) {
+                    Correction::Applied => {
+                        self.mocap.corrections += 1;
+                        self.localised = true;
+                    }
+                    Correction::HeadingReset => {
+                        self.mocap.corrections += 1;
+                        self.mocap.heading_resets += 1;
+                        self.localised = true;
+                    }
+                    Correction::Refused => self.mocap.malformed += 1,
                 }
             }
             MocapVerdict::Frozen => self.mocap.frozen += 1,

@@ -1,8 +1,9 @@
 //! The EKF against hand-computed steps: the Jacobians of predict, a correction
-//! with tiny σ landing on the measurement, and angles wrapping across ±π.
+//! with tiny σ landing on the measurement, angles wrapping across ±π, and the
+//! heading gate.
 
 use robotat_firmware::control::Pose;
-use robotat_firmware::ekf::{Ekf, EkfConfig};
+use robotat_firmware::ekf::{Correction, Ekf, EkfConfig};
 use std::f64::consts::PI;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -121,7 +122,7 @@ fn a_correction_with_tiny_sigma_lands_on_the_measurement() {
         y: -2.0,
         theta: 0.3,
     };
-    assert!(ekf.correct(measured));
+    assert_eq!(ekf.correct(measured), Correction::Applied);
     let p = ekf.pose();
     assert!(
         close(p.x, 1.0, 1e-9) && close(p.y, -2.0, 1e-9) && close(p.theta, 0.3, 1e-9),
@@ -138,11 +139,14 @@ fn a_correction_with_tiny_sigma_lands_on_the_measurement() {
 fn a_correction_with_the_field_sigmas_weighs_heading_by_its_variance() {
     // P = I, so K = I (I + Qv)⁻¹: diagonal, 1/(1 + σ²).
     let mut ekf = Ekf::new(EkfConfig::default(), Pose::default());
-    assert!(ekf.correct(Pose {
-        x: 0.5,
-        y: 0.25,
-        theta: 1.0
-    }));
+    assert_eq!(
+        ekf.correct(Pose {
+            x: 0.5,
+            y: 0.25,
+            theta: 1.0
+        }),
+        Correction::Applied
+    );
     let p = ekf.pose();
     let sigma_theta = EkfConfig::default().sigma_theta;
     assert!(close(p.x, 0.5, 1e-12) && close(p.y, 0.25, 1e-12));
@@ -166,11 +170,14 @@ fn the_angle_innovation_wraps_across_pi() {
             theta: 3.1,
         },
     );
-    assert!(ekf.correct(Pose {
-        x: 0.0,
-        y: 0.0,
-        theta: -3.1
-    }));
+    assert_eq!(
+        ekf.correct(Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: -3.1
+        }),
+        Correction::Applied
+    );
     // The short way round is +0.083 rad, not −6.2 rad.
     assert!(close(ekf.pose().theta, -3.1, 1e-6), "{:?}", ekf.pose());
     // Halfway: P = I, σθ = 1 gives K = ½ on the wrapped innovation.
@@ -186,11 +193,14 @@ fn the_angle_innovation_wraps_across_pi() {
             theta: PI - 0.1,
         },
     );
-    assert!(ekf.correct(Pose {
-        x: 0.0,
-        y: 0.0,
-        theta: -PI + 0.1
-    }));
+    assert_eq!(
+        ekf.correct(Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: -PI + 0.1
+        }),
+        Correction::Applied
+    );
     assert!(close(ekf.pose().theta.abs(), PI, 1e-9), "{:?}", ekf.pose());
 }
 
@@ -223,10 +233,174 @@ fn a_non_finite_measurement_changes_nothing() {
         },
     );
     let before = (ekf.pose(), ekf.covariance());
-    assert!(!ekf.correct(Pose {
-        x: f64::NAN,
-        y: 0.0,
-        theta: 0.0
-    }));
+    assert_eq!(
+        ekf.correct(Pose {
+            x: f64::NAN,
+            y: 0.0,
+            theta: 0.0
+        }),
+        Correction::Refused
+    );
+    assert_eq!((ekf.pose(), ekf.covariance()), before);
+}
+
+/// The field filter after driving straight along +x for a while with exact
+/// mocap fixes: position and heading variances tiny, as on the track.
+fn converged(config: EkfConfig) -> Ekf {
+    let mut ekf = Ekf::new(config, Pose::default());
+    for step in 1..=50 {
+        ekf.predict(0.07, 0.0);
+        let fix = Pose {
+            x: 0.07 * f64::from(step),
+            y: 0.0,
+            theta: 0.0,
+        };
+        assert_eq!(ekf.correct(fix), Correction::Applied, "step {step}");
+    }
+    ekf
+}
+
+/// One short step, then a fix 5 cm to the side of it with the heading unchanged
+/// (the kind of misalignment a lost report or a late reply makes).
+fn sideways_fix(ekf: &mut Ekf, side_m: f64) -> Correction {
+    let x = ekf.pose().x + 0.02;
+    ekf.predict(0.02, 0.0);
+    ekf.correct(Pose {
+        x,
+        y: side_m,
+        theta: 0.0,
+    })
+}
+
+#[test]
+fn without_the_gate_a_sideways_fix_turns_the_heading_by_radians() {
+    let mut ekf = converged(EkfConfig {
+        heading_gate_rad: 0.0,
+        ..EkfConfig::default()
+    });
+    assert_eq!(sideways_fix(&mut ekf, 0.05), Correction::Applied);
+    // the field tuning explains 5 cm sideways by the heading of a 2 cm step
+    assert!(ekf.pose().theta.abs() > 1.0, "{:?}", ekf.pose());
+}
+
+#[test]
+fn the_gate_sets_the_heading_to_the_mocap_heading_when_a_fix_would_turn_it_away() {
+    let config = EkfConfig::default();
+    let mut ekf = converged(config);
+    assert_eq!(sideways_fix(&mut ekf, 0.05), Correction::HeadingReset);
+    let pose = ekf.pose();
+    assert_eq!(pose.theta, 0.0);
+    assert!(close(pose.y, 0.05, 1e-4), "{pose:?}");
+    let p = ekf.covariance();
+    assert_eq!(p[2][2], config.sigma_theta * config.sigma_theta);
+    assert_eq!([p[0][2], p[1][2], p[2][0], p[2][1]], [0.0; 4]);
+}
+
+#[test]
+fn a_fix_within_the_gate_is_the_plain_kalman_update() {
+    let mut gated = converged(EkfConfig::default());
+    let mut plain = converged(EkfConfig {
+        heading_gate_rad: 0.0,
+        ..EkfConfig::default()
+    });
+    // 2 mm sideways over a 2 cm step: about 0.1 rad, inside the 0.3 rad gate
+    assert_eq!(sideways_fix(&mut gated, 0.002), Correction::Applied);
+    assert_eq!(sideways_fix(&mut plain, 0.002), Correction::Applied);
+    assert_eq!(gated.pose(), plain.pose());
+    assert_eq!(gated.covariance(), plain.covariance());
+    assert!(gated.pose().theta.abs() > 0.01, "{:?}", gated.pose());
+}
+
+#[test]
+fn a_correction_weighs_each_axis_by_its_variance() {
+    // P = I and every σ = 1: K = ½ I, halfway to the measurement on each axis.
+    let config = EkfConfig {
+        sigma_x: 1.0,
+        sigma_y: 1.0,
+        sigma_theta: 1.0,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(config, Pose::default());
+    let measured = Pose {
+        x: 0.4,
+        y: -0.2,
+        theta: 0.1,
+    };
+    assert_eq!(ekf.correct(measured), Correction::Applied);
+    let p = ekf.pose();
+    assert!(
+        close(p.x, 0.2, 1e-12) && close(p.y, -0.1, 1e-12) && close(p.theta, 0.05, 1e-12),
+        "{p:?}"
+    );
+    let cov = ekf.covariance();
+    assert_matrix(
+        cov,
+        [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+        1e-12,
+    );
+}
+
+#[test]
+fn a_correction_with_correlated_covariance_matches_the_matrix_formula() {
+    // predict along a heading so x, y and θ are correlated, then check the update against
+    // K = P (P + R)⁻¹ solved independently
+    let config = EkfConfig {
+        sigma_drho: 0.1,
+        sigma_dtheta: 0.2,
+        sigma_x: 0.3,
+        sigma_y: 0.2,
+        sigma_theta: 0.4,
+        initial_p: 0.5,
+        heading_gate_rad: 0.0,
+        ..EkfConfig::default()
+    };
+    let start = Pose {
+        x: 0.1,
+        y: 0.2,
+        theta: 0.7,
+    };
+    let mut ekf = Ekf::new(config, start);
+    ekf.predict(0.3, 0.2);
+    ekf.predict(0.2, -0.1);
+    let p = nalgebra::Matrix3::from_fn(|i, j| ekf.covariance()[i][j]);
+    assert!(p[(0, 2)].abs() > 0.01 && p[(1, 2)].abs() > 0.01, "{p}");
+    let before = ekf.pose();
+    let measured = Pose {
+        x: before.x + 0.05,
+        y: before.y - 0.03,
+        theta: before.theta + 0.02,
+    };
+    let r = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.09, 0.04, 0.16));
+    let k = p * (p + r).try_inverse().unwrap();
+    let step = k * nalgebra::Vector3::new(0.05, -0.03, 0.02);
+    let expected_p = (nalgebra::Matrix3::identity() - k) * p;
+    assert_eq!(ekf.correct(measured), Correction::Applied);
+    let after = ekf.pose();
+    assert!(
+        close(after.x, before.x + step[0], 1e-12)
+            && close(after.y, before.y + step[1], 1e-12)
+            && close(after.theta, before.theta + step[2], 1e-12),
+        "{after:?} vs step {step}"
+    );
+    let expected: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|j| expected_p[(i, j)]));
+    assert_matrix(ekf.covariance(), expected, 1e-12);
+}
+
+#[test]
+fn a_covariance_too_large_to_invert_is_refused() {
+    // the determinant of P + R overflows: no update, nothing changes
+    let config = EkfConfig {
+        initial_p: 1e120,
+        ..EkfConfig::default()
+    };
+    let mut ekf = Ekf::new(config, Pose::default());
+    let before = (ekf.pose(), ekf.covariance());
+    let outcome = ekf.correct(Pose {
+        x: 1.0,
+        y: 1.0,
+        theta: 0.5,
+    });
+    assert_eq!(outcome, Correction::Refused);
     assert_eq!((ekf.pose(), ekf.covariance()), before);
 }
