@@ -57,14 +57,31 @@ fn pose_reply(x: f64, y: f64, body_yaw: f64) -> Vec<u8> {
 }
 
 /// fake-3pi's report line for a move of `drho` m and `dtheta` rad (its pose left at zero).
-fn report(drho: f64, dtheta: f64) -> Vec<u8> {
-    OdometryReport {
-        drho,
-        dtheta,
-        ..OdometryReport::default()
+/// The 32U4's side of the odometry line: its dead-reckoned pose advances by each report's
+/// motion, as on the robot (the firmware checks the deltas against the pose's step).
+#[derive(Default)]
+struct Odometer {
+    x: f64,
+    y: f64,
+    theta: f64,
+}
+
+impl Odometer {
+    fn report(&mut self, drho: f64, dtheta: f64) -> Vec<u8> {
+        let mid = self.theta + dtheta / 2.0;
+        self.x += drho * mid.cos();
+        self.y += drho * mid.sin();
+        self.theta += dtheta;
+        OdometryReport {
+            x_mm: self.x * 1000.0,
+            y_mm: self.y * 1000.0,
+            theta: self.theta,
+            drho,
+            dtheta,
+        }
+        .to_line()
+        .into_bytes()
     }
-    .to_line()
-    .into_bytes()
 }
 
 /// The wheel commands in `bytes` as fake-3pi's decoder reads them; anything else fails the test.
@@ -109,6 +126,7 @@ fn commands_and_telemetry_go_out_every_100_ms() {
 
 #[test]
 fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
+    let mut odometer = Odometer::default();
     let config = FirmwareConfig {
         first_goal: Point { x: 1.0, y: 0.0 },
         ..FirmwareConfig::default()
@@ -124,7 +142,7 @@ fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
     assert!(state.localised && state.mocap.corrections == 1, "{state:?}");
     assert!(state.estimate.theta.abs() < 1e-3, "{:?}", state.estimate);
     // The controller runs on the next odometry report; the command goes out at 100 ms.
-    io.serial_to_firmware.extend(report(0.0, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.0, 0.0));
     firmware.poll(ms(20), &mut io);
     io.take_serial();
     firmware.poll(ms(100), &mut io);
@@ -139,12 +157,13 @@ fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
 
 #[test]
 fn frozen_zero_and_missing_poses_are_skipped_and_counted() {
+    let mut odometer = Odometer::default();
     let mut firmware = Firmware::new(FirmwareConfig::default());
     let mut io = MemoryIo::new();
     let mut t = 0;
     let mut answer = |firmware: &mut Firmware, io: &mut MemoryIo, reply: &[u8]| {
         // Each request follows a report (or the 120 ms fallback).
-        io.serial_to_firmware.extend(report(0.01, 0.0));
+        io.serial_to_firmware.extend(odometer.report(0.01, 0.0));
         for _ in 0..200 {
             t += 1;
             firmware.poll(ms(t), io);
@@ -183,6 +202,7 @@ fn frozen_zero_and_missing_poses_are_skipped_and_counted() {
 
 #[test]
 fn a_missing_reply_times_out_after_a_second_and_odometry_carries_on() {
+    let mut odometer = Odometer::default();
     let mut firmware = Firmware::new(FirmwareConfig::default());
     let mut io = MemoryIo::new();
     firmware.poll(ms(0), &mut io);
@@ -199,7 +219,7 @@ fn a_missing_reply_times_out_after_a_second_and_odometry_carries_on() {
     let asked_at = t;
     let requests = firmware.state().mocap.requests;
     for _ in 0..10 {
-        io.serial_to_firmware.extend(report(0.01, 0.0));
+        io.serial_to_firmware.extend(odometer.report(0.01, 0.0));
         run(&mut firmware, &mut io, t + 1, t + 99);
         t += 99;
     }
@@ -274,11 +294,12 @@ fn the_robotat_link_reconnects_with_backoff() {
 
 #[test]
 fn serial_errors_are_counted_and_the_firmware_resumes() {
+    let mut odometer = Odometer::default();
     let mut firmware = Firmware::new(FirmwareConfig::default());
     let mut io = MemoryIo::new();
     io.serial_fault = Some(io::ErrorKind::BrokenPipe);
     run(&mut firmware, &mut io, 0, 300);
-    io.serial_to_firmware.extend(report(0.02, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.02, 0.0));
     run(&mut firmware, &mut io, 301, 400);
     let serial = firmware.state().serial;
     assert_eq!(serial.read_errors + serial.write_errors, 1, "{serial:?}");
@@ -352,20 +373,21 @@ fn without_odometry_the_controller_runs_on_the_mocap_estimate() {
 
 #[test]
 fn the_pose_request_follows_an_odometry_report_not_the_clock() {
+    let mut odometer = Odometer::default();
     let mut firmware = Firmware::new(FirmwareConfig::default());
     let mut io = MemoryIo::new();
     firmware.poll(ms(0), &mut io);
     assert_eq!(io.take_robotat().len(), 27, "first request at once");
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
     // A report soon after the request is too early to trigger the next one.
-    io.serial_to_firmware.extend(report(0.0, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.0, 0.0));
     firmware.poll(ms(2), &mut io);
     // Polls between reports send nothing, even once 80 ms have passed.
     for t in [50, 85, 99] {
         firmware.poll(ms(t), &mut io);
         assert!(io.take_robotat().is_empty(), "no request at {t} ms");
     }
-    io.serial_to_firmware.extend(report(0.01, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.01, 0.0));
     firmware.poll(ms(101), &mut io);
     assert_eq!(io.take_robotat(), REQUEST, "request with the report");
     // Without reports, the fallback period (120 ms) still asks.
@@ -379,6 +401,7 @@ fn the_pose_request_follows_an_odometry_report_not_the_clock() {
 
 #[test]
 fn an_unvalidated_bad_config_keeps_the_wheels_stopped() {
+    let mut odometer = Odometer::default();
     let config = FirmwareConfig {
         v_max: f64::NAN,
         first_goal: Point { x: 1.0, y: 0.0 },
@@ -389,7 +412,7 @@ fn an_unvalidated_bad_config_keeps_the_wheels_stopped() {
     let mut io = MemoryIo::new();
     firmware.poll(ms(0), &mut io);
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    io.serial_to_firmware.extend(report(0.0, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.0, 0.0));
     firmware.poll(ms(5), &mut io);
     firmware.poll(ms(100), &mut io);
     let commands = commands(&io.take_serial());
