@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .join("..")
         .join("fixtures");
     let track = track::design::guatemala();
-    let json = track::design::to_json(&track);
+    let json = track.to_json();
     std::fs::write(root.join("track/guatemala.json"), json)?;
     for (n, route) in track::design::validation_routes(&track)?.iter().enumerate() {
         let path = root.join(format!("routes/route{}.csv", n + 1));

@@ -11,16 +11,17 @@
 //! ```
 
 pub mod design;
+mod fixture;
 pub mod geometry;
 mod model;
 mod plan;
 mod route;
 mod svg;
 
+pub use fixture::TrackError;
 pub use geometry::Point;
 pub use model::{
-    Feature, FeatureKind, Junction, Lane, LaneKind, LaneLine, LineStyle, Rect, Road, Track,
-    TrackError, Zone,
+    Feature, FeatureKind, Junction, Lane, LaneKind, LaneLine, LineStyle, Rect, Road, Track, Zone,
 };
 pub use plan::{LanePosition, PlanError};
 pub use route::{Route, RouteError, RADIUS_WINDOW_M};

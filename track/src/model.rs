@@ -1,16 +1,12 @@
 //! The track as data: roads (for drawing), directed lanes forming the lane
 //! graph (road lanes and the connections through junctions), junction areas,
-//! lane lines, zones and features. Loaded from `fixtures/track/*.json`.
+//! lane lines, zones and features; read and written by [`crate::fixture`].
 
-use std::path::Path;
 use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{self, Point};
-
-/// The built-in track, `fixtures/track/guatemala.json`.
-const GUATEMALA_JSON: &str = include_str!("../../fixtures/track/guatemala.json");
 
 /// A rectangle given by its corners.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -173,83 +169,7 @@ impl std::fmt::Debug for LaneBounds {
     }
 }
 
-/// Why a track file could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum TrackError {
-    #[error("cannot read track file {path}: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("track file {path}: {source}")]
-    Parse {
-        path: String,
-        source: serde_json::Error,
-    },
-    #[error("track file {path}: {problem}")]
-    Invalid { path: String, problem: String },
-}
-
 impl Track {
-    /// The scaled Guatemala City track (`fixtures/track/guatemala.json`,
-    /// embedded at build time).
-    pub fn builtin() -> Track {
-        Track::parse(GUATEMALA_JSON, "fixtures/track/guatemala.json")
-            .expect("the embedded track fixture is valid (checked by tests)")
-    }
-
-    /// Reads a track from a JSON file.
-    pub fn load(path: &Path) -> Result<Track, TrackError> {
-        let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| TrackError::Read {
-            path: shown.clone(),
-            source,
-        })?;
-        Track::parse(&text, &shown)
-    }
-
-    /// Parses and validates a track from JSON text; `path` names it in errors.
-    pub fn parse(text: &str, path: &str) -> Result<Track, TrackError> {
-        let track: Track = serde_json::from_str(text).map_err(|source| TrackError::Parse {
-            path: path.to_string(),
-            source,
-        })?;
-        track.validate().map_err(|problem| TrackError::Invalid {
-            path: path.to_string(),
-            problem,
-        })?;
-        Ok(track)
-    }
-
-    /// Checks the references and the geometry the planner relies on.
-    fn validate(&self) -> Result<(), String> {
-        for (i, lane) in self.lanes.iter().enumerate() {
-            if lane.centre.len() < 2 {
-                return Err(format!("lane {i} has fewer than two points"));
-            }
-            let owners = match lane.kind {
-                LaneKind::Road => self.roads.len(),
-                LaneKind::Junction => self.junctions.len(),
-            };
-            if lane.on >= owners {
-                return Err(format!(
-                    "lane {i} belongs to a missing {:?} {}",
-                    lane.kind, lane.on
-                ));
-            }
-            let end = *lane.centre.last().expect("two points");
-            for &n in &lane.next {
-                let Some(next) = self.lanes.get(n) else {
-                    return Err(format!("lane {i} is followed by missing lane {n}"));
-                };
-                if next.centre[0].distance(end) > 1e-3 {
-                    return Err(format!("lane {n} does not start where lane {i} ends"));
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// True when `p` (the robot's centre) is outside every lane: farther than
     /// half a lane's width from each lane's centre line and outside every
     /// junction area.

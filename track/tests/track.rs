@@ -16,7 +16,7 @@ fn fixtures() -> std::path::PathBuf {
 #[test]
 fn track_fixture_equals_the_generator_output() {
     let file = std::fs::read_to_string(fixtures().join("track/guatemala.json")).unwrap();
-    let generated = design::to_json(&design::guatemala());
+    let generated = design::guatemala().to_json();
     assert!(
         file == generated,
         "fixtures/track/guatemala.json is stale: run `cargo run -p track --example regenerate`"
