@@ -15,11 +15,12 @@
 //! ```
 //!
 //! Modules: [`bench`] (bench set-up checks), [`scenario`] (the TOML format), [`run`] (the API and outputs),
-//! [`sim`] (virtual time), [`link`] (the Wi-Fi link's latency), [`idf_app`] (an ESP-IDF app on the virtual clock),
-//! [`realtime`] (processes, sockets, ptys, bench), [`process`] (the firmware
-//! process), [`signals`], [`search`] (fault search and shrinking),
-//! [`world`] (true poses and metrics), [`feeder`], [`telemetry`], [`remote`]
-//! (the PC controller), [`trace`], [`summary`], [`console`] (console expectations), [`plots`],
+//! [`sim`] (virtual time), [`plant`] (the world around a firmware on the virtual clock),
+//! [`link`] (every delay between a controller and the rig), [`idf_app`] (an ESP-IDF app on the virtual clock),
+//! [`realtime`] (the real clock: servers, links, poses, watchdog, wiring, the loop), [`process`] (the firmware
+//! process), [`signals`], [`search`] (fault search and shrinking), [`recorder`] and
+//! [`step_events`] (what both loops record), [`world`] (true poses and metrics), [`feeder`],
+//! [`telemetry`], [`remote`] (the PC controller, on either clock), [`trace`], [`summary`], [`console`] (console expectations), [`plots`],
 //! [`report_html`] (the run's page), [`junit`], `view` (the browser view, feature `cli`).
 
 pub mod bench;
@@ -46,6 +47,7 @@ pub mod search;
 pub mod seeds;
 pub mod signals;
 pub mod sim;
+pub mod step_events;
 pub mod summary;
 pub mod telemetry;
 pub mod trace;

@@ -1,12 +1,22 @@
-//! The Wi-Fi link between the firmware (one ESP32 station) and the rig (the lab's access
-//! point and, behind it, the Robotat server, the route sender and the monitor PC): the one
-//! place where network latency lives on the virtual clock (ARCHITECTURE principle 8).
+//! The links between a controller (the firmware, or the remote PC) and the rig: the one
+//! place where the delay of a packet between them is modelled (ARCHITECTURE principle 8).
+//!
+//! - [`WifiLink`]: the firmware's ESP32 station and the lab's access point (behind it the
+//!   Robotat server, the route sender and the monitor PC). The plant ([`crate::plant`])
+//!   passes every packet between the firmware and the rig through it — Robotat requests
+//!   and replies, waypoints, telemetry — for the in-process reference firmware and ESP-IDF
+//!   apps alike, on the virtual clock.
+//! - [`FixedDelay`]: the remote PC's wheel commands to the robot (`remote.command_latency_ms`),
+//!   on either clock ([`crate::remote::RemotePc`]).
+//! - [`InFlight`]: the packets on their way, each with its arrival, that the plant and the
+//!   PC hand on when their time comes.
 //!
 //! Sans-IO and seeded: [`WifiLink::arrival`] takes when a packet was sent and which way it
-//! goes and returns when it arrives; nothing here owns a socket or a clock. The plant
-//! ([`crate::plant`]) passes every packet between the firmware and the rig through it —
-//! Robotat requests and replies, waypoints, telemetry — for the in-process reference
-//! firmware and ESP-IDF apps alike.
+//! goes and returns when it arrives; nothing here owns a socket or a clock. What is not a
+//! link stays with its part: fake-robotat's own reply latency (`faults.robotat`, request in
+//! → reply out) is the server's, the PC's `pose_read_ms` is when it reads
+//! ([`crate::remote::PcSchedule`]). On the real clock the firmware's network is the real
+//! one (loopback, or the bench's LAN): the Wi-Fi model applies on the virtual clock only.
 //!
 //! The profiles (figures and sources: hil-runner/README.md, "Wi-Fi link model"):
 //!
@@ -29,6 +39,7 @@
 //! Packets in one direction keep their order (one radio, one AP queue): an arrival is never
 //! earlier than the previous one in the same direction.
 
+use std::collections::VecDeque;
 use std::time::Duration;
 
 use rand::{Rng, SeedableRng};
@@ -257,6 +268,63 @@ impl WifiLink {
     }
 }
 
+/// Packets on their way across a link, each with when it arrives, handed on in the order
+/// they arrive (a packet arriving at the same instant as another goes after it).
+#[derive(Debug)]
+pub struct InFlight<T> {
+    packets: VecDeque<(Duration, T)>,
+}
+
+impl<T> Default for InFlight<T> {
+    fn default() -> Self {
+        InFlight {
+            packets: VecDeque::new(),
+        }
+    }
+}
+
+impl<T> InFlight<T> {
+    pub fn new() -> InFlight<T> {
+        InFlight::default()
+    }
+
+    /// `packet` arrives at `at`.
+    pub fn send(&mut self, at: Duration, packet: T) {
+        let i = self.packets.partition_point(|(t, _)| *t <= at);
+        self.packets.insert(i, (at, packet));
+    }
+
+    /// When the next packet arrives.
+    pub fn next_arrival(&self) -> Option<Duration> {
+        self.packets.front().map(|(t, _)| *t)
+    }
+
+    /// The next packet that has arrived by `now`, if any: call until `None`.
+    pub fn arrived(&mut self, now: Duration) -> Option<T> {
+        if self.next_arrival()? > now {
+            return None;
+        }
+        self.packets.pop_front().map(|(_, p)| p)
+    }
+
+    /// Forgets every packet (the connection they were on is gone).
+    pub fn clear(&mut self) {
+        self.packets.clear();
+    }
+}
+
+/// A path with one fixed delay: the remote PC's wheel commands to the robot
+/// (`remote.command_latency_ms`: TCP to the agent port, Wi-Fi, the robot's serial link).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedDelay(pub Duration);
+
+impl FixedDelay {
+    /// When a packet sent at `sent` arrives.
+    pub fn arrival(&self, sent: Duration) -> Duration {
+        sent + self.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -417,5 +485,24 @@ mod tests {
             a.arrival(t, Direction::Downlink),
             c.arrival(t, Direction::Downlink)
         );
+    }
+
+    #[test]
+    fn in_flight_hands_on_in_arrival_order() {
+        let mut q = InFlight::new();
+        let ms = Duration::from_millis;
+        q.send(ms(5), "b");
+        q.send(ms(3), "a");
+        q.send(ms(5), "c");
+        assert_eq!(q.next_arrival(), Some(ms(3)));
+        assert_eq!(q.arrived(ms(2)), None);
+        assert_eq!(q.arrived(ms(5)), Some("a"));
+        assert_eq!(q.arrived(ms(5)), Some("b"));
+        assert_eq!(q.arrived(ms(5)), Some("c"));
+        assert_eq!(q.arrived(ms(9)), None);
+        q.send(ms(7), "d");
+        q.clear();
+        assert_eq!(q.next_arrival(), None);
+        assert_eq!(FixedDelay(ms(50)).arrival(ms(10)), ms(60));
     }
 }

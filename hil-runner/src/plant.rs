@@ -10,16 +10,16 @@
 //! arrives; the serial line to the 32U4 is a wire and does not. Connects and closes are not
 //! delayed (the handshake's own latency is not modelled).
 
-use std::collections::VecDeque;
 use std::time::Duration;
 
 use fake_3pi::Fake3pi;
 use fake_robotat::{Outcome, Robotat, Session};
 use robotat_firmware::memory::MemoryIo;
 
-use crate::link::{Direction, WifiLink};
+use crate::link::{Direction, InFlight, WifiLink};
+use crate::step_events::note_outcome;
 use crate::telemetry::{self, Telemetry};
-use crate::trace::{MocapBody, MocapRecord, UntrackedSent};
+use crate::trace::MocapRecord;
 use crate::world::PoseHistory;
 
 /// The world the firmware sees, at time `now`.
@@ -36,14 +36,14 @@ pub struct Plant {
     /// The firmware's Robotat session, and the connects seen so far.
     session: Option<Session>,
     connects_seen: u64,
-    /// Pose requests on their way to fake-robotat: arrival, send time, bytes.
-    requests: VecDeque<(Duration, Duration, Vec<u8>)>,
-    /// Replies (one write each) on their way to the firmware, and when they arrive.
-    in_flight: VecDeque<(Duration, Vec<u8>)>,
+    /// Pose requests on their way to fake-robotat: send time, bytes.
+    requests: InFlight<(Duration, Vec<u8>)>,
+    /// Replies (one write each) on their way to the firmware.
+    in_flight: InFlight<Vec<u8>>,
     /// Waypoint writes on their way to the firmware.
-    waypoints: VecDeque<(Duration, [u8; 8])>,
+    waypoints: InFlight<[u8; 8]>,
     /// Telemetry datagrams on their way to the monitor.
-    telemetry: VecDeque<(Duration, Vec<u8>)>,
+    telemetry: InFlight<Vec<u8>>,
     /// What happened during the current step, for the trace.
     pub step: StepLog,
 }
@@ -69,10 +69,10 @@ impl Plant {
             io: MemoryIo::new(),
             session: None,
             connects_seen: 0,
-            requests: VecDeque::new(),
-            in_flight: VecDeque::new(),
-            waypoints: VecDeque::new(),
-            telemetry: VecDeque::new(),
+            requests: InFlight::new(),
+            in_flight: InFlight::new(),
+            waypoints: InFlight::new(),
+            telemetry: InFlight::new(),
             step: StepLog::default(),
         }
     }
@@ -80,10 +80,10 @@ impl Plant {
     /// When the next packet in flight arrives (at the firmware or at the rig).
     pub fn next_arrival(&self) -> Option<Duration> {
         [
-            self.requests.front().map(|(t, _, _)| *t),
-            self.in_flight.front().map(|(t, _)| *t),
-            self.waypoints.front().map(|(t, _)| *t),
-            self.telemetry.front().map(|(t, _)| *t),
+            self.requests.next_arrival(),
+            self.in_flight.next_arrival(),
+            self.waypoints.next_arrival(),
+            self.telemetry.next_arrival(),
         ]
         .into_iter()
         .flatten()
@@ -99,7 +99,7 @@ impl Plant {
     /// One waypoint write from the feeder: it crosses the link.
     pub fn waypoint_from_feeder(&mut self, bytes: [u8; 8]) {
         let at = self.link.arrival(self.now, Direction::Downlink);
-        self.waypoints.push_back((at, bytes));
+        self.waypoints.send(at, bytes);
         self.deliver_waypoints();
     }
 
@@ -109,11 +109,7 @@ impl Plant {
         self.serve_requests();
         self.deliver_waypoints();
         self.receive_telemetry();
-        while let Some((at, _)) = self.in_flight.front() {
-            if *at > self.now {
-                break;
-            }
-            let (_, bytes) = self.in_flight.pop_front().expect("front exists");
+        while let Some(bytes) = self.in_flight.arrived(self.now) {
             if self.io.robotat_connected {
                 self.io.robotat_to_firmware.extend(bytes);
                 self.step.delivered = true;
@@ -122,11 +118,7 @@ impl Plant {
     }
 
     fn deliver_waypoints(&mut self) {
-        while let Some((at, _)) = self.waypoints.front() {
-            if *at > self.now {
-                break;
-            }
-            let (_, bytes) = self.waypoints.pop_front().expect("front exists");
+        while let Some(bytes) = self.waypoints.arrived(self.now) {
             self.io.waypoints_to_firmware.extend(bytes);
             self.step.delivered = true;
         }
@@ -156,11 +148,11 @@ impl Plant {
         let request = self.io.take_robotat();
         if !request.is_empty() && self.session.is_some() {
             let at = self.link.arrival(self.now, Direction::Uplink);
-            self.requests.push_back((at, self.now, request));
+            self.requests.send(at, (self.now, request));
         }
         for datagram in self.io.take_telemetry() {
             let at = self.link.arrival(self.now, Direction::Uplink);
-            self.telemetry.push_back((at, datagram));
+            self.telemetry.send(at, datagram);
         }
         self.serve_requests();
         self.receive_telemetry();
@@ -168,11 +160,7 @@ impl Plant {
 
     /// fake-robotat answers the requests that reached it by `now`; the replies go onto the link.
     fn serve_requests(&mut self) {
-        while let Some((at, _, _)) = self.requests.front() {
-            if *at > self.now {
-                break;
-            }
-            let (_, sent, request) = self.requests.pop_front().expect("front exists");
+        while let Some((sent, request)) = self.requests.arrived(self.now) {
             let Some(session) = self.session.as_mut() else {
                 return;
             };
@@ -191,7 +179,7 @@ impl Plant {
                     Outcome::Reply { send_at, bytes, .. } => {
                         let send_at = send_at.max(self.now);
                         let arrival = self.link.arrival(send_at, Direction::Downlink);
-                        self.in_flight.push_back((arrival, bytes));
+                        self.in_flight.send(arrival, bytes);
                         if modelled {
                             if let Some(MocapRecord::Reply {
                                 request_link_s,
@@ -220,11 +208,7 @@ impl Plant {
 
     /// The monitor decodes the datagrams that reached it by `now`.
     fn receive_telemetry(&mut self) {
-        while let Some((at, _)) = self.telemetry.front() {
-            if *at > self.now {
-                break;
-            }
-            let (_, datagram) = self.telemetry.pop_front().expect("front exists");
+        while let Some(datagram) = self.telemetry.arrived(self.now) {
             match telemetry::decode(&datagram) {
                 Some(t) => self.step.telemetry = Some(t),
                 None => self.step.events.push(format!(
@@ -238,81 +222,5 @@ impl Plant {
     /// Takes the current step's log.
     pub fn take_step(&mut self) -> StepLog {
         std::mem::take(&mut self.step)
-    }
-}
-
-/// Queues a session's replies in `in_flight`, logs every outcome in `step`
-/// and returns whether the server ended the connection.
-pub fn record_outcomes(
-    outcomes: Vec<Outcome>,
-    now: Duration,
-    in_flight: &mut VecDeque<(Duration, Vec<u8>)>,
-    step: &mut StepLog,
-) -> bool {
-    let mut lost = false;
-    for outcome in outcomes {
-        note_outcome(&outcome, now, &mut step.mocap, &mut step.events);
-        match outcome {
-            Outcome::Reply { send_at, bytes, .. } => in_flight.push_back((send_at.max(now), bytes)),
-            Outcome::Reset | Outcome::Close { .. } => lost = true,
-            _ => {}
-        }
-    }
-    lost
-}
-
-/// What became of one pose request that arrived at `at`, as the trace records it on either
-/// clock: a mocap record (reply with its latency, dropped, stalled, untracked) and events.
-pub fn note_outcome(
-    outcome: &Outcome,
-    at: Duration,
-    mocap: &mut Vec<MocapRecord>,
-    events: &mut Vec<String>,
-) {
-    match outcome {
-        Outcome::Reply {
-            send_at, samples, ..
-        } => {
-            let bodies = samples
-                .iter()
-                .map(|s| MocapBody {
-                    id: s.id,
-                    tracked: s.tracked,
-                    pose: s.pose,
-                    untracked_sent: (!s.tracked).then(|| {
-                        if s.pose.iter().all(|v| *v == 0.0) {
-                            UntrackedSent::Zeros
-                        } else {
-                            UntrackedSent::Frozen
-                        }
-                    }),
-                })
-                .collect();
-            mocap.push(MocapRecord::Reply {
-                bodies,
-                latency_s: send_at.saturating_sub(at).as_secs_f64(),
-                request_link_s: None,
-                reply_link_s: None,
-            });
-        }
-        Outcome::Dropped { ids } => {
-            events.push(format!("robotat: reply dropped {ids:?}"));
-            mocap.push(MocapRecord::Dropped { ids: ids.clone() });
-        }
-        Outcome::Stalled { ids } => {
-            events.push(format!("robotat: stalled, no reply {ids:?}"));
-            mocap.push(MocapRecord::Stalled { ids: ids.clone() });
-        }
-        Outcome::Ignored { dst, cmd } => {
-            events.push(format!("robotat: ignored dst {dst} cmd {cmd}"));
-        }
-        Outcome::Silent { ids } => {
-            events.push(format!("robotat: untracked, no reply {ids:?}"));
-            mocap.push(MocapRecord::Untracked { ids: ids.clone() });
-        }
-        Outcome::Reset => events.push("robotat: connection reset".into()),
-        Outcome::Close { reason } => {
-            events.push(format!("robotat: connection closed ({reason:?})"))
-        }
     }
 }

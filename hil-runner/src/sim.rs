@@ -11,18 +11,20 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use fake_3pi::{DeviceEvent, Fake3pi};
+use fake_3pi::Fake3pi;
 use fake_robotat::Robotat;
-use robotat_firmware::{Firmware, FirmwareState};
+use robotat_firmware::Firmware;
 
 use crate::feeder::RouteFeeder;
 use crate::idf_app::IdfApp;
 use crate::link::{PowerSave, WifiLink};
 use crate::plant::Plant;
 use crate::recorder::Recorder;
+use crate::remote::in_process::InProcessSession;
 use crate::remote::RemotePc;
 use crate::run::{ClockKind, Record, RunError, Setup};
 use crate::scenario::Control;
+use crate::step_events::{device_events, firmware_events};
 use crate::trace::TraceStep;
 use crate::world::PoseHistory;
 
@@ -43,7 +45,7 @@ pub enum OnboardFirmware {
 enum Driver {
     Onboard(Box<Firmware>),
     Idf(Box<IdfApp>),
-    Remote(Box<RemotePc>),
+    Remote(Box<RemotePc>, InProcessSession),
 }
 
 impl Driver {
@@ -52,7 +54,7 @@ impl Driver {
         match self {
             Driver::Onboard(fw) => Some(fw.next_wakeup()),
             Driver::Idf(app) => app.next_wakeup(),
-            Driver::Remote(pc) => Some(pc.next_wakeup()),
+            Driver::Remote(pc, _) => Some(pc.next_wakeup()),
         }
     }
 
@@ -60,7 +62,7 @@ impl Driver {
     fn waypoint_port_open(&self) -> bool {
         match self {
             Driver::Idf(app) => app.waypoint_port_open(),
-            Driver::Onboard(_) | Driver::Remote(_) => true,
+            Driver::Onboard(_) | Driver::Remote(..) => true,
         }
     }
 }
@@ -82,7 +84,10 @@ pub fn run(
     let mut plant = Plant::new(robot, robotat, poses, link);
     let mut feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
     let mut driver = match (setup.control, onboard) {
-        (Control::Remote, _) => Driver::Remote(Box::new(RemotePc::new(&setup.remote, setup.speed))),
+        (Control::Remote, _) => Driver::Remote(
+            Box::new(RemotePc::new(&setup.remote, setup.speed)),
+            InProcessSession::default(),
+        ),
         (Control::Onboard, OnboardFirmware::Reference) => {
             Driver::Onboard(Box::new(Firmware::new(setup.firmware.clone())))
         }
@@ -108,7 +113,7 @@ pub fn run(
         plant.robot.advance(t);
         let pose = plant.robot.true_pose();
         plant.poses.record(t, pose);
-        let mut odometry = drain_serial(&mut plant, !matches!(driver, Driver::Remote(_)));
+        let mut odometry = drain_serial(&mut plant, !matches!(driver, Driver::Remote(..)));
         if !feeder_connected && driver.waypoint_port_open() {
             feeder.connected(t);
             feeder_connected = true;
@@ -122,7 +127,7 @@ pub fn run(
             recorder.fed(t, bytes, &mut record);
             match &mut driver {
                 Driver::Onboard(_) | Driver::Idf(_) => plant.waypoint_from_feeder(bytes),
-                Driver::Remote(pc) => pc.waypoint(bytes),
+                Driver::Remote(pc, _) => pc.waypoint(bytes),
             }
         }
         match &mut driver {
@@ -158,7 +163,10 @@ pub fn run(
                 }
                 plant.step.events.extend(app.take_events());
             }
-            Driver::Remote(pc) => pc.poll(&mut plant),
+            Driver::Remote(pc, session) => {
+                let (mut wires, events) = session.wires(&mut plant);
+                pc.poll(t, &mut wires, events);
+            }
         }
         let mut step = plant.take_step();
         record.wheel = device_events(plant.robot.drain_events(), &mut step.events);
@@ -273,68 +281,6 @@ fn firmware_log(trace: &[TraceStep]) -> String {
                 .map(move |e| format!("{:9.3} {e}\n", s.t))
         })
         .collect()
-}
-
-/// What the firmware counted during a step, as events.
-fn firmware_events(before: &FirmwareState, after: &FirmwareState, log: &mut Vec<String>) {
-    let changes = [
-        (
-            before.mocap.timeouts,
-            after.mocap.timeouts,
-            "pose reply timed out",
-        ),
-        (
-            before.mocap.malformed,
-            after.mocap.malformed,
-            "malformed pose reply",
-        ),
-        (
-            before.mocap.heading_resets,
-            after.mocap.heading_resets,
-            "heading reset to the mocap heading",
-        ),
-        (
-            before.mocap.untracked,
-            after.mocap.untracked,
-            "untracked pose skipped",
-        ),
-        (
-            before.mocap.frozen,
-            after.mocap.frozen,
-            "frozen pose skipped",
-        ),
-        (
-            before.serial.bad_reports,
-            after.serial.bad_reports,
-            "bad odometry report",
-        ),
-        (
-            before.links.bad_waypoints,
-            after.links.bad_waypoints,
-            "bad waypoint",
-        ),
-    ];
-    for (was, is, what) in changes {
-        if is > was {
-            log.push(format!("firmware: {what}"));
-        }
-    }
-}
-
-/// Sorts fake-3pi's events: returns the last wheel command accepted and
-/// logs everything else but the (separately traced) reports.
-pub fn device_events(events: Vec<DeviceEvent>, log: &mut Vec<String>) -> Option<[f32; 2]> {
-    let mut wheel = None;
-    for event in events {
-        match event {
-            DeviceEvent::CommandAccepted { command, .. } => {
-                wheel = Some([command.left_rpm, command.right_rpm])
-            }
-            DeviceEvent::Report { .. } => {}
-            other => log.push(format!("3pi: {other:?}")),
-        }
-    }
-    wheel
 }
 
 /// Moves what fake-3pi wrote by now onto the serial line (to the firmware
