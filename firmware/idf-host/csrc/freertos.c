@@ -157,6 +157,15 @@ static bool woken_in_os_above(UBaseType_t priority) {
     return false;
 }
 
+/* Real clock: whether a UART line thread is about to deliver bytes (an interrupt on its way) that
+ * may wake a task of priority above `priority` blocked in the driver. */
+static bool interrupt_due_above(UBaseType_t priority) {
+    if (!self) return false; /* the caller is the line thread itself, after its interrupt */
+    for (struct tskTaskControlBlock *t = tasks; t; t = t->next)
+        if (t->state == TASK_BLOCKED && t->priority > priority) return hil_uart_rx_pending();
+    return false;
+}
+
 static pthread_cond_t settled; /* broadcast whenever a task becomes ready (real clock) */
 static bool settled_ready;
 
@@ -167,9 +176,10 @@ static void dispatch(void) {
          * even when their own thread has not run yet */
         if (!hil_virtual) expire_timeouts();
         struct tskTaskControlBlock *t = highest_ready();
-        if (t && !hil_virtual && woken_in_os_above(t->priority)) {
+        if (t && !hil_virtual && (woken_in_os_above(t->priority) || interrupt_due_above(t->priority))) {
             /* a thread on its way into the OS leaves the choice to the woken ones: each of them
-             * dispatches when it comes back (and it may be one of them itself) */
+             * dispatches when it comes back (and it may be one of them itself), as the line thread
+             * does after its interrupt */
             if (self && self->state == TASK_IN_OS) return;
             uint64_t now = mono_ns();
             if (!settle_until) settle_until = now + SETTLE_LIMIT_NS;
@@ -331,6 +341,8 @@ void hil_wake_locked(const void *object) {
     wake_waiters(object);
     preempt_if_higher_ready();
 }
+
+void hil_ready_waiters_locked(const void *object) { wake_waiters(object); }
 
 void hil_isr_exit_locked(void) {
     /* the CPU was idle: the woken task gets it now (a running task keeps it until it blocks) */

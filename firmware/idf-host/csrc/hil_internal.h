@@ -81,16 +81,48 @@ void hil_unlock(void);
 /* With the lock held, in a task: blocks until hil_wake_locked(object) or `deadline_ns`
  * (HIL_FOREVER: none); false on timeout (and at once outside tasks on the virtual clock). */
 bool hil_wait_locked(const void *object, uint64_t deadline_ns);
-/* With the lock held: readies the tasks waiting on `object`. */
+/* With the lock held: readies the tasks waiting on `object`, and gives the CPU to one of higher
+ * priority than the caller (FreeRTOS's preemption). */
 void hil_wake_locked(const void *object);
+/* The same without giving up the CPU (the caller yields later, as an ISR's portYIELD_FROM_ISR). */
+void hil_ready_waiters_locked(const void *object);
 
-/* Real clock, in a thread that is no task (an "interrupt" such as the UART RX reader), with the
- * lock held, after waking tasks: gives the CPU to the best ready task if none holds it. */
+/* Real clock, in a thread that is no task (an "interrupt" such as the UART RX line thread), with
+ * the lock held, after waking tasks: gives the CPU to the best ready task if none holds it. */
 void hil_isr_exit_locked(void);
 /* Waits until `q` holds an item (left in the queue) or `deadline_ns` passes; pdFALSE on timeout. */
 BaseType_t hil_queue_wait_until(QueueHandle_t q, uint64_t deadline_ns);
 /* With the lock held, never waiting (an ISR's xQueueSendFromISR): false when `q` is full. */
 bool hil_queue_send_locked(QueueHandle_t q, const void *item);
+
+/* ---- UART (uart.c) and its VFS (uart_vfs.c) ---- */
+
+/* Real clock: whether a UART line thread has bytes it has not delivered yet (an interrupt on its
+ * way: a dispatch waits for it like for a task whose descriptor is ready). */
+bool hil_uart_rx_pending(void);
+/* With the lock held: the bytes in the port's RX ring buffer (uart_get_buffered_data_len). */
+size_t hil_uart_buffered_locked(int port);
+/* The next byte of the port's RX FIFO, or -1 (the VFS's reads without the driver). */
+int hil_uart_fifo_pop(int port);
+/* Bytes straight to the port's TX line (the VFS's writes without the driver). */
+void hil_uart_tx_raw(int port, const void *bytes, size_t n);
+/* What the driver's ISR tells select() (uart_select_notif_t), with the lock held. */
+enum { HIL_UART_NOTE_READ = 1, HIL_UART_NOTE_WRITE = 2, HIL_UART_NOTE_ERROR = 4 };
+void hil_uart_select_notify_locked(int port, int note);
+/* The port of a /dev/uart/N descriptor, or -1. */
+int hil_uart_vfs_port(int fd);
+/* open/read/write/fcntl/close of /dev/uart/N descriptors (net.c's wrappers hand them over). */
+int hil_uart_vfs_open(const char *path, int flags);
+ssize_t hil_uart_vfs_read(int fd, void *buf, size_t n);
+ssize_t hil_uart_vfs_write(int fd, const void *buf, size_t n);
+int hil_uart_vfs_fcntl(int fd, int cmd, long arg);
+int hil_uart_vfs_close(int fd);
+/* Whether a select()/poll() set names a /dev/uart/N descriptor; then esp_vfs_select's rules
+ * apply (uart_vfs.c). */
+bool hil_uart_vfs_in_sets(int nfds, const fd_set *r, const fd_set *w, const fd_set *e);
+bool hil_uart_vfs_in_pollfds(const struct pollfd *fds, nfds_t nfds);
+int hil_uart_vfs_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout);
+int hil_uart_vfs_poll(struct pollfd *fds, nfds_t nfds, int timeout_ms);
 
 /* ---- the virtual clock's control channel (vlink.c) ---- */
 
@@ -104,8 +136,9 @@ void hil_vlink_send_locked(uint8_t type, const void *head, size_t head_len, cons
  * applies what it delivers and returns the new run time. */
 uint64_t hil_vlink_idle_locked(uint64_t next_timeout_ns);
 
-/* Deliveries from the rig, with the lock held (vuart in uart.c, vnet in vnet.c). */
-void hil_vuart_deliver_locked(int port, const uint8_t *bytes, size_t len);
+/* Deliveries from the rig at run time `at_ns`, with the lock held (vuart in uart.c, vnet in
+ * vnet.c). */
+void hil_vuart_deliver_locked(int port, const uint8_t *bytes, size_t len, uint64_t at_ns);
 void hil_vnet_deliver_locked(uint8_t type, const uint8_t *payload, size_t len);
 
 /* Message types of the control channel (idf_host::vclock spells the same). */
@@ -150,3 +183,4 @@ bool hil_net_init(void);
 ssize_t __real_read(int fd, void *buf, size_t count);
 int __real_poll(struct pollfd *fds, nfds_t nfds, int timeout);
 int __real_nanosleep(const struct timespec *req, struct timespec *rem);
+int __real_close(int fd);

@@ -3,7 +3,8 @@
  * host's: HIL_NET_MAP (`LABIP:PORT=HOSTIP:PORT,…`) rewrites lab addresses in connect, sendto and
  * bind (`0.0.0.0:PORT` keys rewrite binds of that port); any other non-loopback destination is
  * refused with ENETUNREACH and a log line, so nothing leaves loopback; and the blocking calls give
- * up the CPU token while they block. */
+ * up the CPU token while they block. The descriptor calls (read, write, fcntl, ioctl, close,
+ * select, poll) hand /dev/uart/N descriptors to the UART VFS (uart_vfs.c). */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <errno.h>
@@ -140,7 +141,6 @@ ssize_t __real_recvfrom(int fd, void *buf, size_t n, int flags, struct sockaddr 
 ssize_t __real_send(int fd, const void *buf, size_t n, int flags);
 int __real_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout);
 int __real_socket(int domain, int type, int protocol);
-int __real_close(int fd);
 int __real_listen(int fd, int backlog);
 int __real_shutdown(int fd, int how);
 int __real_setsockopt(int fd, int level, int name, const void *value, socklen_t len);
@@ -159,7 +159,13 @@ int __wrap_socket(int domain, int type, int protocol) {
     return __real_socket(domain, type, protocol);
 }
 
-int __wrap_close(int fd) { return rig(fd) ? hil_vnet_close(fd) : __real_close(fd); }
+/* A /dev/uart/N descriptor. */
+static bool uart_fd(int fd) { return hil_uart_vfs_port(fd) >= 0; }
+
+int __wrap_close(int fd) {
+    if (uart_fd(fd)) return hil_uart_vfs_close(fd);
+    return rig(fd) ? hil_vnet_close(fd) : __real_close(fd);
+}
 int __wrap_listen(int fd, int backlog) { return rig(fd) ? hil_vnet_listen(fd, backlog) : __real_listen(fd, backlog); }
 int __wrap_shutdown(int fd, int how) { return rig(fd) ? hil_vnet_shutdown(fd, how) : __real_shutdown(fd, how); }
 int __wrap_setsockopt(int fd, int level, int name, const void *value, socklen_t len) {
@@ -175,6 +181,7 @@ int __wrap_getpeername(int fd, struct sockaddr *addr, socklen_t *len) {
     return rig(fd) ? hil_vnet_getname(fd, addr, len, true) : __real_getpeername(fd, addr, len);
 }
 ssize_t __wrap_write(int fd, const void *buf, size_t n) {
+    if (uart_fd(fd)) return hil_uart_vfs_write(fd, buf, n);
     return rig(fd) ? hil_vnet_send(fd, buf, n, 0) : __real_write(fd, buf, n);
 }
 int __wrap_fcntl(int fd, int cmd, ...) {
@@ -182,6 +189,7 @@ int __wrap_fcntl(int fd, int cmd, ...) {
     va_start(ap, cmd);
     void *arg = va_arg(ap, void *);
     va_end(ap);
+    if (uart_fd(fd)) return hil_uart_vfs_fcntl(fd, cmd, (long)arg);
     return rig(fd) ? hil_vnet_fcntl(fd, cmd, (long)arg) : __real_fcntl(fd, cmd, arg);
 }
 int __wrap_ioctl(int fd, unsigned long request, ...) {
@@ -189,6 +197,10 @@ int __wrap_ioctl(int fd, unsigned long request, ...) {
     va_start(ap, request);
     void *arg = va_arg(ap, void *);
     va_end(ap);
+    if (uart_fd(fd)) { /* the UART VFS has no ioctl */
+        errno = ENOSYS;
+        return -1;
+    }
     return rig(fd) ? hil_vnet_ioctl(fd, request, arg) : __real_ioctl(fd, request, arg);
 }
 
@@ -256,11 +268,13 @@ ssize_t __wrap_send(int fd, const void *buf, size_t n, int flags) {
     OFF_CPU(ssize_t, __real_send(fd, buf, n, flags));
 }
 ssize_t __wrap_read(int fd, void *buf, size_t n) {
+    if (uart_fd(fd)) return hil_uart_vfs_read(fd, buf, n);
     if (rig(fd)) return hil_vnet_recv(fd, buf, n, 0);
     OFF_CPU_READING(fd, 0, ssize_t, __real_read(fd, buf, n));
 }
 int __wrap_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout) {
-    if (hil_virtual) return hil_vnet_select(nfds, r, w, e, timeout);
+    if (hil_uart_vfs_in_sets(nfds, r, w, e)) return hil_uart_vfs_select(nfds, r, w, e, timeout);
+    if (hil_virtual) return hil_vnet_select(nfds, r, w, e, timeout, NULL);
     struct pollfd waits[HIL_OS_FDS];
     size_t n = 0;
     for (int fd = 0; fd < nfds && fd < FD_SETSIZE && n < HIL_OS_FDS; fd++) {
@@ -275,6 +289,7 @@ int __wrap_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *tim
     return result;
 }
 int __wrap_poll(struct pollfd *fds, nfds_t nfds, int timeout) {
+    if (hil_uart_vfs_in_pollfds(fds, nfds)) return hil_uart_vfs_poll(fds, nfds, timeout);
     if (hil_virtual) return hil_vnet_poll(fds, nfds, timeout);
     bool released = hil_os_enter_waiting(fds, nfds < HIL_OS_FDS ? nfds : HIL_OS_FDS);
     int result = __real_poll(fds, nfds, timeout);

@@ -118,10 +118,27 @@ static void fill(size_t n) {
     }
 }
 
+static uint32_t get_u32(const uint8_t *p) {
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
 static uint64_t get_u64(const uint8_t *p) {
     uint64_t v = 0;
     for (int i = 7; i >= 0; i--) v = (v << 8) | p[i];
     return v;
+}
+
+/* Applies the frames in in[0..end) in order, as of run time `at_ns`. */
+static void apply(size_t end, uint64_t at_ns) {
+    for (size_t at = 0; at < end;) {
+        uint32_t len = get_u32(in + at);
+        uint8_t type = in[at + 4];
+        const uint8_t *payload = in + at + 5;
+        size_t n = len - 1;
+        if (type == HIL_MSG_UART_RX) hil_vuart_deliver_locked(payload[0], payload + 1, n - 1, at_ns);
+        else if (type != HIL_MSG_RESUME) hil_vnet_deliver_locked(type, payload, n);
+        at += 4 + (size_t)len;
+    }
 }
 
 uint64_t hil_vlink_idle_locked(uint64_t next_timeout_ns) {
@@ -129,36 +146,28 @@ uint64_t hil_vlink_idle_locked(uint64_t next_timeout_ns) {
     for (int i = 0; i < 8; i++) next[i] = (uint8_t)(next_timeout_ns >> (8 * i));
     hil_vlink_send_locked(HIL_MSG_IDLE, next, 8, NULL, 0);
     flush();
+    /* every frame up to RESUME first: what the rig delivers happens at the instant RESUME names */
+    size_t end = 0;
     for (;;) {
-        fill(4);
-        uint32_t len = (uint32_t)in[0] | (uint32_t)in[1] << 8 | (uint32_t)in[2] << 16 | (uint32_t)in[3] << 24;
+        fill(end + 4);
+        uint32_t len = get_u32(in + end);
         if (len == 0 || len > MAX_FRAME) rig_gone("sent a malformed frame");
-        fill(4 + (size_t)len);
-        uint8_t type = in[4];
-        const uint8_t *payload = in + 5;
+        fill(end + 4 + (size_t)len);
+        uint8_t type = in[end + 4];
         size_t n = len - 1;
-        uint64_t resume_at = 0;
-        bool resume = false;
-        switch (type) {
-        case HIL_MSG_RESUME:
-            if (n != 8) rig_gone("sent a malformed RESUME");
-            resume_at = get_u64(payload);
-            resume = true;
-            break;
-        case HIL_MSG_STOP:
+        if (type == HIL_MSG_STOP) {
+            apply(end, hil_now_ns());
             fflush(stdout);
             _exit(0);
-        case HIL_MSG_UART_RX:
-            if (n < 1) rig_gone("sent a malformed UART_RX");
-            hil_vuart_deliver_locked(payload[0], payload + 1, n - 1);
-            break;
-        default:
-            hil_vnet_deliver_locked(type, payload, n);
-            break;
         }
-        /* drop the frame */
-        memmove(in, in + 4 + len, in_len - 4 - len);
-        in_len -= 4 + len;
-        if (resume) return resume_at;
+        if (type == HIL_MSG_UART_RX && n < 1) rig_gone("sent a malformed UART_RX");
+        if (type == HIL_MSG_RESUME && n != 8) rig_gone("sent a malformed RESUME");
+        end += 4 + (size_t)len;
+        if (type == HIL_MSG_RESUME) break;
     }
+    uint64_t resume_at = get_u64(in + end - 8);
+    apply(end, resume_at);
+    memmove(in, in + end, in_len - end);
+    in_len -= end;
+    return resume_at;
 }

@@ -59,8 +59,6 @@ static uint32_t next_id = 1;
 /* every socket wait blocks on this and re-checks its condition when woken */
 static const char net_event = 0;
 
-int __real_close(int fd);
-
 static struct vsock *lookup(int fd) { return fd >= 0 && fd < MAX_FD ? by_fd[fd] : NULL; }
 
 bool hil_vnet_owns(int fd) {
@@ -552,7 +550,9 @@ int hil_vnet_poll(struct pollfd *fds, nfds_t nfds, int timeout_ms) {
     return ready;
 }
 
-int hil_vnet_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout) {
+const void *hil_vnet_event(void) { return &net_event; }
+
+int hil_vnet_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout, const bool *stop) {
     if (nfds < 0 || nfds > FD_SETSIZE) return fail(EINVAL);
     fd_set in_r, in_w, in_e;
     FD_ZERO(&in_r);
@@ -584,7 +584,7 @@ int hil_vnet_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *t
             if (w && FD_ISSET(fd, &in_w) && (got & (POLLOUT | POLLERR))) FD_SET(fd, w), ready++;
             if (e && FD_ISSET(fd, &in_e) && (got & POLLERR)) FD_SET(fd, e), ready++;
         }
-        if (ready || poll_only || last_look) break;
+        if (ready || poll_only || last_look || (stop && *stop)) break;
         last_look = !hil_wait_locked(&net_event, deadline);
     }
     hil_unlock();

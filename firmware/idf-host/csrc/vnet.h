@@ -26,4 +26,8 @@ int hil_vnet_fcntl(int fd, int cmd, long arg);
 int hil_vnet_ioctl(int fd, unsigned long request, void *arg);
 int hil_vnet_getname(int fd, struct sockaddr *addr, socklen_t *len, bool peer);
 int hil_vnet_poll(struct pollfd *fds, nfds_t nfds, int timeout_ms);
-int hil_vnet_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout);
+/* lwIP's select on the rig's sockets; returns early (after one look at the sockets) once `*stop`
+ * is true, for esp_vfs_select when other drivers' descriptors are in the sets too (NULL: never). */
+int hil_vnet_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout, const bool *stop);
+/* What every socket wait blocks on; woken by each delivery from the rig. */
+const void *hil_vnet_event(void);

@@ -27,6 +27,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/net.c", include_str!("../csrc/net.c")),
     ("csrc/timers.c", include_str!("../csrc/timers.c")),
     ("csrc/uart.c", include_str!("../csrc/uart.c")),
+    ("csrc/uart_vfs.c", include_str!("../csrc/uart_vfs.c")),
     ("csrc/vlink.c", include_str!("../csrc/vlink.c")),
     ("csrc/vnet.c", include_str!("../csrc/vnet.c")),
     ("csrc/vnet.h", include_str!("../csrc/vnet.h")),
@@ -39,6 +40,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/driver/uart.h",
         include_str!("../include/driver/uart.h"),
+    ),
+    (
+        "include/driver/uart_vfs.h",
+        include_str!("../include/driver/uart_vfs.h"),
     ),
     (
         "include/esp_chip_info.h",
@@ -74,6 +79,15 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/esp_timer.h",
         include_str!("../include/esp_timer.h"),
+    ),
+    ("include/esp_vfs.h", include_str!("../include/esp_vfs.h")),
+    (
+        "include/esp_vfs_common.h",
+        include_str!("../include/esp_vfs_common.h"),
+    ),
+    (
+        "include/esp_vfs_dev.h",
+        include_str!("../include/esp_vfs_dev.h"),
     ),
     ("include/esp_wifi.h", include_str!("../include/esp_wifi.h")),
     (
@@ -151,6 +165,7 @@ pub const SOURCES: &[&str] = &[
     "csrc/net.c",
     "csrc/timers.c",
     "csrc/uart.c",
+    "csrc/uart_vfs.c",
     "csrc/vlink.c",
     "csrc/vnet.c",
     "csrc/wifi.c",
@@ -174,10 +189,12 @@ pub const CFLAGS: &[&str] = &[
 /// Libraries every app links.
 pub const LIBS: &[&str] = &["-lcjson", "-lm", "-pthread"];
 
-/// libc calls routed to the runtime's wrappers (csrc/net.c, csrc/clock.c): on the real clock the
-/// blocking ones give up the FreeRTOS CPU token; on the virtual clock sockets live in the rig and
-/// every clock is the rig's.
+/// libc calls routed to the runtime's wrappers (csrc/net.c, csrc/clock.c, csrc/uart_vfs.c): on the
+/// real clock the blocking ones give up the FreeRTOS CPU token; on the virtual clock sockets live
+/// in the rig and every clock is the rig's; `/dev/uart/N` descriptors are the UART VFS's.
 const WRAPPED: &[&str] = &[
+    "open",
+    "open64",
     "socket",
     "close",
     "connect",

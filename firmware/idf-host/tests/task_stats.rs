@@ -4,21 +4,12 @@
 
 mod common;
 
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use idf_host::vclock::{self, ControlLink, TurnEnd};
+use idf_host::vclock::TurnEnd;
 
 fn run_virtual(app: &str) -> Vec<String> {
-    let exe = common::build(app);
-    let (mut link, app_end) = ControlLink::pair().unwrap();
-    let mut cmd = Command::new(exe);
-    cmd.stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .stdin(Stdio::null());
-    vclock::attach(&mut cmd, app_end);
-    let child = cmd.spawn().unwrap();
-    drop(cmd); // it holds the app's end of the channel: the app's exit must close it
+    let (mut link, child) = common::rig::spawn_virtual(app);
     let limit = Some(Duration::from_secs(20));
     let mut turn = link.until_idle(limit).unwrap();
     for _ in 0..10_000 {

@@ -4,25 +4,16 @@
 
 mod common;
 
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use idf_host::vclock::{self, ControlLink, TurnEnd};
+use idf_host::vclock::TurnEnd;
 
 const WALL_LIMIT: Option<Duration> = Some(Duration::from_secs(10));
 
 /// Runs `app` on the virtual clock, delivering nothing, moving the clock to every timeout the app
 /// names until it names none; returns its stdout lines and the instants the clock stopped at.
 fn run_virtual(app: &str) -> (Vec<String>, Vec<Duration>) {
-    let exe = common::build(app);
-    let (mut link, app_end) = ControlLink::pair().unwrap();
-    let mut cmd = Command::new(exe);
-    cmd.stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .stdin(Stdio::null());
-    vclock::attach(&mut cmd, app_end);
-    let child = cmd.spawn().unwrap();
-    drop(cmd); // it holds the app's end of the channel: the app's exit must close it
+    let (mut link, child) = common::rig::spawn_virtual(app);
     let mut instants = Vec::new();
     let mut turn = link.until_idle(WALL_LIMIT).unwrap();
     for _ in 0..100_000 {

@@ -89,7 +89,7 @@ fn uart_reads_follow_esp_idf_on_a_pty() {
         from_app.read_line(&mut line).expect("prompt from the app");
         assert_eq!(line.trim_end(), expected);
     };
-    let flood: Vec<u8> = (0..600u32).map(|i| (i % 256) as u8).collect();
+    let flood = common::flood();
     let rest = |line: &str| line.split_once(' ').map(|(_, r)| r.to_string()).unwrap();
 
     assert_eq!(

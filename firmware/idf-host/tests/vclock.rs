@@ -6,135 +6,11 @@ mod common;
 
 use std::net::{Ipv4Addr, SocketAddrV4};
 use std::os::unix::process::ExitStatusExt;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use idf_host::vclock::{self, AppMessage, ControlLink, RigMessage, Turn, TurnEnd};
-
-const ROBOTAT: SocketAddrV4 = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 200), 1883);
-const WALL_LIMIT: Option<Duration> = Some(Duration::from_secs(10));
-
-/// A rig in a few lines: answers the app the way the test script says, moving the clock to the
-/// app's next timeout or the next scripted delivery.
-struct ScriptedRig {
-    link: ControlLink,
-    child: std::process::Child,
-    now: Duration,
-    next_timeout: Option<Duration>,
-    /// (when, what) deliveries still to make, in time order.
-    script: Vec<(Duration, RigMessage)>,
-    /// Everything the app said, with the instant it said it.
-    said: Vec<(Duration, AppMessage)>,
-}
-
-impl ScriptedRig {
-    fn start(app: &str, script: Vec<(Duration, RigMessage)>) -> ScriptedRig {
-        let exe = common::build(app);
-        let (link, app_end) = ControlLink::pair().unwrap();
-        let mut cmd = Command::new(exe);
-        cmd.stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .stdin(Stdio::null());
-        vclock::attach(&mut cmd, app_end);
-        let child = cmd.spawn().unwrap();
-        let mut rig = ScriptedRig {
-            link,
-            child,
-            now: Duration::ZERO,
-            next_timeout: None,
-            script,
-            said: Vec::new(),
-        };
-        let turn = rig.link.until_idle(WALL_LIMIT).unwrap();
-        rig.take(turn);
-        rig
-    }
-
-    /// Records what the app said and answers what needs an answer at once.
-    fn take(&mut self, turn: Turn) -> Vec<RigMessage> {
-        self.next_timeout = match turn.end {
-            TurnEnd::Idle { next_timeout } => next_timeout,
-            TurnEnd::Closed => None,
-            TurnEnd::TimedOut(limit) => panic!("the app kept the CPU for {limit:?}"),
-        };
-        let mut answers = Vec::new();
-        for m in turn.said {
-            match &m {
-                AppMessage::TcpConnect { sock, to } if *to == ROBOTAT => {
-                    answers.push(RigMessage::TcpConnected { sock: *sock })
-                }
-                AppMessage::TcpConnect { sock, .. } => answers.push(RigMessage::TcpRefused {
-                    sock: *sock,
-                    errno: libc::ECONNREFUSED,
-                }),
-                AppMessage::TcpSend { sock, bytes } if bytes == b"ping" => {
-                    answers.push(RigMessage::TcpData {
-                        sock: *sock,
-                        bytes: b"pong".to_vec(),
-                    })
-                }
-                AppMessage::TcpListen { sock, port: 5005 } => {
-                    let peer = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 116), 40000);
-                    answers.push(RigMessage::TcpAccepted {
-                        listener: *sock,
-                        sock: 0x8000_0001,
-                        peer,
-                    });
-                    answers.push(RigMessage::TcpData {
-                        sock: 0x8000_0001,
-                        bytes: b"12345678".to_vec(),
-                    });
-                    answers.push(RigMessage::TcpEof { sock: 0x8000_0001 });
-                }
-                _ => {}
-            }
-            self.said.push((self.now, m));
-        }
-        answers
-    }
-
-    /// Runs the app until it exits; returns its stdout.
-    fn run_to_exit(mut self) -> (Vec<String>, Vec<(Duration, AppMessage)>) {
-        let mut answers = Vec::new();
-        for _ in 0..10_000 {
-            let next_script = self.script.first().map(|(t, _)| *t);
-            let next = if answers.is_empty() {
-                match (self.next_timeout, next_script) {
-                    (Some(a), Some(b)) => a.min(b),
-                    (a, b) => match a.or(b) {
-                        Some(t) => t,
-                        None => break, // nothing can happen any more
-                    },
-                }
-            } else {
-                self.now
-            };
-            self.now = next;
-            let mut events = std::mem::take(&mut answers);
-            while self.script.first().is_some_and(|(t, _)| *t <= next) {
-                events.push(self.script.remove(0).1);
-            }
-            let turn = self.link.resume(next, events, WALL_LIMIT).unwrap();
-            let closed = turn.end == TurnEnd::Closed;
-            answers = self.take(turn);
-            if closed {
-                break;
-            }
-        }
-        drop(self.link); // the app stops when the rig goes away
-        let out = self.child.wait_with_output().unwrap();
-        let lines: Vec<String> = String::from_utf8_lossy(&out.stdout)
-            .lines()
-            .map(str::to_string)
-            .collect();
-        assert!(out.status.success(), "{:?}: {lines:#?}", out.status);
-        (lines, self.said)
-    }
-}
-
-fn ms(n: f64) -> Duration {
-    Duration::from_secs_f64(n / 1000.0)
-}
+use common::flood;
+use common::rig::{ms, uart_rx, ScriptedRig};
+use idf_host::vclock::{self, AppMessage, RigMessage, TurnEnd};
 
 fn script() -> Vec<(Duration, RigMessage)> {
     vec![
@@ -248,21 +124,6 @@ fn the_app_stops_when_the_rig_says_so_or_goes_away() {
     drop(rig.link);
     let status = child.wait().unwrap();
     assert!(status.success(), "{status:?}");
-}
-
-fn uart_rx(at_ms: f64, bytes: &[u8]) -> (Duration, RigMessage) {
-    (
-        ms(at_ms),
-        RigMessage::UartRx {
-            port: 2,
-            bytes: bytes.to_vec(),
-        },
-    )
-}
-
-/// 600 bytes, byte i = i % 256, so the reader can tell which were lost.
-fn flood() -> Vec<u8> {
-    (0..600u32).map(|i| (i % 256) as u8).collect()
 }
 
 /// ESP-IDF's uart_read_bytes, to the tick (see the README's "UART semantics"): the timeout

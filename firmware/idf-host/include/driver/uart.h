@@ -1,6 +1,7 @@
-/* driver/uart.h for the host build: UART_NUM_n is the device at env HIL_UART_<n> (HIL_SERIAL also
- * names UART 2), in raw mode at the configured baud. uart_read_bytes waits for the count or the
- * timeout like the chip; writes go straight out. */
+/* driver/uart.h for the host build (ESP-IDF 5.2): UART_NUM_n is the device at env HIL_UART_<n>
+ * (HIL_SERIAL also names UART 2) in raw mode at the configured baud, or the rig's wire on the
+ * virtual clock. Receiving follows ESP-IDF's driver: ring buffer, event queue, pattern detection
+ * (csrc/uart.c); writes go straight out. */
 #pragma once
 #include <stdbool.h>
 #include <stddef.h>
@@ -33,7 +34,18 @@ typedef enum {
 } uart_hw_flowcontrol_t;
 typedef enum { UART_SCLK_APB = 4, UART_SCLK_REF_TICK = 8, UART_SCLK_DEFAULT = 4 } uart_sclk_t;
 typedef enum { UART_MODE_UART = 0, UART_MODE_RS485_HALF_DUPLEX = 1 } uart_mode_t;
-typedef enum { UART_DATA, UART_BREAK, UART_BUFFER_FULL, UART_FIFO_OVF, UART_FRAME_ERR, UART_PARITY_ERR, UART_EVENT_MAX } uart_event_type_t;
+/* The events of the queue uart_driver_install returns (the ESP32 has no UART_WAKEUP). */
+typedef enum {
+    UART_DATA,        /* a chunk went into the RX ring buffer: size, timeout_flag (the RX idle timeout) */
+    UART_BREAK,
+    UART_BUFFER_FULL, /* the ring buffer had no room for the chunk: it is held back, RX stops */
+    UART_FIFO_OVF,    /* the RX FIFO overflowed: its bytes are lost */
+    UART_FRAME_ERR,
+    UART_PARITY_ERR,
+    UART_DATA_BREAK,
+    UART_PATTERN_DET, /* a chunk ending in the pattern went in (uart_pattern_pop_pos) */
+    UART_EVENT_MAX
+} uart_event_type_t;
 typedef struct {
     uart_event_type_t type;
     size_t size;
@@ -72,6 +84,16 @@ esp_err_t uart_flush(uart_port_t uart_num);
 esp_err_t uart_flush_input(uart_port_t uart_num);
 esp_err_t uart_get_buffered_data_len(uart_port_t uart_num, size_t *size);
 esp_err_t uart_wait_tx_done(uart_port_t uart_num, TickType_t ticks_to_wait);
+/* Pattern detection: chr_num times pattern_chr, at most chr_tout bit times apart, after pre_idle
+ * and before post_idle bit times of an idle line (each 0 … 0xffffff). */
+esp_err_t uart_enable_pattern_det_baud_intr(uart_port_t uart_num, char pattern_chr, uint8_t chr_num, int chr_tout,
+                                            int post_idle, int pre_idle);
+esp_err_t uart_disable_pattern_det_intr(uart_port_t uart_num);
+/* Room for queue_length - 1 pattern positions (10 at install), the old ones dropped. */
+esp_err_t uart_pattern_queue_reset(uart_port_t uart_num, int queue_length);
+/* The oldest pattern position (bytes from the ring buffer's read end), dequeued or not; -1: none. */
+int uart_pattern_pop_pos(uart_port_t uart_num);
+int uart_pattern_get_pos(uart_port_t uart_num);
 
 #ifdef __cplusplus
 }

@@ -2,6 +2,8 @@
 //! collect its output, and make pty pairs to stand in for the 3pi's serial line.
 #![allow(dead_code)]
 
+pub mod rig;
+
 use std::io::Read;
 use std::os::fd::{AsRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
@@ -136,11 +138,63 @@ impl Drop for Running {
     }
 }
 
+/// 600 bytes, byte i = i % 256, so the reader can tell which were lost.
+pub fn flood() -> Vec<u8> {
+    (0..600u32).map(|i| (i % 256) as u8).collect()
+}
+
+/// The lines the app writes to a pty, as they come (without the '\n'; a '\r' stays).
+pub struct PtyLines(mpsc::Receiver<String>);
+
+impl PtyLines {
+    /// The next line; panics after `timeout`.
+    pub fn next(&self, timeout: Duration) -> String {
+        self.0
+            .recv_timeout(timeout)
+            .unwrap_or_else(|_| panic!("no line from the app on the pty within {timeout:?}"))
+    }
+
+    /// Reads lines into `seen` up to and with `line` (each within `timeout`).
+    pub fn until(&self, line: &str, timeout: Duration, seen: &mut Vec<String>) {
+        loop {
+            let got = self.next(timeout);
+            let done = got == line;
+            seen.push(got);
+            if done {
+                return;
+            }
+        }
+    }
+}
+
 /// A pty pair in raw mode: the master for the test, the slave's path for the app.
 pub struct Pty {
     pub master: std::fs::File,
     _slave: OwnedFd,
     pub path: String,
+}
+
+impl Pty {
+    /// Reads the master on a thread of its own, line by line.
+    pub fn lines(&self) -> PtyLines {
+        let master = self.master.try_clone().expect("clone the pty master");
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut reader = std::io::BufReader::new(master);
+            let mut line = Vec::new();
+            while std::io::BufRead::read_until(&mut reader, b'\n', &mut line)
+                .map(|n| n > 0)
+                .unwrap_or(false)
+            {
+                let text = String::from_utf8_lossy(&line);
+                if tx.send(text.trim_end_matches('\n').to_string()).is_err() {
+                    break;
+                }
+                line.clear();
+            }
+        });
+        PtyLines(rx)
+    }
 }
 
 pub fn pty() -> Pty {
