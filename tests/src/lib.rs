@@ -1,7 +1,7 @@
 //! End-to-end tests across the rig's crates live in tests/tests/; this
 //! library holds what they share: where the fixtures are, fresh output
-//! directories, loading a scenario with overrides, and the path of the
-//! host-built reference firmware.
+//! directories, loading a scenario with overrides, the built binaries (the
+//! host-built reference firmware among them) and the real-time runs' turn.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -65,31 +65,49 @@ pub fn target_dir() -> PathBuf {
 pub fn reference_firmware() -> &'static Path {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
     PATH.get_or_init(|| {
-        let profile_dir = profile_dir();
-        let profile = match profile_dir.file_name().and_then(|n| n.to_str()) {
-            Some("debug") | None => "dev".to_string(),
-            Some(name) => name.to_string(),
-        };
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .current_dir(root())
-            .args([
-                "build",
-                "-q",
-                "-p",
-                "robotat-firmware",
-                "--bin",
-                "robotat-firmware",
-            ])
-            .args(["--profile", &profile])
-            .env("CARGO_TARGET_DIR", target_dir())
-            .status()
-            .expect("running cargo build -p robotat-firmware");
-        assert!(status.success(), "cargo build -p robotat-firmware failed");
-        let exe = profile_dir.join("robotat-firmware");
+        cargo_build(&["-p", "robotat-firmware", "--bin", "robotat-firmware"]);
+        let exe = profile_dir().join("robotat-firmware");
         assert!(exe.exists(), "{} missing after the build", exe.display());
         exe
     })
+}
+
+/// The directory holding the rig's binaries (`hil-runner`, `fake-robotat`,
+/// `fake-3pi`, `robotat-firmware`), built once per test process into this
+/// profile like [`reference_firmware`].
+pub fn binaries() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        cargo_build(&[
+            "--bins",
+            "-p",
+            "hil-runner",
+            "-p",
+            "fake-robotat",
+            "-p",
+            "fake-3pi",
+            "-p",
+            "robotat-firmware",
+        ]);
+        profile_dir()
+    })
+}
+
+/// `cargo build -q ARGS…` with the tests' own profile and target directory.
+fn cargo_build(args: &[&str]) {
+    let profile = match profile_dir().file_name().and_then(|n| n.to_str()) {
+        Some("debug") | None => "dev".to_string(),
+        Some(name) => name.to_string(),
+    };
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(root())
+        .args(["build", "-q", "--profile", &profile])
+        .args(args)
+        .env("CARGO_TARGET_DIR", target_dir())
+        .status()
+        .expect("running cargo build");
+    assert!(status.success(), "cargo build {} failed", args.join(" "));
 }
 
 /// Held by each real-time run for its whole length: runs on the real clock

@@ -22,12 +22,12 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use rig_tests::{out_dir, profile_dir, real_time_turn, root, target_dir};
+use rig_tests::{binaries, out_dir, real_time_turn, root};
 
 /// The READMEs whose commands must run.
 const READMES: &[&str] = &[
@@ -46,7 +46,7 @@ const NOT_RUN: &[(&str, &str)] = &[
     ),
     (
         "--firmware bench",
-        "hardware-only: needs an ESP32 on the bench",
+        "hardware-only: needs an ESP32 on the bench (tests/tests/bench_netns.rs runs it against the example app in network namespaces)",
     ),
     (
         "bench check --set bench.serial",
@@ -142,26 +142,6 @@ fn is_command(line: &str) -> bool {
     matches!(first, "cargo" | "hil-runner" | "ip" | "gdb")
         || first.starts_with("scripts/")
         || env_assignment
-}
-
-/// The built binaries the commands use, built once into this profile.
-fn binaries() -> PathBuf {
-    let profile_dir = profile_dir();
-    let profile = match profile_dir.file_name().and_then(|n| n.to_str()) {
-        Some("debug") | None => "dev".to_string(),
-        Some(name) => name.to_string(),
-    };
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo)
-        .current_dir(root())
-        .args(["build", "-q", "--bins", "--profile", &profile])
-        .args(["-p", "hil-runner", "-p", "fake-robotat", "-p", "fake-3pi"])
-        .args(["-p", "robotat-firmware"])
-        .env("CARGO_TARGET_DIR", target_dir())
-        .status()
-        .expect("running cargo build");
-    assert!(status.success(), "cargo build of the rig's binaries failed");
-    profile_dir
 }
 
 /// `text` as this test runs it: built binaries for `cargo run`, outputs
@@ -303,7 +283,7 @@ fn every_readme_command_runs_as_written() {
         }
         let dir = out.join(format!("{n:02}"));
         std::fs::create_dir_all(&dir).unwrap();
-        let cmd = translate(&f.text, &bin, &dir);
+        let cmd = translate(&f.text, bin, &dir);
         eprintln!("running {place}: {cmd}");
         if f.text.contains("-p fake-robotat") {
             let (mut child, line) = start_server(&cmd, "listening on");

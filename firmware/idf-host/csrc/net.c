@@ -3,9 +3,12 @@
  * host's: HIL_NET_MAP (`LABIP:PORT=HOSTIP:PORT,…`) rewrites lab addresses in connect, sendto and
  * bind (`0.0.0.0:PORT` keys rewrite binds of that port); any other non-loopback destination is
  * refused with ENETUNREACH and a log line, so nothing leaves loopback; and the blocking calls give
- * up the CPU token while they block. */
+ * up the CPU token while they block. A build with CONFIG_HIL_NET_DIRECT has no map: every address
+ * is used as written, and the app starts only inside a network namespace that `ip netns add` made
+ * (a test's, whose interfaces carry the lab addresses), never in the host's. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <stdarg.h>
@@ -14,11 +17,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include "hil_internal.h"
 #include "vnet.h"
 
 #define MAX_MAPPINGS 64
+#define NAMED_NETNS_DIR "/run/netns"
 
 struct mapping {
     struct sockaddr_in lab, host;
@@ -45,8 +50,56 @@ static bool parse_endpoint(const char *text, size_t len, struct sockaddr_in *out
     return inet_pton(AF_INET, buf, &out->sin_addr) == 1;
 }
 
+#ifdef CONFIG_HIL_NET_DIRECT
+static const bool direct = true;
+#else
+static const bool direct = false;
+#endif
+
+/* Whether this process is in a network namespace that `ip netns add` made (one of /run/netns,
+ * iproute2's directory of named namespaces); false with `why` said when it is not, or when that
+ * cannot be told. */
+static bool in_named_netns(char *why, size_t len) {
+    struct stat self;
+    if (stat("/proc/self/ns/net", &self) != 0) {
+        snprintf(why, len, "/proc/self/ns/net: %s", strerror(errno));
+        return false;
+    }
+    DIR *dir = opendir(NAMED_NETNS_DIR);
+    if (!dir) {
+        snprintf(why, len, "no named network namespaces (%s: %s)", NAMED_NETNS_DIR, strerror(errno));
+        return false;
+    }
+    bool found = false;
+    for (struct dirent *e; !found && (e = readdir(dir));) {
+        char path[sizeof NAMED_NETNS_DIR + sizeof e->d_name + 1];
+        struct stat ns;
+        snprintf(path, sizeof path, "%s/%s", NAMED_NETNS_DIR, e->d_name);
+        found = e->d_name[0] != '.' && stat(path, &ns) == 0 && ns.st_dev == self.st_dev && ns.st_ino == self.st_ino;
+    }
+    closedir(dir);
+    if (!found) snprintf(why, len, "this one is none of %s (the host's, or an unnamed one)", NAMED_NETNS_DIR);
+    return found;
+}
+
 bool hil_net_init(void) {
     const char *map = getenv("HIL_NET_MAP");
+    if (direct && !hil_virtual) {
+        char why[160];
+        if (!in_named_netns(why, sizeof why)) {
+            fprintf(stderr,
+                    "hil: built with CONFIG_HIL_NET_DIRECT (lab addresses used as written): runs only inside a network "
+                    "namespace made with `ip netns add` (ip netns exec NAME ...); %s\n",
+                    why);
+            return false;
+        }
+        if (map) {
+            fprintf(stderr, "hil: HIL_NET_MAP is set, but this build has no address map (CONFIG_HIL_NET_DIRECT)\n");
+            return false;
+        }
+        hil_log('I', "hil-net", "no address map (CONFIG_HIL_NET_DIRECT): addresses as written, in this namespace");
+        return true;
+    }
     if (!map) return true;
     const char *p = map;
     while (*p) {
@@ -90,7 +143,7 @@ static void format_endpoint(const struct sockaddr_in *a, char *buf, size_t len) 
  * with `*len` its size), or NULL with errno set when the call must be refused. */
 static const struct sockaddr *route(const char *call, const struct sockaddr *addr, socklen_t *len,
                                     struct sockaddr_in *scratch, bool is_bind) {
-    if (!addr) return addr;
+    if (!addr || direct) return addr;
     if (addr->sa_family == AF_INET6) {
         const struct sockaddr_in6 *a6 = (const struct sockaddr_in6 *)addr;
         if (*len >= sizeof *a6 && (IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr) || (is_bind && IN6_IS_ADDR_UNSPECIFIED(&a6->sin6_addr))))

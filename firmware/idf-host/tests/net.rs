@@ -1,5 +1,7 @@
 //! Sockets of host-built apps: HIL_NET_MAP rewrites lab addresses in connect, sendto and bind;
-//! unmapped ones are refused with ENETUNREACH and a log line; blocking calls free the CPU.
+//! unmapped ones are refused with ENETUNREACH and a log line; blocking calls free the CPU. A build
+//! without the map (CONFIG_HIL_NET_DIRECT) refuses to start outside a network namespace that
+//! `ip netns add` made.
 
 mod common;
 
@@ -91,6 +93,36 @@ fn a_malformed_net_map_stops_the_app_with_a_message() {
     assert!(
         app.seen.iter().any(|l| l == "hil: bad HIL_NET_MAP entry '192.168.50.200=127.0.0.1:1': expected LABIP:PORT=HOSTIP:PORT"),
         "{:?}",
+        app.seen
+    );
+}
+
+#[test]
+fn a_build_without_the_map_refuses_to_start_in_the_hosts_network_namespace() {
+    let options = idf_host::BuildOptions {
+        config: vec![("CONFIG_HIL_NET_DIRECT".into(), "y".into())],
+    };
+    let exe =
+        idf_host::build_with(&common::app_dir("net"), &options).unwrap_or_else(|e| panic!("{e}"));
+    assert_ne!(exe, common::build("net"), "the option is part of the build");
+    // this test runs where it was started: not in a namespace `ip netns add` made
+    let mut app = common::spawn(&exe, &[]);
+    let status = app.wait_exit(Duration::from_secs(10));
+    app.drain(Duration::from_millis(200));
+    assert_eq!(status.code(), Some(2), "{:?}", app.seen);
+    assert!(
+        app.seen.iter().any(|l| l.starts_with(
+            "hil: built with CONFIG_HIL_NET_DIRECT (lab addresses used as written): runs only \
+             inside a network namespace made with `ip netns add` (ip netns exec NAME ...); \
+             this one is none of /run/netns"
+        ) || l
+            .contains("no named network namespaces (/run/netns: No such file or directory)")),
+        "{:?}",
+        app.seen
+    );
+    assert!(
+        !app.seen.iter().any(|l| l.contains("connect")),
+        "app_main never ran: {:?}",
         app.seen
     );
 }
