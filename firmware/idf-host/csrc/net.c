@@ -3,9 +3,14 @@
  * host's: HIL_NET_MAP (`LABIP:PORT=HOSTIP:PORT,…`) rewrites lab addresses in connect, sendto and
  * bind (`0.0.0.0:PORT` keys rewrite binds of that port); any other non-loopback destination is
  * refused with ENETUNREACH and a log line, so nothing leaves loopback; and the blocking calls give
- * up the CPU token while they block. */
+ * up the CPU token while they block. The descriptor calls (read, write, fcntl, ioctl, close,
+ * select, poll) hand /dev/uart/N descriptors to the UART VFS (uart_vfs.c). A build with
+ * CONFIG_HIL_NET_DIRECT has no map: every address is used as written, and the app starts only
+ * inside a network namespace that `ip netns add` made (a test's, whose interfaces carry the lab
+ * addresses), never in the host's. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <stdarg.h>
@@ -14,11 +19,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include "hil_internal.h"
 #include "vnet.h"
 
 #define MAX_MAPPINGS 64
+#define NAMED_NETNS_DIR "/run/netns"
 
 struct mapping {
     struct sockaddr_in lab, host;
@@ -45,8 +52,56 @@ static bool parse_endpoint(const char *text, size_t len, struct sockaddr_in *out
     return inet_pton(AF_INET, buf, &out->sin_addr) == 1;
 }
 
+#ifdef CONFIG_HIL_NET_DIRECT
+static const bool direct = true;
+#else
+static const bool direct = false;
+#endif
+
+/* Whether this process is in a network namespace that `ip netns add` made (one of /run/netns,
+ * iproute2's directory of named namespaces); false with `why` said when it is not, or when that
+ * cannot be told. */
+static bool in_named_netns(char *why, size_t len) {
+    struct stat self;
+    if (stat("/proc/self/ns/net", &self) != 0) {
+        snprintf(why, len, "/proc/self/ns/net: %s", strerror(errno));
+        return false;
+    }
+    DIR *dir = opendir(NAMED_NETNS_DIR);
+    if (!dir) {
+        snprintf(why, len, "no named network namespaces (%s: %s)", NAMED_NETNS_DIR, strerror(errno));
+        return false;
+    }
+    bool found = false;
+    for (struct dirent *e; !found && (e = readdir(dir));) {
+        char path[sizeof NAMED_NETNS_DIR + sizeof e->d_name + 1];
+        struct stat ns;
+        snprintf(path, sizeof path, "%s/%s", NAMED_NETNS_DIR, e->d_name);
+        found = e->d_name[0] != '.' && stat(path, &ns) == 0 && ns.st_dev == self.st_dev && ns.st_ino == self.st_ino;
+    }
+    closedir(dir);
+    if (!found) snprintf(why, len, "this one is none of %s (the host's, or an unnamed one)", NAMED_NETNS_DIR);
+    return found;
+}
+
 bool hil_net_init(void) {
     const char *map = getenv("HIL_NET_MAP");
+    if (direct && !hil_virtual) {
+        char why[160];
+        if (!in_named_netns(why, sizeof why)) {
+            fprintf(stderr,
+                    "hil: built with CONFIG_HIL_NET_DIRECT (lab addresses used as written): runs only inside a network "
+                    "namespace made with `ip netns add` (ip netns exec NAME ...); %s\n",
+                    why);
+            return false;
+        }
+        if (map) {
+            fprintf(stderr, "hil: HIL_NET_MAP is set, but this build has no address map (CONFIG_HIL_NET_DIRECT)\n");
+            return false;
+        }
+        hil_log('I', "hil-net", "no address map (CONFIG_HIL_NET_DIRECT): addresses as written, in this namespace");
+        return true;
+    }
     if (!map) return true;
     const char *p = map;
     while (*p) {
@@ -90,7 +145,7 @@ static void format_endpoint(const struct sockaddr_in *a, char *buf, size_t len) 
  * with `*len` its size), or NULL with errno set when the call must be refused. */
 static const struct sockaddr *route(const char *call, const struct sockaddr *addr, socklen_t *len,
                                     struct sockaddr_in *scratch, bool is_bind) {
-    if (!addr) return addr;
+    if (!addr || direct) return addr;
     if (addr->sa_family == AF_INET6) {
         const struct sockaddr_in6 *a6 = (const struct sockaddr_in6 *)addr;
         if (*len >= sizeof *a6 && (IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr) || (is_bind && IN6_IS_ADDR_UNSPECIFIED(&a6->sin6_addr))))
@@ -140,7 +195,6 @@ ssize_t __real_recvfrom(int fd, void *buf, size_t n, int flags, struct sockaddr 
 ssize_t __real_send(int fd, const void *buf, size_t n, int flags);
 int __real_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout);
 int __real_socket(int domain, int type, int protocol);
-int __real_close(int fd);
 int __real_listen(int fd, int backlog);
 int __real_shutdown(int fd, int how);
 int __real_setsockopt(int fd, int level, int name, const void *value, socklen_t len);
@@ -159,7 +213,13 @@ int __wrap_socket(int domain, int type, int protocol) {
     return __real_socket(domain, type, protocol);
 }
 
-int __wrap_close(int fd) { return rig(fd) ? hil_vnet_close(fd) : __real_close(fd); }
+/* A /dev/uart/N descriptor. */
+static bool uart_fd(int fd) { return hil_uart_vfs_port(fd) >= 0; }
+
+int __wrap_close(int fd) {
+    if (uart_fd(fd)) return hil_uart_vfs_close(fd);
+    return rig(fd) ? hil_vnet_close(fd) : __real_close(fd);
+}
 int __wrap_listen(int fd, int backlog) { return rig(fd) ? hil_vnet_listen(fd, backlog) : __real_listen(fd, backlog); }
 int __wrap_shutdown(int fd, int how) { return rig(fd) ? hil_vnet_shutdown(fd, how) : __real_shutdown(fd, how); }
 int __wrap_setsockopt(int fd, int level, int name, const void *value, socklen_t len) {
@@ -175,6 +235,7 @@ int __wrap_getpeername(int fd, struct sockaddr *addr, socklen_t *len) {
     return rig(fd) ? hil_vnet_getname(fd, addr, len, true) : __real_getpeername(fd, addr, len);
 }
 ssize_t __wrap_write(int fd, const void *buf, size_t n) {
+    if (uart_fd(fd)) return hil_uart_vfs_write(fd, buf, n);
     return rig(fd) ? hil_vnet_send(fd, buf, n, 0) : __real_write(fd, buf, n);
 }
 int __wrap_fcntl(int fd, int cmd, ...) {
@@ -182,6 +243,7 @@ int __wrap_fcntl(int fd, int cmd, ...) {
     va_start(ap, cmd);
     void *arg = va_arg(ap, void *);
     va_end(ap);
+    if (uart_fd(fd)) return hil_uart_vfs_fcntl(fd, cmd, (long)arg);
     return rig(fd) ? hil_vnet_fcntl(fd, cmd, (long)arg) : __real_fcntl(fd, cmd, arg);
 }
 int __wrap_ioctl(int fd, unsigned long request, ...) {
@@ -189,6 +251,10 @@ int __wrap_ioctl(int fd, unsigned long request, ...) {
     va_start(ap, request);
     void *arg = va_arg(ap, void *);
     va_end(ap);
+    if (uart_fd(fd)) { /* the UART VFS has no ioctl */
+        errno = ENOSYS;
+        return -1;
+    }
     return rig(fd) ? hil_vnet_ioctl(fd, request, arg) : __real_ioctl(fd, request, arg);
 }
 
@@ -256,11 +322,13 @@ ssize_t __wrap_send(int fd, const void *buf, size_t n, int flags) {
     OFF_CPU(ssize_t, __real_send(fd, buf, n, flags));
 }
 ssize_t __wrap_read(int fd, void *buf, size_t n) {
+    if (uart_fd(fd)) return hil_uart_vfs_read(fd, buf, n);
     if (rig(fd)) return hil_vnet_recv(fd, buf, n, 0);
     OFF_CPU_READING(fd, 0, ssize_t, __real_read(fd, buf, n));
 }
 int __wrap_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout) {
-    if (hil_virtual) return hil_vnet_select(nfds, r, w, e, timeout);
+    if (hil_uart_vfs_in_sets(nfds, r, w, e)) return hil_uart_vfs_select(nfds, r, w, e, timeout);
+    if (hil_virtual) return hil_vnet_select(nfds, r, w, e, timeout, NULL);
     struct pollfd waits[HIL_OS_FDS];
     size_t n = 0;
     for (int fd = 0; fd < nfds && fd < FD_SETSIZE && n < HIL_OS_FDS; fd++) {
@@ -275,6 +343,7 @@ int __wrap_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *tim
     return result;
 }
 int __wrap_poll(struct pollfd *fds, nfds_t nfds, int timeout) {
+    if (hil_uart_vfs_in_pollfds(fds, nfds)) return hil_uart_vfs_poll(fds, nfds, timeout);
     if (hil_virtual) return hil_vnet_poll(fds, nfds, timeout);
     bool released = hil_os_enter_waiting(fds, nfds < HIL_OS_FDS ? nfds : HIL_OS_FDS);
     int result = __real_poll(fds, nfds, timeout);
