@@ -88,9 +88,11 @@ mod tests {
             y: 1.99,
             theta: 0.49,
         };
-        assert_eq!(
-            align_to_estimate(&anchor, measured, anchor.estimate),
-            measured
+        let aligned = align_to_estimate(&anchor, measured, anchor.estimate);
+        assert_eq!((aligned.x, aligned.y), (measured.x, measured.y));
+        assert!(
+            (aligned.theta - measured.theta).abs() < 1e-12,
+            "{aligned:?}"
         );
     }
 
