@@ -228,11 +228,10 @@ impl Ekf {
         let gate = c.heading_gate_rad;
         let outcome = if gate > 0.0 && wrap_angle(state.theta - measured.theta).abs() > gate {
             state.theta = wrap_angle(measured.theta);
-            for i in 0..2 {
-                covariance[i][2] = 0.0;
-                covariance[2][i] = 0.0;
+            for row in covariance.iter_mut() {
+                row[2] = 0.0;
             }
-            covariance[2][2] = c.sigma_theta * c.sigma_theta;
+            covariance[2] = [0.0, 0.0, c.sigma_theta * c.sigma_theta];
             Correction::HeadingReset
         } else {
             Correction::Applied

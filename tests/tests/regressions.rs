@@ -27,7 +27,12 @@ fn every_regression_found_by_search_passes() {
             .out_dir(out_dir(&format!("regression-{name}")))
             .run()
             .unwrap();
-        assert_eq!(summary.verdict, Verdict::Passed, "{name}: {}", summary.cause);
+        assert_eq!(
+            summary.verdict,
+            Verdict::Passed,
+            "{name}: {}",
+            summary.cause
+        );
         assert!(summary.completed, "{name}: {summary:?}");
     }
 }
@@ -43,7 +48,9 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
             .unwrap();
     assert_eq!(summary.verdict, Verdict::LeftPlatform, "{}", summary.cause);
     assert!(
-        summary.cause.contains("the estimate diverged while tracked")
+        summary
+            .cause
+            .contains("the estimate diverged while tracked")
             && summary.cause.contains("heading error"),
         "{}",
         summary.cause
