@@ -61,13 +61,13 @@ fn reply(outcomes: &[Outcome]) -> (Duration, Vec<u8>) {
 }
 
 /// SPEC §3: the firmware's yaw extraction.
+/// The yaw the firmware reads from a reply's quaternion.
 fn firmware_yaw(q: &[f64]) -> f64 {
-    let (qw, qx, qy, qz) = (q[3], q[4], q[5], q[6]);
-    (qz - qx).atan2(qw - qy) + (qx + qz).atan2(qy + qw)
+    robot_wire::yaw_from_quaternion(q[3], q[4], q[5], q[6])
 }
 
 fn angle_difference(a: f64, b: f64) -> f64 {
-    (a - b + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    robot_wire::wrap_angle(a - b)
 }
 
 #[test]

@@ -2,14 +2,14 @@
 //! telemetry cadence, the pose request and its reply, skipped stale poses,
 //! timeouts, reconnecting with backoff, serial errors and waypoint streams.
 
-use fake_3pi::{CommandDecoder, Decoded, Fake3piConfig, OdometryReport, WheelCommand};
+use fake_3pi::Fake3piConfig;
 use fake_robotat::{
     AgentConfig, MocapNoise, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
     VisibilityMode,
 };
+use robot_wire::{encode_waypoint, Decoded, OdometryReport, WheelCommand, WheelCommandDecoder};
 use robotat_firmware::control::Point;
 use robotat_firmware::memory::MemoryIo;
-use robotat_firmware::wire::encode_waypoint;
 use robotat_firmware::{Firmware, FirmwareConfig};
 use std::io;
 use std::time::Duration;
@@ -79,18 +79,21 @@ impl Odometer {
             drho,
             dtheta,
         }
-        .to_line()
-        .into_bytes()
+        .encode()
+        .as_bytes()
+        .to_vec()
     }
 }
 
-/// The wheel commands in `bytes` as fake-3pi's decoder reads them; anything else fails the test.
+/// The wheel commands in `bytes` as fake-3pi's decoder (robot-wire's) reads them; anything else
+/// fails the test.
 fn commands(bytes: &[u8]) -> Vec<WheelCommand> {
-    let mut decoder = CommandDecoder::new(
+    let mut decoder = WheelCommandDecoder::new(
         Fake3piConfig::default().max_command_rpm,
         Duration::from_secs(1),
     );
-    let decoded = decoder.push(Duration::ZERO, bytes);
+    let mut decoded = Vec::new();
+    decoder.feed(Duration::ZERO, bytes, |d| decoded.push(d));
     assert_eq!(decoder.pending(), 0, "a partial command in {bytes:02x?}");
     decoded
         .into_iter()

@@ -2,15 +2,15 @@
 //! TCP, wheel commands and odometry on the pty, waypoints on TCP, telemetry on
 //! UDP, and a reconnect after the Robotat server drops the connection.
 
-use fake_3pi::{CommandDecoder, Decoded, Fake3piConfig, OdometryReport};
+use fake_3pi::Fake3piConfig;
 use fake_robotat::{
     AgentConfig, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses, VisibilityMode,
 };
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use nix::pty::openpty;
+use robot_wire::{encode_waypoint, Decoded, OdometryReport, WheelCommandDecoder};
 use robotat_firmware::control::Point;
 use robotat_firmware::host::{self, HostConfig, HostIo};
-use robotat_firmware::wire::encode_waypoint;
 use robotat_firmware::{Firmware, FirmwareConfig};
 use std::fs::File;
 use std::io::{Read, Write};
@@ -136,14 +136,14 @@ fn the_host_links_carry_the_field_bytes() {
         })
     };
 
-    // The robot side: fake-3pi's decoder reads the commands, each answered with a report of
+    // The robot side: the decoder fake-3pi uses reads the commands, each answered with a report of
     // no motion; wait for a driving command.
     let started = Instant::now();
-    let mut decoder = CommandDecoder::new(
+    let mut decoder = WheelCommandDecoder::new(
         Fake3piConfig::default().max_command_rpm,
         Duration::from_millis(50),
     );
-    let still = OdometryReport::default().to_line();
+    let still = OdometryReport::default().encode();
     let mut driving = None;
     let mut buf = [0u8; 256];
     while driving.is_none() && started.elapsed() < DEADLINE {
@@ -154,7 +154,9 @@ fn the_host_links_carry_the_field_bytes() {
                 continue;
             }
         };
-        for decoded in decoder.push(started.elapsed(), &buf[..n]) {
+        let mut decisions = Vec::new();
+        decoder.feed(started.elapsed(), &buf[..n], |d| decisions.push(d));
+        for decoded in decisions {
             let Decoded::Command(command) = decoded else {
                 panic!("not a wheel command on the pty: {decoded:?}");
             };

@@ -20,7 +20,7 @@
 //! [`realtime`] (the real clock: servers, links, poses, watchdog, wiring, the loop), [`process`] (the firmware
 //! process), [`signals`], [`search`] (fault search and shrinking), [`recorder`] and
 //! [`step_events`] (what both loops record), [`world`] (true poses and metrics), [`feeder`],
-//! [`telemetry`], [`remote`] (the PC controller, on either clock), [`trace`], [`summary`], [`console`] (console expectations), [`plots`],
+//! [`remote`] (the PC controller, on either clock), [`trace`], [`summary`], [`console`] (console expectations), [`plots`],
 //! [`report_html`] (the run's page), [`junit`], `view` (the browser view, feature `cli`).
 
 pub mod bench;
@@ -49,7 +49,6 @@ pub mod signals;
 pub mod sim;
 pub mod step_events;
 pub mod summary;
-pub mod telemetry;
 pub mod trace;
 pub mod verdict;
 #[cfg(feature = "cli")]

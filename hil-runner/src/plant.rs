@@ -18,9 +18,9 @@ use robotat_firmware::memory::MemoryIo;
 
 use crate::link::{Direction, InFlight, WifiLink};
 use crate::step_events::note_outcome;
-use crate::telemetry::{self, Telemetry};
 use crate::trace::MocapRecord;
 use crate::world::PoseHistory;
+use robot_wire::{decode_telemetry, Telemetry};
 
 /// The world the firmware sees, at time `now`.
 pub struct Plant {
@@ -209,7 +209,7 @@ impl Plant {
     /// The monitor decodes the datagrams that reached it by `now`.
     fn receive_telemetry(&mut self) {
         while let Some(datagram) = self.telemetry.arrived(self.now) {
-            match telemetry::decode(&datagram) {
+            match decode_telemetry(&datagram) {
                 Some(t) => self.step.telemetry = Some(t),
                 None => self.step.events.push(format!(
                     "telemetry: undecodable datagram ({} bytes)",

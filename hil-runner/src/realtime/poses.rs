@@ -70,7 +70,11 @@ mod tests {
     /// Drives `robot` straight ahead: a wheel command every 100 ms up to `until`.
     fn drive(robot: &mut Fake3pi, at: Duration) {
         if at.as_millis() % 100 == 0 {
-            let command = robotat_firmware::wire::encode_wheel_command(120.0, 120.0);
+            let command = robot_wire::WheelCommand {
+                left_rpm: 120.0,
+                right_rpm: 120.0,
+            }
+            .encode();
             robot.receive(at, &command);
         }
     }

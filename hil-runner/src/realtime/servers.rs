@@ -13,7 +13,6 @@ use fake_robotat::{PoseSource, Robotat};
 use super::poses::SharedPoses;
 use crate::run::{RunError, Setup};
 use crate::scenario::Control;
-use crate::telemetry;
 use crate::trace::TraceStep;
 
 /// Datagrams the monitor takes in one tick, at most.
@@ -140,7 +139,7 @@ impl TelemetryMonitor {
             let Ok((n, _)) = self.socket.recv_from(&mut datagram) else {
                 break;
             };
-            match telemetry::decode(&datagram[..n]) {
+            match robot_wire::decode_telemetry(&datagram[..n]) {
                 Some(t) => step.telemetry = Some(t),
                 None => step
                     .events
