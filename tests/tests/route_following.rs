@@ -62,14 +62,20 @@ fn slip(slip: f64) -> [String; 2] {
 }
 
 /// The reference firmware in-process: its own counters (as `firmware: …` events) show that
-/// every pose reply and odometry report it read from the fakes parsed.
+/// every pose reply it read from fake-robotat was a correction (none malformed, frozen or
+/// untracked) and every odometry report from fake-3pi parsed.
 #[test]
 fn both_controllers_reach_a_goal_a_metre_away() {
     let dir = out_dir("route-following-goal");
     for controller in [ControllerKind::Pid, ControllerKind::Lookahead] {
         let out = run(&goal_a_metre_away(controller, 5.0, &dir));
         assert_reached_the_goal(&out, &format!("{controller:?}"));
-        for bad in ["malformed pose reply", "bad odometry report"] {
+        for bad in [
+            "malformed pose reply",
+            "frozen pose skipped",
+            "untracked pose skipped",
+            "bad odometry report",
+        ] {
             assert_eq!(firmware_counted(&out, bad), 0, "{controller:?}: {bad}");
         }
     }
