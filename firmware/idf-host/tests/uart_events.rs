@@ -183,6 +183,7 @@ fn events_and_patterns_on_the_virtual_clock() {
 
 #[test]
 fn events_and_patterns_on_a_pty() {
+    let _turn = realtime_turn::take();
     let exe = common::build("uart_events");
     let pty = common::pty();
     let mut app = common::spawn(&exe, &[("HIL_UART_2", pty.path.clone())]);

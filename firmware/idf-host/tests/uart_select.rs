@@ -95,6 +95,7 @@ fn ticks_in(line: &str) -> u32 {
 
 #[test]
 fn vfs_and_select_on_a_pty_and_a_loopback_socket() {
+    let _turn = realtime_turn::take();
     let exe = common::build("uart_select");
     let pty = common::pty();
     let robotat = TcpListener::bind("127.0.0.1:0").unwrap();
