@@ -153,7 +153,7 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
 
 /// The wheels turn the robot as the 32U4's odometry assumes (`wheel_scale_error = [0, 0]`;
 /// the canvas' slip stays): with fake-3pi's default ±0.3 % scale error, an odometry heading
-/// that drifts, replies 150 ms and 400 ms late leave up to 0.11 m and 0.15 m — the mocap
+/// that drifts, replies 150 ms and 400 ms late leave up to 0.10 m and 0.11 m — the mocap
 /// corrects the heading too seldom then.
 #[test]
 fn slow_mocap_replies_are_aligned_by_their_request_time() {
