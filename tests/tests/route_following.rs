@@ -62,14 +62,20 @@ fn slip(slip: f64) -> [String; 2] {
 }
 
 /// The reference firmware in-process: its own counters (as `firmware: …` events) show that
-/// every pose reply and odometry report it read from the fakes parsed.
+/// every pose reply it read from fake-robotat was a correction (none malformed, frozen or
+/// untracked) and every odometry report from fake-3pi parsed.
 #[test]
 fn both_controllers_reach_a_goal_a_metre_away() {
     let dir = out_dir("route-following-goal");
     for controller in [ControllerKind::Pid, ControllerKind::Lookahead] {
         let out = run(&goal_a_metre_away(controller, 5.0, &dir));
         assert_reached_the_goal(&out, &format!("{controller:?}"));
-        for bad in ["malformed pose reply", "bad odometry report"] {
+        for bad in [
+            "malformed pose reply",
+            "frozen pose skipped",
+            "untracked pose skipped",
+            "bad odometry report",
+        ] {
             assert_eq!(firmware_counted(&out, bad), 0, "{controller:?}: {bad}");
         }
     }
@@ -147,7 +153,7 @@ fn dead_zones_are_crossed_on_odometry_in_every_untracked_mode() {
 
 /// The wheels turn the robot as the 32U4's odometry assumes (`wheel_scale_error = [0, 0]`;
 /// the canvas' slip stays): with fake-3pi's default ±0.3 % scale error, an odometry heading
-/// that drifts, replies 150 ms and 400 ms late leave up to 0.11 m and 0.15 m — the mocap
+/// that drifts, replies 150 ms and 400 ms late leave up to 0.10 m and 0.11 m — the mocap
 /// corrects the heading too seldom then.
 #[test]
 fn slow_mocap_replies_are_aligned_by_their_request_time() {
