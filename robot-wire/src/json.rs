@@ -353,6 +353,9 @@ pub fn named_numbers<const N: usize>(
 mod tests {
     use super::*;
 
+    extern crate std;
+    use std::string::String;
+
     #[test]
     fn reads_an_object_with_nested_values() {
         let doc = br#"{"a": 1.5, "skip": [1, {"b": null}, "x\"y"], "c": -2e1 }"#;
