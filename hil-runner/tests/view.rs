@@ -105,6 +105,15 @@ fn wait_line(rx: &Receiver<String>, prefix: &str, limit: Duration) -> String {
     panic!("no `{prefix}` line within {limit:?}; got {seen:#?}");
 }
 
+/// The `host:port` of the live view a run announces (`view on http://…/`) within 20 s.
+fn view_address(lines: &Receiver<String>) -> String {
+    let ready = wait_line(lines, "view on http://127.0.0.1:", Duration::from_secs(20));
+    ready
+        .trim_start_matches("view on http://")
+        .trim_end_matches('/')
+        .to_string()
+}
+
 /// A headless Chromium session over WebDriver.
 struct Browser {
     base: String,
@@ -538,11 +547,7 @@ fn a_virtual_run_is_paced_for_the_view_and_browsers_that_never_read_or_leave_do_
         .unwrap();
     let lines = lines_of(&mut child);
     let mut run = Process(child);
-    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
-    let addr = ready
-        .trim_start_matches("view on http://")
-        .trim_end_matches('/')
-        .to_string();
+    let addr = view_address(&lines);
     let request = format!("GET /api/events HTTP/1.1\r\nHost: {addr}\r\n\r\n");
     // one that never reads a byte, one that leaves at once, one that leaves half way
     let mut never_reads = std::net::TcpStream::connect(&addr).unwrap();
@@ -660,11 +665,7 @@ fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
         .unwrap();
     let lines = lines_of(&mut child);
     let mut run = Process(child);
-    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
-    let addr = ready
-        .trim_start_matches("view on http://")
-        .trim_end_matches('/')
-        .to_string();
+    let addr = view_address(&lines);
     let mut sse = std::net::TcpStream::connect(&addr).unwrap();
     sse.write_all(format!("GET /api/events HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes())
         .unwrap();
