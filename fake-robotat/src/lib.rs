@@ -4,10 +4,12 @@
 //! - [`camera`], [`visibility`], [`mocap`]: cameras, markers, tracking, frames and noise;
 //! - [`robotat`]: the server core ([`Robotat`], [`Session`], [`Outcome`]) with faults and counters;
 //! - [`pose`]: the [`PoseSource`] trait and the standalone sources;
-//! - [`server`]: the tokio adapter that serves the core over TCP.
+//! - [`server`]: the tokio adapter that serves the core over TCP, behind a [`link`] (the
+//!   network between the server and its clients, as whoever runs it models it).
 
 pub mod camera;
 pub mod config;
+pub mod link;
 pub mod mocap;
 pub mod pose;
 pub mod protocol;

@@ -1,5 +1,8 @@
 //! The real-time tokio adapter: accepts connections and runs one task per client around a
 //! [`Session`], writing each reply at its `send_at` (relative to the run's start `Instant`).
+//! Between the server and its clients sits a [`ClientLink`](crate::link::ClientLink) ([`serve_over`]): each read is
+//! handled when the link says it reaches the server, each reply written when it reaches the
+//! client; [`serve`] has none ([`Direct`](crate::link::Direct)).
 //!
 //! Isolation: the core and pose-source mutexes are held only while a read's bytes are
 //! handled, never across an await; each connection buffers at most one read chunk of input
@@ -29,6 +32,7 @@ use tokio::sync::{watch, Notify};
 use tokio::task::JoinSet;
 use tracing::{debug, info, warn};
 
+use crate::link::{direct, Passage, SharedLink};
 use crate::pose::PoseSource;
 use crate::robotat::{CloseReason, Outcome, Robotat, Session};
 
@@ -37,6 +41,8 @@ pub const READ_CHUNK: usize = 4096;
 /// Replies waiting for their `send_at` (latency faults) on one connection before the client is
 /// dropped: a client pipelining faster than the latency lets replies drain.
 pub const MAX_PENDING_REPLIES: usize = 1024;
+/// Reads on their way across the link on one connection before the client is dropped.
+pub const MAX_READS_IN_FLIGHT: usize = 1024;
 /// Longest a single reply write may take before the client is dropped.
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 /// How long shutdown waits for connections to finish.
@@ -113,16 +119,32 @@ fn out_of_descriptors(e: &io::Error) -> bool {
 const EMFILE: i32 = 24;
 const ENFILE: i32 = 23;
 
-/// Serves the core on `listener` until `shutdown` completes, then closes every connection.
-///
-/// Lock order: a request locks `core`, then `source`, and releases both before any I/O.
-/// A caller that holds both (for example a runner reading counters while its world moves)
-/// must take them in the same order; a `source` that locks other state must never be
-/// held while that state's owner waits for `core`.
+/// Serves the core on `listener` until `shutdown` completes, then closes every connection;
+/// no link between the server and its clients ([`Direct`](crate::link::Direct)).
 pub async fn serve(
     listener: TcpListener,
     core: Arc<Mutex<Robotat>>,
     source: Arc<Mutex<dyn PoseSource>>,
+    start: Instant,
+    shutdown: impl Future<Output = ()>,
+) -> io::Result<()> {
+    serve_over(listener, core, source, direct(), start, shutdown).await
+}
+
+/// Serves the core on `listener`, each client behind `link`, until `shutdown` completes,
+/// then closes every connection.
+///
+/// Lock order: a request locks `core`, then `source`; it releases `source`, takes `link`
+/// for its replies' arrivals while `core` is still held (so whoever reads the core's
+/// journal finds the link's record of every reply in it), and releases both before any
+/// I/O. A read's own arrival locks `link` alone. A caller that holds two of them must take
+/// them in the same order; a `source` that locks other state must never be held while that
+/// state's owner waits for `core`.
+pub async fn serve_over(
+    listener: TcpListener,
+    core: Arc<Mutex<Robotat>>,
+    source: Arc<Mutex<dyn PoseSource>>,
+    link: SharedLink,
     start: Instant,
     shutdown: impl Future<Output = ()>,
 ) -> io::Result<()> {
@@ -153,7 +175,7 @@ pub async fn serve(
                     let session = lock(&core).session();
                     info!(%peer, "client connected");
                     let slot = Arc::new(Slot::new(now_ms()));
-                    let client = Client { stream, peer, session, core: core.clone(), source: source.clone(), start, slot: slot.clone(), idle_timeout };
+                    let client = Client { stream, peer, session, core: core.clone(), source: source.clone(), link: link.clone(), start, slot: slot.clone(), idle_timeout };
                     let task = connections.spawn(client.run(stop_rx.clone()));
                     slots.by_task.insert(task.id(), slot);
                 }
@@ -219,6 +241,7 @@ struct Client {
     session: Session,
     core: Arc<Mutex<Robotat>>,
     source: Arc<Mutex<dyn PoseSource>>,
+    link: SharedLink,
     start: Instant,
     slot: Arc<Slot>,
     idle_timeout: Duration,
@@ -232,9 +255,28 @@ impl Client {
         }
         let mut buf = vec![0u8; READ_CHUNK];
         let mut pending: VecDeque<Action> = VecDeque::new();
+        // Reads on their way across the link, each with its passage.
+        let mut incoming: VecDeque<(Passage, Vec<u8>)> = VecDeque::new();
         let mut reading = true;
         let mut idle_since = Instant::now();
         'connection: loop {
+            // Reads that reached the server by now are handled, in order.
+            while let Some((passage, _)) = incoming.front() {
+                if self.start + passage.arrival > Instant::now() {
+                    break;
+                }
+                let (passage, bytes) = incoming.pop_front().expect("front exists");
+                self.receive(passage, &bytes, &mut pending);
+                if self.session.is_closed() {
+                    reading = false;
+                    incoming.clear();
+                }
+            }
+            if pending.len() > MAX_PENDING_REPLIES {
+                warn!(%peer, queued = pending.len(), "too many replies waiting for this client; dropping it");
+                lock(&self.core).record_slow_client();
+                break;
+            }
             // Everything already due goes out now, in order, one write per reply.
             while let Some(due) = pending.front().map(|action| self.due(action)) {
                 if due > Instant::now() {
@@ -245,10 +287,17 @@ impl Client {
                     break 'connection;
                 }
             }
-            if !reading && pending.is_empty() {
+            if !reading && pending.is_empty() && incoming.is_empty() {
                 break;
             }
-            let next_due = pending.front().map(|action| self.due(action));
+            let next_due = [
+                pending.front().map(|action| self.due(action)),
+                incoming.front().map(|(p, _)| self.start + p.arrival),
+            ]
+            .into_iter()
+            .flatten()
+            .min();
+            let quiet = reading && pending.is_empty() && incoming.is_empty();
             tokio::select! {
                 _ = stop.changed() => {
                     debug!(%peer, "closed by shutdown");
@@ -259,7 +308,7 @@ impl Client {
                     lock(&self.core).record_evicted();
                     break;
                 }
-                _ = tokio::time::sleep_until((idle_since + self.idle_timeout).into()), if reading && pending.is_empty() => {
+                _ = tokio::time::sleep_until((idle_since + self.idle_timeout).into()), if quiet => {
                     info!(%peer, timeout_ms = self.idle_timeout.as_millis() as u64, "idle too long; closing");
                     lock(&self.core).record_timed_out();
                     break;
@@ -271,27 +320,21 @@ impl Client {
                         reading = false;
                     }
                     Ok(n) => {
-                        let now = self.start.elapsed();
+                        let read_at = self.start.elapsed();
                         idle_since = Instant::now();
-                        self.slot.last_active_ms.store(now.as_millis() as u64, Ordering::Relaxed);
-                        let outcomes = {
-                            let mut core = lock(&self.core);
-                            let mut source = lock(&self.source);
-                            self.session.receive(&mut core, &mut *source, now, &buf[..n])
-                        };
-                        for outcome in outcomes {
-                            match outcome {
-                                Outcome::Reply { send_at, bytes, .. } => pending.push_back(Action::Write { at: send_at, bytes }),
-                                Outcome::Reset => pending.push_back(Action::Reset),
-                                Outcome::Close { reason } => pending.push_back(Action::Close(reason)),
-                                other => debug!(%peer, outcome = ?other, "no reply"),
+                        self.slot.last_active_ms.store(read_at.as_millis() as u64, Ordering::Relaxed);
+                        let arrival = lock(&self.link).request_arrival(read_at).max(read_at);
+                        let passage = Passage { read_at, arrival };
+                        if arrival == read_at && incoming.is_empty() {
+                            // nothing on the way: handled at once, without a copy
+                            self.receive(passage, &buf[..n], &mut pending);
+                            if self.session.is_closed() {
+                                reading = false;
                             }
-                        }
-                        if self.session.is_closed() {
-                            reading = false;
-                        }
-                        if pending.len() > MAX_PENDING_REPLIES {
-                            warn!(%peer, queued = pending.len(), "too many replies waiting for this client; dropping it");
+                        } else if incoming.len() < MAX_READS_IN_FLIGHT {
+                            incoming.push_back((passage, buf[..n].to_vec()));
+                        } else {
+                            warn!(%peer, queued = incoming.len(), "too many reads on their way from this client; dropping it");
                             lock(&self.core).record_slow_client();
                             break;
                         }
@@ -304,6 +347,31 @@ impl Client {
             }
         }
         info!(%peer, "client disconnected");
+    }
+
+    /// Hands the bytes of one read, arrived as `passage` says, to the session, and queues
+    /// what it answers: each reply to be written when the link says it reaches the client.
+    fn receive(&mut self, passage: Passage, bytes: &[u8], pending: &mut VecDeque<Action>) {
+        let peer = self.peer;
+        let mut core = lock(&self.core);
+        let outcomes = {
+            let mut source = lock(&self.source);
+            self.session
+                .receive(&mut core, &mut *source, passage.arrival, bytes)
+        };
+        let mut link = lock(&self.link);
+        for outcome in outcomes {
+            match outcome {
+                Outcome::Reply { send_at, bytes, .. } => {
+                    let send_at = send_at.max(passage.arrival);
+                    let at = link.reply_arrival(passage, send_at).max(send_at);
+                    pending.push_back(Action::Write { at, bytes })
+                }
+                Outcome::Reset => pending.push_back(Action::Reset),
+                Outcome::Close { reason } => pending.push_back(Action::Close(reason)),
+                other => debug!(%peer, outcome = ?other, "no reply"),
+            }
+        }
     }
 
     /// When an action is due: replies at their `send_at`, resets and closes after them.

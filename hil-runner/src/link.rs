@@ -5,18 +5,19 @@
 //!   Robotat server, the route sender and the monitor PC). The plant ([`crate::plant`])
 //!   passes every packet between the firmware and the rig through it — Robotat requests
 //!   and replies, waypoints, telemetry — for the in-process reference firmware and ESP-IDF
-//!   apps alike, on the virtual clock.
+//!   apps alike, on the virtual clock; on the real clock fake-robotat's server and the run
+//!   loop do ([`crate::realtime::wifi`]).
 //! - [`FixedDelay`]: the remote PC's wheel commands to the robot (`remote.command_latency_ms`),
 //!   on either clock ([`crate::remote::RemotePc`]).
-//! - [`InFlight`]: the packets on their way, each with its arrival, that the plant and the
-//!   PC hand on when their time comes.
+//! - [`InFlight`]: the packets on their way, each with its arrival, that the plant, the
+//!   real-time loop and the PC hand on when their time comes.
 //!
 //! Sans-IO and seeded: [`WifiLink::arrival`] takes when a packet was sent and which way it
 //! goes and returns when it arrives; nothing here owns a socket or a clock. What is not a
 //! link stays with its part: fake-robotat's own reply latency (`faults.robotat`, request in
 //! → reply out) is the server's, the PC's `pose_read_ms` is when it reads
-//! ([`crate::remote::PcSchedule`]). On the real clock the firmware's network is the real
-//! one (loopback, or the bench's LAN): the Wi-Fi model applies on the virtual clock only.
+//! ([`crate::remote::PcSchedule`]). On the bench the radio is the real one and no model
+//! applies.
 //!
 //! The profiles (figures and sources: hil-runner/README.md, "Wi-Fi link model"):
 //!
@@ -206,6 +207,26 @@ impl WifiLink {
                 self.mode = Some(mode);
                 now != mode
             }
+        }
+    }
+
+    /// The app called `esp_wifi_set_ps(mode)`: the link follows it (an ideal network stays
+    /// ideal); the event that says what it did.
+    pub fn follow_app(&mut self, mode: idf_host::vclock::WifiPs) -> String {
+        use idf_host::vclock::WifiPs;
+        let (to, name) = match mode {
+            WifiPs::None => (PowerSave::None, "WIFI_PS_NONE"),
+            WifiPs::MinModem => (PowerSave::MinModem, "WIFI_PS_MIN_MODEM"),
+            WifiPs::MaxModem => (PowerSave::MaxModem, "WIFI_PS_MAX_MODEM"),
+        };
+        if self.set_power_save(to) {
+            format!("wifi: firmware set {name}; the link follows it")
+        } else if self.power_save().is_none() {
+            format!(
+                "wifi: firmware set {name}; the network is ideal (network.profile) and stays so"
+            )
+        } else {
+            format!("wifi: firmware set {name} (unchanged)")
         }
     }
 

@@ -180,16 +180,8 @@ impl Plant {
                         let send_at = send_at.max(self.now);
                         let arrival = self.link.arrival(send_at, Direction::Downlink);
                         self.in_flight.send(arrival, bytes);
-                        if modelled {
-                            if let Some(MocapRecord::Reply {
-                                request_link_s,
-                                reply_link_s,
-                                ..
-                            }) = self.step.mocap.get_mut(first)
-                            {
-                                *request_link_s = Some((self.now - sent).as_secs_f64());
-                                *reply_link_s = Some((arrival - send_at).as_secs_f64());
-                            }
+                        if let (true, Some(record)) = (modelled, self.step.mocap.get_mut(first)) {
+                            record.set_link_times(self.now - sent, arrival - send_at);
                         }
                     }
                     Outcome::Reset | Outcome::Close { .. } => lost = true,

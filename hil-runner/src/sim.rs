@@ -17,7 +17,7 @@ use robotat_firmware::Firmware;
 
 use crate::feeder::RouteFeeder;
 use crate::idf_app::IdfApp;
-use crate::link::{PowerSave, WifiLink};
+use crate::link::WifiLink;
 use crate::plant::Plant;
 use crate::recorder::Recorder;
 use crate::remote::in_process::InProcessSession;
@@ -153,7 +153,8 @@ pub fn run(
                         failure = Some(f);
                     }
                     if let Some(mode) = app.take_power_save() {
-                        power_save(&mut plant, mode);
+                        let event = plant.link.follow_app(mode);
+                        plant.step.events.push(event);
                     }
                     plant.carry();
                     odometry = odometry.or(drain_serial(&mut plant, true));
@@ -234,24 +235,6 @@ pub fn run(
     record.console = console;
     record.console_lines = console_lines;
     Ok(record)
-}
-
-/// The app called `esp_wifi_set_ps(mode)`: the link follows it (an ideal network stays ideal).
-fn power_save(plant: &mut Plant, mode: idf_host::vclock::WifiPs) {
-    use idf_host::vclock::WifiPs;
-    let (to, name) = match mode {
-        WifiPs::None => (PowerSave::None, "WIFI_PS_NONE"),
-        WifiPs::MinModem => (PowerSave::MinModem, "WIFI_PS_MIN_MODEM"),
-        WifiPs::MaxModem => (PowerSave::MaxModem, "WIFI_PS_MAX_MODEM"),
-    };
-    let event = if plant.link.set_power_save(to) {
-        format!("wifi: firmware set {name}; the link follows it")
-    } else if plant.link.power_save().is_none() {
-        format!("wifi: firmware set {name}; the network is ideal (network.profile) and stays so")
-    } else {
-        format!("wifi: firmware set {name} (unchanged)")
-    };
-    plant.step.events.push(event);
 }
 
 /// The reference firmware's own events as console lines, timed by their step.

@@ -4,6 +4,7 @@
 //! ([`read_jsonl`]) by `hil-runner view`.
 
 use std::io::Write;
+use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
@@ -70,6 +71,22 @@ pub enum MocapRecord {
     Stalled { ids: Vec<u32> },
     /// No reply: untracked body in `silent` mode.
     Untracked { ids: Vec<u32> },
+}
+
+impl MocapRecord {
+    /// A reply's link times: its request from the firmware to fake-robotat, itself from
+    /// fake-robotat to the firmware (nothing for the other records).
+    pub fn set_link_times(&mut self, request_link: Duration, reply_link: Duration) {
+        if let MocapRecord::Reply {
+            request_link_s,
+            reply_link_s,
+            ..
+        } = self
+        {
+            *request_link_s = Some(request_link.as_secs_f64());
+            *reply_link_s = Some(reply_link.as_secs_f64());
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

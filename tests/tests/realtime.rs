@@ -96,11 +96,10 @@ fn host_built_idf_app_drives_route1() {
         "reply-mode odometry reached the app: {summary:?}"
     );
     assert_eq!(exit_code(&summary), 0, "the scenario's assertions hold");
-    // trace parity: the same record types and field names as on the virtual clock
-    // (the modelled Wi-Fi link exists only on the virtual clock: on the real one the host's
-    // loopback is the link, so its records carry no link delays; compare on an ideal network)
+    // trace parity: the same record types and field names as on the virtual clock, the
+    // modelled Wi-Fi link's times among them (the scenario's modem sleep, on both clocks)
     let virtual_dir = out_dir("idf-route1-virtual");
-    scenario("idf-route1", &["network.profile=\"ideal\""])
+    scenario("idf-route1", &[])
         .firmware(FirmwareTarget::Idf(
             rig_tests::root().join("firmware/examples/robotat-idf-app"),
         ))
@@ -111,6 +110,8 @@ fn host_built_idf_app_drives_route1() {
     let virt = record_types(&virtual_dir.join("trace.jsonl"));
     for needed in [
         "mocap.reply.latency_s",
+        "mocap.reply.request_link_s",
+        "mocap.reply.reply_link_s",
         "mocap.reply.bodies.tracked",
         "odometry",
         "wheel",

@@ -1,10 +1,12 @@
 //! The Wi-Fi link model (hil-runner/src/link.rs) as the trace shows it: per `network.profile`,
 //! the delays of the pose requests and replies between the firmware and fake-robotat have the
 //! distribution hil-runner/README.md ("Wi-Fi link model") promises — median and p95 within its
-//! bands — and an ESP-IDF app's `esp_wifi_set_ps(WIFI_PS_NONE)` switches the link at run time.
+//! bands — and an ESP-IDF app's `esp_wifi_set_ps(WIFI_PS_NONE)` switches the link at run time,
+//! on the virtual clock and on the real one (where fake-robotat's server and the run loop hold
+//! each packet, hil-runner/src/realtime/wifi.rs).
 
 use hil_runner::trace::{MocapRecord, TraceStep};
-use hil_runner::FirmwareTarget;
+use hil_runner::{ClockKind, FirmwareTarget};
 use rig_tests::{root, scenario};
 
 /// The link's delays of each reply in a trace (ms): request (firmware → fake-robotat), reply
@@ -129,11 +131,37 @@ fn modem_sleep_holds_replies_until_a_dtim_beacon() {
     within("awake window reply p95", p95, (2.0, 102.4 + 5.5));
 }
 
-#[test]
-fn an_apps_wifi_ps_none_switches_the_link() {
+/// The round-trip medians the wifi_ps app timed itself (ms): in modem sleep, after
+/// `WIFI_PS_NONE`.
+fn app_round_trips(console: &str) -> (f64, f64) {
+    let line = console
+        .lines()
+        .find_map(|l| l.strip_prefix("round trip median: modem sleep "))
+        .unwrap_or_else(|| panic!("no round-trip line: {console}"));
+    let us: Vec<f64> = line
+        .split(|c: char| !c.is_ascii_digit() && c != '-')
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let [sleeping, awake] = us[..] else {
+        panic!("two medians in {line:?}");
+    };
+    (sleeping / 1000.0, awake / 1000.0)
+}
+
+/// The wifi_ps app on `clock`: it switches the link at its 30th request, the trace's link
+/// times follow the switch, and the round trips the app timed itself do too (what the
+/// firmware meets, not only what the rig wrote down). `switch_window`: when the switch may be
+/// seen (s); `awake_round_trip`: the band of the app's median after it (ms).
+fn app_switches_the_link(
+    clock: ClockKind,
+    switch_window: std::ops::Range<f64>,
+    awake_round_trip: (f64, f64),
+) {
     let app = FirmwareTarget::Idf(root().join("firmware/idf-host/tests/apps/wifi_ps"));
-    let out = scenario("idf-route1", &["duration=8.0"])
+    // 60 requests from 0.5 s; the run ends before the 2 s of silence after them would be a hang
+    let out = scenario("idf-route1", &["duration=7.0"])
         .firmware(app)
+        .clock(clock)
         .run_full()
         .unwrap();
     assert!(out.summary.firmware_failure.is_none(), "{:?}", out.summary);
@@ -151,7 +179,7 @@ fn an_apps_wifi_ps_none_switches_the_link() {
     assert_eq!(switched.len(), 1, "one switch: {switched:?}");
     let at = switched[0];
     // request 30 of one per 100 ms from t = 0.5 s
-    assert!((3.3..3.7).contains(&at), "switched at {at}");
+    assert!(switch_window.contains(&at), "switched at {at}");
     let d = link_delays(&out.record.trace);
     let before: Vec<f64> = d.iter().filter(|x| x.0 < at).map(|x| x.2).collect();
     let after: Vec<f64> = d.iter().filter(|x| x.0 > at).map(|x| x.2).collect();
@@ -176,6 +204,31 @@ fn an_apps_wifi_ps_none_switches_the_link() {
         console.contains("invalid mode: 258"),
         "ESP_ERR_INVALID_ARG: {console}"
     );
+    // each way takes 1.5–4.5 ms awake; asleep, the reply waits for a beacon
+    let (sleeping, awake) = app_round_trips(&console);
+    within(
+        "app's own round trip in modem sleep",
+        sleeping,
+        (35.0, 150.0),
+    );
+    within(
+        "app's own round trip after WIFI_PS_NONE",
+        awake,
+        awake_round_trip,
+    );
+}
+
+#[test]
+fn an_apps_wifi_ps_none_switches_the_link() {
+    app_switches_the_link(ClockKind::Virtual, 3.3..3.7, (3.0, 9.0));
+}
+
+#[test]
+fn an_apps_wifi_ps_none_switches_the_link_on_the_real_clock() {
+    let _turn = realtime_turn::take();
+    // the lower bound is the link's (loopback alone answers in well under 1 ms); above it,
+    // room for a loaded machine's scheduling
+    app_switches_the_link(ClockKind::Real, 3.2..4.5, (3.0, 40.0));
 }
 
 #[test]

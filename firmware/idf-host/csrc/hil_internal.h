@@ -178,6 +178,9 @@ void hil_log(char level, const char *tag, const char *fmt, ...) __attribute__((f
 
 /* Network map (HIL_NET_MAP) parsed at start-up; false with a message on bad input. */
 bool hil_net_init(void);
+/* Real clock: one byte in a datagram to the rig's loopback address in environment variable `var`,
+ * if set (net.c). */
+void hil_net_tell_rig(const char *var, uint8_t byte);
 
 /* The libc functions behind the runtime's --wrap'ed blocking calls. */
 ssize_t __real_read(int fd, void *buf, size_t count);

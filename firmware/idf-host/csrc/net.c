@@ -205,6 +205,24 @@ ssize_t __real_write(int fd, const void *buf, size_t n);
 int __real_fcntl(int fd, int cmd, ...);
 int __real_ioctl(int fd, unsigned long request, ...);
 
+/* On the real clock, one byte for the rig: a datagram to the loopback address (`127.x.x.x:PORT`)
+ * in the environment variable `var`, when it is set (the rig's Wi-Fi link hears the app's
+ * esp_wifi_set_ps this way). Never blocks the app: one non-blocking send, errors ignored. */
+void hil_net_tell_rig(const char *var, uint8_t byte) {
+    if (hil_virtual) return;
+    const char *text = getenv(var);
+    if (!text || !*text) return;
+    struct sockaddr_in to;
+    if (!parse_endpoint(text, strlen(text), &to) || !is_loopback(&to)) {
+        hil_log('W', "hil-net", "%s=%s: expected 127.x.x.x:PORT; the rig is not told", var, text);
+        return;
+    }
+    int fd = __real_socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) return;
+    (void)__real_sendto(fd, &byte, 1, 0, (const struct sockaddr *)&to, sizeof to);
+    __real_close(fd);
+}
+
 /* A descriptor of a rig socket (virtual clock). */
 static bool rig(int fd) { return hil_virtual && hil_vnet_owns(fd); }
 

@@ -273,8 +273,9 @@ esp_err_t esp_wifi_set_storage(wifi_storage_t storage) {
     return wifi_inited ? ESP_OK : ESP_ERR_WIFI_NOT_INIT;
 }
 
-/* The station's power save: ESP-IDF's default is WIFI_PS_MIN_MODEM. On the virtual clock the rig
- * is told (HIL_MSG_WIFI_PS), and its Wi-Fi link model follows the app's choice from then on. */
+/* The station's power save: ESP-IDF's default is WIFI_PS_MIN_MODEM. The rig is told (on the virtual
+ * clock HIL_MSG_WIFI_PS, on the real clock a datagram to HIL_WIFI_PS_ADDR), and its Wi-Fi link
+ * model follows the app's choice from then on. */
 static wifi_ps_type_t ps_mode = WIFI_PS_MIN_MODEM;
 
 esp_err_t esp_wifi_set_ps(wifi_ps_type_t type) {
@@ -286,6 +287,8 @@ esp_err_t esp_wifi_set_ps(wifi_ps_type_t type) {
         hil_lock();
         hil_vlink_send_locked(HIL_MSG_WIFI_PS, &mode, 1, NULL, 0);
         hil_unlock();
+    } else {
+        hil_net_tell_rig("HIL_WIFI_PS_ADDR", (uint8_t)type);
     }
     return ESP_OK;
 }

@@ -9,7 +9,8 @@
 //! where they are ([`wiring`]) and supervised ([`crate::process`]); the run loop
 //! ([`run_loop`]) watches it ([`watchdog`]): an exit or 2 s without any wheel command or
 //! pose request ends the run with the failure recorded (exit code 3). The Robotat
-//! answers with the pose at each frame's time ([`poses`]). Remote control scenarios on
+//! answers with the pose at each frame's time ([`poses`]). Between a host-run firmware
+//! and the rig sits the virtual clock's Wi-Fi model ([`wifi`]). Remote control scenarios on
 //! the real clock run the PC ([`crate::remote::RemotePc`]) here too, on real TCP to
 //! fake-robotat and to fake-3pi's agent port ([`crate::remote::tcp`]).
 
@@ -18,6 +19,7 @@ pub mod poses;
 pub mod run_loop;
 pub mod servers;
 pub mod watchdog;
+pub mod wifi;
 pub mod wiring;
 
 use std::net::SocketAddr;
@@ -40,6 +42,7 @@ use poses::LivePoses;
 use run_loop::{Driven, Ended, Rig};
 use servers::{RobotatServer, TelemetryMonitor};
 use watchdog::Watch;
+use wifi::{PowerSaveSocket, RealLink};
 use wiring::{FirmwareConfigFile, Settings, Wiring};
 
 /// Runs `target` on the real clock.
@@ -95,12 +98,23 @@ pub fn run(
         true => crate::bench::next_step_for_bind(key, bind, e, tcp),
         false => String::new(),
     };
-    let server = RobotatServer::start(robotat_bind, robotat.clone(), poses.clone(), start)
-        .map_err(|(message, e)| {
-            let next = next_step("bench.robotat_bind", robotat_bind, &e, true);
-            RunError::Setup(format!("{message}{next}"))
-        })?;
-    let monitor = TelemetryMonitor::bind(telemetry_bind).map_err(|e| {
+    let wifi = RealLink::for_run(setup, target);
+    let client_link: fake_robotat::link::SharedLink = match &wifi {
+        Some(link) => link.clone(),
+        None => fake_robotat::link::direct(),
+    };
+    let server = RobotatServer::start(
+        robotat_bind,
+        robotat.clone(),
+        poses.clone(),
+        client_link,
+        start,
+    )
+    .map_err(|(message, e)| {
+        let next = next_step("bench.robotat_bind", robotat_bind, &e, true);
+        RunError::Setup(format!("{message}{next}"))
+    })?;
+    let mut monitor = TelemetryMonitor::bind(telemetry_bind).map_err(|e| {
         let next = next_step("bench.telemetry_bind", telemetry_bind, &e, false);
         RunError::Setup(format!("telemetry monitor {telemetry_bind}: {e}{next}"))
     })?;
@@ -123,10 +137,27 @@ pub fn run(
             .local_addr()
             .map_err(setup_err("telemetry monitor"))?,
     };
+    // An ESP-IDF app reports esp_wifi_set_ps to the link.
+    let power_save = match (&wifi, target) {
+        (Some(_), FirmwareTarget::Idf(_)) => {
+            Some(PowerSaveSocket::bind().map_err(setup_err("power-save socket"))?)
+        }
+        _ => None,
+    };
+    let power_save_env = match &power_save {
+        Some(socket) => vec![(
+            wifi::WIFI_PS_ENV.to_string(),
+            socket
+                .local_addr()
+                .map_err(setup_err("power-save socket"))?
+                .to_string(),
+        )],
+        None => Vec::new(),
+    };
     let mut child = match (&program, target) {
         (Some(program), FirmwareTarget::Idf(_)) => Some(FirmwareProcess::spawn_timed(
             &wiring::shell_quote(program),
-            &[wiring.env(), wiring::idf_env(&wiring, gdb)?].concat(),
+            &[wiring.env(), wiring::idf_env(&wiring, gdb)?, power_save_env].concat(),
             None,
             LineClock::Wall(start),
         )?),
@@ -189,7 +220,9 @@ pub fn run(
         core: &core,
         poses: &poses,
         robotat: &robotat,
-        monitor: &monitor,
+        monitor: &mut monitor,
+        wifi: wifi.as_ref(),
+        power_save: power_save.as_ref(),
     };
     let Ended {
         duration,

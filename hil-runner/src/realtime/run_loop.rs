@@ -2,7 +2,9 @@
 //! fake-3pi did, feeds waypoints (to the firmware's waypoint port, or to the PC), runs
 //! the remote PC when it drives, reads telemetry, watches the firmware and hands the
 //! step to the [`Recorder`], until the route is done, the time is up or the firmware
-//! fails.
+//! fails. On a modelled Wi-Fi link ([`super::wifi`]) it holds each waypoint until the link
+//! says it arrives, follows an ESP-IDF app's power-save reports and records each reply's
+//! link times.
 
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
@@ -15,7 +17,9 @@ use super::links::WaypointClient;
 use super::poses::SharedPoses;
 use super::servers::TelemetryMonitor;
 use super::watchdog::{Watch, Watchdog};
+use super::wifi::{PowerSaveSocket, SharedRealLink};
 use crate::feeder::RouteFeeder;
+use crate::link::{Direction, InFlight};
 use crate::process::FirmwareProcess;
 use crate::recorder::{Recorded, Recorder};
 use crate::remote::tcp::TcpWires;
@@ -45,7 +49,11 @@ pub struct Rig<'a> {
     pub core: &'a SharedFake3pi,
     pub poses: &'a SharedPoses,
     pub robotat: &'a Arc<Mutex<Robotat>>,
-    pub monitor: &'a TelemetryMonitor,
+    pub monitor: &'a mut TelemetryMonitor,
+    /// The Wi-Fi model between the firmware and the rig, if the run has one.
+    pub wifi: Option<&'a SharedRealLink>,
+    /// Where an ESP-IDF app reports `esp_wifi_set_ps`, if it can.
+    pub power_save: Option<&'a PowerSaveSocket>,
 }
 
 /// How a run ended: its run time, what was recorded, the waypoints sent and the failure.
@@ -69,12 +77,19 @@ pub fn drive(
         poses,
         robotat,
         monitor,
+        wifi,
+        power_save,
     } = rig;
+    let arrival = |sent: Duration, dir: Direction| {
+        wifi.and_then(|l| l.lock().ok().map(|mut l| l.arrival(sent, dir)))
+            .unwrap_or(sent)
+    };
+    let mut waypoints_on_air: InFlight<[u8; 8]> = InFlight::new();
     let mut feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
     let mut recorder = Recorder::new(setup);
     let mut seen = fake_robotat::Counters::default();
     let mut failure = None;
-    let (mut child, mut link, mut watchdog, mut pc) = match driven {
+    let (mut child, mut waypoint_client, mut watchdog, mut pc) = match driven {
         Driven::Firmware {
             waypoints,
             child,
@@ -113,7 +128,20 @@ pub fn drive(
             .map(|mut r| (r.counters(), r.take_journal()))
             .unwrap_or_default();
         for (at, outcome) in &journal {
+            let first = step.mocap.len();
             note_outcome(outcome, *at, &mut step.mocap, &mut step.events);
+            if let (Some(link), fake_robotat::Outcome::Reply { .. }) = (wifi, outcome) {
+                if let Ok(mut link) = link.lock() {
+                    link.annotate(*at, step.mocap.get_mut(first));
+                }
+            }
+        }
+        if let (Some(socket), Some(link)) = (power_save, wifi) {
+            for mode in socket.receive(&mut step.events) {
+                if let Ok(mut link) = link.lock() {
+                    step.events.push(link.follow_app(mode));
+                }
+            }
         }
         robotat_events(&seen, &counters, &mut step.events);
         let requests = counters.requests;
@@ -142,14 +170,17 @@ pub fn drive(
             recorder.end_step(&setup.track, now, step, pose, &feeder);
             break;
         }
-        if let Some(link) = link.as_mut() {
-            if !feeder.all_sent() && link.connect_if_due(now, &mut step.events) {
+        if let Some(client) = waypoint_client.as_mut() {
+            if !feeder.all_sent() && client.connect_if_due(now, &mut step.events) {
                 feeder.connected(start.elapsed());
             }
-            if link.is_connected() {
+            if client.is_connected() {
                 if let Some(bytes) = feed(&mut feeder, &mut recorder, now, &mut step) {
-                    link.send(bytes, &mut step.events);
+                    waypoints_on_air.send(arrival(now, Direction::Downlink), bytes);
                 }
+            }
+            while let Some(bytes) = waypoints_on_air.arrived(now) {
+                client.send(bytes, &mut step.events);
             }
         }
         if let Some((pc, wires)) = pc.as_mut() {
@@ -158,7 +189,7 @@ pub fn drive(
             }
             pc.poll(now, wires, &mut step.events);
         }
-        monitor.receive(&mut step);
+        monitor.receive(now, wifi, &mut step);
         if recorder.end_step(&setup.track, now, step, pose, &feeder) {
             break;
         }

@@ -1,16 +1,19 @@
 //! The rig's ends of the firmware's wires on the real clock: fake-3pi on its adapter
 //! (the bench's serial device, the agent port for the remote PC, else a pty),
-//! fake-robotat's tokio server on its own runtime thread, and the telemetry monitor's
-//! UDP socket.
+//! fake-robotat's tokio server on its own runtime thread (its clients behind the Wi-Fi
+//! link, [`super::wifi`]), and the telemetry monitor's UDP socket.
 
 use std::net::{SocketAddr, TcpListener, UdpSocket};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use fake_3pi::adapters::{AgentPort, Pty, Running, SerialDevice, SharedFake3pi};
+use fake_robotat::link::SharedLink;
 use fake_robotat::{PoseSource, Robotat};
 
 use super::poses::SharedPoses;
+use super::wifi::SharedRealLink;
+use crate::link::{Direction, InFlight};
 use crate::run::{RunError, Setup};
 use crate::scenario::Control;
 use crate::trace::TraceStep;
@@ -58,12 +61,13 @@ pub struct RobotatServer {
 }
 
 impl RobotatServer {
-    /// Binds `bind` and serves `core`'s answers with the poses of `poses`; the error
-    /// names what failed beside the I/O error.
+    /// Binds `bind` and serves `core`'s answers with the poses of `poses`, each client
+    /// behind `link`; the error names what failed beside the I/O error.
     pub fn start(
         bind: &str,
         core: Arc<Mutex<Robotat>>,
         poses: SharedPoses,
+        link: SharedLink,
         start: Instant,
     ) -> Result<RobotatServer, (String, std::io::Error)> {
         let failed = |e: std::io::Error| (format!("fake-robotat on {bind}: {e}"), e);
@@ -89,8 +93,10 @@ impl RobotatServer {
                     let shutdown = async {
                         let _ = rx.await;
                     };
-                    if let Err(e) =
-                        fake_robotat::server::serve(listener, core, source, start, shutdown).await
+                    if let Err(e) = fake_robotat::server::serve_over(
+                        listener, core, source, link, start, shutdown,
+                    )
+                    .await
                     {
                         tracing::error!("fake-robotat server: {e}");
                     }
@@ -114,9 +120,11 @@ impl RobotatServer {
     }
 }
 
-/// The monitor PC's UDP socket: the firmware's telemetry datagrams.
+/// The monitor PC's UDP socket: the firmware's telemetry datagrams, each taken in when the
+/// Wi-Fi link says it arrives.
 pub struct TelemetryMonitor {
     socket: UdpSocket,
+    in_flight: InFlight<Vec<u8>>,
 }
 
 impl TelemetryMonitor {
@@ -124,26 +132,37 @@ impl TelemetryMonitor {
     pub fn bind(bind: &str) -> std::io::Result<TelemetryMonitor> {
         let socket = UdpSocket::bind(bind)?;
         socket.set_nonblocking(true)?;
-        Ok(TelemetryMonitor { socket })
+        Ok(TelemetryMonitor {
+            socket,
+            in_flight: InFlight::new(),
+        })
     }
 
     pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
         self.socket.local_addr()
     }
 
-    /// Decodes the datagrams waiting into the step: the latest one's telemetry, an event
-    /// for each undecodable one.
-    pub fn receive(&self, step: &mut TraceStep) {
+    /// Reads the datagrams waiting (sent about `now`) onto the link, and decodes those
+    /// arrived by `now` into the step: the latest one's telemetry, an event for each
+    /// undecodable one.
+    pub fn receive(&mut self, now: Duration, link: Option<&SharedRealLink>, step: &mut TraceStep) {
         let mut datagram = [0u8; 512];
         for _ in 0..MAX_DATAGRAMS_PER_TICK {
             let Ok((n, _)) = self.socket.recv_from(&mut datagram) else {
                 break;
             };
-            match robot_wire::decode_telemetry(&datagram[..n]) {
+            let at = link
+                .and_then(|l| l.lock().ok().map(|mut l| l.arrival(now, Direction::Uplink)))
+                .unwrap_or(now);
+            self.in_flight.send(at, datagram[..n].to_vec());
+        }
+        while let Some(datagram) = self.in_flight.arrived(now) {
+            match robot_wire::decode_telemetry(&datagram) {
                 Some(t) => step.telemetry = Some(t),
-                None => step
-                    .events
-                    .push(format!("telemetry: undecodable datagram ({n} bytes)")),
+                None => step.events.push(format!(
+                    "telemetry: undecodable datagram ({} bytes)",
+                    datagram.len()
+                )),
             }
         }
     }
