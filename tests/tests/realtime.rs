@@ -76,13 +76,21 @@ fn host_built_idf_app_drives_route1() {
     let dir = out_dir("idf-route1");
     // On the real clock the host's load moves the figures (0.066–0.073 m quiet, 0.081 m seen
     // with other builds running): the deterministic gate is the virtual clock's snapshot; here
-    // the app must follow the route within 0.10 m mean.
-    let summary = scenario("idf-route1", &["assertions.mean_cross_track_m=0.10"])
-        .firmware(FirmwareTarget::Idf(app))
-        .clock(ClockKind::Real)
-        .out_dir(&dir)
-        .run()
-        .unwrap();
+    // the app must follow the route within 0.10 m mean. On an ideal network: in the scenario's
+    // modem sleep the app's real-clock runs scatter far more (hil-runner/README.md, "Two
+    // clocks"); the link on the real clock has its own test (wifi_link.rs).
+    let summary = scenario(
+        "idf-route1",
+        &[
+            "assertions.mean_cross_track_m=0.10",
+            "network.profile=\"ideal\"",
+        ],
+    )
+    .firmware(FirmwareTarget::Idf(app))
+    .clock(ClockKind::Real)
+    .out_dir(&dir)
+    .run()
+    .unwrap();
     assert_eq!(summary.clock, "real");
     assert!(summary.firmware_failure.is_none(), "{summary:?}");
     assert!(summary.completed, "{summary:?}");
@@ -96,10 +104,10 @@ fn host_built_idf_app_drives_route1() {
         "reply-mode odometry reached the app: {summary:?}"
     );
     assert_eq!(exit_code(&summary), 0, "the scenario's assertions hold");
-    // trace parity: the same record types and field names as on the virtual clock, the
-    // modelled Wi-Fi link's times among them (the scenario's modem sleep, on both clocks)
+    // trace parity: the same record types and field names as on the virtual clock, both on
+    // an ideal network (with a modelled link both carry its times: wifi_link.rs)
     let virtual_dir = out_dir("idf-route1-virtual");
-    scenario("idf-route1", &[])
+    scenario("idf-route1", &["network.profile=\"ideal\""])
         .firmware(FirmwareTarget::Idf(
             rig_tests::root().join("firmware/examples/robotat-idf-app"),
         ))
@@ -110,8 +118,6 @@ fn host_built_idf_app_drives_route1() {
     let virt = record_types(&virtual_dir.join("trace.jsonl"));
     for needed in [
         "mocap.reply.latency_s",
-        "mocap.reply.request_link_s",
-        "mocap.reply.reply_link_s",
         "mocap.reply.bodies.tracked",
         "odometry",
         "wheel",
