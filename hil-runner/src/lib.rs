@@ -14,7 +14,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Modules: [`bench`] (bench set-up checks), [`scenario`] (the TOML format), [`run`] (the API and outputs),
+//! Modules: [`bench`](mod@bench) (bench set-up checks), [`scenario`] (the TOML format), [`run`] (the API and outputs),
 //! [`sim`] (virtual time), [`plant`] (the world around a firmware on the virtual clock),
 //! [`link`] (every delay between a controller and the rig), [`idf_app`] (an ESP-IDF app on the virtual clock),
 //! [`realtime`] (the real clock: servers, links, poses, watchdog, wiring, the loop), [`process`] (the firmware

@@ -315,6 +315,15 @@ impl<T> InFlight<T> {
         self.packets.insert(i, (at, packet));
     }
 
+    /// Packets on their way.
+    pub fn len(&self) -> usize {
+        self.packets.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.packets.is_empty()
+    }
+
     /// When the next packet arrives.
     pub fn next_arrival(&self) -> Option<Duration> {
         self.packets.front().map(|(t, _)| *t)

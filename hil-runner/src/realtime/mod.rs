@@ -114,7 +114,7 @@ pub fn run(
         let next = next_step("bench.robotat_bind", robotat_bind, &e, true);
         RunError::Setup(format!("{message}{next}"))
     })?;
-    let mut monitor = TelemetryMonitor::bind(telemetry_bind).map_err(|e| {
+    let monitor = TelemetryMonitor::start(telemetry_bind, start, wifi.clone()).map_err(|e| {
         let next = next_step("bench.telemetry_bind", telemetry_bind, &e, false);
         RunError::Setup(format!("telemetry monitor {telemetry_bind}: {e}{next}"))
     })?;
@@ -133,9 +133,7 @@ pub fn run(
         robotat: server.addr,
         serial: serial.location().to_string(),
         waypoints,
-        telemetry: monitor
-            .local_addr()
-            .map_err(setup_err("telemetry monitor"))?,
+        telemetry: monitor.local_addr(),
     };
     // An ESP-IDF app reports esp_wifi_set_ps to the link.
     let power_save = match (&wifi, target) {
@@ -220,7 +218,7 @@ pub fn run(
         core: &core,
         poses: &poses,
         robotat: &robotat,
-        monitor: &mut monitor,
+        monitor: &monitor,
         wifi: wifi.as_ref(),
         power_save: power_save.as_ref(),
     };

@@ -49,7 +49,7 @@ pub struct Rig<'a> {
     pub core: &'a SharedFake3pi,
     pub poses: &'a SharedPoses,
     pub robotat: &'a Arc<Mutex<Robotat>>,
-    pub monitor: &'a mut TelemetryMonitor,
+    pub monitor: &'a TelemetryMonitor,
     /// The Wi-Fi model between the firmware and the rig, if the run has one.
     pub wifi: Option<&'a SharedRealLink>,
     /// Where an ESP-IDF app reports `esp_wifi_set_ps`, if it can.
@@ -189,7 +189,7 @@ pub fn drive(
             }
             pc.poll(now, wires, &mut step.events);
         }
-        monitor.receive(now, wifi, &mut step);
+        monitor.receive(now, &mut step);
         if recorder.end_step(&setup.track, now, step, pose, &feeder) {
             break;
         }

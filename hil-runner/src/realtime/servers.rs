@@ -4,6 +4,7 @@
 //! link, [`super::wifi`]), and the telemetry monitor's UDP socket.
 
 use std::net::{SocketAddr, TcpListener, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -17,9 +18,6 @@ use crate::link::{Direction, InFlight};
 use crate::run::{RunError, Setup};
 use crate::scenario::Control;
 use crate::trace::TraceStep;
-
-/// Datagrams the monitor takes in one tick, at most.
-const MAX_DATAGRAMS_PER_TICK: usize = 64;
 
 /// fake-3pi on the adapter the run needs: the bench's serial device, the agent port
 /// (127.0.0.1:0) when the remote PC drives, else a pty.
@@ -120,43 +118,60 @@ impl RobotatServer {
     }
 }
 
-/// The monitor PC's UDP socket: the firmware's telemetry datagrams, each taken in when the
-/// Wi-Fi link says it arrives.
+/// The monitor PC's UDP socket: the firmware's telemetry datagrams. A reader thread takes
+/// each one in as it comes (its send time, to the thread's wake-up) and puts it on the Wi-Fi
+/// link; the run loop decodes those that have arrived.
 pub struct TelemetryMonitor {
-    socket: UdpSocket,
+    addr: SocketAddr,
+    received: Arc<Mutex<Received>>,
+    stop: Arc<AtomicBool>,
+    reader: Option<std::thread::JoinHandle<()>>,
+}
+
+/// Datagrams on their way to the monitor, and how many found the queue full.
+#[derive(Default)]
+struct Received {
     in_flight: InFlight<Vec<u8>>,
+    overflowed: u64,
 }
 
 impl TelemetryMonitor {
-    /// Binds `bind` (non-blocking).
-    pub fn bind(bind: &str) -> std::io::Result<TelemetryMonitor> {
+    /// Binds `bind` and starts the reader; datagrams cross `link` if there is one.
+    pub fn start(
+        bind: &str,
+        start: Instant,
+        link: Option<SharedRealLink>,
+    ) -> std::io::Result<TelemetryMonitor> {
         let socket = UdpSocket::bind(bind)?;
-        socket.set_nonblocking(true)?;
+        socket.set_read_timeout(Some(READER_POLL))?;
+        let addr = socket.local_addr()?;
+        let received = Arc::new(Mutex::new(Received::default()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let reader = {
+            let (received, stop) = (received.clone(), stop.clone());
+            std::thread::Builder::new()
+                .name("telemetry-monitor".into())
+                .spawn(move || read_datagrams(&socket, start, link, &received, &stop))?
+        };
         Ok(TelemetryMonitor {
-            socket,
-            in_flight: InFlight::new(),
+            addr,
+            received,
+            stop,
+            reader: Some(reader),
         })
     }
 
-    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
-        self.socket.local_addr()
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
     }
 
-    /// Reads the datagrams waiting (sent about `now`) onto the link, and decodes those
-    /// arrived by `now` into the step: the latest one's telemetry, an event for each
-    /// undecodable one.
-    pub fn receive(&mut self, now: Duration, link: Option<&SharedRealLink>, step: &mut TraceStep) {
-        let mut datagram = [0u8; 512];
-        for _ in 0..MAX_DATAGRAMS_PER_TICK {
-            let Ok((n, _)) = self.socket.recv_from(&mut datagram) else {
-                break;
-            };
-            let at = link
-                .and_then(|l| l.lock().ok().map(|mut l| l.arrival(now, Direction::Uplink)))
-                .unwrap_or(now);
-            self.in_flight.send(at, datagram[..n].to_vec());
-        }
-        while let Some(datagram) = self.in_flight.arrived(now) {
+    /// Decodes the datagrams arrived by `now` into the step: the latest one's telemetry, an
+    /// event for each undecodable one, and one for datagrams the full queue turned away.
+    pub fn receive(&self, now: Duration, step: &mut TraceStep) {
+        let Ok(mut received) = self.received.lock() else {
+            return;
+        };
+        while let Some(datagram) = received.in_flight.arrived(now) {
             match robot_wire::decode_telemetry(&datagram) {
                 Some(t) => step.telemetry = Some(t),
                 None => step.events.push(format!(
@@ -165,5 +180,113 @@ impl TelemetryMonitor {
                 )),
             }
         }
+        if received.overflowed > 0 {
+            step.events.push(format!(
+                "telemetry: {} datagrams dropped (more than {MAX_IN_FLIGHT} on their way)",
+                received.overflowed
+            ));
+            received.overflowed = 0;
+        }
+    }
+}
+
+impl Drop for TelemetryMonitor {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(reader) = self.reader.take() {
+            let _ = reader.join();
+        }
+    }
+}
+
+/// How long the reader waits for a datagram before it looks whether to stop.
+const READER_POLL: Duration = Duration::from_millis(20);
+/// Datagrams on their way at most (a firmware sends one per control period).
+const MAX_IN_FLIGHT: usize = 1024;
+
+/// The reader: each datagram onto the link at the time it came, until `stop`.
+fn read_datagrams(
+    socket: &UdpSocket,
+    start: Instant,
+    link: Option<SharedRealLink>,
+    received: &Mutex<Received>,
+    stop: &AtomicBool,
+) {
+    let mut datagram = [0u8; 512];
+    while !stop.load(Ordering::Relaxed) {
+        let Ok((n, _)) = socket.recv_from(&mut datagram) else {
+            continue;
+        };
+        let sent = start.elapsed();
+        let at = link
+            .as_ref()
+            .and_then(|l| {
+                l.lock()
+                    .ok()
+                    .map(|mut l| l.arrival(sent, Direction::Uplink))
+            })
+            .unwrap_or(sent);
+        let Ok(mut received) = received.lock() else {
+            return;
+        };
+        if received.in_flight.len() < MAX_IN_FLIGHT {
+            received.in_flight.send(at, datagram[..n].to_vec());
+        } else {
+            received.overflowed += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::{LinkConfig, Profile, WifiLink};
+    use crate::realtime::wifi::RealLink;
+    use robot_wire::{encode_telemetry, Telemetry};
+
+    #[test]
+    fn telemetry_arrives_over_the_link_and_garbage_is_named() {
+        let start = Instant::now();
+        let link = RealLink::new(WifiLink::new(
+            LinkConfig {
+                profile: Profile::Esp32NoSleep,
+                ..LinkConfig::default()
+            },
+            3,
+        ));
+        let monitor =
+            TelemetryMonitor::start("127.0.0.1:0", start, Some(Arc::new(Mutex::new(link))))
+                .unwrap();
+        let firmware = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let sent = Telemetry {
+            x: 1.25,
+            y: -0.5,
+            theta_k: 0.75,
+            xg: 2.0,
+            yg: 0.0,
+        };
+        firmware
+            .send_to(encode_telemetry(&sent).as_bytes(), monitor.local_addr())
+            .unwrap();
+        firmware
+            .send_to(b"{not telemetry", monitor.local_addr())
+            .unwrap();
+        // nothing has crossed the link at t = 0: each way takes 1.5 ms at least
+        let mut step = TraceStep::default();
+        monitor.receive(Duration::ZERO, &mut step);
+        assert!(step.telemetry.is_none() && step.events.is_empty());
+        let mut telemetry = None;
+        let mut events = Vec::new();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while (telemetry.is_none() || events.is_empty()) && Instant::now() < deadline {
+            let mut step = TraceStep::default();
+            monitor.receive(start.elapsed(), &mut step);
+            telemetry = telemetry.or(step.telemetry);
+            events.extend(step.events);
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        assert_eq!(telemetry, Some(sent));
+        assert_eq!(events.len(), 1, "{events:?}");
+        assert!(events[0].contains("undecodable"), "{events:?}");
     }
 }

@@ -5,8 +5,10 @@
 //! - Pose requests and replies: fake-robotat's server holds each read until the model says it
 //!   reaches the server, and each reply until it reaches the firmware ([`RealLink`] is its
 //!   [`ClientLink`]); the link times of every reply go into the trace as on the virtual clock.
-//! - Waypoints and telemetry: the run loop holds each waypoint write and each telemetry
-//!   datagram in flight ([`InFlight`]) until it arrives, to the loop's tick.
+//! - Waypoints: the run loop holds each write in flight ([`crate::link::InFlight`]) until
+//!   it arrives, to the loop's tick.
+//! - Telemetry: the monitor's reader thread puts each datagram on the link as it comes
+//!   ([`super::servers::TelemetryMonitor`]).
 //! - An ESP-IDF app's `esp_wifi_set_ps(mode)` reaches the link over a loopback datagram
 //!   ([`PowerSaveSocket`], the address in [`WIFI_PS_ENV`]).
 //!
