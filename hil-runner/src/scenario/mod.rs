@@ -1,0 +1,50 @@
+//! Scenario files: the TOML that says what a run is (track, route, speed,
+//! robot, firmware, mocap, faults, duration, seed, assertions), how it is
+//! loaded with `--set key=value` overrides, and how a bad one is reported
+//! (file, line and column).
+//!
+//! - `format.rs`: [`ScenarioFile`] and its sections, with their defaults.
+//!   Sections embed the components' own serde config structs, so every key a
+//!   component documents is a scenario key.
+//! - `load.rs`: reading and parsing a file or text ([`load_file`], [`parse`],
+//!   [`overridden_table`]), deserialising it with its errors placed.
+//! - `overrides.rs`: placing one `--set key=value` into the TOML document.
+//! - `validation.rs`: the value ranges ([`limits`]) and the checks against
+//!   them ([`check`], [`check_route`]).
+//! - `errors.rs`: [`ScenarioError`] and the [`KeyLocations`] that place a
+//!   problem at its key's line and column or its `--set`.
+
+mod errors;
+mod format;
+mod load;
+mod overrides;
+mod validation;
+
+pub use errors::{KeyLocations, ScenarioError};
+pub use format::{
+    Assertions, BenchSection, Control, FaultsSection, MocapSection, RemoteSection, RobotSection,
+    ScenarioFile, StartPose, VerdictRules,
+};
+pub use load::{load_file, load_located, overridden_table, parse, parse_located};
+pub use validation::{check, check_route, limits, within_box, Problem};
+
+/// Loading a scenario text named `s.toml`, for the unit tests of every file here.
+#[cfg(test)]
+mod testing {
+    use std::path::Path;
+
+    use super::{parse, ScenarioError, ScenarioFile};
+
+    pub(super) fn place(text: &str, overrides: &[&str]) -> Result<ScenarioFile, ScenarioError> {
+        let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        parse(Path::new("s.toml"), text, &sets)
+    }
+
+    /// The line and column of the error `text` must give.
+    pub(super) fn line_col(text: &str) -> (usize, usize) {
+        match place(text, &[]) {
+            Err(ScenarioError::Syntax { line, column, .. }) => (line, column),
+            other => panic!("{text:?}: expected a placed error, got {other:?}"),
+        }
+    }
+}
