@@ -1,12 +1,16 @@
-//! One real-time run at a time, across every test of the workspace.
+//! One real-time run at a time, across every test on the machine.
 //!
 //! Runs on the real clock measure how well a firmware (or an ESP-IDF app, or
 //! the rig itself) keeps time, so two of them sharing the machine's cores skew
-//! each other. Cargo runs the tests of one binary in parallel threads, and
-//! nextest runs every test in a process of its own, so the turn is a file lock
-//! (`flock(2)`) on `real-time.lock` in the cargo target directory: an
-//! exclusive lock on an open file description excludes other threads and
-//! other processes alike. Every real-time test takes it first:
+//! each other. Cargo runs the tests of one binary in parallel threads, nextest
+//! runs every test in a process of its own, and two checkouts (two target
+//! directories) may run their suites at once, so the turn is a file lock
+//! (`flock(2)`) on one file per user per machine: `hil-rig-real-time-<uid>.lock`
+//! in the system temp directory ([`lock_path`]; `HIL_REALTIME_LOCK` names
+//! another). The user id in its name keeps a file another user made from
+//! blocking or breaking the turn. An exclusive lock on an open file description
+//! excludes other threads and other processes alike. Every real-time test
+//! takes it first:
 //!
 //! ```no_run
 //! let _turn = realtime_turn::take();
@@ -23,9 +27,10 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use nix::fcntl::{Flock, FlockArg};
+use nix::unistd::getuid;
 
-/// The lock file's name in the target directory.
-pub const LOCK_FILE: &str = "real-time.lock";
+/// The environment variable that names the lock file instead of [`lock_path`]'s default.
+pub const LOCK_ENV: &str = "HIL_REALTIME_LOCK";
 
 /// Longest wait for a turn: far above the real-time tests of one binary
 /// together (the suite stays well under 15 minutes).
@@ -99,17 +104,13 @@ pub fn wait_at(path: &Path, limit: Duration) -> Result<Turn, String> {
     }
 }
 
-/// `<target>/real-time.lock`: the target directory is found from the running
-/// executable (`<target>/<profile>/deps/<test>-<hash>`, or `…/examples/…`), so
-/// every test binary of one build shares it, whatever `CARGO_TARGET_DIR` says.
+/// The turn's lock file: the path [`LOCK_ENV`] names if it is set (and not
+/// empty), else `hil-rig-real-time-<uid>.lock` in the system temp directory
+/// (`std::env::temp_dir()`), one for every test of this user on the machine,
+/// whichever checkout or target directory it was built in.
 pub fn lock_path() -> PathBuf {
-    let exe = std::env::current_exe().ok();
-    let target = exe
-        .as_deref()
-        .and_then(Path::parent)
-        .and_then(Path::parent)
-        .and_then(Path::parent)
-        .map(Path::to_path_buf)
-        .unwrap_or_else(std::env::temp_dir);
-    target.join(LOCK_FILE)
+    match std::env::var_os(LOCK_ENV) {
+        Some(path) if !path.is_empty() => PathBuf::from(path),
+        _ => std::env::temp_dir().join(format!("hil-rig-real-time-{}.lock", getuid())),
+    }
 }
