@@ -120,6 +120,7 @@ fn wait_for(server: &Server, limit: Duration, cond: impl Fn(&Counters) -> bool) 
 
 #[test]
 fn over_the_cap_idle_clients_make_room_and_active_ones_are_not_dropped() {
+    let _turn = realtime_turn::take();
     let server = Server::start(RobotatConfig {
         max_connections: 4,
         ..RobotatConfig::default()
@@ -162,6 +163,7 @@ fn over_the_cap_idle_clients_make_room_and_active_ones_are_not_dropped() {
 
 #[test]
 fn idle_clients_time_out_and_polling_ones_do_not() {
+    let _turn = realtime_turn::take();
     let server = Server::start(RobotatConfig {
         idle_timeout_ms: 300,
         ..RobotatConfig::default()
@@ -202,6 +204,7 @@ impl Drop for Standalone {
 
 #[test]
 fn a_good_client_is_served_while_idle_sockets_exhaust_the_descriptors() {
+    let _turn = realtime_turn::take();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_fake-robotat"));
     cmd.args(["--bind", "127.0.0.1:0", "--static", "1=0.5,0.25,0"])
         .stdout(Stdio::piped())

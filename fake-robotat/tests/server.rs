@@ -142,6 +142,7 @@ async fn sixty_four_concurrent_clients() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn garbage_slow_and_silent_clients_do_not_delay_the_others() {
+    let _turn = realtime_turn::take();
     let server = start(&[1, 2, 3, 4]).await;
     let address = server.address;
     let mut troublemakers = Vec::new();
@@ -253,6 +254,7 @@ async fn shutdown_closes_open_connections() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn latency_delays_replies_and_reset_sends_rst() {
+    let _turn = realtime_turn::take();
     let server = start_with(
         &[1],
         RobotatFaults {

@@ -251,6 +251,7 @@ fn every_bad_scenario_names_its_key() {
 /// place in the message, no panic, nothing run.
 #[test]
 fn the_issues_cases_exit_2_with_a_place() {
+    let _turn = realtime_turn::take();
     let dir = scratch("bad-scenarios-cli");
     let cases = cases();
     for (i, case) in cases.iter().take(9).enumerate() {

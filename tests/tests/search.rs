@@ -120,6 +120,8 @@ fn budgets_and_time_limits_hold() {
     let summary = search::search(&req).unwrap();
     assert!(!summary.found, "{summary:?}");
     assert_eq!((summary.runs, summary.search_runs), (3, 3));
+    // The time limit is measured on the wall clock: no other real-time test beside it.
+    let _turn = realtime_turn::take();
     let mut req = request(
         FirmwareTarget::Reference,
         "search-time",

@@ -466,6 +466,7 @@ mod tests {
 
     #[test]
     fn a_browser_that_never_reads_loses_frames_and_the_run_goes_on() {
+        let _turn = realtime_turn::take();
         let feed = LiveFeed::new();
         let (_, _, mut never_read) = feed.join();
         let route = Route::builtin(1).unwrap();

@@ -270,6 +270,7 @@ mod tests {
 
     #[test]
     fn a_browser_that_stops_reading_never_holds_the_run_and_is_told_what_it_lost() {
+        let _turn = realtime_turn::take();
         let feed = LiveFeed::new();
         let route = track::Route::builtin(1).unwrap();
         let scene = Scene::new(
