@@ -1,8 +1,10 @@
 //! Misbehaving firmware processes (issue 12's table): each run ends with a
 //! clear exit code within seconds of the cause, keeps its outputs, leaves no
 //! process behind, and holds the runner's memory and summary bounded
-//! whatever the firmware prints.
+//! whatever the firmware prints. Every firmware command carries markers unique
+//! to this test process, so the checks for leftovers see only its own children.
 
+use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
@@ -40,6 +42,23 @@ fn run(name: &str, firmware: &str, duration: f64) -> (Output, Duration, serde_js
     (o, took, summary)
 }
 
+/// `base` made unique to this test process (`1001.0012345` for pid 12345), so the checks
+/// here never see another test run's firmware. Fixed width, so no marker is part of
+/// another; a number, so `sleep` takes it as its duration (about `base` s).
+fn marker(base: u32) -> String {
+    format!("{base}.{:07}", std::process::id())
+}
+
+/// A path to `device` (`/dev/zero`) whose name holds [`marker`]`(base)`, so the `cat` that
+/// reads it carries the marker in its command line.
+fn device_alias(device: &str, base: u32) -> String {
+    let name = Path::new(device).file_name().unwrap().to_string_lossy();
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}", marker(base)));
+    let _ = std::fs::remove_file(&path);
+    std::os::unix::fs::symlink(device, &path).unwrap();
+    path.display().to_string()
+}
+
 /// Processes whose command line holds `marker`.
 fn processes_with(marker: &str) -> Vec<(i32, String)> {
     let mut found = Vec::new();
@@ -71,28 +90,10 @@ fn failure(summary: &serde_json::Value) -> String {
 #[test]
 fn a_firmware_that_exits_leaving_a_background_child_ends_at_once() {
     let _turn = realtime_turn::take();
-    let (o, took, summary) = run("bg-child", "exec:sh -c 'sleep 1001.25 & exit 0'", 20.0);
-    assert_eq!(
-        o.status.code(),
-        Some(3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(took < Duration::from_secs(3), "took {took:?}");
-    assert!(failure(&summary).contains("exited"), "{summary}");
-    assert!(
-        processes_with("1001.25").is_empty(),
-        "{:?}",
-        processes_with("1001.25")
-    );
-}
-
-#[test]
-fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
-    let _turn = realtime_turn::take();
-    let (o, took, _) = run(
-        "setsid",
-        "exec:sh -c 'setsid sleep 1002.25 & (sleep 1003.25; true) & exit 1'",
+    let sleeper = marker(1001);
+    let (o, took, summary) = run(
+        "bg-child",
+        &format!("exec:sh -c 'sleep {sleeper} & exit 0'"),
         20.0,
     );
     assert_eq!(
@@ -102,7 +103,31 @@ fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(took < Duration::from_secs(3), "took {took:?}");
-    for marker in ["1002.25", "1003.25"] {
+    assert!(failure(&summary).contains("exited"), "{summary}");
+    assert!(
+        processes_with(&sleeper).is_empty(),
+        "{:?}",
+        processes_with(&sleeper)
+    );
+}
+
+#[test]
+fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
+    let _turn = realtime_turn::take();
+    let (setsid, outliving) = (marker(1002), marker(1003));
+    let (o, took, _) = run(
+        "setsid",
+        &format!("exec:sh -c 'setsid sleep {setsid} & (sleep {outliving}; true) & exit 1'"),
+        20.0,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(took < Duration::from_secs(3), "took {took:?}");
+    for marker in [&setsid, &outliving] {
         assert!(
             processes_with(marker).is_empty(),
             "{marker}: {:?}",
@@ -115,9 +140,13 @@ fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
 fn a_firmware_that_floods_its_output_keeps_memory_and_summary_bounded() {
     let _turn = realtime_turn::take();
     // Never a wheel command: the run ends at its duration (3 s) or as never started.
+    let (zero, flood) = (
+        device_alias("/dev/zero", 1004),
+        format!("flood-{}", marker(1004)),
+    );
     let (o, took, summary) = run(
         "flood",
-        "exec:sh -c 'cat /dev/zero & yes flood-1004 | head -c 50000000; wait'",
+        &format!("exec:sh -c 'cat {zero} & yes {flood} | head -c 50000000; wait'"),
         3.0,
     );
     assert!(
@@ -140,10 +169,17 @@ fn a_firmware_that_floods_its_output_keeps_memory_and_summary_bounded() {
         max_rss_mb < 300.0,
         "a child's peak memory was {max_rss_mb:.0} MB"
     );
-    assert!(processes_with("flood-1004").is_empty());
-    assert!(processes_with("/dev/zero")
-        .iter()
-        .all(|(_, c)| !c.starts_with("cat /dev/zero")));
+    assert!(
+        processes_with(&flood).is_empty(),
+        "{:?}",
+        processes_with(&flood)
+    );
+    assert!(
+        processes_with(&zero).is_empty(),
+        "{:?}",
+        processes_with(&zero)
+    );
+    let _ = std::fs::remove_file(&zero);
 }
 
 /// Waits up to `limit` for a process whose command line holds `marker`.
@@ -222,12 +258,12 @@ fn signalled(
 fn sigint_sigterm_and_sighup_end_the_run_cleanly() {
     let _turn = realtime_turn::take();
     for (signal, code, marker) in [
-        (libc::SIGINT, 130, "1005.25"),
-        (libc::SIGTERM, 143, "1006.25"),
-        (libc::SIGHUP, 129, "1007.25"),
+        (libc::SIGINT, 130, marker(1005)),
+        (libc::SIGTERM, 143, marker(1006)),
+        (libc::SIGHUP, 129, marker(1007)),
     ] {
         let cmd = format!("sh -c 'setsid sleep {marker} & sleep {marker}'");
-        let (got, summary, took) = signalled(&format!("signal-{signal}"), &cmd, marker, &[signal]);
+        let (got, summary, took) = signalled(&format!("signal-{signal}"), &cmd, &marker, &[signal]);
         assert_eq!(got, Some(code), "signal {signal}");
         assert!(
             took < Duration::from_secs(3),
@@ -236,9 +272,9 @@ fn sigint_sigterm_and_sighup_end_the_run_cleanly() {
         let summary = summary.expect("summary.json written");
         assert_eq!(summary["interrupted"], true, "{summary}");
         assert!(
-            processes_with(marker).is_empty(),
+            processes_with(&marker).is_empty(),
             "signal {signal}: {:?}",
-            processes_with(marker)
+            processes_with(&marker)
         );
     }
 }
@@ -247,22 +283,32 @@ fn sigint_sigterm_and_sighup_end_the_run_cleanly() {
 fn a_second_ctrl_c_exits_at_once_leaving_nothing() {
     let _turn = realtime_turn::take();
     // The firmware ignores SIGTERM, so a clean stop would take the whole grace.
-    let marker = "1008.25";
+    let marker = marker(1008);
     let cmd = format!("sh -c 'trap \"\" TERM; setsid sleep {marker} & sleep {marker}'");
-    let (got, _, took) = signalled("double-ctrl-c", &cmd, marker, &[libc::SIGINT, libc::SIGINT]);
+    let (got, _, took) = signalled(
+        "double-ctrl-c",
+        &cmd,
+        &marker,
+        &[libc::SIGINT, libc::SIGINT],
+    );
     assert_eq!(got, Some(130));
     assert!(took < Duration::from_secs(2), "took {took:?}");
     assert!(
-        processes_with(marker).is_empty(),
+        processes_with(&marker).is_empty(),
         "{:?}",
-        processes_with(marker)
+        processes_with(&marker)
     );
 }
 
 #[test]
 fn random_bytes_on_the_serial_line_are_a_hang_not_a_live_firmware() {
     let _turn = realtime_turn::take();
-    let (o, took, summary) = run("urandom", "exec:sh -c 'cat /dev/urandom > {serial}'", 30.0);
+    let urandom = device_alias("/dev/urandom", 1009);
+    let (o, took, summary) = run(
+        "urandom",
+        &format!("exec:sh -c 'cat {urandom} > {{serial}}'"),
+        30.0,
+    );
     assert_eq!(
         o.status.code(),
         Some(3),
@@ -272,7 +318,10 @@ fn random_bytes_on_the_serial_line_are_a_hang_not_a_live_firmware() {
     let f = failure(&summary);
     assert!(f.contains("garbage on the serial line"), "{f}");
     assert!(took < Duration::from_secs(5), "took {took:?}");
-    assert!(processes_with("/dev/urandom")
-        .iter()
-        .all(|(_, c)| !c.starts_with("cat ")));
+    assert!(
+        processes_with(&urandom).is_empty(),
+        "{:?}",
+        processes_with(&urandom)
+    );
+    let _ = std::fs::remove_file(&urandom);
 }
