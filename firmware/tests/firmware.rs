@@ -2,15 +2,16 @@
 //! telemetry cadence, the pose request and its reply, skipped stale poses,
 //! timeouts, reconnecting with backoff, serial errors and waypoint streams.
 
-use fake_3pi::Fake3piConfig;
+use fake_3pi::{DeadReckoning, Fake3piConfig};
 use fake_robotat::{
     AgentConfig, MocapNoise, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
     VisibilityMode,
 };
-use robot_wire::{encode_waypoint, Decoded, OdometryReport, WheelCommand, WheelCommandDecoder};
+use robot_wire::{encode_waypoint, Decoded, WheelCommand, WheelCommandDecoder};
 use robotat_firmware::control::Point;
 use robotat_firmware::memory::MemoryIo;
 use robotat_firmware::{Firmware, FirmwareConfig};
+use std::f64::consts::TAU;
 use std::io;
 use std::time::Duration;
 
@@ -56,32 +57,34 @@ fn pose_reply(x: f64, y: f64, body_yaw: f64) -> Vec<u8> {
     }
 }
 
-/// fake-3pi's report line for a move of `drho` m and `dtheta` rad (its pose left at zero).
-/// The 32U4's side of the odometry line: its dead-reckoned pose advances by each report's
-/// motion, as on the robot (the firmware checks the deltas against the pose's step).
-#[derive(Default)]
+/// The 32U4's side of the odometry line: fake-3pi's dead reckoning, driven straight ahead on
+/// encoders of 0.1 mm a count (so every move here is whole counts and the reports' motion is
+/// exact); its pose advances by each report's motion, as on the robot (the firmware checks the
+/// deltas against the pose's step).
 struct Odometer {
-    x: f64,
-    y: f64,
-    theta: f64,
+    reckoning: DeadReckoning,
+    counts: i64,
 }
 
 impl Odometer {
-    fn report(&mut self, drho: f64, dtheta: f64) -> Vec<u8> {
-        let mid = self.theta + dtheta / 2.0;
-        self.x += drho * mid.cos();
-        self.y += drho * mid.sin();
-        self.theta += dtheta;
-        OdometryReport {
-            x_mm: self.x * 1000.0,
-            y_mm: self.y * 1000.0,
-            theta: self.theta,
-            drho,
-            dtheta,
+    const METRES_PER_COUNT: f64 = 1e-4;
+
+    /// The report line after both wheels rolled `drho` m more.
+    fn report(&mut self, drho: f64) -> Vec<u8> {
+        self.counts += (drho / Self::METRES_PER_COUNT).round() as i64;
+        self.reckoning.update([self.counts; 2]);
+        self.reckoning.take_report().encode().as_bytes().to_vec()
+    }
+}
+
+impl Default for Odometer {
+    fn default() -> Self {
+        // A wheel of 1/τ m radius: one turn is 1 m, 10 000 counts.
+        let reckoning = DeadReckoning::new(1.0 / Self::METRES_PER_COUNT, 1.0 / TAU, 0.05);
+        Odometer {
+            reckoning,
+            counts: 0,
         }
-        .encode()
-        .as_bytes()
-        .to_vec()
     }
 }
 
@@ -145,7 +148,7 @@ fn a_pose_reply_localises_and_the_robot_drives_to_the_first_goal() {
     assert!(state.localised && state.mocap.corrections == 1, "{state:?}");
     assert!(state.estimate.theta.abs() < 1e-3, "{:?}", state.estimate);
     // The controller runs on the next odometry report; the command goes out at 100 ms.
-    io.serial_to_firmware.extend(odometer.report(0.0, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.0));
     firmware.poll(ms(20), &mut io);
     io.take_serial();
     firmware.poll(ms(100), &mut io);
@@ -166,7 +169,7 @@ fn frozen_zero_and_missing_poses_are_skipped_and_counted() {
     let mut t = 0;
     let mut answer = |firmware: &mut Firmware, io: &mut MemoryIo, reply: &[u8]| {
         // Each request follows a report (or the 120 ms fallback).
-        io.serial_to_firmware.extend(odometer.report(0.01, 0.0));
+        io.serial_to_firmware.extend(odometer.report(0.01));
         for _ in 0..200 {
             t += 1;
             firmware.poll(ms(t), io);
@@ -222,7 +225,7 @@ fn a_missing_reply_times_out_after_a_second_and_odometry_carries_on() {
     let asked_at = t;
     let requests = firmware.state().mocap.requests;
     for _ in 0..10 {
-        io.serial_to_firmware.extend(odometer.report(0.01, 0.0));
+        io.serial_to_firmware.extend(odometer.report(0.01));
         run(&mut firmware, &mut io, t + 1, t + 99);
         t += 99;
     }
@@ -302,7 +305,7 @@ fn serial_errors_are_counted_and_the_firmware_resumes() {
     let mut io = MemoryIo::new();
     io.serial_fault = Some(io::ErrorKind::BrokenPipe);
     run(&mut firmware, &mut io, 0, 300);
-    io.serial_to_firmware.extend(odometer.report(0.02, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.02));
     run(&mut firmware, &mut io, 301, 400);
     let serial = firmware.state().serial;
     assert_eq!(serial.read_errors + serial.write_errors, 1, "{serial:?}");
@@ -383,14 +386,14 @@ fn the_pose_request_follows_an_odometry_report_not_the_clock() {
     assert_eq!(io.take_robotat().len(), 27, "first request at once");
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
     // A report soon after the request is too early to trigger the next one.
-    io.serial_to_firmware.extend(odometer.report(0.0, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.0));
     firmware.poll(ms(2), &mut io);
     // Polls between reports send nothing, even once 80 ms have passed.
     for t in [50, 85, 99] {
         firmware.poll(ms(t), &mut io);
         assert!(io.take_robotat().is_empty(), "no request at {t} ms");
     }
-    io.serial_to_firmware.extend(odometer.report(0.01, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.01));
     firmware.poll(ms(101), &mut io);
     assert_eq!(io.take_robotat(), REQUEST, "request with the report");
     // Without reports, the fallback period (120 ms) still asks.
@@ -415,7 +418,7 @@ fn an_unvalidated_bad_config_keeps_the_wheels_stopped() {
     let mut io = MemoryIo::new();
     firmware.poll(ms(0), &mut io);
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    io.serial_to_firmware.extend(odometer.report(0.0, 0.0));
+    io.serial_to_firmware.extend(odometer.report(0.0));
     firmware.poll(ms(5), &mut io);
     firmware.poll(ms(100), &mut io);
     let commands = commands(&io.take_serial());
