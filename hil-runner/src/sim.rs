@@ -221,8 +221,9 @@ pub fn run(
     let recorded = recorder.finish();
     if console.is_none() && setup.control == Control::Onboard {
         // the in-process reference firmware's log: what it counted, when
-        console = Some(firmware_log(&recorded.trace));
-        console_lines = Some(firmware_lines(&recorded.trace));
+        let lines = firmware_lines(&recorded.trace);
+        console = Some(firmware_log(&lines));
+        console_lines = Some(lines);
     }
     let mut record = Record::new(
         t,
@@ -253,16 +254,11 @@ fn firmware_lines(trace: &[TraceStep]) -> Vec<crate::console::ConsoleLine> {
         .collect()
 }
 
-/// The reference firmware's own events (`firmware: …`), one line each with its run time.
-fn firmware_log(trace: &[TraceStep]) -> String {
-    trace
+/// The reference firmware's console lines as its log, one line each with its run time.
+fn firmware_log(lines: &[crate::console::ConsoleLine]) -> String {
+    lines
         .iter()
-        .flat_map(|s| {
-            s.events
-                .iter()
-                .filter(|e| e.starts_with("firmware: "))
-                .map(move |e| format!("{:9.3} {e}\n", s.t))
-        })
+        .map(|l| format!("{:9.3} {}\n", l.t, l.text))
         .collect()
 }
 
