@@ -262,6 +262,32 @@ mod tests {
     }
 
     #[test]
+    fn a_host_run_firmware_gets_the_scenarios_link_the_bench_none() {
+        let scenario = crate::run::Scenario::builtin("idf-route1").unwrap();
+        let setup = Setup::resolve(&scenario).unwrap();
+        let idf = FirmwareTarget::Idf("app".into());
+        let link = RealLink::for_run(&setup, &idf).expect("a link for a host-run app");
+        let power_save = link.lock().unwrap().link.power_save();
+        assert_eq!(power_save, Some(crate::link::PowerSave::MinModem));
+        assert!(RealLink::for_run(&setup, &FirmwareTarget::Bench).is_none());
+    }
+
+    #[test]
+    fn the_link_follows_the_apps_power_save() {
+        let mut link = modem_sleep();
+        let event = link.follow_app(WifiPs::None);
+        assert!(
+            event.contains("WIFI_PS_NONE; the link follows it"),
+            "{event}"
+        );
+        // awake now: a reply goes straight on, no beacon to wait for
+        let t = Duration::from_millis(500);
+        let at = link.arrival(t, Direction::Downlink);
+        assert!(at - t <= Duration::from_micros(4500), "{:?}", at - t);
+        assert!(link.follow_app(WifiPs::None).contains("(unchanged)"));
+    }
+
+    #[test]
     fn the_record_is_bounded() {
         let mut link = modem_sleep();
         for k in 0..(MAX_UNRECORDED as u64 + 10) {
