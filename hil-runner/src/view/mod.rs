@@ -466,17 +466,26 @@ mod tests {
 
     #[test]
     fn a_browser_that_never_reads_loses_frames_and_the_run_goes_on() {
-        let _turn = realtime_turn::take();
         let feed = LiveFeed::new();
         let (_, _, mut never_read) = feed.join();
         let route = Route::builtin(1).unwrap();
-        let mut b = FrameBuilder::new(route, None);
-        let start = Instant::now();
-        for i in 0..(BROADCAST_FRAMES * 4) {
-            let f = b.flush(&step(i as f64 * 0.05));
-            feed.push(&f);
-        }
-        assert!(start.elapsed() < Duration::from_secs(2), "push never waits");
+        // push never waits: with a subscriber that never reads, a waiting push would never
+        // return; on its own thread every push must
+        let (pushed, done) = std::sync::mpsc::channel();
+        let pusher = {
+            let feed = feed.clone();
+            std::thread::spawn(move || {
+                let mut b = FrameBuilder::new(route, None);
+                for i in 0..(BROADCAST_FRAMES * 4) {
+                    let f = b.flush(&step(i as f64 * 0.05));
+                    feed.push(&f);
+                }
+                let _ = pushed.send(());
+            })
+        };
+        done.recv_timeout(Duration::from_secs(120))
+            .expect("every push returned while the subscriber read nothing");
+        pusher.join().unwrap();
         match never_read.try_recv() {
             Err(tokio::sync::broadcast::error::TryRecvError::Lagged(n)) => {
                 assert_eq!(n as usize, BROADCAST_FRAMES * 3)

@@ -270,7 +270,6 @@ mod tests {
 
     #[test]
     fn a_browser_that_stops_reading_never_holds_the_run_and_is_told_what_it_lost() {
-        let _turn = realtime_turn::take();
         let feed = LiveFeed::new();
         let route = track::Route::builtin(1).unwrap();
         let scene = Scene::new(
@@ -303,15 +302,21 @@ mod tests {
             events: vec!["x".repeat(1000)],
             events_dropped: 0,
         };
-        let pushing = Instant::now();
-        for i in 0..30_000 {
-            feed.push(&frame(i));
-        }
-        assert!(
-            pushing.elapsed() < Duration::from_secs(5),
-            "the run's side never waits for a browser: {:?}",
-            pushing.elapsed()
-        );
+        // the run's side never waits for a browser: pushing would block for ever on one that
+        // does not read, so it must finish, on its own thread, while the client reads nothing
+        let (pushed, done) = std::sync::mpsc::channel();
+        let pusher = {
+            let feed = feed.clone();
+            std::thread::spawn(move || {
+                for i in 0..30_000 {
+                    feed.push(&frame(i));
+                }
+                let _ = pushed.send(());
+            })
+        };
+        done.recv_timeout(Duration::from_secs(120))
+            .expect("every push returned while the browser read nothing");
+        pusher.join().unwrap();
         feed.finish(&RunEnd {
             verdict: "passed".into(),
             at_s: 1.0,
