@@ -362,6 +362,10 @@ impl Scenario {
             scenario: self.name.clone(),
             firmware: self.target.to_string(),
             clock: self.effective_clock().to_string(),
+            network: match self.target {
+                FirmwareTarget::Bench => "bench".into(),
+                _ => setup.link.profile.name().into(),
+            },
             seed: setup.seed,
             duration_s: record.duration.as_secs_f64(),
             wall_s,

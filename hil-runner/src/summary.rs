@@ -13,6 +13,11 @@ pub struct Summary {
     pub scenario: String,
     pub firmware: String,
     pub clock: String,
+    /// The Wi-Fi link between the firmware and the rig the run modelled (`network.profile`:
+    /// `ideal`, `esp32-modem-sleep`, `esp32-no-sleep`, on either clock), or `bench`: the
+    /// ESP32's own radio.
+    #[serde(default)]
+    pub network: String,
     pub seed: u64,
     /// Simulated (virtual clock) or elapsed (real clock) run time.
     pub duration_s: f64,

@@ -119,8 +119,13 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
     assert_eq!(summary.verdict, Verdict::Passed, "{summary:?}\n{context}");
     assert!(summary.completed, "{summary:?}");
     assert_eq!(
-        (summary.firmware.as_str(), summary.clock.as_str()),
-        ("bench", "real")
+        (
+            summary.firmware.as_str(),
+            summary.clock.as_str(),
+            summary.network.as_str()
+        ),
+        ("bench", "real", "bench"),
+        "the bench's radio (here the veth pair) is no model"
     );
     // the UART both ways over the wire, the Robotat server and the waypoint feeder over the pair
     assert!(

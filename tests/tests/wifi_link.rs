@@ -55,6 +55,7 @@ fn ideal_network_adds_no_delay_and_records_none() {
     let out = scenario("route1", &["network.profile=ideal"])
         .run_full()
         .unwrap();
+    assert_eq!(out.summary.network, "ideal");
     assert!(replies(&out.record.trace) > 50);
     assert!(
         link_delays(&out.record.trace).is_empty(),
@@ -72,6 +73,7 @@ fn no_sleep_is_a_few_ms_each_way() {
     let out = scenario("route1", &["network.profile=esp32-no-sleep"])
         .run_full()
         .unwrap();
+    assert_eq!(out.summary.network, "esp32-no-sleep");
     let d = link_delays(&out.record.trace);
     assert_eq!(
         d.len(),
@@ -165,6 +167,8 @@ fn app_switches_the_link(
         .run_full()
         .unwrap();
     assert!(out.summary.firmware_failure.is_none(), "{:?}", out.summary);
+    // the profile the link started with (the app switches it later)
+    assert_eq!(out.summary.network, "esp32-modem-sleep");
     let switched: Vec<f64> = out
         .record
         .trace
