@@ -498,9 +498,10 @@ fn start_live_view(jobs: &mut [Job], bind: &str, speed: f64) -> Result<LiveView,
     let setup = crate::run::Setup::resolve(scenario).map_err(|e| e.to_string())?;
     let clock = scenario.effective_clock();
     let title = format!(
-        "{} · {} · {clock} clock · seed {}",
+        "{} · {} · {clock} clock · network {} · seed {}",
         job.name,
         scenario.target(),
+        crate::run::network_name(scenario.target(), &setup),
         setup.seed
     );
     let mut scene = crate::view::Scene::of_setup(title, &setup, "live");

@@ -84,13 +84,14 @@ pub fn report_html(r: &RunReport) -> String {
     );
     let _ = write!(
         h,
-        "<header><h1>{}</h1><p class=\"meta\">firmware <code>{}</code> · {} clock · seed {} · \
+        "<header><h1>{}</h1><p class=\"meta\">firmware <code>{}</code> · {} clock · network {} · seed {} · \
          {:.1} s run time (wall {:.2} s)</p>\n\
          <div id=\"verdict\" class=\"verdict {}\" data-verdict=\"{}\"><span class=\"name\">{}</span> \
          at t = {:.1} s — <span id=\"cause\">{}</span></div></header>\n",
         escape_xml(&s.scenario),
         escape_xml(&s.firmware),
         escape_xml(&s.clock),
+        escape_xml(&s.network),
         s.seed,
         s.duration_s,
         s.wall_s,

@@ -362,10 +362,7 @@ impl Scenario {
             scenario: self.name.clone(),
             firmware: self.target.to_string(),
             clock: self.effective_clock().to_string(),
-            network: match self.target {
-                FirmwareTarget::Bench => "bench".into(),
-                _ => setup.link.profile.name().into(),
-            },
+            network: network_name(&self.target, setup).into(),
             seed: setup.seed,
             duration_s: record.duration.as_secs_f64(),
             wall_s,
@@ -537,6 +534,15 @@ impl Setup {
     }
 }
 
+/// The network a run of `target` meets, as the summary names it: the link's profile, or
+/// `bench` for an ESP32's own radio.
+pub fn network_name(target: &FirmwareTarget, setup: &Setup) -> &'static str {
+    match target {
+        FirmwareTarget::Bench => "bench",
+        _ => setup.link.profile.name(),
+    }
+}
+
 /// The link of a run: the scenario's `network.profile`, else modem sleep for firmware on an
 /// ESP32 (ESP-IDF apps, `exec:`, bench: ESP-IDF's default for a station) and the ideal network
 /// for the reference firmware and the remote PC.
@@ -660,11 +666,12 @@ impl RunOutput {
         }
         let s = &self.summary;
         let title = format!(
-            "{} · {} · seed {} · {} — {} · cross-track max {:.3} m, mean {:.3} m",
+            "{} · {} · seed {} · {} · {} — {} · cross-track max {:.3} m, mean {:.3} m",
             s.scenario,
             s.firmware,
             s.seed,
             s.clock,
+            s.network,
             verdict_name(s.verdict),
             s.cross_track_error_m.max,
             s.cross_track_error_m.mean

@@ -496,6 +496,13 @@ fn report_html_shows_the_verdict_both_plots_and_needs_no_network() {
         Duration::from_secs(10),
     );
     assert_eq!(verdict, summary["verdict"]);
+    let meta = browser.js("return document.querySelector('header .meta').textContent;");
+    let meta = meta.as_str().unwrap_or_default();
+    let network = summary["network"].as_str().expect("summary.network");
+    assert!(
+        meta.contains(&format!("network {network}")),
+        "the header names the network: {meta}"
+    );
     for plot in ["route-plot", "errors-plot"] {
         let size = browser.js(&format!(
             "const s = document.querySelector('#{plot} svg'); \

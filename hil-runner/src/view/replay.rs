@@ -33,8 +33,8 @@ impl Recording {
         let trace = crate::trace::read_jsonl(&read("trace.jsonl")?)
             .map_err(|e| format!("{}: {e}", dir.join("trace.jsonl").display()))?;
         let title = format!(
-            "{} · {} · {} clock · seed {} (recorded)",
-            summary.scenario, summary.firmware, summary.clock, summary.seed
+            "{} · {} · {} clock · network {} · seed {} (recorded)",
+            summary.scenario, summary.firmware, summary.clock, summary.network, summary.seed
         );
         let resolved = crate::run::Scenario::builtin_with(&summary.scenario, &summary.overrides)
             .ok()
