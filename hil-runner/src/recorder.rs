@@ -21,7 +21,12 @@ use crate::world::Metrics;
 /// zeros before its first pose).
 const CONVERGED_M: f64 = 0.2;
 
-/// The firmware's estimate against the truth at one telemetry report.
+/// How far back the estimate is also held against the truth: a firmware's estimate may be
+/// the pose at its last odometry report, up to a control period old.
+pub const ESTIMATE_LAG_WINDOW_S: f64 = 0.25;
+
+/// The firmware's estimate against the truth at one telemetry report: at the same instant,
+/// and at the instant of the last [`ESTIMATE_LAG_WINDOW_S`] it matches best (its age).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimateSample {
     pub t: f64,
@@ -30,6 +35,11 @@ pub struct EstimateSample {
     pub y: f64,
     pub position_error_m: f64,
     pub heading_error_rad: f64,
+    /// How long before `t` the truth was nearest the estimate (s).
+    pub lag_s: f64,
+    /// The errors against the truth `lag_s` earlier.
+    pub position_error_at_lag_m: f64,
+    pub heading_error_at_lag_rad: f64,
 }
 
 /// Where tracking was lost or regained.
@@ -109,6 +119,8 @@ pub struct Recorder {
     changes: Vec<TrackingChange>,
     untracked_since: Option<f64>,
     last_t: f64,
+    /// The true poses of the last [`ESTIMATE_LAG_WINDOW_S`], oldest first.
+    recent: std::collections::VecDeque<(f64, TruePose)>,
     observer: Option<StepObserver>,
 }
 
@@ -129,6 +141,7 @@ impl Recorder {
             changes: Vec::new(),
             untracked_since: None,
             last_t: 0.0,
+            recent: std::collections::VecDeque::new(),
             observer: setup.observer.clone(),
         }
     }
@@ -170,6 +183,14 @@ impl Recorder {
     ) -> bool {
         let ts = t.as_secs_f64();
         self.last_t = ts;
+        while self
+            .recent
+            .front()
+            .is_some_and(|(at, _)| *at < ts - ESTIMATE_LAG_WINDOW_S)
+        {
+            self.recent.pop_front();
+        }
+        self.recent.push_back((ts, pose));
         for record in &step.mocap {
             self.mocap(ts, record, pose);
         }
@@ -266,12 +287,22 @@ impl Recorder {
             self.converged = true;
         }
         if self.converged {
+            let off = |p: &TruePose| (estimate.0 - p.x).hypot(estimate.1 - p.y);
+            let (at, nearest) = self
+                .recent
+                .iter()
+                .min_by(|a, b| off(&a.1).total_cmp(&off(&b.1)))
+                .copied()
+                .unwrap_or((t, pose));
             self.estimate.push(EstimateSample {
                 t,
                 x: estimate.0,
                 y: estimate.1,
                 position_error_m,
                 heading_error_rad: wrap_angle(estimate.2 - pose.theta).abs(),
+                lag_s: t - at,
+                position_error_at_lag_m: off(&nearest),
+                heading_error_at_lag_rad: wrap_angle(estimate.2 - nearest.theta).abs(),
             });
         }
     }
@@ -298,14 +329,35 @@ pub fn estimate_stats(samples: &[EstimateSample]) -> Option<(MaxMean, MaxMean)> 
     if samples.is_empty() {
         return None;
     }
-    let stats = |f: fn(&EstimateSample) -> f64| MaxMean {
-        max: samples.iter().map(f).fold(0.0, f64::max),
-        mean: samples.iter().map(f).sum::<f64>() / samples.len() as f64,
-    };
+    let stats = |f: fn(&EstimateSample) -> f64| max_mean(samples, f);
     Some((
         stats(|s| s.position_error_m),
         stats(|s| s.heading_error_rad),
     ))
+}
+
+/// The estimate held against the truth at its own age: the median lag (s), and the max and
+/// mean of the errors there, position (m) and heading (rad).
+pub fn estimate_at_lag_stats(samples: &[EstimateSample]) -> Option<(f64, MaxMean, MaxMean)> {
+    if samples.is_empty() {
+        return None;
+    }
+    let mut lags: Vec<f64> = samples.iter().map(|s| s.lag_s).collect();
+    lags.sort_by(f64::total_cmp);
+    let stats = |f: fn(&EstimateSample) -> f64| max_mean(samples, f);
+    Some((
+        lags[lags.len() / 2],
+        stats(|s| s.position_error_at_lag_m),
+        stats(|s| s.heading_error_at_lag_rad),
+    ))
+}
+
+/// The max and mean of `f` over `samples` (not empty).
+fn max_mean(samples: &[EstimateSample], f: fn(&EstimateSample) -> f64) -> MaxMean {
+    MaxMean {
+        max: samples.iter().map(f).fold(0.0, f64::max),
+        mean: samples.iter().map(f).sum::<f64>() / samples.len() as f64,
+    }
 }
 
 /// A maximum and a mean.
@@ -318,4 +370,56 @@ pub struct MaxMean {
 /// The points of the estimated path.
 pub fn estimated_path(samples: &[EstimateSample]) -> Vec<Point> {
     samples.iter().map(|s| Point { x: s.x, y: s.y }).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feeder::RouteFeeder;
+    use robot_wire::Telemetry;
+
+    #[test]
+    fn an_estimate_that_is_the_truth_100_ms_old_has_that_age_and_no_error_at_it() {
+        let setup = Setup::resolve(&crate::run::Scenario::builtin("route1").unwrap()).unwrap();
+        let feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
+        let mut recorder = Recorder::new(&setup);
+        // the robot drives along x at 0.5 m/s; every 100 ms it reports where it was 100 ms ago
+        let truth = |t: f64| TruePose {
+            x: 0.5 * t,
+            y: 0.2,
+            theta: 0.0,
+        };
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            let telemetry = (k % 10 == 0 && k >= 10).then(|| {
+                let then = truth(t - 0.1);
+                Telemetry {
+                    x: then.x,
+                    y: then.y,
+                    theta_k: 0.0,
+                    xg: 0.0,
+                    yg: 0.0,
+                }
+            });
+            let step = TraceStep {
+                t,
+                telemetry,
+                ..TraceStep::default()
+            };
+            recorder.end_step(
+                &setup.track,
+                Duration::from_secs_f64(t),
+                step,
+                truth(t),
+                &feeder,
+            );
+        }
+        let samples = recorder.finish().estimate;
+        assert_eq!(samples.len(), 29);
+        let (now, _) = estimate_stats(&samples).unwrap();
+        assert!((now.mean - 0.05).abs() < 1e-9, "0.1 s at 0.5 m/s: {now:?}");
+        let (lag, at_lag, heading) = estimate_at_lag_stats(&samples).unwrap();
+        assert!((lag - 0.1).abs() < 1e-9, "{lag}");
+        assert!(at_lag.max < 1e-9 && heading.max < 1e-12, "{at_lag:?}");
+    }
 }

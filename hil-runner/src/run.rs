@@ -347,6 +347,11 @@ impl Scenario {
             Some((e, h)) => (Some(e), Some(h)),
             None => (None, None),
         };
+        let (lag, estimate_at_lag, heading_at_lag) =
+            match crate::recorder::estimate_at_lag_stats(&record.estimate) {
+                Some((l, e, h)) => (Some(l), Some(e), Some(h)),
+                None => (None, None, None),
+            };
         let mut mocap = record.mocap;
         let t = &record.tracking;
         mocap.first_untracked_s = t.first_untracked_s;
@@ -375,6 +380,9 @@ impl Scenario {
             cause: verdict.cause,
             estimate_error_m: estimate,
             heading_error_rad: heading,
+            estimate_lag_s: lag,
+            estimate_error_at_lag_m: estimate_at_lag,
+            heading_error_at_lag_rad: heading_at_lag,
             feed_speed_m_s: setup.feed_speed,
             achieved_speed_m_s: summary::achieved_speed(record.metrics.path()),
             mocap,

@@ -40,6 +40,17 @@ pub struct Summary {
     pub estimate_error_m: Option<MaxMean>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_error_rad: Option<MaxMean>,
+    /// The estimate's age: how long before each report the truth was nearest it (median, s;
+    /// looked for over the last 0.25 s). A firmware whose estimate is the pose at its last
+    /// odometry report shows a control period or so.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_lag_s: Option<f64>,
+    /// The estimate against the truth at its age: what is left of the errors above when the
+    /// age is allowed for (is the filter right, rather than is it current).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_error_at_lag_m: Option<MaxMean>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_error_at_lag_rad: Option<MaxMean>,
     /// The waypoint feed rate (m/s): `feed_speed`, else `speed`.
     #[serde(default)]
     pub feed_speed_m_s: f64,
@@ -145,12 +156,18 @@ impl Summary {
         let e = &mut s.cross_track_error_m;
         (e.max, e.mean, e.p95) = (r(e.max), r(e.mean), r(e.p95));
         s.verdict_at_s = r(s.verdict_at_s);
-        for m in [&mut s.estimate_error_m, &mut s.heading_error_rad]
-            .into_iter()
-            .flatten()
+        for m in [
+            &mut s.estimate_error_m,
+            &mut s.heading_error_rad,
+            &mut s.estimate_error_at_lag_m,
+            &mut s.heading_error_at_lag_rad,
+        ]
+        .into_iter()
+        .flatten()
         {
             (m.max, m.mean) = (r(m.max), r(m.mean));
         }
+        s.estimate_lag_s = s.estimate_lag_s.map(r);
         s.feed_speed_m_s = r(s.feed_speed_m_s);
         s.achieved_speed_m_s = s.achieved_speed_m_s.map(r);
         s.mocap.first_untracked_s = s.mocap.first_untracked_s.map(r);

@@ -11,6 +11,18 @@ fn route_summaries() {
         let summary = scenario(&format!("route{n}"), &[]).run().unwrap();
         insta::assert_json_snapshot!(format!("route{n}_summary"), summary.rounded(3));
         assert_clean_completed_run(&summary, &track::Route::builtin(n).unwrap());
+        // the reference firmware reports the pose at its last odometry report, one command
+        // period (100 ms) old: allowed for, what is left of the estimate's error is small
+        let lag = summary.estimate_lag_s.expect("telemetry came");
+        assert!((0.05..=0.15).contains(&lag), "estimate age {lag} s");
+        let (now, at_lag) = (
+            summary.estimate_error_m.unwrap(),
+            summary.estimate_error_at_lag_m.unwrap(),
+        );
+        assert!(
+            at_lag.mean < now.mean / 3.0 && at_lag.max < 0.02,
+            "at its age {at_lag:?}, at the same instant {now:?}"
+        );
     }
 }
 
