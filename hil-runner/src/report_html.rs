@@ -121,6 +121,14 @@ pub fn report_html(r: &RunReport) -> String {
             est.max, est.mean
         );
     }
+    if let (Some(lag), Some(est)) = (s.estimate_lag_s, &s.estimate_error_at_lag_m) {
+        let _ = write!(
+            h,
+            "<tr><th>estimate age; error at its age max / mean</th>\
+             <td id=\"estimate-age\">{lag:.2} s; {:.3} / {:.3} m</td></tr>",
+            est.max, est.mean
+        );
+    }
     let m = &s.mocap;
     let _ = write!(
         h,

@@ -503,6 +503,15 @@ fn report_html_shows_the_verdict_both_plots_and_needs_no_network() {
         meta.contains(&format!("network {network}")),
         "the header names the network: {meta}"
     );
+    let age = browser.js("return document.getElementById('estimate-age').textContent;");
+    let lag = summary["estimate_lag_s"]
+        .as_f64()
+        .expect("summary.estimate_lag_s");
+    assert!(
+        age.as_str()
+            .is_some_and(|a| a.starts_with(&format!("{lag:.2} s; "))),
+        "the figures give the estimate's age: {age}"
+    );
     for plot in ["route-plot", "errors-plot"] {
         let size = browser.js(&format!(
             "const s = document.querySelector('#{plot} svg'); \
