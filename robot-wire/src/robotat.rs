@@ -276,6 +276,63 @@ pub enum Framed {
     },
 }
 
+/// The request parser of one connection: its receive buffer (the one allocation here, so
+/// only with `std`), cut into requests by a [`RequestFramer`].
+#[cfg(feature = "std")]
+#[derive(Clone, Debug)]
+pub struct RequestParser {
+    buffer: std::vec::Vec<u8>,
+    framer: RequestFramer,
+    failed: bool,
+}
+
+#[cfg(feature = "std")]
+impl RequestParser {
+    /// A parser that buffers at most `max_bytes` of one request.
+    pub fn new(max_bytes: usize) -> RequestParser {
+        RequestParser {
+            buffer: std::vec::Vec::new(),
+            framer: RequestFramer::new(max_bytes),
+            failed: false,
+        }
+    }
+
+    /// Appends received bytes (call [`next_request`](Self::next_request) until `None` after
+    /// each read, so the buffer never holds more than the cap plus one read). After a fatal
+    /// error, input is ignored.
+    pub fn feed(&mut self, bytes: &[u8]) {
+        if !self.failed {
+            self.buffer.extend_from_slice(bytes);
+        }
+    }
+
+    /// Bytes buffered and not yet consumed.
+    pub fn buffered(&self) -> usize {
+        self.buffer.len()
+    }
+
+    /// The next complete request, or `None` when more bytes are needed.
+    pub fn next_request(&mut self) -> Option<Result<Request, RequestError>> {
+        if self.failed {
+            return None;
+        }
+        match self.framer.next(&self.buffer) {
+            Framed::Incomplete { skip } => {
+                self.buffer.drain(..skip);
+                None
+            }
+            Framed::Done { len, outcome } => {
+                self.buffer.drain(..len);
+                if matches!(&outcome, Err(e) if e.is_fatal()) {
+                    self.failed = true;
+                    self.buffer = std::vec::Vec::new();
+                }
+                Some(outcome)
+            }
+        }
+    }
+}
+
 /// Finds the requests in one connection's receive buffer. The buffer is the
 /// caller's: it appends what arrives and drops what [`RequestFramer::next`]
 /// says was used; the framer scans each byte once.

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use minicbor::Encoder;
 use proptest::prelude::*;
-use robot_wire::robotat::{Framed, Request, RequestFramer};
+use robot_wire::robotat::{Request, RequestParser};
 use robot_wire::{
     decode_telemetry, encode_pose_reply, encode_pose_request, encode_telemetry, encode_waypoint,
     parse_poses, Decoded, Framing, OdometryReader, OdometryReport, Point, Telemetry,
@@ -270,22 +270,12 @@ proptest! {
             stream.extend_from_slice(gap.as_bytes());
         }
         stream.extend_from_slice(b"EXIT");
-        let mut framer = RequestFramer::new(1024);
-        let mut buffer = Vec::new();
+        let mut parser = RequestParser::new(1024);
         let mut got = Vec::new();
         for piece in pieces(&stream, &cuts) {
-            buffer.extend_from_slice(piece);
-            loop {
-                match framer.next(&buffer) {
-                    Framed::Incomplete { skip } => {
-                        buffer.drain(..skip);
-                        break;
-                    }
-                    Framed::Done { len, outcome } => {
-                        buffer.drain(..len);
-                        got.push(outcome.expect("a valid request"));
-                    }
-                }
+            parser.feed(piece);
+            while let Some(outcome) = parser.next_request() {
+                got.push(outcome.expect("a valid request"));
             }
         }
         let mut expected: Vec<Option<u32>> = ids.iter().copied().map(Some).collect();
@@ -298,6 +288,6 @@ proptest! {
             })
             .collect();
         prop_assert_eq!(got, expected);
-        prop_assert!(buffer.is_empty());
+        prop_assert_eq!(parser.buffered(), 0);
     }
 }

@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use robot_wire::robotat::{Framed, Request, RequestError, RequestFramer};
+use robot_wire::robotat::{Request, RequestError, RequestParser};
 
 const CAP: usize = 1024;
 
@@ -18,28 +18,14 @@ fuzz_target!(|data: &[u8]| {
 
 /// The outcomes of a stream fed in `reads`, up to the first fatal one.
 fn requests(reads: &[&[u8]], bound: usize) -> Vec<Result<Request, RequestError>> {
-    let mut framer = RequestFramer::new(CAP);
-    let mut buffer = Vec::new();
+    let mut parser = RequestParser::new(CAP);
     let mut out = Vec::new();
     for read in reads {
-        buffer.extend_from_slice(read);
-        loop {
-            match framer.next(&buffer) {
-                Framed::Incomplete { skip } => {
-                    buffer.drain(..skip);
-                    break;
-                }
-                Framed::Done { len, outcome } => {
-                    buffer.drain(..len);
-                    let fatal = matches!(&outcome, Err(e) if e.is_fatal());
-                    out.push(outcome);
-                    if fatal {
-                        return out;
-                    }
-                }
-            }
+        parser.feed(read);
+        while let Some(outcome) = parser.next_request() {
+            out.push(outcome);
         }
-        assert!(buffer.len() <= bound, "{} bytes held", buffer.len());
+        assert!(parser.buffered() <= bound, "{} bytes held", parser.buffered());
     }
     out
 }
