@@ -14,47 +14,72 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Modules: [`bench`](mod@bench) (bench set-up checks), [`scenario`] (the TOML format), [`run`] (the API and outputs),
-//! [`sim`] (virtual time), [`plant`] (the world around a firmware on the virtual clock),
-//! [`link`] (every delay between a controller and the rig), [`idf_app`] (an ESP-IDF app on the virtual clock),
-//! [`realtime`] (the real clock: servers, links, poses, watchdog, wiring, the loop), [`process`] (the firmware
-//! process), [`signals`], [`search`] (fault search and shrinking), [`recorder`] and
-//! [`step_events`] (what both loops record), [`world`] (true poses and metrics), [`feeder`],
-//! [`remote`] (the PC controller, on either clock), [`trace`], [`summary`], [`console`] (console expectations), [`plots`],
-//! [`report_html`] (the run's page), [`junit`], `view` (the browser view, feature `cli`).
+//! The crate is in layers, each importing only its own and those below (a test checks it;
+//! docs/architecture.md draws it): [`error`] < [`model`] (pure, deterministic) < [`io`]
+//! (processes, sockets, servers, terminal) and [`out`] (files, plots, report, JUnit, view) <
+//! [`drive`] (the two loops, run, search) < `cli` (one file per subcommand). The modules
+//! below re-export the public names under the paths they have always had.
 
-pub mod bench;
-pub mod builtin;
 #[cfg(feature = "cli")]
 pub mod cli;
-pub mod console;
-pub mod feeder;
-pub mod idf_app;
-pub mod junit;
-pub mod link;
-pub mod plant;
-pub mod plots;
-pub mod process;
-pub mod progress;
-pub mod realtime;
-pub mod recorder;
-pub mod remote;
-pub mod report;
-pub mod report_html;
-pub mod run;
-pub mod scenario;
-pub mod search;
-pub mod seeds;
-pub mod signals;
-pub mod sim;
-pub mod step_events;
-pub mod summary;
-pub mod trace;
-pub mod verdict;
-#[cfg(feature = "cli")]
-pub mod view;
-pub mod world;
+pub mod drive;
+pub mod error;
+pub mod io;
+pub mod model;
+pub mod out;
 
-pub use run::{exit_code, ClockKind, FirmwareTarget, RunError, RunOutput, Scenario, Setup};
-pub use scenario::ScenarioError;
-pub use summary::Summary;
+pub use error::{RunError, ScenarioError};
+pub use model::record::{exit_code, RunOutput};
+pub use model::scenario::Scenario;
+pub use model::setup::Setup;
+pub use model::summary::Summary;
+pub use model::target::{ClockKind, FirmwareTarget};
+
+pub use drive::sim;
+pub use io::{bench, idf_app, process, progress, signals};
+pub use model::{
+    builtin, feeder, link, plant, recorder, remote, seeds, step_events, summary, trace, verdict,
+    world,
+};
+#[cfg(feature = "cli")]
+pub use out::view;
+pub use out::{junit, plots, report, report_html};
+
+/// The scenario file's format, parsing and checks ([`model::scenario`]) and reading it from a
+/// file ([`io::input`]).
+pub mod scenario {
+    pub use crate::io::input::{load_file, load_located};
+    pub use crate::model::scenario::*;
+}
+
+/// Console expectations and lines ([`model::console`]) and the bench ESP32's USB console
+/// ([`io::serial_console`]).
+pub mod console {
+    pub use crate::io::serial_console::SerialConsole;
+    pub use crate::model::console::*;
+}
+
+/// The fault search: its space and plans ([`model::search_space`]) and the search itself
+/// ([`drive::search`]).
+pub mod search {
+    pub use crate::drive::search::*;
+    pub use crate::model::search_space::*;
+}
+
+/// The real clock: its loop ([`drive::realtime`], [`drive::run_loop`]) and adapters
+/// ([`io::realtime`]).
+pub mod realtime {
+    pub use crate::drive::realtime::*;
+    pub use crate::drive::run_loop;
+    pub use crate::io::realtime::*;
+}
+
+/// A scenario run and what it leaves ([`model::record`], [`drive::run`]).
+pub mod run {
+    pub use crate::error::RunError;
+    pub use crate::model::record::*;
+    pub use crate::model::scenario::Scenario;
+    pub use crate::model::setup::*;
+    pub use crate::model::target::*;
+    pub use crate::model::verdict::verdict_name;
+}

@@ -1,0 +1,208 @@
+//! The command line: `run` a scenario (`--view` to watch it in a browser),
+//! `view` a recorded run, `search` fault plans for one that breaks a firmware,
+//! plan a `route`, draw the `map`, `idf build` an ESP-IDF app for the host and
+//! `bench check` the bench set-up. Exit codes: 0 all assertions hold, 1 an
+//! assertion failed (`search`: a failure found), 2 usage or config error, 3 the
+//! firmware crashed or hung (`bench check`: 0 every step passed, 1 one failed,
+//! 2 usage or config error).
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use clap::{Parser, Subcommand};
+use track::Point;
+
+mod bench;
+mod idf;
+mod map;
+mod route;
+mod run;
+mod search;
+mod view;
+
+use bench::{bench_check, BenchCommand};
+use idf::{idf_build, IdfCommand};
+use map::map;
+use route::route;
+use run::{run, RunArgs};
+use search::{search, SearchArgs};
+use view::view_recorded;
+
+#[derive(Parser)]
+#[command(
+    name = "hil-runner",
+    version,
+    about = "Runs firmware around the Guatemala track against the fake Robotat and the fake 3pi"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Runs a scenario and writes trace.jsonl, summary.json, route.svg, errors.svg.
+    Run(RunArgs),
+    /// Plans a route on the lane graph and reports its tightest radius.
+    Route {
+        /// Start, `X,Y` in metres.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        from: Point,
+        /// End, `X,Y` in metres.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        to: Point,
+        /// Point spacing in metres.
+        #[arg(long, default_value_t = 0.1)]
+        spacing: f64,
+        /// Writes the route as CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+    /// Draws the track with its zones and the mocap dead zones shaded.
+    Map {
+        #[arg(long)]
+        out: PathBuf,
+        /// Marker layout on the robot: 3 or 4 markers.
+        #[arg(long, default_value_t = 4)]
+        markers: u32,
+        /// Size of a visibility cell in metres.
+        #[arg(long, default_value_t = 0.05)]
+        cell: f64,
+    },
+    /// Serves the view of a recorded run (trace.jsonl, summary.json) with play, pause,
+    /// speed and seek; prints `view on http://IP:PORT/` and serves until Ctrl-C.
+    View {
+        /// A run's output directory.
+        dir: PathBuf,
+        /// IP:PORT to listen on (port 0: a free one).
+        #[arg(long, default_value = DEFAULT_VIEW)]
+        bind: String,
+    },
+    /// ESP-IDF apps on the host.
+    Idf {
+        #[command(subcommand)]
+        command: IdfCommand,
+    },
+    /// A real ESP32 on the bench.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
+    /// Searches fault plans on the virtual clock for one that breaks the firmware and shrinks
+    /// it to a one-file reproducer (DIR/minimal.toml).
+    Search(SearchArgs),
+}
+
+/// Where the view listens unless told: loopback.
+pub(crate) const DEFAULT_VIEW: &str = "127.0.0.1:8700";
+
+/// `X,Y` in metres (robot-wire's validating parser).
+fn parse_point(s: &str) -> Result<Point, String> {
+    let p = robot_wire::parse_point(s).map_err(|e| e.to_string())?;
+    Ok(Point { x: p.x, y: p.y })
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let level = match &cli.command {
+        Command::Run(args) if args.quiet => "error",
+        Command::Run(args) => match args.verbose {
+            0 => "warn",
+            1 => "info",
+            2 => "debug",
+            _ => "trace",
+        },
+        _ => "warn",
+    };
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| level.into()),
+        )
+        .with_writer(std::io::stderr)
+        .try_init();
+    let result = match cli.command {
+        Command::Run(args) => run(args),
+        Command::Route {
+            from,
+            to,
+            spacing,
+            csv,
+        } => route(from, to, spacing, csv),
+        Command::Map { out, markers, cell } => map(out, markers, cell),
+        Command::View { dir, bind } => view_recorded(dir, bind),
+        Command::Idf {
+            command: IdfCommand::Build { dir, set_config },
+        } => idf_build(dir, set_config),
+        Command::Search(args) => search(args),
+        Command::Bench {
+            command:
+                BenchCommand::Check {
+                    scenario,
+                    set,
+                    wait_s,
+                },
+        } => bench_check(scenario, &set, wait_s),
+    };
+    match result {
+        Ok(code) => code,
+        Err(message) => {
+            eprintln!("hil-runner: {message}");
+            2
+        }
+    }
+}
+
+/// `args` as one shell command line (quoted where needed), to copy and run again.
+pub(crate) fn shell_words(args: &[String]) -> String {
+    args.iter()
+        .map(|a| {
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c));
+            if plain {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Prints a line on stdout; a closed stdout (`| head`) is not an error.
+pub(crate) fn say(line: String) {
+    let _ = writeln!(std::io::stdout(), "{line}");
+}
+
+/// `YYYYMMDD-HHMMSS` (UTC) for default output directories.
+pub(crate) fn timestamp() -> String {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rest) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        rest / 3600,
+        rest / 60 % 60,
+        rest % 60
+    )
+}

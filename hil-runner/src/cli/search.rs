@@ -1,0 +1,94 @@
+//! `hil-runner search SCENARIO`: fault plans against a firmware until one breaks it, shrunk
+//! to a minimal reproducer.
+
+use std::path::PathBuf;
+
+use super::say;
+use crate::model::target::FirmwareTarget;
+
+#[derive(clap::Args)]
+pub(super) struct SearchArgs {
+    /// The scenario TOML file (its `[search]` table narrows the search space).
+    pub(super) scenario: PathBuf,
+    /// reference | idf:DIR
+    #[arg(long, default_value = "reference", value_parser = str::parse::<FirmwareTarget>)]
+    pub(super) firmware: FirmwareTarget,
+    /// Runs to try before giving up.
+    #[arg(long, default_value_t = 100, conflicts_with = "time")]
+    pub(super) budget: usize,
+    /// Wall time to search for, s (instead of a budget of runs).
+    #[arg(long)]
+    pub(super) time: Option<f64>,
+    /// Seed of the plans (each run's own seed is drawn from it).
+    #[arg(long, default_value_t = 1)]
+    pub(super) seed: u64,
+    /// Plans run in parallel.
+    #[arg(long, default_value_t = 1)]
+    pub(super) jobs: usize,
+    /// Output directory: search.jsonl, summary.json, minimal.toml, failing/, minimal/.
+    #[arg(long)]
+    pub(super) out: PathBuf,
+    /// Overrides a scenario key (repeatable), as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub(super) set: Vec<String>,
+    /// Keep searching the whole budget and shrink the worst failure (the earliest verdict).
+    #[arg(long)]
+    pub(super) keep_searching: bool,
+}
+
+pub(super) fn search(args: SearchArgs) -> Result<i32, String> {
+    let time = match args.time {
+        Some(t) if !(t.is_finite() && t > 0.0 && t <= 86_400.0) => {
+            return Err(format!("--time {t}: must be in (0, 86400] s"))
+        }
+        t => t.map(std::time::Duration::from_secs_f64),
+    };
+    if args.jobs == 0 || args.jobs > 64 {
+        return Err(format!("--jobs {}: must be in [1, 64]", args.jobs));
+    }
+    let budget = if time.is_some() {
+        usize::MAX
+    } else {
+        args.budget
+    };
+    crate::io::signals::install();
+    let request = crate::drive::search::SearchRequest {
+        scenario_path: args.scenario,
+        overrides: args.set,
+        firmware: args.firmware,
+        budget,
+        time,
+        seed: args.seed,
+        jobs: args.jobs,
+        out: args.out.clone(),
+        keep_searching: args.keep_searching,
+        progress: true,
+    };
+    let summary = crate::drive::search::search(&request).map_err(|e| e.to_string())?;
+    say(format!(
+        "search: {} runs ({} searching) in {:.1} s, {:.1} runs/s; failures {:?}",
+        summary.runs, summary.search_runs, summary.wall_s, summary.runs_per_s, summary.failures
+    ));
+    match (&summary.minimal_plan, summary.verdict, &summary.cause) {
+        (Some(plan), Some(verdict), Some(cause)) => {
+            say(format!(
+                "  found: {} — {cause}",
+                crate::model::verdict::verdict_name(verdict)
+            ));
+            say(format!(
+                "  minimal plan after {} shrink steps: {:?}",
+                summary.shrink_steps,
+                plan.kinds()
+            ));
+            say(format!(
+                "  reproducer: {}",
+                args.out.join("minimal.toml").display()
+            ));
+            Ok(1)
+        }
+        _ => {
+            say("  nothing found: every run passed".to_string());
+            Ok(0)
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! The firmware under test as a child process, supervised like a service
+//! manager would: started in its own process group (and killed with the
+//! runner), with the runner a child subreaper so that descendants that
+//! `setsid` away or outlive their parent are still caught; when the run
+//! ends every descendant is stopped (SIGTERM, then SIGKILL after
+//! [`STOP_GRACE`]) and reaped. Output is read by bounded readers that never
+//! hold `stop()` up: lines are cut at [`MAX_LINE_BYTES`], the console log
+//! (`firmware.log`) keeps the first [`CONSOLE_LOG_BYTES`] and says how much
+//! more there was, whatever the firmware prints. Every kept line carries the run time it was
+//! read at ([`LineClock`]), for console expectations ([`crate::model::console`]).
+
+use std::os::fd::{AsRawFd, OwnedFd};
+use std::os::unix::process::CommandExt;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::{kill, killpg, Signal};
+use nix::unistd::Pid;
+
+use crate::error::RunError;
+use crate::io::line_reader::{ByteSource, LineReader, Read};
+use crate::model::console::{ConsoleLine, ConsoleLog};
+
+pub use crate::io::line_reader::LineClock;
+pub use crate::model::console::{CONSOLE_LOG_BYTES, MAX_LINE_BYTES};
+/// Time the firmware's processes get between SIGTERM and SIGKILL.
+pub const STOP_GRACE: Duration = Duration::from_millis(500);
+/// How often a pipe's reader looks whether it is to stop.
+const READER_POLL: Duration = Duration::from_millis(50);
+/// Longest wall time [`FirmwareProcess::settle_output`] waits for the readers to take what
+/// the firmware wrote.
+pub const SETTLE_LIMIT: Duration = Duration::from_millis(50);
+
+/// The descriptor number a control channel gets in the child.
+pub const CONTROL_FD: i32 = idf_host::vclock::CHILD_FD;
+
+/// The environment variable that marks a run's processes (and everything
+/// they start), so the runner can tell its descendants from another run's.
+const TAG_ENV: &str = "HIL_RUNNER_FIRMWARE_TAG";
+
+/// The firmware processes running now (process group and tag), for
+/// [`kill_all_now`].
+static RUNNING: Mutex<Vec<(i32, String)>> = Mutex::new(Vec::new());
+
+/// Kills every firmware process the runner has started and not yet
+/// stopped, with SIGKILL and without waiting: the forced exit of a second
+/// Ctrl-C. Descendants that left the group are found by their tag.
+pub fn kill_all_now() {
+    let running = RUNNING.lock().map(|r| r.clone()).unwrap_or_default();
+    let me = std::process::id() as i32;
+    for (group, tag) in running {
+        let _ = killpg(Pid::from_raw(group), Signal::SIGKILL);
+        for pid in tagged_descendants(me, &tag) {
+            let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
+        }
+    }
+}
+
+/// The firmware under test as a child process, with its last output lines.
+pub struct FirmwareProcess {
+    child: Child,
+    tag: String,
+    console: Arc<Mutex<ConsoleLog>>,
+    /// Bytes the firmware printed in all (kept or not).
+    printed: Arc<AtomicU64>,
+    stop_readers: Arc<AtomicBool>,
+    readers: Vec<std::thread::JoinHandle<()>>,
+    /// Each reader's pipe (raw, for FIONREAD), whether it is between a read and the lines'
+    /// push, and whether it still runs.
+    pipes: Vec<(i32, Arc<AtomicBool>, Arc<AtomicBool>)>,
+    /// Descendants seen so far (pids), to reap those that end as our children.
+    seen: Vec<i32>,
+    ended: Option<std::process::ExitStatus>,
+}
+
+impl FirmwareProcess {
+    /// Starts `command` (a shell command line) in its own process group,
+    /// killed if the runner dies, with `env` added to its environment and,
+    /// when given, `control` as its descriptor [`CONTROL_FD`].
+    pub fn spawn(
+        command: &str,
+        env: &[(String, String)],
+        control: Option<OwnedFd>,
+    ) -> Result<FirmwareProcess, RunError> {
+        FirmwareProcess::spawn_timed(command, env, control, LineClock::Wall(Instant::now()))
+    }
+
+    /// [`spawn`](Self::spawn), its console lines timed by `clock`.
+    pub fn spawn_timed(
+        command: &str,
+        env: &[(String, String)],
+        control: Option<OwnedFd>,
+        clock: LineClock,
+    ) -> Result<FirmwareProcess, RunError> {
+        // Orphaned descendants (a `setsid` daemon, a child that outlives its
+        // parent) are re-parented to the runner instead of init, so they stay
+        // in its tree to be found and reaped.
+        // SAFETY: prctl with these arguments only sets a flag of this process.
+        unsafe {
+            libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0);
+        }
+        static NEXT: AtomicU64 = AtomicU64::new(0);
+        let tag = format!(
+            "{}-{}",
+            std::process::id(),
+            NEXT.fetch_add(1, Ordering::Relaxed)
+        );
+        let mut cmd = Command::new("/bin/sh");
+        cmd.arg("-c")
+            .arg(format!("exec {command}"))
+            .envs(env.iter().map(|(k, v)| (k, v)))
+            .env(TAG_ENV, &tag)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .process_group(0);
+        // SAFETY: prctl is async-signal-safe; nothing else runs between fork
+        // and exec. The firmware dies with the runner (a killed or crashed
+        // runner leaves no orphan driving a pty nobody reads).
+        let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
+        unsafe {
+            cmd.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // dup2 clears close-on-exec on the copy; the original closes at exec.
+                if let Some(fd) = control_raw {
+                    if fd != CONTROL_FD && libc::dup2(fd, CONTROL_FD) == -1 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    if fd == CONTROL_FD {
+                        let flags = libc::fcntl(fd, libc::F_GETFD);
+                        libc::fcntl(fd, libc::F_SETFD, flags & !libc::FD_CLOEXEC);
+                    }
+                }
+                Ok(())
+            });
+        }
+        let mut child = cmd
+            .spawn()
+            .map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+        drop(control);
+        if let Ok(mut running) = RUNNING.lock() {
+            running.push((child.id() as i32, tag.clone()));
+        }
+        let console = Arc::new(Mutex::new(ConsoleLog::default()));
+        let printed = Arc::new(AtomicU64::new(0));
+        let stop_readers = Arc::new(AtomicBool::new(false));
+        let mut readers = Vec::new();
+        let mut watched = Vec::new();
+        let pipes: [Option<OwnedFd>; 2] = [
+            child.stdout.take().map(OwnedFd::from),
+            child.stderr.take().map(OwnedFd::from),
+        ];
+        for pipe in pipes.into_iter().flatten() {
+            let reader = LineReader {
+                printed: printed.clone(),
+                ..LineReader::new(console.clone(), stop_readers.clone(), clock.clone())
+            };
+            watched.push((
+                pipe.as_raw_fd(),
+                reader.busy.clone(),
+                reader.running.clone(),
+            ));
+            readers.push(std::thread::spawn(move || reader.run(Pipe(pipe))));
+        }
+        Ok(FirmwareProcess {
+            child,
+            tag,
+            console,
+            printed,
+            stop_readers,
+            readers,
+            pipes: watched,
+            seen: Vec::new(),
+            ended: None,
+        })
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The exit status if the process has ended.
+    pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
+        if self.ended.is_none() {
+            self.ended = self.child.try_wait().ok().flatten();
+        }
+        self.ended
+    }
+
+    /// Waits up to `limit` for the process to end by itself.
+    pub fn wait_exit(&mut self, limit: std::time::Duration) -> Option<std::process::ExitStatus> {
+        let deadline = std::time::Instant::now() + limit;
+        loop {
+            if let Some(status) = self.exited() {
+                return Some(status);
+            }
+            if std::time::Instant::now() >= deadline {
+                return None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+    }
+
+    /// How it ended, in words ("firmware killed by signal 11 (SIGSEGV, …)").
+    pub fn describe_exit(&self, status: std::process::ExitStatus) -> String {
+        format!("firmware {}", idf_host::describe_exit(status))
+    }
+
+    /// Stops the process and every descendant (its process group, and any
+    /// that left it with `setsid`): SIGTERM, then SIGKILL after
+    /// [`STOP_GRACE`]; reaps them and stops the output readers. Returns how
+    /// the firmware had ended on its own, if it had.
+    pub fn stop(&mut self) -> Option<std::process::ExitStatus> {
+        let ended = self.exited();
+        let group = Pid::from_raw(self.child.id() as i32);
+        let mut stragglers = self.descendants();
+        let alive = ended.is_none() || !stragglers.is_empty();
+        if alive {
+            let _ = killpg(group, Signal::SIGTERM);
+            for &pid in &stragglers {
+                let _ = kill(Pid::from_raw(pid), Signal::SIGTERM);
+            }
+            let deadline = Instant::now() + STOP_GRACE;
+            loop {
+                self.exited();
+                self.reap();
+                stragglers = self.descendants();
+                if (self.ended.is_some() && stragglers.is_empty()) || Instant::now() >= deadline {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            let _ = killpg(group, Signal::SIGKILL);
+            // Until none is left: a dying process may still have started one.
+            for _ in 0..50 {
+                stragglers = self.descendants();
+                if stragglers.is_empty() {
+                    break;
+                }
+                for &pid in &stragglers {
+                    let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
+                }
+                self.reap();
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        if self.ended.is_none() {
+            self.ended = self.child.wait().ok();
+        }
+        self.reap();
+        let group = self.child.id() as i32;
+        if let Ok(mut running) = RUNNING.lock() {
+            running.retain(|(g, _)| *g != group);
+        }
+        self.stop_readers.store(true, Ordering::Relaxed);
+        for r in self.readers.drain(..) {
+            let _ = r.join();
+        }
+        ended
+    }
+
+    /// The last lines it printed, as a block to append to a failure.
+    pub fn last_output(&self) -> String {
+        let lines = self
+            .console
+            .lock()
+            .map(|c| c.last_lines())
+            .unwrap_or_default();
+        if lines.is_empty() {
+            return "; it printed nothing".into();
+        }
+        format!("; its last output:\n  {}", lines.join("\n  "))
+    }
+
+    /// The output lines, the first [`CONSOLE_LOG_BYTES`] of them, then a line saying how much
+    /// more there was.
+    pub fn console_log(&self) -> String {
+        self.console.lock().map(|c| c.text()).unwrap_or_default()
+    }
+
+    /// The kept console lines with the run time each was read at.
+    pub fn console_lines(&self) -> Vec<ConsoleLine> {
+        self.console
+            .lock()
+            .map(|c| c.lines().to_vec())
+            .unwrap_or_default()
+    }
+
+    /// Waits (at most [`SETTLE_LIMIT`]) until the readers have taken every byte the firmware
+    /// has written so far and pushed its lines: on the virtual clock, before time moves on,
+    /// so that a line is timed by the turn that printed it. Returns whether they had.
+    pub fn settle_output(&self) -> bool {
+        let deadline = Instant::now() + SETTLE_LIMIT;
+        loop {
+            let settled = self.pipes.iter().all(|(fd, busy, running)| {
+                if !running.load(Ordering::SeqCst) {
+                    return true;
+                }
+                // Unread bytes first, then whether a read is being handled: a reader marks
+                // itself busy before it reads, so "none unread and not busy" means taken.
+                let mut unread: libc::c_int = 0;
+                // SAFETY: FIONREAD writes one int; the fd stays open while its reader runs.
+                let r = unsafe { libc::ioctl(*fd, libc::FIONREAD, &mut unread) };
+                r == 0 && unread == 0 && !busy.load(Ordering::SeqCst)
+            });
+            if settled {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::yield_now();
+        }
+    }
+
+    /// Bytes the firmware printed in all, kept or not.
+    pub fn printed_bytes(&self) -> u64 {
+        self.printed.load(Ordering::Relaxed)
+    }
+
+    /// Live descendants: processes carrying this run's tag whose parent
+    /// chain leads to the runner (with the runner a subreaper, orphans stay
+    /// in that chain). Zombies are left to [`reap`](Self::reap).
+    fn descendants(&mut self) -> Vec<i32> {
+        let me = std::process::id() as i32;
+        let main = self.child.id() as i32;
+        let mut found = tagged_descendants(me, &self.tag);
+        if self.ended.is_some() {
+            found.retain(|&p| p != main);
+        }
+        for &pid in &found {
+            if !self.seen.contains(&pid) && self.seen.len() < 4096 {
+                self.seen.push(pid);
+            }
+        }
+        found
+    }
+
+    /// Reaps the descendants seen that ended as the runner's children (not
+    /// the main child: `std::process::Child` reaps it).
+    fn reap(&mut self) {
+        let main = self.child.id() as i32;
+        let me = std::process::id() as i32;
+        self.seen.retain(|&pid| {
+            if pid == main {
+                return false;
+            }
+            match proc_stat(pid) {
+                Some((_, ppid)) if ppid == me => {
+                    use nix::sys::wait::{waitpid, WaitPidFlag, WaitStatus};
+                    !matches!(
+                        waitpid(Pid::from_raw(pid), Some(WaitPidFlag::WNOHANG)),
+                        Ok(WaitStatus::Exited(..)) | Ok(WaitStatus::Signaled(..)) | Err(_)
+                    )
+                }
+                Some(_) => true,
+                None => false,
+            }
+        });
+    }
+}
+
+impl Drop for FirmwareProcess {
+    fn drop(&mut self) {
+        if !self.readers.is_empty() || self.ended.is_none() {
+            self.stop();
+        }
+    }
+}
+
+/// Live (not zombie) processes carrying `tag` that descend from `me`.
+fn tagged_descendants(me: i32, tag: &str) -> Vec<i32> {
+    let mut found = Vec::new();
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return found;
+    };
+    for entry in dir.flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<i32>().ok())
+        else {
+            continue;
+        };
+        if pid == me || !matches!(proc_stat(pid), Some((state, _)) if state != 'Z') {
+            continue;
+        }
+        if has_tag(pid, tag) && descends_from(pid, me) {
+            found.push(pid);
+        }
+    }
+    found
+}
+
+/// State letter and parent pid of `pid`, from /proc/PID/stat.
+fn proc_stat(pid: i32) -> Option<(char, i32)> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name is in parentheses and may hold spaces: parse after the last ')'.
+    let rest = &text[text.rfind(')')? + 1..];
+    let mut fields = rest.split_whitespace();
+    let state = fields.next()?.chars().next()?;
+    let ppid = fields.next()?.parse().ok()?;
+    Some((state, ppid))
+}
+
+fn has_tag(pid: i32, tag: &str) -> bool {
+    let Ok(env) = std::fs::read(format!("/proc/{pid}/environ")) else {
+        return false;
+    };
+    let want = format!("{TAG_ENV}={tag}");
+    env.split(|b| *b == 0).any(|var| var == want.as_bytes())
+}
+
+/// Whether `ancestor` is on `pid`'s parent chain (bounded walk).
+fn descends_from(pid: i32, ancestor: i32) -> bool {
+    let mut p = pid;
+    for _ in 0..64 {
+        match proc_stat(p) {
+            Some((_, ppid)) if ppid == ancestor => return true,
+            Some((_, ppid)) if ppid > 1 => p = ppid,
+            _ => return false,
+        }
+    }
+    false
+}
+
+/// One output pipe of the child, read by a [`LineReader`]: a wait never blocks longer than
+/// [`READER_POLL`], so a descendant holding the pipe cannot hold the reader.
+struct Pipe(OwnedFd);
+
+impl ByteSource for Pipe {
+    fn wait(&mut self) -> Read {
+        let mut pfd = libc::pollfd {
+            fd: self.0.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd for the duration of the call.
+        let ready = unsafe { libc::poll(&mut pfd, 1, READER_POLL.as_millis() as i32) };
+        if ready == 0 || (ready < 0 && interrupted()) {
+            Read::Again
+        } else if ready < 0 {
+            Read::Closed
+        } else {
+            Read::Ready(0)
+        }
+    }
+
+    fn read(&mut self, buf: &mut [u8]) -> Read {
+        // SAFETY: reads into a buffer we own, at most its length.
+        let n = unsafe { libc::read(self.0.as_raw_fd(), buf.as_mut_ptr().cast(), buf.len()) };
+        match n {
+            n if n > 0 => Read::Ready(n as usize),
+            n if n < 0 && interrupted() => Read::Again,
+            _ => Read::Closed,
+        }
+    }
+}
+
+/// Whether the last system call was interrupted by a signal.
+fn interrupted() -> bool {
+    std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted
+}

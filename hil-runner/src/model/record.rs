@@ -1,0 +1,219 @@
+//! What a run leaves, as data: the [`Record`] the loops keep, the finished [`RunOutput`]
+//! (summary, record, set-up) and the process exit code of a summary. Writing a run's files is
+//! the output layer's ([`crate::out::files`]).
+
+use std::time::Duration;
+
+use crate::model::recorder::{EstimateSample, GoalSample, Recorded, Tracking, TrackingChange};
+use crate::model::scenario::Scenario;
+use crate::model::setup::{network_name, Setup};
+use crate::model::summary::{self, MocapCounts, SerialCounts, Summary};
+use crate::model::trace::TraceStep;
+use crate::model::verdict::VerdictReport;
+use crate::model::world::Metrics;
+
+/// What one run recorded.
+pub struct Record {
+    /// Run time at the end (simulated or elapsed).
+    pub duration: Duration,
+    pub trace: Vec<TraceStep>,
+    pub goals: Vec<GoalSample>,
+    pub waypoints_sent: usize,
+    pub mocap: MocapCounts,
+    pub serial: SerialCounts,
+    pub metrics: Metrics,
+    /// The firmware crashed or hung: how, and its last output.
+    pub failure: Option<String>,
+    /// The verdict that ended the run early (left the platform, lost, stalled).
+    pub stopped: Option<VerdictReport>,
+    /// The firmware's reported estimate against the truth.
+    pub estimate: Vec<EstimateSample>,
+    pub tracking: Tracking,
+    pub tracking_changes: Vec<TrackingChange>,
+    /// The firmware's console (`firmware.log`), when it has one.
+    pub console: Option<String>,
+    /// The console's lines with the run time each was seen ([`crate::model::console`]), when it has one.
+    pub console_lines: Option<Vec<crate::model::console::ConsoleLine>>,
+}
+
+impl Record {
+    /// A record from what the recorder kept and the run's counters.
+    pub fn new(
+        duration: Duration,
+        recorded: Recorded,
+        waypoints_sent: usize,
+        mocap: MocapCounts,
+        serial: SerialCounts,
+        failure: Option<String>,
+    ) -> Record {
+        Record {
+            duration,
+            trace: recorded.trace,
+            goals: recorded.goals,
+            waypoints_sent,
+            mocap,
+            serial,
+            metrics: recorded.metrics,
+            failure,
+            stopped: recorded.stopped,
+            estimate: recorded.estimate,
+            tracking: recorded.tracking,
+            tracking_changes: recorded.tracking_changes,
+            console: None,
+            console_lines: None,
+        }
+    }
+}
+
+/// A finished run: summary, record and the setup it ran.
+pub struct RunOutput {
+    pub summary: Summary,
+    pub record: Record,
+    pub setup: Setup,
+}
+
+impl RunOutput {
+    /// The run's events, one line each: `t event`.
+    pub fn event_log(&self) -> Vec<String> {
+        self.record
+            .trace
+            .iter()
+            .flat_map(|s| s.events.iter().map(move |e| format!("{:9.3} {e}", s.t)))
+            .collect()
+    }
+}
+
+/// The process exit code of a finished run: 3 the firmware crashed or hung,
+/// 1 an assertion failed, 0 all held. (2, usage or config error, is for runs
+/// that could not start.)
+pub fn exit_code(summary: &Summary) -> i32 {
+    use crate::model::verdict::Verdict;
+    match summary.verdict {
+        _ if summary.firmware_failure.is_some() => 3,
+        Verdict::Crashed | Verdict::Hung => 3,
+        // a robot that got lost, left the platform or stalled failed its run
+        Verdict::Lost | Verdict::LeftPlatform | Verdict::Stalled | Verdict::Failed => 1,
+        _ if !summary.passed() => 1,
+        _ => 0,
+    }
+}
+
+impl From<fake_robotat::Counters> for MocapCounts {
+    fn from(c: fake_robotat::Counters) -> Self {
+        MocapCounts {
+            requests: c.requests,
+            replies: c.replies,
+            dropped: c.dropped,
+            untracked: c.untracked,
+            ..MocapCounts::default()
+        }
+    }
+}
+
+impl From<fake_3pi::Counters> for SerialCounts {
+    fn from(c: fake_3pi::Counters) -> Self {
+        SerialCounts {
+            commands: c.commands,
+            reports: c.reports,
+            decode_errors: c.decode_errors,
+        }
+    }
+}
+/// The summary of a finished run of `scenario`: its figures, assertions and verdict.
+/// `signal` names the signal that interrupted the run, if one did.
+pub fn summarise(
+    scenario: &Scenario,
+    setup: &Setup,
+    record: &Record,
+    wall_s: f64,
+    signal: Option<&'static str>,
+) -> Summary {
+    let errors = record.metrics.errors();
+    let completed = record.metrics.completed();
+    let departures = record.metrics.lane_departures();
+    let mut assertions = summary::check(&scenario.file.assertions, errors, completed, departures);
+    assertions.extend(crate::model::console::check(
+        &scenario.file.expect,
+        &scenario.file.fail_on,
+        record.console_lines.as_deref(),
+        record.duration.as_secs_f64(),
+    ));
+    let failed = assertions.iter().find(|a| !a.ok).map(|a| match &a.detail {
+        Some(detail) => format!("assertion {} failed: {detail}", a.name),
+        None => format!(
+            "assertion {} failed: {:.3} against the limit {:.3}",
+            a.name, a.value, a.limit
+        ),
+    });
+    let duration_s = record.duration.as_secs_f64();
+    let verdict = crate::model::verdict::decide(
+        record.stopped.as_ref(),
+        record.failure.as_deref(),
+        signal,
+        failed,
+        duration_s,
+    );
+    let (estimate, heading) = match crate::model::summary::estimate_stats(&record.estimate) {
+        Some((e, h)) => (Some(e), Some(h)),
+        None => (None, None),
+    };
+    let (lag, estimate_at_lag, heading_at_lag) =
+        match crate::model::summary::estimate_at_lag_stats(&record.estimate) {
+            Some((l, e, h)) => (Some(l), Some(e), Some(h)),
+            None => (None, None, None),
+        };
+    let mut mocap = record.mocap;
+    let t = &record.tracking;
+    mocap.first_untracked_s = t.first_untracked_s;
+    mocap.longest_untracked_s = t.longest_untracked_s;
+    mocap.untracked_frozen = t.untracked_frozen;
+    mocap.untracked_zeros = t.untracked_zeros;
+    mocap.untracked_silent = t.untracked_silent;
+    let log_tail = match (&record.console, verdict.verdict) {
+        (_, crate::model::verdict::Verdict::Passed) | (None, _) => Vec::new(),
+        (Some(log), _) => tail(log, LOG_TAIL_LINES),
+    };
+    Summary {
+        scenario: scenario.name.clone(),
+        firmware: scenario.target.to_string(),
+        clock: scenario.effective_clock().to_string(),
+        network: network_name(&scenario.target, setup).into(),
+        seed: setup.seed,
+        duration_s: record.duration.as_secs_f64(),
+        wall_s,
+        waypoints_sent: record.waypoints_sent,
+        completed,
+        cross_track_error_m: errors,
+        lane_departures: departures,
+        verdict: verdict.verdict,
+        verdict_at_s: verdict.at_s,
+        cause: verdict.cause,
+        estimate_error_m: estimate,
+        heading_error_rad: heading,
+        estimate_lag_s: lag,
+        estimate_error_at_lag_m: estimate_at_lag,
+        heading_error_at_lag_rad: heading_at_lag,
+        feed_speed_m_s: setup.feed_speed,
+        achieved_speed_m_s: summary::achieved_speed(record.metrics.path()),
+        mocap,
+        serial: record.serial,
+        assertions,
+        firmware_failure: record.failure.clone(),
+        firmware_log_tail: log_tail,
+        interrupted: signal.is_some(),
+        command: scenario.command.clone(),
+        overrides: scenario.overrides.clone(),
+    }
+}
+
+/// Console lines kept in the summary of a run that did not pass.
+const LOG_TAIL_LINES: usize = 20;
+
+/// The last `n` lines of `log`.
+fn tail(log: &str, n: usize) -> Vec<String> {
+    let lines: Vec<&str> = log.lines().collect();
+    lines[lines.len().saturating_sub(n)..]
+        .iter()
+        .map(|l| l.to_string())
+        .collect()
+}

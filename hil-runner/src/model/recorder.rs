@@ -1,0 +1,387 @@
+//! What both run loops (virtual and real clock) do with each step: keep it in the trace, sample
+//! the metrics, compare the firmware's reported estimate with the truth, follow the mocap's
+//! tracking, and let the [`Judge`] end the run early (left the platform, lost, stalled).
+//! A [`StepObserver`] set on the run's [`Setup`] sees every step as it ends (the live view).
+
+use std::time::Duration;
+
+use fake_3pi::TruePose;
+use robot_wire::wrap_angle;
+use serde::{Deserialize, Serialize};
+use track::Point;
+
+use crate::model::feeder::RouteFeeder;
+use crate::model::setup::Setup;
+use crate::model::trace::{MocapRecord, TraceStep, UntrackedSent};
+use crate::model::verdict::{Judge, VerdictReport, CONVERGED_M};
+use crate::model::world::Metrics;
+
+/// How far back the estimate is also held against the truth: a firmware's estimate may be
+/// the pose at its last odometry report, up to a control period old.
+pub const ESTIMATE_LAG_WINDOW_S: f64 = 0.25;
+
+/// A goal the firmware was given, and when.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalSample {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// The firmware's estimate against the truth at one telemetry report: at the same instant,
+/// and at the instant of the last [`ESTIMATE_LAG_WINDOW_S`] it matches best (its age).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimateSample {
+    pub t: f64,
+    /// The estimated position.
+    pub x: f64,
+    pub y: f64,
+    pub position_error_m: f64,
+    pub heading_error_rad: f64,
+    /// How long before `t` the truth was nearest the estimate (s).
+    pub lag_s: f64,
+    /// The errors against the truth `lag_s` earlier.
+    pub position_error_at_lag_m: f64,
+    pub heading_error_at_lag_rad: f64,
+}
+
+/// Where tracking was lost or regained.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackingChange {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    pub tracked: bool,
+}
+
+/// The mocap's tracking over a run, for the summary.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Tracking {
+    /// Run time of the first untracked answer, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_untracked_s: Option<f64>,
+    /// The longest stretch from an untracked answer to the next tracked one (s).
+    pub longest_untracked_s: f64,
+    /// Untracked answers by what was sent: the last tracked pose, zeros, or nothing.
+    pub untracked_frozen: u64,
+    pub untracked_zeros: u64,
+    pub untracked_silent: u64,
+}
+
+/// Sees every step of a run as it ends (kept in the trace or not) and every event added:
+/// the live view's feed. Called on the run loop's thread; it must be quick, or pace on
+/// purpose (the view paces virtual-clock runs to the wall clock).
+#[derive(Clone)]
+pub struct StepObserver(std::sync::Arc<std::sync::Mutex<SeeStep>>);
+
+/// What a [`StepObserver`] calls.
+type SeeStep = dyn FnMut(&TraceStep) + Send;
+
+impl StepObserver {
+    pub fn new(f: impl FnMut(&TraceStep) + Send + 'static) -> StepObserver {
+        StepObserver(std::sync::Arc::new(std::sync::Mutex::new(f)))
+    }
+
+    fn see(&self, step: &TraceStep) {
+        if let Ok(mut f) = self.0.lock() {
+            f(step);
+        }
+    }
+}
+
+impl std::fmt::Debug for StepObserver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("StepObserver")
+    }
+}
+
+/// What the recorder kept of a run.
+pub struct Recorded {
+    pub trace: Vec<TraceStep>,
+    pub goals: Vec<GoalSample>,
+    pub metrics: Metrics,
+    /// The verdict that ended the run early, if one did.
+    pub stopped: Option<VerdictReport>,
+    pub estimate: Vec<EstimateSample>,
+    pub tracking: Tracking,
+    pub tracking_changes: Vec<TrackingChange>,
+}
+
+/// Records a run step by step.
+pub struct Recorder {
+    agent: u32,
+    trace: Vec<TraceStep>,
+    goals: Vec<GoalSample>,
+    metrics: Metrics,
+    next_sample: Option<Duration>,
+    judge: Judge,
+    stopped: Option<VerdictReport>,
+    converged: bool,
+    estimate: Vec<EstimateSample>,
+    tracking: Tracking,
+    changes: Vec<TrackingChange>,
+    untracked_since: Option<f64>,
+    last_t: f64,
+    /// The true poses of the last [`ESTIMATE_LAG_WINDOW_S`], oldest first.
+    recent: std::collections::VecDeque<(f64, TruePose)>,
+    observer: Option<StepObserver>,
+}
+
+impl Recorder {
+    pub fn new(setup: &Setup) -> Recorder {
+        let route: Vec<(f64, f64)> = setup.route.points.iter().map(|p| (p.x, p.y)).collect();
+        Recorder {
+            agent: setup.agent,
+            trace: Vec::new(),
+            goals: Vec::new(),
+            metrics: Metrics::new(setup.route.clone(), setup.completion_radius_m),
+            next_sample: None,
+            judge: Judge::new(setup.verdict_rules, &route),
+            stopped: None,
+            converged: false,
+            estimate: Vec::new(),
+            tracking: Tracking::default(),
+            changes: Vec::new(),
+            untracked_since: None,
+            last_t: 0.0,
+            recent: std::collections::VecDeque::new(),
+            observer: setup.observer.clone(),
+        }
+    }
+
+    /// When the metrics are sampled next (once the first waypoint is out).
+    pub fn next_sample(&self) -> Option<Duration> {
+        self.next_sample
+    }
+
+    /// The latest metrics sample.
+    pub fn last_sample(&self) -> Option<crate::model::world::PathSample> {
+        self.metrics.path().last().copied()
+    }
+
+    /// A waypoint fed at `t`: recorded in `step` and the goal series (a record the firmware
+    /// would refuse, off any platform, is no goal).
+    pub fn fed(&mut self, t: Duration, bytes: [u8; 8], step: &mut TraceStep) {
+        let Some(p) = robot_wire::decode_waypoint(&bytes) else {
+            return;
+        };
+        step.waypoint = Some([p.x as f32, p.y as f32]);
+        self.goals.push(GoalSample {
+            t: t.as_secs_f64(),
+            x: p.x,
+            y: p.y,
+        });
+    }
+
+    /// Ends a step at `t` with the true `pose`: records what the links carried, samples the
+    /// metrics when due. Returns whether the run is over: the route completed, or a verdict
+    /// ended it.
+    pub fn end_step(
+        &mut self,
+        track: &track::Track,
+        t: Duration,
+        step: TraceStep,
+        pose: TruePose,
+        feeder: &RouteFeeder,
+    ) -> bool {
+        let ts = t.as_secs_f64();
+        self.last_t = ts;
+        while self
+            .recent
+            .front()
+            .is_some_and(|(at, _)| *at < ts - ESTIMATE_LAG_WINDOW_S)
+        {
+            self.recent.pop_front();
+        }
+        self.recent.push_back((ts, pose));
+        for record in &step.mocap {
+            self.mocap(ts, record, pose);
+        }
+        if let Some(tel) = step.telemetry {
+            self.telemetry(ts, (tel.x, tel.y, tel.theta_k), pose);
+        }
+        let sampled = match self.next_sample {
+            Some(at) => at <= t,
+            None => feeder.first_sent_at().is_some(),
+        };
+        if sampled {
+            self.metrics.sample(track, t, pose, feeder.all_sent());
+            self.next_sample = Some(t + Metrics::PERIOD);
+            let error = self.metrics.path().last().map_or(0.0, |s| s.cross_track_m);
+            if self.stopped.is_none() {
+                self.stopped = self
+                    .judge
+                    .sample(ts, (pose.x, pose.y), error, feeder.sent());
+            }
+        }
+        if let Some(observer) = &self.observer {
+            observer.see(&step);
+        }
+        if sampled || !step.is_idle() {
+            self.trace.push(step);
+        }
+        self.metrics.completed() || self.stopped.is_some()
+    }
+
+    /// Adds an event to the last step kept (or a step of its own at `t`).
+    pub fn event(&mut self, t: Duration, pose: TruePose, event: String) {
+        let step = TraceStep {
+            t: t.as_secs_f64(),
+            pose: [pose.x, pose.y, pose.theta],
+            events: vec![event],
+            ..TraceStep::default()
+        };
+        if let Some(observer) = &self.observer {
+            observer.see(&step);
+        }
+        self.trace.push(step);
+    }
+
+    fn mocap(&mut self, t: f64, record: &MocapRecord, pose: TruePose) {
+        let tracked = match record {
+            MocapRecord::Reply { bodies, .. } => {
+                let Some(body) = bodies.iter().find(|b| b.id == self.agent) else {
+                    return;
+                };
+                match body.untracked_sent {
+                    Some(UntrackedSent::Zeros) => self.tracking.untracked_zeros += 1,
+                    Some(UntrackedSent::Frozen) => self.tracking.untracked_frozen += 1,
+                    None => {}
+                }
+                body.tracked
+            }
+            MocapRecord::Untracked { ids } if ids.contains(&self.agent) => {
+                self.tracking.untracked_silent += 1;
+                false
+            }
+            _ => return,
+        };
+        self.judge.mocap(t, tracked, pose.x, pose.y);
+        match (tracked, self.untracked_since) {
+            (false, None) => {
+                self.untracked_since = Some(t);
+                self.tracking.first_untracked_s.get_or_insert(t);
+                self.change(t, pose, false);
+            }
+            (true, Some(since)) => {
+                self.tracking.longest_untracked_s =
+                    self.tracking.longest_untracked_s.max(t - since);
+                self.untracked_since = None;
+                self.change(t, pose, true);
+            }
+            _ => {}
+        }
+    }
+
+    fn change(&mut self, t: f64, pose: TruePose, tracked: bool) {
+        self.changes.push(TrackingChange {
+            t,
+            x: pose.x,
+            y: pose.y,
+            tracked,
+        });
+    }
+
+    fn telemetry(&mut self, t: f64, estimate: (f64, f64, f64), pose: TruePose) {
+        self.judge
+            .estimate(t, estimate, (pose.x, pose.y, pose.theta));
+        let position_error_m = (estimate.0 - pose.x).hypot(estimate.1 - pose.y);
+        if position_error_m < CONVERGED_M {
+            self.converged = true;
+        }
+        if self.converged {
+            let off = |p: &TruePose| (estimate.0 - p.x).hypot(estimate.1 - p.y);
+            let (at, nearest) = self
+                .recent
+                .iter()
+                .min_by(|a, b| off(&a.1).total_cmp(&off(&b.1)))
+                .copied()
+                .unwrap_or((t, pose));
+            self.estimate.push(EstimateSample {
+                t,
+                x: estimate.0,
+                y: estimate.1,
+                position_error_m,
+                heading_error_rad: wrap_angle(estimate.2 - pose.theta).abs(),
+                lag_s: t - at,
+                position_error_at_lag_m: off(&nearest),
+                heading_error_at_lag_rad: wrap_angle(estimate.2 - nearest.theta).abs(),
+            });
+        }
+    }
+
+    pub fn finish(mut self) -> Recorded {
+        if let Some(since) = self.untracked_since {
+            self.tracking.longest_untracked_s =
+                self.tracking.longest_untracked_s.max(self.last_t - since);
+        }
+        Recorded {
+            trace: self.trace,
+            goals: self.goals,
+            metrics: self.metrics,
+            stopped: self.stopped,
+            estimate: self.estimate,
+            tracking: self.tracking,
+            tracking_changes: self.changes,
+        }
+    }
+}
+
+/// The points of the estimated path.
+pub fn estimated_path(samples: &[EstimateSample]) -> Vec<Point> {
+    samples.iter().map(|s| Point { x: s.x, y: s.y }).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::feeder::RouteFeeder;
+    use crate::model::summary::{estimate_at_lag_stats, estimate_stats};
+    use robot_wire::Telemetry;
+
+    #[test]
+    fn an_estimate_that_is_the_truth_100_ms_old_has_that_age_and_no_error_at_it() {
+        let setup =
+            Setup::resolve(&crate::model::scenario::Scenario::builtin("route1").unwrap()).unwrap();
+        let feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
+        let mut recorder = Recorder::new(&setup);
+        // the robot drives along x at 0.5 m/s; every 100 ms it reports where it was 100 ms ago
+        let truth = |t: f64| TruePose {
+            x: 0.5 * t,
+            y: 0.2,
+            theta: 0.0,
+        };
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            let telemetry = (k % 10 == 0 && k >= 10).then(|| {
+                let then = truth(t - 0.1);
+                Telemetry {
+                    x: then.x,
+                    y: then.y,
+                    theta_k: 0.0,
+                    xg: 0.0,
+                    yg: 0.0,
+                }
+            });
+            let step = TraceStep {
+                t,
+                telemetry,
+                ..TraceStep::default()
+            };
+            recorder.end_step(
+                &setup.track,
+                Duration::from_secs_f64(t),
+                step,
+                truth(t),
+                &feeder,
+            );
+        }
+        let samples = recorder.finish().estimate;
+        assert_eq!(samples.len(), 29);
+        let (now, _) = estimate_stats(&samples).unwrap();
+        assert!((now.mean - 0.05).abs() < 1e-9, "0.1 s at 0.5 m/s: {now:?}");
+        let (lag, at_lag, heading) = estimate_at_lag_stats(&samples).unwrap();
+        assert!((lag - 0.1).abs() < 1e-9, "{lag}");
+        assert!(at_lag.max < 1e-9 && heading.max < 1e-12, "{at_lag:?}");
+    }
+}

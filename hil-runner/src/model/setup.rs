@@ -1,0 +1,246 @@
+//! Everything a run needs, resolved from a scenario ([`Setup`]): the track and route, the
+//! components' configurations, the start pose, the seeds and the Wi-Fi link; and what a run's
+//! set-up implies for its outputs (the network's name, the mocap's dead cells on the map).
+//! Files are read through the caller's [`ReadText`] (the input layer's bounded reader), so
+//! resolving stays pure.
+
+use std::f64::consts::PI;
+use std::path::Path;
+use std::time::Duration;
+
+use fake_3pi::{Fake3piConfig, ReportMode, SerialFaults, TruePose};
+use fake_robotat::{AgentConfig, RobotatConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use robotat_firmware::FirmwareConfig;
+use track::{Route, Track};
+
+use crate::error::{RunError, ScenarioError};
+use crate::model::scenario::{self, Control, RemoteSection, Scenario};
+use crate::model::seeds::Seeds;
+use crate::model::target::FirmwareTarget;
+
+/// Reads one input file (a track, a route) as text, or says why not.
+pub type ReadText<'a> = &'a dyn Fn(&Path) -> std::io::Result<String>;
+
+/// Everything a run needs, resolved from a scenario: loaded track and route,
+/// the components' configurations, start pose and seeds.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub seed: u64,
+    pub seeds: Seeds,
+    pub control: Control,
+    pub track: Track,
+    pub route: Route,
+    /// The controller's maximum speed where the rig sets it (m/s).
+    pub speed: f64,
+    /// The waypoint feed rate (m/s): `feed_speed`, else `speed`.
+    pub feed_speed: f64,
+    pub duration: Duration,
+    pub completion_radius_m: f64,
+    pub start: TruePose,
+    pub agent: u32,
+    pub robot: Fake3piConfig,
+    pub robotat: RobotatConfig,
+    pub firmware: FirmwareConfig,
+    pub remote: RemoteSection,
+    pub bench: scenario::BenchSection,
+    pub verdict_rules: scenario::VerdictRules,
+    /// Sees every step as it ends (the live view); `None` for plain runs.
+    pub observer: Option<crate::model::recorder::StepObserver>,
+    /// The Wi-Fi link between the firmware and the rig (virtual clock).
+    pub link: crate::model::link::LinkConfig,
+}
+
+impl Setup {
+    /// Resolves `scenario`: loads the track and route and assembles and
+    /// checks the components' configurations.
+    pub fn resolve_with(scenario: &Scenario, read: ReadText<'_>) -> Result<Setup, RunError> {
+        let f = &scenario.file;
+        let invalid = |message: String| {
+            RunError::Scenario(ScenarioError::Invalid {
+                path: scenario.path.clone(),
+                message,
+            })
+        };
+        let at =
+            |key: &str, message: String| RunError::Scenario(scenario.locations.error(key, message));
+        // Checked at load too; again here for scenarios changed in code.
+        if let Some(p) = scenario::check(f).into_iter().next() {
+            return Err(at(&p.key, p.message));
+        }
+        let dir = scenario.path.parent().unwrap_or(Path::new("."));
+        let track = match f.track.as_str() {
+            "builtin" => Track::builtin(),
+            path => {
+                load_track(&dir.join(path), read).map_err(|e| at("track", format!("track: {e}")))?
+            }
+        };
+        let route =
+            load_route(dir, &f.route, read).map_err(|e| at("route", format!("route: {e}")))?;
+        scenario::check_route(&route.points)
+            .map_err(|e| at("route", format!("route {}: {e}", f.route)))?;
+        let seeds = Seeds::split(f.seed);
+        let mut robot = f.robot.model.clone();
+        if f.faults.serial != SerialFaults::default() {
+            robot.faults = f.faults.serial.clone();
+        }
+        if f.control == Control::Remote {
+            robot.report = ReportMode::Off;
+        }
+        robot.validate().map_err(|e| invalid(e.to_string()))?;
+        let mut firmware = f.firmware.clone();
+        firmware.v_max = f.speed;
+        let (agent, marker_offset_rad) = match f.control {
+            Control::Onboard => (firmware.agent, firmware.marker_offset_rad),
+            Control::Remote => (f.remote.agent, f.remote.marker_offset_rad),
+        };
+        let mut mocap = f.mocap.model.clone();
+        if mocap.agents.is_empty() {
+            mocap.agents.push(AgentConfig {
+                id: agent,
+                marker_yaw_offset_rad: marker_offset_rad,
+                ..AgentConfig::default()
+            });
+        }
+        let robotat = RobotatConfig {
+            framing: f.mocap.framing,
+            mocap,
+            faults: f.faults.robotat.clone(),
+            ..RobotatConfig::default()
+        };
+        robotat
+            .validate()
+            .map_err(|e| invalid(format!("mocap: {e}")))?;
+        let (p0, p1) = (route.points[0], route.points[1]);
+        let along = (p1.y - p0.y).atan2(p1.x - p0.x);
+        let mut start = match f.robot.start {
+            Some(s) => TruePose {
+                x: s.x,
+                y: s.y,
+                theta: s.theta.unwrap_or(along),
+            },
+            None => TruePose {
+                x: p0.x,
+                y: p0.y,
+                theta: along,
+            },
+        };
+        if f.control == Control::Remote && f.remote.random_heading {
+            start.theta = ChaCha8Rng::seed_from_u64(seeds.runner).random_range(-PI..PI);
+        }
+        Ok(Setup {
+            seed: f.seed,
+            seeds,
+            control: f.control,
+            track,
+            route,
+            speed: f.speed,
+            feed_speed: f.feed_speed.unwrap_or(f.speed),
+            duration: Duration::from_secs_f64(f.duration),
+            completion_radius_m: f.assertions.completion_radius_m,
+            start,
+            agent,
+            robot,
+            robotat,
+            firmware,
+            remote: f.remote.clone(),
+            bench: f.bench.clone(),
+            verdict_rules: f.verdict_rules(),
+            observer: scenario.observer.clone(),
+            link: link_config(&f.network, &scenario.target, f.control),
+        })
+    }
+}
+
+/// The network a run of `target` meets, as the summary names it: the link's profile, or
+/// `bench` for an ESP32's own radio.
+pub fn network_name(target: &FirmwareTarget, setup: &Setup) -> &'static str {
+    match target {
+        FirmwareTarget::Bench => "bench",
+        _ => setup.link.profile.name(),
+    }
+}
+
+/// The link of a run: the scenario's `network.profile`, else modem sleep for firmware on an
+/// ESP32 (ESP-IDF apps, `exec:`, bench: ESP-IDF's default for a station) and the ideal network
+/// for the reference firmware and the remote PC.
+pub fn link_config(
+    network: &crate::model::link::NetworkSection,
+    target: &FirmwareTarget,
+    control: Control,
+) -> crate::model::link::LinkConfig {
+    use crate::model::link::Profile;
+    let default = match (target, control) {
+        (_, Control::Remote) | (FirmwareTarget::Reference, _) => Profile::Ideal,
+        (FirmwareTarget::Idf(_) | FirmwareTarget::Exec(_) | FirmwareTarget::Bench, _) => {
+            Profile::Esp32ModemSleep
+        }
+    };
+    crate::model::link::LinkConfig {
+        profile: network.profile.unwrap_or(default),
+        beacon_interval: Duration::from_secs_f64(network.beacon_interval_ms / 1000.0),
+        dtim_period: network.dtim_period,
+        awake_after_packet: Duration::from_secs_f64(network.awake_after_packet_ms / 1000.0),
+    }
+}
+
+/// `route1`…`route3` or a CSV path relative to `dir`.
+fn load_route(dir: &Path, spec: &str, read: ReadText<'_>) -> Result<Route, String> {
+    if let Some(n) = spec
+        .strip_prefix("route")
+        .and_then(|n| n.parse::<u8>().ok())
+    {
+        return Route::builtin(n).ok_or_else(|| format!("no built-in route {n} (1..=3)"));
+    }
+    let path = dir.join(spec);
+    let shown = path.display().to_string();
+    let text = read(&path).map_err(|source| {
+        track::RouteError::Read {
+            path: shown.clone(),
+            source,
+        }
+        .to_string()
+    })?;
+    Route::parse_csv(&text, &shown).map_err(|e| e.to_string())
+}
+
+/// A track JSON file, read through `read`, with the track crate's messages.
+fn load_track(path: &Path, read: ReadText<'_>) -> Result<Track, track::TrackError> {
+    let shown = path.display().to_string();
+    let text = read(path).map_err(|source| track::TrackError::Read {
+        path: shown.clone(),
+        source,
+    })?;
+    Track::parse(&text, &shown)
+}
+
+/// The mocap's dead zones for the run's robot, as map cells (10 cm).
+pub fn dead_cells(setup: &Setup) -> Vec<(f64, f64, f64)> {
+    const CELL_M: f64 = 0.1;
+    let mocap = &setup.robotat.mocap;
+    if mocap.visibility != fake_robotat::VisibilityMode::Cameras {
+        return Vec::new();
+    }
+    let Some(agent) = mocap.agents.iter().find(|a| a.id == setup.agent) else {
+        return Vec::new();
+    };
+    let map = fake_robotat::VisibilityMap::compute(
+        &mocap.cameras,
+        &agent.markers,
+        agent.marker_height_m,
+        CELL_M,
+    );
+    // dead bands shifted by mocap.band_depth_m: a cell is as the model's cell nearer its edge
+    let shift = mocap.band_depth_m;
+    map.cells()
+        .filter(|(x, y, tracked)| {
+            if shift == 0.0 {
+                !tracked
+            } else {
+                !map.is_tracked(*x, fake_robotat::mocap::band_shifted_y(*y, shift))
+            }
+        })
+        .map(|(x, y, _)| (x, y, CELL_M))
+        .collect()
+}

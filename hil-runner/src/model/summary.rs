@@ -1,0 +1,343 @@
+//! The run summary (`summary.json`) and the assertions checked against it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::recorder::EstimateSample;
+use crate::model::scenario::Assertions;
+use crate::model::verdict::Verdict;
+use crate::model::world::ErrorStats;
+
+/// What a run did, as written to `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub firmware: String,
+    pub clock: String,
+    /// The Wi-Fi link between the firmware and the rig the run modelled (`network.profile`:
+    /// `ideal`, `esp32-modem-sleep`, `esp32-no-sleep`, on either clock), or `bench`: the
+    /// ESP32's own radio.
+    #[serde(default)]
+    pub network: String,
+    pub seed: u64,
+    /// Simulated (virtual clock) or elapsed (real clock) run time.
+    pub duration_s: f64,
+    /// Wall-clock time the run took.
+    pub wall_s: f64,
+    pub waypoints_sent: usize,
+    pub completed: bool,
+    pub cross_track_error_m: ErrorStats,
+    pub lane_departures: u64,
+    /// How the run ended: passed, failed, lost, left_platform, stalled, crashed, hung or
+    /// interrupted ([`crate::model::verdict`] has the rules).
+    pub verdict: Verdict,
+    /// Run time of what decided the verdict (s).
+    pub verdict_at_s: f64,
+    /// Why, in one sentence.
+    pub cause: String,
+    /// The firmware's reported estimate (its telemetry) against the true pose at the same
+    /// instant, from its first report within 0.2 m of the truth; absent without telemetry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_error_m: Option<MaxMean>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_error_rad: Option<MaxMean>,
+    /// The estimate's age: how long before each report the truth was nearest it (median, s;
+    /// looked for over the last 0.25 s). A firmware whose estimate is the pose at its last
+    /// odometry report shows a control period or so.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_lag_s: Option<f64>,
+    /// The estimate against the truth at its age: what is left of the errors above when the
+    /// age is allowed for (is the filter right, rather than is it current).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_error_at_lag_m: Option<MaxMean>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_error_at_lag_rad: Option<MaxMean>,
+    /// The waypoint feed rate (m/s): `feed_speed`, else `speed`.
+    #[serde(default)]
+    pub feed_speed_m_s: f64,
+    /// The robot's achieved mean speed (m/s): the length of its true path from the first
+    /// waypoint fed to the run's end, over that time ([`achieved_speed`]); absent before the
+    /// first waypoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub achieved_speed_m_s: Option<f64>,
+    pub mocap: MocapCounts,
+    pub serial: SerialCounts,
+    pub assertions: Vec<AssertionResult>,
+    /// Why the firmware stopped, when it crashed or hung.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub firmware_failure: Option<String>,
+    /// The firmware's last console lines, when the run did not pass (also in `firmware.log`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub firmware_log_tail: Vec<String>,
+    /// The run was ended early by SIGINT, SIGTERM or SIGHUP.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub interrupted: bool,
+    /// The command line that ran it (CLI runs), to reproduce it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command: Option<String>,
+    /// Every `--set` override, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<String>,
+}
+
+/// fake-robotat's view of the run, and the robot's tracking over it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MocapCounts {
+    pub requests: u64,
+    pub replies: u64,
+    pub dropped: u64,
+    pub untracked: u64,
+    /// Run time of the first untracked answer for the robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_untracked_s: Option<f64>,
+    /// The longest stretch from an untracked answer to the next tracked one (s).
+    #[serde(default)]
+    pub longest_untracked_s: f64,
+    /// Untracked answers by what the untracked mode sent: the last tracked pose (`freeze`),
+    /// zeros (`zeros`), no reply (`silent`).
+    #[serde(default)]
+    pub untracked_frozen: u64,
+    #[serde(default)]
+    pub untracked_zeros: u64,
+    #[serde(default)]
+    pub untracked_silent: u64,
+}
+
+/// fake-3pi's view of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SerialCounts {
+    pub commands: u64,
+    pub reports: u64,
+    pub decode_errors: u64,
+}
+
+/// One checked assertion.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AssertionResult {
+    pub name: String,
+    pub ok: bool,
+    pub value: f64,
+    pub limit: f64,
+    /// What was found, in words (console assertions: the line and when it was seen).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+}
+
+impl AssertionResult {
+    /// A console assertion ([`crate::model::console`]) with what it found.
+    pub fn console(name: String, ok: bool, value: f64, limit: f64, detail: String) -> Self {
+        AssertionResult {
+            name,
+            ok,
+            value,
+            limit,
+            detail: Some(detail),
+        }
+    }
+}
+
+impl Summary {
+    /// Every assertion holds.
+    pub fn passed(&self) -> bool {
+        self.assertions.iter().all(|a| a.ok)
+    }
+
+    /// The summary as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("summaries serialise")
+    }
+
+    /// A copy with every float rounded to `decimals` and `wall_s` zeroed, for
+    /// snapshots that must not move with the last bits or with machine speed.
+    pub fn rounded(&self, decimals: i32) -> Summary {
+        let r = |v: f64| round(v, decimals);
+        let mut s = self.clone();
+        s.wall_s = 0.0;
+        s.duration_s = r(s.duration_s);
+        let e = &mut s.cross_track_error_m;
+        (e.max, e.mean, e.p95) = (r(e.max), r(e.mean), r(e.p95));
+        s.verdict_at_s = r(s.verdict_at_s);
+        for m in [
+            &mut s.estimate_error_m,
+            &mut s.heading_error_rad,
+            &mut s.estimate_error_at_lag_m,
+            &mut s.heading_error_at_lag_rad,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            (m.max, m.mean) = (r(m.max), r(m.mean));
+        }
+        s.estimate_lag_s = s.estimate_lag_s.map(r);
+        s.feed_speed_m_s = r(s.feed_speed_m_s);
+        s.achieved_speed_m_s = s.achieved_speed_m_s.map(r);
+        s.mocap.first_untracked_s = s.mocap.first_untracked_s.map(r);
+        s.mocap.longest_untracked_s = r(s.mocap.longest_untracked_s);
+        for a in &mut s.assertions {
+            (a.value, a.limit) = (r(a.value), r(a.limit));
+        }
+        s
+    }
+}
+
+fn round(v: f64, decimals: i32) -> f64 {
+    let f = 10f64.powi(decimals);
+    (v * f).round() / f
+}
+
+/// The mean speed along a sampled true path (m/s): its length over the time it spans; `None`
+/// for fewer than two samples or no time between them.
+pub fn achieved_speed(path: &[crate::model::world::PathSample]) -> Option<f64> {
+    let (first, last) = (path.first()?, path.last()?);
+    let span = last.t - first.t;
+    if span <= 0.0 {
+        return None;
+    }
+    let length: f64 = path
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+        .sum();
+    Some(length / span)
+}
+
+/// Checks `limits` against a run's figures.
+pub fn check(
+    limits: &Assertions,
+    errors: ErrorStats,
+    completed: bool,
+    lane_departures: u64,
+) -> Vec<AssertionResult> {
+    let mut out = Vec::new();
+    let mut push = |name: &str, ok: bool, value: f64, limit: f64| {
+        out.push(AssertionResult {
+            name: name.into(),
+            ok,
+            value,
+            limit,
+            detail: None,
+        })
+    };
+    if let Some(limit) = limits.max_cross_track_m {
+        push("max_cross_track_m", errors.max <= limit, errors.max, limit);
+    }
+    if let Some(limit) = limits.mean_cross_track_m {
+        push(
+            "mean_cross_track_m",
+            errors.mean <= limit,
+            errors.mean,
+            limit,
+        );
+    }
+    if let Some(limit) = limits.min_mean_cross_track_m {
+        push(
+            "min_mean_cross_track_m",
+            errors.mean >= limit,
+            errors.mean,
+            limit,
+        );
+    }
+    if let Some(want) = limits.completed {
+        let v = |b: bool| if b { 1.0 } else { 0.0 };
+        push("completed", completed == want, v(completed), v(want));
+    }
+    if let Some(limit) = limits.max_lane_departures {
+        push(
+            "max_lane_departures",
+            lane_departures <= limit,
+            lane_departures as f64,
+            limit as f64,
+        );
+    }
+    out
+}
+
+/// Max and mean of the estimate's errors: position (m) and heading (rad).
+pub fn estimate_stats(samples: &[EstimateSample]) -> Option<(MaxMean, MaxMean)> {
+    if samples.is_empty() {
+        return None;
+    }
+    let stats = |f: fn(&EstimateSample) -> f64| max_mean(samples, f);
+    Some((
+        stats(|s| s.position_error_m),
+        stats(|s| s.heading_error_rad),
+    ))
+}
+
+/// The estimate held against the truth at its own age: the median lag (s), and the max and
+/// mean of the errors there, position (m) and heading (rad).
+pub fn estimate_at_lag_stats(samples: &[EstimateSample]) -> Option<(f64, MaxMean, MaxMean)> {
+    if samples.is_empty() {
+        return None;
+    }
+    let mut lags: Vec<f64> = samples.iter().map(|s| s.lag_s).collect();
+    lags.sort_by(f64::total_cmp);
+    let stats = |f: fn(&EstimateSample) -> f64| max_mean(samples, f);
+    Some((
+        lags[lags.len() / 2],
+        stats(|s| s.position_error_at_lag_m),
+        stats(|s| s.heading_error_at_lag_rad),
+    ))
+}
+
+/// The max and mean of `f` over `samples` (not empty).
+fn max_mean(samples: &[EstimateSample], f: fn(&EstimateSample) -> f64) -> MaxMean {
+    MaxMean {
+        max: samples.iter().map(f).fold(0.0, f64::max),
+        mean: samples.iter().map(f).sum::<f64>() / samples.len() as f64,
+    }
+}
+
+/// A maximum and a mean.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MaxMean {
+    pub max: f64,
+    pub mean: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn achieved_speed_is_path_length_over_time() {
+        use crate::model::world::PathSample;
+        let at = |t: f64, x: f64| PathSample {
+            t,
+            x,
+            y: 0.0,
+            cross_track_m: 0.0,
+        };
+        assert_eq!(achieved_speed(&[]), None);
+        assert_eq!(achieved_speed(&[at(1.0, 0.0)]), None);
+        // 0.3 m out and 0.1 m back in 2 s, with a stop: 0.2 m/s
+        let path = [at(0.0, 0.0), at(1.0, 0.3), at(1.5, 0.3), at(2.0, 0.2)];
+        let v = achieved_speed(&path).unwrap();
+        assert!((v - 0.2).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn assertions_compare_against_limits() {
+        let limits = Assertions {
+            max_cross_track_m: Some(0.1),
+            mean_cross_track_m: Some(0.05),
+            completed: Some(true),
+            max_lane_departures: Some(0),
+            ..Assertions::default()
+        };
+        let errors = ErrorStats {
+            max: 0.12,
+            mean: 0.03,
+            p95: 0.08,
+        };
+        let r = check(&limits, errors, true, 1);
+        let ok: Vec<(&str, bool)> = r.iter().map(|a| (a.name.as_str(), a.ok)).collect();
+        assert_eq!(
+            ok,
+            [
+                ("max_cross_track_m", false),
+                ("mean_cross_track_m", true),
+                ("completed", true),
+                ("max_lane_departures", false)
+            ]
+        );
+    }
+}

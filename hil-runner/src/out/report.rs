@@ -1,0 +1,48 @@
+//! The run's result in words: the one summary line, the assertion lines and
+//! the verdict line the CLI prints and JUnit's `<system-out>` carries.
+
+use crate::model::summary::{AssertionResult, Summary};
+
+/// `scenario: firmware in T s (wall W s): cross-track max …, mean …, p95 …; N waypoints, …`.
+pub fn summary_line(summary: &Summary) -> String {
+    let e = &summary.cross_track_error_m;
+    format!(
+        "{}: {} in {:.1} s (wall {:.2} s): cross-track max {:.3} m, mean {:.3} m, p95 {:.3} m; {} waypoints, {} lane departures, completed: {}",
+        summary.scenario,
+        summary.firmware,
+        summary.duration_s,
+        summary.wall_s,
+        e.max,
+        e.mean,
+        e.p95,
+        summary.waypoints_sent,
+        summary.lane_departures,
+        summary.completed
+    )
+}
+
+/// `  ok   name: value (limit limit)` or `  FAIL …`; a console assertion adds what it found.
+pub fn assertion_line(a: &AssertionResult) -> String {
+    let mut line = format!(
+        "  {} {}: {:.4} (limit {:.4})",
+        if a.ok { "ok  " } else { "FAIL" },
+        a.name,
+        a.value,
+        a.limit
+    );
+    if let Some(detail) = &a.detail {
+        line.push_str(" — ");
+        line.push_str(detail);
+    }
+    line
+}
+
+/// `  verdict: lost at t = 4.0 s — off the route by more than 0.50 m from …`.
+pub fn verdict_line(summary: &Summary) -> String {
+    format!(
+        "  verdict: {} at t = {:.1} s — {}",
+        crate::model::verdict::verdict_name(summary.verdict),
+        summary.verdict_at_s,
+        summary.cause
+    )
+}

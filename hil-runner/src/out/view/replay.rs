@@ -1,0 +1,113 @@
+//! A recorded run read back for `hil-runner view RUN_DIR`: `summary.json`
+//! and `trace.jsonl` folded into the page's frames, and the scene. The
+//! scene is exact for the shipped scenarios (re-resolved by name with the
+//! run's overrides: track, route, dead zones for its marker count); for any
+//! other it is the built-in track with the route as it was fed.
+
+use std::path::{Path, PathBuf};
+
+use track::{Point, Route, Track};
+
+use super::{FrameBuilder, RunEnd, Scene, ViewFrame};
+use crate::model::summary::Summary;
+use crate::model::trace::TraceStep;
+
+/// A run directory ready to serve.
+pub struct Recording {
+    pub dir: PathBuf,
+    pub summary: Summary,
+    pub scene: Scene,
+    pub frames: Vec<ViewFrame>,
+    pub end: RunEnd,
+}
+
+impl Recording {
+    /// Reads `dir`'s summary.json and trace.jsonl; errors name the file (and line).
+    pub fn load(dir: &Path) -> Result<Recording, String> {
+        let read = |name: &str| {
+            let p = dir.join(name);
+            std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+        };
+        let summary: Summary = serde_json::from_str(&read("summary.json")?)
+            .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?;
+        let trace = crate::model::trace::read_jsonl(&read("trace.jsonl")?)
+            .map_err(|e| format!("{}: {e}", dir.join("trace.jsonl").display()))?;
+        let title = format!(
+            "{} · {} · {} clock · network {} · seed {} (recorded)",
+            summary.scenario, summary.firmware, summary.clock, summary.network, summary.seed
+        );
+        let resolved =
+            crate::model::scenario::Scenario::builtin_with(&summary.scenario, &summary.overrides)
+                .ok()
+                .and_then(|s| crate::model::setup::Setup::resolve(&s).ok());
+        let limit = summary
+            .assertions
+            .iter()
+            .find(|a| a.name == "max_cross_track_m")
+            .map(|a| a.limit);
+        let (mut scene, route, agent) = match resolved {
+            Some(setup) => (
+                Scene::of_setup(title, &setup, "replay"),
+                setup.route.clone(),
+                Some(setup.agent),
+            ),
+            None => {
+                let route = fed_route(&trace);
+                let scene = Scene::new(title, &Track::builtin(), &route, &[], "replay", None);
+                (scene, route, None)
+            }
+        };
+        scene.max_cross_track_m = limit;
+        let frames = frames(&trace, route, agent);
+        let report = dir.join("report.html");
+        let end = RunEnd::of_summary(
+            &summary,
+            report.is_file().then(|| report.display().to_string()),
+        );
+        Ok(Recording {
+            dir: dir.to_path_buf(),
+            summary,
+            scene,
+            frames,
+            end,
+        })
+    }
+
+    /// `{"frames": […], "end": {…}}`, as `/api/recording` serves it.
+    pub fn to_json(&self) -> String {
+        serde_json::json!({ "frames": self.frames, "end": self.end }).to_string()
+    }
+}
+
+/// The route as it was fed (the trace's waypoints), for a scenario that cannot be re-resolved.
+fn fed_route(trace: &[TraceStep]) -> Route {
+    let points: Vec<Point> = trace
+        .iter()
+        .filter_map(|s| s.waypoint)
+        .map(|[x, y]| Point {
+            x: f64::from(x),
+            y: f64::from(y),
+        })
+        .collect();
+    if points.len() >= 2 {
+        Route { points }
+    } else {
+        // a run that fed nothing still shows where the robot was
+        let p = trace.first().map_or([0.0; 3], |s| s.pose);
+        Route {
+            points: vec![Point { x: p[0], y: p[1] }, Point { x: p[0], y: p[1] }],
+        }
+    }
+}
+
+/// The page's frames of a recorded trace (the last step always ends one).
+pub fn frames(trace: &[TraceStep], route: Route, agent: Option<u32>) -> Vec<ViewFrame> {
+    let mut builder = FrameBuilder::new(route, agent);
+    let mut frames: Vec<ViewFrame> = trace.iter().filter_map(|s| builder.push(s)).collect();
+    if let Some(last) = trace.last() {
+        if frames.last().map_or(true, |f| f.t < last.t) {
+            frames.push(builder.flush(last));
+        }
+    }
+    frames
+}
