@@ -192,7 +192,7 @@ pub fn run(
     let wait_limit = if bench {
         Duration::from_secs_f64(setup.bench.wait_s)
     } else {
-        crate::model::verdict::STARTUP_GRACE
+        crate::model::liveness::STARTUP_GRACE
     };
     let driven = if setup.control == Control::Remote {
         let agent: SocketAddr = serial

@@ -350,14 +350,14 @@ impl IdfApp {
         }
     }
 
-    /// The hang rule of the real clock, on run time ([`crate::model::verdict::silence`]).
+    /// The hang rule of the real clock, on run time ([`crate::model::liveness::silence`]).
     fn check_alive(&self, now: Duration) -> Result<(), String> {
         if self.ended || self.busy_limit.is_none() {
             return Ok(());
         }
-        match crate::model::verdict::silence(
+        match crate::model::liveness::silence(
             self.last_activity,
-            crate::model::verdict::STARTUP_GRACE,
+            crate::model::liveness::STARTUP_GRACE,
             now,
         ) {
             Some(hung) => Err(hung),

@@ -1,5 +1,5 @@
 //! The scenarios shipped in `fixtures/scenarios/`, embedded in the crate so
-//! that [`Scenario::builtin`](crate::Scenario::builtin) works from a user's
+//! that [`Scenario::builtin`](Scenario::builtin) works from a user's
 //! own crate, whatever its working directory. They name only built-in
 //! parts (`track = "builtin"`, routes `route1`…`route3`, the built-in camera
 //! layout), so nothing in them resolves against a directory.
@@ -101,42 +101,26 @@ pub fn scenario(name: &str) -> Result<(PathBuf, &'static str), ScenarioError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::scenario::Scenario;
 
     #[test]
-    fn every_fixture_scenario_is_built_in_and_loads() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/scenarios");
-        let mut files: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .filter_map(|e| {
-                e.ok()?
-                    .file_name()
-                    .to_str()?
-                    .strip_suffix(".toml")
-                    .map(String::from)
-            })
-            .collect();
-        files.sort();
-        assert_eq!(
-            files, NAMES,
-            "fixtures/scenarios and the built-in list differ"
-        );
+    fn the_list_and_the_texts_agree() {
         assert_eq!(SCENARIOS.len(), NAMES.len());
         for (name, (n, _)) in NAMES.iter().zip(SCENARIOS) {
             assert_eq!(name, n);
-            let s = crate::Scenario::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(&s.name, name);
-            crate::Setup::resolve(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
     }
 
     #[test]
     fn unknown_names_list_the_built_in_ones() {
-        let e = crate::Scenario::builtin("route9").unwrap_err().to_string();
+        let e = Scenario::builtin("route9").unwrap_err().to_string();
         assert!(
             e.contains("no built-in scenario `route9`") && e.contains("remote-route2-slow"),
             "{e}"
         );
-        let s = crate::Scenario::builtin_with("route1", &["speed=0.2".into()]).unwrap();
+        let s = Scenario::builtin_with("route1", &["speed=0.2".into()]).unwrap();
         assert_eq!(s.file.speed, 0.2);
     }
 }

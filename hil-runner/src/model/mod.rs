@@ -2,7 +2,7 @@
 //! processes, threads, files or timestamps from the OS: time comes in as a `Duration` of run
 //! time, bytes come in and go out as values, randomness from the scenario's seed. What reads a
 //! file takes the text from its caller (the input layer, `crate::io::input`); what needs an
-//! upper layer takes a callback ([`recorder::StepObserver`]).
+//! upper layer takes a callback ([`trace::StepObserver`]).
 //!
 //! - the scenario and the run's inputs: [`scenario`] (the TOML format, parsing, validation,
 //!   the library API's [`scenario::Scenario`]), [`target`] (firmware target, clock),
@@ -12,7 +12,7 @@
 //!   [`link`] (every delay between a controller and the rig), [`feeder`] (the route
 //!   feeder), [`remote`] (the remote PC's sans-IO core and its in-process wires);
 //! - what a run records and concludes: [`trace`], [`step_events`], [`recorder`],
-//!   [`verdict`], [`summary`], [`record`], [`console`] (console lines, their limits and the
+//!   [`verdict`], [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
 //!   expectations checked against them);
 //! - what a search draws from: [`search_space`].
 
@@ -20,6 +20,7 @@ pub mod builtin;
 pub mod console;
 pub mod feeder;
 pub mod link;
+pub mod liveness;
 pub mod plant;
 pub mod record;
 pub mod recorder;

@@ -12,7 +12,7 @@ use track::Point;
 
 use crate::model::feeder::RouteFeeder;
 use crate::model::setup::Setup;
-use crate::model::trace::{MocapRecord, TraceStep, UntrackedSent};
+use crate::model::trace::{MocapRecord, StepObserver, TraceStep, UntrackedSent};
 use crate::model::verdict::{Judge, VerdictReport, CONVERGED_M};
 use crate::model::world::Metrics;
 
@@ -66,33 +66,6 @@ pub struct Tracking {
     pub untracked_frozen: u64,
     pub untracked_zeros: u64,
     pub untracked_silent: u64,
-}
-
-/// Sees every step of a run as it ends (kept in the trace or not) and every event added:
-/// the live view's feed. Called on the run loop's thread; it must be quick, or pace on
-/// purpose (the view paces virtual-clock runs to the wall clock).
-#[derive(Clone)]
-pub struct StepObserver(std::sync::Arc<std::sync::Mutex<SeeStep>>);
-
-/// What a [`StepObserver`] calls.
-type SeeStep = dyn FnMut(&TraceStep) + Send;
-
-impl StepObserver {
-    pub fn new(f: impl FnMut(&TraceStep) + Send + 'static) -> StepObserver {
-        StepObserver(std::sync::Arc::new(std::sync::Mutex::new(f)))
-    }
-
-    fn see(&self, step: &TraceStep) {
-        if let Ok(mut f) = self.0.lock() {
-            f(step);
-        }
-    }
-}
-
-impl std::fmt::Debug for StepObserver {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("StepObserver")
-    }
 }
 
 /// What the recorder kept of a run.
@@ -330,58 +303,4 @@ impl Recorder {
 /// The points of the estimated path.
 pub fn estimated_path(samples: &[EstimateSample]) -> Vec<Point> {
     samples.iter().map(|s| Point { x: s.x, y: s.y }).collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::feeder::RouteFeeder;
-    use crate::model::summary::{estimate_at_lag_stats, estimate_stats};
-    use robot_wire::Telemetry;
-
-    #[test]
-    fn an_estimate_that_is_the_truth_100_ms_old_has_that_age_and_no_error_at_it() {
-        let setup =
-            Setup::resolve(&crate::model::scenario::Scenario::builtin("route1").unwrap()).unwrap();
-        let feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
-        let mut recorder = Recorder::new(&setup);
-        // the robot drives along x at 0.5 m/s; every 100 ms it reports where it was 100 ms ago
-        let truth = |t: f64| TruePose {
-            x: 0.5 * t,
-            y: 0.2,
-            theta: 0.0,
-        };
-        for k in 0..300 {
-            let t = k as f64 * 0.01;
-            let telemetry = (k % 10 == 0 && k >= 10).then(|| {
-                let then = truth(t - 0.1);
-                Telemetry {
-                    x: then.x,
-                    y: then.y,
-                    theta_k: 0.0,
-                    xg: 0.0,
-                    yg: 0.0,
-                }
-            });
-            let step = TraceStep {
-                t,
-                telemetry,
-                ..TraceStep::default()
-            };
-            recorder.end_step(
-                &setup.track,
-                Duration::from_secs_f64(t),
-                step,
-                truth(t),
-                &feeder,
-            );
-        }
-        let samples = recorder.finish().estimate;
-        assert_eq!(samples.len(), 29);
-        let (now, _) = estimate_stats(&samples).unwrap();
-        assert!((now.mean - 0.05).abs() < 1e-9, "0.1 s at 0.5 m/s: {now:?}");
-        let (lag, at_lag, heading) = estimate_at_lag_stats(&samples).unwrap();
-        assert!((lag - 0.1).abs() < 1e-9, "{lag}");
-        assert!(at_lag.max < 1e-9 && heading.max < 1e-12, "{at_lag:?}");
-    }
 }

@@ -295,7 +295,17 @@ pub struct MaxMean {
 
 #[cfg(test)]
 mod tests {
+    use std::time::Duration;
+
+    use fake_3pi::TruePose;
+    use robot_wire::Telemetry;
+
     use super::*;
+    use crate::model::feeder::RouteFeeder;
+    use crate::model::recorder::Recorder;
+    use crate::model::scenario::Scenario;
+    use crate::model::setup::Setup;
+    use crate::model::trace::TraceStep;
 
     #[test]
     fn achieved_speed_is_path_length_over_time() {
@@ -339,5 +349,51 @@ mod tests {
                 ("max_lane_departures", false)
             ]
         );
+    }
+
+    #[test]
+    fn an_estimate_that_is_the_truth_100_ms_old_has_that_age_and_no_error_at_it() {
+        let no_files = |p: &std::path::Path| Err(std::io::Error::other(format!("{}", p.display())));
+        let setup = Setup::resolve_with(&Scenario::builtin("route1").unwrap(), &no_files).unwrap();
+        let feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
+        let mut recorder = Recorder::new(&setup);
+        // the robot drives along x at 0.5 m/s; every 100 ms it reports where it was 100 ms ago
+        let truth = |t: f64| TruePose {
+            x: 0.5 * t,
+            y: 0.2,
+            theta: 0.0,
+        };
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            let telemetry = (k % 10 == 0 && k >= 10).then(|| {
+                let then = truth(t - 0.1);
+                Telemetry {
+                    x: then.x,
+                    y: then.y,
+                    theta_k: 0.0,
+                    xg: 0.0,
+                    yg: 0.0,
+                }
+            });
+            let step = TraceStep {
+                t,
+                telemetry,
+                ..TraceStep::default()
+            };
+            recorder.end_step(
+                &setup.track,
+                Duration::from_secs_f64(t),
+                step,
+                truth(t),
+                &feeder,
+            );
+        }
+        let samples = recorder.finish().estimate;
+        assert_eq!(samples.len(), 29);
+        let (now, _) = estimate_stats(&samples).unwrap();
+        assert!((now.mean - 0.05).abs() < 1e-9, "0.1 s at 0.5 m/s: {now:?}");
+        let (lag, at_lag, heading) = estimate_at_lag_stats(&samples).unwrap();
+        assert!((lag - 0.1).abs() < 1e-9, "{lag}");
+        assert!(at_lag.max < 1e-9 && heading.max < 1e-12, "{at_lag:?}");
     }
 }

@@ -266,32 +266,6 @@ impl Judge {
     }
 }
 
-/// Silence (no wheel command, no pose request) that counts as a hang, on either clock.
-pub const HANG_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
-/// Time a firmware has to show first signs of life (WiFi, 2 s pause, connect).
-pub const STARTUP_GRACE: std::time::Duration = std::time::Duration::from_secs(10);
-
-/// The hang rule, on run time: no wheel command or pose request for [`HANG_AFTER`] after the
-/// last one (`last_activity`), or none at all by `first_activity_by`. The failure, if hung.
-pub fn silence(
-    last_activity: Option<std::time::Duration>,
-    first_activity_by: std::time::Duration,
-    now: std::time::Duration,
-) -> Option<String> {
-    match last_activity {
-        Some(t) if now > t + HANG_AFTER => Some(format!(
-            "firmware hung: no wheel command or pose request for {} s (since t = {:.3} s)",
-            HANG_AFTER.as_secs(),
-            t.as_secs_f64()
-        )),
-        None if now > first_activity_by => Some(format!(
-            "firmware never started: no wheel command or pose request within {:.0} s",
-            first_activity_by.as_secs_f64()
-        )),
-        _ => None,
-    }
-}
-
 /// Where on the platform a dead zone is: the mocap's dead bands lie along the top and bottom edges.
 pub fn dead_band(x: f64, y: f64) -> String {
     let band = if y >= PLATFORM_HALF.1 - 1.0 {

@@ -2,7 +2,7 @@
 //! server counted at each tick, it says when the firmware hung. Liveness is the
 //! protocol: wheel commands count only when they came without garbage around them
 //! (random bytes decode as a command now and then), pose requests always. Silence is
-//! judged by the one hang rule ([`crate::model::verdict::silence`]); a serial stream that
+//! judged by the one hang rule ([`crate::model::liveness::silence`]); a serial stream that
 //! decodes as garbage for [`GARBAGE_AFTER`] is a hang too.
 
 use std::time::Duration;
@@ -85,7 +85,7 @@ impl Watchdog {
                 event: "firmware: hung (garbage on the serial line)",
             });
         }
-        let failure = crate::model::verdict::silence(
+        let failure = crate::model::liveness::silence(
             self.last_activity.map(|(t, _)| t),
             self.watch.first_activity_by,
             now,
@@ -140,7 +140,7 @@ mod tests {
     fn silence_after_activity_is_a_hang_unless_watching_is_off() {
         let mut dog = Watchdog::new(WATCH);
         assert_eq!(dog.look(ms(0), &counters(0, 0), 1), None);
-        let silent = ms(0) + crate::model::verdict::HANG_AFTER + ms(10);
+        let silent = ms(0) + crate::model::liveness::HANG_AFTER + ms(10);
         let hung = dog.look(silent, &counters(0, 0), 1).expect("hung");
         assert_eq!(hung.event, "firmware: hung");
         let mut off = Watchdog::new(Watch {

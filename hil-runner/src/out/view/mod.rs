@@ -8,7 +8,7 @@
 //! - [`Scene`]: what does not move: the track as `hil-runner map` draws it,
 //!   the mocap dead zones for the run's marker count and the planned route
 //!   (an SVG, with the [`MapFrame`] that places metres on it).
-//! - [`LiveFeed`]: the run's side (a [`crate::model::recorder::StepObserver`]) and the
+//! - [`LiveFeed`]: the run's side (a [`crate::model::trace::StepObserver`]) and the
 //!   browsers' side of a live run: a bounded history for late joiners and a
 //!   bounded broadcast; a browser that reads slowly or not at all loses frames
 //!   (counted), never slows the run.
@@ -28,8 +28,8 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use track::{MapFrame, MapSvg, PathStyle, Point, Route, Track};
 
-use crate::model::recorder::StepObserver;
 use crate::model::summary::Summary;
+use crate::model::trace::StepObserver;
 use crate::model::trace::{MocapRecord, TraceStep, UntrackedSent};
 use crate::model::verdict::CONVERGED_M;
 
