@@ -145,11 +145,10 @@ fn ident_before(b: &[char], i: usize) -> bool {
 
 /// `'x'`, `'\n'`, `'\u{1b}'` — not a lifetime `'a`.
 fn is_char_literal(b: &[char], i: usize) -> bool {
-    match (b.get(i + 1), b.get(i + 2)) {
-        (Some('\\'), _) => true,
-        (Some(_), Some('\'')) => true,
-        _ => false,
-    }
+    matches!(
+        (b.get(i + 1), b.get(i + 2)),
+        (Some('\\'), _) | (Some(_), Some('\''))
+    )
 }
 
 /// The module path of a file under `src/`: `model/scenario/mod.rs` → `[model, scenario]`.
