@@ -39,7 +39,10 @@ impl Recording {
         let resolved =
             crate::model::scenario::Scenario::builtin_with(&summary.scenario, &summary.overrides)
                 .ok()
-                .and_then(|s| crate::model::setup::Setup::resolve(&s).ok());
+                .and_then(|s| {
+                    let read = |p: &Path| std::fs::read_to_string(p);
+                    crate::model::setup::Setup::resolve_with(&s, &read).ok()
+                });
         let limit = summary
             .assertions
             .iter()
