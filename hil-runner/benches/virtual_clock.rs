@@ -19,7 +19,7 @@ const TIME_BOUND: Duration = Duration::from_secs(20);
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let app = root.join("firmware/examples/robotat-idf-app");
+    let app = root.join("idf-host/examples/robotat-idf-app");
     if let Err(e) = idf_host::build(&app) {
         eprintln!("{e}");
         std::process::exit(2);

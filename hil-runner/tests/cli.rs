@@ -168,7 +168,7 @@ fn bench_without_its_serial_device_is_a_clear_setup_error() {
 
 #[test]
 fn idf_build_prints_the_executable() {
-    let o = hil_runner(&["idf", "build", "firmware/examples/robotat-idf-app"]);
+    let o = hil_runner(&["idf", "build", "idf-host/examples/robotat-idf-app"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let exe = text(&o.stdout);
     assert!(Path::new(exe.trim()).is_file(), "{exe}");
@@ -178,7 +178,7 @@ fn idf_build_prints_the_executable() {
 
 #[test]
 fn idf_build_set_config_reaches_the_app() {
-    let app = "firmware/idf-host/tests/apps/kconfig";
+    let app = "idf-host/tests/apps/kconfig";
     let run = |args: &[&str]| {
         let o = hil_runner(args);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));

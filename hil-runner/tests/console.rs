@@ -146,7 +146,7 @@ fn idf_app_console_lines_are_timed_on_the_virtual_clock() {
         "expect=[{ text = \"robotat: connected\", within_s = 3.0 }, { regex = 'waypoints: (listening|client connected)' }, { text = \"robotat: connected\", within_s = 1.0 }]".to_string(),
         "fail_on=[{ text = \"Guru Meditation\" }, { text = \"waypoints: client connected\" }]".to_string(),
     ];
-    let app = root().join("firmware/examples/robotat-idf-app");
+    let app = root().join("idf-host/examples/robotat-idf-app");
     let run = || {
         Scenario::builtin_with("idf-route1", &overrides)
             .unwrap()

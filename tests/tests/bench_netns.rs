@@ -53,7 +53,7 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
     let bin = binaries().join("hil-runner");
     let build = Command::new(&bin)
         .current_dir(root())
-        .args(["idf", "build", "firmware/examples/robotat-idf-app"])
+        .args(["idf", "build", "idf-host/examples/robotat-idf-app"])
         .args(["--set-config", "CONFIG_HIL_NET_DIRECT=y"])
         .output()
         .expect("running hil-runner idf build");

@@ -10,11 +10,11 @@ use hil_runner::{exit_code, ClockKind, FirmwareTarget, Summary};
 use rig_tests::{assert_clean_completed_run, out_dir, root, scenario};
 
 fn example_app() -> FirmwareTarget {
-    FirmwareTarget::Idf(root().join("firmware/examples/robotat-idf-app"))
+    FirmwareTarget::Idf(root().join("idf-host/examples/robotat-idf-app"))
 }
 
 fn test_app(name: &str) -> FirmwareTarget {
-    FirmwareTarget::Idf(root().join("firmware/idf-host/tests/apps").join(name))
+    FirmwareTarget::Idf(root().join("idf-host/tests/apps").join(name))
 }
 
 fn run_into(dir: &Path, name: &str, overrides: &[&str]) -> (Vec<u8>, Summary) {
@@ -88,7 +88,7 @@ fn the_virtual_clock_is_the_default_for_idf_and_real_stays_available() {
 fn a_task_that_never_blocks_is_named_and_the_run_kept() {
     let dir = out_dir("idf-busy");
     // built first (the run finds it in idf-host's cache): the wall time below is the run's
-    let app = root().join("firmware/idf-host/tests/apps/busy");
+    let app = root().join("idf-host/tests/apps/busy");
     idf_host::build(&app).unwrap_or_else(|e| panic!("{e}"));
     // the hang is noticed on the wall clock: a real-time check
     let _turn = realtime_turn::take();
@@ -143,7 +143,7 @@ fn a_crash_is_reported_with_its_signal_and_task() {
 /// own test.
 #[test]
 fn readme_library_example() {
-    let app: PathBuf = root().join("firmware/examples/robotat-idf-app");
+    let app: PathBuf = root().join("idf-host/examples/robotat-idf-app");
     let summary = hil_runner::Scenario::load(root().join("fixtures/scenarios/idf-route1.toml"))
         .unwrap()
         .firmware(FirmwareTarget::Idf(app))

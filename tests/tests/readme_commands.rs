@@ -1,7 +1,7 @@
 //! Every command in the READMEs runs as written (issue 13, part 1).
 //!
 //! The shell blocks of `README.md`, `hil-runner/README.md` and
-//! `firmware/idf-host/README.md` (fenced ```` ``` ````/```` ```sh ```` blocks and
+//! `idf-host/README.md` (fenced ```` ``` ````/```` ```sh ```` blocks and
 //! 4-space indented blocks) are read, continuation lines joined, and every
 //! line that starts a command (`cargo`, `hil-runner`, `scripts/…`, `ip`,
 //! `VAR=value …`) is either run here or named in [`NOT_RUN`] with the reason
@@ -33,7 +33,7 @@ use rig_tests::{binaries, out_dir, root};
 const READMES: &[&str] = &[
     "README.md",
     "hil-runner/README.md",
-    "firmware/idf-host/README.md",
+    "idf-host/README.md",
 ];
 
 /// Commands shown in the READMEs that this test does not run, by a part of

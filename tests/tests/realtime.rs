@@ -72,7 +72,7 @@ fn host_built_idf_app_drives_route1() {
     let _turn = realtime_turn::take();
     // The unmodified ESP-IDF example app, built for the host by idf-host
     // (needs `cc` and libcjson-dev: scripts/setup installs them).
-    let app = rig_tests::root().join("firmware/examples/robotat-idf-app");
+    let app = rig_tests::root().join("idf-host/examples/robotat-idf-app");
     let dir = out_dir("idf-route1");
     // On the real clock the host's load moves the figures (0.066–0.073 m quiet, 0.081 m seen
     // with other builds running): the deterministic gate is the virtual clock's snapshot; here
@@ -109,7 +109,7 @@ fn host_built_idf_app_drives_route1() {
     let virtual_dir = out_dir("idf-route1-virtual");
     scenario("idf-route1", &["network.profile=\"ideal\""])
         .firmware(FirmwareTarget::Idf(
-            rig_tests::root().join("firmware/examples/robotat-idf-app"),
+            rig_tests::root().join("idf-host/examples/robotat-idf-app"),
         ))
         .out_dir(&virtual_dir)
         .run()

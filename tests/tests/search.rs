@@ -32,7 +32,7 @@ fn request(
 }
 
 fn fragile() -> FirmwareTarget {
-    FirmwareTarget::Idf(root().join("firmware/examples/fragile-idf-app"))
+    FirmwareTarget::Idf(root().join("idf-host/examples/fragile-idf-app"))
 }
 
 #[test]

@@ -159,7 +159,7 @@ fn app_switches_the_link(
     switch_window: std::ops::Range<f64>,
     awake_round_trip: (f64, f64),
 ) {
-    let app = FirmwareTarget::Idf(root().join("firmware/idf-host/tests/apps/wifi_ps"));
+    let app = FirmwareTarget::Idf(root().join("idf-host/tests/apps/wifi_ps"));
     // 60 requests from 0.5 s; the run ends before the 2 s of silence after them would be a hang
     let out = scenario("idf-route1", &["duration=7.0"])
         .firmware(app)

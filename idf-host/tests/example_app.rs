@@ -1,4 +1,4 @@
-//! The example app (firmware/examples/robotat-idf-app) end to end on loopback: a tiny pose
+//! The example app (idf-host/examples/robotat-idf-app) end to end on loopback: a tiny pose
 //! server, a pty standing in for the 32U4, the waypoint client and the telemetry monitor.
 //! Checks the requests, the wheel commands before and after a waypoint, and the telemetry.
 
@@ -105,7 +105,7 @@ fn recv_until<T>(
 #[test]
 fn example_app_asks_for_poses_and_drives_toward_a_waypoint() {
     let _turn = realtime_turn::take();
-    let app = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/robotat-idf-app");
+    let app = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/robotat-idf-app");
     let exe = idf_host::build(&app).unwrap_or_else(|e| panic!("{e}"));
 
     let robotat = TcpListener::bind("127.0.0.1:0").unwrap();
