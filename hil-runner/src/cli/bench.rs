@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Subcommand;
 
-use super::say;
+use super::{flags, say};
 
 #[derive(Subcommand)]
 pub(super) enum BenchCommand {
@@ -17,7 +17,7 @@ pub(super) enum BenchCommand {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Also waits up to S seconds for a wheel command from the ESP32 on the serial line.
-        #[arg(long, value_name = "S")]
+        #[arg(long, value_name = "S", value_parser = flags::number(&flags::WAIT_S))]
         wait_s: Option<f64>,
     },
 }
@@ -27,13 +27,7 @@ pub(super) fn bench_check(
     set: &[String],
     wait_s: Option<f64>,
 ) -> Result<i32, String> {
-    let wait = match wait_s {
-        Some(s) if s.is_finite() && s > 0.0 && s <= 600.0 => {
-            Some(std::time::Duration::from_secs_f64(s))
-        }
-        Some(s) => return Err(format!("--wait-s {s}: must be in (0, 600] s")),
-        None => None,
-    };
+    let wait = wait_s.map(std::time::Duration::from_secs_f64);
     let file = match &scenario {
         Some(path) => crate::io::input::load_file(path, set),
         None => crate::model::scenario::parse(

@@ -12,9 +12,6 @@ pub(super) fn map(out: PathBuf, markers: u32, cell: f64) -> Result<i32, String> 
         4 => fake_robotat::MarkerLayout::Four,
         n => return Err(format!("--markers {n}: expected 3 or 4")),
     };
-    if !(cell.is_finite() && cell >= 0.01) {
-        return Err(format!("--cell {cell}: must be at least 0.01"));
-    }
     let track = Track::builtin();
     let height = fake_robotat::AgentConfig::default().marker_height_m;
     let visibility = fake_robotat::VisibilityMap::compute(

@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 use track::Point;
 
 mod bench;
+mod flags;
 mod idf;
 mod map;
 mod route;
@@ -53,7 +54,7 @@ enum Command {
         #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
         to: Point,
         /// Point spacing in metres.
-        #[arg(long, default_value_t = 0.1)]
+        #[arg(long, default_value_t = 0.1, value_parser = flags::number(&flags::SPACING_M))]
         spacing: f64,
         /// Writes the route as CSV.
         #[arg(long)]
@@ -67,7 +68,7 @@ enum Command {
         #[arg(long, default_value_t = 4)]
         markers: u32,
         /// Size of a visibility cell in metres.
-        #[arg(long, default_value_t = 0.05)]
+        #[arg(long, default_value_t = 0.05, value_parser = flags::number(&flags::CELL_M))]
         cell: f64,
     },
     /// Serves the view of a recorded run (trace.jsonl, summary.json) with play, pause,

@@ -12,9 +12,6 @@ pub(super) fn route(
     spacing: f64,
     csv: Option<PathBuf>,
 ) -> Result<i32, String> {
-    if !(spacing.is_finite() && spacing > 0.0) {
-        return Err(format!("--spacing {spacing}: must be positive"));
-    }
     let track = Track::builtin();
     let route = track
         .plan_route(from, to, spacing)

@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use super::flags;
 use super::{say, shell_words, timestamp, DEFAULT_VIEW};
 use crate::model::record::exit_code;
 use crate::model::scenario::Scenario;
@@ -35,8 +36,8 @@ pub(super) struct RunArgs {
     #[arg(long)]
     pub(super) junit: Option<PathBuf>,
     /// Runs up to N virtual-clock scenarios at a time (real-clock ones run one by one).
-    #[arg(long, short = 'j', default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
-    pub(super) jobs: u16,
+    #[arg(long, short = 'j', default_value_t = 1, value_parser = flags::count(&flags::JOBS))]
+    pub(super) jobs: usize,
     /// exec/idf: start the firmware stopped and print how to attach gdb.
     #[arg(long)]
     pub(super) gdb: bool,
@@ -51,7 +52,7 @@ pub(super) struct RunArgs {
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_VIEW)]
     pub(super) view: Option<String>,
     /// With --view, a virtual-clock run goes X times as fast as the wall clock (default 1).
-    #[arg(long, value_name = "X", default_value_t = 1.0, requires = "view")]
+    #[arg(long, value_name = "X", default_value_t = 1.0, requires = "view", value_parser = flags::number(&flags::VIEW_SPEED))]
     pub(super) view_speed: f64,
 }
 
@@ -168,7 +169,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         None => None,
     };
     crate::io::signals::install();
-    let ended = run_jobs(&jobs, usize::from(args.jobs), args.quiet);
+    let ended = run_jobs(&jobs, args.jobs, args.quiet);
     if let Some(live) = live {
         live.finish(&jobs[0], ended.first().and_then(Option::as_ref));
     }
@@ -297,9 +298,6 @@ pub(super) fn start_live_view(
     bind: &str,
     speed: f64,
 ) -> Result<LiveView, String> {
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(format!("--view-speed {speed}: must be a positive number"));
-    }
     let [job] = jobs else {
         return Err("--view watches one scenario; name one".into());
     };

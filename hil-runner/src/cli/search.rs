@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::say;
+use super::{flags, say};
 use crate::model::target::FirmwareTarget;
 
 #[derive(clap::Args)]
@@ -14,16 +14,16 @@ pub(super) struct SearchArgs {
     #[arg(long, default_value = "reference", value_parser = str::parse::<FirmwareTarget>)]
     pub(super) firmware: FirmwareTarget,
     /// Runs to try before giving up.
-    #[arg(long, default_value_t = 100, conflicts_with = "time")]
+    #[arg(long, default_value_t = 100, conflicts_with = "time", value_parser = flags::count(&flags::BUDGET))]
     pub(super) budget: usize,
     /// Wall time to search for, s (instead of a budget of runs).
-    #[arg(long)]
+    #[arg(long, value_parser = flags::number(&flags::TIME_S))]
     pub(super) time: Option<f64>,
     /// Seed of the plans (each run's own seed is drawn from it).
     #[arg(long, default_value_t = 1)]
     pub(super) seed: u64,
     /// Plans run in parallel.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = flags::count(&flags::JOBS))]
     pub(super) jobs: usize,
     /// Output directory: search.jsonl, summary.json, minimal.toml, failing/, minimal/.
     #[arg(long)]
@@ -37,15 +37,7 @@ pub(super) struct SearchArgs {
 }
 
 pub(super) fn search(args: SearchArgs) -> Result<i32, String> {
-    let time = match args.time {
-        Some(t) if !(t.is_finite() && t > 0.0 && t <= 86_400.0) => {
-            return Err(format!("--time {t}: must be in (0, 86400] s"))
-        }
-        t => t.map(std::time::Duration::from_secs_f64),
-    };
-    if args.jobs == 0 || args.jobs > 64 {
-        return Err(format!("--jobs {}: must be in [1, 64]", args.jobs));
-    }
+    let time = args.time.map(std::time::Duration::from_secs_f64);
     let budget = if time.is_some() {
         usize::MAX
     } else {

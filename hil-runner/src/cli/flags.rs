@@ -1,0 +1,156 @@
+//! The command line's numeric flags, checked like scenario values: every one finite and in a
+//! documented range (the README's flags table), one rule for every subcommand. A value out of
+//! its range is a usage error (exit 2) whose message names the flag and the range.
+
+use std::ops::RangeInclusive;
+
+/// One numeric flag and the values it takes.
+pub(super) struct FlagRange {
+    pub(super) flag: &'static str,
+    pub(super) range: RangeInclusive<f64>,
+    /// Whether the lower end itself is refused (`(0, 600]`).
+    pub(super) open_below: bool,
+    pub(super) unit: &'static str,
+}
+
+/// `run --view-speed X`: how many times as fast as the wall clock a viewed virtual-clock run
+/// goes.
+pub(super) const VIEW_SPEED: FlagRange = closed("--view-speed", 0.01, 10_000.0, "");
+/// `run --jobs N`, `search --jobs N`: runs at a time.
+pub(super) const JOBS: FlagRange = closed("--jobs", 1.0, 256.0, "");
+/// `search --budget N`: runs to try.
+pub(super) const BUDGET: FlagRange = closed("--budget", 1.0, 10_000_000.0, "");
+/// `search --time S`: wall time to search for.
+pub(super) const TIME_S: FlagRange = above_zero("--time", 86_400.0, " s");
+/// `bench check --wait-s S`: how long to wait for a wheel command.
+pub(super) const WAIT_S: FlagRange = above_zero("--wait-s", 600.0, " s");
+/// `route --spacing M`: the route's point spacing.
+pub(super) const SPACING_M: FlagRange = closed("--spacing", 0.01, 1.0, " m");
+/// `map --cell M`: the visibility map's cell size.
+pub(super) const CELL_M: FlagRange = closed("--cell", 0.01, 1.0, " m");
+
+const fn closed(flag: &'static str, lo: f64, hi: f64, unit: &'static str) -> FlagRange {
+    FlagRange {
+        flag,
+        range: lo..=hi,
+        open_below: false,
+        unit,
+    }
+}
+
+const fn above_zero(flag: &'static str, hi: f64, unit: &'static str) -> FlagRange {
+    FlagRange {
+        flag,
+        range: 0.0..=hi,
+        open_below: true,
+        unit,
+    }
+}
+
+impl FlagRange {
+    /// `value` if it is in range, else the message.
+    pub(super) fn check(&self, value: f64) -> Result<f64, String> {
+        let (lo, hi) = (*self.range.start(), *self.range.end());
+        let inside =
+            value.is_finite() && self.range.contains(&value) && !(self.open_below && value == lo);
+        if inside {
+            Ok(value)
+        } else {
+            Err(format!("{} {value}: {}", self.flag, self.describe(lo, hi)))
+        }
+    }
+
+    /// A whole number in range.
+    pub(super) fn check_count(&self, value: u64) -> Result<usize, String> {
+        self.check(value as f64)
+            .map(|v| v as usize)
+            .map_err(|_| format!("{} {value}: {}", self.flag, self.describe_counts()))
+    }
+
+    fn describe(&self, lo: f64, hi: f64) -> String {
+        let open = if self.open_below { "(" } else { "[" };
+        format!("must be a number in {open}{lo}, {hi}]{}", self.unit)
+    }
+
+    fn describe_counts(&self) -> String {
+        format!(
+            "must be a whole number from {} to {}",
+            self.range.start(),
+            self.range.end()
+        )
+    }
+}
+
+/// Clap's parser for a number flag in `range`: the message says the range.
+pub(super) fn number(range: &'static FlagRange) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s: &str| {
+        let v: f64 = s.trim().parse().map_err(|_| {
+            format!(
+                "`{s}` is not a number; {}",
+                range.describe(*range.range.start(), *range.range.end())
+            )
+        })?;
+        range
+            .check(v)
+            .map_err(|e| e.split_once(": ").map_or(e.clone(), |(_, m)| m.to_string()))
+    }
+}
+
+/// Clap's parser for a whole-number flag in `range`.
+pub(super) fn count(range: &'static FlagRange) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| {
+        let v: u64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}` is not a whole number; {}", range.describe_counts()))?;
+        range.check_count(v).map_err(|_| range.describe_counts())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_range_takes_its_ends_and_refuses_beyond() {
+        assert_eq!(VIEW_SPEED.check(0.01), Ok(0.01));
+        assert_eq!(VIEW_SPEED.check(10_000.0), Ok(10_000.0));
+        for bad in [1e-300, 0.0099, 10_000.1, f64::NAN, f64::INFINITY, -1.0] {
+            let e = VIEW_SPEED.check(bad).unwrap_err();
+            assert!(
+                e.starts_with("--view-speed") && e.contains("[0.01, 10000]"),
+                "{e}"
+            );
+        }
+        assert!(TIME_S.check(0.0).unwrap_err().contains("(0, 86400] s"));
+        assert_eq!(TIME_S.check(86_400.0), Ok(86_400.0));
+        assert!(TIME_S.check(86_400.001).is_err());
+        assert_eq!(WAIT_S.check(1e-9), Ok(1e-9));
+    }
+
+    #[test]
+    fn counts_are_whole_numbers_in_range() {
+        let budget = count(&BUDGET);
+        assert_eq!(budget("1"), Ok(1));
+        assert_eq!(budget("10000000"), Ok(10_000_000));
+        assert!(budget("0").unwrap_err().contains("from 1 to 10000000"));
+        assert!(budget("10000001").is_err());
+        assert!(budget("-3").unwrap_err().contains("not a whole number"));
+        let jobs = count(&JOBS);
+        assert_eq!(jobs("256"), Ok(256));
+        assert!(jobs("257").is_err() && jobs("0").is_err());
+    }
+
+    #[test]
+    fn numbers_name_their_range() {
+        let speed = number(&VIEW_SPEED);
+        assert_eq!(speed("4"), Ok(4.0));
+        assert_eq!(
+            speed("1e-300").unwrap_err(),
+            "must be a number in [0.01, 10000]"
+        );
+        assert!(speed("fast")
+            .unwrap_err()
+            .starts_with("`fast` is not a number"));
+    }
+}
