@@ -325,3 +325,23 @@ fn random_bytes_on_the_serial_line_are_a_hang_not_a_live_firmware() {
     );
     let _ = std::fs::remove_file(&urandom);
 }
+
+#[test]
+fn exec_runs_its_command_as_sh_c_and_reports_its_status() {
+    // (the command, the status it must be reported with); before, `exec CMD` ran the first
+    // word only: 127 for the assignment and the `cd`, 0 for the list
+    let cases = [
+        ("exec:FOO=9 sh -c 'exit $FOO'", "status 9"),
+        ("exec:cd / && sh -c 'exit 8'", "status 8"),
+        ("exec:echo x; exit 7", "status 7"),
+    ];
+    for (i, (firmware, status)) in cases.iter().enumerate() {
+        let (o, _, summary) = run(&format!("exec-sh-{i}"), firmware, 5.0);
+        assert_eq!(o.status.code(), Some(3), "{firmware}: {summary}");
+        let failure = summary["firmware_failure"].as_str().unwrap_or_default();
+        assert!(
+            failure.contains(&format!("exited with {status}")),
+            "{firmware}: {failure}"
+        );
+    }
+}

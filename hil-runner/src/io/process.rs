@@ -107,9 +107,12 @@ impl FirmwareProcess {
             std::process::id(),
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
+        // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
+        // and the status is CMD's; the shell execs a last simple command, so a crash is the
+        // firmware's own signal
         let mut cmd = Command::new("/bin/sh");
         cmd.arg("-c")
-            .arg(format!("exec {command}"))
+            .arg(command)
             .envs(env.iter().map(|(k, v)| (k, v)))
             .env(TAG_ENV, &tag)
             .stdin(Stdio::null())
