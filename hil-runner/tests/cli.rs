@@ -86,6 +86,22 @@ fn config_and_usage_errors_exit_2() {
 }
 
 #[test]
+fn control_characters_in_a_scenario_are_shown_escaped_in_its_errors() {
+    let dir = scratch("nul");
+    let bad = dir.join("nul.toml");
+    std::fs::write(&bad, "route = \"rou\\u0000te\\u001b[31m.csv\"\n").unwrap();
+    let o = hil_runner(&["run", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        !o.stderr.contains(&0) && !o.stderr.contains(&0x1b) && !o.stdout.contains(&0),
+        "raw control bytes: {:?}",
+        o.stderr
+    );
+    let err = text(&o.stderr);
+    assert!(err.contains("rou\\u{0}te\\u{1b}[31m.csv"), "{err}");
+}
+
+#[test]
 fn a_crashing_firmware_exits_3_with_its_signal_and_last_words() {
     let _turn = realtime_turn::take();
     let out = scratch("crash");

@@ -156,7 +156,7 @@ pub fn main() -> i32 {
     match result {
         Ok(code) => code,
         Err(message) => {
-            eprintln!("hil-runner: {message}");
+            complain(&message);
             2
         }
     }
@@ -181,7 +181,24 @@ pub(crate) fn shell_words(args: &[String]) -> String {
 
 /// Prints a line on stdout; a closed stdout (`| head`) is not an error.
 pub(crate) fn say(line: String) {
-    let _ = writeln!(std::io::stdout(), "{line}");
+    let _ = writeln!(std::io::stdout(), "{}", printable(&line));
+}
+
+/// Prints an error line on stderr, `hil-runner: …`.
+pub(crate) fn complain(message: &str) {
+    let _ = writeln!(std::io::stderr(), "hil-runner: {}", printable(message));
+}
+
+/// `text` safe for a terminal: control characters other than newline and tab (a NUL, an
+/// escape sequence from a scenario's strings or a firmware's output) shown as Rust escapes.
+pub(crate) fn printable(text: &str) -> String {
+    text.chars()
+        .map(|c| match c {
+            '\n' | '\t' => c.to_string(),
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 /// `YYYYMMDD-HHMMSS` (UTC) for default output directories.

@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::flags;
-use super::{say, shell_words, timestamp, DEFAULT_VIEW};
+use super::{complain, printable, say, shell_words, timestamp, DEFAULT_VIEW};
 use crate::model::record::exit_code;
 use crate::model::scenario::Scenario;
 use crate::model::target::{ClockKind, FirmwareTarget};
@@ -392,19 +392,19 @@ pub(super) fn print_result(job: &Job, ended: &Ended, quiet: bool) {
             }
         }
         Ended::Unavailable(e) => {
-            let _ = writeln!(std::io::stderr(), "hil-runner: {e}");
+            complain(e);
             lines.push(format!(
                 "{}: not run, the target is not available",
                 job.name
             ));
         }
         Ended::Error(e) => {
-            let _ = writeln!(std::io::stderr(), "hil-runner: {e}");
+            complain(e);
             lines.push(format!("{}: not run (config or setup error)", job.name));
         }
     }
     let mut out = std::io::stdout().lock();
     for line in lines {
-        let _ = writeln!(out, "{line}");
+        let _ = writeln!(out, "{}", printable(&line));
     }
 }
