@@ -345,3 +345,118 @@ fn exec_runs_its_command_as_sh_c_and_reports_its_status() {
         );
     }
 }
+
+#[test]
+fn out_and_junit_are_checked_before_anything_runs() {
+    let dir = scratch("out-checks");
+    // a directory with someone else's file in it is refused, the file untouched
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let refused = |args: &[&str], what: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(what), "{args:?}: {err}");
+    };
+    let route1 = "fixtures/scenarios/route1.toml";
+    refused(
+        &["run", route1, "--out", other.to_str().unwrap()],
+        "notes.txt",
+    );
+    assert_eq!(
+        std::fs::read_to_string(other.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(!other.join("summary.json").exists(), "nothing written");
+    refused(&["run", route1, "--out", "/"], "--out /");
+    refused(
+        &[
+            "search",
+            "fixtures/demos/search-route1.toml",
+            "--out",
+            other.to_str().unwrap(),
+        ],
+        "notes.txt",
+    );
+    // an unwritable --junit is found at once, saying it is the --junit file
+    let junit = dir.join("no-such-dir/junit.xml");
+    let run_dir = dir.join("never");
+    refused(
+        &[
+            "run",
+            route1,
+            "--out",
+            run_dir.to_str().unwrap(),
+            "--junit",
+            junit.to_str().unwrap(),
+        ],
+        "--junit",
+    );
+    assert!(!run_dir.exists(), "no run started");
+    // a previous run's directory is taken again (one scenario, then several)
+    let again = dir.join("again");
+    for _ in 0..2 {
+        let o = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args(["run", route1, "--out", again.to_str().unwrap(), "-q"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+#[test]
+fn an_interrupted_run_of_several_scenarios_accounts_for_each_in_junit() {
+    let _turn = realtime_turn::take();
+    let dir = scratch("interrupted-junit");
+    let marker = marker(1010);
+    let junit = dir.join("junit.xml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        .current_dir(root())
+        .args([
+            "run",
+            "fixtures/scenarios/route1.toml",
+            "fixtures/scenarios/route2.toml",
+            "--firmware",
+            &format!("exec:sleep {marker}"),
+            "--set",
+            "duration=30",
+            "--out",
+            dir.join("runs").to_str().unwrap(),
+            "--junit",
+            junit.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    assert!(
+        wait_for_process(&marker, Duration::from_secs(10)),
+        "the first run started"
+    );
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = wait_exit(&mut child, Duration::from_secs(5)).expect("the runner exits");
+    assert_eq!(status.code(), Some(130));
+    let xml = std::fs::read_to_string(&junit).expect("junit.xml written");
+    assert!(xml.contains("route1") && xml.contains("route2"), "{xml}");
+    assert!(
+        xml.contains("interrupted: not run"),
+        "the scenario never started is a skipped testcase: {xml}"
+    );
+    assert!(
+        processes_with(&marker).is_empty(),
+        "{:?}",
+        processes_with(&marker)
+    );
+}

@@ -115,6 +115,12 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     }
     let files = scenario_files(&args.scenarios)?;
     let several = files.len() > 1;
+    if let Some(dir) = &args.out {
+        crate::out::files::check_out_dir(dir, crate::out::files::RUN_FILES, "--out")?;
+    }
+    if let Some(path) = &args.junit {
+        crate::out::files::check_writable(path, "--junit")?;
+    }
     // Bars of parallel runs would overwrite each other; status lines don't.
     let stderr_terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let stamp = timestamp();
@@ -177,8 +183,14 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         let runs: Vec<crate::out::junit::JunitRun<'_>> = jobs
             .iter()
             .zip(&ended)
-            .filter_map(|(job, ended)| {
-                Some(match ended.as_ref()? {
+            .map(|(job, ended)| {
+                let Some(ended) = ended else {
+                    return crate::out::junit::JunitRun::Skipped {
+                        scenario: job.name.clone(),
+                        reason: "interrupted: not run".into(),
+                    };
+                };
+                match ended {
                     Ended::Ran(summary) => crate::out::junit::JunitRun::Ran {
                         summary,
                         out_dir: Some(&job.out),
@@ -191,11 +203,11 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
                         scenario: job.name.clone(),
                         message: message.clone(),
                     },
-                })
+                }
             })
             .collect();
         std::fs::write(path, crate::out::junit::junit_xml_runs(&runs))
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| format!("--junit {}: {e}", path.display()))?;
     }
     // a signal that came after every run had ended and written its summary cut nothing short:
     // the exit code then says how the runs went, as their summaries do

@@ -36,8 +36,13 @@ pub(super) struct SearchArgs {
     pub(super) keep_searching: bool,
 }
 
+/// What a search writes into its output directory (`failing/` and `minimal/` are run
+/// directories).
+const SEARCH_FILES: &[&str] = &["search.jsonl", "summary.json", "minimal.toml", "routes"];
+
 pub(super) fn search(args: SearchArgs) -> Result<i32, String> {
     let time = args.time.map(std::time::Duration::from_secs_f64);
+    crate::out::files::check_out_dir(&args.out, SEARCH_FILES, "--out")?;
     let budget = if time.is_some() {
         usize::MAX
     } else {

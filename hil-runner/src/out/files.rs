@@ -1,5 +1,6 @@
 //! A finished run's files in its output directory: trace.jsonl, summary.json, firmware.log,
-//! route.svg, errors.svg and report.html.
+//! route.svg, errors.svg and report.html; and the checks made before any run that its output
+//! directory and its other output files can take them.
 
 use std::path::Path;
 
@@ -93,4 +94,79 @@ impl RunOutput {
         std::fs::write(&p, html).map_err(io(&p))?;
         Ok(())
     }
+}
+
+/// The files a run writes into its output directory.
+pub const RUN_FILES: &[&str] = &[
+    "trace.jsonl",
+    "summary.json",
+    "firmware.log",
+    "route.svg",
+    "errors.svg",
+    "report.html",
+];
+
+/// Whether `dir` may take a run's outputs (`what` names the flag in the message): it does
+/// not exist yet, is empty, or holds only what earlier runs wrote there — `files` at its top,
+/// JUnit files, and subdirectories that are run directories themselves (a run of several
+/// scenarios). Anything else is refused, so a run never mixes its files with unrelated ones
+/// (`--out /`, `--out ~`).
+pub fn check_out_dir(dir: &Path, files: &[&str], what: &str) -> Result<(), String> {
+    let refuse = |why: String| {
+        Err(format!(
+            "{what} {}: {why}; choose a new or empty directory, or a previous run's",
+            dir.display()
+        ))
+    };
+    if !dir.exists() {
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        return refuse("not a directory".into());
+    }
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) => return refuse(e.to_string()),
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path();
+        let ours = files.contains(&name.as_str())
+            || name.ends_with(".xml")
+            || (path.is_dir() && is_run_dir(&path, files));
+        if !ours {
+            return refuse(format!("it holds `{name}`, which no run wrote"));
+        }
+    }
+    Ok(())
+}
+
+/// A directory holding only a run's files, with its summary.
+fn is_run_dir(dir: &Path, files: &[&str]) -> bool {
+    dir.join("summary.json").is_file()
+        && std::fs::read_dir(dir).is_ok_and(|entries| {
+            entries
+                .flatten()
+                .all(|e| files.contains(&e.file_name().to_string_lossy().as_ref()))
+        })
+}
+
+/// Whether `path` can be written (`what` names the flag): tried before the runs, so an
+/// unwritable `--junit` file is found at once, not after every run has finished. Nothing is
+/// left behind by the try.
+pub fn check_writable(path: &Path, what: &str) -> Result<(), String> {
+    let shown = |e: std::io::Error| format!("{what} {}: cannot write it: {e}", path.display());
+    if path.is_dir() {
+        return Err(format!("{what} {}: is a directory", path.display()));
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .map_err(shown)?;
+    if !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    Ok(())
 }
