@@ -82,8 +82,10 @@ impl Ended {
     }
 }
 
-/// The scenario files named on the command line: files as given,
-/// directories as their `*.toml` files in name order.
+/// The scenario files named on the command line: files as given, directories as every entry
+/// named `*.toml` in name order — one that is not a readable scenario (a dangling or looping
+/// link, a directory) stays in the list, so it is reported and counted like any scenario
+/// that does not load, never skipped in silence.
 pub(super) fn scenario_files(args: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
     for arg in args {
@@ -91,7 +93,7 @@ pub(super) fn scenario_files(args: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
             let entries = std::fs::read_dir(arg).map_err(|e| format!("{}: {e}", arg.display()))?;
             let mut found: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
                 .collect();
             if found.is_empty() {
                 return Err(format!(

@@ -6,10 +6,10 @@ use super::say;
 
 /// `hil-runner view RUN_DIR`: serves the recorded run until a signal.
 pub(super) fn view_recorded(dir: PathBuf, bind: String) -> Result<i32, String> {
-    let recording = crate::out::view::replay::Recording::load(&dir)?;
+    let recording = crate::out::view::replay::Recording::load(&dir, &crate::io::input::read_input)?;
     let source = crate::out::view::server::Source::Replay {
         recording: recording.to_json().into(),
-        dir: dir.clone(),
+        report: recording.report.clone().map(Into::into),
     };
     crate::io::signals::install();
     let server = crate::out::view::server::ViewServer::start(&bind, &recording.scene, source)?;

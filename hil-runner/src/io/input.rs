@@ -1,16 +1,53 @@
-//! Reading the rig's input files — scenarios, routes, tracks — in one place: the text of a
-//! file, or the error that names it. The model parses what this layer reads
-//! ([`Setup::resolve_with`], [`parse_located`]).
+//! Reading the rig's input files — scenarios, routes, tracks, and a recorded run's trace,
+//! summary and report for the view — in one way: a regular file (after following links)
+//! within its kind's size limit ([`InputKind::limit`]), or an error that names it. A device
+//! (`/dev/zero`), a FIFO or a directory is refused before it is opened, so nothing blocks or
+//! grows without bound. The model parses what this layer reads ([`Setup::resolve_with`],
+//! [`parse_located`]); the view gets this reader from the command line.
 
 use std::path::Path;
 
 use crate::error::{KeyLocations, RunError, ScenarioError};
 use crate::model::scenario::{parse_located, Scenario, ScenarioFile};
-use crate::model::setup::Setup;
+use crate::model::setup::{InputKind, Setup};
 
-/// The text of the input file at `path`.
-pub fn read_text(path: &Path) -> std::io::Result<String> {
-    std::fs::read_to_string(path)
+/// The text of the input file at `path`, a `kind` of file.
+pub fn read_input(path: &Path, kind: InputKind) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a device, FIFO or socket)"
+        };
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("{what}; a {} file must be a regular file", kind.name()),
+        ));
+    }
+    let too_big = |size: String| {
+        Error::new(
+            ErrorKind::InvalidData,
+            format!(
+                "{size} bytes; a {} file is read up to {} MiB",
+                kind.name(),
+                kind.limit() >> 20
+            ),
+        )
+    };
+    if meta.len() > kind.limit() {
+        return Err(too_big(meta.len().to_string()));
+    }
+    // a file that grows while it is read is still cut at the limit
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(kind.limit() + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > kind.limit() {
+        return Err(too_big(format!("more than {}", kind.limit())));
+    }
+    Ok(text)
 }
 
 /// Reads and parses the scenario at `path`, then applies `overrides` (`key=value`, dotted
@@ -24,7 +61,7 @@ pub fn load_located(
     path: &Path,
     overrides: &[String],
 ) -> Result<(ScenarioFile, KeyLocations), ScenarioError> {
-    let text = read_text(path).map_err(|source| ScenarioError::Read {
+    let text = read_input(path, InputKind::Scenario).map_err(|source| ScenarioError::Read {
         path: path.to_path_buf(),
         source,
     })?;
@@ -52,6 +89,6 @@ impl Setup {
     /// Resolves `scenario`: reads its track and route files and assembles and checks the
     /// components' configurations.
     pub fn resolve(scenario: &Scenario) -> Result<Setup, RunError> {
-        Setup::resolve_with(scenario, &read_text)
+        Setup::resolve_with(scenario, &read_input)
     }
 }

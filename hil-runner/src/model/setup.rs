@@ -20,8 +20,52 @@ use crate::model::scenario::{self, Control, RemoteSection, Scenario};
 use crate::model::seeds::Seeds;
 use crate::model::target::FirmwareTarget;
 
-/// Reads one input file (a track, a route) as text, or says why not.
-pub type ReadText<'a> = &'a dyn Fn(&Path) -> std::io::Result<String>;
+/// Reads one input file of a kind as text, or says why not (the input layer's
+/// `crate::io::input::read_input`: a regular file within its kind's limit).
+pub type ReadText<'a> = &'a dyn Fn(&Path, InputKind) -> std::io::Result<String>;
+
+/// The kinds of file the rig reads, each with the most of it it reads (the README's
+/// "Inputs" table): larger is an error naming the file and the limit, never a memory blow-up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputKind {
+    Scenario,
+    /// A route CSV: 4 MiB is about 200 000 points, far beyond any route the platform holds.
+    Route,
+    Track,
+    /// A recorded run's `trace.jsonl` (`hil-runner view`).
+    Trace,
+    /// A recorded run's `summary.json`.
+    Summary,
+    /// A recorded run's `report.html`.
+    Report,
+}
+
+impl InputKind {
+    /// The largest file of this kind read, bytes.
+    pub fn limit(self) -> u64 {
+        const MIB: u64 = 1 << 20;
+        match self {
+            InputKind::Scenario => MIB,
+            InputKind::Route => 4 * MIB,
+            InputKind::Track => 16 * MIB,
+            InputKind::Trace => 1024 * MIB,
+            InputKind::Summary => 16 * MIB,
+            InputKind::Report => 256 * MIB,
+        }
+    }
+
+    /// The kind as messages name it.
+    pub fn name(self) -> &'static str {
+        match self {
+            InputKind::Scenario => "scenario",
+            InputKind::Route => "route",
+            InputKind::Track => "track",
+            InputKind::Trace => "trace",
+            InputKind::Summary => "summary",
+            InputKind::Report => "report",
+        }
+    }
+}
 
 /// Everything a run needs, resolved from a scenario: loaded track and route,
 /// the components' configurations, start pose and seeds.
@@ -195,7 +239,7 @@ fn load_route(dir: &Path, spec: &str, read: ReadText<'_>) -> Result<Route, Strin
     }
     let path = dir.join(spec);
     let shown = path.display().to_string();
-    let text = read(&path).map_err(|source| {
+    let text = read(&path, InputKind::Route).map_err(|source| {
         track::RouteError::Read {
             path: shown.clone(),
             source,
@@ -208,7 +252,7 @@ fn load_route(dir: &Path, spec: &str, read: ReadText<'_>) -> Result<Route, Strin
 /// A track JSON file, read through `read`, with the track crate's messages.
 fn load_track(path: &Path, read: ReadText<'_>) -> Result<Track, track::TrackError> {
     let shown = path.display().to_string();
-    let text = read(path).map_err(|source| track::TrackError::Read {
+    let text = read(path, InputKind::Track).map_err(|source| track::TrackError::Read {
         path: shown.clone(),
         source,
     })?;

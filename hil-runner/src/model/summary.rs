@@ -353,7 +353,8 @@ mod tests {
 
     #[test]
     fn an_estimate_that_is_the_truth_100_ms_old_has_that_age_and_no_error_at_it() {
-        let no_files = |p: &std::path::Path| Err(std::io::Error::other(format!("{}", p.display())));
+        let no_files =
+            |p: &std::path::Path, _| Err(std::io::Error::other(format!("{}", p.display())));
         let setup = Setup::resolve_with(&Scenario::builtin("route1").unwrap(), &no_files).unwrap();
         let feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
         let mut recorder = Recorder::new(&setup);

@@ -9,12 +9,15 @@ use std::path::{Path, PathBuf};
 use track::{Point, Route, Track};
 
 use super::{FrameBuilder, RunEnd, Scene, ViewFrame};
+use crate::model::setup::{InputKind, ReadText};
 use crate::model::summary::Summary;
 use crate::model::trace::TraceStep;
 
 /// A run directory ready to serve.
 pub struct Recording {
     pub dir: PathBuf,
+    /// `report.html`, read once, when the run wrote one.
+    pub report: Option<String>,
     pub summary: Summary,
     pub scene: Scene,
     pub frames: Vec<ViewFrame>,
@@ -22,15 +25,17 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// Reads `dir`'s summary.json and trace.jsonl; errors name the file (and line).
-    pub fn load(dir: &Path) -> Result<Recording, String> {
-        let read = |name: &str| {
+    /// Reads `dir`'s summary.json, trace.jsonl and report.html through `read` (the input
+    /// layer's bounded reader); errors name the file (and line).
+    pub fn load(dir: &Path, read: ReadText<'_>) -> Result<Recording, String> {
+        let read_file = |name: &str, kind: InputKind| {
             let p = dir.join(name);
-            std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+            read(&p, kind).map_err(|e| format!("{}: {e}", p.display()))
         };
-        let summary: Summary = serde_json::from_str(&read("summary.json")?)
-            .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?;
-        let trace = crate::model::trace::read_jsonl(&read("trace.jsonl")?)
+        let summary: Summary =
+            serde_json::from_str(&read_file("summary.json", InputKind::Summary)?)
+                .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?;
+        let trace = crate::model::trace::read_jsonl(&read_file("trace.jsonl", InputKind::Trace)?)
             .map_err(|e| format!("{}: {e}", dir.join("trace.jsonl").display()))?;
         let title = format!(
             "{} · {} · {} clock · network {} · seed {} (recorded)",
@@ -39,10 +44,7 @@ impl Recording {
         let resolved =
             crate::model::scenario::Scenario::builtin_with(&summary.scenario, &summary.overrides)
                 .ok()
-                .and_then(|s| {
-                    let read = |p: &Path| std::fs::read_to_string(p);
-                    crate::model::setup::Setup::resolve_with(&s, &read).ok()
-                });
+                .and_then(|s| crate::model::setup::Setup::resolve_with(&s, read).ok());
         let limit = summary
             .assertions
             .iter()
@@ -62,13 +64,15 @@ impl Recording {
         };
         scene.max_cross_track_m = limit;
         let frames = frames(&trace, route, agent);
-        let report = dir.join("report.html");
+        let report_path = dir.join("report.html");
+        let report = read(&report_path, InputKind::Report).ok();
         let end = RunEnd::of_summary(
             &summary,
-            report.is_file().then(|| report.display().to_string()),
+            report.is_some().then(|| report_path.display().to_string()),
         );
         Ok(Recording {
             dir: dir.to_path_buf(),
+            report,
             summary,
             scene,
             frames,

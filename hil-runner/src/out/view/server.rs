@@ -5,9 +5,9 @@
 //! browser fell behind, `end`), and a recorded run whole
 //! (`/api/recording`) for the page's own player.
 
+use axum::body::Bytes;
 use std::convert::Infallible;
 use std::net::{SocketAddr, ToSocketAddrs};
-use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
@@ -30,8 +30,12 @@ const VIEW_CSS: &str = include_str!("assets/view.css");
 pub enum Source {
     /// A run going on now.
     Live(Arc<LiveFeed>),
-    /// A recorded run: `{"frames": […], "end": {…}}`, and its directory (for report.html).
-    Replay { recording: Arc<str>, dir: PathBuf },
+    /// A recorded run: `{"frames": […], "end": {…}}` and its report.html, read once and
+    /// shared by every request (a clone of `Bytes` copies nothing).
+    Replay {
+        recording: Bytes,
+        report: Option<Bytes>,
+    },
 }
 
 struct App {
@@ -159,22 +163,22 @@ async fn scene_json(State(app): State<Arc<App>>) -> Response {
 
 async fn recording(State(app): State<Arc<App>>) -> Response {
     match &app.source {
-        Source::Replay { recording, .. } => with_type("application/json", recording.to_string()),
+        Source::Replay { recording, .. } => with_type("application/json", recording.clone()),
         Source::Live(_) => (StatusCode::NOT_FOUND, "a live run: /api/events").into_response(),
     }
 }
 
 async fn report(State(app): State<Arc<App>>) -> Response {
-    let Source::Replay { dir, .. } = &app.source else {
+    let Source::Replay { report, .. } = &app.source else {
         return (
             StatusCode::NOT_FOUND,
             "report.html is written when the run ends",
         )
             .into_response();
     };
-    match tokio::fs::read_to_string(dir.join("report.html")).await {
-        Ok(html) => with_type("text/html; charset=utf-8", html),
-        Err(_) => (StatusCode::NOT_FOUND, "this run has no report.html").into_response(),
+    match report {
+        Some(html) => with_type("text/html; charset=utf-8", html.clone()),
+        None => (StatusCode::NOT_FOUND, "this run has no report.html").into_response(),
     }
 }
 
