@@ -139,6 +139,20 @@ fn a_crash_is_reported_with_its_signal_and_task() {
     assert!(dir.join("summary.json").is_file());
 }
 
+#[test]
+fn an_app_that_exits_with_status_0_has_crashed_as_on_the_real_clock() {
+    let dir = out_dir("idf-exit0");
+    let summary = scenario("idf-route1", &[])
+        .firmware(test_app("exits"))
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    let failure = summary.firmware_failure.clone().unwrap_or_default();
+    assert!(failure.contains("exited with status 0"), "{failure}");
+    assert_eq!(summary.verdict, hil_runner::verdict::Verdict::Crashed);
+    assert_eq!(exit_code(&summary), 3);
+}
+
 /// The library API of the README: an app on the virtual clock from a user's
 /// own test.
 #[test]

@@ -248,19 +248,14 @@ impl IdfApp {
         }
     }
 
-    /// The app closed its channel: it exited (a failure unless all went well) or crashed.
+    /// The app closed its channel: it exited or crashed. Either ends its run as `crashed`,
+    /// whatever the status, as on the real clock and for `exec:`: a firmware runs until the
+    /// rig stops it (`app_main` returning leaves the process running its tasks).
     fn ended(&mut self, now: Duration) -> Result<(), String> {
         self.ended = true;
         self.robotat = None;
         let status = self.process.wait_exit(Duration::from_secs(2));
         match status {
-            Some(s) if s.success() => {
-                self.events.push(format!(
-                    "firmware: exited at t = {:.3} s",
-                    now.as_secs_f64()
-                ));
-                Ok(())
-            }
             Some(s) => Err(format!(
                 "{} at t = {:.3} s",
                 self.process.describe_exit(s),
