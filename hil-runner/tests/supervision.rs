@@ -460,3 +460,66 @@ fn an_interrupted_run_of_several_scenarios_accounts_for_each_in_junit() {
         processes_with(&marker)
     );
 }
+
+/// The firmware config directories of runner `pid` under the temp dir.
+fn config_dirs_of(pid: u32) -> Vec<String> {
+    std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!("hil-runner-{pid}-")))
+        .collect()
+}
+
+#[test]
+fn no_firmware_config_is_left_by_a_forced_exit_or_a_killed_runner() {
+    let _turn = realtime_turn::take();
+    let out = scratch("config-left");
+    let start = |marker: &str| {
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--firmware",
+                &format!("exec:sh -c 'trap \"\" TERM; sleep {marker}'"),
+                "--set",
+                "duration=30",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    // a second Ctrl-C: the forced exit removes it
+    let marker_a = marker(1011);
+    let mut child = start(&marker_a);
+    assert!(wait_for_process(&marker_a, Duration::from_secs(10)));
+    let pid = child.id();
+    assert_eq!(config_dirs_of(pid).len(), 1, "the run wrote its config");
+    for _ in 0..2 {
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc::kill(pid as i32, libc::SIGINT) };
+    }
+    wait_exit(&mut child, Duration::from_secs(5)).expect("the runner exits");
+    assert!(config_dirs_of(pid).is_empty(), "{:?}", config_dirs_of(pid));
+    // SIGKILL: nothing runs in the runner, the next run sweeps what it left
+    let marker_b = marker(1012);
+    let mut child = start(&marker_b);
+    assert!(wait_for_process(&marker_b, Duration::from_secs(10)));
+    let pid = child.id();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!(config_dirs_of(pid).len(), 1, "left by the killed runner");
+    let (o, _, _) = run("config-sweep", "exec:exit 0", 5.0);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(config_dirs_of(pid).is_empty(), "{:?}", config_dirs_of(pid));
+    // what a SIGKILLed runner's firmware left (a grandchild outside the death signal's
+    // reach: issue 26's cgroup work) is not this test's subject; end it here
+    for (pid, _) in processes_with(&marker_b) {
+        // SAFETY: kill(2) on a process this test started (its marker is unique to it).
+        unsafe { libc::kill(pid, libc::SIGKILL) };
+    }
+}

@@ -136,6 +136,7 @@ fn watch(read: OwnedFd) {
                 signal.name()
             );
             crate::io::process::kill_all_now();
+            crate::io::realtime::wiring::remove_config_files_now();
             std::process::exit(signal.exit_code());
         }
     }

@@ -63,20 +63,33 @@ impl Wiring {
 }
 
 /// The scenario's `[firmware]` section (with `v_max` = `speed`) as a TOML
-/// file that `robotat-firmware --config FILE` reads; removed when dropped.
+/// file that `robotat-firmware --config FILE` reads, in `$TMPDIR/hil-runner-PID-N/`; removed
+/// when dropped, by [`remove_config_files_now`] on a forced exit, and — for a runner that was
+/// SIGKILLed — by the next run's sweep of directories whose runner is gone.
 pub struct FirmwareConfigFile {
     dir: std::path::PathBuf,
     pub path: std::path::PathBuf,
 }
 
+/// The config directories this runner has written and not yet removed.
+static CONFIG_DIRS: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// The prefix of a config directory's name.
+const CONFIG_DIR_PREFIX: &str = "hil-runner-";
+
 impl FirmwareConfigFile {
     pub fn write(setup: &Setup) -> Result<FirmwareConfigFile, RunError> {
         static RUNS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        sweep_config_dirs(&std::env::temp_dir());
         let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let dir = std::env::temp_dir().join(format!("hil-runner-{}-{n}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("{CONFIG_DIR_PREFIX}{}-{n}", std::process::id()));
         let text = toml::to_string(&setup.firmware)
             .map_err(|e| RunError::Setup(format!("writing the firmware config: {e}")))?;
         let path = dir.join("firmware.toml");
+        if let Ok(mut dirs) = CONFIG_DIRS.lock() {
+            dirs.push(dir.clone());
+        }
         std::fs::create_dir_all(&dir)
             .and_then(|()| std::fs::write(&path, text))
             .map_err(|e| RunError::Setup(format!("{}: {e}", path.display())))?;
@@ -87,6 +100,43 @@ impl FirmwareConfigFile {
 impl Drop for FirmwareConfigFile {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
+        if let Ok(mut dirs) = CONFIG_DIRS.lock() {
+            dirs.retain(|d| d != &self.dir);
+        }
+    }
+}
+
+/// Removes every config directory this runner has written: the forced exit of a second
+/// signal, which skips the drops.
+pub fn remove_config_files_now() {
+    let dirs = CONFIG_DIRS.lock().map(|d| d.clone()).unwrap_or_default();
+    for dir in dirs {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+/// Removes the config directories under `tmp` left by runners that no longer run (killed
+/// with SIGKILL): `hil-runner-PID-N/` holding only `firmware.toml`, whose PID is gone.
+pub fn sweep_config_dirs(tmp: &std::path::Path) {
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = name
+            .strip_prefix(CONFIG_DIR_PREFIX)
+            .and_then(|rest| rest.split_once('-'))
+            .and_then(|(pid, n)| n.parse::<u64>().ok().and(pid.parse::<u32>().ok()))
+        else {
+            continue;
+        };
+        let dir = entry.path();
+        let only_config = std::fs::read_dir(&dir)
+            .is_ok_and(|files| files.flatten().all(|f| f.file_name() == "firmware.toml"));
+        let gone = !std::path::Path::new(&format!("/proc/{pid}")).exists();
+        if gone && only_config {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
     }
 }
 
