@@ -484,4 +484,69 @@ mod tests {
         assert_eq!(clean(b"\x1b[0;32mI (10) app: ok\x1b[0m"), "I (10) app: ok");
         assert_eq!(clean(b"a\x07b"), "a·b");
     }
+
+    #[test]
+    fn lines_split_at_newlines_across_reads_and_the_last_comes_at_the_end() {
+        let mut split = LineSplitter::default();
+        let mut got = Vec::new();
+        split.push(b"a\nb", |l| got.push(l));
+        assert_eq!(got, ["a"]);
+        split.push(b"c\r\n\nd", |l| got.push(l));
+        assert_eq!(got, ["a", "bc", ""], "a CR before the newline is dropped");
+        assert_eq!(split.finish().as_deref(), Some("d"));
+        assert_eq!(split.finish(), None, "nothing twice");
+    }
+
+    #[test]
+    fn a_long_line_is_cut_at_the_limit_saying_how_much_it_lost() {
+        let mut split = LineSplitter::default();
+        let mut got = Vec::new();
+        let long = vec![b'x'; MAX_LINE_BYTES + 5];
+        split.push(&long[..100], |l| got.push(l));
+        split.push(&long[100..], |l| got.push(l));
+        split.push(b"\nshort\n", |l| got.push(l));
+        assert_eq!(got.len(), 2);
+        assert_eq!(
+            got[0],
+            format!("{} …[line cut, 5 more bytes]", "x".repeat(MAX_LINE_BYTES))
+        );
+        assert_eq!(got[1], "short", "the cut does not carry over");
+        let mut exact = LineSplitter::default();
+        exact.push(&long[..MAX_LINE_BYTES], |_| {});
+        assert_eq!(
+            exact.finish(),
+            Some("x".repeat(MAX_LINE_BYTES)),
+            "at the limit: whole"
+        );
+    }
+
+    #[test]
+    fn the_log_keeps_the_first_bytes_and_the_last_lines_and_counts_the_rest() {
+        let mut log = ConsoleLog::default();
+        let line = "y".repeat(1023); // 1 KiB with its newline
+        let fit = CONSOLE_LOG_BYTES / 1024;
+        for i in 0..fit + 3 {
+            log.push(i as f64, line.clone());
+        }
+        assert_eq!(
+            log.lines().len(),
+            fit,
+            "the first {fit} lines fill it exactly"
+        );
+        assert_eq!(log.lines()[1].t, 1.0);
+        assert_eq!(log.last_lines().len(), KEPT_LINES);
+        let text = log.text();
+        assert!(
+            text.ends_with("[hil-runner: firmware.log is full at 10 MiB; 3 more lines (3072 bytes) not kept]\n"),
+            "{}",
+            &text[text.len() - 120..]
+        );
+        assert_eq!(
+            text.len(),
+            CONSOLE_LOG_BYTES + text.lines().last().unwrap().len() + 1
+        );
+        let mut small = ConsoleLog::default();
+        small.push(0.5, "one".into());
+        assert_eq!(small.text(), "one\n", "no note when everything fits");
+    }
 }
