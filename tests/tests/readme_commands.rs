@@ -30,11 +30,7 @@ use std::time::{Duration, Instant};
 use rig_tests::{binaries, out_dir, root};
 
 /// The READMEs whose commands must run.
-const READMES: &[&str] = &[
-    "README.md",
-    "hil-runner/README.md",
-    "idf-host/README.md",
-];
+const READMES: &[&str] = &["README.md", "hil-runner/README.md", "idf-host/README.md"];
 
 /// Commands shown in the READMEs that this test does not run, by a part of
 /// their text, with the reason.
