@@ -1,0 +1,137 @@
+//! The codec's unit tests: every message round-trips, bad frames are errors and not panics,
+//! frames that arrive in one chunk come out one by one.
+
+use super::*;
+use crate::vclock::VERSION;
+
+fn round_trip_app(m: AppMessage) {
+    let mut out = Vec::new();
+    m.encode(&mut out);
+    let mut r = FrameReader::default();
+    // split at every byte boundary: frames come whole only once all their bytes are in
+    for b in &out[..out.len() - 1] {
+        r.push(std::slice::from_ref(b));
+        assert_eq!(r.next_frame().unwrap(), None);
+    }
+    r.push(&out[out.len() - 1..]);
+    let (kind, payload) = r.next_frame().unwrap().unwrap();
+    assert_eq!(AppMessage::decode(kind, &payload).unwrap(), m);
+}
+
+fn round_trip_rig(m: RigMessage) {
+    let mut out = Vec::new();
+    m.encode(&mut out);
+    let mut r = FrameReader::default();
+    r.push(&out);
+    let (kind, payload) = r.next_frame().unwrap().unwrap();
+    assert_eq!(RigMessage::decode(kind, &payload).unwrap(), m);
+    assert_eq!(r.next_frame().unwrap(), None);
+}
+
+#[test]
+fn every_message_round_trips() {
+    let lab = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 200), 1883);
+    for m in [
+        AppMessage::Hello { version: VERSION },
+        AppMessage::Idle { next_timeout: None },
+        AppMessage::Idle {
+            next_timeout: Some(Duration::from_millis(120)),
+        },
+        AppMessage::UartTx {
+            port: 2,
+            bytes: vec![0x82, 0xfa],
+        },
+        AppMessage::TcpConnect { sock: 7, to: lab },
+        AppMessage::TcpListen {
+            sock: 8,
+            port: 5005,
+        },
+        AppMessage::TcpSend {
+            sock: 7,
+            bytes: b"{}".to_vec(),
+        },
+        AppMessage::Close { sock: 7 },
+        AppMessage::UdpSend {
+            sock: 9,
+            to: lab,
+            bytes: vec![1, 2, 3],
+        },
+        AppMessage::UdpBind {
+            sock: 9,
+            port: 8888,
+        },
+        AppMessage::WifiPowerSave { mode: WifiPs::None },
+        AppMessage::WifiPowerSave {
+            mode: WifiPs::MinModem,
+        },
+        AppMessage::WifiPowerSave {
+            mode: WifiPs::MaxModem,
+        },
+    ] {
+        round_trip_app(m);
+    }
+    for m in [
+        RigMessage::Resume {
+            now: Duration::from_nanos(1_234_567_890),
+        },
+        RigMessage::Stop,
+        RigMessage::UartRx {
+            port: 2,
+            bytes: b"{\"x\":1}\n".to_vec(),
+        },
+        RigMessage::TcpConnected { sock: 7 },
+        RigMessage::TcpRefused {
+            sock: 7,
+            errno: libc::ECONNREFUSED,
+        },
+        RigMessage::TcpAccepted {
+            listener: 8,
+            sock: 0x8000_0001,
+            peer: lab,
+        },
+        RigMessage::TcpData {
+            sock: 7,
+            bytes: vec![0; 300],
+        },
+        RigMessage::TcpEof { sock: 7 },
+        RigMessage::TcpReset { sock: 7 },
+        RigMessage::UdpData {
+            sock: 9,
+            from: lab,
+            bytes: vec![4],
+        },
+    ] {
+        round_trip_rig(m);
+    }
+}
+
+#[test]
+fn bad_frames_are_errors_not_panics() {
+    let mut r = FrameReader::default();
+    r.push(&0u32.to_le_bytes());
+    assert!(r.next_frame().is_err());
+    let mut r = FrameReader::default();
+    r.push(&(MAX_FRAME as u32 + 1).to_le_bytes());
+    assert!(r.next_frame().is_err());
+    assert!(AppMessage::decode(0x7f, &[]).is_err());
+    assert!(AppMessage::decode(kind::IDLE, &[1, 2, 3]).is_err());
+    assert!(AppMessage::decode(kind::TCP_CONNECT, &[1, 0, 0, 0, 127]).is_err());
+    assert!(RigMessage::decode(kind::STOP, &[1]).is_err());
+    // a power-save mode ESP-IDF does not have, or trailing bytes
+    assert!(AppMessage::decode(kind::WIFI_PS, &[3]).is_err());
+    assert!(AppMessage::decode(kind::WIFI_PS, &[]).is_err());
+    assert!(AppMessage::decode(kind::WIFI_PS, &[0, 0]).is_err());
+    assert!(RigMessage::decode(kind::RESUME, &[]).is_err());
+}
+
+#[test]
+fn frames_in_one_chunk_come_out_one_by_one() {
+    let mut out = Vec::new();
+    AppMessage::Close { sock: 1 }.encode(&mut out);
+    AppMessage::Idle { next_timeout: None }.encode(&mut out);
+    let mut r = FrameReader::default();
+    r.push(&out);
+    assert_eq!(r.next_frame().unwrap().unwrap().0, kind::CLOSE);
+    assert_eq!(r.next_frame().unwrap().unwrap().0, kind::IDLE);
+    assert_eq!(r.next_frame().unwrap(), None);
+}
