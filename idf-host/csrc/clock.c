@@ -8,7 +8,7 @@
 #include <sys/time.h>
 #include <time.h>
 #include <unistd.h>
-#include "hil_internal.h"
+#include "hil_port.h"
 
 int __real_clock_gettime(clockid_t clock, struct timespec *ts);
 int __real_gettimeofday(struct timeval *tv, void *tz);

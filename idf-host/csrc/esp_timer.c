@@ -12,7 +12,7 @@
  * first esp_timer_create (ESP-IDF makes it at start-up), so apps without timers have no extra task. */
 #include <stdio.h>
 #include <stdlib.h>
-#include "hil_internal.h"
+#include "hil_kernel.h"
 #include "esp_timer.h"
 
 #ifndef CONFIG_ESP_TIMER_TASK_STACK_SIZE

@@ -1,6 +1,7 @@
-/* The process entry point of a host-built app: runtime start-up, the crash report, SIGTERM and
- * SIGINT handling, the virtual clock's channel when the rig gives one, then app_main in the "main"
- * task (priority 1) like ESP-IDF. */
+/* The process entry point of a host-built app, above every layer of the runtime: start-up, the
+ * crash report, SIGTERM and SIGINT handling; the drivers' registrations with the port, the virtual
+ * clock's channel when the rig gives one, the scheduler, then app_main in the "main" task
+ * (priority 1) like ESP-IDF. */
 #define _GNU_SOURCE
 #include <pthread.h>
 #include <signal.h>
@@ -9,7 +10,9 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
-#include "hil_internal.h"
+#include "hil_drivers.h"
+#include "hil_vlink.h"
+#include "vnet.h"
 
 void app_main(void);
 
@@ -108,6 +111,8 @@ int main(void) {
         fprintf(stderr, "hil: cannot start the signal thread\n");
         return 2;
     }
+    hil_uart_init();
+    hil_vnet_init();
     if (control >= 0) hil_vlink_init(control);
     hil_sched_init();
     if (!hil_net_init()) return 2;

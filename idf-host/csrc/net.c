@@ -3,8 +3,8 @@
  * host's: HIL_NET_MAP (`LABIP:PORT=HOSTIP:PORT,…`) rewrites lab addresses in connect, sendto and
  * bind (`0.0.0.0:PORT` keys rewrite binds of that port); any other non-loopback destination is
  * refused with ENETUNREACH and a log line, so nothing leaves loopback; and the blocking calls give
- * up the CPU token while they block. The descriptor calls (read, write, fcntl, ioctl, close,
- * select, poll) hand /dev/uart/N descriptors to the UART VFS (uart_vfs.c). A build with
+ * up the CPU token while they block. The descriptor calls (read, write, fcntl, ioctl, close) hand
+ * /dev/uart/N descriptors to the UART VFS (uart_vfs.c); select and poll are select.c's. A build with
  * CONFIG_HIL_NET_DIRECT has no map: every address is used as written, and the app starts only
  * inside a network namespace that `ip netns add` made (a test's, whose interfaces carry the lab
  * addresses), never in the host's. */
@@ -21,7 +21,7 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include "hil_internal.h"
+#include "hil_drivers.h"
 #include "vnet.h"
 
 #define MAX_MAPPINGS 64
@@ -193,7 +193,6 @@ int __real_accept4(int fd, struct sockaddr *addr, socklen_t *len, int flags);
 ssize_t __real_recv(int fd, void *buf, size_t n, int flags);
 ssize_t __real_recvfrom(int fd, void *buf, size_t n, int flags, struct sockaddr *addr, socklen_t *len);
 ssize_t __real_send(int fd, const void *buf, size_t n, int flags);
-int __real_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout);
 int __real_socket(int domain, int type, int protocol);
 int __real_listen(int fd, int backlog);
 int __real_shutdown(int fd, int how);
@@ -201,7 +200,6 @@ int __real_setsockopt(int fd, int level, int name, const void *value, socklen_t 
 int __real_getsockopt(int fd, int level, int name, void *value, socklen_t *len);
 int __real_getsockname(int fd, struct sockaddr *addr, socklen_t *len);
 int __real_getpeername(int fd, struct sockaddr *addr, socklen_t *len);
-ssize_t __real_write(int fd, const void *buf, size_t n);
 int __real_fcntl(int fd, int cmd, ...);
 int __real_ioctl(int fd, unsigned long request, ...);
 
@@ -300,7 +298,11 @@ ssize_t __wrap_sendto(int fd, const void *buf, size_t n, int flags, const struct
     OFF_CPU(ssize_t, __real_sendto(fd, buf, n, flags, to, len));
 }
 
-bool hil_os_await_readable(int fd, int flags) {
+/* Real clock, off the CPU: waits until `fd` is readable as a blocking read-type call would (none
+ * with MSG_DONTWAIT in `flags` or O_NONBLOCK, else up to the socket's SO_RCVTIMEO); false (errno
+ * EAGAIN) when that timeout ran out. Then hil_os_returned(), so that the data is still unread
+ * while a dispatch may look at it. */
+static bool await_readable(int fd, int flags) {
     int fl = __real_fcntl(fd, F_GETFL);
     if ((flags & MSG_DONTWAIT) || (fl >= 0 && (fl & O_NONBLOCK))) {
         hil_os_returned();
@@ -318,6 +320,24 @@ bool hil_os_await_readable(int fd, int flags) {
     hil_os_returned();
     return r != 0;
 }
+
+/* OFF_CPU for a call that waits for `fd` to become readable (recv, accept, read): the wait is a
+ * poll the scheduler can see, the call itself then does not block. */
+#define OFF_CPU_READING(fd, flags, type, call)                             \
+    do {                                                                   \
+        struct pollfd waits_[1] = {{.fd = (fd), .events = POLLIN}};        \
+        bool released_ = hil_os_enter_waiting(waits_, 1);                  \
+        if (released_ && !await_readable((fd), (flags))) {                 \
+            hil_os_leave(released_);                                       \
+            errno = EAGAIN;                                                \
+            return (type)-1;                                               \
+        }                                                                  \
+        type result_ = (call);                                             \
+        int errno_ = errno;                                                \
+        hil_os_leave(released_);                                           \
+        errno = errno_;                                                    \
+        return result_;                                                    \
+    } while (0)
 
 int __wrap_accept(int fd, struct sockaddr *addr, socklen_t *len) {
     if (rig(fd)) return hil_vnet_accept(fd, addr, len, 0);
@@ -343,30 +363,4 @@ ssize_t __wrap_read(int fd, void *buf, size_t n) {
     if (uart_fd(fd)) return hil_uart_vfs_read(fd, buf, n);
     if (rig(fd)) return hil_vnet_recv(fd, buf, n, 0);
     OFF_CPU_READING(fd, 0, ssize_t, __real_read(fd, buf, n));
-}
-int __wrap_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout) {
-    if (hil_uart_vfs_in_sets(nfds, r, w, e)) return hil_uart_vfs_select(nfds, r, w, e, timeout);
-    if (hil_virtual) return hil_vnet_select(nfds, r, w, e, timeout, NULL);
-    struct pollfd waits[HIL_OS_FDS];
-    size_t n = 0;
-    for (int fd = 0; fd < nfds && fd < FD_SETSIZE && n < HIL_OS_FDS; fd++) {
-        short events = (short)((r && FD_ISSET(fd, r) ? POLLIN : 0) | (w && FD_ISSET(fd, w) ? POLLOUT : 0));
-        if (events) waits[n++] = (struct pollfd){.fd = fd, .events = events};
-    }
-    bool released = hil_os_enter_waiting(waits, n);
-    int result = __real_select(nfds, r, w, e, timeout);
-    int err = errno;
-    hil_os_leave(released);
-    errno = err;
-    return result;
-}
-int __wrap_poll(struct pollfd *fds, nfds_t nfds, int timeout) {
-    if (hil_uart_vfs_in_pollfds(fds, nfds)) return hil_uart_vfs_poll(fds, nfds, timeout);
-    if (hil_virtual) return hil_vnet_poll(fds, nfds, timeout);
-    bool released = hil_os_enter_waiting(fds, nfds < HIL_OS_FDS ? nfds : HIL_OS_FDS);
-    int result = __real_poll(fds, nfds, timeout);
-    int err = errno;
-    hil_os_leave(released);
-    errno = err;
-    return result;
 }

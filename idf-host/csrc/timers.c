@@ -13,7 +13,7 @@
  * on: the virtual clock's timeouts end exactly at the tick boundary. */
 #include <stdio.h>
 #include <stdlib.h>
-#include "hil_internal.h"
+#include "hil_kernel.h"
 #include "freertos/queue.h"
 #include "freertos/timers.h"
 

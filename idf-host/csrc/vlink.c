@@ -5,6 +5,10 @@
  * app sent is still in flight when time moves, and everything the rig delivers at an instant is
  * there for the app at that instant.
  *
+ * The layer on top of the runtime: it gives the port its idle exchange and its sender
+ * (hil_port_use_virtual_clock), and applies what the rig delivers through the handlers the drivers
+ * registered with the port (hil_link_on), so nothing below calls up into it.
+ *
  * Frames both ways: u32 length (little-endian, of what follows), u8 type, payload. Integers are
  * little-endian, IPv4 addresses four bytes in network order. idf_host::vclock is the other end. */
 #define _GNU_SOURCE
@@ -13,14 +17,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "hil_internal.h"
-
-bool hil_virtual;
+#include "hil_vlink.h"
 
 #define OUT_CAP (64 * 1024)
 #define MAX_FRAME (16u * 1024 * 1024)
-
-ssize_t __real_write(int fd, const void *buf, size_t n);
 
 static int link_fd = -1;
 static uint8_t out[OUT_CAP];
@@ -67,7 +67,7 @@ static void put_u32(uint8_t *p, uint32_t v) {
     for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
 }
 
-void hil_vlink_send_locked(uint8_t type, const void *head, size_t head_len, const void *body, size_t body_len) {
+static void send_locked(uint8_t type, const void *head, size_t head_len, const void *body, size_t body_len) {
     size_t frame = 5 + head_len + body_len;
     if (out_len + frame > OUT_CAP) flush();
     uint8_t header[5];
@@ -91,14 +91,6 @@ static void flush_at_exit(void) {
     out_len = 0;
 }
 
-void hil_vlink_init(int fd) {
-    link_fd = fd;
-    hil_virtual = true;
-    atexit(flush_at_exit);
-    uint8_t version[4];
-    put_u32(version, HIL_VLINK_VERSION);
-    hil_vlink_send_locked(HIL_MSG_HELLO, version, 4, NULL, 0);
-}
 
 /* Reads until `in` holds `n` bytes. */
 static void fill(size_t n) {
@@ -135,16 +127,17 @@ static void apply(size_t end, uint64_t at_ns) {
         uint8_t type = in[at + 4];
         const uint8_t *payload = in + at + 5;
         size_t n = len - 1;
-        if (type == HIL_MSG_UART_RX) hil_vuart_deliver_locked(payload[0], payload + 1, n - 1, at_ns);
-        else if (type != HIL_MSG_RESUME) hil_vnet_deliver_locked(type, payload, n);
+        hil_link_handler handler = hil_link_handler_of(type);
+        if (handler) handler(type, payload, n, at_ns);
+        else if (type != HIL_MSG_RESUME) hil_log('E', "hil", "unknown message 0x%02x from the rig", type);
         at += 4 + (size_t)len;
     }
 }
 
-uint64_t hil_vlink_idle_locked(uint64_t next_timeout_ns) {
+static uint64_t idle_locked(uint64_t next_timeout_ns) {
     uint8_t next[8];
     for (int i = 0; i < 8; i++) next[i] = (uint8_t)(next_timeout_ns >> (8 * i));
-    hil_vlink_send_locked(HIL_MSG_IDLE, next, 8, NULL, 0);
+    send_locked(HIL_MSG_IDLE, next, 8, NULL, 0);
     flush();
     /* every frame up to RESUME first: what the rig delivers happens at the instant RESUME names */
     size_t end = 0;
@@ -170,4 +163,15 @@ uint64_t hil_vlink_idle_locked(uint64_t next_timeout_ns) {
     memmove(in, in + end, in_len - end);
     in_len -= end;
     return resume_at;
+}
+
+static const struct hil_virtual_link rig_link = {.idle_locked = idle_locked, .send_locked = send_locked};
+
+void hil_vlink_init(int fd) {
+    link_fd = fd;
+    hil_port_use_virtual_clock(&rig_link);
+    atexit(flush_at_exit);
+    uint8_t version[4];
+    put_u32(version, HIL_VLINK_VERSION);
+    send_locked(HIL_MSG_HELLO, version, 4, NULL, 0);
 }

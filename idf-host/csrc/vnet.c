@@ -1,10 +1,10 @@
 /* Sockets on the virtual clock: the BSD calls of an app (lwIP's API on the chip) on sockets that
  * live in the rig. Each socket holds a host descriptor on /dev/null for its number, so numbers
  * never clash with files; its state lives here, under the scheduler lock. Connects, sends, listens
- * and closes go to the rig as messages (vlink.c); the rig answers with connections, data, EOF and
- * resets. Addresses are the lab's as the app wrote them: the rig decides what answers there.
- * Timeouts follow ESP-IDF's lwIP port: select/poll and SO_RCVTIMEO in milliseconds, waited in
- * whole ticks (ms / portTICK_PERIOD_MS). */
+ * and closes go to the rig as messages (through the port's link to vlink.c); the rig answers with
+ * connections, data, EOF and resets (vnet_rx.c). Addresses are the lab's as the app wrote them:
+ * the rig decides what answers there. SO_RCVTIMEO is in milliseconds, waited in whole ticks
+ * (ms / portTICK_PERIOD_MS), as in ESP-IDF's lwIP port. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <errno.h>
@@ -17,58 +17,23 @@
 #include <sys/select.h>
 #include <sys/socket.h>
 #include <unistd.h>
-#include "hil_internal.h"
-#include "vnet.h"
+#include "vnet_sock.h"
 
 #define MAX_FD 1024
-#define BACKLOG_MAX 8
-#define RX_MAX (1024 * 1024)
-
-enum vstate { VS_NEW, VS_CONNECTING, VS_CONNECTED, VS_LISTENING, VS_CLOSED };
-
-struct dgram {
-    struct sockaddr_in from;
-    size_t len;
-    struct dgram *next;
-    uint8_t data[];
-};
-
-struct vsock {
-    int fd;
-    uint32_t id;
-    int type; /* SOCK_STREAM or SOCK_DGRAM */
-    enum vstate state;
-    bool nonblock, eof, reset, shut_wr;
-    int error; /* pending SO_ERROR */
-    bool bound;
-    uint16_t port;
-    struct sockaddr_in peer;
-    uint32_t rcvtimeo_ms;
-    uint8_t *rx;
-    size_t rx_len, rx_cap;
-    struct dgram *dq_head, *dq_tail;
-    /* a listener's connections not yet accepted (they already receive data) */
-    struct vsock *backlog[BACKLOG_MAX];
-    int backlog_len;
-    struct vsock *next; /* every socket, with or without a descriptor */
-};
 
 static struct vsock *by_fd[MAX_FD];
 static struct vsock *all;
 static uint32_t next_id = 1;
-/* every socket wait blocks on this and re-checks its condition when woken */
-static const char net_event = 0;
-
-static struct vsock *lookup(int fd) { return fd >= 0 && fd < MAX_FD ? by_fd[fd] : NULL; }
+struct vsock *hil_vnet_lookup(int fd) { return fd >= 0 && fd < MAX_FD ? by_fd[fd] : NULL; }
 
 bool hil_vnet_owns(int fd) {
     hil_lock();
-    bool owned = lookup(fd) != NULL;
+    bool owned = hil_vnet_lookup(fd) != NULL;
     hil_unlock();
     return owned;
 }
 
-static struct vsock *by_id(uint32_t id) {
+struct vsock *hil_vnet_by_id(uint32_t id) {
     for (struct vsock *s = all; s; s = s->next)
         if (s->id == id) return s;
     return NULL;
@@ -81,11 +46,6 @@ static void put_u16(uint8_t *p, uint16_t v) {
 static void put_u32(uint8_t *p, uint32_t v) {
     for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
 }
-static uint16_t get_u16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
-static uint32_t get_u32(const uint8_t *p) {
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
 /* id, then an IPv4 endpoint (address in network order, port little-endian). */
 static size_t endpoint_head(uint8_t *head, uint32_t id, const struct sockaddr_in *a) {
     put_u32(head, id);
@@ -94,17 +54,10 @@ static size_t endpoint_head(uint8_t *head, uint32_t id, const struct sockaddr_in
     return 10;
 }
 
-static void read_endpoint(const uint8_t *p, struct sockaddr_in *a) {
-    memset(a, 0, sizeof *a);
-    a->sin_family = AF_INET;
-    memcpy(&a->sin_addr.s_addr, p, 4);
-    a->sin_port = htons(get_u16(p + 4));
-}
-
-static void send_id(uint8_t type, uint32_t id) {
+void hil_vnet_send_id(uint8_t type, uint32_t id) {
     uint8_t head[4];
     put_u32(head, id);
-    hil_vlink_send_locked(type, head, 4, NULL, 0);
+    hil_link_send_locked(type, head, 4, NULL, 0);
 }
 
 /* Gives `s` a descriptor (on /dev/null, so its number is the app's own). */
@@ -122,7 +75,7 @@ static bool give_fd(struct vsock *s) {
 }
 
 /* A socket without a descriptor yet. */
-static struct vsock *new_vsock(int type, uint32_t id) {
+struct vsock *hil_vnet_new_sock(int type, uint32_t id) {
     struct vsock *s = calloc(1, sizeof *s);
     if (!s) {
         errno = ENOMEM;
@@ -148,7 +101,7 @@ static void free_vsock(struct vsock *s) {
         free(d);
     }
     for (int i = 0; i < s->backlog_len; i++) {
-        send_id(HIL_MSG_CLOSE, s->backlog[i]->id);
+        hil_vnet_send_id(HIL_MSG_CLOSE, s->backlog[i]->id);
         free_vsock(s->backlog[i]);
     }
     free(s->rx);
@@ -173,7 +126,7 @@ int hil_vnet_socket(int domain, int type, int protocol) {
     if (domain != AF_INET) return fail(EAFNOSUPPORT);
     if (base != SOCK_STREAM && base != SOCK_DGRAM) return fail(EPROTONOSUPPORT);
     hil_lock();
-    struct vsock *s = new_vsock(base, next_id++);
+    struct vsock *s = hil_vnet_new_sock(base, next_id++);
     int fd = -1;
     if (s && give_fd(s)) {
         s->nonblock = (type & SOCK_NONBLOCK) != 0;
@@ -187,10 +140,10 @@ int hil_vnet_socket(int domain, int type, int protocol) {
 
 int hil_vnet_close(int fd) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     if (s) {
-        if (s->state != VS_NEW && s->state != VS_CLOSED) send_id(HIL_MSG_CLOSE, s->id);
-        else if (s->type == SOCK_DGRAM && s->bound) send_id(HIL_MSG_CLOSE, s->id);
+        if (s->state != VS_NEW && s->state != VS_CLOSED) hil_vnet_send_id(HIL_MSG_CLOSE, s->id);
+        else if (s->type == SOCK_DGRAM && s->bound) hil_vnet_send_id(HIL_MSG_CLOSE, s->id);
         free_vsock(s);
     }
     hil_unlock();
@@ -206,7 +159,7 @@ int hil_vnet_bind(int fd, const struct sockaddr *addr, socklen_t len) {
     const struct sockaddr_in *in = as_in(addr, len);
     if (!in) return fail(EAFNOSUPPORT);
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (s->bound) {
         rc = fail(EINVAL);
@@ -217,7 +170,7 @@ int hil_vnet_bind(int fd, const struct sockaddr *addr, socklen_t len) {
             uint8_t head[6];
             put_u32(head, s->id);
             put_u16(head + 4, s->port);
-            hil_vlink_send_locked(HIL_MSG_UDP_BIND, head, 6, NULL, 0);
+            hil_link_send_locked(HIL_MSG_UDP_BIND, head, 6, NULL, 0);
         }
     }
     hil_unlock();
@@ -227,7 +180,7 @@ int hil_vnet_bind(int fd, const struct sockaddr *addr, socklen_t len) {
 int hil_vnet_listen(int fd, int backlog) {
     (void)backlog;
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (s->type != SOCK_STREAM) rc = fail(EOPNOTSUPP);
     else if (!s->bound) rc = fail(EDESTADDRREQ);
@@ -236,7 +189,7 @@ int hil_vnet_listen(int fd, int backlog) {
         uint8_t head[6];
         put_u32(head, s->id);
         put_u16(head + 4, s->port);
-        hil_vlink_send_locked(HIL_MSG_TCP_LISTEN, head, 6, NULL, 0);
+        hil_link_send_locked(HIL_MSG_TCP_LISTEN, head, 6, NULL, 0);
     }
     hil_unlock();
     return rc;
@@ -246,7 +199,7 @@ int hil_vnet_connect(int fd, const struct sockaddr *addr, socklen_t len) {
     const struct sockaddr_in *in = as_in(addr, len);
     if (!in) return fail(EAFNOSUPPORT);
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (s->type == SOCK_DGRAM) {
         s->peer = *in; /* the default destination */
@@ -262,11 +215,11 @@ int hil_vnet_connect(int fd, const struct sockaddr *addr, socklen_t len) {
         s->state = VS_CONNECTING;
         uint8_t head[10];
         endpoint_head(head, s->id, in);
-        hil_vlink_send_locked(HIL_MSG_TCP_CONNECT, head, sizeof head, NULL, 0);
+        hil_link_send_locked(HIL_MSG_TCP_CONNECT, head, sizeof head, NULL, 0);
         if (s->nonblock) {
             rc = fail(EINPROGRESS);
         } else {
-            while (s->state == VS_CONNECTING) hil_wait_locked(&net_event, HIL_FOREVER);
+            while (s->state == VS_CONNECTING) hil_wait_locked(hil_vnet_event(), HIL_FOREVER);
             if (s->state != VS_CONNECTED) {
                 rc = fail(s->error ? s->error : ECONNREFUSED);
                 s->error = 0;
@@ -279,14 +232,14 @@ int hil_vnet_connect(int fd, const struct sockaddr *addr, socklen_t len) {
 
 int hil_vnet_accept(int fd, struct sockaddr *addr, socklen_t *len, int flags) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc;
     if (s->state != VS_LISTENING) {
         rc = fail(EINVAL);
     } else {
         uint64_t deadline = ms_deadline(s->rcvtimeo_ms);
         bool timed_out = false;
-        while (s->backlog_len == 0 && !s->nonblock && !timed_out) timed_out = !hil_wait_locked(&net_event, deadline);
+        while (s->backlog_len == 0 && !s->nonblock && !timed_out) timed_out = !hil_wait_locked(hil_vnet_event(), deadline);
         if (s->backlog_len == 0) {
             rc = fail(EAGAIN);
         } else {
@@ -313,7 +266,7 @@ int hil_vnet_accept(int fd, struct sockaddr *addr, socklen_t *len, int flags) {
 ssize_t hil_vnet_send(int fd, const void *buf, size_t n, int flags) {
     (void)flags;
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     ssize_t rc;
     if (s->type == SOCK_DGRAM) {
         hil_unlock();
@@ -325,7 +278,7 @@ ssize_t hil_vnet_send(int fd, const void *buf, size_t n, int flags) {
     else {
         uint8_t head[4];
         put_u32(head, s->id);
-        hil_vlink_send_locked(HIL_MSG_TCP_SEND, head, 4, buf, n);
+        hil_link_send_locked(HIL_MSG_TCP_SEND, head, 4, buf, n);
         rc = (ssize_t)n;
     }
     hil_unlock();
@@ -334,7 +287,7 @@ ssize_t hil_vnet_send(int fd, const void *buf, size_t n, int flags) {
 
 ssize_t hil_vnet_sendto(int fd, const void *buf, size_t n, int flags, const struct sockaddr *addr, socklen_t len) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     bool stream = s->type == SOCK_STREAM;
     hil_unlock();
     if (stream) return hil_vnet_send(fd, buf, n, flags);
@@ -343,25 +296,14 @@ ssize_t hil_vnet_sendto(int fd, const void *buf, size_t n, int flags, const stru
     hil_lock();
     uint8_t head[10];
     endpoint_head(head, s->id, to);
-    hil_vlink_send_locked(HIL_MSG_UDP_SEND, head, sizeof head, buf, n);
+    hil_link_send_locked(HIL_MSG_UDP_SEND, head, sizeof head, buf, n);
     hil_unlock();
     return (ssize_t)n;
 }
 
-static bool readable(const struct vsock *s) {
-    if (s->state == VS_LISTENING) return s->backlog_len > 0;
-    if (s->type == SOCK_DGRAM) return s->dq_head != NULL;
-    return s->rx_len > 0 || s->eof || s->reset || (s->state == VS_CLOSED && s->error);
-}
-
-static bool writable(const struct vsock *s) {
-    if (s->type == SOCK_DGRAM) return true;
-    return s->state == VS_CONNECTED || s->reset || (s->state == VS_CLOSED && s->error);
-}
-
 ssize_t hil_vnet_recvfrom(int fd, void *buf, size_t n, int flags, struct sockaddr *addr, socklen_t *len) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     ssize_t rc;
     bool dontwait = s->nonblock || (flags & MSG_DONTWAIT);
     if (s->type == SOCK_STREAM && s->state != VS_CONNECTED && s->state != VS_CLOSED) {
@@ -370,8 +312,8 @@ ssize_t hil_vnet_recvfrom(int fd, void *buf, size_t n, int flags, struct sockadd
     }
     uint64_t deadline = ms_deadline(s->rcvtimeo_ms);
     bool timed_out = false;
-    while (!readable(s) && !dontwait && !timed_out) timed_out = !hil_wait_locked(&net_event, deadline);
-    if (!readable(s)) {
+    while (!hil_vnet_readable(s) && !dontwait && !timed_out) timed_out = !hil_wait_locked(hil_vnet_event(), deadline);
+    if (!hil_vnet_readable(s)) {
         rc = fail(EAGAIN);
     } else if (s->type == SOCK_DGRAM) {
         struct dgram *d = s->dq_head;
@@ -415,12 +357,12 @@ ssize_t hil_vnet_recv(int fd, void *buf, size_t n, int flags) { return hil_vnet_
 
 int hil_vnet_shutdown(int fd, int how) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (s->type != SOCK_STREAM || s->state != VS_CONNECTED) rc = fail(ENOTCONN);
     else if ((how == SHUT_WR || how == SHUT_RDWR) && !s->shut_wr) {
         s->shut_wr = true;
-        send_id(HIL_MSG_CLOSE, s->id);
+        hil_vnet_send_id(HIL_MSG_CLOSE, s->id);
     }
     hil_unlock();
     return rc;
@@ -428,7 +370,7 @@ int hil_vnet_shutdown(int fd, int how) {
 
 int hil_vnet_setsockopt(int fd, int level, int name, const void *value, socklen_t len) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (level == SOL_SOCKET && name == SO_RCVTIMEO) {
         if (!value || len < (socklen_t)sizeof(struct timeval)) rc = fail(EINVAL);
@@ -445,7 +387,7 @@ int hil_vnet_setsockopt(int fd, int level, int name, const void *value, socklen_
 int hil_vnet_getsockopt(int fd, int level, int name, void *value, socklen_t *len) {
     if (!value || !len || *len < (socklen_t)sizeof(int)) return fail(EINVAL);
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int v = 0;
     if (level == SOL_SOCKET && name == SO_ERROR) {
         v = s->error;
@@ -467,7 +409,7 @@ int hil_vnet_getsockopt(int fd, int level, int name, void *value, socklen_t *len
 
 int hil_vnet_fcntl(int fd, int cmd, long arg) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (cmd == F_GETFL) rc = O_RDWR | (s->nonblock ? O_NONBLOCK : 0);
     else if (cmd == F_SETFL) s->nonblock = (arg & O_NONBLOCK) != 0;
@@ -477,7 +419,7 @@ int hil_vnet_fcntl(int fd, int cmd, long arg) {
 
 int hil_vnet_ioctl(int fd, unsigned long request, void *arg) {
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
     if (request == FIONBIO && arg) s->nonblock = *(int *)arg != 0;
     else if (request == FIONREAD && arg) *(int *)arg = (int)(s->type == SOCK_DGRAM ? (s->dq_head ? s->dq_head->len : 0) : s->rx_len);
@@ -489,7 +431,7 @@ int hil_vnet_ioctl(int fd, unsigned long request, void *arg) {
 int hil_vnet_getname(int fd, struct sockaddr *addr, socklen_t *len, bool peer) {
     if (!addr || !len) return fail(EINVAL);
     hil_lock();
-    struct vsock *s = lookup(fd);
+    struct vsock *s = hil_vnet_lookup(fd);
     struct sockaddr_in a = {.sin_family = AF_INET};
     int rc = 0;
     if (peer) {
@@ -508,165 +450,3 @@ int hil_vnet_getname(int fd, struct sockaddr *addr, socklen_t *len, bool peer) {
     return rc;
 }
 
-/* ms of a select/poll timeout as lwIP counts it; -1 for none. */
-static uint64_t wait_deadline(long ms) {
-    if (ms < 0) return HIL_FOREVER;
-    return hil_ticks_deadline_ns((TickType_t)((unsigned long)ms / portTICK_PERIOD_MS));
-}
-
-/* Readiness of one descriptor (a rig socket, or a host one polled without waiting). */
-static short ready_events(int fd, short want) {
-    struct vsock *s = lookup(fd);
-    if (!s) {
-        struct pollfd p = {.fd = fd, .events = want};
-        return __real_poll(&p, 1, 0) > 0 ? p.revents : 0;
-    }
-    short got = 0;
-    if ((want & POLLIN) && readable(s)) got |= POLLIN;
-    if ((want & POLLOUT) && writable(s)) got |= POLLOUT;
-    if (s->reset || (s->state == VS_CLOSED && s->error)) got |= POLLERR;
-    if (s->eof) got |= POLLHUP;
-    return got;
-}
-
-int hil_vnet_poll(struct pollfd *fds, nfds_t nfds, int timeout_ms) {
-    hil_lock();
-    uint64_t deadline = timeout_ms == 0 ? 0 : wait_deadline(timeout_ms);
-    int ready;
-    for (;;) {
-        ready = 0;
-        for (nfds_t i = 0; i < nfds; i++) {
-            fds[i].revents = fds[i].fd < 0 ? 0 : ready_events(fds[i].fd, fds[i].events);
-            if (fds[i].revents) ready++;
-        }
-        if (ready || timeout_ms == 0 || !hil_wait_locked(&net_event, deadline)) break;
-    }
-    if (!ready) /* woken by the timeout: one last look */
-        for (nfds_t i = 0; i < nfds; i++) {
-            fds[i].revents = fds[i].fd < 0 ? 0 : ready_events(fds[i].fd, fds[i].events);
-            if (fds[i].revents) ready++;
-        }
-    hil_unlock();
-    return ready;
-}
-
-const void *hil_vnet_event(void) { return &net_event; }
-
-int hil_vnet_select(int nfds, fd_set *r, fd_set *w, fd_set *e, struct timeval *timeout, const bool *stop) {
-    if (nfds < 0 || nfds > FD_SETSIZE) return fail(EINVAL);
-    fd_set in_r, in_w, in_e;
-    FD_ZERO(&in_r);
-    FD_ZERO(&in_w);
-    FD_ZERO(&in_e);
-    if (r) in_r = *r;
-    if (w) in_w = *w;
-    if (e) in_e = *e;
-    bool poll_only = timeout && timeout->tv_sec == 0 && timeout->tv_usec == 0;
-    long ms = -1;
-    if (timeout && !poll_only) {
-        ms = (long)timeout->tv_sec * 1000 + ((long)timeout->tv_usec + 500) / 1000;
-        if (ms <= 0) ms = 1;
-    }
-    hil_lock();
-    uint64_t deadline = poll_only ? 0 : wait_deadline(ms);
-    int ready;
-    bool last_look = false;
-    for (;;) {
-        ready = 0;
-        if (r) FD_ZERO(r);
-        if (w) FD_ZERO(w);
-        if (e) FD_ZERO(e);
-        for (int fd = 0; fd < nfds; fd++) {
-            short want = (FD_ISSET(fd, &in_r) ? POLLIN : 0) | (FD_ISSET(fd, &in_w) ? POLLOUT : 0);
-            if (!want && !FD_ISSET(fd, &in_e)) continue;
-            short got = ready_events(fd, want);
-            if (r && FD_ISSET(fd, &in_r) && (got & (POLLIN | POLLHUP | POLLERR))) FD_SET(fd, r), ready++;
-            if (w && FD_ISSET(fd, &in_w) && (got & (POLLOUT | POLLERR))) FD_SET(fd, w), ready++;
-            if (e && FD_ISSET(fd, &in_e) && (got & POLLERR)) FD_SET(fd, e), ready++;
-        }
-        if (ready || poll_only || last_look || (stop && *stop)) break;
-        last_look = !hil_wait_locked(&net_event, deadline);
-    }
-    hil_unlock();
-    return ready;
-}
-
-/* ---- deliveries from the rig ---- */
-
-static void rx_append(struct vsock *s, const uint8_t *p, size_t n) {
-    if (s->rx_len + n > RX_MAX) {
-        hil_log('W', "hil-net", "socket %d: receive buffer full, %zu bytes dropped", s->fd, n);
-        return;
-    }
-    if (s->rx_len + n > s->rx_cap) {
-        size_t cap = s->rx_cap ? s->rx_cap : 1024;
-        while (cap < s->rx_len + n) cap *= 2;
-        uint8_t *grown = realloc(s->rx, cap);
-        if (!grown) return;
-        s->rx = grown;
-        s->rx_cap = cap;
-    }
-    memcpy(s->rx + s->rx_len, p, n);
-    s->rx_len += n;
-}
-
-void hil_vnet_deliver_locked(uint8_t type, const uint8_t *p, size_t n) {
-    if (n < 4) return;
-    struct vsock *s = by_id(get_u32(p));
-    switch (type) {
-    case HIL_MSG_TCP_CONNECTED:
-        if (s && s->state == VS_CONNECTING) s->state = VS_CONNECTED;
-        break;
-    case HIL_MSG_TCP_REFUSED:
-        if (s && s->state == VS_CONNECTING && n >= 8) {
-            s->state = VS_CLOSED;
-            s->error = (int)get_u32(p + 4);
-        }
-        break;
-    case HIL_MSG_TCP_ACCEPTED:
-        if (n < 14) return;
-        struct vsock *c = s && s->state == VS_LISTENING && s->backlog_len < BACKLOG_MAX
-                              ? new_vsock(SOCK_STREAM, get_u32(p + 4))
-                              : NULL;
-        if (c) {
-            c->state = VS_CONNECTED;
-            read_endpoint(p + 8, &c->peer);
-            s->backlog[s->backlog_len++] = c;
-        } else {
-            send_id(HIL_MSG_CLOSE, get_u32(p + 4)); /* nobody listens (or the backlog is full) */
-        }
-        break;
-    case HIL_MSG_TCP_DATA:
-        if (s && s->type == SOCK_STREAM) rx_append(s, p + 4, n - 4);
-        break;
-    case HIL_MSG_TCP_EOF:
-        if (s) s->eof = true;
-        break;
-    case HIL_MSG_TCP_RESET:
-        if (s) {
-            s->reset = true;
-            if (s->state == VS_CONNECTING) {
-                s->state = VS_CLOSED;
-                s->error = ECONNREFUSED;
-            }
-        }
-        break;
-    case HIL_MSG_UDP_DATA:
-        if (s && s->type == SOCK_DGRAM && n >= 10) {
-            struct dgram *d = malloc(sizeof *d + (n - 10));
-            if (!d) return;
-            read_endpoint(p + 4, &d->from);
-            d->len = n - 10;
-            memcpy(d->data, p + 10, d->len);
-            d->next = NULL;
-            if (s->dq_tail) s->dq_tail->next = d;
-            else s->dq_head = d;
-            s->dq_tail = d;
-        }
-        break;
-    default:
-        hil_log('E', "hil", "unknown message 0x%02x from the rig", type);
-        return;
-    }
-    hil_wake_locked(&net_event);
-}

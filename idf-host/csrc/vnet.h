@@ -1,11 +1,14 @@
-/* Sockets on the virtual clock (vnet.c): the calls net.c's wrappers hand over for descriptors the
- * rig owns. Not seen by apps. */
+/* Sockets on the virtual clock (vnet.c, vnet_rx.c), in the drivers' layer: the calls net.c's
+ * wrappers hand over for descriptors the rig owns, and lwIP's select the select layer uses. Not
+ * seen by apps. */
 #pragma once
 #include <poll.h>
 #include <stdbool.h>
 #include <sys/select.h>
 #include <sys/socket.h>
 
+/* Start-up: registers the handlers of the rig's TCP_* and UDP_DATA messages with the port. */
+void hil_vnet_init(void);
 /* Whether `fd` is a socket of the rig's (virtual clock only). */
 bool hil_vnet_owns(int fd);
 

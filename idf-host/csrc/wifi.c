@@ -7,7 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "hil_internal.h"
+#include "hil_drivers.h"
 #include "esp_event.h"
 #include "esp_netif.h"
 #include "esp_wifi.h"
@@ -285,7 +285,7 @@ esp_err_t esp_wifi_set_ps(wifi_ps_type_t type) {
     if (hil_virtual) {
         uint8_t mode = (uint8_t)type;
         hil_lock();
-        hil_vlink_send_locked(HIL_MSG_WIFI_PS, &mode, 1, NULL, 0);
+        hil_link_send_locked(HIL_MSG_WIFI_PS, &mode, 1, NULL, 0);
         hil_unlock();
     } else {
         hil_net_tell_rig("HIL_WIFI_PS_ADDR", (uint8_t)type);

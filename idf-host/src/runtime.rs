@@ -8,29 +8,46 @@ use crate::IdfError;
 
 /// Every runtime file, by path relative to the crate: (path, contents).
 pub const FILES: &[(&str, &str)] = &[
-    ("csrc/cbor.c", include_str!("../csrc/cbor.c")),
+    (
+        "csrc/cbor_encoder.c",
+        include_str!("../csrc/cbor_encoder.c"),
+    ),
+    ("csrc/cbor_parser.c", include_str!("../csrc/cbor_parser.c")),
     ("csrc/chip.c", include_str!("../csrc/chip.c")),
     ("csrc/clock.c", include_str!("../csrc/clock.c")),
     ("csrc/esp.c", include_str!("../csrc/esp.c")),
     ("csrc/esp_timer.c", include_str!("../csrc/esp_timer.c")),
     (
+        "csrc/event_groups.c",
+        include_str!("../csrc/event_groups.c"),
+    ),
+    (
         "csrc/examples_common.c",
         include_str!("../csrc/examples_common.c"),
     ),
-    ("csrc/freertos.c", include_str!("../csrc/freertos.c")),
-    (
-        "csrc/hil_internal.h",
-        include_str!("../csrc/hil_internal.h"),
-    ),
+    ("csrc/hil_drivers.h", include_str!("../csrc/hil_drivers.h")),
+    ("csrc/hil_kernel.h", include_str!("../csrc/hil_kernel.h")),
+    ("csrc/hil_port.h", include_str!("../csrc/hil_port.h")),
+    ("csrc/hil_task.h", include_str!("../csrc/hil_task.h")),
+    ("csrc/hil_vlink.h", include_str!("../csrc/hil_vlink.h")),
+    ("csrc/log.c", include_str!("../csrc/log.c")),
     ("csrc/log_buffer.c", include_str!("../csrc/log_buffer.c")),
     ("csrc/main.c", include_str!("../csrc/main.c")),
     ("csrc/net.c", include_str!("../csrc/net.c")),
+    ("csrc/port.c", include_str!("../csrc/port.c")),
+    ("csrc/queue.c", include_str!("../csrc/queue.c")),
+    ("csrc/select.c", include_str!("../csrc/select.c")),
+    ("csrc/tasks.c", include_str!("../csrc/tasks.c")),
     ("csrc/timers.c", include_str!("../csrc/timers.c")),
     ("csrc/uart.c", include_str!("../csrc/uart.c")),
+    ("csrc/uart_rx.c", include_str!("../csrc/uart_rx.c")),
+    ("csrc/uart_state.h", include_str!("../csrc/uart_state.h")),
     ("csrc/uart_vfs.c", include_str!("../csrc/uart_vfs.c")),
     ("csrc/vlink.c", include_str!("../csrc/vlink.c")),
     ("csrc/vnet.c", include_str!("../csrc/vnet.c")),
     ("csrc/vnet.h", include_str!("../csrc/vnet.h")),
+    ("csrc/vnet_rx.c", include_str!("../csrc/vnet_rx.c")),
+    ("csrc/vnet_sock.h", include_str!("../csrc/vnet_sock.h")),
     ("csrc/wifi.c", include_str!("../csrc/wifi.c")),
     ("include/cbor.h", include_str!("../include/cbor.h")),
     (
@@ -40,6 +57,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/driver/uart.h",
         include_str!("../include/driver/uart.h"),
+    ),
+    (
+        "include/driver/uart_select.h",
+        include_str!("../include/driver/uart_select.h"),
     ),
     (
         "include/driver/uart_vfs.h",
@@ -153,21 +174,29 @@ pub const FILES: &[(&str, &str)] = &[
 
 /// The runtime's C sources, compiled with every app.
 pub const SOURCES: &[&str] = &[
-    "csrc/cbor.c",
+    "csrc/cbor_encoder.c",
+    "csrc/cbor_parser.c",
     "csrc/chip.c",
     "csrc/clock.c",
     "csrc/esp.c",
     "csrc/esp_timer.c",
+    "csrc/event_groups.c",
     "csrc/examples_common.c",
-    "csrc/freertos.c",
+    "csrc/log.c",
     "csrc/log_buffer.c",
     "csrc/main.c",
     "csrc/net.c",
+    "csrc/port.c",
+    "csrc/queue.c",
+    "csrc/select.c",
+    "csrc/tasks.c",
     "csrc/timers.c",
     "csrc/uart.c",
+    "csrc/uart_rx.c",
     "csrc/uart_vfs.c",
     "csrc/vlink.c",
     "csrc/vnet.c",
+    "csrc/vnet_rx.c",
     "csrc/wifi.c",
 ];
 
@@ -189,9 +218,10 @@ pub const CFLAGS: &[&str] = &[
 /// Libraries every app links.
 pub const LIBS: &[&str] = &["-lcjson", "-lm", "-pthread"];
 
-/// libc calls routed to the runtime's wrappers (csrc/net.c, csrc/clock.c, csrc/uart_vfs.c): on the
-/// real clock the blocking ones give up the FreeRTOS CPU token; on the virtual clock sockets live
-/// in the rig and every clock is the rig's; `/dev/uart/N` descriptors are the UART VFS's.
+/// libc calls routed to the runtime's wrappers (csrc/net.c, csrc/select.c, csrc/clock.c,
+/// csrc/uart_vfs.c): on the real clock the blocking ones give up the FreeRTOS CPU token; on the
+/// virtual clock sockets live in the rig and every clock is the rig's; `/dev/uart/N` descriptors
+/// are the UART VFS's.
 const WRAPPED: &[&str] = &[
     "open",
     "open64",

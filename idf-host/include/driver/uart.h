@@ -1,7 +1,7 @@
 /* driver/uart.h for the host build (ESP-IDF 5.2): UART_NUM_n is the device at env HIL_UART_<n>
  * (HIL_SERIAL also names UART 2) in raw mode at the configured baud, or the rig's wire on the
  * virtual clock. Receiving follows ESP-IDF's driver: ring buffer, event queue, pattern detection
- * (csrc/uart.c); writes go straight out. */
+ * (csrc/uart.c, csrc/uart_rx.c); writes go straight out. */
 #pragma once
 #include <stdbool.h>
 #include <stddef.h>
