@@ -176,9 +176,8 @@ fn tcp_agent_port_takes_toolbox_commands() {
     let mut toolbox = TcpStream::connect(addr).unwrap();
     toolbox.write_all(&frame(300.0, 300.0)).unwrap();
     wait_for(&core, "the command", |c| c.counters().commands == 1);
-    wait_for(&core, "the robot to drive", |c| {
-        c.true_pose_at(start.elapsed()).x > 0.0
-    });
+    // under load the stop could otherwise land before the wheels turned at all
+    wait_for(&core, "the wheels to turn", |c| c.wheel_speeds_rpm()[0] > 0.0);
     // robotat_3pi_force_stop sends [0, 0], from a new connection.
     drop(toolbox);
     let mut toolbox = TcpStream::connect(addr).unwrap();
@@ -189,6 +188,7 @@ fn tcp_agent_port_takes_toolbox_commands() {
     });
     let counters = core.lock().unwrap().counters();
     assert_eq!(counters.reports, 0, "report mode off sends nothing");
+    assert!(core.lock().unwrap().true_pose_at(start.elapsed()).x > 0.0);
     running.join().unwrap();
 }
 
