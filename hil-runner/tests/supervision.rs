@@ -212,16 +212,9 @@ fn wait_exit(child: &mut std::process::Child, limit: Duration) -> Option<std::pr
     None
 }
 
-/// A real-clock run signalled once the firmware runs (`signals` sent in a
-/// row): the exit code, the summary (if written) and the marker's survivors.
-fn signalled(
-    name: &str,
-    firmware_cmd: &str,
-    marker: &str,
-    signals: &[i32],
-) -> (Option<i32>, Option<serde_json::Value>, Duration) {
-    let out = scratch(name);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+/// A 30 s real-clock run of route 1 with `exec:FIRMWARE_CMD`, its output discarded.
+fn spawn_route1(firmware_cmd: &str, out: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
         .current_dir(root())
         .args([
             "run",
@@ -236,7 +229,19 @@ fn signalled(
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+/// A real-clock run signalled once the firmware runs (`signals` sent in a
+/// row): the exit code, the summary (if written) and the marker's survivors.
+fn signalled(
+    name: &str,
+    firmware_cmd: &str,
+    marker: &str,
+    signals: &[i32],
+) -> (Option<i32>, Option<serde_json::Value>, Duration) {
+    let out = scratch(name);
+    let mut child = spawn_route1(firmware_cmd, &out);
     assert!(
         wait_for_process(marker, Duration::from_secs(10)),
         "{name}: the firmware started"
@@ -475,24 +480,8 @@ fn config_dirs_of(pid: u32) -> Vec<String> {
 fn no_firmware_config_is_left_by_a_forced_exit_or_a_killed_runner() {
     let _turn = realtime_turn::take();
     let out = scratch("config-left");
-    let start = |marker: &str| {
-        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-            .current_dir(root())
-            .args([
-                "run",
-                "fixtures/scenarios/route1.toml",
-                "--firmware",
-                &format!("exec:sh -c 'trap \"\" TERM; sleep {marker}'"),
-                "--set",
-                "duration=30",
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap()
-    };
+    let start =
+        |marker: &str| spawn_route1(&format!("sh -c 'trap \"\" TERM; sleep {marker}'"), &out);
     // a second Ctrl-C: the forced exit removes it
     let marker_a = marker(1011);
     let mut child = start(&marker_a);
