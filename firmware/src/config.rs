@@ -41,6 +41,12 @@ pub struct FirmwareConfig {
     pub robotat_period_ms: u64,
     /// A pose reply not complete this long after its request is given up.
     pub robotat_timeout_ms: u64,
+    /// A pose reply not complete this long after its request (or twice the
+    /// slowest of the last eight round trips, when that is longer) is asked
+    /// for again, the first request still awaited (a dropped reply then costs
+    /// a retry, not the whole timeout). 0: the published firmware, one request
+    /// at a time, each awaited for `robotat_timeout_ms`.
+    pub robotat_retry_ms: u64,
     pub telemetry_period_ms: u64,
     /// First wait before reconnecting to the Robotat server; doubles per failure.
     pub reconnect_initial_ms: u64,
@@ -50,6 +56,14 @@ pub struct FirmwareConfig {
     /// With no odometry report for this long, the controller runs at each
     /// command tick on the mocap-corrected estimate instead.
     pub odometry_timeout_ms: u64,
+    /// The safety stop near a stale pose: after driving half this far (m) on
+    /// odometry alone since the last mocap correction the robot slows down in
+    /// proportion, and at this distance it stops until a pose corrects it.
+    /// Odometry's heading drifts with distance, not time (fake-3pi's ±0.3 %
+    /// wheel scale error: 0.08 rad per metre), so the limit is a distance. 0:
+    /// the published firmware, which drives on odometry for as long as the
+    /// mocap is silent.
+    pub stale_pose_stop_m: f64,
 }
 
 impl Default for FirmwareConfig {
@@ -68,11 +82,13 @@ impl Default for FirmwareConfig {
             command_period_ms: 100,
             robotat_period_ms: 100,
             robotat_timeout_ms: 1000,
+            robotat_retry_ms: 150,
             telemetry_period_ms: 100,
             reconnect_initial_ms: 500,
             reconnect_max_ms: 5000,
             serial_baud: 115_200,
             odometry_timeout_ms: 300,
+            stale_pose_stop_m: 0.6,
         }
     }
 }
@@ -151,6 +167,7 @@ impl FirmwareConfig {
         non_negative("ekf.sigma_theta", self.ekf.sigma_theta)?;
         positive("ekf.initial_p", self.ekf.initial_p)?;
         non_negative("ekf.heading_gate_rad", self.ekf.heading_gate_rad)?;
+        non_negative("stale_pose_stop_m", self.stale_pose_stop_m)?;
         positive("geometry.wheel_radius_mm", self.geometry.wheel_radius_mm)?;
         positive("geometry.half_axle_mm", self.geometry.half_axle_mm)?;
         finite("first_goal.x", self.first_goal.x)?;

@@ -20,10 +20,20 @@ pub struct MocapCounters {
     pub frozen: u64,
     /// All-zero samples or replies without a body (skipped).
     pub untracked: u64,
-    /// Requests with no complete reply within the timeout (skipped).
+    /// Requests with no complete reply within the timeout, or older than the
+    /// one a reply answered (the server dropped them).
     pub timeouts: u64,
+    /// Requests sent while an earlier one was still awaiting its reply (past
+    /// its retry deadline, `robotat_retry_ms`).
+    pub retries: u64,
     /// Replies that were not a pose (skipped).
     pub malformed: u64,
+    /// Controller steps whose speed was cut because the pose was stale (the
+    /// robot had driven more than half of `stale_pose_stop_m` on odometry alone).
+    pub stale_pose_slowdowns: u64,
+    /// Command ticks at which the robot, stopped by a stale pose, retraced its
+    /// steps (a command it had sent since the last correction, negated).
+    pub retrace_steps: u64,
 }
 
 /// Counters of the serial link.

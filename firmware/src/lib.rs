@@ -14,7 +14,8 @@
 //! [`links`] (its outside world as traits), [`counters`], `schedule` (when
 //! the periodic tasks fall due), `robotat_client` (the Robotat client state
 //! machine), `alignment` (mocap pose to the estimate's moment), [`screening`]
-//! (what it trusts of its inputs), [`control`], [`ekf`] and [`tasks`] (the
+//! (what it trusts of its inputs), [`safety`] (the stop near a stale pose),
+//! [`control`], [`ekf`] and [`tasks`] (the
 //! tasks themselves). The byte formats are [`robot_wire`]'s, re-exported as
 //! [`wire`].
 //!
@@ -31,6 +32,7 @@ pub mod host;
 pub mod links;
 pub mod memory;
 mod robotat_client;
+pub mod safety;
 mod schedule;
 pub mod screening;
 pub mod tasks;

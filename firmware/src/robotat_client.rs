@@ -1,8 +1,18 @@
-//! The Robotat client state machine (SPEC §3, §6): connect with doubling
-//! backoff, one pose request at a time, its reply awaited up to a timeout in a
-//! fixed receive buffer, bytes with no request outstanding dropped, and the
-//! link dropped and reconnected on any error. The requests go out in step with
-//! the odometry reports (see [`RobotatClient::request_due`]).
+//! The Robotat client state machine (SPEC §3, §3a, §6): connect with doubling
+//! backoff, pose requests in step with the odometry reports (see
+//! [`RobotatClient::request_due`]), replies read into a fixed receive buffer,
+//! bytes with no request outstanding dropped, and the link dropped and
+//! reconnected on any error.
+//!
+//! A reply that has not come by its retry deadline (`robotat_retry_ms`, or
+//! twice the slowest of the last round trips, whichever is longer) is asked
+//! for again while the first request stays outstanding, up to
+//! [`MAX_OUTSTANDING`] requests, each given up `robotat_timeout_ms` after it
+//! went out. The server answers in order but may drop a reply, so a reply
+//! with several requests outstanding answers one of them, and every older one
+//! was dropped: which one is the caller's to say ([`RobotatClient::resolve`]),
+//! from the reply's content. `robotat_retry_ms = 0` is the published firmware:
+//! one request at a time, its reply awaited for the whole timeout.
 
 use std::io;
 use std::time::Duration;
@@ -21,20 +31,16 @@ const REPLY_CAPACITY: usize = 512;
 pub(crate) const READ_CHUNK: usize = 256;
 /// Reads per link per poll, so one poll stays bounded whatever arrives.
 pub(crate) const MAX_READS: usize = 64;
-
-/// Where the client stands.
-enum Status {
-    Disconnected { retry_at: Duration },
-    Idle,
-    Awaiting { deadline: Duration },
-}
+/// Requests outstanding at once at most (the first and its retries).
+pub(crate) const MAX_OUTSTANDING: usize = 4;
+/// Round trips remembered for the retry deadline.
+const RTT_HISTORY: usize = 8;
 
 /// What one [`RobotatClient::service`] came to.
 pub(crate) struct Serviced {
-    /// The reply to the outstanding request, complete (or refused) in this poll.
+    /// A complete (or refused) reply to one of the outstanding requests; say
+    /// which with [`RobotatClient::resolve`] before the next service.
     pub reply: Option<Result<[f64; 7], PoseReplyError>>,
-    /// Connected with no request outstanding: a new one may go out.
-    pub ready: bool,
 }
 
 /// The client of one Robotat connection.
@@ -42,14 +48,26 @@ pub(crate) struct RobotatClient {
     agent: u32,
     period: Duration,
     timeout: Duration,
+    /// 0: the published one-request-at-a-time client.
+    retry: Duration,
     reconnect_initial: Duration,
     reconnect_max: Duration,
-    status: Status,
+    /// Disconnected until this time (`None`: connected).
+    retry_connect_at: Option<Duration>,
     backoff: Duration,
     reply: [u8; REPLY_CAPACITY],
     reply_len: usize,
-    /// The last pose request: when it went out and where the estimate stood.
-    last_request: Option<RequestAnchor>,
+    /// The requests awaiting a reply, oldest first.
+    outstanding: [Option<RequestAnchor>; MAX_OUTSTANDING],
+    outstanding_len: usize,
+    /// The request the latest reply answered.
+    answered: Option<RequestAnchor>,
+    /// When the latest request went out.
+    last_sent_at: Option<Duration>,
+    /// Round trips of the latest replies: a ring, its next slot and how many are filled.
+    rtts: [Duration; RTT_HISTORY],
+    rtt_next: usize,
+    rtt_len: usize,
 }
 
 impl RobotatClient {
@@ -58,40 +76,62 @@ impl RobotatClient {
             agent: config.agent,
             period: ms(config.robotat_period_ms),
             timeout: ms(config.robotat_timeout_ms),
+            retry: ms(config.robotat_retry_ms),
             reconnect_initial: ms(config.reconnect_initial_ms),
             reconnect_max: ms(config.reconnect_max_ms),
-            status: Status::Disconnected {
-                retry_at: Duration::ZERO,
-            },
+            retry_connect_at: Some(Duration::ZERO),
             backoff: ms(config.reconnect_initial_ms),
             reply: [0; REPLY_CAPACITY],
             reply_len: 0,
-            last_request: None,
+            outstanding: [None; MAX_OUTSTANDING],
+            outstanding_len: 0,
+            answered: None,
+            last_sent_at: None,
+            rtts: [Duration::ZERO; RTT_HISTORY],
+            rtt_next: 0,
+            rtt_len: 0,
         }
     }
 
     pub(crate) fn connected(&self) -> bool {
-        !matches!(self.status, Status::Disconnected { .. })
+        self.retry_connect_at.is_none()
     }
 
     /// The request the latest reply answers.
-    pub(crate) fn last_request(&self) -> Option<&RequestAnchor> {
-        self.last_request.as_ref()
+    pub(crate) fn answered(&self) -> Option<&RequestAnchor> {
+        self.answered.as_ref()
     }
 
-    /// Connects when a retry is due, reads what has arrived of the awaited
-    /// reply, gives it up at its deadline and drops bytes nobody asked for.
+    /// The requests awaiting a reply, oldest first.
+    pub(crate) fn outstanding(&self) -> impl Iterator<Item = &RequestAnchor> {
+        self.outstanding[..self.outstanding_len].iter().flatten()
+    }
+
+    /// How long a reply is waited for before the pose is asked for again:
+    /// `robotat_retry_ms`, or twice the slowest recent round trip when that is
+    /// longer, never beyond the timeout; the timeout itself when retries are off.
+    pub(crate) fn retry_deadline(&self) -> Duration {
+        if self.retry.is_zero() {
+            return self.timeout;
+        }
+        let slowest = self.rtts[..self.rtt_len]
+            .iter()
+            .max()
+            .copied()
+            .unwrap_or(Duration::ZERO);
+        self.retry.max(slowest * 2).min(self.timeout)
+    }
+
+    /// Connects when a retry is due and reads what has arrived of a reply
+    /// while requests are outstanding.
     pub(crate) fn service(
         &mut self,
         now: Duration,
         io: &mut impl RobotatLink,
         counters: &mut MocapCounters,
     ) -> Serviced {
-        let mut serviced = Serviced {
-            reply: None,
-            ready: false,
-        };
-        if let Status::Disconnected { retry_at } = self.status {
+        let mut serviced = Serviced { reply: None };
+        if let Some(retry_at) = self.retry_connect_at {
             if now < retry_at {
                 return serviced;
             }
@@ -99,7 +139,7 @@ impl RobotatClient {
                 Ok(()) => {
                     counters.connects += 1;
                     self.backoff = self.reconnect_initial;
-                    self.status = Status::Idle;
+                    self.retry_connect_at = None;
                 }
                 Err(_) => {
                     counters.connect_failures += 1;
@@ -108,27 +148,63 @@ impl RobotatClient {
                 }
             }
         }
-        if let Status::Awaiting { deadline } = self.status {
+        if self.outstanding_len > 0 {
             match self.receive_reply(io, counters) {
                 Ok(reply) => serviced.reply = reply,
-                Err(_) => {
-                    self.drop_link(now, io, counters);
-                    return serviced;
-                }
+                Err(_) => self.drop_link(now, io, counters),
             }
-            if matches!(self.status, Status::Awaiting { .. }) && now >= deadline {
-                counters.timeouts += 1;
-                self.status = Status::Idle;
-            }
-        }
-        if matches!(self.status, Status::Idle) {
-            if discard_unsolicited(io).is_err() {
-                self.drop_link(now, io, counters);
-                return serviced;
-            }
-            serviced.ready = true;
         }
         serviced
+    }
+
+    /// Says which outstanding request (index into [`RobotatClient::outstanding`])
+    /// the reply from the last [`RobotatClient::service`] answers: it and every
+    /// older one (dropped by the server) are done with. Its round trip counts
+    /// for the retry deadline.
+    pub(crate) fn resolve(&mut self, now: Duration, index: usize, counters: &mut MocapCounters) {
+        let index = index.min(self.outstanding_len.saturating_sub(1));
+        let Some(anchor) = self.outstanding[index] else {
+            return;
+        };
+        counters.timeouts += index as u64;
+        self.answered = Some(anchor);
+        self.rtts[self.rtt_next] = now.saturating_sub(anchor.sent_at);
+        self.rtt_next = (self.rtt_next + 1) % RTT_HISTORY;
+        self.rtt_len = (self.rtt_len + 1).min(RTT_HISTORY);
+        self.remove_oldest(index + 1);
+    }
+
+    /// After the reply (if any) is resolved: gives up requests at their
+    /// timeout, drops bytes nobody asked for, and says whether a new request
+    /// may go out (connected, and nothing outstanding or the newest one past
+    /// its retry deadline).
+    pub(crate) fn settle(
+        &mut self,
+        now: Duration,
+        io: &mut impl RobotatLink,
+        counters: &mut MocapCounters,
+    ) -> bool {
+        if !self.connected() {
+            return false;
+        }
+        let expired = self.outstanding[..self.outstanding_len]
+            .iter()
+            .take_while(|a| a.is_some_and(|a| now >= a.sent_at + self.timeout))
+            .count();
+        counters.timeouts += expired as u64;
+        self.remove_oldest(expired);
+        if self.outstanding_len == 0 {
+            if discard_unsolicited(io).is_err() {
+                self.drop_link(now, io, counters);
+                return false;
+            }
+            return true;
+        }
+        !self.retry.is_zero()
+            && self.outstanding_len < MAX_OUTSTANDING
+            && self
+                .last_sent_at
+                .is_some_and(|sent| now >= sent + self.retry_deadline())
     }
 
     /// A pose request is due once per period, sent in the poll that handles an
@@ -143,7 +219,7 @@ impl RobotatClient {
         fresh_report: bool,
         last_report_at: Duration,
     ) -> bool {
-        let Some(last) = self.last_request.as_ref().map(|r| r.sent_at) else {
+        let Some(last) = self.last_sent_at else {
             return true;
         };
         (fresh_report && now >= last + self.period * 4 / 5)
@@ -154,17 +230,28 @@ impl RobotatClient {
     /// request, and only once reports have stopped for a period (while they
     /// flow, the next one is waited for).
     fn fallback_at(&self, last_report_at: Duration) -> Duration {
-        self.last_request.as_ref().map_or(Duration::ZERO, |last| {
-            (last.sent_at + self.period * 6 / 5).max(last_report_at + self.period)
+        self.last_sent_at.map_or(Duration::ZERO, |sent| {
+            (sent + self.period * 6 / 5).max(last_report_at + self.period)
         })
     }
 
     /// The earliest time the client has something to do.
     pub(crate) fn next_wakeup(&self, last_report_at: Duration) -> Duration {
-        match self.status {
-            Status::Disconnected { retry_at } => retry_at,
-            Status::Idle => self.fallback_at(last_report_at),
-            Status::Awaiting { deadline } => deadline,
+        if let Some(retry_at) = self.retry_connect_at {
+            return retry_at;
+        }
+        match self.outstanding[0] {
+            None => self.fallback_at(last_report_at),
+            Some(oldest) => {
+                let expiry = oldest.sent_at + self.timeout;
+                if self.retry.is_zero() || self.outstanding_len >= MAX_OUTSTANDING {
+                    return expiry;
+                }
+                let retry_at = self
+                    .last_sent_at
+                    .map_or(Duration::ZERO, |sent| sent + self.retry_deadline());
+                expiry.min(retry_at.max(self.fallback_at(last_report_at)))
+            }
         }
     }
 
@@ -176,7 +263,9 @@ impl RobotatClient {
         counters: &mut MocapCounters,
     ) {
         let now = anchor.sent_at;
-        self.reply_len = 0;
+        if self.outstanding_len == 0 {
+            self.reply_len = 0;
+        }
         if io
             .robotat_send(encode_pose_request(self.agent).as_bytes())
             .is_err()
@@ -185,16 +274,29 @@ impl RobotatClient {
             return;
         }
         counters.requests += 1;
-        self.last_request = Some(anchor);
-        self.status = Status::Awaiting {
-            deadline: now + self.timeout,
-        };
+        if self.outstanding_len > 0 {
+            counters.retries += 1;
+        }
+        self.last_sent_at = Some(now);
+        if self.outstanding_len == MAX_OUTSTANDING {
+            counters.timeouts += 1;
+            self.remove_oldest(1);
+        }
+        self.outstanding[self.outstanding_len] = Some(anchor);
+        self.outstanding_len += 1;
+    }
+
+    fn remove_oldest(&mut self, n: usize) {
+        let n = n.min(self.outstanding_len);
+        self.outstanding.rotate_left(n);
+        self.outstanding_len -= n;
+        for slot in &mut self.outstanding[self.outstanding_len..] {
+            *slot = None;
+        }
     }
 
     fn schedule_reconnect(&mut self, now: Duration) {
-        self.status = Status::Disconnected {
-            retry_at: now + self.backoff,
-        };
+        self.retry_connect_at = Some(now + self.backoff);
         self.backoff = (self.backoff * 2).min(self.reconnect_max);
     }
 
@@ -207,32 +309,45 @@ impl RobotatClient {
         io.robotat_disconnect();
         counters.disconnects += 1;
         self.reply_len = 0;
+        self.remove_oldest(MAX_OUTSTANDING);
         self.schedule_reconnect(now);
     }
 
-    /// Reads what has arrived of the reply; the reply once it is complete.
+    /// Reads what has arrived of the next reply; the reply once it is complete.
+    /// Bytes after it stay for the next outstanding request's reply.
     fn receive_reply(
         &mut self,
         io: &mut impl RobotatLink,
         counters: &mut MocapCounters,
     ) -> io::Result<Option<Result<[f64; 7], PoseReplyError>>> {
-        for _ in 0..MAX_READS {
+        for read in 0..=MAX_READS {
             if self.reply_len == REPLY_CAPACITY {
                 counters.malformed += 1;
                 self.reply_len = 0;
-                self.status = Status::Idle;
+                self.remove_oldest(1);
                 return Ok(None);
             }
-            let n = io.robotat_recv(&mut self.reply[self.reply_len..])?;
-            if n == 0 {
-                return Ok(None);
+            // What is already buffered (after a reply that came with the next one) first.
+            if read > 0 || self.reply_len == 0 {
+                if read == MAX_READS {
+                    break;
+                }
+                let n = io.robotat_recv(&mut self.reply[self.reply_len..])?;
+                if n == 0 {
+                    return Ok(None);
+                }
+                self.reply_len = (self.reply_len + n).min(REPLY_CAPACITY);
             }
-            self.reply_len = (self.reply_len + n).min(REPLY_CAPACITY);
             match parse_first_pose(&self.reply[..self.reply_len]) {
                 Err(PoseReplyError::Incomplete) => continue,
+                Ok((pose, len)) if self.outstanding_len > 1 => {
+                    self.reply
+                        .copy_within(len.min(self.reply_len)..self.reply_len, 0);
+                    self.reply_len -= len.min(self.reply_len);
+                    return Ok(Some(Ok(pose)));
+                }
                 outcome => {
                     self.reply_len = 0;
-                    self.status = Status::Idle;
                     return Ok(Some(outcome.map(|(pose, _)| pose)));
                 }
             }

@@ -11,13 +11,18 @@ use serde::{Deserialize, Serialize};
 
 use crate::alignment::{align_to_estimate, motion_between, RequestAnchor, MAX_ALIGNMENT_S};
 use crate::config::{ControllerKind, FirmwareConfig};
-use crate::control::{ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
+use crate::control::{wrap_angle, ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
 use crate::counters::{LinkCounters, MocapCounters, SerialCounters};
 use crate::ekf::{Correction, Ekf};
 use crate::links::FirmwareIo;
 use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
+use crate::safety::{self, StalePoseGuard};
 use crate::schedule::{ms, Periodic};
 use crate::screening::{deltas_agree, line_transit, plausible, MocapScreen, MocapVerdict};
+
+/// How a heading misfit weighs against a position one when a reply is matched
+/// to its request (m per rad): a robot turning on the spot differs in heading only.
+const HEADING_MISFIT_M_PER_RAD: f64 = 0.1;
 
 /// A snapshot of the firmware: estimate, goal, last command, link status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,6 +36,8 @@ pub struct FirmwareState {
     /// The wheel command sent every period.
     pub wheels: WheelSpeeds,
     pub robotat_connected: bool,
+    /// Distance driven on odometry alone since the last mocap correction (m).
+    pub dead_reckoned_m: f64,
     pub mocap: MocapCounters,
     pub serial: SerialCounters,
     pub links: LinkCounters,
@@ -63,6 +70,8 @@ pub struct Firmware {
     report_generated_at: Duration,
     /// Body velocity of the last command sent: the motion since that moment.
     applied: Twist,
+    /// The safety stop near a stale pose.
+    guard: StalePoseGuard,
     waypoints: WaypointDecoder,
     screen: MocapScreen,
     robotat: RobotatClient,
@@ -98,6 +107,7 @@ impl Firmware {
             last_report_at: Duration::ZERO,
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
+            guard: StalePoseGuard::new(config.stale_pose_stop_m),
             last_odometry: None,
             lost_reports: 0,
             waypoints: WaypointDecoder::default(),
@@ -148,6 +158,7 @@ impl Firmware {
             twist: self.twist,
             wheels: self.wheels,
             robotat_connected: self.robotat.connected(),
+            dead_reckoned_m: self.guard.dead_reckoned_m(),
             mocap: self.mocap,
             serial: self.serial,
             links: self.links,
@@ -190,6 +201,7 @@ impl Firmware {
             self.lost_reports = 0;
             self.last_odometry = Some(report);
             self.ekf.predict(drho, dtheta);
+            self.guard.drove(drho);
             self.run_controller();
         } else {
             self.serial.bad_reports += 1;
@@ -267,11 +279,16 @@ impl Firmware {
     /// numbers may not be finite: the wheels then stay stopped.
     fn run_controller(&mut self) {
         let pose = self.ekf.pose();
-        let twist = match (&mut self.controller, self.localised) {
+        let mut twist = match (&mut self.controller, self.localised) {
             (_, false) => Twist::default(),
             (Controller::Pid(pid), true) => pid.step(pose, self.goal),
             (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
         };
+        let scale = self.guard.speed_scale();
+        if scale < 1.0 {
+            self.mocap.stale_pose_slowdowns += 1;
+            twist = safety::scaled(twist, scale);
+        }
         let wheels = self
             .config
             .geometry
@@ -293,12 +310,16 @@ impl Firmware {
             self.serial.stale_odometry_steps += 1;
             self.run_controller();
         }
+        if self.guard.retracing() {
+            self.mocap.retrace_steps += 1;
+        }
+        let wheels = self.guard.command(self.wheels);
         let bytes = WheelCommand {
-            left_rpm: self.wheels.left_rpm as f32,
-            right_rpm: self.wheels.right_rpm as f32,
+            left_rpm: wheels.left_rpm as f32,
+            right_rpm: wheels.right_rpm as f32,
         }
         .encode();
-        self.applied = self.config.geometry.twist(self.wheels);
+        self.applied = self.config.geometry.twist(wheels);
         match io.serial_write(&bytes) {
             Ok(()) => self.serial.commands_sent += 1,
             Err(_) => self.serial.write_errors += 1,
@@ -325,9 +346,10 @@ impl Firmware {
     fn robotat_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
         let serviced = self.robotat.service(now, io, &mut self.mocap);
         if let Some(reply) = serviced.reply {
-            self.handle_reply(reply);
+            self.handle_reply(now, reply);
         }
-        if serviced.ready
+        let ready = self.robotat.settle(now, io, &mut self.mocap);
+        if ready
             && self
                 .robotat
                 .request_due(now, self.fresh_report, self.last_report_at)
@@ -343,22 +365,54 @@ impl Firmware {
         }
     }
 
-    fn handle_reply(&mut self, reply: Result<[f64; 7], PoseReplyError>) {
+    /// Which outstanding request a fresh pose answers: with one outstanding,
+    /// that one; with retries outstanding (the server answers in order but may
+    /// have dropped the older ones), the one whose moment the pose fits best —
+    /// lined up with each, the one nearest the estimate (a reply taken for the
+    /// wrong request is off by the motion between the two); on a tie (the
+    /// robot at rest) the newest, the older ones being past their deadline.
+    fn answered_request(&self, pose: Pose) -> usize {
+        let estimate = self.ekf.pose();
+        let misfit = |anchor: &RequestAnchor| {
+            let aligned = align_to_estimate(anchor, pose, estimate);
+            let turn = wrap_angle(aligned.theta - estimate.theta) * HEADING_MISFIT_M_PER_RAD;
+            (aligned.x - estimate.x).powi(2) + (aligned.y - estimate.y).powi(2) + turn.powi(2)
+        };
+        let mut best = (0, f64::INFINITY);
+        for (i, anchor) in self.robotat.outstanding().enumerate() {
+            let m = misfit(anchor);
+            if m <= best.1 {
+                best = (i, m);
+            }
+        }
+        best.0
+    }
+
+    fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
         self.mocap.replies += 1;
         let sample = match reply {
             Ok(sample) => sample,
             Err(PoseReplyError::WrongLength) => {
+                self.robotat.resolve(now, 0, &mut self.mocap);
                 self.mocap.untracked += 1;
                 return;
             }
             Err(_) => {
+                self.robotat.resolve(now, 0, &mut self.mocap);
                 self.mocap.malformed += 1;
                 return;
             }
         };
-        match self.screen.judge(sample) {
+        let verdict = self.screen.judge(sample);
+        // with no pose to tell by, the oldest (the server answers in order)
+        let index = match verdict {
+            MocapVerdict::Fresh(pose) => self.answered_request(pose),
+            _ => 0,
+        };
+        self.robotat.resolve(now, index, &mut self.mocap);
+        match verdict {
             MocapVerdict::Fresh(pose) => {
-                let aligned = match self.robotat.last_request() {
+                let aligned = match self.robotat.answered() {
                     Some(anchor) => align_to_estimate(anchor, pose, self.ekf.pose()),
                     None => pose,
                 };
@@ -366,11 +420,13 @@ impl Firmware {
                     Correction::Applied => {
                         self.mocap.corrections += 1;
                         self.localised = true;
+                        self.guard.corrected();
                     }
                     Correction::HeadingReset => {
                         self.mocap.corrections += 1;
                         self.mocap.heading_resets += 1;
                         self.localised = true;
+                        self.guard.corrected();
                     }
                     Correction::Refused => self.mocap.malformed += 1,
                 }

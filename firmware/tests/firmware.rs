@@ -208,8 +208,12 @@ fn frozen_zero_and_missing_poses_are_skipped_and_counted() {
 
 #[test]
 fn a_missing_reply_times_out_after_a_second_and_odometry_carries_on() {
+    // the published client: one request at a time, awaited for the whole timeout
     let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut firmware = Firmware::new(FirmwareConfig {
+        robotat_retry_ms: 0,
+        ..FirmwareConfig::default()
+    });
     let mut io = MemoryIo::new();
     firmware.poll(ms(0), &mut io);
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
@@ -242,6 +246,193 @@ fn a_missing_reply_times_out_after_a_second_and_odometry_carries_on() {
     let state = firmware.state();
     assert_eq!(state.mocap.timeouts, 1);
     assert_eq!(state.mocap.requests, requests + 1, "asks again at once");
+}
+
+/// Polls every millisecond from `from` to `to`, a report of `drho` every 100 ms (at
+/// multiples of 100 ms); the times at which a pose request went out.
+fn drive(
+    firmware: &mut Firmware,
+    io: &mut MemoryIo,
+    odometer: &mut Odometer,
+    drho: f64,
+    from: u64,
+    to: u64,
+) -> Vec<u64> {
+    let mut asked = Vec::new();
+    for t in from..=to {
+        if t % 100 == 0 {
+            io.serial_to_firmware.extend(odometer.report(drho));
+        }
+        firmware.poll(ms(t), io);
+        let requests = io.take_robotat();
+        if !requests.is_empty() {
+            assert_eq!(requests, REQUEST, "one request at {t} ms");
+            asked.push(t);
+        }
+    }
+    asked
+}
+
+#[test]
+fn a_dropped_reply_is_asked_for_again_after_the_retry_deadline() {
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    // localised at rest: requests at 0 (answered at once) and with the next reports
+    assert_eq!(drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0), [0]);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 100),
+        [100]
+    );
+    // the request at 100 ms is dropped: the next report (200 ms) is within the 150 ms
+    // retry deadline, the one after (300 ms) is past it
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 101, 299),
+        [0u64; 0]
+    );
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 300, 300),
+        [300]
+    );
+    let mocap = firmware.state().mocap;
+    assert_eq!((mocap.requests, mocap.retries, mocap.timeouts), (3, 1, 0));
+    // the retry's reply (a new frame: 1 mm on): at rest it fits both requests alike, and is
+    // taken for the newer, so the dropped one is done with
+    io.robotat_to_firmware.extend(pose_reply(0.001, 0.0, 3.2));
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 301, 399),
+        [0u64; 0]
+    );
+    let mocap = firmware.state().mocap;
+    assert_eq!((mocap.replies, mocap.timeouts), (2, 1), "{mocap:?}");
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 400, 400),
+        [400]
+    );
+    // the published client waits the whole second instead
+    let mut odometer = Odometer::default();
+    let mut published = Firmware::new(FirmwareConfig {
+        robotat_retry_ms: 0,
+        ..FirmwareConfig::default()
+    });
+    let mut io = MemoryIo::new();
+    drive(&mut published, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    let asked = drive(&mut published, &mut io, &mut odometer, 0.0, 1, 1200);
+    assert_eq!(
+        asked,
+        [100, 1100],
+        "the second request waits out the timeout"
+    );
+}
+
+#[test]
+fn a_late_reply_answers_the_older_request_it_fits() {
+    // the robot drives 0.05 m per report; the first request's reply comes late, after the
+    // retry went out: lined up with the older request it fits the estimate, with the newer
+    // one it would be 0.05 m behind
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig {
+        stale_pose_stop_m: 0.0,
+        ..FirmwareConfig::default()
+    });
+    let mut io = MemoryIo::new();
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    assert!(firmware.state().localised);
+    // estimate x at each report: 0.05 per report from 100 ms on; request at 100 ms (x 0.05),
+    // its retry at 300 ms (x 0.15); the late reply is the truth at 100 ms
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 100, 300),
+        [100, 300]
+    );
+    let before = firmware.state().estimate;
+    io.robotat_to_firmware.extend(pose_reply(0.05, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.05, 301, 301);
+    let state = firmware.state();
+    assert_eq!(
+        (state.mocap.corrections, state.mocap.timeouts),
+        (2, 0),
+        "{:?}",
+        state.mocap
+    );
+    assert!(
+        (state.estimate.x - before.x).abs() < 0.005,
+        "taken for the older request: no jump ({:?} → {:?})",
+        before,
+        state.estimate
+    );
+    // its retry is still awaited and answered in turn
+    io.robotat_to_firmware.extend(pose_reply(0.15, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.05, 302, 302);
+    let state = firmware.state();
+    assert_eq!(state.mocap.corrections, 3, "{:?}", state.mocap);
+    assert!(
+        (state.estimate.x - before.x).abs() < 0.005,
+        "{:?}",
+        state.estimate
+    );
+}
+
+#[test]
+fn a_stale_pose_slows_then_stops_the_robot_and_it_retraces_its_steps() {
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig {
+        first_goal: Point { x: 5.0, y: 0.0 },
+        stale_pose_stop_m: 0.4,
+        ..FirmwareConfig::default()
+    });
+    let mut io = MemoryIo::new();
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    io.take_serial();
+    // no more replies; the robot reports 0.06 m per 100 ms until it stops (one command per
+    // 100 ms block, sent after that block's report)
+    let (mut forward, mut back) = (Vec::new(), Vec::new());
+    let mut t = 100;
+    while back.is_empty() {
+        let retraced = firmware.state().mocap.retrace_steps;
+        drive(&mut firmware, &mut io, &mut odometer, 0.06, t, t + 99);
+        let sent = commands(&io.take_serial());
+        assert_eq!(sent.len(), 1);
+        if firmware.state().mocap.retrace_steps > retraced {
+            back.extend(sent);
+        } else {
+            forward.extend(sent);
+        }
+        t += 100;
+        assert!(t < 2000, "{:?}", firmware.state());
+    }
+    assert_eq!(forward.len(), 6, "0.42 m after the 7th report: {forward:?}");
+    assert!(
+        forward[0].left_rpm > 250.0,
+        "full speed at first: {forward:?}"
+    );
+    assert!(
+        forward[5].left_rpm < 0.3 * forward[0].left_rpm,
+        "slowed past 0.2 m: {forward:?}"
+    );
+    assert!(firmware.state().mocap.stale_pose_slowdowns > 0);
+    // stopped: the commands since the last correction, newest first, negated, then none
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, t, t + 799);
+    back.extend(commands(&io.take_serial()));
+    for (i, command) in back.iter().enumerate() {
+        let expected = match forward.len().checked_sub(i + 1) {
+            Some(j) => (-forward[j].left_rpm, -forward[j].right_rpm),
+            None => (0.0, 0.0),
+        };
+        assert_eq!((command.left_rpm, command.right_rpm), expected, "step {i}");
+    }
+    assert_eq!(back.len(), 9);
+    // a pose: driving on at full speed
+    io.robotat_to_firmware.extend(pose_reply(0.3, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, t + 800, t + 999);
+    assert_eq!(firmware.state().dead_reckoned_m, 0.0);
+    let on = commands(&io.take_serial());
+    assert!(on.last().unwrap().left_rpm > 250.0, "{on:?}");
 }
 
 #[test]

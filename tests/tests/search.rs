@@ -17,8 +17,18 @@ fn request(
     budget: usize,
     overrides: &[&str],
 ) -> SearchRequest {
+    on_route(1, firmware, out, budget, overrides)
+}
+
+fn on_route(
+    route: u8,
+    firmware: FirmwareTarget,
+    out: &str,
+    budget: usize,
+    overrides: &[&str],
+) -> SearchRequest {
     SearchRequest {
-        scenario_path: root().join("fixtures/demos/search-route1.toml"),
+        scenario_path: root().join(format!("fixtures/demos/search-route{route}.toml")),
         overrides: overrides.iter().map(|s| s.to_string()).collect(),
         firmware,
         budget,
@@ -90,6 +100,57 @@ fn the_reference_firmware_survives_the_search_on_route1() {
     assert!(!summary.found, "{summary:?}");
     assert_eq!(summary.runs, 200, "{summary:?}");
     assert!(!req.out.join("minimal.toml").exists());
+}
+
+/// Routes 2 and 3 pass 0.135 m and 0.125 m from the platform's edge (route 1: 0.32 m): the
+/// search found the reference firmware leaving the platform there (a dropped reply cost the
+/// whole 1 s timeout; a stall left it driving on odometry into a camera dead band) until the
+/// Robotat client asked again after a missing reply and the safety stop near a stale pose.
+#[test]
+fn the_reference_firmware_survives_the_search_on_route2() {
+    let req = on_route(
+        2,
+        FirmwareTarget::Reference,
+        "search-reference-route2",
+        200,
+        &[],
+    );
+    let summary = search::search(&req).unwrap();
+    assert!(!summary.found, "{summary:?}");
+    assert_eq!(summary.runs, 200, "{summary:?}");
+}
+
+#[test]
+fn the_reference_firmware_survives_the_search_on_route3() {
+    let req = on_route(
+        3,
+        FirmwareTarget::Reference,
+        "search-reference-route3",
+        200,
+        &[],
+    );
+    let summary = search::search(&req).unwrap();
+    assert!(!summary.found, "{summary:?}");
+    assert_eq!(summary.runs, 200, "{summary:?}");
+}
+
+/// The same search on route 3 with the published firmware's client and no safety stop finds
+/// it out: what the two settings hold.
+#[test]
+fn the_published_firmware_leaves_the_platform_on_route3() {
+    let req = on_route(
+        3,
+        FirmwareTarget::Reference,
+        "search-published-route3",
+        200,
+        &[
+            "firmware.robotat_retry_ms=0",
+            "firmware.stale_pose_stop_m=0",
+        ],
+    );
+    let summary = search::search(&req).unwrap();
+    assert!(summary.found, "{summary:?}");
+    assert_eq!(summary.verdict, Some(Verdict::LeftPlatform), "{summary:?}");
 }
 
 #[test]

@@ -36,9 +36,16 @@ fn events(log: &[String]) -> Vec<(f64, &str)> {
         .collect()
 }
 
+/// The published Robotat client (one request at a time, its reply awaited for 1 s) and no
+/// safety stop: the event log is the one of the firmware before those settings, unchanged.
+const PUBLISHED: [&str; 2] = [
+    "firmware.robotat_retry_ms=0",
+    "firmware.stale_pose_stop_m=0",
+];
+
 #[test]
 fn faulted_run_event_log() {
-    let run = scenario("faulted-route1", &[]).run_full().unwrap();
+    let run = scenario("faulted-route1", &PUBLISHED).run_full().unwrap();
     let log = run.event_log();
     insta::assert_snapshot!("faulted_route1_events", log.join("\n"));
     let s = &run.summary;
