@@ -56,13 +56,15 @@ pub struct FirmwareConfig {
     /// With no odometry report for this long, the controller runs at each
     /// command tick on the mocap-corrected estimate instead.
     pub odometry_timeout_ms: u64,
-    /// The safety stop near a stale pose: after driving half this far (m) on
-    /// odometry alone since the last mocap correction the robot slows down in
-    /// proportion, and at this distance it stops until a pose corrects it.
-    /// Odometry's heading drifts with distance, not time (fake-3pi's ±0.3 %
-    /// wheel scale error: 0.08 rad per metre), so the limit is a distance. 0:
-    /// the published firmware, which drives on odometry for as long as the
-    /// mocap is silent.
+    /// The safety stop near a stale pose ([`crate::safety`]): after driving
+    /// half this far (m) on odometry alone since the last mocap correction the
+    /// robot slows down in proportion, and at this distance it stops and
+    /// retraces its steps until a pose corrects it; with the heading in doubt
+    /// (a large recent heading innovation θ) it stops after 0.1 m / θ
+    /// already. Odometry's heading drifts with distance, not time (fake-3pi's
+    /// ±0.3 % wheel scale error: 0.08 rad per metre), so the limit is a
+    /// distance. 0: the published firmware, which drives on odometry for as
+    /// long as the mocap is silent.
     pub stale_pose_stop_m: f64,
 }
 
@@ -88,7 +90,7 @@ impl Default for FirmwareConfig {
             reconnect_max_ms: 5000,
             serial_baud: 115_200,
             odometry_timeout_ms: 300,
-            stale_pose_stop_m: 0.6,
+            stale_pose_stop_m: 1.0,
         }
     }
 }

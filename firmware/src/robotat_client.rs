@@ -21,6 +21,7 @@ use robot_wire::{encode_pose_request, parse_first_pose, PoseReplyError};
 
 use crate::alignment::RequestAnchor;
 use crate::config::FirmwareConfig;
+use crate::control::{wrap_angle, Pose};
 use crate::counters::MocapCounters;
 use crate::links::RobotatLink;
 use crate::schedule::ms;
@@ -286,6 +287,18 @@ impl RobotatClient {
         self.outstanding_len += 1;
     }
 
+    /// The estimate jumped from `before` to `after` (a correction): the
+    /// requests still outstanding are moved with it, so that what the estimate
+    /// moves from one of them to its reply stays the odometry's motion alone.
+    pub(crate) fn shift_outstanding(&mut self, before: Pose, after: Pose) {
+        for anchor in self.outstanding[..self.outstanding_len]
+            .iter_mut()
+            .flatten()
+        {
+            anchor.estimate = carried(anchor.estimate, before, after);
+        }
+    }
+
     fn remove_oldest(&mut self, n: usize) {
         let n = n.min(self.outstanding_len);
         self.outstanding.rotate_left(n);
@@ -356,6 +369,19 @@ impl RobotatClient {
     }
 }
 
+/// `pose` seen from `before`, seen the same way from `after` (a rigid move).
+fn carried(pose: Pose, before: Pose, after: Pose) -> Pose {
+    let (sin_b, cos_b) = before.theta.sin_cos();
+    let (dx, dy) = (pose.x - before.x, pose.y - before.y);
+    let (forward, left) = (cos_b * dx + sin_b * dy, -sin_b * dx + cos_b * dy);
+    let (sin_a, cos_a) = after.theta.sin_cos();
+    Pose {
+        x: after.x + cos_a * forward - sin_a * left,
+        y: after.y + sin_a * forward + cos_a * left,
+        theta: wrap_angle(after.theta + wrap_angle(pose.theta - before.theta)),
+    }
+}
+
 /// Drops bytes that arrive with no request outstanding (a late reply after a
 /// timeout, or noise), so the next reply starts clean.
 fn discard_unsolicited(io: &mut impl RobotatLink) -> io::Result<()> {
@@ -366,4 +392,36 @@ fn discard_unsolicited(io: &mut impl RobotatLink) -> io::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_anchor_is_carried_rigidly_with_the_estimate() {
+        let before = Pose {
+            x: 1.0,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let after = Pose {
+            x: 0.0,
+            y: 2.0,
+            theta: std::f64::consts::FRAC_PI_2,
+        };
+        // 0.1 m behind `before`: 0.1 m behind `after`, which faces +y
+        let anchor = Pose {
+            x: 0.9,
+            y: 0.0,
+            theta: 0.2,
+        };
+        let moved = carried(anchor, before, after);
+        assert!(
+            (moved.x - 0.0).abs() < 1e-12 && (moved.y - 1.9).abs() < 1e-12,
+            "{moved:?}"
+        );
+        assert!((moved.theta - (std::f64::consts::FRAC_PI_2 + 0.2)).abs() < 1e-12);
+        assert_eq!(carried(anchor, before, before), anchor);
+    }
 }

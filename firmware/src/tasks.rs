@@ -24,6 +24,12 @@ use crate::screening::{deltas_agree, line_transit, plausible, MocapScreen, Mocap
 /// to its request (m per rad): a robot turning on the spot differs in heading only.
 const HEADING_MISFIT_M_PER_RAD: f64 = 0.1;
 
+/// How much better a newer request must fit a reply than the oldest outstanding
+/// one to be taken as the one it answers (m): well above the mocap's noise and
+/// the aligned estimate's error (millimetres), below the 5–7 cm a robot drives
+/// in one request period.
+const MATCH_MARGIN_M: f64 = 0.01;
+
 /// A snapshot of the firmware: estimate, goal, last command, link status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FirmwareState {
@@ -365,23 +371,23 @@ impl Firmware {
         }
     }
 
-    /// Which outstanding request a fresh pose answers: with one outstanding,
-    /// that one; with retries outstanding (the server answers in order but may
-    /// have dropped the older ones), the one whose moment the pose fits best —
-    /// lined up with each, the one nearest the estimate (a reply taken for the
-    /// wrong request is off by the motion between the two); on a tie (the
-    /// robot at rest) the newest, the older ones being past their deadline.
+    /// Which outstanding request a fresh pose answers: the oldest (the server
+    /// answers in order), unless the pose, lined up with a newer request's
+    /// moment, fits the estimate better by more than [`MATCH_MARGIN_M`] — then
+    /// the older ones were dropped (a reply taken for the wrong request is off
+    /// by the motion between the two; at rest they all fit alike).
     fn answered_request(&self, pose: Pose) -> usize {
         let estimate = self.ekf.pose();
         let misfit = |anchor: &RequestAnchor| {
             let aligned = align_to_estimate(anchor, pose, estimate);
             let turn = wrap_angle(aligned.theta - estimate.theta) * HEADING_MISFIT_M_PER_RAD;
-            (aligned.x - estimate.x).powi(2) + (aligned.y - estimate.y).powi(2) + turn.powi(2)
+            ((aligned.x - estimate.x).powi(2) + (aligned.y - estimate.y).powi(2) + turn.powi(2))
+                .sqrt()
         };
         let mut best = (0, f64::INFINITY);
         for (i, anchor) in self.robotat.outstanding().enumerate() {
             let m = misfit(anchor);
-            if m <= best.1 {
+            if i == 0 || m < best.1 - MATCH_MARGIN_M {
                 best = (i, m);
             }
         }
@@ -416,22 +422,29 @@ impl Firmware {
                     Some(anchor) => align_to_estimate(anchor, pose, self.ekf.pose()),
                     None => pose,
                 };
-                match self.ekf.correct(aligned) {
+                let before = self.ekf.pose();
+                let heading_innovation = wrap_angle(aligned.theta - before.theta);
+                let correction = self.ekf.correct(aligned);
+                self.robotat.shift_outstanding(before, self.ekf.pose());
+                match correction {
                     Correction::Applied => {
                         self.mocap.corrections += 1;
                         self.localised = true;
-                        self.guard.corrected();
+                        self.guard.corrected(heading_innovation);
                     }
                     Correction::HeadingReset => {
                         self.mocap.corrections += 1;
                         self.mocap.heading_resets += 1;
                         self.localised = true;
-                        self.guard.corrected();
+                        self.guard.corrected(heading_innovation);
                     }
                     Correction::Refused => self.mocap.malformed += 1,
                 }
             }
-            MocapVerdict::Frozen => self.mocap.frozen += 1,
+            MocapVerdict::Frozen => {
+                self.mocap.frozen += 1;
+                self.guard.frozen();
+            }
             MocapVerdict::Untracked => self.mocap.untracked += 1,
             MocapVerdict::Invalid => self.mocap.malformed += 1,
         }

@@ -276,39 +276,47 @@ fn drive(
 #[test]
 fn a_dropped_reply_is_asked_for_again_after_the_retry_deadline() {
     let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut firmware = Firmware::new(FirmwareConfig {
+        first_goal: Point { x: 5.0, y: 0.0 },
+        ..FirmwareConfig::default()
+    });
     let mut io = MemoryIo::new();
-    // localised at rest: requests at 0 (answered at once) and with the next reports
+    // localised at rest, then driving 0.05 m per 100 ms report, a request with each
     assert_eq!(drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0), [0]);
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
     assert_eq!(
-        drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 100),
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 100, 100),
         [100]
     );
     // the request at 100 ms is dropped: the next report (200 ms) is within the 150 ms
     // retry deadline, the one after (300 ms) is past it
     assert_eq!(
-        drive(&mut firmware, &mut io, &mut odometer, 0.0, 101, 299),
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 101, 299),
         [0u64; 0]
     );
     assert_eq!(
-        drive(&mut firmware, &mut io, &mut odometer, 0.0, 300, 300),
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 300, 300),
         [300]
     );
     let mocap = firmware.state().mocap;
     assert_eq!((mocap.requests, mocap.retries, mocap.timeouts), (3, 1, 0));
-    // the retry's reply (a new frame: 1 mm on): at rest it fits both requests alike, and is
-    // taken for the newer, so the dropped one is done with
-    io.robotat_to_firmware.extend(pose_reply(0.001, 0.0, 3.2));
-    assert_eq!(
-        drive(&mut firmware, &mut io, &mut odometer, 0.0, 301, 399),
-        [0u64; 0]
+    // the retry's reply (the robot at 0.15 m): lined up with the first request it would be
+    // 0.1 m ahead of the estimate, with the retry it fits — so the first one was dropped
+    io.robotat_to_firmware.extend(pose_reply(0.15, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.05, 301, 301);
+    let state = firmware.state();
+    assert_eq!((state.mocap.replies, state.mocap.corrections), (2, 2));
+    assert_eq!(state.mocap.timeouts, 1, "{:?}", state.mocap);
+    assert!(
+        (state.estimate.x - 0.15).abs() < 0.005,
+        "{:?}",
+        state.estimate
     );
-    let mocap = firmware.state().mocap;
-    assert_eq!((mocap.replies, mocap.timeouts), (2, 1), "{mocap:?}");
     assert_eq!(
-        drive(&mut firmware, &mut io, &mut odometer, 0.0, 400, 400),
-        [400]
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 302, 400),
+        [400],
+        "nothing outstanding: the next request with the next report"
     );
     // the published client waits the whole second instead
     let mut odometer = Odometer::default();
@@ -416,9 +424,13 @@ fn a_stale_pose_slows_then_stops_the_robot_and_it_retraces_its_steps() {
         "slowed past 0.2 m: {forward:?}"
     );
     assert!(firmware.state().mocap.stale_pose_slowdowns > 0);
-    // stopped: the commands since the last correction, newest first, negated, then none
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, t, t + 799);
+    // stopped: for a second nothing, then the commands since the last correction, newest
+    // first, negated, then none
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, t, t + 1599);
     back.extend(commands(&io.take_serial()));
+    let waited = back.len() - back.iter().skip_while(|c| c.left_rpm == 0.0).count();
+    assert_eq!(waited, 10, "{back:?}");
+    back.drain(..waited);
     for (i, command) in back.iter().enumerate() {
         let expected = match forward.len().checked_sub(i + 1) {
             Some(j) => (-forward[j].left_rpm, -forward[j].right_rpm),
@@ -426,10 +438,17 @@ fn a_stale_pose_slows_then_stops_the_robot_and_it_retraces_its_steps() {
         };
         assert_eq!((command.left_rpm, command.right_rpm), expected, "step {i}");
     }
-    assert_eq!(back.len(), 9);
+    assert_eq!(back.len(), 7, "six undone, then none");
     // a pose: driving on at full speed
     io.robotat_to_firmware.extend(pose_reply(0.3, 0.0, 3.2));
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, t + 800, t + 999);
+    drive(
+        &mut firmware,
+        &mut io,
+        &mut odometer,
+        0.0,
+        t + 1600,
+        t + 1799,
+    );
     assert_eq!(firmware.state().dead_reckoned_m, 0.0);
     let on = commands(&io.take_serial());
     assert!(on.last().unwrap().left_rpm > 250.0, "{on:?}");

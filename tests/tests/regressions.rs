@@ -40,12 +40,17 @@ fn every_regression_found_by_search_passes() {
 #[test]
 fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
     let path = root().join("fixtures/regressions/late-mocap-heading.toml");
-    let summary =
-        hil_runner::Scenario::load_with(&path, &["firmware.ekf.heading_gate_rad=0".into()])
-            .unwrap()
-            .out_dir(out_dir("regression-no-heading-gate"))
-            .run()
-            .unwrap();
+    // with the published Robotat client (one request at a time): asking again after a late
+    // reply changes which replies come when, and this run then passes without the gate too
+    let overrides = [
+        "firmware.ekf.heading_gate_rad=0".to_string(),
+        "firmware.robotat_retry_ms=0".to_string(),
+    ];
+    let summary = hil_runner::Scenario::load_with(&path, &overrides)
+        .unwrap()
+        .out_dir(out_dir("regression-no-heading-gate"))
+        .run()
+        .unwrap();
     assert_eq!(summary.verdict, Verdict::LeftPlatform, "{}", summary.cause);
     assert!(
         summary
