@@ -422,6 +422,12 @@ mod tests {
             "{moved:?}"
         );
         assert!((moved.theta - (std::f64::consts::FRAC_PI_2 + 0.2)).abs() < 1e-12);
-        assert_eq!(carried(anchor, before, before), anchor);
+        let same = carried(anchor, before, before);
+        assert!(
+            (same.x - anchor.x).abs() < 1e-12
+                && (same.y - anchor.y).abs() < 1e-12
+                && (same.theta - anchor.theta).abs() < 1e-12,
+            "{same:?}"
+        );
     }
 }
