@@ -1,7 +1,8 @@
 //! The failures `hil-runner search` found in the reference firmware, kept as
 //! scenarios (`fixtures/regressions/`): each failed (`left_platform`) before
 //! its fix and must pass now; the one the EKF's heading gate fixes still fails
-//! with the gate off, so the gate is what holds it.
+//! with the gate off, so the gate is what holds it; the two route-3 ones fail
+//! again with the published value of the setting that fixed them.
 
 use hil_runner::verdict::Verdict;
 use rig_tests::{out_dir, root};
@@ -60,6 +61,28 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
         "{}",
         summary.cause
     );
+}
+
+/// Each fix of this kind is a setting whose published value brings the failure back.
+#[test]
+fn with_the_published_settings_the_route3_findings_fail_again() {
+    for (file, published) in [
+        ("dropped-replies", "firmware.robotat_retry_ms=0"),
+        ("stall-after-heading-reset", "firmware.stale_pose_stop_m=0"),
+    ] {
+        let path = root().join(format!("fixtures/regressions/{file}.toml"));
+        let summary = hil_runner::Scenario::load_with(&path, &[published.to_string()])
+            .unwrap()
+            .out_dir(out_dir(&format!("regression-{file}-published")))
+            .run()
+            .unwrap();
+        assert_eq!(
+            summary.verdict,
+            Verdict::LeftPlatform,
+            "{file} with {published}: {}",
+            summary.cause
+        );
+    }
 }
 
 #[test]
