@@ -41,11 +41,13 @@ fn every_regression_found_by_search_passes() {
 #[test]
 fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
     let path = root().join("fixtures/regressions/late-mocap-heading.toml");
-    // with the published Robotat client (one request at a time): asking again after a late
-    // reply changes which replies come when, and this run then passes without the gate too
+    // with the published Robotat client (one request at a time) and no safety stop: asking
+    // again after a late reply changes which replies come when (this run then passes without
+    // the gate too), and the safety stop turns the fall into a stop (`stalled`)
     let overrides = [
         "firmware.ekf.heading_gate_rad=0".to_string(),
         "firmware.robotat_retry_ms=0".to_string(),
+        "firmware.stale_pose_stop_m=0".to_string(),
     ];
     let summary = hil_runner::Scenario::load_with(&path, &overrides)
         .unwrap()

@@ -98,3 +98,45 @@ fn faulted_run_event_log() {
         );
     }
 }
+
+/// The same faulted run with the reference firmware's defaults: a dropped reply is asked for
+/// again after 150 ms, so each drop is given up (the retry's reply answers, the dropped
+/// request is done with) a retry later, not a second later.
+#[test]
+fn faulted_run_event_log_with_retries() {
+    let run = scenario("faulted-route1", &[]).run_full().unwrap();
+    let log = run.event_log();
+    insta::assert_snapshot!("faulted_route1_events_retries", log.join("\n"));
+    let s = &run.summary;
+    assert_eq!(
+        s.verdict,
+        hil_runner::verdict::Verdict::Passed,
+        "{}",
+        s.cause
+    );
+    let events = events(&log);
+    let at = |what: &str| -> Vec<f64> {
+        events
+            .iter()
+            .filter(|(_, e)| e.starts_with(what))
+            .map(|(t, _)| *t)
+            .collect()
+    };
+    let timeouts = at("firmware: pose reply timed out");
+    let drops = at("robotat: reply dropped");
+    assert!(drops.len() >= 5, "{log:#?}");
+    for &d in drops.iter().filter(|d| **d + 0.5 < s.duration_s) {
+        let given_up = timeouts.iter().any(|t| *t > d && *t <= d + 0.35);
+        let dropped_again = drops.iter().any(|t| *t > d && *t <= d + 0.35);
+        assert!(
+            given_up || dropped_again,
+            "drop at {d} s: timeouts {timeouts:?}"
+        );
+        assert!(
+            !timeouts.iter().any(|t| (t - (d + 1.0)).abs() < 0.05),
+            "drop at {d} s waited out the whole second: {timeouts:?}"
+        );
+    }
+    // during the stall (3–4 s) the firmware keeps asking: more than one request met it
+    assert!(at("robotat: stalled").len() > 1, "{log:#?}");
+}
