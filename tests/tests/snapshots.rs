@@ -132,9 +132,14 @@ fn faulted_run_event_log_with_retries() {
             given_up || dropped_again,
             "drop at {d} s: timeouts {timeouts:?}"
         );
+    }
+    // and nothing else is given up but the requests that met the stall (3–4 s), a second on
+    for &t in &timeouts {
+        let after_a_drop = drops.iter().any(|d| t > *d && t <= d + 0.35);
+        let the_stall = (4.0..4.6).contains(&t);
         assert!(
-            !timeouts.iter().any(|t| (t - (d + 1.0)).abs() < 0.05),
-            "drop at {d} s waited out the whole second: {timeouts:?}"
+            after_a_drop || the_stall,
+            "timeout at {t} s: drops {drops:?}"
         );
     }
     // during the stall (3–4 s) the firmware keeps asking: more than one request met it
