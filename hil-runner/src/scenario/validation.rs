@@ -351,6 +351,14 @@ fn check_firmware(c: &mut Checker, fw: &FirmwareConfig) {
             "firmware.serial_baud = 0: must be positive".into(),
         );
     }
+    c.millis("firmware.robotat_retry_ms", fw.robotat_retry_ms as f64);
+    c.within(
+        "firmware.stale_pose_stop_m",
+        fw.stale_pose_stop_m,
+        0.0,
+        10.0,
+        " m",
+    );
     let e = &fw.ekf;
     for (key, v) in [
         ("firmware.ekf.sigma_drho", e.sigma_drho),
