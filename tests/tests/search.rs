@@ -1,8 +1,9 @@
 //! `hil-runner search`: finds the planted fragility of the fragile example app
 //! (a JSON read that assumes one whole report per read), shrinks the plan to
 //! the fault that matters, and writes a reproducer that fails the same way,
-//! byte for byte; the reference firmware survives it; plans and shrinking are
-//! deterministic; budgets hold.
+//! byte for byte; the reference firmware survives it on routes 1, 2 and 3
+//! (and, with its published Robotat client and no safety stop, does not on
+//! route 3); plans and shrinking are deterministic; budgets hold.
 
 use std::time::{Duration, Instant};
 
