@@ -66,6 +66,13 @@ pub struct FirmwareConfig {
     /// distance. 0: the published firmware, which drives on odometry for as
     /// long as the mocap is silent.
     pub stale_pose_stop_m: f64,
+    /// After lost report lines, when the next line's 32U4 pose is implausible
+    /// (a dropped digit in y), take its deltas but keep the last good pose as
+    /// the reference, so that the next good line brings the lost lines' motion
+    /// back (measured: two such lines in a turn lost 0.39 rad of heading).
+    /// false: the published form, which takes the bad line's pose as the new
+    /// reference and the lost lines' motion is lost.
+    pub odometry_catch_up: bool,
 }
 
 impl Default for FirmwareConfig {
@@ -91,6 +98,7 @@ impl Default for FirmwareConfig {
             serial_baud: 115_200,
             odometry_timeout_ms: 300,
             stale_pose_stop_m: 1.0,
+            odometry_catch_up: true,
         }
     }
 }

@@ -30,6 +30,10 @@ const HEADING_MISFIT_M_PER_RAD: f64 = 0.1;
 /// in one request period.
 const MATCH_MARGIN_M: f64 = 0.01;
 
+/// Reports in a row whose pose disagrees with the reference before the
+/// reference itself is taken for the corrupted one.
+const MAX_UNANCHORED_REPORTS: u32 = 3;
+
 /// A snapshot of the firmware: estimate, goal, last command, link status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FirmwareState {
@@ -72,6 +76,10 @@ pub struct Firmware {
     /// unreadable) since.
     last_odometry: Option<OdometryReport>,
     lost_reports: u32,
+    /// When the reference report (`last_odometry`) came, and the motion taken
+    /// since from reports whose own pose was not trusted (δρ, δθ, how many).
+    reference_at: Duration,
+    since_reference: (f64, f64, u32),
     /// When the last report line started on the wire: the moment the estimate describes.
     report_generated_at: Duration,
     /// Body velocity of the last command sent: the motion since that moment.
@@ -111,6 +119,8 @@ impl Firmware {
             wheels: WheelSpeeds::default(),
             odometry: OdometryReader::default(),
             last_report_at: Duration::ZERO,
+            reference_at: Duration::ZERO,
+            since_reference: (0.0, 0.0, 0),
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
             guard: StalePoseGuard::new(config.stale_pose_stop_m),
@@ -198,14 +208,21 @@ impl Firmware {
     }
 
     fn accept_report(&mut self, now: Duration, report: OdometryReport, len: usize) {
-        if let Some((drho, dtheta)) = self.judge_report(&report, now) {
+        if let Some(((drho, dtheta), adopt)) = self.judge_report(&report, now) {
             self.serial.reports += 1;
             self.last_report_at = now;
             self.report_generated_at =
                 now.saturating_sub(line_transit(len, self.config.serial_baud));
             self.fresh_report = true;
             self.lost_reports = 0;
-            self.last_odometry = Some(report);
+            if adopt {
+                self.last_odometry = Some(report);
+                self.reference_at = now;
+                self.since_reference = (0.0, 0.0, 0);
+            } else {
+                let (d, a, n) = self.since_reference;
+                self.since_reference = (d + drho, a + dtheta, n + 1);
+            }
             self.ekf.predict(drho, dtheta);
             self.guard.drove(drho);
             self.run_controller();
@@ -215,34 +232,58 @@ impl Firmware {
         }
     }
 
-    /// The motion (δρ, δθ) a report stands for, or None when it is refused. A
-    /// corrupted digit can still make valid JSON (`"drho":8.04`), and one such
-    /// report throws the estimate metres or radians off, which the field EKF's
-    /// tiny odometry noise then keeps: a report must be a motion the robot can
-    /// have made, and its deltas must agree with the 32U4's own pose since the
-    /// last good report (a flipped bit changes one field, not both).
-    fn judge_report(&self, report: &OdometryReport, now: Duration) -> Option<(f64, f64)> {
+    /// The motion (δρ, δθ) a report stands for, and whether its 32U4 pose
+    /// becomes the reference the next reports are checked against; None when
+    /// it is refused. A corrupted digit can still make valid JSON
+    /// (`"drho":8.04`), and one such report throws the estimate metres or
+    /// radians off, which the field EKF's tiny odometry noise then keeps: a
+    /// report must be a motion the robot can have made, and its deltas must
+    /// agree with the 32U4's own pose since the last good report (a flipped bit
+    /// changes one field, not both).
+    fn judge_report(&self, report: &OdometryReport, now: Duration) -> Option<((f64, f64), bool)> {
         // lines that queued up arrive in one read, but the 32U4 wrote them a
         // report period apart (or more): a line is at least one command period,
         // plus one per line lost since the last good one, later
+        let period = ms(self.config.command_period_ms);
         let elapsed = now
             .saturating_sub(self.last_report_at)
-            .max(ms(self.config.command_period_ms) * (self.lost_reports + 1));
+            .max(period * (self.lost_reports + 1));
         let deltas = (report.drho, report.dtheta);
-        let motion = match self.last_odometry {
-            Some(previous) if self.lost_reports == 0 => {
-                deltas_agree(&previous, report).then_some(deltas)?
-            }
-            // after a lost report, the motion since the last good one comes from
-            // the 32U4's own pose: the deltas alone would lose it; but when that
-            // pose was itself corrupted (a flipped bit in x that left the deltas
-            // intact) the span is implausible, and the deltas are all there is
-            Some(previous) => Some(motion_between(&previous, report))
-                .filter(|&span| plausible(span, elapsed, self.applied))
-                .unwrap_or(deltas),
-            None => deltas,
+        let Some(previous) = self.last_odometry else {
+            return plausible(deltas, elapsed, self.applied).then_some((deltas, true));
         };
-        plausible(motion, elapsed, self.applied).then_some(motion)
+        let (applied_d, applied_a, unanchored) = self.since_reference;
+        if self.lost_reports == 0 && unanchored == 0 {
+            return (deltas_agree(&previous, report) && plausible(deltas, elapsed, self.applied))
+                .then_some((deltas, true));
+        }
+        let span = motion_between(&previous, report);
+        if !self.config.odometry_catch_up {
+            // the published form: after a lost report the span from the last good
+            // one, or, when that is implausible, the report's own deltas (the lost
+            // lines' motion is lost), the report's pose the new reference
+            let motion = Some(span)
+                .filter(|&span| plausible(span, elapsed, self.applied))
+                .unwrap_or(deltas);
+            return plausible(motion, elapsed, self.applied).then_some((motion, true));
+        }
+        // after lost lines the motion since the reference comes from the 32U4's own
+        // pose, less what lines whose pose was not trusted already gave
+        let since_reference = now
+            .saturating_sub(self.reference_at)
+            .max(period * (self.lost_reports + 1 + unanchored));
+        let catch_up = (span.0 - applied_d, wrap_angle(span.1 - applied_a));
+        if plausible(span, since_reference, self.applied)
+            && plausible(catch_up, since_reference, self.applied)
+        {
+            return Some((catch_up, true));
+        }
+        // the span is implausible: this report's pose or the reference is corrupted
+        // (a dropped digit in y, a flipped bit in x). Its deltas are taken and the
+        // reference kept, so that a later good report still brings back the lost
+        // lines' motion; after a few such reports the reference itself is doubted.
+        let adopt = unanchored + 1 >= MAX_UNANCHORED_REPORTS;
+        plausible(deltas, elapsed, self.applied).then_some((deltas, adopt))
     }
 
     /// waypoints: every complete 8-byte record replaces the goal.

@@ -36,11 +36,13 @@ fn events(log: &[String]) -> Vec<(f64, &str)> {
         .collect()
 }
 
-/// The published Robotat client (one request at a time, its reply awaited for 1 s) and no
-/// safety stop: the event log is the one of the firmware before those settings, unchanged.
-const PUBLISHED: [&str; 2] = [
+/// The published Robotat client (one request at a time, its reply awaited for 1 s), no
+/// safety stop, no odometry catch-up: the event log is the one of the firmware before those
+/// settings, unchanged.
+const PUBLISHED: [&str; 3] = [
     "firmware.robotat_retry_ms=0",
     "firmware.stale_pose_stop_m=0",
+    "firmware.odometry_catch_up=false",
 ];
 
 #[test]
