@@ -637,3 +637,55 @@ fn an_unvalidated_bad_config_keeps_the_wheels_stopped() {
         assert_eq!((wheels.left_rpm, wheels.right_rpm), (0.0, 0.0));
     }
 }
+
+/// After a lost line, a line whose 32U4 pose is corrupted (here y 0.99 m off, as a dropped digit
+/// did in the search, `"y":104.6` for 1040.6):
+/// its deltas are taken but not its pose, so the next good line brings back the lost line's
+/// motion; the published form takes the bad pose as the reference and loses it (and the
+/// next line's too).
+#[test]
+fn the_motion_of_lost_lines_comes_back_after_a_corrupted_pose() {
+    let estimate_after = |catch_up: bool| {
+        let mut odometer = Odometer::default();
+        let mut firmware = Firmware::new(FirmwareConfig {
+            first_goal: Point { x: 5.0, y: 0.0 },
+            odometry_catch_up: catch_up,
+            ..FirmwareConfig::default()
+        });
+        let mut io = MemoryIo::new();
+        firmware.poll(ms(0), &mut io);
+        io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+        run(&mut firmware, &mut io, 1, 99);
+        for (i, t) in (100..=500).step_by(100).enumerate() {
+            let mut line = odometer.report(0.05);
+            match i {
+                1 => line.retain(|&b| b != b','), // unreadable: lost
+                2 => {
+                    let text = String::from_utf8(line).unwrap();
+                    let y = text.find("\"y\":").expect("a y field") + 4;
+                    line = format!("{}99{}", &text[..y], &text[y..]).into_bytes();
+                }
+                _ => {}
+            }
+            io.serial_to_firmware.extend(line);
+            run(&mut firmware, &mut io, t, t + 99);
+        }
+        let state = firmware.state();
+        assert_eq!(
+            state.mocap.corrections, 1,
+            "no more poses: {:?}",
+            state.mocap
+        );
+        state.estimate.x
+    };
+    let caught_up = estimate_after(true);
+    assert!(
+        (caught_up - 0.25).abs() < 0.005,
+        "all five lines' motion: {caught_up}"
+    );
+    let published = estimate_after(false);
+    assert!(
+        (published - 0.15).abs() < 0.005,
+        "the lost line's and the next one's motion lost: {published}"
+    );
+}

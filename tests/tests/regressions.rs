@@ -1,8 +1,8 @@
 //! The failures `hil-runner search` found in the reference firmware, kept as
 //! scenarios (`fixtures/regressions/`): each failed (`left_platform`) before
 //! its fix and must pass now; the one the EKF's heading gate fixes still fails
-//! with the gate off, so the gate is what holds it; the two route-3 ones fail
-//! again with the published value of the setting that fixed them.
+//! with the gate off, so the gate is what holds it; the route-2 and route-3
+//! ones fail again with the published value of the setting that fixed them.
 
 use hil_runner::verdict::Verdict;
 use rig_tests::{out_dir, root};
@@ -67,10 +67,11 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
 
 /// Each fix of this kind is a setting whose published value brings the failure back.
 #[test]
-fn with_the_published_settings_the_route3_findings_fail_again() {
+fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
     for (file, published) in [
         ("dropped-replies", "firmware.robotat_retry_ms=0"),
         ("stall-after-heading-reset", "firmware.stale_pose_stop_m=0"),
+        ("lost-lines-in-a-turn", "firmware.odometry_catch_up=false"),
     ] {
         let path = root().join(format!("fixtures/regressions/{file}.toml"));
         let summary = hil_runner::Scenario::load_with(&path, &[published.to_string()])
