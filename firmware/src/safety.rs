@@ -186,6 +186,13 @@ mod tests {
         assert_eq!(speed_scale(3.0, 0.0), 1.0, "0 turns it off");
     }
 
+    #[test]
+    fn slowing_keeps_the_curvature() {
+        let slowed = scaled(Twist { v: 0.4, omega: 2.0 }, 0.25);
+        assert!((slowed.v - 0.1).abs() < 1e-12 && (slowed.omega - 0.5).abs() < 1e-12);
+        assert_eq!(slowed.omega / slowed.v, 2.0 / 0.4, "the same path");
+    }
+
     fn w(left_rpm: f64, right_rpm: f64) -> WheelSpeeds {
         WheelSpeeds {
             left_rpm,
