@@ -5,8 +5,9 @@
 //! - **uart_tx** every 100 ms: the last wheel command as CBOR float32, clamped;
 //! - **uart_rx** on each complete odometry line: EKF predict, then the controller;
 //! - **robotat** every 100 ms (right after an odometry report, so both describe
-//!   the same moment): one pose request, the reply awaited up to 1 s, EKF
-//!   correct with fresh poses; reconnect with backoff when the link drops;
+//!   the same moment): one pose request, asked again when no reply came within
+//!   150 ms (each given up after 1 s), EKF correct with fresh poses; reconnect
+//!   with backoff when the link drops;
 //! - **waypoints**: every complete 8-byte record replaces the goal;
 //! - **telemetry** every 100 ms: `{"x","y","thetaK","xg","yg"}` over UDP.
 //!
@@ -14,7 +15,8 @@
 //! [`links`] (its outside world as traits), [`counters`], `schedule` (when
 //! the periodic tasks fall due), `robotat_client` (the Robotat client state
 //! machine), `alignment` (mocap pose to the estimate's moment), [`screening`]
-//! (what it trusts of its inputs), [`control`], [`ekf`] and [`tasks`] (the
+//! (what it trusts of its inputs), [`safety`] (the stop near a stale pose),
+//! [`control`], [`ekf`] and [`tasks`] (the
 //! tasks themselves). The byte formats are [`robot_wire`]'s, re-exported as
 //! [`wire`].
 //!
@@ -31,6 +33,7 @@ pub mod host;
 pub mod links;
 pub mod memory;
 mod robotat_client;
+pub mod safety;
 mod schedule;
 pub mod screening;
 pub mod tasks;

@@ -11,13 +11,28 @@ use serde::{Deserialize, Serialize};
 
 use crate::alignment::{align_to_estimate, motion_between, RequestAnchor, MAX_ALIGNMENT_S};
 use crate::config::{ControllerKind, FirmwareConfig};
-use crate::control::{ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
+use crate::control::{wrap_angle, ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
 use crate::counters::{LinkCounters, MocapCounters, SerialCounters};
 use crate::ekf::{Correction, Ekf};
 use crate::links::FirmwareIo;
 use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
+use crate::safety::{self, StalePoseGuard};
 use crate::schedule::{ms, Periodic};
 use crate::screening::{deltas_agree, line_transit, plausible, MocapScreen, MocapVerdict};
+
+/// How a heading misfit weighs against a position one when a reply is matched
+/// to its request (m per rad): a robot turning on the spot differs in heading only.
+const HEADING_MISFIT_M_PER_RAD: f64 = 0.1;
+
+/// How much better a newer request must fit a reply than the oldest outstanding
+/// one to be taken as the one it answers (m): well above the mocap's noise and
+/// the aligned estimate's error (millimetres), below the 5–7 cm a robot drives
+/// in one request period.
+const MATCH_MARGIN_M: f64 = 0.01;
+
+/// Reports in a row whose pose disagrees with the reference before the
+/// reference itself is taken for the corrupted one.
+const MAX_UNANCHORED_REPORTS: u32 = 3;
 
 /// A snapshot of the firmware: estimate, goal, last command, link status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,6 +46,8 @@ pub struct FirmwareState {
     /// The wheel command sent every period.
     pub wheels: WheelSpeeds,
     pub robotat_connected: bool,
+    /// Distance driven on odometry alone since the last mocap correction (m).
+    pub dead_reckoned_m: f64,
     pub mocap: MocapCounters,
     pub serial: SerialCounters,
     pub links: LinkCounters,
@@ -59,10 +76,16 @@ pub struct Firmware {
     /// unreadable) since.
     last_odometry: Option<OdometryReport>,
     lost_reports: u32,
+    /// When the reference report (`last_odometry`) came, and the motion taken
+    /// since from reports whose own pose was not trusted (δρ, δθ, how many).
+    reference_at: Duration,
+    since_reference: (f64, f64, u32),
     /// When the last report line started on the wire: the moment the estimate describes.
     report_generated_at: Duration,
     /// Body velocity of the last command sent: the motion since that moment.
     applied: Twist,
+    /// The safety stop near a stale pose.
+    guard: StalePoseGuard,
     waypoints: WaypointDecoder,
     screen: MocapScreen,
     robotat: RobotatClient,
@@ -96,8 +119,11 @@ impl Firmware {
             wheels: WheelSpeeds::default(),
             odometry: OdometryReader::default(),
             last_report_at: Duration::ZERO,
+            reference_at: Duration::ZERO,
+            since_reference: (0.0, 0.0, 0),
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
+            guard: StalePoseGuard::new(config.stale_pose_stop_m),
             last_odometry: None,
             lost_reports: 0,
             waypoints: WaypointDecoder::default(),
@@ -148,6 +174,7 @@ impl Firmware {
             twist: self.twist,
             wheels: self.wheels,
             robotat_connected: self.robotat.connected(),
+            dead_reckoned_m: self.guard.dead_reckoned_m(),
             mocap: self.mocap,
             serial: self.serial,
             links: self.links,
@@ -181,15 +208,23 @@ impl Firmware {
     }
 
     fn accept_report(&mut self, now: Duration, report: OdometryReport, len: usize) {
-        if let Some((drho, dtheta)) = self.judge_report(&report, now) {
+        if let Some(((drho, dtheta), adopt)) = self.judge_report(&report, now) {
             self.serial.reports += 1;
             self.last_report_at = now;
             self.report_generated_at =
                 now.saturating_sub(line_transit(len, self.config.serial_baud));
             self.fresh_report = true;
             self.lost_reports = 0;
-            self.last_odometry = Some(report);
+            if adopt {
+                self.last_odometry = Some(report);
+                self.reference_at = now;
+                self.since_reference = (0.0, 0.0, 0);
+            } else {
+                let (d, a, n) = self.since_reference;
+                self.since_reference = (d + drho, a + dtheta, n + 1);
+            }
             self.ekf.predict(drho, dtheta);
+            self.guard.drove(drho);
             self.run_controller();
         } else {
             self.serial.bad_reports += 1;
@@ -197,34 +232,58 @@ impl Firmware {
         }
     }
 
-    /// The motion (δρ, δθ) a report stands for, or None when it is refused. A
-    /// corrupted digit can still make valid JSON (`"drho":8.04`), and one such
-    /// report throws the estimate metres or radians off, which the field EKF's
-    /// tiny odometry noise then keeps: a report must be a motion the robot can
-    /// have made, and its deltas must agree with the 32U4's own pose since the
-    /// last good report (a flipped bit changes one field, not both).
-    fn judge_report(&self, report: &OdometryReport, now: Duration) -> Option<(f64, f64)> {
+    /// The motion (δρ, δθ) a report stands for, and whether its 32U4 pose
+    /// becomes the reference the next reports are checked against; None when
+    /// it is refused. A corrupted digit can still make valid JSON
+    /// (`"drho":8.04`), and one such report throws the estimate metres or
+    /// radians off, which the field EKF's tiny odometry noise then keeps: a
+    /// report must be a motion the robot can have made, and its deltas must
+    /// agree with the 32U4's own pose since the last good report (a flipped bit
+    /// changes one field, not both).
+    fn judge_report(&self, report: &OdometryReport, now: Duration) -> Option<((f64, f64), bool)> {
         // lines that queued up arrive in one read, but the 32U4 wrote them a
         // report period apart (or more): a line is at least one command period,
         // plus one per line lost since the last good one, later
+        let period = ms(self.config.command_period_ms);
         let elapsed = now
             .saturating_sub(self.last_report_at)
-            .max(ms(self.config.command_period_ms) * (self.lost_reports + 1));
+            .max(period * (self.lost_reports + 1));
         let deltas = (report.drho, report.dtheta);
-        let motion = match self.last_odometry {
-            Some(previous) if self.lost_reports == 0 => {
-                deltas_agree(&previous, report).then_some(deltas)?
-            }
-            // after a lost report, the motion since the last good one comes from
-            // the 32U4's own pose: the deltas alone would lose it; but when that
-            // pose was itself corrupted (a flipped bit in x that left the deltas
-            // intact) the span is implausible, and the deltas are all there is
-            Some(previous) => Some(motion_between(&previous, report))
-                .filter(|&span| plausible(span, elapsed, self.applied))
-                .unwrap_or(deltas),
-            None => deltas,
+        let Some(previous) = self.last_odometry else {
+            return plausible(deltas, elapsed, self.applied).then_some((deltas, true));
         };
-        plausible(motion, elapsed, self.applied).then_some(motion)
+        let (applied_d, applied_a, unanchored) = self.since_reference;
+        if self.lost_reports == 0 && unanchored == 0 {
+            return (deltas_agree(&previous, report) && plausible(deltas, elapsed, self.applied))
+                .then_some((deltas, true));
+        }
+        let span = motion_between(&previous, report);
+        if !self.config.odometry_catch_up {
+            // the published form: after a lost report the span from the last good
+            // one, or, when that is implausible, the report's own deltas (the lost
+            // lines' motion is lost), the report's pose the new reference
+            let motion = Some(span)
+                .filter(|&span| plausible(span, elapsed, self.applied))
+                .unwrap_or(deltas);
+            return plausible(motion, elapsed, self.applied).then_some((motion, true));
+        }
+        // after lost lines the motion since the reference comes from the 32U4's own
+        // pose, less what lines whose pose was not trusted already gave
+        let since_reference = now
+            .saturating_sub(self.reference_at)
+            .max(period * (self.lost_reports + 1 + unanchored));
+        let catch_up = (span.0 - applied_d, wrap_angle(span.1 - applied_a));
+        if plausible(span, since_reference, self.applied)
+            && plausible(catch_up, since_reference, self.applied)
+        {
+            return Some((catch_up, true));
+        }
+        // the span is implausible: this report's pose or the reference is corrupted
+        // (a dropped digit in y, a flipped bit in x). Its deltas are taken and the
+        // reference kept, so that a later good report still brings back the lost
+        // lines' motion; after a few such reports the reference itself is doubted.
+        let adopt = unanchored + 1 >= MAX_UNANCHORED_REPORTS;
+        plausible(deltas, elapsed, self.applied).then_some((deltas, adopt))
     }
 
     /// waypoints: every complete 8-byte record replaces the goal.
@@ -267,11 +326,16 @@ impl Firmware {
     /// numbers may not be finite: the wheels then stay stopped.
     fn run_controller(&mut self) {
         let pose = self.ekf.pose();
-        let twist = match (&mut self.controller, self.localised) {
+        let mut twist = match (&mut self.controller, self.localised) {
             (_, false) => Twist::default(),
             (Controller::Pid(pid), true) => pid.step(pose, self.goal),
             (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
         };
+        let scale = self.guard.speed_scale();
+        if scale < 1.0 {
+            self.mocap.stale_pose_slowdowns += 1;
+            twist = safety::scaled(twist, scale);
+        }
         let wheels = self
             .config
             .geometry
@@ -293,12 +357,16 @@ impl Firmware {
             self.serial.stale_odometry_steps += 1;
             self.run_controller();
         }
+        if self.guard.retracing() {
+            self.mocap.retrace_steps += 1;
+        }
+        let wheels = self.guard.command(self.wheels);
         let bytes = WheelCommand {
-            left_rpm: self.wheels.left_rpm as f32,
-            right_rpm: self.wheels.right_rpm as f32,
+            left_rpm: wheels.left_rpm as f32,
+            right_rpm: wheels.right_rpm as f32,
         }
         .encode();
-        self.applied = self.config.geometry.twist(self.wheels);
+        self.applied = self.config.geometry.twist(wheels);
         match io.serial_write(&bytes) {
             Ok(()) => self.serial.commands_sent += 1,
             Err(_) => self.serial.write_errors += 1,
@@ -325,9 +393,10 @@ impl Firmware {
     fn robotat_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
         let serviced = self.robotat.service(now, io, &mut self.mocap);
         if let Some(reply) = serviced.reply {
-            self.handle_reply(reply);
+            self.handle_reply(now, reply);
         }
-        if serviced.ready
+        let ready = self.robotat.settle(now, io, &mut self.mocap);
+        if ready
             && self
                 .robotat
                 .request_due(now, self.fresh_report, self.last_report_at)
@@ -343,39 +412,80 @@ impl Firmware {
         }
     }
 
-    fn handle_reply(&mut self, reply: Result<[f64; 7], PoseReplyError>) {
+    /// Which outstanding request a fresh pose answers: the oldest (the server
+    /// answers in order), unless the pose, lined up with a newer request's
+    /// moment, fits the estimate better by more than [`MATCH_MARGIN_M`] — then
+    /// the older ones were dropped (a reply taken for the wrong request is off
+    /// by the motion between the two; at rest they all fit alike).
+    fn answered_request(&self, pose: Pose) -> usize {
+        let estimate = self.ekf.pose();
+        let misfit = |anchor: &RequestAnchor| {
+            let aligned = align_to_estimate(anchor, pose, estimate);
+            let turn = wrap_angle(aligned.theta - estimate.theta) * HEADING_MISFIT_M_PER_RAD;
+            ((aligned.x - estimate.x).powi(2) + (aligned.y - estimate.y).powi(2) + turn.powi(2))
+                .sqrt()
+        };
+        let mut best = (0, f64::INFINITY);
+        for (i, anchor) in self.robotat.outstanding().enumerate() {
+            let m = misfit(anchor);
+            if i == 0 || m < best.1 - MATCH_MARGIN_M {
+                best = (i, m);
+            }
+        }
+        best.0
+    }
+
+    fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
         self.mocap.replies += 1;
         let sample = match reply {
             Ok(sample) => sample,
             Err(PoseReplyError::WrongLength) => {
+                self.robotat.resolve(now, 0, &mut self.mocap);
                 self.mocap.untracked += 1;
                 return;
             }
             Err(_) => {
+                self.robotat.resolve(now, 0, &mut self.mocap);
                 self.mocap.malformed += 1;
                 return;
             }
         };
-        match self.screen.judge(sample) {
+        let verdict = self.screen.judge(sample);
+        // with no pose to tell by, the oldest (the server answers in order)
+        let index = match verdict {
+            MocapVerdict::Fresh(pose) => self.answered_request(pose),
+            _ => 0,
+        };
+        self.robotat.resolve(now, index, &mut self.mocap);
+        match verdict {
             MocapVerdict::Fresh(pose) => {
-                let aligned = match self.robotat.last_request() {
+                let aligned = match self.robotat.answered() {
                     Some(anchor) => align_to_estimate(anchor, pose, self.ekf.pose()),
                     None => pose,
                 };
-                match self.ekf.correct(aligned) {
+                let before = self.ekf.pose();
+                let heading_innovation = wrap_angle(aligned.theta - before.theta);
+                let correction = self.ekf.correct(aligned);
+                self.robotat.shift_outstanding(before, self.ekf.pose());
+                match correction {
                     Correction::Applied => {
                         self.mocap.corrections += 1;
                         self.localised = true;
+                        self.guard.corrected(heading_innovation);
                     }
                     Correction::HeadingReset => {
                         self.mocap.corrections += 1;
                         self.mocap.heading_resets += 1;
                         self.localised = true;
+                        self.guard.corrected(heading_innovation);
                     }
                     Correction::Refused => self.mocap.malformed += 1,
                 }
             }
-            MocapVerdict::Frozen => self.mocap.frozen += 1,
+            MocapVerdict::Frozen => {
+                self.mocap.frozen += 1;
+                self.guard.frozen();
+            }
             MocapVerdict::Untracked => self.mocap.untracked += 1,
             MocapVerdict::Invalid => self.mocap.malformed += 1,
         }

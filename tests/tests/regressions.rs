@@ -1,7 +1,8 @@
 //! The failures `hil-runner search` found in the reference firmware, kept as
 //! scenarios (`fixtures/regressions/`): each failed (`left_platform`) before
 //! its fix and must pass now; the one the EKF's heading gate fixes still fails
-//! with the gate off, so the gate is what holds it.
+//! with the gate off, so the gate is what holds it; the route-2 and route-3
+//! ones fail again with the published value of the setting that fixed them.
 
 use hil_runner::verdict::Verdict;
 use rig_tests::{out_dir, root};
@@ -40,12 +41,19 @@ fn every_regression_found_by_search_passes() {
 #[test]
 fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
     let path = root().join("fixtures/regressions/late-mocap-heading.toml");
-    let summary =
-        hil_runner::Scenario::load_with(&path, &["firmware.ekf.heading_gate_rad=0".into()])
-            .unwrap()
-            .out_dir(out_dir("regression-no-heading-gate"))
-            .run()
-            .unwrap();
+    // with the published Robotat client (one request at a time) and no safety stop: asking
+    // again after a late reply changes which replies come when (this run then passes without
+    // the gate too), and the safety stop turns the fall into a stop (`stalled`)
+    let overrides = [
+        "firmware.ekf.heading_gate_rad=0".to_string(),
+        "firmware.robotat_retry_ms=0".to_string(),
+        "firmware.stale_pose_stop_m=0".to_string(),
+    ];
+    let summary = hil_runner::Scenario::load_with(&path, &overrides)
+        .unwrap()
+        .out_dir(out_dir("regression-no-heading-gate"))
+        .run()
+        .unwrap();
     assert_eq!(summary.verdict, Verdict::LeftPlatform, "{}", summary.cause);
     assert!(
         summary
@@ -55,6 +63,29 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
         "{}",
         summary.cause
     );
+}
+
+/// Each fix of this kind is a setting whose published value brings the failure back.
+#[test]
+fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
+    for (file, published) in [
+        ("dropped-replies", "firmware.robotat_retry_ms=0"),
+        ("stall-after-heading-reset", "firmware.stale_pose_stop_m=0"),
+        ("lost-lines-in-a-turn", "firmware.odometry_catch_up=false"),
+    ] {
+        let path = root().join(format!("fixtures/regressions/{file}.toml"));
+        let summary = hil_runner::Scenario::load_with(&path, &[published.to_string()])
+            .unwrap()
+            .out_dir(out_dir(&format!("regression-{file}-published")))
+            .run()
+            .unwrap();
+        assert_eq!(
+            summary.verdict,
+            Verdict::LeftPlatform,
+            "{file} with {published}: {}",
+            summary.cause
+        );
+    }
 }
 
 #[test]

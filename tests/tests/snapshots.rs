@@ -36,9 +36,18 @@ fn events(log: &[String]) -> Vec<(f64, &str)> {
         .collect()
 }
 
+/// The published Robotat client (one request at a time, its reply awaited for 1 s), no
+/// safety stop, no odometry catch-up: the event log is the one of the firmware before those
+/// settings, unchanged.
+const PUBLISHED: [&str; 3] = [
+    "firmware.robotat_retry_ms=0",
+    "firmware.stale_pose_stop_m=0",
+    "firmware.odometry_catch_up=false",
+];
+
 #[test]
 fn faulted_run_event_log() {
-    let run = scenario("faulted-route1", &[]).run_full().unwrap();
+    let run = scenario("faulted-route1", &PUBLISHED).run_full().unwrap();
     let log = run.event_log();
     insta::assert_snapshot!("faulted_route1_events", log.join("\n"));
     let s = &run.summary;
@@ -90,4 +99,51 @@ fn faulted_run_event_log() {
             "bad report at {t} s with no fault before it: {faults:?}"
         );
     }
+}
+
+/// The same faulted run with the reference firmware's defaults: a dropped reply is asked for
+/// again after 150 ms, so each drop is given up (the retry's reply answers, the dropped
+/// request is done with) a retry later, not a second later.
+#[test]
+fn faulted_run_event_log_with_retries() {
+    let run = scenario("faulted-route1", &[]).run_full().unwrap();
+    let log = run.event_log();
+    insta::assert_snapshot!("faulted_route1_events_retries", log.join("\n"));
+    let s = &run.summary;
+    assert_eq!(
+        s.verdict,
+        hil_runner::verdict::Verdict::Passed,
+        "{}",
+        s.cause
+    );
+    let events = events(&log);
+    let at = |what: &str| -> Vec<f64> {
+        events
+            .iter()
+            .filter(|(_, e)| e.starts_with(what))
+            .map(|(t, _)| *t)
+            .collect()
+    };
+    let timeouts = at("firmware: pose reply timed out");
+    let drops = at("robotat: reply dropped");
+    assert!(drops.len() >= 5, "{log:#?}");
+    for &d in drops.iter().filter(|d| **d + 0.5 < s.duration_s) {
+        let given_up = timeouts.iter().any(|t| *t > d && *t <= d + 0.35);
+        let dropped_again = drops.iter().any(|t| *t > d && *t <= d + 0.35);
+        assert!(
+            given_up || dropped_again,
+            "drop at {d} s: timeouts {timeouts:?}"
+        );
+    }
+    // and nothing else is given up but the requests that met the stall (3–4 s), a second on
+    for &t in &timeouts {
+        let after_a_drop = drops.iter().any(|d| t > *d && t <= d + 0.35);
+        let the_stall = (4.0..4.6).contains(&t);
+        assert!(
+            after_a_drop || the_stall,
+            "timeout at {t} s: drops {drops:?}"
+        );
+    }
+    // during the stall (3–4 s) the firmware keeps asking: more than one request met it
+    assert!(at("robotat: stalled").len() > 1, "{log:#?}");
 }
