@@ -422,6 +422,33 @@ mod tests {
             "{moved:?}"
         );
         assert!((moved.theta - (std::f64::consts::FRAC_PI_2 + 0.2)).abs() < 1e-12);
+        // both turned: an anchor 0.1 m behind and 0.05 m left of an estimate facing 0.5 rad,
+        // carried to one facing −1.0 rad, is 0.1 m behind and 0.05 m left of that one
+        let (b, a) = (
+            Pose {
+                x: 0.3,
+                y: -0.2,
+                theta: 0.5,
+            },
+            Pose {
+                x: -1.0,
+                y: 0.4,
+                theta: -1.0,
+            },
+        );
+        let at = |p: Pose, back: f64, left: f64, turn: f64| Pose {
+            x: p.x - back * p.theta.cos() - left * p.theta.sin(),
+            y: p.y - back * p.theta.sin() + left * p.theta.cos(),
+            theta: p.theta + turn,
+        };
+        let moved = carried(at(b, 0.1, 0.05, 0.3), b, a);
+        let expected = at(a, 0.1, 0.05, 0.3);
+        assert!(
+            (moved.x - expected.x).abs() < 1e-12
+                && (moved.y - expected.y).abs() < 1e-12
+                && (moved.theta - expected.theta).abs() < 1e-12,
+            "{moved:?} against {expected:?}"
+        );
         let same = carried(anchor, before, before);
         assert!(
             (same.x - anchor.x).abs() < 1e-12
