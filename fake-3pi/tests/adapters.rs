@@ -177,7 +177,9 @@ fn tcp_agent_port_takes_toolbox_commands() {
     toolbox.write_all(&frame(300.0, 300.0)).unwrap();
     wait_for(&core, "the command", |c| c.counters().commands == 1);
     // under load the stop could otherwise land before the wheels turned at all
-    wait_for(&core, "the wheels to turn", |c| c.wheel_speeds_rpm()[0] > 0.0);
+    wait_for(&core, "the wheels to turn", |c| {
+        c.wheel_speeds_rpm()[0] > 0.0
+    });
     // robotat_3pi_force_stop sends [0, 0], from a new connection.
     drop(toolbox);
     let mut toolbox = TcpStream::connect(addr).unwrap();
