@@ -148,8 +148,9 @@ pub fn run(
         None => Vec::new(),
     };
     let mut child = match (&program, target) {
+        // the app is the process itself (its pid is what gdb and /proc are pointed at)
         (Some(program), FirmwareTarget::Idf(_)) => Some(FirmwareProcess::spawn_timed(
-            &crate::io::realtime::wiring::shell_quote(program),
+            &format!("exec {}", crate::io::realtime::wiring::shell_quote(program)),
             &[
                 wiring.env(),
                 crate::io::realtime::wiring::idf_env(&wiring, gdb)?,

@@ -108,8 +108,9 @@ impl FirmwareProcess {
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
         // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
-        // and the status is CMD's; the shell execs a last simple command, so a crash is the
-        // firmware's own signal
+        // and the status is CMD's (a command killed by a signal comes back as the shell's
+        // status 128 + N, said as the signal: `describe_exit`); a caller that needs the program
+        // itself as the process (an ESP-IDF app: its pid) passes `exec PROGRAM`
         let mut cmd = Command::new("/bin/sh");
         cmd.arg("-c")
             .arg(command)
@@ -210,7 +211,7 @@ impl FirmwareProcess {
 
     /// How it ended, in words ("firmware killed by signal 11 (SIGSEGV, …)").
     pub fn describe_exit(&self, status: std::process::ExitStatus) -> String {
-        format!("firmware {}", idf_host::describe_exit(status))
+        format!("firmware {}", describe_shell_exit(status))
     }
 
     /// Stops the process and every descendant (its process group, and any
@@ -464,7 +465,48 @@ impl ByteSource for Pipe {
     }
 }
 
+/// How a `sh -c CMD` process ended, in words: the shell reports a command killed by signal N
+/// as its own status 128 + N, which is said as the signal (with the status beside it).
+fn describe_shell_exit(status: std::process::ExitStatus) -> String {
+    match status.code() {
+        Some(code @ 129..=192) => match idf_host::signal_name(code - 128) {
+            Some((name, meaning)) => format!(
+                "killed by signal {} ({name}, {meaning}; its shell's status {code})",
+                code - 128
+            ),
+            None => idf_host::describe_exit(status),
+        },
+        _ => idf_host::describe_exit(status),
+    }
+}
+
 /// Whether the last system call was interrupted by a signal.
 fn interrupted() -> bool {
     std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted
+}
+
+#[cfg(test)]
+mod tests {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::ExitStatus;
+
+    use super::describe_shell_exit;
+
+    #[test]
+    fn a_shell_status_above_128_is_said_as_its_signal() {
+        let segv = describe_shell_exit(ExitStatus::from_raw(139 << 8));
+        assert!(
+            segv.contains("signal 11 (SIGSEGV") && segv.contains("status 139"),
+            "{segv}"
+        );
+        assert_eq!(
+            describe_shell_exit(ExitStatus::from_raw(7 << 8)),
+            "exited with status 7"
+        );
+        assert_eq!(
+            describe_shell_exit(ExitStatus::from_raw(128 << 8)),
+            "exited with status 128"
+        );
+        assert!(describe_shell_exit(ExitStatus::from_raw(6)).contains("SIGABRT"));
+    }
 }
