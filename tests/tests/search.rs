@@ -109,27 +109,19 @@ fn the_reference_firmware_survives_the_search_on_route1() {
 /// Robotat client asked again after a missing reply and the safety stop near a stale pose.
 #[test]
 fn the_reference_firmware_survives_the_search_on_route2() {
-    let req = on_route(
-        2,
-        FirmwareTarget::Reference,
-        "search-reference-route2",
-        200,
-        &[],
-    );
-    let summary = search::search(&req).unwrap();
-    assert!(!summary.found, "{summary:?}");
-    assert_eq!(summary.runs, 200, "{summary:?}");
+    survives_200_plans_on(2);
 }
 
 #[test]
 fn the_reference_firmware_survives_the_search_on_route3() {
-    let req = on_route(
-        3,
-        FirmwareTarget::Reference,
-        "search-reference-route3",
-        200,
-        &[],
-    );
+    survives_200_plans_on(3);
+}
+
+/// 200 plans of `fixtures/demos/search-routeN.toml` against the reference firmware find
+/// nothing.
+fn survives_200_plans_on(route: u8) {
+    let name = format!("search-reference-route{route}");
+    let req = on_route(route, FirmwareTarget::Reference, &name, 200, &[]);
     let summary = search::search(&req).unwrap();
     assert!(!summary.found, "{summary:?}");
     assert_eq!(summary.runs, 200, "{summary:?}");
