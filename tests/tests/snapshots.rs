@@ -36,6 +36,15 @@ fn events(log: &[String]) -> Vec<(f64, &str)> {
         .collect()
 }
 
+/// The times of the events that start with `what`.
+fn times_of(events: &[(f64, &str)], what: &str) -> Vec<f64> {
+    events
+        .iter()
+        .filter(|(_, e)| e.starts_with(what))
+        .map(|(t, _)| *t)
+        .collect()
+}
+
 /// The published Robotat client (one request at a time, its reply awaited for 1 s), no
 /// safety stop, no odometry catch-up: the event log is the one of the firmware before those
 /// settings, unchanged.
@@ -58,13 +67,7 @@ fn faulted_run_event_log() {
     );
     // independent of the snapshot: what the faults did, as the log shows it
     let events = events(&log);
-    let at = |what: &str| -> Vec<f64> {
-        events
-            .iter()
-            .filter(|(_, e)| e.starts_with(what))
-            .map(|(t, _)| *t)
-            .collect()
-    };
+    let at = |what: &str| times_of(&events, what);
     let near = |times: &[f64], t: f64| times.iter().any(|u| (u - t).abs() < 0.05);
     let timeouts = at("firmware: pose reply timed out");
     // a dropped reply, or the stall (3–4 s), times out 1 s after the request
@@ -117,13 +120,7 @@ fn faulted_run_event_log_with_retries() {
         s.cause
     );
     let events = events(&log);
-    let at = |what: &str| -> Vec<f64> {
-        events
-            .iter()
-            .filter(|(_, e)| e.starts_with(what))
-            .map(|(t, _)| *t)
-            .collect()
-    };
+    let at = |what: &str| times_of(&events, what);
     let timeouts = at("firmware: pose reply timed out");
     let drops = at("robotat: reply dropped");
     assert!(drops.len() >= 5, "{log:#?}");
