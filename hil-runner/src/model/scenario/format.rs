@@ -61,6 +61,11 @@ pub struct ScenarioFile {
     pub stall_after_s: f64,
     /// What `hil-runner search` may vary ([`crate::drive::search::SearchSpace`]).
     pub search: crate::model::search_space::SearchSpace,
+    /// `[[robots]]`: many robots on one platform ([`super::fleet`]); empty: one robot.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub robots: Vec<super::fleet::RobotEntry>,
+    /// The world's bodies and near misses (robots meet only in a `[[robots]]` scenario).
+    pub world: super::fleet::WorldSection,
 }
 
 /// The rules of the verdict that can end a run early ([`crate::model::verdict`]).
@@ -117,6 +122,8 @@ impl Default for ScenarioFile {
             lost_distance_m: VerdictRules::default().lost_distance_m,
             stall_after_s: VerdictRules::default().stall_after_s,
             search: crate::model::search_space::SearchSpace::default(),
+            robots: Vec::new(),
+            world: super::fleet::WorldSection::default(),
         }
     }
 }
@@ -322,6 +329,9 @@ pub struct Assertions {
     pub max_lane_departures: Option<u64>,
     /// How near the route's last point counts as reaching it (m).
     pub completion_radius_m: f64,
+    /// Most contacts between robots allowed (`[[robots]]` scenarios; default 0): more fails
+    /// the run with verdict `collided`.
+    pub max_collisions: u64,
 }
 
 impl Default for Assertions {
@@ -333,6 +343,7 @@ impl Default for Assertions {
             completed: None,
             max_lane_departures: None,
             completion_radius_m: 0.15,
+            max_collisions: 0,
         }
     }
 }

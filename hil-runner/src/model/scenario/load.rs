@@ -71,7 +71,8 @@ pub fn parse_located(
     }
     let has_route = doc.get_ref().contains_key("route");
     let file = deserialize(doc).map_err(|(span, message)| at.error_at_span(span, message))?;
-    if !has_route {
+    let routed_robots = file.is_fleet() && file.robots.iter().all(|r| r.route.is_some());
+    if !has_route && !routed_robots {
         return Err(at.error_at(
             0,
             "no `route`: a scenario must say what it runs (route = \"route1\"…\"route3\" or a CSV path)".into(),

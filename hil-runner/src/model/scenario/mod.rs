@@ -11,11 +11,13 @@
 //!   input layer's, `crate::io::input`).
 //! - `loaded.rs`: [`Scenario`], a loaded scenario and how to run it (the library API).
 //! - `overrides.rs`: placing one `--set key=value` into the TOML document.
+//! - `fleet.rs`: `[[robots]]` ([`RobotEntry`]), `[world]` and one robot's view of a scenario.
 //! - `validation.rs`: the value ranges ([`limits`]) and the checks against
 //!   them ([`check`], [`check_route`]).
 //! - [`ScenarioError`] and the [`KeyLocations`] that place a problem at its key's line and
 //!   column or its `--set` sit at the bottom, in `crate::error::scenario`.
 
+mod fleet;
 mod format;
 mod load;
 mod loaded;
@@ -23,6 +25,7 @@ mod overrides;
 mod validation;
 
 pub use crate::error::scenario::{KeyLocations, ScenarioError};
+pub use fleet::{default_address, RobotEntry, RobotFaults, WorldSection, MAX_ROBOTS};
 pub use format::{
     Assertions, BenchSection, Control, FaultsSection, MocapSection, RemoteSection, RobotSection,
     ScenarioFile, StartPose, VerdictRules,

@@ -44,12 +44,34 @@ pub(super) fn apply_override<'i>(
         return Err(fail("empty key"));
     };
     let mut node = table;
-    for part in parts {
+    let mut parts = parts.into_iter();
+    while let Some(part) = parts.next() {
         let entry = node
             .entry(Spanned::new(region.clone(), Cow::Owned(part.to_string())))
             .or_insert_with(|| Spanned::new(region.clone(), DeValue::Table(DeTable::new())));
         node = match entry.get_mut() {
             DeValue::Table(t) => t,
+            // `robots.NAME.key`: the table of the array whose `name` is NAME
+            DeValue::Array(items) => {
+                let Some(name) = parts.next() else {
+                    return Err(fail(&format!(
+                        "`{part}` is a list: name one of its entries"
+                    )));
+                };
+                items
+                    .iter_mut()
+                    .find_map(|item| match item.get_mut() {
+                        DeValue::Table(t)
+                            if t.get("name").is_some_and(
+                                |n| matches!(n.get_ref(), DeValue::String(s) if s == name),
+                            ) =>
+                        {
+                            Some(t)
+                        }
+                        _ => None,
+                    })
+                    .ok_or_else(|| fail(&format!("no robot named {name:?} in `{part}`")))?
+            }
             _ => return Err(fail(&format!("`{part}` is not a table"))),
         };
     }

@@ -241,6 +241,21 @@ pub fn check(f: &ScenarioFile) -> Vec<Problem> {
         limits::DISTANCE_M,
         " m",
     );
+    let w = &f.world;
+    c.positive(
+        "world.robot_diameter_m",
+        w.robot_diameter_m,
+        limits::ROBOT_SIZE_M,
+        " m",
+    );
+    c.within(
+        "world.near_miss_m",
+        w.near_miss_m,
+        0.0,
+        limits::ROBOT_SIZE_M,
+        " m",
+    );
+    c.problems.extend(super::fleet::check_robots(f));
     c.problems
 }
 
