@@ -109,6 +109,13 @@ impl Drive {
         self.pose
     }
 
+    /// Moves the body by (dx, dy) without turning the wheels: another body pushed it, or it
+    /// pushed against one (the wheels slip).
+    pub fn displace(&mut self, dx: f64, dy: f64) {
+        self.pose.x += dx;
+        self.pose.y += dy;
+    }
+
     /// Encoder counts since power-on [left, right].
     pub fn encoder_counts(&self) -> [i64; 2] {
         self.angle.map(|a| (a * self.counts_per_rad).floor() as i64)

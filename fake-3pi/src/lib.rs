@@ -236,6 +236,13 @@ impl Fake3pi {
         self.true_pose()
     }
 
+    /// Moves the robot by (dx, dy) at the time processed so far, the wheels slipping: a
+    /// contact with another body (the rig's world decides it). The encoders, and so the
+    /// odometry, count only what the wheels turned.
+    pub fn displace(&mut self, dx: f64, dy: f64) {
+        self.drive.displace(dx, dy);
+    }
+
     /// Wheel speeds now (rpm) [left, right].
     pub fn wheel_speeds_rpm(&self) -> [f64; 2] {
         self.drive.speed_rpm()

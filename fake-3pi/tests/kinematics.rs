@@ -285,3 +285,22 @@ fn odometry_starts_at_power_on_or_at_the_start_pose() {
     assert!((y1 - start.y - travelled).abs() < 2.0 * count_m(), "{y1}");
     assert!((t1 - start.theta).abs() < 1e-3);
 }
+
+#[test]
+fn a_displaced_robot_moves_but_its_odometry_counts_only_the_wheels() {
+    let mut robot = Fake3pi::new(instant(), TruePose::default(), 1);
+    // driving straight at 100 rpm for 1 s, pushed back 2 cm half-way (a contact)
+    command(&mut robot, ms(0), 100.0, 100.0);
+    robot.advance(ms(500));
+    robot.displace(-0.02, 0.01);
+    let (odo_x, _, _) = odometry_at(&mut robot, ms(1000), 100.0, 100.0);
+    let truth = robot.true_pose();
+    let rolled = 100.0 / 60.0 * TAU * R;
+    assert!((truth.x - (rolled - 0.02)).abs() < 1e-6, "{truth:?}");
+    assert!((truth.y - 0.01).abs() < 1e-12, "{truth:?}");
+    assert_eq!(truth.theta, 0.0);
+    assert!(
+        (odo_x - rolled).abs() < 2.0 * count_m(),
+        "{odo_x} against {rolled}"
+    );
+}

@@ -6,7 +6,8 @@
 //! the feeder's next waypoint and the next metrics sample; moves the physics
 //! there; carries the bytes across the links; and polls whoever has work. The
 //! same loop paces itself to the wall clock for `--clock real` (reference
-//! firmware only).
+//! firmware only). Several robots share the loop: one clock, one platform Robotat, bodies
+//! that meet ([`run_world`]); one robot is the world of one.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -17,6 +18,7 @@ use robotat_firmware::Firmware;
 
 use crate::error::RunError;
 use crate::io::idf_app::IdfApp;
+use crate::model::bodies::{Bodies, WorldFigures};
 use crate::model::feeder::RouteFeeder;
 use crate::model::link::WifiLink;
 use crate::model::plant::Plant;
@@ -24,12 +26,12 @@ use crate::model::record::Record;
 use crate::model::recorder::Recorder;
 use crate::model::remote::in_process::InProcessSession;
 use crate::model::remote::RemotePc;
-use crate::model::scenario::Control;
+use crate::model::scenario::{Control, WorldSection};
 use crate::model::setup::Setup;
 use crate::model::step_events::{device_events, firmware_events};
 use crate::model::target::ClockKind;
 use crate::model::trace::TraceStep;
-use crate::model::world::PoseHistory;
+use crate::model::world::{Platform, PoseHistory, Poses};
 
 /// Polls of the firmware within one step while bytes keep arriving.
 const MAX_POLLS_PER_STEP: usize = 8;
@@ -42,6 +44,8 @@ pub enum OnboardFirmware {
     Reference,
     /// An ESP-IDF app's host build; `gdb` starts it waiting for a debugger.
     Idf { exe: PathBuf, gdb: bool },
+    /// None: the robot stands where it started (a parked robot, an obstacle).
+    Parked,
 }
 
 /// Who drives the robot.
@@ -70,6 +74,19 @@ impl Driver {
     }
 }
 
+/// One robot of a world: its name (none for a one-robot run), its set-up and its firmware.
+pub struct WorldRobot<'a> {
+    pub name: Option<String>,
+    pub setup: &'a Setup,
+    pub onboard: OnboardFirmware,
+}
+
+/// What a world's run recorded: each robot's record, in order, and the world's figures.
+pub struct WorldRecord {
+    pub robots: Vec<Record>,
+    pub world: WorldFigures,
+}
+
 /// Runs `setup` on the virtual clock; `progress` is told where the run is at each step.
 /// On the real clock each step waits for its wall time.
 pub fn run(
@@ -78,32 +95,64 @@ pub fn run(
     clock: ClockKind,
     progress: &mut dyn FnMut(&crate::io::progress::Status),
 ) -> Result<Record, RunError> {
-    let wall_start = Instant::now();
-    let robot = Fake3pi::new(setup.robot.clone(), setup.start, setup.seeds.robot);
-    let robotat = Robotat::new(setup.robotat.clone(), setup.seeds.robotat)
-        .map_err(|e| RunError::Config(format!("mocap: {e}")))?;
-    let poses = PoseHistory::new(setup.agent, Duration::ZERO, setup.start);
-    let link = WifiLink::new(setup.link, setup.seeds.link);
-    let mut plant = Plant::new(robot, robotat, poses, link);
-    let mut feeder = RouteFeeder::new(&setup.route, setup.feed_speed);
-    let mut driver = match (setup.control, onboard) {
-        (Control::Remote, _) => Driver::Remote(
-            Box::new(RemotePc::new(&setup.remote, setup.speed)),
-            InProcessSession::default(),
-        ),
-        (Control::Onboard, OnboardFirmware::Reference) => {
-            Driver::Onboard(Box::new(Firmware::new(setup.firmware.clone())))
-        }
-        (Control::Onboard, OnboardFirmware::Idf { exe, gdb }) => {
-            Driver::Idf(Box::new(IdfApp::start(&exe, gdb)?))
-        }
+    let robot = WorldRobot {
+        name: None,
+        setup,
+        onboard,
     };
-    // The reference firmware and the PC read their waypoint port from the
-    // first instant; an app's port takes the feeder once it listens.
-    let mut feeder_connected = false;
-    let mut failure: Option<String> = None;
-    let end = setup.duration;
-    let mut recorder = Recorder::new(setup);
+    let mut record = run_world(vec![robot], &WorldSection::default(), clock, progress)?;
+    Ok(record.robots.remove(0))
+}
+
+/// One robot's part of the loop.
+struct Robot<'a> {
+    name: Option<String>,
+    setup: &'a Setup,
+    plant: Plant,
+    feeder: RouteFeeder,
+    /// None: a parked robot, no firmware.
+    driver: Option<Driver>,
+    recorder: Recorder,
+    feeder_connected: bool,
+    failure: Option<String>,
+    /// Its run is over (route completed, a verdict, its firmware failed) at this time: it is
+    /// no longer recorded; a firmware still alive goes on driving its robot.
+    over_at: Option<Duration>,
+    /// Contacts that began at this step, as events.
+    contacts: Vec<String>,
+}
+
+/// Runs every robot of `robots` in one world on one clock (the virtual clock, or paced
+/// to the wall clock for `--clock real`): one platform Robotat answers all of them, their
+/// bodies meet (`world`), and the run ends when every robot's run is over.
+pub fn run_world(
+    robots: Vec<WorldRobot<'_>>,
+    world: &WorldSection,
+    clock: ClockKind,
+    progress: &mut dyn FnMut(&crate::io::progress::Status),
+) -> Result<WorldRecord, RunError> {
+    let wall_start = Instant::now();
+    let first = robots.first().expect("a world has a robot").setup;
+    let robotat = Robotat::new(first.robotat.clone(), first.seeds.robotat)
+        .map_err(|e| RunError::Config(format!("mocap: {e}")))?;
+    let histories = robots
+        .iter()
+        .map(|r| PoseHistory::new(r.setup.agent, Duration::ZERO, r.setup.start))
+        .collect();
+    let mut platform = Platform {
+        robotat,
+        poses: Poses::new(histories),
+    };
+    let names: Vec<String> = robots
+        .iter()
+        .map(|r| r.name.clone().unwrap_or_default())
+        .collect();
+    let mut bodies = Bodies::new(names, world.robot_diameter_m, world.near_miss_m);
+    let mut fleet = Vec::with_capacity(robots.len());
+    for r in robots {
+        fleet.push(Robot::start(r)?);
+    }
+    let end = first.duration;
     let mut t = Duration::ZERO;
     let mut steps_here = 0;
     loop {
@@ -112,86 +161,26 @@ pub fn run(
                 std::thread::sleep(wait);
             }
         }
-        plant.now = t;
-        plant.robot.advance(t);
-        let pose = plant.robot.true_pose();
-        plant.poses.record(t, pose);
-        let mut odometry = drain_serial(&mut plant, !matches!(driver, Driver::Remote(..)));
-        if !feeder_connected && driver.waypoint_port_open() {
-            feeder.connected(t);
-            feeder_connected = true;
+        for r in &mut fleet {
+            r.plant.now = t;
+            r.plant.robot.advance(t);
         }
-        let mut record = TraceStep {
-            t: t.as_secs_f64(),
-            pose: [pose.x, pose.y, pose.theta],
-            ..TraceStep::default()
-        };
-        if let Some(bytes) = feeder.poll(t) {
-            recorder.fed(t, bytes, &mut record);
-            match &mut driver {
-                Driver::Onboard(_) | Driver::Idf(_) => plant.waypoint_from_feeder(bytes),
-                Driver::Remote(pc, _) => pc.waypoint(bytes),
-            }
+        let close = fleet.len() > 1 && meet(&mut bodies, &mut fleet, t);
+        for (i, r) in fleet.iter().enumerate() {
+            platform.poses.record(i, t, r.plant.robot.true_pose());
         }
-        match &mut driver {
-            Driver::Onboard(fw) => {
-                plant.deliver_replies();
-                let before = fw.state();
-                for _ in 0..MAX_POLLS_PER_STEP {
-                    plant.step.delivered = false;
-                    fw.poll(t, &mut plant.io);
-                    plant.carry();
-                    odometry = odometry.or(drain_serial(&mut plant, true));
-                    if !plant.step.delivered {
-                        break;
-                    }
-                }
-                firmware_events(&before, &fw.state(), &mut plant.step.events);
-            }
-            Driver::Idf(app) => {
-                plant.deliver_replies();
-                for _ in 0..MAX_POLLS_PER_STEP {
-                    plant.step.delivered = false;
-                    if let Err(f) = app.poll(t, &mut plant.io) {
-                        failure = Some(f);
-                    }
-                    if let Some(mode) = app.take_power_save() {
-                        let event = plant.link.follow_app(mode);
-                        plant.step.events.push(event);
-                    }
-                    plant.carry();
-                    odometry = odometry.or(drain_serial(&mut plant, true));
-                    if failure.is_some() || !plant.step.delivered {
-                        break;
-                    }
-                }
-                plant.step.events.extend(app.take_events());
-            }
-            Driver::Remote(pc, session) => {
-                let (mut wires, events) = session.wires(&mut plant);
-                pc.poll(t, &mut wires, events);
-            }
+        for r in &mut fleet {
+            r.step(t, &mut platform);
         }
-        let mut step = plant.take_step();
-        record.wheel = device_events(plant.robot.drain_events(), &mut step.events);
-        record.mocap = step.mocap;
-        record.odometry = odometry;
-        record.telemetry = step.telemetry;
-        record.events = step.events;
-        let over = recorder.end_step(&setup.track, t, record, pose, &feeder);
-        if over || failure.is_some() || crate::io::signals::interrupted().is_some() {
+        let interrupted = crate::io::signals::interrupted().is_some();
+        if interrupted || fleet.iter().all(|r| r.over_at.is_some()) {
             break;
         }
-        let next = [
-            driver.next_wakeup(),
-            plant.next_arrival(),
-            plant.robot.next_deadline(),
-            feeder.next_due(),
-            recorder.next_sample(),
-        ]
-        .into_iter()
-        .flatten()
-        .min();
+        let next = fleet
+            .iter()
+            .flat_map(|r| r.next_due())
+            .chain(close.then_some(t + Bodies::CLOSE_STEP))
+            .min();
         let Some(next) = next.filter(|n| *n <= end) else {
             break;
         };
@@ -206,39 +195,225 @@ pub fn run(
         } else {
             steps_here = 0;
             t = next;
+            let lead = &fleet[0];
             progress(&crate::io::progress::Status {
                 t,
-                waypoints_sent: feeder.sent(),
-                sample: recorder.last_sample(),
+                waypoints_sent: lead.feeder.sent(),
+                sample: lead.recorder.last_sample(),
             });
         }
     }
-    let mut console = None;
-    let mut console_lines = None;
-    if let Driver::Idf(app) = driver {
-        let (late, output, log, lines) = app.finish();
-        failure = failure.or(late).map(|f| f + &output);
-        console = Some(log);
-        console_lines = Some(lines);
+    let records = fleet.into_iter().map(|r| r.finish(t)).collect();
+    Ok(WorldRecord {
+        robots: records,
+        world: bodies.finish(),
+    })
+}
+
+/// The bodies meet at `t`: those that overlap are pushed apart (their wheels slip) and the
+/// contacts that began become events of both robots. Returns whether two are close.
+fn meet(bodies: &mut Bodies, fleet: &mut [Robot<'_>], t: Duration) -> bool {
+    let positions: Vec<(f64, f64)> = fleet
+        .iter()
+        .map(|r| {
+            let p = r.plant.robot.true_pose();
+            (p.x, p.y)
+        })
+        .collect();
+    let (moved, contacts, close) = bodies.step(t.as_secs_f64(), &positions);
+    for (r, (dx, dy)) in fleet.iter_mut().zip(moved) {
+        if dx != 0.0 || dy != 0.0 {
+            r.plant.robot.displace(dx, dy);
+        }
     }
-    let recorded = recorder.finish();
-    if console.is_none() && setup.control == Control::Onboard {
-        // the in-process reference firmware's log: what it counted, when
-        let lines = firmware_lines(&recorded.trace);
-        console = Some(firmware_log(&lines));
-        console_lines = Some(lines);
+    for c in contacts {
+        for (me, other) in [(0, 1), (1, 0)] {
+            if let Some(r) = fleet
+                .iter_mut()
+                .find(|r| r.name.as_deref() == Some(c.robots[me].as_str()))
+            {
+                r.contacts.push(format!(
+                    "world: contact with {} at ({:.3}, {:.3})",
+                    c.robots[other], c.x, c.y
+                ));
+            }
+        }
     }
-    let mut record = Record::new(
-        t,
-        recorded,
-        feeder.sent(),
-        plant.robotat.counters().into(),
-        plant.robot.counters().into(),
-        failure,
-    );
-    record.console = console;
-    record.console_lines = console_lines;
-    Ok(record)
+    close
+}
+
+impl<'a> Robot<'a> {
+    fn start(r: WorldRobot<'a>) -> Result<Robot<'a>, RunError> {
+        let setup = r.setup;
+        let robot = Fake3pi::new(setup.robot.clone(), setup.start, setup.seeds.robot);
+        let link = WifiLink::new(setup.link, setup.seeds.link);
+        let driver = match (setup.control, r.onboard) {
+            (_, OnboardFirmware::Parked) => None,
+            (Control::Remote, _) => Some(Driver::Remote(
+                Box::new(RemotePc::new(&setup.remote, setup.speed)),
+                InProcessSession::default(),
+            )),
+            (Control::Onboard, OnboardFirmware::Reference) => Some(Driver::Onboard(Box::new(
+                Firmware::new(setup.firmware.clone()),
+            ))),
+            (Control::Onboard, OnboardFirmware::Idf { exe, gdb }) => {
+                Some(Driver::Idf(Box::new(IdfApp::start(&exe, gdb)?)))
+            }
+        };
+        Ok(Robot {
+            name: r.name,
+            setup,
+            plant: Plant::new(robot, link),
+            feeder: RouteFeeder::new(&setup.route, setup.feed_speed),
+            driver,
+            recorder: Recorder::new(setup),
+            // The reference firmware and the PC read their waypoint port from the first
+            // instant; an app's port takes the feeder once it listens.
+            feeder_connected: false,
+            failure: None,
+            over_at: None,
+            contacts: Vec::new(),
+        })
+    }
+
+    /// When this robot next needs the loop: its firmware's wakeup, a packet's arrival, its
+    /// 32U4's deadline, the next waypoint, the next metrics sample (while recorded).
+    fn next_due(&self) -> Option<Duration> {
+        let alive = self.failure.is_none();
+        [
+            self.driver
+                .as_ref()
+                .filter(|_| alive)
+                .and_then(Driver::next_wakeup),
+            self.plant.next_arrival(),
+            self.plant.robot.next_deadline(),
+            self.feeder.next_due(),
+            self.recorder
+                .next_sample()
+                .filter(|_| self.over_at.is_none()),
+        ]
+        .into_iter()
+        .flatten()
+        .min()
+    }
+
+    /// One step at `t`: serial bytes, the feeder, the firmware's polls, the links; recorded
+    /// while its run is not over.
+    fn step(&mut self, t: Duration, platform: &mut Platform) {
+        let plant = &mut self.plant;
+        let pose = plant.robot.true_pose();
+        let listens = !matches!(self.driver, Some(Driver::Remote(..)) | None);
+        let mut odometry = drain_serial(plant, listens);
+        let port_open = self
+            .driver
+            .as_ref()
+            .is_some_and(|d| self.failure.is_none() && d.waypoint_port_open());
+        if !self.feeder_connected && port_open {
+            self.feeder.connected(t);
+            self.feeder_connected = true;
+        }
+        let mut record = TraceStep {
+            t: t.as_secs_f64(),
+            pose: [pose.x, pose.y, pose.theta],
+            ..TraceStep::default()
+        };
+        if let Some(bytes) = self.feeder.poll(t) {
+            self.recorder.fed(t, bytes, &mut record);
+            match &mut self.driver {
+                Some(Driver::Onboard(_) | Driver::Idf(_)) => plant.waypoint_from_feeder(bytes),
+                Some(Driver::Remote(pc, _)) => pc.waypoint(bytes),
+                None => {}
+            }
+        }
+        match &mut self.driver {
+            _ if self.failure.is_some() => {}
+            None => {}
+            Some(Driver::Onboard(fw)) => {
+                plant.deliver_replies(platform);
+                let before = fw.state();
+                for _ in 0..MAX_POLLS_PER_STEP {
+                    plant.step.delivered = false;
+                    fw.poll(t, &mut plant.io);
+                    plant.carry(platform);
+                    odometry = odometry.or(drain_serial(plant, true));
+                    if !plant.step.delivered {
+                        break;
+                    }
+                }
+                firmware_events(&before, &fw.state(), &mut plant.step.events);
+            }
+            Some(Driver::Idf(app)) => {
+                plant.deliver_replies(platform);
+                for _ in 0..MAX_POLLS_PER_STEP {
+                    plant.step.delivered = false;
+                    if let Err(f) = app.poll(t, &mut plant.io) {
+                        self.failure = Some(f);
+                    }
+                    if let Some(mode) = app.take_power_save() {
+                        let event = plant.link.follow_app(mode);
+                        plant.step.events.push(event);
+                    }
+                    plant.carry(platform);
+                    odometry = odometry.or(drain_serial(plant, true));
+                    if self.failure.is_some() || !plant.step.delivered {
+                        break;
+                    }
+                }
+                plant.step.events.extend(app.take_events());
+            }
+            Some(Driver::Remote(pc, session)) => {
+                let (mut wires, events) = session.wires(plant, platform);
+                pc.poll(t, &mut wires, events);
+            }
+        }
+        let mut step = plant.take_step();
+        record.wheel = device_events(plant.robot.drain_events(), &mut step.events);
+        record.mocap = step.mocap;
+        record.odometry = odometry;
+        record.telemetry = step.telemetry;
+        step.events.append(&mut self.contacts);
+        record.events = step.events;
+        if self.over_at.is_some() {
+            return;
+        }
+        let over = self
+            .recorder
+            .end_step(&self.setup.track, t, record, pose, &self.feeder);
+        if over || self.failure.is_some() {
+            self.over_at = Some(t);
+        }
+    }
+
+    /// Its record at the end of the world's run at `t`.
+    fn finish(self, t: Duration) -> Record {
+        let mut failure = self.failure;
+        let mut console = None;
+        let mut console_lines = None;
+        if let Some(Driver::Idf(app)) = self.driver {
+            let (late, output, log, lines) = app.finish();
+            failure = failure.or(late).map(|f| f + &output);
+            console = Some(log);
+            console_lines = Some(lines);
+        }
+        let recorded = self.recorder.finish();
+        if console.is_none() && self.setup.control == Control::Onboard {
+            // the in-process reference firmware's log: what it counted, when
+            let lines = firmware_lines(&recorded.trace);
+            console = Some(firmware_log(&lines));
+            console_lines = Some(lines);
+        }
+        let mut record = Record::new(
+            self.over_at.unwrap_or(t),
+            recorded,
+            self.feeder.sent(),
+            self.plant.mocap_counts,
+            self.plant.robot.counters().into(),
+            failure,
+        );
+        record.console = console;
+        record.console_lines = console_lines;
+        record
+    }
 }
 
 /// The reference firmware's own events as console lines, timed by their step.

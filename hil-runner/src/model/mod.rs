@@ -16,6 +16,7 @@
 //!   expectations checked against them);
 //! - what a search draws from: [`search_space`].
 
+pub mod bodies;
 pub mod builtin;
 pub mod console;
 pub mod feeder;

@@ -1,6 +1,7 @@
-//! The in-process plant around a firmware on the virtual clock: fake-3pi on
-//! the serial link, fake-robotat behind the Robotat link, the route feeder on
-//! the waypoint link and the telemetry monitor on the telemetry link. Bytes
+//! The in-process plant around one robot's firmware on the virtual clock: its fake-3pi on
+//! the serial link, the platform's fake-robotat (shared by every robot, [`Platform`]) behind
+//! its Robotat link, the route feeder on the waypoint link and the telemetry monitor on the
+//! telemetry link. Bytes
 //! cross every link through the same codecs as on the real wires; only the
 //! sockets and the pty are replaced by the firmware's in-memory links
 //! ([`robotat_firmware::memory::MemoryIo`]).
@@ -16,19 +17,21 @@ use fake_3pi::Fake3pi;
 use fake_robotat::{Outcome, Robotat, Session};
 use robotat_firmware::memory::MemoryIo;
 
+use crate::model::summary::MocapCounts;
+use crate::model::world::Platform;
+
 use crate::model::link::{Direction, InFlight, WifiLink};
 use crate::model::step_events::note_outcome;
 use crate::model::trace::MocapRecord;
-use crate::model::world::PoseHistory;
 use robot_wire::{decode_telemetry, Telemetry};
 
-/// The world the firmware sees, at time `now`.
+/// The world one robot's firmware sees, at time `now` (the platform's Robotat aside).
 pub struct Plant {
     /// Run time of the current step.
     pub now: Duration,
     pub robot: Fake3pi,
-    pub robotat: Robotat,
-    pub poses: PoseHistory,
+    /// What the Robotat did with this robot's requests.
+    pub mocap_counts: MocapCounts,
     /// The station's Wi-Fi link: when each packet arrives.
     pub link: WifiLink,
     /// The firmware's links.
@@ -59,12 +62,11 @@ pub struct StepLog {
 }
 
 impl Plant {
-    pub fn new(robot: Fake3pi, robotat: Robotat, poses: PoseHistory, link: WifiLink) -> Plant {
+    pub fn new(robot: Fake3pi, link: WifiLink) -> Plant {
         Plant {
             now: Duration::ZERO,
             robot,
-            robotat,
-            poses,
+            mocap_counts: MocapCounts::default(),
             link,
             io: MemoryIo::new(),
             session: None,
@@ -105,8 +107,8 @@ impl Plant {
 
     /// Hands on what arrived by `now`: requests to fake-robotat, replies and waypoints to the
     /// firmware, telemetry to the monitor.
-    pub fn deliver_replies(&mut self) {
-        self.serve_requests();
+    pub fn deliver_replies(&mut self, platform: &mut Platform) {
+        self.serve_requests(platform);
         self.deliver_waypoints();
         self.receive_telemetry();
         while let Some(bytes) = self.in_flight.arrived(self.now) {
@@ -126,14 +128,14 @@ impl Plant {
 
     /// Carries what the firmware wrote during a poll: wheel commands to
     /// fake-3pi at once; pose requests and telemetry onto the link.
-    pub fn carry(&mut self) {
+    pub fn carry(&mut self, platform: &mut Platform) {
         let serial = self.io.take_serial();
         if !serial.is_empty() {
             self.robot.receive(self.now, &serial);
         }
         if self.io.robotat_connects > self.connects_seen {
             self.connects_seen = self.io.robotat_connects;
-            self.session = Some(self.robotat.session());
+            self.session = Some(platform.robotat.session());
             self.requests.clear();
             self.in_flight.clear();
             self.step.events.push("robotat: firmware connected".into());
@@ -154,17 +156,19 @@ impl Plant {
             let at = self.link.arrival(self.now, Direction::Uplink);
             self.telemetry.send(at, datagram);
         }
-        self.serve_requests();
+        self.serve_requests(platform);
         self.receive_telemetry();
     }
 
     /// fake-robotat answers the requests that reached it by `now`; the replies go onto the link.
-    fn serve_requests(&mut self) {
+    fn serve_requests(&mut self, platform: &mut Platform) {
         while let Some((sent, request)) = self.requests.arrived(self.now) {
             let Some(session) = self.session.as_mut() else {
                 return;
             };
-            let outcomes = session.receive(&mut self.robotat, &mut self.poses, self.now, &request);
+            let outcomes = counted(&mut platform.robotat, &mut self.mocap_counts, |robotat| {
+                session.receive(robotat, &mut platform.poses, self.now, &request)
+            });
             let modelled = self.link.power_save().is_some();
             let mut lost = false;
             for outcome in outcomes {
@@ -215,4 +219,21 @@ impl Plant {
     pub fn take_step(&mut self) -> StepLog {
         std::mem::take(&mut self.step)
     }
+}
+
+/// Runs `serve` on the platform's Robotat and adds what it did (requests, replies, drops,
+/// untracked answers) to one robot's `counts`: the Robotat's own counters are the platform's.
+pub fn counted<R>(
+    robotat: &mut Robotat,
+    counts: &mut MocapCounts,
+    serve: impl FnOnce(&mut Robotat) -> R,
+) -> R {
+    let before = robotat.counters();
+    let result = serve(robotat);
+    let after = robotat.counters();
+    counts.requests += after.requests - before.requests;
+    counts.replies += after.replies - before.replies;
+    counts.dropped += after.dropped - before.dropped;
+    counts.untracked += after.untracked - before.untracked;
+    result
 }

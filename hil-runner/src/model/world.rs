@@ -1,12 +1,13 @@
-//! The world: the robot's true pose over time (from fake-3pi's model) as the
-//! Robotat's pose source, and the metrics of how well it follows the route
-//! (cross-track error, lane departures, completion).
+//! The world: every robot's true pose over time (from its fake-3pi) as the Robotat's pose
+//! source ([`Poses`], with the Robotat itself the [`Platform`] every robot shares), and the
+//! metrics of how well a robot follows its route (cross-track error, lane departures,
+//! completion).
 
 use std::collections::VecDeque;
 use std::time::Duration;
 
 use fake_3pi::TruePose;
-use fake_robotat::{PlanarPose, PoseSource};
+use fake_robotat::{PlanarPose, PoseSource, Robotat};
 use robot_wire::wrap_angle;
 use track::{Point, Route, Track};
 
@@ -61,6 +62,36 @@ impl PoseHistory {
             (None, None) => unreachable!("history is never empty"),
         }
     }
+}
+
+/// The true poses of every robot on the platform, one history each: the Robotat answers a
+/// request for any list of ids from them, its own robot's or the others'.
+pub struct Poses {
+    bodies: Vec<PoseHistory>,
+}
+
+impl Poses {
+    pub fn new(bodies: Vec<PoseHistory>) -> Poses {
+        Poses { bodies }
+    }
+
+    /// Records robot `index`'s true pose at `t`.
+    pub fn record(&mut self, index: usize, t: Duration, pose: TruePose) {
+        self.bodies[index].record(t, pose);
+    }
+}
+
+impl PoseSource for Poses {
+    fn pose(&mut self, id: u32, t: Duration) -> Option<PlanarPose> {
+        self.bodies.iter_mut().find_map(|b| b.pose(id, t))
+    }
+}
+
+/// What every robot's plant shares: the platform's motion capture (fake-robotat) and the
+/// true poses it answers from.
+pub struct Platform {
+    pub robotat: Robotat,
+    pub poses: Poses,
 }
 
 impl PoseSource for PoseHistory {

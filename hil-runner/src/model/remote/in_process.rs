@@ -9,32 +9,34 @@ use fake_robotat::{Outcome, Robotat, Session};
 
 use super::{Connection, PcWires};
 use crate::model::link::InFlight;
-use crate::model::plant::Plant;
+use crate::model::plant::{counted, Plant};
 use crate::model::step_events::note_outcome;
+use crate::model::summary::MocapCounts;
 use crate::model::trace::MocapRecord;
-use crate::model::world::PoseHistory;
+use crate::model::world::{Platform, Poses};
 
 /// The PC's Robotat session, kept from step to step.
 #[derive(Default)]
 pub struct InProcessSession(Option<Session>);
 
 impl InProcessSession {
-    /// The wires on `plant` for one poll, and the step's event log.
+    /// The wires on `plant` and the platform's Robotat for one poll, and the step's event log.
     pub fn wires<'a>(
         &'a mut self,
         plant: &'a mut Plant,
+        platform: &'a mut Platform,
     ) -> (InProcessWires<'a>, &'a mut Vec<String>) {
         let Plant {
             robot,
-            robotat,
-            poses,
+            mocap_counts,
             step,
             ..
         } = plant;
         let wires = InProcessWires {
             robot,
-            robotat,
-            poses,
+            robotat: &mut platform.robotat,
+            poses: &mut platform.poses,
+            counts: mocap_counts,
             mocap: &mut step.mocap,
             session: &mut self.0,
         };
@@ -46,7 +48,8 @@ impl InProcessSession {
 pub struct InProcessWires<'a> {
     robot: &'a mut Fake3pi,
     robotat: &'a mut Robotat,
-    poses: &'a mut PoseHistory,
+    poses: &'a mut Poses,
+    counts: &'a mut MocapCounts,
     mocap: &'a mut Vec<MocapRecord>,
     session: &'a mut Option<Session>,
 }
@@ -60,7 +63,10 @@ impl PcWires for InProcessWires<'_> {
         events: &mut Vec<String>,
     ) -> Connection {
         let session = self.session.get_or_insert_with(|| self.robotat.session());
-        let outcomes = session.receive(self.robotat, self.poses, now, request);
+        let poses = &mut *self.poses;
+        let outcomes = counted(self.robotat, self.counts, |robotat| {
+            session.receive(robotat, poses, now, request)
+        });
         let mut lost = false;
         for outcome in outcomes {
             note_outcome(&outcome, now, self.mocap, events);
