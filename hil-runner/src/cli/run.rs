@@ -388,6 +388,7 @@ pub(super) fn print_result(job: &Job, ended: &Ended, quiet: bool) {
     match ended {
         Ended::Ran(summary) => {
             lines.push(crate::out::report::summary_line(summary));
+            lines.extend(crate::out::report::fleet_lines(summary));
             for a in &summary.assertions {
                 if !quiet || !a.ok {
                     lines.push(crate::out::report::assertion_line(a));

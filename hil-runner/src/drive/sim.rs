@@ -314,6 +314,7 @@ impl<'a> Robot<'a> {
         }
         let mut record = TraceStep {
             t: t.as_secs_f64(),
+            robot: self.name.clone(),
             pose: [pose.x, pose.y, pose.theta],
             ..TraceStep::default()
         };

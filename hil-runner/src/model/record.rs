@@ -7,7 +7,7 @@ use std::time::Duration;
 use crate::model::recorder::{EstimateSample, GoalSample, Recorded, Tracking, TrackingChange};
 use crate::model::scenario::Scenario;
 use crate::model::setup::{network_name, Setup};
-use crate::model::summary::{self, MocapCounts, SerialCounts, Summary};
+use crate::model::summary::{self, AssertionResult, MocapCounts, SerialCounts, Summary};
 use crate::model::trace::TraceStep;
 use crate::model::verdict::VerdictReport;
 use crate::model::world::Metrics;
@@ -70,6 +70,84 @@ pub struct RunOutput {
     pub summary: Summary,
     pub record: Record,
     pub setup: Setup,
+    /// With several robots: `summary` is the run's, `record` and `setup` those of the robot
+    /// that decided its verdict (named in `summary.robot`), and here the other robots'.
+    pub others: Vec<RobotRun>,
+}
+
+/// One robot of a run with several: its name, summary, record and set-up.
+pub struct RobotRun {
+    pub name: String,
+    pub summary: Summary,
+    pub record: Record,
+    pub setup: Setup,
+}
+
+/// The summary of a run of several robots (`robots`, each with its view of `scenario` and its
+/// record; `world`, the world's figures): every robot's own summary, the world's assertion
+/// (`max_collisions`) and the verdict of the worst robot — or `collided` when the robots
+/// touched more often than allowed and no robot did worse. Its figures are those of the
+/// robot that decided the verdict; that robot's index comes back beside it.
+pub fn summarise_fleet(
+    scenario: &Scenario,
+    robots: &[(&crate::model::setup::FleetRobot, &Record)],
+    world: &crate::model::bodies::WorldFigures,
+    wall_s: f64,
+    signal: Option<&'static str>,
+) -> (Summary, usize) {
+    use crate::model::verdict::Verdict;
+    let summaries: Vec<Summary> = robots
+        .iter()
+        .map(|(robot, record)| {
+            let mut s = summarise(&robot.scenario, &robot.setup, record, wall_s, signal);
+            s.robot = Some(robot.name.clone());
+            s.agent = Some(robot.agent);
+            s.address = Some(robot.address.clone());
+            if robot.firmware == crate::model::setup::RobotFirmware::Parked {
+                s.firmware = "parked".into();
+            }
+            s
+        })
+        .collect();
+    let worst = (0..summaries.len())
+        .min_by_key(|&i| std::cmp::Reverse(summaries[i].verdict.severity()))
+        .expect("a fleet has robots");
+    let mut top = summaries[worst].clone();
+    top.scenario = scenario.name.clone();
+    (top.agent, top.address) = (None, None);
+    let mut firmwares: Vec<&str> = summaries.iter().map(|s| s.firmware.as_str()).collect();
+    firmwares.dedup();
+    top.firmware = firmwares.join(", ");
+    top.duration_s = summaries.iter().map(|s| s.duration_s).fold(0.0, f64::max);
+    let limit = scenario.file.assertions.max_collisions;
+    top.assertions.push(AssertionResult {
+        name: "max_collisions".into(),
+        ok: world.collisions <= limit,
+        value: world.collisions as f64,
+        limit: limit as f64,
+        detail: None,
+    });
+    let beyond = world.contacts.get(limit as usize);
+    if let Some(c) = beyond.filter(|_| top.verdict.severity() < Verdict::Collided.severity()) {
+        top.verdict = Verdict::Collided;
+        top.verdict_at_s = c.t;
+        top.cause = format!(
+            "{} and {} collided at ({:.2}, {:.2}) at {:.1} s ({} contact{} against at most {limit})",
+            c.robots[0],
+            c.robots[1],
+            c.x,
+            c.y,
+            c.t,
+            world.collisions,
+            if world.collisions == 1 { "" } else { "s" },
+        );
+    } else if top.verdict != Verdict::Passed {
+        let name = top.robot.clone().unwrap_or_default();
+        top.cause = format!("{name}: {}", top.cause);
+    }
+    top.robots = summaries;
+    top.world = Some(world.clone());
+    (top, worst)
 }
 
 impl RunOutput {
@@ -92,7 +170,11 @@ pub fn exit_code(summary: &Summary) -> i32 {
         _ if summary.firmware_failure.is_some() => 3,
         Verdict::Crashed | Verdict::Hung => 3,
         // a robot that got lost, left the platform or stalled failed its run
-        Verdict::Lost | Verdict::LeftPlatform | Verdict::Stalled | Verdict::Failed => 1,
+        Verdict::Lost
+        | Verdict::LeftPlatform
+        | Verdict::Stalled
+        | Verdict::Failed
+        | Verdict::Collided => 1,
         _ if !summary.passed() => 1,
         _ => 0,
     }
@@ -175,6 +257,9 @@ pub fn summarise(
     };
     Summary {
         scenario: scenario.name.clone(),
+        robot: None,
+        agent: None,
+        address: None,
         firmware: scenario.target.to_string(),
         clock: scenario.effective_clock().to_string(),
         network: network_name(&scenario.target, setup).into(),
@@ -203,6 +288,8 @@ pub fn summarise(
         interrupted: signal.is_some(),
         command: scenario.command.clone(),
         overrides: scenario.overrides.clone(),
+        robots: Vec::new(),
+        world: None,
     }
 }
 

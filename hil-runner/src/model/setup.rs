@@ -288,3 +288,94 @@ pub fn dead_cells(setup: &Setup) -> Vec<(f64, f64, f64)> {
         .map(|(x, y, _)| (x, y, CELL_M))
         .collect()
 }
+
+/// What a robot of a `[[robots]]` scenario runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum RobotFirmware {
+    Target(FirmwareTarget),
+    /// No firmware: the robot stands at its start.
+    Parked,
+}
+
+/// One robot of a `[[robots]]` scenario, resolved.
+pub struct FleetRobot {
+    pub name: String,
+    pub agent: u32,
+    pub address: String,
+    pub firmware: RobotFirmware,
+    /// The robot's view of the scenario: what its summary is judged by.
+    pub scenario: Scenario,
+    pub setup: Setup,
+}
+
+/// Resolves every robot of a `[[robots]]` scenario: each robot's view of the scenario
+/// ([`scenario::ScenarioFile::for_robot`]) resolved as one robot's, with seeds of its own
+/// (split by its name, so adding a robot does not shift another's draws; the Robotat's is
+/// the platform's), and one mocap that knows every robot's rigid body.
+pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<FleetRobot>, RunError> {
+    let f = &scenario.file;
+    let at =
+        |key: &str, message: String| RunError::Scenario(scenario.locations.error(key, message));
+    if let Some(p) = scenario::check(f).into_iter().next() {
+        return Err(at(&p.key, p.message));
+    }
+    let mut robots = Vec::with_capacity(f.robots.len());
+    for (i, entry) in f.robots.iter().enumerate() {
+        let firmware = match entry.firmware.as_deref() {
+            None => RobotFirmware::Target(scenario.target.clone()),
+            Some("parked") => RobotFirmware::Parked,
+            Some(word) => RobotFirmware::Target(
+                word.parse()
+                    .map_err(|e: String| at(&format!("robots[{i}].firmware"), e))?,
+            ),
+        };
+        let mut view = scenario.clone();
+        view.file = f.for_robot(i);
+        if let RobotFirmware::Target(target) = &firmware {
+            view.target = target.clone();
+        }
+        let mut setup = Setup::resolve_with(&view, read)?;
+        let name = &entry.name;
+        setup.seeds = Seeds {
+            robot: crate::model::seeds::derive(f.seed, &format!("fake-3pi:{name}")),
+            runner: crate::model::seeds::derive(f.seed, &format!("hil-runner:{name}")),
+            link: crate::model::seeds::derive(f.seed, &format!("wifi-link:{name}")),
+            ..setup.seeds
+        };
+        robots.push(FleetRobot {
+            name: name.clone(),
+            agent: setup.agent,
+            address: entry.address_at(i).unwrap_or_default(),
+            firmware,
+            scenario: view,
+            setup,
+        });
+    }
+    // one mocap for the platform: every robot's rigid body
+    let mut mocap = f.mocap.model.clone();
+    if mocap.agents.is_empty() {
+        mocap.agents = robots
+            .iter()
+            .map(|r| AgentConfig {
+                id: r.agent,
+                marker_yaw_offset_rad: r.setup.firmware.marker_offset_rad,
+                ..AgentConfig::default()
+            })
+            .collect();
+    }
+    for (i, r) in robots.iter().enumerate() {
+        if !mocap.agents.iter().any(|a| a.id == r.agent) {
+            return Err(at(
+                &format!("robots[{i}]"),
+                format!(
+                    "robot {:?} carries rigid body {}, which [[mocap.agents]] does not define",
+                    r.name, r.agent
+                ),
+            ));
+        }
+    }
+    for r in &mut robots {
+        r.setup.robotat.mocap = mocap.clone();
+    }
+    Ok(robots)
+}

@@ -7,10 +7,21 @@ use crate::model::scenario::Assertions;
 use crate::model::verdict::Verdict;
 use crate::model::world::ErrorStats;
 
-/// What a run did, as written to `summary.json`.
+/// What a run did, as written to `summary.json`. With several robots (`[[robots]]`) the
+/// top level is the run's: its verdict the worst robot's (or `collided`), its other figures
+/// those of the robot that decided it (`robot`); `robots` holds every robot's own summary
+/// and `world` the world's figures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub scenario: String,
+    /// The robot these figures are of (several robots only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// Its Robotat rigid body and its address on the lab network (several robots only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub address: Option<String>,
     pub firmware: String,
     pub clock: String,
     /// The Wi-Fi link between the firmware and the rig the run modelled (`network.profile`:
@@ -77,6 +88,12 @@ pub struct Summary {
     /// Every `--set` override, in order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<String>,
+    /// Every robot's summary, in the scenario's order (several robots only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robots: Vec<Summary>,
+    /// The world's figures: smallest separation, near misses, collisions (several robots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<crate::model::bodies::WorldFigures>,
 }
 
 /// fake-robotat's view of the run, and the robot's tracking over it.

@@ -16,6 +16,9 @@ use robot_wire::Telemetry;
 pub struct TraceStep {
     /// Run time (s).
     pub t: f64,
+    /// The robot this step is of (several robots only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
     /// True pose x, y, θ (world frame).
     pub pose: [f64; 3],
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -110,7 +113,10 @@ pub enum UntrackedSent {
 }
 
 /// Writes `steps` as JSON lines.
-pub fn write_jsonl(out: &mut impl Write, steps: &[TraceStep]) -> std::io::Result<()> {
+pub fn write_jsonl<'a>(
+    out: &mut impl Write,
+    steps: impl IntoIterator<Item = &'a TraceStep>,
+) -> std::io::Result<()> {
     for s in steps {
         serde_json::to_writer(&mut *out, s)?;
         out.write_all(b"\n")?;

@@ -36,9 +36,29 @@ pub enum Verdict {
     Lost,
     LeftPlatform,
     Stalled,
+    /// Robots touched more often than `assertions.max_collisions` allows (several robots).
+    Collided,
     Crashed,
     Hung,
     Interrupted,
+}
+
+impl Verdict {
+    /// How bad it is, for the verdict of several robots (the worst robot's): passed, failed,
+    /// stalled, lost, left the platform, collided, hung, crashed, interrupted.
+    pub fn severity(self) -> u8 {
+        match self {
+            Verdict::Passed => 0,
+            Verdict::Failed => 1,
+            Verdict::Stalled => 2,
+            Verdict::Lost => 3,
+            Verdict::LeftPlatform => 4,
+            Verdict::Collided => 5,
+            Verdict::Hung => 6,
+            Verdict::Crashed => 7,
+            Verdict::Interrupted => 8,
+        }
+    }
 }
 
 /// A verdict with when it happened and why.

@@ -22,12 +22,29 @@ impl RunOutput {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let p = dir.join("trace.jsonl");
         let mut w = std::io::BufWriter::new(std::fs::File::create(&p).map_err(io(&p))?);
-        trace::write_jsonl(&mut w, &self.record.trace).map_err(io(&p))?;
+        if self.others.is_empty() {
+            trace::write_jsonl(&mut w, &self.record.trace).map_err(io(&p))?;
+        } else {
+            trace::write_jsonl(&mut w, self.fleet_trace()).map_err(io(&p))?;
+        }
         let p = dir.join("summary.json");
         std::fs::write(&p, self.summary.to_json() + "\n").map_err(io(&p))?;
-        if let Some(console) = &self.record.console {
-            let p = dir.join("firmware.log");
-            std::fs::write(&p, console).map_err(io(&p))?;
+        if self.others.is_empty() {
+            if let Some(console) = &self.record.console {
+                let p = dir.join("firmware.log");
+                std::fs::write(&p, console).map_err(io(&p))?;
+            }
+        } else {
+            // one firmware.log per robot: robots/<name>/firmware.log
+            for (name, record) in self.robot_records() {
+                let Some(console) = &record.console else {
+                    continue;
+                };
+                let d = dir.join("robots").join(name);
+                std::fs::create_dir_all(&d).map_err(io(&d))?;
+                let p = d.join("firmware.log");
+                std::fs::write(&p, console).map_err(io(&p))?;
+            }
         }
         let s = &self.summary;
         let title = format!(
@@ -52,6 +69,19 @@ impl RunOutput {
             estimate: &self.record.estimate,
             tracking: &self.record.tracking_changes,
             dead_cells: &dead,
+            robot: self.summary.robot.as_deref(),
+            others: self
+                .others
+                .iter()
+                .map(|o| (o.name.as_str(), o.record.metrics.path()))
+                .collect(),
+            contacts: self
+                .summary
+                .world
+                .iter()
+                .flat_map(|w| &w.contacts)
+                .map(|c| track::Point { x: c.x, y: c.y })
+                .collect(),
         });
         std::fs::write(&p, &svg).map_err(io(&p))?;
         let route_svg = svg;
@@ -96,6 +126,36 @@ impl RunOutput {
     }
 }
 
+impl RunOutput {
+    /// Every robot's name and record, in the scenario's order.
+    pub fn robot_records(&self) -> Vec<(&str, &crate::model::record::Record)> {
+        let decided = self.summary.robot.as_deref().unwrap_or("");
+        let mut all: Vec<(&str, &crate::model::record::Record)> = vec![(decided, &self.record)];
+        all.extend(self.others.iter().map(|o| (o.name.as_str(), &o.record)));
+        let order = |name: &str| {
+            self.summary
+                .robots
+                .iter()
+                .position(|s| s.robot.as_deref() == Some(name))
+        };
+        all.sort_by_key(|(name, _)| order(name));
+        all
+    }
+
+    /// Every robot's steps in one trace, in time order (robots in the scenario's order
+    /// within an instant).
+    fn fleet_trace(&self) -> Vec<&trace::TraceStep> {
+        let mut steps: Vec<&trace::TraceStep> = self
+            .robot_records()
+            .into_iter()
+            .flat_map(|(_, r)| &r.trace)
+            .collect();
+        // stable: the scenario's order stays within an instant
+        steps.sort_by(|a, b| a.t.total_cmp(&b.t));
+        steps
+    }
+}
+
 /// The files a run writes into its output directory.
 pub const RUN_FILES: &[&str] = &[
     "trace.jsonl",
@@ -104,6 +164,8 @@ pub const RUN_FILES: &[&str] = &[
     "route.svg",
     "errors.svg",
     "report.html",
+    // several robots: robots/<name>/firmware.log
+    "robots",
 ];
 
 /// Whether `dir` may take a run's outputs (`what` names the flag in the message): it does

@@ -42,7 +42,17 @@ pub struct RoutePlot<'a> {
     pub tracking: &'a [TrackingChange],
     /// Mocap dead-zone cells (centre x, centre y, side) for the run's marker layout.
     pub dead_cells: &'a [(f64, f64, f64)],
+    /// With several robots: the name of the robot drawn above, the others (name, true path)
+    /// each in its own colour, and where robots touched.
+    pub robot: Option<&'a str>,
+    pub others: Vec<(&'a str, &'a [PathSample])>,
+    pub contacts: Vec<Point>,
 }
+
+/// The other robots' colours: Okabe and Ito's palette, safe for colour-blind readers.
+const ROBOT_COLOURS: [&str; 7] = [
+    "#0072b2", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#d55e00", "#000000",
+];
 
 /// `route.svg`.
 pub fn route_svg(plot: &RoutePlot) -> String {
@@ -86,11 +96,15 @@ pub fn route_svg(plot: &RoutePlot) -> String {
     let ends = |p: Option<&PathSample>| -> Vec<Point> {
         p.map(|s| Point { x: s.x, y: s.y }).into_iter().collect()
     };
-    MapSvg::new(plot.track)
+    let true_path = match plot.robot {
+        Some(name) => format!("{name}: true path"),
+        None => "true path".into(),
+    };
+    let mut map = MapSvg::new(plot.track)
         .title(&plot.title)
         .shade_cells(plot.dead_cells, "mocap dead zone")
         .polyline(plot.planned, PathStyle::planned(), "planned route")
-        .polyline(&executed, PathStyle::executed(), "true path")
+        .polyline(&executed, PathStyle::executed(), &true_path)
         .polyline(
             &estimated,
             PathStyle {
@@ -103,8 +117,27 @@ pub fn route_svg(plot: &RoutePlot) -> String {
             } else {
                 "firmware's estimate"
             },
-        )
-        .markers(&ends(plot.path.first()), Marker::Circle, "#1a9641", "start")
+        );
+    for (i, (name, path)) in plot.others.iter().enumerate() {
+        let points: Vec<Point> = path.iter().map(|s| Point { x: s.x, y: s.y }).collect();
+        let style = PathStyle {
+            colour: ROBOT_COLOURS[i % ROBOT_COLOURS.len()].into(),
+            width_px: 2.0,
+            dashed: false,
+        };
+        map = map.polyline(&points, style, &format!("{name}: true path"));
+        let end: Vec<Point> = points.last().copied().into_iter().collect();
+        map = map.markers(
+            &end,
+            Marker::Square,
+            ROBOT_COLOURS[i % ROBOT_COLOURS.len()],
+            "",
+        );
+    }
+    if !plot.contacts.is_empty() {
+        map = map.markers(&plot.contacts, Marker::Cross, "#000000", "robots touched");
+    }
+    map.markers(&ends(plot.path.first()), Marker::Circle, "#1a9641", "start")
         .markers(&ends(plot.path.last()), Marker::Square, "#111111", "end")
         .markers(&departures, Marker::Diamond, "#f5d000", "lane departure")
         .markers(&at(false), Marker::Cross, "#7b2cbf", "tracking lost")

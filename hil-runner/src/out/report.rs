@@ -21,6 +21,50 @@ pub fn summary_line(summary: &Summary) -> String {
     )
 }
 
+/// With several robots, a line per robot and one for the world:
+/// `  robot ana (agent 1): passed — cross-track max …, mean …; completed: true` and
+/// `  world: closest 0.012 m (ana–beto at 4.2 s), 1 near miss, 0 collisions`.
+pub fn fleet_lines(summary: &Summary) -> Vec<String> {
+    let mut lines: Vec<String> = summary
+        .robots
+        .iter()
+        .map(|r| {
+            let e = &r.cross_track_error_m;
+            let mut line = format!(
+                "  robot {} (agent {}, {}): {} — cross-track max {:.3} m, mean {:.3} m; completed: {}",
+                r.robot.as_deref().unwrap_or("?"),
+                r.agent.unwrap_or(0),
+                r.firmware,
+                crate::model::verdict::verdict_name(r.verdict),
+                e.max,
+                e.mean,
+                r.completed
+            );
+            if r.verdict != crate::model::verdict::Verdict::Passed {
+                line.push_str(&format!(" ({})", r.cause));
+            }
+            line
+        })
+        .collect();
+    if let Some(w) = &summary.world {
+        let closest = match &w.min_separation {
+            Some(s) => format!(
+                "closest {:.3} m ({}–{} at {:.1} s)",
+                s.gap_m, s.robots[0], s.robots[1], s.t
+            ),
+            None => "one robot".into(),
+        };
+        lines.push(format!(
+            "  world: {closest}, {} near miss{}, {} collision{}",
+            w.near_misses,
+            if w.near_misses == 1 { "" } else { "es" },
+            w.collisions,
+            if w.collisions == 1 { "" } else { "s" },
+        ));
+    }
+    lines
+}
+
 /// `  ok   name: value (limit limit)` or `  FAIL …`; a console assertion adds what it found.
 pub fn assertion_line(a: &AssertionResult) -> String {
     let mut line = format!(
