@@ -65,6 +65,9 @@ pub struct Bodies {
     figures: WorldFigures,
 }
 
+/// Two bodies in contact are apart again once their gap exceeds this (m): bumping along
+/// behind another robot is one collision, not one per bump.
+const CONTACT_RELEASE_M: f64 = 0.01;
 /// Passes of pushing overlapping pairs apart per step.
 const RELAXATION_PASSES: usize = 16;
 /// An overlap this small (m) is contact, not overlap: pushing stops there.
@@ -153,7 +156,9 @@ impl Bodies {
         for (pair, (i, j)) in pairs(n).enumerate() {
             let ((xi, yi), (xj, yj)) = (at(&moved, i), at(&moved, j));
             let gap = (xj - xi).hypot(yj - yi) - self.diameter_m;
-            let state = if touched[pair] {
+            let state = if touched[pair]
+                || (self.pairs[pair] == PairState::Touching && gap < CONTACT_RELEASE_M)
+            {
                 PairState::Touching
             } else if gap < self.near_miss_m {
                 PairState::Near
@@ -255,10 +260,16 @@ mod tests {
         assert_eq!(began.len(), 1);
         assert_eq!(began[0].robots, ["r0".to_string(), "r1".to_string()]);
         assert!((began[0].x - 0.04).abs() < 1e-12);
-        // still touching: no new collision
+        // still touching, then bumping within the release gap: no new collision
         let (_, began, _) = b.step(1.1, &[(-0.0085, 0.0), (0.0885, 0.0)]);
         assert!(began.is_empty());
-        assert_eq!(b.figures().collisions, 1);
+        b.step(1.2, &[(0.0, 0.0), (0.105, 0.0)]);
+        let (_, began, _) = b.step(1.3, &[(0.0, 0.0), (0.09, 0.0)]);
+        assert!(began.is_empty());
+        b.step(1.4, &[(0.0, 0.0), (0.2, 0.0)]);
+        let (_, began, _) = b.step(1.5, &[(0.0, 0.0), (0.09, 0.0)]);
+        assert_eq!(began.len(), 1);
+        assert_eq!(b.figures().collisions, 2);
         let s = b.figures().min_separation.clone().unwrap();
         assert_eq!((s.gap_m, s.t), (0.0, 1.0));
     }

@@ -77,6 +77,45 @@ struct Case {
     outcome: Option<(Kind, String, String)>, // kind, message, text
 }
 
+/// One robot of a run with several, as a testcase `robot NAME`: an error when its firmware
+/// crashed or hung, a failure when its verdict is not `passed` (its failed assertions and
+/// cause in the text).
+fn robot_case(robot: &Summary) -> Case {
+    use crate::model::verdict::Verdict;
+    let name = format!("robot {}", robot.robot.as_deref().unwrap_or("?"));
+    let failed: Vec<String> = robot
+        .assertions
+        .iter()
+        .filter(|a| !a.ok)
+        .map(|a| format!("{}: value {}, limit {}", a.name, a.value, a.limit))
+        .collect();
+    let outcome = match robot.verdict {
+        Verdict::Passed => None,
+        v => {
+            let kind = match v {
+                Verdict::Crashed | Verdict::Hung => Kind::Error,
+                _ => Kind::Failure,
+            };
+            let message = format!(
+                "{}: {}",
+                crate::model::verdict::verdict_name(v),
+                robot.cause
+            );
+            let mut text = message.clone();
+            for line in failed.iter().chain(robot.firmware_failure.iter()) {
+                text.push('\n');
+                text.push_str(line);
+            }
+            Some((kind, message, text))
+        }
+    };
+    Case {
+        name,
+        time: robot.wall_s,
+        outcome,
+    }
+}
+
 struct Suite {
     name: String,
     time: f64,
@@ -122,10 +161,17 @@ impl Suite {
                         (Kind::Failure, message, text)
                     }),
                 });
+                let cases = if summary.robots.is_empty() {
+                    std::iter::once(alive).chain(assertions).collect()
+                } else {
+                    // several robots: a testcase per robot, then the world's assertions
+                    let world = assertions.filter(|c| c.name == "max_collisions");
+                    summary.robots.iter().map(robot_case).chain(world).collect()
+                };
                 Suite {
                     name: summary.scenario.clone(),
                     time: summary.wall_s,
-                    cases: std::iter::once(alive).chain(assertions).collect(),
+                    cases,
                     out,
                 }
             }
