@@ -173,7 +173,9 @@ pub fn run_world(
             r.step(t, &mut platform);
         }
         let interrupted = crate::io::signals::interrupted().is_some();
-        if interrupted || fleet.iter().all(|r| r.over_at.is_some()) {
+        // parked robots (no firmware) never end a run by themselves
+        let driven = || fleet.iter().filter(|r| r.driver.is_some());
+        if interrupted || driven().all(|r| r.over_at.is_some()) {
             break;
         }
         let next = fleet
@@ -287,7 +289,7 @@ impl<'a> Robot<'a> {
                 .and_then(Driver::next_wakeup),
             self.plant.next_arrival(),
             self.plant.robot.next_deadline(),
-            self.feeder.next_due(),
+            self.feeder.next_due().filter(|_| self.driver.is_some()),
             self.recorder
                 .next_sample()
                 .filter(|_| self.over_at.is_none()),
@@ -318,7 +320,8 @@ impl<'a> Robot<'a> {
             pose: [pose.x, pose.y, pose.theta],
             ..TraceStep::default()
         };
-        if let Some(bytes) = self.feeder.poll(t) {
+        let fed = self.feeder.poll(t).filter(|_| self.driver.is_some());
+        if let Some(bytes) = fed {
             self.recorder.fed(t, bytes, &mut record);
             match &mut self.driver {
                 Some(Driver::Onboard(_) | Driver::Idf(_)) => plant.waypoint_from_feeder(bytes),

@@ -104,7 +104,11 @@ pub fn summarise_fleet(
             s.agent = Some(robot.agent);
             s.address = Some(robot.address.clone());
             if robot.firmware == crate::model::setup::RobotFirmware::Parked {
+                // an obstacle: judged by nothing of its own
                 s.firmware = "parked".into();
+                s.assertions.clear();
+                s.verdict = Verdict::Passed;
+                s.cause = "parked: no firmware, an obstacle".into();
             }
             s
         })

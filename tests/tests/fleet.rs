@@ -1,0 +1,231 @@
+//! Several robots on one platform, end to end on the virtual clock: one clock for every
+//! firmware (same seed, same bytes), bodies that never interpenetrate and a contact that
+//! ends the run as `collided` with both names, one robot's crash kept apart from the others,
+//! and every robot in the summary, the trace, its own firmware.log and JUnit.
+
+use std::path::{Path, PathBuf};
+
+use hil_runner::verdict::Verdict;
+use hil_runner::{FirmwareTarget, Scenario};
+use rig_tests::{out_dir, root};
+
+/// Writes a route CSV of the straight line from `(x0, y)` to `(x1, y)`, points 0.1 m apart.
+fn straight(dir: &Path, name: &str, x0: f64, x1: f64, y: f64) -> String {
+    let n = ((x1 - x0).abs() / 0.1).round() as usize;
+    let mut csv = String::from("x,y\n");
+    for i in 0..=n {
+        let x = x0 + (x1 - x0) * i as f64 / n as f64;
+        csv.push_str(&format!("{x:.4},{y:.4}\n"));
+    }
+    let file = format!("{name}.csv");
+    std::fs::write(dir.join(&file), csv).unwrap();
+    file
+}
+
+/// A scenario of reference robots, each `(name, route file, speed, firmware line)`.
+fn fleet(dir: &Path, robots: &[(&str, String, f64, &str)], extra: &str) -> PathBuf {
+    let mut text = String::from(
+        "seed = 3\nduration = 15.0\n[robot]\nreport = \"reply\"\n[firmware]\n\
+         marker_offset_rad = 3.2\ncontroller = \"lookahead\"\n[mocap]\nframing = \"object\"\n",
+    );
+    text.push_str(extra);
+    for (name, route, speed, firmware) in robots {
+        text.push_str(&format!(
+            "[[robots]]\nname = \"{name}\"\nroute = \"{route}\"\nspeed = {speed}\n{firmware}\n"
+        ));
+    }
+    let path = dir.join("fleet.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Two robots driven at each other along y = 0.4 (Avenida Reforma, eastbound lane).
+fn head_on(dir: &Path) -> PathBuf {
+    let east = straight(dir, "east", -0.6, 0.6, 0.4);
+    let west = straight(dir, "west", 0.6, -0.6, 0.4);
+    fleet(dir, &[("ana", east, 0.4, ""), ("beto", west, 0.4, "")], "")
+}
+
+fn trace_text(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("trace.jsonl")).unwrap()
+}
+
+#[test]
+fn same_seed_same_world_another_seed_another() {
+    let dir = out_dir("fleet-determinism");
+    let path = head_on(&dir);
+    let run = |seed: &str, out: &str| {
+        let out = dir.join(out);
+        Scenario::load_with(&path, &[format!("seed={seed}")])
+            .unwrap()
+            .out_dir(&out)
+            .run()
+            .unwrap();
+        trace_text(&out)
+    };
+    let (a, b, c) = (run("3", "a"), run("3", "b"), run("4", "c"));
+    assert!(a == b, "two runs with seed 3 differ");
+    assert!(a != c, "seed 4 gave seed 3's trace");
+    // every robot's steps are in the one trace, named
+    for name in ["ana", "beto"] {
+        assert!(
+            a.contains(&format!("\"robot\":\"{name}\"")),
+            "no {name} in the trace"
+        );
+    }
+}
+
+#[test]
+fn robots_driven_head_on_stop_at_touching_distance_and_the_run_is_collided() {
+    let dir = out_dir("fleet-head-on");
+    let path = head_on(&dir);
+    let out = dir.join("run");
+    let summary = Scenario::load(&path).unwrap().out_dir(&out).run().unwrap();
+    assert_eq!(summary.verdict, Verdict::Collided, "{}", summary.to_json());
+    assert!(
+        summary.cause.contains("ana") && summary.cause.contains("beto"),
+        "{}",
+        summary.cause
+    );
+    let world = summary.world.as_ref().unwrap();
+    assert!(world.collisions >= 1);
+    let contact = &world.contacts[0];
+    assert!(
+        contact.x.abs() < 0.1 && (contact.y - 0.4).abs() < 0.05,
+        "{contact:?}"
+    );
+    // the bodies never overlap: at every instant both robots were stepped, centres ≥ 97 mm
+    let mut at: std::collections::BTreeMap<String, [Option<(f64, f64)>; 2]> = Default::default();
+    for line in trace_text(&out).lines() {
+        let step: serde_json::Value = serde_json::from_str(line).unwrap();
+        let i = usize::from(step["robot"] == "beto");
+        let pose = &step["pose"];
+        at.entry(step["t"].to_string()).or_default()[i] =
+            Some((pose[0].as_f64().unwrap(), pose[1].as_f64().unwrap()));
+    }
+    let mut closest = f64::INFINITY;
+    for pair in at.values() {
+        if let [Some(a), Some(b)] = pair {
+            closest = closest.min((a.0 - b.0).hypot(a.1 - b.1));
+        }
+    }
+    assert!(
+        closest >= 0.097 - 1e-6,
+        "bodies overlapped: centres {closest} m apart"
+    );
+    assert!(closest < 0.0975, "they never touched: closest {closest} m");
+    // the contact is an event of both robots
+    let text = trace_text(&out);
+    assert!(
+        text.contains("world: contact with beto"),
+        "no contact event for ana"
+    );
+    assert!(
+        text.contains("world: contact with ana"),
+        "no contact event for beto"
+    );
+    assert_eq!(hil_runner::exit_code(&summary), 1);
+}
+
+#[test]
+fn every_robot_is_in_the_summary_its_log_and_junit() {
+    let dir = out_dir("fleet-outputs");
+    let a = straight(&dir, "a", -1.4, 0.3, 0.4);
+    let b = straight(&dir, "b", -1.4, 0.3, 1.18);
+    let path = fleet(
+        &dir,
+        &[("ana", a, 0.5, ""), ("beto", b, 0.5, "agent = 9")],
+        "[assertions]\ncompleted = true\n",
+    );
+    let out = dir.join("run");
+    let summary = Scenario::load(&path).unwrap().out_dir(&out).run().unwrap();
+    assert_eq!(summary.verdict, Verdict::Passed, "{}", summary.to_json());
+    let names: Vec<_> = summary.robots.iter().map(|r| r.robot.clone()).collect();
+    assert_eq!(names, [Some("ana".into()), Some("beto".into())]);
+    let agents: Vec<_> = summary.robots.iter().map(|r| r.agent).collect();
+    assert_eq!(agents, [Some(1), Some(9)]);
+    assert_eq!(summary.robots[1].address.as_deref(), Some("192.168.50.109"));
+    assert!(summary
+        .robots
+        .iter()
+        .all(|r| r.completed && r.waypoints_sent == 18));
+    let world = summary.world.as_ref().unwrap();
+    let gap = world.min_separation.as_ref().unwrap().gap_m;
+    // the lanes are 0.78 m apart: the bodies' gap is that less a diameter
+    assert!((gap - (0.78 - 0.097)).abs() < 0.05, "{gap}");
+    assert_eq!((world.collisions, world.near_misses), (0, 0));
+    for name in ["ana", "beto"] {
+        let log = out.join("robots").join(name).join("firmware.log");
+        assert!(log.is_file(), "no {}", log.display());
+    }
+    assert!(
+        !out.join("firmware.log").exists(),
+        "a fleet has no top-level firmware.log"
+    );
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(on_disk["robots"].as_array().map(Vec::len), Some(2));
+    let junit = hil_runner::junit::junit_xml(&summary);
+    for case in ["robot ana", "robot beto", "max_collisions"] {
+        assert!(junit.contains(&format!("name=\"{case}\"")), "{junit}");
+    }
+}
+
+#[test]
+fn one_robot_crashing_ends_its_run_and_keeps_the_others() {
+    let dir = out_dir("fleet-crash");
+    let a = straight(&dir, "a", -1.4, 0.3, 0.4);
+    let b = straight(&dir, "b", -1.4, 0.3, 1.18);
+    let app = root().join("idf-host/tests/apps/exits");
+    let firmware = format!("firmware = \"idf:{}\"", app.display());
+    let path = fleet(
+        &dir,
+        &[("ana", a, 0.5, ""), ("quitter", b, 0.5, &firmware)],
+        "[assertions]\ncompleted = true\n",
+    );
+    let summary = Scenario::load(&path)
+        .unwrap()
+        .out_dir(dir.join("run"))
+        .run()
+        .unwrap();
+    assert_eq!(summary.verdict, Verdict::Crashed, "{}", summary.to_json());
+    assert_eq!(summary.robot.as_deref(), Some("quitter"));
+    assert!(summary.cause.starts_with("quitter: "), "{}", summary.cause);
+    let ana = &summary.robots[0];
+    assert_eq!(ana.verdict, Verdict::Passed, "{}", ana.cause);
+    assert!(ana.completed && ana.duration_s > 3.0, "{}", ana.duration_s);
+    let quitter = &summary.robots[1];
+    assert_eq!(quitter.verdict, Verdict::Crashed);
+    assert!(quitter.duration_s < 1.0, "{}", quitter.duration_s);
+    assert_eq!(hil_runner::exit_code(&summary), 3);
+}
+
+#[test]
+fn a_parked_robot_stands_where_it_started_and_is_an_obstacle() {
+    let dir = out_dir("fleet-parked");
+    let a = straight(&dir, "a", -0.6, 0.6, 0.4);
+    let path = fleet(
+        &dir,
+        &[
+            ("ana", a.clone(), 0.4, ""),
+            (
+                "cone",
+                a,
+                0.4,
+                "firmware = \"parked\"\nstart = { x = 0.0, y = 0.4 }",
+            ),
+        ],
+        "",
+    );
+    let summary = Scenario::load(&path)
+        .unwrap()
+        .firmware(FirmwareTarget::Reference)
+        .run()
+        .unwrap();
+    assert_eq!(summary.verdict, Verdict::Collided, "{}", summary.to_json());
+    let cone = &summary.robots[1];
+    assert_eq!(cone.firmware, "parked");
+    let contact = &summary.world.as_ref().unwrap().contacts[0];
+    // ana meets the cone's body half a diameter before its centre
+    assert!((contact.x + 0.0485).abs() < 0.01, "{contact:?}");
+}
