@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::{Geometry, LookaheadConfig, PidGains, Point};
 use crate::ekf::EkfConfig;
+use crate::following::{Roundabout, MAX_NEIGHBOURS};
 
 /// Which controller drives the robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -73,6 +74,17 @@ pub struct FirmwareConfig {
     /// false: the published form, which takes the bad line's pose as the new
     /// reference and the lost lines' motion is lost.
     pub odometry_catch_up: bool,
+    /// Car-following ([`crate::following`]): the bumper-to-bumper gap (m)
+    /// kept to a robot ahead; the robot slows from this gap and holds from
+    /// 0.55 × it. 0: off, the published firmware (its own pose only).
+    pub keep_distance_m: f64,
+    /// The other robots' agent ids, asked for after the robot's own in one
+    /// request while `keep_distance_m` > 0 (none: off). At most 19, no
+    /// duplicates, not `agent`.
+    pub neighbours: Vec<u32>,
+    /// A counter-clockwise roundabout to yield at before entering (with
+    /// `keep_distance_m` > 0). None: no yield.
+    pub roundabout: Option<Roundabout>,
 }
 
 impl Default for FirmwareConfig {
@@ -99,6 +111,9 @@ impl Default for FirmwareConfig {
             odometry_timeout_ms: 300,
             stale_pose_stop_m: 1.0,
             odometry_catch_up: true,
+            keep_distance_m: 0.0,
+            neighbours: Vec::new(),
+            roundabout: None,
         }
     }
 }
@@ -112,6 +127,11 @@ pub struct ConfigError {
 }
 
 impl FirmwareConfig {
+    /// Whether car-following is on: a keep distance and someone to keep it to.
+    pub fn car_following(&self) -> bool {
+        self.keep_distance_m > 0.0 && !self.neighbours.is_empty()
+    }
+
     /// Checks every value is usable (finite, positive where it must be).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let positive = |field, v: f64| {
@@ -188,6 +208,14 @@ impl FirmwareConfig {
         period("telemetry_period_ms", self.telemetry_period_ms)?;
         period("reconnect_initial_ms", self.reconnect_initial_ms)?;
         period("odometry_timeout_ms", self.odometry_timeout_ms)?;
+        non_negative("keep_distance_m", self.keep_distance_m)?;
+        if let Some(ring) = &self.roundabout {
+            finite("roundabout.x", ring.x)?;
+            finite("roundabout.y", ring.y)?;
+            positive("roundabout.radius_m", ring.radius_m)?;
+            positive("roundabout.entry_margin_m", ring.entry_margin_m)?;
+        }
+        self.validate_neighbours()?;
         if self.reconnect_max_ms < self.reconnect_initial_ms {
             return Err(ConfigError {
                 field: "reconnect_max_ms",
@@ -199,6 +227,28 @@ impl FirmwareConfig {
                 field: "serial_baud",
                 problem: "must be positive",
             });
+        }
+        Ok(())
+    }
+
+    /// At most [`MAX_NEIGHBOURS`] ids, each once, the robot's own not among them.
+    fn validate_neighbours(&self) -> Result<(), ConfigError> {
+        let problem = |problem| {
+            Err(ConfigError {
+                field: "neighbours",
+                problem,
+            })
+        };
+        if self.neighbours.len() > MAX_NEIGHBOURS {
+            return problem("must name at most 19 agents");
+        }
+        if self.neighbours.contains(&self.agent) {
+            return problem("must not name the robot's own agent");
+        }
+        for (i, id) in self.neighbours.iter().enumerate() {
+            if self.neighbours[..i].contains(id) {
+                return problem("must name each agent once");
+            }
         }
         Ok(())
     }

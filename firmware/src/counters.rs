@@ -1,5 +1,6 @@
 //! What the firmware counts on each link: the Robotat client and its mocap
-//! samples, the serial link, the waypoint and telemetry links.
+//! samples, the serial link, the waypoint and telemetry links, and the
+//! car-following behaviour.
 
 use serde::{Deserialize, Serialize};
 
@@ -56,4 +57,18 @@ pub struct LinkCounters {
     pub waypoint_client_drops: u64,
     pub telemetry_sent: u64,
     pub telemetry_errors: u64,
+}
+
+/// Counters of the car-following behaviour (`keep_distance_m`; all zero when off).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FollowingCounters {
+    /// Holds begun for a robot ahead.
+    pub holds: u64,
+    /// Holds begun at a roundabout entry for a circulating robot.
+    pub yields: u64,
+    /// Neighbour rows that were not a robot on the platform (the never-tracked
+    /// zero pose, off the platform, not finite, not a unit quaternion).
+    pub unknown_rows: u64,
+    /// Neighbour poses dropped as stale (not refreshed for 0.5 s).
+    pub stale_dropped: u64,
 }

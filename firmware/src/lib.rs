@@ -16,6 +16,7 @@
 //! the periodic tasks fall due), `robotat_client` (the Robotat client state
 //! machine), `alignment` (mocap pose to the estimate's moment), [`screening`]
 //! (what it trusts of its inputs), [`safety`] (the stop near a stale pose),
+//! [`following`] (car-following and the roundabout yield, off by default),
 //! [`control`], [`ekf`] and [`tasks`] (the
 //! tasks themselves). The byte formats are [`robot_wire`]'s, re-exported as
 //! [`wire`].
@@ -29,6 +30,7 @@ pub mod config;
 pub mod control;
 pub mod counters;
 pub mod ekf;
+pub mod following;
 pub mod host;
 pub mod links;
 pub mod memory;
@@ -42,6 +44,6 @@ pub mod tasks;
 pub use robot_wire as wire;
 
 pub use config::{ConfigError, ControllerKind, FirmwareConfig};
-pub use counters::{LinkCounters, MocapCounters, SerialCounters};
+pub use counters::{FollowingCounters, LinkCounters, MocapCounters, SerialCounters};
 pub use links::{FirmwareIo, RobotatLink, SerialLink, TelemetryLink, WaypointLink};
 pub use tasks::{Firmware, FirmwareState};

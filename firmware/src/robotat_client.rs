@@ -13,21 +13,55 @@
 //! was dropped: which one is the caller's to say ([`RobotatClient::resolve`]),
 //! from the reply's content. `robotat_retry_ms = 0` is the published firmware:
 //! one request at a time, its reply awaited for the whole timeout.
+//!
+//! With car-following on ([`FirmwareConfig::car_following`]) one request names
+//! the robot's own id and then its neighbours' (`"pld":[ID,N1,N2,…]`), and a
+//! reply must hold exactly one row per id; otherwise it is the published
+//! `{"dst":1,"cmd":1,"pld":ID}`, whose reply's first row is taken.
 
+use std::fmt::Write as _;
 use std::io;
 use std::time::Duration;
 
-use robot_wire::{encode_pose_request, parse_first_pose, PoseReplyError};
+use robot_wire::robotat::{CMD_GET_POSE, DST_ROBOTAT};
+use robot_wire::{encode_pose_request, parse_first_pose, parse_poses, FixedText, PoseReplyError};
 
 use crate::alignment::RequestAnchor;
 use crate::config::FirmwareConfig;
 use crate::control::{wrap_angle, Pose};
 use crate::counters::MocapCounters;
+use crate::following::MAX_NEIGHBOURS;
 use crate::links::RobotatLink;
 use crate::schedule::ms;
 
 /// Receive buffer of the Robotat reply (a one-agent reply is well under 256 bytes).
 const REPLY_CAPACITY: usize = 512;
+/// Receive buffer of a reply for the robot and its neighbours (20 rows of
+/// about 75 bytes).
+const LIST_REPLY_CAPACITY: usize = 4096;
+/// Ids one request names at most: the robot's own and its neighbours'.
+const MAX_IDS: usize = 1 + MAX_NEIGHBOURS;
+/// Longest list request: `{"dst":1,"cmd":1,"pld":[` 24 bytes, 20 ids of up to
+/// 10 digits with their commas, `]}`.
+const LIST_REQUEST_CAPACITY: usize = 256;
+
+/// A pose request naming several ids in a fixed buffer.
+pub(crate) type PoseListRequest = FixedText<LIST_REQUEST_CAPACITY>;
+
+/// Exactly `{"dst":1,"cmd":1,"pld":[ID,…]}`, the ids in order.
+pub(crate) fn encode_pose_list_request(ids: &[u32]) -> PoseListRequest {
+    let mut request = PoseListRequest::new();
+    // 247 bytes at the most for MAX_IDS ids.
+    let _ = write!(
+        request,
+        r#"{{"dst":{DST_ROBOTAT},"cmd":{CMD_GET_POSE},"pld":["#
+    );
+    for (i, id) in ids.iter().take(MAX_IDS).enumerate() {
+        let _ = write!(request, "{}{id}", if i > 0 { "," } else { "" });
+    }
+    let _ = request.write_str("]}");
+    request
+}
 /// Chunk size for draining a link in one poll.
 pub(crate) const READ_CHUNK: usize = 256;
 /// Reads per link per poll, so one poll stays bounded whatever arrives.
@@ -47,6 +81,11 @@ pub(crate) struct Serviced {
 /// The client of one Robotat connection.
 pub(crate) struct RobotatClient {
     agent: u32,
+    /// The ids asked for, the robot's own first; one id: the published request.
+    ids: [u32; MAX_IDS],
+    ids_len: usize,
+    /// The rows of the latest complete list reply, one per id.
+    rows: [[f64; 7]; MAX_IDS],
     period: Duration,
     timeout: Duration,
     /// 0: the published one-request-at-a-time client.
@@ -56,7 +95,9 @@ pub(crate) struct RobotatClient {
     /// Disconnected until this time (`None`: connected).
     retry_connect_at: Option<Duration>,
     backoff: Duration,
-    reply: [u8; REPLY_CAPACITY],
+    reply: [u8; LIST_REPLY_CAPACITY],
+    /// How much of `reply` is used: [`REPLY_CAPACITY`] for the published request.
+    reply_limit: usize,
     reply_len: usize,
     /// The requests awaiting a reply, oldest first.
     outstanding: [Option<RequestAnchor>; MAX_OUTSTANDING],
@@ -73,8 +114,19 @@ pub(crate) struct RobotatClient {
 
 impl RobotatClient {
     pub(crate) fn new(config: &FirmwareConfig) -> RobotatClient {
+        let mut ids = [config.agent; MAX_IDS];
+        let mut ids_len = 1;
+        if config.car_following() {
+            for (slot, &id) in ids[1..].iter_mut().zip(&config.neighbours) {
+                *slot = id;
+                ids_len += 1;
+            }
+        }
         RobotatClient {
             agent: config.agent,
+            ids,
+            ids_len,
+            rows: [[0.0; 7]; MAX_IDS],
             period: ms(config.robotat_period_ms),
             timeout: ms(config.robotat_timeout_ms),
             retry: ms(config.robotat_retry_ms),
@@ -82,7 +134,12 @@ impl RobotatClient {
             reconnect_max: ms(config.reconnect_max_ms),
             retry_connect_at: Some(Duration::ZERO),
             backoff: ms(config.reconnect_initial_ms),
-            reply: [0; REPLY_CAPACITY],
+            reply: [0; LIST_REPLY_CAPACITY],
+            reply_limit: if ids_len > 1 {
+                LIST_REPLY_CAPACITY
+            } else {
+                REPLY_CAPACITY
+            },
             reply_len: 0,
             outstanding: [None; MAX_OUTSTANDING],
             outstanding_len: 0,
@@ -92,6 +149,12 @@ impl RobotatClient {
             rtt_next: 0,
             rtt_len: 0,
         }
+    }
+
+    /// The neighbours' rows of the latest reply (after the robot's own, in
+    /// request order); none for the published one-id request.
+    pub(crate) fn neighbour_rows(&self) -> &[[f64; 7]] {
+        &self.rows[1..self.ids_len]
     }
 
     pub(crate) fn connected(&self) -> bool {
@@ -267,10 +330,12 @@ impl RobotatClient {
         if self.outstanding_len == 0 {
             self.reply_len = 0;
         }
-        if io
-            .robotat_send(encode_pose_request(self.agent).as_bytes())
-            .is_err()
-        {
+        let sent = if self.ids_len > 1 {
+            io.robotat_send(encode_pose_list_request(&self.ids[..self.ids_len]).as_bytes())
+        } else {
+            io.robotat_send(encode_pose_request(self.agent).as_bytes())
+        };
+        if sent.is_err() {
             self.drop_link(now, io, counters);
             return;
         }
@@ -334,7 +399,7 @@ impl RobotatClient {
         counters: &mut MocapCounters,
     ) -> io::Result<Option<Result<[f64; 7], PoseReplyError>>> {
         for read in 0..=MAX_READS {
-            if self.reply_len == REPLY_CAPACITY {
+            if self.reply_len == self.reply_limit {
                 counters.malformed += 1;
                 self.reply_len = 0;
                 self.remove_oldest(1);
@@ -345,13 +410,13 @@ impl RobotatClient {
                 if read == MAX_READS {
                     break;
                 }
-                let n = io.robotat_recv(&mut self.reply[self.reply_len..])?;
+                let n = io.robotat_recv(&mut self.reply[self.reply_len..self.reply_limit])?;
                 if n == 0 {
                     return Ok(None);
                 }
-                self.reply_len = (self.reply_len + n).min(REPLY_CAPACITY);
+                self.reply_len = (self.reply_len + n).min(self.reply_limit);
             }
-            match parse_first_pose(&self.reply[..self.reply_len]) {
+            match self.parse_reply() {
                 Err(PoseReplyError::Incomplete) => continue,
                 Ok((pose, len)) if self.outstanding_len > 1 => {
                     self.reply
@@ -366,6 +431,21 @@ impl RobotatClient {
             }
         }
         Ok(None)
+    }
+
+    /// The robot's own row and the reply's length: the first row of a reply
+    /// to the published request; for a list request, exactly one row per id
+    /// (kept in `rows`), or the reply is refused as the wrong length.
+    fn parse_reply(&mut self) -> Result<([f64; 7], usize), PoseReplyError> {
+        let bytes = &self.reply[..self.reply_len];
+        if self.ids_len == 1 {
+            return parse_first_pose(bytes);
+        }
+        let extent = parse_poses(bytes, &mut self.rows[..self.ids_len])?;
+        if extent.bodies != self.ids_len {
+            return Err(PoseReplyError::WrongLength);
+        }
+        Ok((self.rows[0], extent.len))
     }
 }
 

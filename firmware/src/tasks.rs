@@ -12,8 +12,9 @@ use serde::{Deserialize, Serialize};
 use crate::alignment::{align_to_estimate, motion_between, RequestAnchor, MAX_ALIGNMENT_S};
 use crate::config::{ControllerKind, FirmwareConfig};
 use crate::control::{wrap_angle, ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
-use crate::counters::{LinkCounters, MocapCounters, SerialCounters};
+use crate::counters::{FollowingCounters, LinkCounters, MocapCounters, SerialCounters};
 use crate::ekf::{Correction, Ekf};
+use crate::following::{Follower, Hold};
 use crate::links::FirmwareIo;
 use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
 use crate::safety::{self, StalePoseGuard};
@@ -51,6 +52,10 @@ pub struct FirmwareState {
     pub mocap: MocapCounters,
     pub serial: SerialCounters,
     pub links: LinkCounters,
+    /// Whom the robot stands still for (car-following or a roundabout
+    /// yield), and the gap to it; None while it may drive (always when off).
+    pub holding_for: Option<Hold>,
+    pub following: FollowingCounters,
 }
 
 /// The active controller, held inline (a fixed size, no heap).
@@ -86,6 +91,8 @@ pub struct Firmware {
     applied: Twist,
     /// The safety stop near a stale pose.
     guard: StalePoseGuard,
+    /// Car-following and the roundabout yield (off by default).
+    follower: Follower,
     waypoints: WaypointDecoder,
     screen: MocapScreen,
     robotat: RobotatClient,
@@ -124,6 +131,7 @@ impl Firmware {
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
             guard: StalePoseGuard::new(config.stale_pose_stop_m),
+            follower: Follower::new(&config),
             last_odometry: None,
             lost_reports: 0,
             waypoints: WaypointDecoder::default(),
@@ -178,6 +186,8 @@ impl Firmware {
             mocap: self.mocap,
             serial: self.serial,
             links: self.links,
+            holding_for: self.follower.hold(),
+            following: self.follower.counters(),
         }
     }
 
@@ -225,7 +235,7 @@ impl Firmware {
             }
             self.ekf.predict(drho, dtheta);
             self.guard.drove(drho);
-            self.run_controller();
+            self.run_controller(now);
         } else {
             self.serial.bad_reports += 1;
             self.lost_reports = self.lost_reports.saturating_add(1);
@@ -321,16 +331,24 @@ impl Firmware {
         self.waypoint_seen = true;
     }
 
-    /// The controller's command for the current estimate (zero until localised).
-    /// With a configuration that fails [`FirmwareConfig::validate`] the
-    /// numbers may not be finite: the wheels then stay stopped.
-    fn run_controller(&mut self) {
+    /// The controller's command for the current estimate (zero until
+    /// localised), slowed for a robot ahead (car-following), then for a stale
+    /// pose (the safety stop, which also has the last word at the command
+    /// tick). With a configuration that fails [`FirmwareConfig::validate`]
+    /// the numbers may not be finite: the wheels then stay stopped.
+    fn run_controller(&mut self, now: Duration) {
         let pose = self.ekf.pose();
         let mut twist = match (&mut self.controller, self.localised) {
             (_, false) => Twist::default(),
             (Controller::Pid(pid), true) => pid.step(pose, self.goal),
             (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
         };
+        if self.localised {
+            let follow = self.follower.speed_scale(now, pose);
+            if follow < 1.0 {
+                twist = safety::scaled(twist, follow);
+            }
+        }
         let scale = self.guard.speed_scale();
         if scale < 1.0 {
             self.mocap.stale_pose_slowdowns += 1;
@@ -355,7 +373,7 @@ impl Firmware {
     fn command_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
         if now.saturating_sub(self.last_report_at) >= ms(self.config.odometry_timeout_ms) {
             self.serial.stale_odometry_steps += 1;
-            self.run_controller();
+            self.run_controller(now);
         }
         if self.guard.retracing() {
             self.mocap.retrace_steps += 1;
@@ -438,7 +456,10 @@ impl Firmware {
     fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
         self.mocap.replies += 1;
         let sample = match reply {
-            Ok(sample) => sample,
+            Ok(sample) => {
+                self.follower.take_rows(now, self.robotat.neighbour_rows());
+                sample
+            }
             Err(PoseReplyError::WrongLength) => {
                 self.robotat.resolve(now, 0, &mut self.mocap);
                 self.mocap.untracked += 1;
