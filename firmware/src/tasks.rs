@@ -14,7 +14,7 @@ use crate::config::{ControllerKind, FirmwareConfig};
 use crate::control::{wrap_angle, ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
 use crate::counters::{FollowingCounters, LinkCounters, MocapCounters, SerialCounters};
 use crate::ekf::{Correction, Ekf};
-use crate::following::{Follower, Hold};
+use crate::following::{Follower, Hold, Neighbours};
 use crate::links::FirmwareIo;
 use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
 use crate::safety::{self, StalePoseGuard};
@@ -189,6 +189,11 @@ impl Firmware {
             holding_for: self.follower.hold(),
             following: self.follower.counters(),
         }
+    }
+
+    /// The other robots' latest poses (car-following; none when off).
+    pub fn neighbours(&self) -> &Neighbours {
+        self.follower.neighbours()
     }
 
     /// uart_rx: each complete odometry line predicts the estimate and runs the controller.

@@ -112,9 +112,18 @@ fn polling_does_not_allocate() {
     COUNTING.with(|c| c.set(false));
     assert_eq!(ALLOCATIONS.with(Cell::get), 1);
     ALLOCATIONS.with(|n| n.set(0));
-    for controller in [ControllerKind::Pid, ControllerKind::Lookahead] {
+    // car-following on: the list request, two-row replies, a neighbour ahead
+    let runs = [
+        (ControllerKind::Pid, 0.0),
+        (ControllerKind::Lookahead, 0.0),
+        (ControllerKind::Pid, 0.2),
+        (ControllerKind::Lookahead, 0.2),
+    ];
+    for (controller, keep_distance_m) in runs {
         let mut firmware = Firmware::new(FirmwareConfig {
             controller,
+            keep_distance_m,
+            neighbours: vec![3],
             ..FirmwareConfig::default()
         });
         let mut io = FixedIo {
@@ -130,12 +139,21 @@ fn polling_does_not_allocate() {
         };
         let report = br#"{"x":1.000,"y":0.000,"theta":0.0000,"drho":0.0100,"dtheta":0.0010}
 "#;
-        let replies: [&[u8]; 4] = [
-            b"[0.1000,0.2000,0.04,0.0292,0,0,0.9996]",
-            br#"{"data":[0.1100,0.2000,0.04,0.0292,0,0,0.9996]}"#,
-            b"[0,0,0,0,0,0,0]",
-            b"garbage",
-        ];
+        let replies: [&[u8]; 4] = if keep_distance_m > 0.0 {
+            [
+                b"[0.1000,0.2000,0.04,0.0292,0,0,0.9996,0.3,0.2,0.04,1,0,0,0]",
+                br#"{"data":[0.1100,0.2000,0.04,0.0292,0,0,0.9996,0.3,0.2,0.04,1,0,0,0]}"#,
+                b"[0,0,0,0,0,0,0,0,0,0,0,0,0,0]",
+                b"garbage",
+            ]
+        } else {
+            [
+                b"[0.1000,0.2000,0.04,0.0292,0,0,0.9996]",
+                br#"{"data":[0.1100,0.2000,0.04,0.0292,0,0,0.9996]}"#,
+                b"[0,0,0,0,0,0,0]",
+                b"garbage",
+            ]
+        };
         let mut requests_seen = 0;
         COUNTING.with(|c| c.set(true));
         for t in 0..20_000u64 {
@@ -173,6 +191,11 @@ fn polling_does_not_allocate() {
         assert!(
             state.mocap.timeouts > 0 && state.links.waypoints > 100,
             "{state:?}"
+        );
+        assert_eq!(
+            state.following.unknown_rows > 0,
+            keep_distance_m > 0.0,
+            "the zero rows of the neighbour: {state:?}"
         );
     }
 }

@@ -1,0 +1,611 @@
+//! Car-following (`keep_distance_m`): the list request and its multi-row
+//! reply (through fake-robotat), the speed law and its hysteresis, the
+//! corridor ahead (not the opposite lane, not behind), the roundabout yield,
+//! and a robot driving up behind a standing one in closed loop (in memory,
+//! virtual time), holding at the documented gap and going on when it opens.
+
+use fake_robotat::{
+    AgentConfig, MocapNoise, Motion, Outcome, PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
+    VisibilityMode,
+};
+use robot_wire::robotat::{decode_request, Request};
+use robot_wire::{Decoded, OdometryReport, WheelCommandDecoder};
+use robotat_firmware::control::{Point, Pose};
+use robotat_firmware::following::{
+    follow_scale, Follower, HoldReason, Roundabout, CORRIDOR_HALF_WIDTH_M, ROBOT_DIAMETER_M,
+};
+use robotat_firmware::memory::MemoryIo;
+use robotat_firmware::{ConfigError, Firmware, FirmwareConfig};
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::time::Duration;
+
+const OWN: u32 = 125;
+/// The default marker offset: body yaw = heading + 3.2.
+const MARKER_OFFSET: f64 = 3.2;
+
+fn ms(v: u64) -> Duration {
+    Duration::from_millis(v)
+}
+
+fn following(keep_distance_m: f64, neighbours: &[u32]) -> FirmwareConfig {
+    FirmwareConfig {
+        keep_distance_m,
+        neighbours: neighbours.to_vec(),
+        ..FirmwareConfig::default()
+    }
+}
+
+/// fake-robotat's reply (noise off, tracked everywhere) to `request`, the bodies at
+/// `(id, x, y, body yaw)`; ids it does not know get its never-tracked row.
+fn reply(request: &[u8], bodies: &[(u32, f64, f64, f64)]) -> Vec<u8> {
+    let mut config = RobotatConfig::default();
+    config.mocap.noise = MocapNoise::OFF;
+    config.mocap.visibility = VisibilityMode::Everywhere;
+    let mut poses = ScriptedPoses::new();
+    for &(id, x, y, yaw) in bodies {
+        config.mocap.agents.push(AgentConfig {
+            id,
+            marker_yaw_offset_rad: 0.0,
+            ..AgentConfig::default()
+        });
+        poses.insert(id, Motion::Static(PlanarPose { x, y, yaw }));
+    }
+    let mut robotat = Robotat::new(config, 1).expect("valid mocap config");
+    let mut session = robotat.session();
+    match &session.receive(&mut robotat, &mut poses, Duration::ZERO, request)[..] {
+        [Outcome::Reply { bytes, .. }] => bytes.clone(),
+        other => panic!("fake-robotat did not answer {request:?}: {other:?}"),
+    }
+}
+
+/// The first request the firmware sends.
+fn first_request(config: FirmwareConfig) -> Vec<u8> {
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    io.take_robotat()
+}
+
+#[test]
+fn the_request_names_the_neighbours_only_when_following_is_on() {
+    let published = br#"{"dst":1,"cmd":1,"pld":125}"#.to_vec();
+    assert_eq!(first_request(FirmwareConfig::default()), published);
+    assert_eq!(first_request(following(0.0, &[1, 2])), published, "off");
+    assert_eq!(first_request(following(0.2, &[])), published, "no one");
+    let list = first_request(following(0.2, &[1, 20, 3]));
+    assert_eq!(list, br#"{"dst":1,"cmd":1,"pld":[125,1,20,3]}"#);
+    // the server reads it as those ids in that order
+    match decode_request(&list) {
+        Ok(Request::Pose(ids)) => assert_eq!(ids.as_slice(), [125, 1, 20, 3]),
+        other => panic!("{other:?}"),
+    }
+    // 19 neighbours of ten digits still fit the request
+    let many: Vec<u32> = (0..19).map(|i| 4_000_000_000 + i).collect();
+    let list = first_request(following(0.2, &many));
+    match decode_request(&list) {
+        Ok(Request::Pose(ids)) => {
+            assert_eq!(ids.as_slice()[0], OWN);
+            assert_eq!(&ids.as_slice()[1..], &many[..]);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Sends the first request, answers it with `answer` (built from the request), and
+/// returns the firmware after the reply.
+fn answered(config: FirmwareConfig, answer: impl FnOnce(&[u8]) -> Vec<u8>) -> Firmware {
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    firmware.poll(ms(0), &mut io);
+    let request = io.take_robotat();
+    io.robotat_to_firmware.extend(answer(&request));
+    firmware.poll(ms(5), &mut io);
+    firmware
+}
+
+#[test]
+fn a_reply_for_three_ids_corrects_the_own_pose_and_gives_the_neighbours() {
+    // agent 9 is not on the server: its row is the never-tracked [0,-0,0,1,0,-0,0]
+    let firmware = answered(following(0.2, &[3, 9]), |request| {
+        reply(
+            request,
+            &[(OWN, 0.5, -0.25, MARKER_OFFSET), (3, 1.25, -0.5, 0.75)],
+        )
+    });
+    let state = firmware.state();
+    assert_eq!(state.mocap.corrections, 1, "{state:?}");
+    assert!(
+        (state.estimate.x - 0.5).abs() < 1e-6 && (state.estimate.y + 0.25).abs() < 1e-6,
+        "{:?}",
+        state.estimate
+    );
+    let known: Vec<_> = firmware.neighbours().known().copied().collect();
+    assert_eq!(known.len(), 1, "{known:?}");
+    assert_eq!(known[0].agent, 3);
+    assert!((known[0].x - 1.25).abs() < 1e-6 && (known[0].y + 0.5).abs() < 1e-6);
+    assert!((known[0].body_yaw_rad - 0.75).abs() < 1e-5);
+    assert_eq!(known[0].received_at, ms(5));
+    assert_eq!(state.following.unknown_rows, 1, "agent 9's zero row");
+    assert_eq!(firmware.neighbours().agents(), [3, 9]);
+}
+
+#[test]
+fn a_reply_with_the_wrong_row_count_is_refused() {
+    let row = "0.5,-0.25,0.06,0.998,0,0,-0.058";
+    for rows in [1, 2, 4] {
+        let text = format!("[{}]", vec![row; rows].join(","));
+        let firmware = answered(following(0.2, &[3, 4]), |_| text.into_bytes());
+        let state = firmware.state();
+        assert_eq!(
+            (
+                state.mocap.corrections,
+                state.mocap.untracked,
+                state.localised
+            ),
+            (0, 1, false),
+            "{rows} rows for 3 ids: {state:?}"
+        );
+        assert_eq!(firmware.neighbours().known().count(), 0);
+    }
+    let text = format!("[{}]", vec![row; 3].join(","));
+    let firmware = answered(following(0.2, &[3, 4]), |_| text.into_bytes());
+    assert_eq!(firmware.state().mocap.corrections, 1, "3 rows for 3 ids");
+    assert_eq!(firmware.neighbours().known().count(), 2);
+}
+
+#[test]
+fn neighbour_rows_off_the_platform_or_not_a_pose_are_unknown() {
+    let own = "0.5,-0.25,0.06,0.998,0,0,-0.058";
+    let rows = [
+        "2.5,0,0.06,1,0,0,0",   // off the platform (x > 1.9)
+        "0,-2.6,0.06,1,0,0,0",  // off the platform (y < −2.4)
+        "0.3,0.2,0.06,3,0,0,0", // not a unit quaternion
+        "0,0,0,0,0,0,0",        // all zeros
+        "1,0.5,0.05,1,0,0,0",   // a robot
+    ];
+    let text = format!("[{own},{}]", rows.join(","));
+    let firmware = answered(following(0.2, &[1, 2, 3, 4, 5]), |_| text.into_bytes());
+    let known: Vec<_> = firmware.neighbours().known().map(|n| n.agent).collect();
+    assert_eq!(known, [5]);
+    assert_eq!(firmware.state().following.unknown_rows, 4);
+}
+
+#[test]
+fn the_speed_law_at_its_boundaries() {
+    let d = 0.2;
+    for (gap, share) in [
+        (-0.05, 0.0),
+        (0.0, 0.0),
+        (0.1, 0.0),
+        (0.125, 0.25),
+        (0.15, 0.5),
+        (0.2, 1.0),
+        (0.5, 1.0),
+    ] {
+        assert!(
+            (follow_scale(gap, d) - share).abs() < 1e-12,
+            "gap {gap}: {} not {share}",
+            follow_scale(gap, d)
+        );
+    }
+}
+
+/// A robot at the origin facing +x, and one neighbour (agent 3) whose row the test moves.
+struct Scene {
+    follower: Follower,
+    now: Duration,
+}
+
+impl Scene {
+    fn new(config: &FirmwareConfig) -> Scene {
+        Scene {
+            follower: Follower::new(config),
+            now: Duration::ZERO,
+        }
+    }
+
+    /// The neighbours at (x, y), in `neighbours` order, seen 100 ms later; the share
+    /// of speed the robot at `pose` then keeps.
+    fn step(&mut self, pose: Pose, neighbours: &[(f64, f64)]) -> f64 {
+        self.now += ms(100);
+        let rows: Vec<[f64; 7]> = neighbours
+            .iter()
+            .map(|&(x, y)| [x, y, 0.06, 1.0, 0.0, 0.0, 0.0])
+            .collect();
+        self.follower.take_rows(self.now, &rows);
+        self.follower.speed_scale(self.now, pose)
+    }
+}
+
+const AT_ORIGIN: Pose = Pose {
+    x: 0.0,
+    y: 0.0,
+    theta: 0.0,
+};
+
+#[test]
+fn the_hold_starts_at_55_percent_of_the_keep_distance_and_ends_at_65() {
+    let config = following(0.2, &[3]);
+    let mut scene = Scene::new(&config);
+    let centre = |gap: f64| gap + ROBOT_DIAMETER_M;
+    let mut at = |gap: f64| {
+        let share = scene.step(AT_ORIGIN, &[(centre(gap), 0.0)]);
+        (share, scene.follower.hold().map(|h| h.agent))
+    };
+    let close = |(share, _): (f64, Option<u32>), expected: f64| (share - expected).abs() < 1e-9;
+    let s = at(0.15);
+    assert!(close(s, 0.5) && s.1.is_none(), "{s:?}");
+    let s = at(0.111);
+    assert!(
+        close(s, 0.11) && s.1.is_none(),
+        "just above the hold gap: {s:?}"
+    );
+    let s = at(0.109);
+    assert_eq!(s, (0.0, Some(3)), "below the hold gap");
+    let s = at(0.125);
+    assert_eq!(s, (0.0, Some(3)), "opening, still below the resume gap");
+    let s = at(0.129);
+    assert_eq!(s, (0.0, Some(3)));
+    let s = at(0.131);
+    assert!(close(s, 0.31) && s.1.is_none(), "resumed: {s:?}");
+    let s = at(0.12);
+    assert!(
+        close(s, 0.2) && s.1.is_none(),
+        "above the hold gap again: {s:?}"
+    );
+    let hold = {
+        at(0.1);
+        scene.follower.hold().expect("holding")
+    };
+    assert_eq!(hold.reason, HoldReason::Following);
+    assert!((hold.gap_m - 0.1).abs() < 1e-9, "{hold:?}");
+    assert_eq!(scene.follower.counters().holds, 2);
+}
+
+#[test]
+fn robots_in_the_opposite_lane_or_behind_are_no_obstacle() {
+    let config = following(0.2, &[3]);
+    // the track's lane centres are a 183 mm lane and an 8 mm line apart
+    let opposite_lane = 0.183 + 0.008;
+    assert!(opposite_lane > CORRIDOR_HALF_WIDTH_M + 0.09);
+    for (x, y, what) in [
+        (0.15, opposite_lane, "opposite lane, left"),
+        (0.15, -opposite_lane, "opposite lane, right"),
+        (-0.15, 0.0, "behind"),
+        (-0.1, 0.02, "just behind"),
+        (0.0, 0.12, "alongside"),
+    ] {
+        let mut scene = Scene::new(&config);
+        let share = scene.step(AT_ORIGIN, &[(x, y)]);
+        assert_eq!(
+            (share, scene.follower.hold()),
+            (1.0, None),
+            "{what} at ({x}, {y})"
+        );
+    }
+    // the same spots ahead of a robot that faces the other way are obstacles
+    let facing_back = Pose {
+        theta: PI,
+        ..AT_ORIGIN
+    };
+    let mut scene = Scene::new(&config);
+    assert_eq!(scene.step(facing_back, &[(-0.15, 0.0)]), 0.0);
+    // the corridor is the robot's width either side: a robot 9 cm off the line holds it
+    let mut scene = Scene::new(&config);
+    assert_eq!(scene.step(AT_ORIGIN, &[(0.15, 0.09)]), 0.0);
+    // the nearest of several ahead counts
+    let mut scene = Scene::new(&following(0.2, &[3, 4]));
+    assert_eq!(scene.step(AT_ORIGIN, &[(0.5, 0.0), (0.2, 0.01)]), 0.0);
+    assert_eq!(scene.follower.hold().map(|h| h.agent), Some(4));
+}
+
+#[test]
+fn off_means_no_slowdown_whoever_is_ahead() {
+    for config in [following(0.0, &[3]), following(0.2, &[])] {
+        let mut scene = Scene::new(&config);
+        assert_eq!(scene.step(AT_ORIGIN, &[(0.1, 0.0)]), 1.0);
+        assert_eq!(scene.follower.hold(), None);
+        assert!(!scene.follower.active());
+    }
+}
+
+#[test]
+fn a_neighbour_not_heard_of_for_half_a_second_is_dropped() {
+    let config = following(0.2, &[3]);
+    let mut follower = Follower::new(&config);
+    follower.take_rows(ms(100), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0]]);
+    assert_eq!(follower.speed_scale(ms(600), AT_ORIGIN), 0.0, "0.5 s old");
+    assert_eq!(follower.speed_scale(ms(601), AT_ORIGIN), 1.0, "older");
+    assert_eq!(follower.hold(), None);
+    assert_eq!(follower.counters().stale_dropped, 1);
+}
+
+#[test]
+fn an_entering_robot_yields_to_one_circulating_toward_its_entry_until_it_has_passed() {
+    let ring = Roundabout::default();
+    let config = FirmwareConfig {
+        roundabout: Some(ring),
+        ..following(0.2, &[7])
+    };
+    let centre = |angle: f64, r: f64| (ring.x + r * angle.cos(), ring.y + r * angle.sin());
+    // at the south entry, 10 cm outside the circle, heading north (inward): agent 7
+    // passes 0.22 m in front, never within the hold gap
+    let (x, y) = centre(-FRAC_PI_2, ring.radius_m + 0.1);
+    let entering = Pose {
+        x,
+        y,
+        theta: FRAC_PI_2,
+    };
+    assert!(ring.entering(entering));
+    let mut scene = Scene::new(&config);
+    // agent 7 circulates counter-clockwise on the outer lane (0.45 m) at 0.3 m/s, from
+    // half a turn upstream of the south entry to a quarter turn past it
+    let lane = 0.45;
+    let mut log = Vec::new();
+    let mut angle = -FRAC_PI_2 - PI;
+    while angle < 0.0 {
+        let share = scene.step(entering, &[centre(angle, lane)]);
+        log.push((angle, share, scene.follower.hold()));
+        angle += 0.3 * 0.1 / lane;
+    }
+    let upstream = |a: f64| -FRAC_PI_2 - a;
+    for (angle, share, hold) in &log {
+        let yields = upstream(*angle) <= FRAC_PI_2 && upstream(*angle) > -ROBOT_DIAMETER_M / lane;
+        assert_eq!(
+            *share == 0.0,
+            yields,
+            "{:.3} rad upstream: {share} {hold:?}",
+            upstream(*angle)
+        );
+        if yields {
+            let hold = hold.expect("a hold");
+            assert_eq!((hold.agent, hold.reason), (7, HoldReason::Yielding));
+        }
+    }
+    assert!(log.iter().any(|(_, s, _)| *s == 0.0) && log.last().unwrap().1 == 1.0);
+    assert_eq!(scene.follower.counters().yields, 1);
+    assert_eq!(scene.follower.counters().holds, 0);
+}
+
+#[test]
+fn only_a_robot_about_to_enter_yields() {
+    let ring = Roundabout::default();
+    let config = FirmwareConfig {
+        roundabout: Some(ring),
+        ..following(0.2, &[7])
+    };
+    let at = |angle: f64, r: f64, theta: f64| Pose {
+        x: ring.x + r * angle.cos(),
+        y: ring.y + r * angle.sin(),
+        theta,
+    };
+    // agent 7 a tenth of a turn upstream of the south entry, on the outer lane
+    let circulating = at(-FRAC_PI_2 - 0.3, 0.45, 0.0);
+    for (pose, what) in [
+        (
+            at(-FRAC_PI_2, ring.radius_m + 0.05, -FRAC_PI_2),
+            "leaving (heading out)",
+        ),
+        (
+            at(
+                -FRAC_PI_2,
+                ring.radius_m + ring.entry_margin_m + 0.05,
+                FRAC_PI_2,
+            ),
+            "still beyond the margin",
+        ),
+        (at(-FRAC_PI_2, 0.45, 0.0), "circulating itself"),
+        (
+            at(-FRAC_PI_2, ring.radius_m + 0.05, 0.0),
+            "passing by (heading east)",
+        ),
+    ] {
+        let mut scene = Scene::new(&config);
+        let share = scene.step(pose, &[(circulating.x, circulating.y)]);
+        let hold = scene.follower.hold();
+        assert!(
+            !matches!(hold, Some(h) if h.reason == HoldReason::Yielding),
+            "{what}: {share} {hold:?}"
+        );
+    }
+    // without a roundabout set, none yields
+    let mut scene = Scene::new(&following(0.2, &[7]));
+    let share = scene.step(
+        at(-FRAC_PI_2, ring.radius_m + 0.05, FRAC_PI_2),
+        &[(circulating.x, circulating.y)],
+    );
+    assert_eq!(share, 1.0);
+}
+
+#[test]
+fn the_neighbours_and_roundabout_are_checked() {
+    let refused = |config: FirmwareConfig| config.validate().unwrap_err();
+    let neighbours = |problem| ConfigError {
+        field: "neighbours",
+        problem,
+    };
+    assert_eq!(
+        refused(following(0.2, &(1..=20).collect::<Vec<_>>())),
+        neighbours("must name at most 19 agents")
+    );
+    assert!(following(0.2, &(1..=19).collect::<Vec<_>>())
+        .validate()
+        .is_ok());
+    assert_eq!(
+        refused(following(0.2, &[3, 4, 3])),
+        neighbours("must name each agent once")
+    );
+    assert_eq!(
+        refused(following(0.2, &[3, OWN])),
+        neighbours("must not name the robot's own agent")
+    );
+    for bad in [-0.1, f64::NAN, f64::INFINITY] {
+        assert_eq!(refused(following(bad, &[3])).field, "keep_distance_m");
+    }
+    let ring = |ring: Roundabout| FirmwareConfig {
+        roundabout: Some(ring),
+        ..following(0.2, &[3])
+    };
+    let obelisco = Roundabout::default();
+    assert!(ring(obelisco).validate().is_ok());
+    for (bad, field) in [
+        (
+            Roundabout {
+                x: f64::NAN,
+                ..obelisco
+            },
+            "roundabout.x",
+        ),
+        (
+            Roundabout {
+                radius_m: 0.0,
+                ..obelisco
+            },
+            "roundabout.radius_m",
+        ),
+        (
+            Roundabout {
+                entry_margin_m: -1.0,
+                ..obelisco
+            },
+            "roundabout.entry_margin_m",
+        ),
+    ] {
+        assert_eq!(refused(ring(bad)).field, field);
+    }
+}
+
+#[test]
+fn the_toml_keys_and_their_defaults() {
+    let config: FirmwareConfig = toml::from_str("").unwrap();
+    assert_eq!(
+        (
+            config.keep_distance_m,
+            config.neighbours.len(),
+            config.roundabout
+        ),
+        (0.0, 0, None)
+    );
+    let config: FirmwareConfig = toml::from_str(
+        r#"
+        keep_distance_m = 0.25
+        neighbours = [1, 2, 3]
+        [roundabout]
+        "#,
+    )
+    .unwrap();
+    assert_eq!(config.keep_distance_m, 0.25);
+    assert_eq!(config.neighbours, [1, 2, 3]);
+    assert_eq!(
+        config.roundabout,
+        Some(Roundabout {
+            x: -0.55,
+            y: -1.06,
+            radius_m: 0.5745,
+            entry_margin_m: 0.15
+        })
+    );
+    assert!(toml::from_str::<FirmwareConfig>("[roundabout]\nradius = 1.0").is_err());
+}
+
+/// The 32U4 of a robot driving straight along +x: its reports' lines.
+#[derive(Default)]
+struct StraightOdometer {
+    x_mm: f64,
+}
+
+impl StraightOdometer {
+    fn report(&mut self, drho: f64) -> Vec<u8> {
+        let drho = (drho * 1e4).round() / 1e4;
+        self.x_mm += drho * 1000.0;
+        OdometryReport {
+            x_mm: self.x_mm,
+            y_mm: 0.0,
+            theta: 0.0,
+            drho,
+            dtheta: 0.0,
+        }
+        .encode()
+        .as_bytes()
+        .to_vec()
+    }
+}
+
+/// Forward speed of a wheel command with the firmware's geometry (r = 16 mm).
+fn forward_speed(left_rpm: f32, right_rpm: f32) -> f64 {
+    let rad_s = |rpm: f32| f64::from(rpm) * std::f64::consts::TAU / 60.0;
+    0.016 * (rad_s(left_rpm) + rad_s(right_rpm)) / 2.0
+}
+
+#[test]
+fn a_robot_behind_a_standing_one_holds_at_the_documented_gap_and_goes_when_it_opens() {
+    let keep = 0.2;
+    let config = FirmwareConfig {
+        first_goal: Point { x: 1.8, y: 0.0 },
+        ..following(keep, &[3])
+    };
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    let mut odometer = StraightOdometer::default();
+    let mut decoder = WheelCommandDecoder::new(850.0, Duration::from_secs(1));
+    let mut x = -1.0; // the follower, facing +x
+    let mut leader_x = 0.0;
+    let mut speed = 0.0;
+    let mut gaps = Vec::new();
+    for t in 0..9_500u64 {
+        if t == 8_000 {
+            leader_x = 1.2; // the leader drives off
+        }
+        if t % 100 == 50 {
+            // the wheels ran at the last command for 100 ms
+            x += speed * 0.1;
+            io.serial_to_firmware.extend(odometer.report(speed * 0.1));
+        }
+        firmware.poll(ms(t), &mut io);
+        let request = io.take_robotat();
+        if !request.is_empty() {
+            io.robotat_to_firmware.extend(reply(
+                &request,
+                &[(OWN, x, 0.0, MARKER_OFFSET), (3, leader_x, 0.0, 0.0)],
+            ));
+        }
+        decoder.feed(ms(t), &io.take_serial(), |d| {
+            if let Decoded::Command(c) = d {
+                speed = forward_speed(c.left_rpm, c.right_rpm);
+            }
+        });
+        if t % 100 == 0 {
+            gaps.push((t, leader_x - x - ROBOT_DIAMETER_M, speed, firmware.state()));
+        }
+    }
+    // it drove up, and held from 0.55 × keep on, never closer than keep / 2
+    let &(held_at, first, _, _) = &gaps
+        .iter()
+        .find(|(_, _, _, s)| s.holding_for.is_some())
+        .expect("a hold");
+    assert!(
+        (keep / 2.0..=0.55 * keep).contains(&first),
+        "held at {held_at} ms with a gap of {first:.4} m"
+    );
+    let standing: Vec<_> = gaps
+        .iter()
+        .filter(|(t, ..)| (6_000..8_000).contains(t))
+        .collect();
+    for (t, gap, speed, state) in &standing {
+        assert_eq!(*speed, 0.0, "{t} ms: gap {gap:.4}");
+        let hold = state.holding_for.expect("holding");
+        assert_eq!((hold.agent, hold.reason), (3, HoldReason::Following));
+        assert!((hold.gap_m - gap).abs() < 0.005, "{hold:?} against {gap}");
+    }
+    let gap = standing[0].1;
+    assert!(
+        (keep / 2.0..=0.55 * keep).contains(&gap),
+        "stood at {gap:.4} m"
+    );
+    // the leader went: it drives again, and follows at its own speed
+    let last = gaps.last().unwrap();
+    assert!(last.3.holding_for.is_none() && last.1 > keep, "{last:?}");
+    assert!(x > standing[0].3.estimate.x + 0.3, "drove on to {x}");
+    assert_eq!(last.3.following.holds, 1);
+    eprintln!("held from {held_at} ms at a gap of {first:.4} m, stood at {gap:.4} m");
+}
