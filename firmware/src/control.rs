@@ -314,6 +314,13 @@ impl Lookahead {
         twist
     }
 
+    /// The command went out slower than [`Lookahead::step`] gave it (a hold
+    /// for a robot ahead): the next step's latency projection advances the
+    /// pose with what was sent.
+    pub fn sent_slower(&mut self, twist: Twist) {
+        self.last_twist = twist;
+    }
+
     fn compute(&mut self, pose: Pose) -> Twist {
         if self.path.is_empty() {
             return Twist::default();

@@ -352,6 +352,9 @@ impl Firmware {
             let follow = self.follower.speed_scale(now, pose);
             if follow < 1.0 {
                 twist = safety::scaled(twist, follow);
+                if let Controller::Lookahead(lookahead) = &mut self.controller {
+                    lookahead.sent_slower(twist);
+                }
             }
         }
         let scale = self.guard.speed_scale();

@@ -15,7 +15,7 @@ use robotat_firmware::following::{
     follow_scale, Follower, HoldReason, Roundabout, CORRIDOR_HALF_WIDTH_M, ROBOT_DIAMETER_M,
 };
 use robotat_firmware::memory::MemoryIo;
-use robotat_firmware::{ConfigError, Firmware, FirmwareConfig};
+use robotat_firmware::{ConfigError, ControllerKind, Firmware, FirmwareConfig, FollowingCounters};
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::time::Duration;
 
@@ -147,7 +147,7 @@ fn a_reply_with_the_wrong_row_count_is_refused() {
         );
         assert_eq!(firmware.neighbours().known().count(), 0);
     }
-    let text = format!("[{}]", vec![row; 3].join(","));
+    let text = format!("[{}]", [row; 3].join(","));
     let firmware = answered(following(0.2, &[3, 4]), |_| text.into_bytes());
     assert_eq!(firmware.state().mocap.corrections, 1, "3 rows for 3 ids");
     assert_eq!(firmware.neighbours().known().count(), 2);
@@ -508,91 +508,127 @@ fn the_toml_keys_and_their_defaults() {
     assert!(toml::from_str::<FirmwareConfig>("[roundabout]\nradius = 1.0").is_err());
 }
 
-/// The 32U4 of a robot driving straight along +x: its reports' lines.
-#[derive(Default)]
-struct StraightOdometer {
-    x_mm: f64,
-}
-
-impl StraightOdometer {
-    fn report(&mut self, drho: f64) -> Vec<u8> {
-        let drho = (drho * 1e4).round() / 1e4;
-        self.x_mm += drho * 1000.0;
-        OdometryReport {
-            x_mm: self.x_mm,
-            y_mm: 0.0,
-            theta: 0.0,
-            drho,
-            dtheta: 0.0,
-        }
-        .encode()
-        .as_bytes()
-        .to_vec()
-    }
-}
-
 /// Forward speed of a wheel command with the firmware's geometry (r = 16 mm).
 fn forward_speed(left_rpm: f32, right_rpm: f32) -> f64 {
     let rad_s = |rpm: f32| f64::from(rpm) * std::f64::consts::TAU / 60.0;
     0.016 * (rad_s(left_rpm) + rad_s(right_rpm)) / 2.0
 }
 
+/// A robot on the line y = 0 facing +x, its firmware on in-memory links: the wheels
+/// roll at the last command's forward speed, the 32U4 reports every 100 ms (whole
+/// 0.1 mm, so the reports' deltas and pose agree exactly).
+struct StraightRobot {
+    agent: u32,
+    firmware: Firmware,
+    io: MemoryIo,
+    decoder: WheelCommandDecoder,
+    /// True position (m) and the 32U4's own (mm).
+    x: f64,
+    x_mm: f64,
+    speed: f64,
+}
+
+impl StraightRobot {
+    fn new(config: FirmwareConfig, x: f64) -> StraightRobot {
+        StraightRobot {
+            agent: config.agent,
+            firmware: Firmware::new(config),
+            io: MemoryIo::new(),
+            decoder: WheelCommandDecoder::new(850.0, Duration::from_secs(1)),
+            x,
+            x_mm: 0.0,
+            speed: 0.0,
+        }
+    }
+
+    /// The wheels at `t`: every 100 ms they have rolled at the last command, and the
+    /// 32U4 reports it.
+    fn roll(&mut self, t: u64) {
+        if t % 100 == 50 {
+            let drho = (self.speed * 0.1 * 1e4).round() / 1e4;
+            self.x += drho;
+            self.x_mm += drho * 1000.0;
+            let report = OdometryReport {
+                x_mm: self.x_mm,
+                y_mm: 0.0,
+                theta: 0.0,
+                drho,
+                dtheta: 0.0,
+            };
+            self.io
+                .serial_to_firmware
+                .extend(report.encode().as_bytes());
+        }
+    }
+
+    /// The firmware at `t`, the Robotat answering from `bodies` (the true poses
+    /// after [`StraightRobot::roll`]).
+    fn poll(&mut self, t: u64, bodies: &[(u32, f64, f64, f64)]) {
+        self.firmware.poll(ms(t), &mut self.io);
+        let request = self.io.take_robotat();
+        if !request.is_empty() {
+            self.io.robotat_to_firmware.extend(reply(&request, bodies));
+        }
+        let speed = &mut self.speed;
+        self.decoder.feed(ms(t), &self.io.take_serial(), |d| {
+            if let Decoded::Command(c) = d {
+                *speed = forward_speed(c.left_rpm, c.right_rpm);
+            }
+        });
+    }
+
+    /// As fake-robotat sees it (heading 0 under the default marker offset).
+    fn body(&self) -> (u32, f64, f64, f64) {
+        (self.agent, self.x, 0.0, MARKER_OFFSET)
+    }
+}
+
 #[test]
 fn a_robot_behind_a_standing_one_holds_at_the_documented_gap_and_goes_when_it_opens() {
+    for controller in [ControllerKind::Pid, ControllerKind::Lookahead] {
+        follow_a_standing_robot(controller);
+    }
+}
+
+/// One robot drives along +x up to a standing one (agent 3), holds, and goes on when
+/// the other leaves.
+fn follow_a_standing_robot(controller: ControllerKind) {
     let keep = 0.2;
     let config = FirmwareConfig {
+        controller,
         first_goal: Point { x: 1.8, y: 0.0 },
         ..following(keep, &[3])
     };
-    let mut firmware = Firmware::new(config);
-    let mut io = MemoryIo::new();
-    let mut odometer = StraightOdometer::default();
-    let mut decoder = WheelCommandDecoder::new(850.0, Duration::from_secs(1));
-    let mut x = -1.0; // the follower, facing +x
+    let mut robot = StraightRobot::new(config, -1.0);
     let mut leader_x = 0.0;
-    let mut speed = 0.0;
     let mut gaps = Vec::new();
     for t in 0..9_500u64 {
         if t == 8_000 {
             leader_x = 1.2; // the leader drives off
         }
-        if t % 100 == 50 {
-            // the wheels ran at the last command for 100 ms
-            x += speed * 0.1;
-            io.serial_to_firmware.extend(odometer.report(speed * 0.1));
-        }
-        firmware.poll(ms(t), &mut io);
-        let request = io.take_robotat();
-        if !request.is_empty() {
-            io.robotat_to_firmware.extend(reply(
-                &request,
-                &[(OWN, x, 0.0, MARKER_OFFSET), (3, leader_x, 0.0, 0.0)],
-            ));
-        }
-        decoder.feed(ms(t), &io.take_serial(), |d| {
-            if let Decoded::Command(c) = d {
-                speed = forward_speed(c.left_rpm, c.right_rpm);
-            }
-        });
+        robot.roll(t);
+        robot.poll(t, &[robot.body(), (3, leader_x, 0.0, 0.0)]);
         if t % 100 == 0 {
-            gaps.push((t, leader_x - x - ROBOT_DIAMETER_M, speed, firmware.state()));
+            let gap = leader_x - robot.x - ROBOT_DIAMETER_M;
+            gaps.push((t, gap, robot.speed, robot.firmware.state()));
         }
     }
     // it drove up, and held from 0.55 × keep on, never closer than keep / 2
-    let &(held_at, first, _, _) = &gaps
+    let (held_at, first) = gaps
         .iter()
         .find(|(_, _, _, s)| s.holding_for.is_some())
+        .map(|(t, gap, _, _)| (*t, *gap))
         .expect("a hold");
     assert!(
         (keep / 2.0..=0.55 * keep).contains(&first),
-        "held at {held_at} ms with a gap of {first:.4} m"
+        "{controller:?}: held at {held_at} ms with a gap of {first:.4} m"
     );
     let standing: Vec<_> = gaps
         .iter()
         .filter(|(t, ..)| (6_000..8_000).contains(t))
         .collect();
     for (t, gap, speed, state) in &standing {
-        assert_eq!(*speed, 0.0, "{t} ms: gap {gap:.4}");
+        assert_eq!(*speed, 0.0, "{controller:?}, {t} ms: gap {gap:.4}");
         let hold = state.holding_for.expect("holding");
         assert_eq!((hold.agent, hold.reason), (3, HoldReason::Following));
         assert!((hold.gap_m - gap).abs() < 0.005, "{hold:?} against {gap}");
@@ -605,7 +641,57 @@ fn a_robot_behind_a_standing_one_holds_at_the_documented_gap_and_goes_when_it_op
     // the leader went: it drives again, and follows at its own speed
     let last = gaps.last().unwrap();
     assert!(last.3.holding_for.is_none() && last.1 > keep, "{last:?}");
+    let x = robot.x;
     assert!(x > standing[0].3.estimate.x + 0.3, "drove on to {x}");
     assert_eq!(last.3.following.holds, 1);
-    eprintln!("held from {held_at} ms at a gap of {first:.4} m, stood at {gap:.4} m");
+    eprintln!(
+        "{controller:?}: held from {held_at} ms at a gap of {first:.4} m, stood at {gap:.4} m"
+    );
+}
+
+#[test]
+fn two_firmwares_in_one_lane_the_faster_follows_the_slower_at_a_gap() {
+    // agent 1 drives at 0.2 m/s, agent 2 behind it at up to 0.5 m/s; each asks for the other
+    let keep = 0.2;
+    let robot = |agent: u32, other: u32, v_max: f64, x: f64| {
+        StraightRobot::new(
+            FirmwareConfig {
+                agent,
+                v_max,
+                first_goal: Point { x: 1.8, y: 0.0 },
+                ..following(keep, &[other])
+            },
+            x,
+        )
+    };
+    let mut leader = robot(1, 2, 0.2, -0.5);
+    let mut follower = robot(2, 1, 0.5, -1.2);
+    let mut gaps = Vec::new();
+    for t in 0..8_000u64 {
+        leader.roll(t);
+        follower.roll(t);
+        let bodies = [leader.body(), follower.body()];
+        leader.poll(t, &bodies);
+        follower.poll(t, &bodies);
+        if t % 100 == 0 {
+            gaps.push((t, leader.x - follower.x - ROBOT_DIAMETER_M, follower.speed));
+        }
+    }
+    let closest = gaps.iter().map(|g| g.1).fold(f64::INFINITY, f64::min);
+    assert!(closest >= keep / 2.0, "closest {closest:.4} m");
+    // at the leader's speed the law's gap is keep/2 + 0.2/0.5 × keep/2 = 0.14 m; the
+    // leader's pose is one request period old when the controller runs (the reply to
+    // the request sent with this report comes after it), so the true gap is what the
+    // leader drives in 100 ms more: 0.16 m
+    let (t, gap, speed) = *gaps.last().unwrap();
+    assert!(
+        (gap - 0.16).abs() < 0.01 && (speed - 0.2).abs() < 0.02,
+        "{t} ms: gap {gap:.4} m at {speed:.3} m/s"
+    );
+    assert_eq!(
+        leader.firmware.state().following,
+        FollowingCounters::default()
+    );
+    assert!(leader.x > 0.8, "the leader drove on to {}", leader.x);
+    eprintln!("closest {closest:.4} m, settled at {gap:.4} m, {speed:.3} m/s");
 }
