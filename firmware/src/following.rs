@@ -5,9 +5,12 @@
 //! yield before entering a counter-clockwise roundabout ([`Roundabout`]).
 //!
 //! The rules, in one place (the README's "Car-following" section says the same):
-//! - **ahead**: a neighbour whose centre is in front of the robot (positive
-//!   distance along its heading) and within [`CORRIDOR_HALF_WIDTH_M`] of the
-//!   line through its centre along its heading. The gap is the distance
+//! - **ahead** ([`PathAhead`]): a neighbour whose centre is within
+//!   [`CORRIDOR_HALF_WIDTH_M`] of the arc the robot is about to drive (from
+//!   its pose, along its heading, bent by the curvature ω/v of the
+//!   controller's command, at most 1/[`MIN_CORRIDOR_RADIUS_M`]; a straight
+//!   line when the command does not drive forward) and ahead along it (less
+//!   than half a turn; in front, on a straight line). The gap is the distance
 //!   between the two centres less one [`ROBOT_DIAMETER_M`] (bumper to bumper).
 //! - **speed law**: the controller's command is scaled (v and ω alike, so the
 //!   path's curvature stays) by [`follow_scale`]: full speed from a gap of
@@ -34,7 +37,7 @@ use robot_wire::{wrap_angle, yaw_from_quaternion};
 use serde::{Deserialize, Serialize};
 
 use crate::config::FirmwareConfig;
-use crate::control::Pose;
+use crate::control::{Pose, Twist};
 use crate::counters::FollowingCounters;
 
 /// The 3pi+'s diameter (SPEC §5: 97 mm).
@@ -44,6 +47,9 @@ pub const ROBOT_DIAMETER_M: f64 = 0.097;
 /// 0.191 m apart (183 mm lanes, 8 mm line, `track/`), so a robot in the
 /// opposite lane of a two-way road is outside it by a robot's width.
 pub const CORRIDOR_HALF_WIDTH_M: f64 = ROBOT_DIAMETER_M;
+/// The tightest arc the corridor bends to (m): about the track's tightest
+/// lane, the inner lane of the Muxbal hairpins (0.1545 m).
+pub const MIN_CORRIDOR_RADIUS_M: f64 = 0.15;
 /// Most other robots one firmware follows (20 robots on one platform).
 pub const MAX_NEIGHBOURS: usize = 19;
 /// A neighbour's pose older than this is dropped (five request periods).
@@ -217,19 +223,58 @@ pub struct Hold {
     pub reason: HoldReason,
 }
 
-/// The nearest neighbour ahead (see the module's rules) and its gap.
-pub fn nearest_ahead<'a>(
+/// The stretch of path the robot is about to drive: the arc of its command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathAhead {
     pose: Pose,
+    /// 1/m, positive turning left; 0 on a straight line.
+    curvature: f64,
+}
+
+impl PathAhead {
+    /// From `pose` along the controller's `command` (its ω/v, capped at
+    /// 1/[`MIN_CORRIDOR_RADIUS_M`]; straight when it does not drive forward).
+    pub fn new(pose: Pose, command: Twist) -> PathAhead {
+        let limit = 1.0 / MIN_CORRIDOR_RADIUS_M;
+        let curvature = if command.v > 1e-3 && command.omega.is_finite() {
+            (command.omega / command.v).clamp(-limit, limit)
+        } else {
+            0.0
+        };
+        PathAhead { pose, curvature }
+    }
+
+    /// Whether a robot centred at (x, y) is on the path ahead: within
+    /// [`CORRIDOR_HALF_WIDTH_M`] of the arc and less than half a turn along it
+    /// (in front, on a straight line).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let (sin, cos) = self.pose.theta.sin_cos();
+        let (dx, dy) = (x - self.pose.x, y - self.pose.y);
+        let forward = cos * dx + sin * dy;
+        let left = -sin * dx + cos * dy;
+        if self.curvature.abs() < 1e-3 {
+            return forward > 0.0 && left.abs() <= CORRIDOR_HALF_WIDTH_M;
+        }
+        // the turn's centre is at (0, r) in the robot's frame; (cx, cy) from it
+        let r = 1.0 / self.curvature;
+        let (cx, cy) = (forward, left - r);
+        let lateral = cx.hypot(cy) - r.abs();
+        // the angle swept from the robot to the point, in the direction of travel
+        let swept = if r > 0.0 { cx.atan2(-cy) } else { cx.atan2(cy) };
+        swept > 0.0 && lateral.abs() <= CORRIDOR_HALF_WIDTH_M
+    }
+}
+
+/// The nearest neighbour on the path ahead and its gap.
+pub fn nearest_ahead<'a>(
+    path: &PathAhead,
     neighbours: impl Iterator<Item = &'a NeighbourPose>,
 ) -> Option<(u32, f64)> {
-    let (sin, cos) = pose.theta.sin_cos();
     neighbours
-        .filter_map(|n| {
-            let (dx, dy) = (n.x - pose.x, n.y - pose.y);
-            let forward = cos * dx + sin * dy;
-            let lateral = -sin * dx + cos * dy;
-            (forward > 0.0 && lateral.abs() <= CORRIDOR_HALF_WIDTH_M)
-                .then(|| (n.agent, dx.hypot(dy) - ROBOT_DIAMETER_M))
+        .filter(|n| path.contains(n.x, n.y))
+        .map(|n| {
+            let gap = (n.x - path.pose.x).hypot(n.y - path.pose.y) - ROBOT_DIAMETER_M;
+            (n.agent, gap)
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
@@ -308,13 +353,14 @@ impl Follower {
         self.counters
     }
 
-    /// The share of the controller's command to keep for a robot at `pose` now.
-    pub fn speed_scale(&mut self, now: Duration, pose: Pose) -> f64 {
+    /// The share of the controller's `command` to keep for a robot at `pose` now.
+    pub fn speed_scale(&mut self, now: Duration, pose: Pose, command: Twist) -> f64 {
         if !self.active() {
             return 1.0;
         }
         self.neighbours.drop_stale(now, &mut self.counters);
-        let hold = self.yield_to(pose).or_else(|| self.follow(pose));
+        let path = PathAhead::new(pose, command);
+        let hold = self.yield_to(pose).or_else(|| self.follow(&path));
         let newly = match (self.hold, hold) {
             (_, None) => None,
             (None, Some(h)) => Some(h.reason),
@@ -329,13 +375,13 @@ impl Follower {
         if hold.is_some() {
             return 0.0;
         }
-        nearest_ahead(pose, self.neighbours.known())
+        nearest_ahead(&path, self.neighbours.known())
             .map_or(1.0, |(_, gap)| follow_scale(gap, self.keep_distance_m))
     }
 
     /// The car-following hold: from [`HOLD_AT`], kept until [`RESUME_AT`].
-    fn follow(&self, pose: Pose) -> Option<Hold> {
-        let (agent, gap_m) = nearest_ahead(pose, self.neighbours.known())?;
+    fn follow(&self, path: &PathAhead) -> Option<Hold> {
+        let (agent, gap_m) = nearest_ahead(path, self.neighbours.known())?;
         let holding = self.hold.is_some_and(|h| h.reason == HoldReason::Following);
         let holds = if holding {
             gap_m < RESUME_AT * self.keep_distance_m

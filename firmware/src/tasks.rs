@@ -349,7 +349,7 @@ impl Firmware {
             (Controller::Lookahead(lookahead), true) => lookahead.step(pose),
         };
         if self.localised {
-            let follow = self.follower.speed_scale(now, pose);
+            let follow = self.follower.speed_scale(now, pose, twist);
             if follow < 1.0 {
                 twist = safety::scaled(twist, follow);
                 if let Controller::Lookahead(lookahead) = &mut self.controller {

@@ -10,7 +10,7 @@ use fake_robotat::{
 };
 use robot_wire::robotat::{decode_request, Request};
 use robot_wire::{Decoded, OdometryReport, WheelCommandDecoder};
-use robotat_firmware::control::{Point, Pose};
+use robotat_firmware::control::{Point, Pose, Twist};
 use robotat_firmware::following::{
     follow_scale, Follower, HoldReason, Roundabout, CORRIDOR_HALF_WIDTH_M, ROBOT_DIAMETER_M,
 };
@@ -190,17 +190,23 @@ fn the_speed_law_at_its_boundaries() {
     }
 }
 
-/// A robot at the origin facing +x, and one neighbour (agent 3) whose row the test moves.
+/// A follower whose neighbours' rows the test moves; its controller's command is
+/// straight ahead unless the test bends it.
 struct Scene {
     follower: Follower,
     now: Duration,
+    command: Twist,
 }
+
+/// Straight ahead at 0.3 m/s.
+const STRAIGHT: Twist = Twist { v: 0.3, omega: 0.0 };
 
 impl Scene {
     fn new(config: &FirmwareConfig) -> Scene {
         Scene {
             follower: Follower::new(config),
             now: Duration::ZERO,
+            command: STRAIGHT,
         }
     }
 
@@ -213,7 +219,7 @@ impl Scene {
             .map(|&(x, y)| [x, y, 0.06, 1.0, 0.0, 0.0, 0.0])
             .collect();
         self.follower.take_rows(self.now, &rows);
-        self.follower.speed_scale(self.now, pose)
+        self.follower.speed_scale(self.now, pose, self.command)
     }
 }
 
@@ -314,8 +320,16 @@ fn a_neighbour_not_heard_of_for_half_a_second_is_dropped() {
     let config = following(0.2, &[3]);
     let mut follower = Follower::new(&config);
     follower.take_rows(ms(100), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0]]);
-    assert_eq!(follower.speed_scale(ms(600), AT_ORIGIN), 0.0, "0.5 s old");
-    assert_eq!(follower.speed_scale(ms(601), AT_ORIGIN), 1.0, "older");
+    assert_eq!(
+        follower.speed_scale(ms(600), AT_ORIGIN, STRAIGHT),
+        0.0,
+        "0.5 s old"
+    );
+    assert_eq!(
+        follower.speed_scale(ms(601), AT_ORIGIN, STRAIGHT),
+        1.0,
+        "older"
+    );
     assert_eq!(follower.hold(), None);
     assert_eq!(follower.counters().stale_dropped, 1);
 }
@@ -694,4 +708,77 @@ fn two_firmwares_in_one_lane_the_faster_follows_the_slower_at_a_gap() {
     );
     assert!(leader.x > 0.8, "the leader drove on to {}", leader.x);
     eprintln!("closest {closest:.4} m, settled at {gap:.4} m, {speed:.3} m/s");
+}
+
+#[test]
+fn in_a_muxbal_hairpin_the_oncoming_lane_is_off_the_path() {
+    // lane radii 0.1545 m and 0.3455 m about one centre (track/src/design/guatemala.rs)
+    let (inner, outer) = (0.1545, 0.3455);
+    let config = following(0.2, &[3]);
+    // the share of speed left, over the other lane all round, for a robot at (r, 0)
+    // driving either way round with the command `turning` gives
+    let slowest = |r_self: f64, r_other: f64, turning: bool| {
+        let mut slowest: f64 = 1.0;
+        for heading in [FRAC_PI_2, -FRAC_PI_2] {
+            let pose = Pose {
+                x: r_self,
+                y: 0.0,
+                theta: heading,
+            };
+            for step in 0..720 {
+                let angle = f64::from(step) * PI / 360.0;
+                let mut scene = Scene::new(&config);
+                if turning {
+                    // on its lane: ω/v = ±1/r, left when it goes counter-clockwise
+                    scene.command.omega = STRAIGHT.v / r_self * heading.signum();
+                }
+                let share = scene.step(pose, &[(r_other * angle.cos(), r_other * angle.sin())]);
+                assert_eq!(scene.follower.hold(), None, "{r_self} {heading} {angle}");
+                slowest = slowest.min(share);
+            }
+        }
+        slowest
+    };
+    assert_eq!(slowest(inner, outer, true), 1.0);
+    assert_eq!(slowest(outer, inner, true), 1.0);
+    // a straight corridor would take the oncoming robot for one ahead
+    let straight = slowest(inner, outer, false);
+    assert!(straight < 0.7, "{straight}");
+}
+
+#[test]
+fn on_a_curve_the_robot_ahead_in_the_lane_is_on_the_path() {
+    // the Obelisco's outer lane (0.45 m), counter-clockwise: the follower at angle 0
+    let ring = Roundabout::default();
+    let lane = |r: f64, angle: f64| (ring.x + r * angle.cos(), ring.y + r * angle.sin());
+    let (x, y) = lane(0.45, 0.0);
+    let pose = Pose {
+        x,
+        y,
+        theta: FRAC_PI_2,
+    };
+    let config = following(0.2, &[3]);
+    let turning = Twist {
+        v: 0.3,
+        omega: 0.3 / 0.45,
+    };
+    // 0.18 m of lane ahead: a chord of 0.178 m, a gap of 0.081 m
+    let mut scene = Scene::new(&config);
+    scene.command = turning;
+    assert_eq!(scene.step(pose, &[lane(0.45, 0.4)]), 0.0);
+    let hold = scene.follower.hold().expect("a hold");
+    assert!((hold.gap_m - 0.0814).abs() < 1e-3, "{hold:?}");
+    // the inner lane (0.259 m) beside it is not
+    let mut scene = Scene::new(&config);
+    scene.command = turning;
+    assert_eq!(scene.step(pose, &[lane(0.259, 0.4)]), 1.0);
+    // keeping 0.3 m: 0.8 rad of lane ahead (a gap of 0.254 m), which a straight
+    // corridor misses (0.137 m off the tangent)
+    let config = following(0.3, &[3]);
+    let mut scene = Scene::new(&config);
+    scene.command = turning;
+    let share = scene.step(pose, &[lane(0.45, 0.8)]);
+    assert!((share - (0.2535 - 0.15) / 0.15).abs() < 0.01, "{share}");
+    let mut scene = Scene::new(&config);
+    assert_eq!(scene.step(pose, &[lane(0.45, 0.8)]), 1.0);
 }
