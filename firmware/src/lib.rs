@@ -5,7 +5,8 @@
 //! - **uart_tx** every 100 ms: the last wheel command as CBOR float32, clamped;
 //! - **uart_rx** on each complete odometry line: EKF predict, then the controller;
 //! - **robotat** every 100 ms (right after an odometry report, so both describe
-//!   the same moment): one pose request, asked again when no reply came within
+//!   the same moment): one pose request (with car-following on, for its
+//!   neighbours too, [`following`]), asked again when no reply came within
 //!   150 ms (each given up after 1 s), EKF correct with fresh poses; reconnect
 //!   with backoff when the link drops;
 //! - **waypoints**: every complete 8-byte record replaces the goal;

@@ -520,6 +520,21 @@ fn the_toml_keys_and_their_defaults() {
         })
     );
     assert!(toml::from_str::<FirmwareConfig>("[roundabout]\nradius = 1.0").is_err());
+    // the README's example
+    let readme = include_str!("../README.md");
+    let section = &readme[readme.find("## Car-following").expect("the section")..];
+    let start = section.find("```toml\n").expect("a TOML example") + "```toml\n".len();
+    let example = &section[start..start + section[start..].find("```").unwrap()];
+    let config: FirmwareConfig = toml::from_str(example).unwrap();
+    assert_eq!(
+        (
+            config.keep_distance_m,
+            &config.neighbours[..],
+            config.roundabout
+        ),
+        (0.2, &[1, 2, 4][..], Some(Roundabout::default()))
+    );
+    assert!(config.validate().is_ok() && config.car_following());
 }
 
 /// Forward speed of a wheel command with the firmware's geometry (r = 16 mm).
