@@ -520,6 +520,19 @@ fn the_toml_keys_and_their_defaults() {
         })
     );
     assert!(toml::from_str::<FirmwareConfig>("[roundabout]\nradius = 1.0").is_err());
+    // written out (as the rig does for the host binary) and read back, off and on
+    let on = FirmwareConfig {
+        roundabout: Some(Roundabout::default()),
+        ..following(0.25, &[1, 2])
+    };
+    for config in [FirmwareConfig::default(), on] {
+        let text = toml::to_string(&config).unwrap();
+        assert_eq!(
+            toml::from_str::<FirmwareConfig>(&text).unwrap(),
+            config,
+            "{text}"
+        );
+    }
     // the README's example
     let readme = include_str!("../README.md");
     let section = &readme[readme.find("## Car-following").expect("the section")..];
