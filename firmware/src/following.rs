@@ -1,6 +1,6 @@
 //! Car-following (`keep_distance_m`, off by default): the other robots' poses
 //! from the same Robotat reply as the robot's own ([`Neighbours`]), the gap to
-//! the nearest robot ahead along the robot's heading and the speed law that
+//! the nearest robot ahead on the robot's path and the speed law that
 //! slows down and stops for it, with a hysteresis ([`Follower`]), and the
 //! yield before entering a counter-clockwise roundabout ([`Roundabout`]).
 //!
@@ -39,6 +39,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::FirmwareConfig;
 use crate::control::{Pose, Twist};
 use crate::counters::FollowingCounters;
+use crate::screening::near_unit_quaternion;
 
 /// The 3pi+'s diameter (SPEC §5: 97 mm).
 pub const ROBOT_DIAMETER_M: f64 = 0.097;
@@ -133,8 +134,7 @@ pub fn neighbour_position(row: [f64; 7]) -> Option<(f64, f64, f64)> {
     if x.abs() > PLATFORM_HALF_X_M || y.abs() > PLATFORM_HALF_Y_M {
         return None;
     }
-    let norm = (qw * qw + qx * qx + qy * qy + qz * qz).sqrt();
-    if !(0.5..=1.5).contains(&norm) {
+    if !near_unit_quaternion(qw, qx, qy, qz) {
         return None;
     }
     Some((x, y, yaw_from_quaternion(qw, qx, qy, qz)))
@@ -359,8 +359,8 @@ impl Follower {
             return 1.0;
         }
         self.neighbours.drop_stale(now, &mut self.counters);
-        let path = PathAhead::new(pose, command);
-        let hold = self.yield_to(pose).or_else(|| self.follow(&path));
+        let ahead = nearest_ahead(&PathAhead::new(pose, command), self.neighbours.known());
+        let hold = self.yield_to(pose).or_else(|| self.follow(ahead));
         let newly = match (self.hold, hold) {
             (_, None) => None,
             (None, Some(h)) => Some(h.reason),
@@ -375,13 +375,13 @@ impl Follower {
         if hold.is_some() {
             return 0.0;
         }
-        nearest_ahead(&path, self.neighbours.known())
-            .map_or(1.0, |(_, gap)| follow_scale(gap, self.keep_distance_m))
+        ahead.map_or(1.0, |(_, gap)| follow_scale(gap, self.keep_distance_m))
     }
 
-    /// The car-following hold: from [`HOLD_AT`], kept until [`RESUME_AT`].
-    fn follow(&self, path: &PathAhead) -> Option<Hold> {
-        let (agent, gap_m) = nearest_ahead(path, self.neighbours.known())?;
+    /// The car-following hold for the nearest robot `ahead` (its id and gap):
+    /// from [`HOLD_AT`], kept until [`RESUME_AT`].
+    fn follow(&self, ahead: Option<(u32, f64)>) -> Option<Hold> {
+        let (agent, gap_m) = ahead?;
         let holding = self.hold.is_some_and(|h| h.reason == HoldReason::Following);
         let holds = if holding {
             gap_m < RESUME_AT * self.keep_distance_m

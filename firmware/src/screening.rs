@@ -47,8 +47,7 @@ impl MocapScreen {
             return MocapVerdict::Frozen;
         }
         let [x, y, _z, qw, qx, qy, qz] = sample;
-        let norm = (qw * qw + qx * qx + qy * qy + qz * qz).sqrt();
-        if !(0.5..=1.5).contains(&norm) {
+        if !near_unit_quaternion(qw, qx, qy, qz) {
             return MocapVerdict::Invalid;
         }
         MocapVerdict::Fresh(Pose {
@@ -57,6 +56,12 @@ impl MocapScreen {
             theta: wrap_angle(yaw_from_quaternion(qw, qx, qy, qz) - self.marker_offset_rad),
         })
     }
+}
+
+/// Whether a quaternion is near enough unit length (0.5–1.5) to be a rotation.
+pub(crate) fn near_unit_quaternion(qw: f64, qx: f64, qy: f64, qz: f64) -> bool {
+    let norm = (qw * qw + qx * qx + qy * qy + qz * qz).sqrt();
+    (0.5..=1.5).contains(&norm)
 }
 
 /// How much faster than commanded the wheels may turn between two reports (the 32U4's speed
