@@ -31,6 +31,7 @@
 //!   noiseless mocap; stopping for a frozen ghost is the safe side).
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_3};
+use std::fmt;
 use std::time::Duration;
 
 use robot_wire::{wrap_angle, yaw_from_quaternion};
@@ -221,6 +222,20 @@ pub struct Hold {
     /// Bumper-to-bumper distance to that robot (m).
     pub gap_m: f64,
     pub reason: HoldReason,
+}
+
+/// As an event says it: `holding for agent 3, gap 0.11 m` or `yielding to
+/// agent 7 at the roundabout, gap 0.25 m`.
+impl fmt::Display for Hold {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.reason {
+            HoldReason::Following => write!(f, "holding for agent {}", self.agent)?,
+            HoldReason::Yielding => {
+                write!(f, "yielding to agent {} at the roundabout", self.agent)?
+            }
+        }
+        write!(f, ", gap {:.2} m", self.gap_m)
+    }
 }
 
 /// The stretch of path the robot is about to drive: the arc of its command.

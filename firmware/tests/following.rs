@@ -12,7 +12,7 @@ use robot_wire::robotat::{decode_request, Request};
 use robot_wire::{Decoded, OdometryReport, WheelCommandDecoder};
 use robotat_firmware::control::{Point, Pose, Twist};
 use robotat_firmware::following::{
-    follow_scale, Follower, HoldReason, Roundabout, CORRIDOR_HALF_WIDTH_M, ROBOT_DIAMETER_M,
+    follow_scale, Follower, Hold, HoldReason, Roundabout, CORRIDOR_HALF_WIDTH_M, ROBOT_DIAMETER_M,
 };
 use robotat_firmware::memory::MemoryIo;
 use robotat_firmware::{ConfigError, ControllerKind, Firmware, FirmwareConfig, FollowingCounters};
@@ -809,4 +809,89 @@ fn on_a_curve_the_robot_ahead_in_the_lane_is_on_the_path() {
     assert!((share - (0.2535 - 0.15) / 0.15).abs() < 0.01, "{share}");
     let mut scene = Scene::new(&config);
     assert_eq!(scene.step(pose, &[lane(0.45, 0.8)]), 1.0);
+}
+
+#[test]
+fn a_hold_says_itself_as_an_event() {
+    let hold = |reason, gap_m| Hold {
+        agent: 3,
+        gap_m,
+        reason,
+    };
+    assert_eq!(
+        hold(HoldReason::Following, 0.1149).to_string(),
+        "holding for agent 3, gap 0.11 m"
+    );
+    assert_eq!(
+        hold(HoldReason::Yielding, 0.25).to_string(),
+        "yielding to agent 3 at the roundabout, gap 0.25 m"
+    );
+}
+
+#[test]
+fn a_firmware_waits_at_the_entry_while_one_circulates_past_it_then_enters() {
+    // a roundabout straight ahead of a robot driving along +x: its entry point is
+    // the circle's west side; agent 7 circulates counter-clockwise on a 0.4 m lane at
+    // 0.3 m/s, from the east side, past the north, toward that entry
+    let ring = Roundabout {
+        x: 0.8,
+        y: 0.0,
+        radius_m: 0.5,
+        entry_margin_m: 0.15,
+    };
+    let config = FirmwareConfig {
+        roundabout: Some(ring),
+        first_goal: Point { x: 1.8, y: 0.0 },
+        ..following(0.2, &[7])
+    };
+    let mut robot = StraightRobot::new(config, -1.0);
+    let circulator = |t: u64| {
+        let angle = 0.3 * (t as f64 / 1000.0) / 0.4;
+        (
+            ring.x + 0.4 * angle.cos(),
+            ring.y + 0.4 * angle.sin(),
+            angle,
+        )
+    };
+    let mut log = Vec::new();
+    for t in 0..7_000u64 {
+        robot.roll(t);
+        let (x, y, _) = circulator(t);
+        robot.poll(t, &[robot.body(), (7, x, y, 0.0)]);
+        if t % 100 == 0 {
+            log.push((t, robot.x, robot.speed, robot.firmware.state().holding_for));
+        }
+    }
+    let yielded: Vec<_> = log
+        .iter()
+        .filter(|(.., hold)| hold.is_some_and(|h| h.reason == HoldReason::Yielding))
+        .collect();
+    let (first, last) = (yielded.first().expect("a yield"), yielded.last().unwrap());
+    // it stopped outside the circle (its front bumper too), and stood while it yielded
+    let bumper = |x: f64| x + ROBOT_DIAMETER_M / 2.0;
+    for (t, x, speed, hold) in &yielded {
+        assert!(bumper(*x) < ring.x - ring.radius_m, "{t} ms at {x:.3}");
+        assert_eq!(hold.unwrap().agent, 7);
+        if *t > first.0 + 200 {
+            assert_eq!(*speed, 0.0, "{t} ms");
+        }
+    }
+    // it yielded while agent 7 came from a quarter turn upstream of the entry (π) until
+    // it was a robot diameter past it, as the firmware saw it: agent 7's pose is up to
+    // 200 ms old at the logged state (0.15 rad of its lane)
+    let upstream = |t: u64| PI - circulator(t).2;
+    let (passed, seen_late) = (ROBOT_DIAMETER_M / 0.4, 0.2 * 0.3 / 0.4);
+    assert!(upstream(first.0) <= FRAC_PI_2, "{}", upstream(first.0));
+    assert!(
+        upstream(last.0) < -passed + seen_late && upstream(last.0) > -passed - seen_late,
+        "{}",
+        upstream(last.0)
+    );
+    // and then it entered
+    assert!(robot.x > ring.x - ring.radius_m, "at {:.3}", robot.x);
+    assert!(robot.firmware.state().following.yields >= 1);
+    eprintln!(
+        "yielded from {} ms at x {:.3} to {} ms; at {:.3} after 7 s",
+        first.0, first.1, last.0, robot.x
+    );
 }
