@@ -36,8 +36,8 @@ use crate::schedule::ms;
 
 /// Receive buffer of the Robotat reply (a one-agent reply is well under 256 bytes).
 const REPLY_CAPACITY: usize = 512;
-/// Receive buffer of a reply for the robot and its neighbours (20 rows of
-/// about 75 bytes).
+/// Receive buffer of a reply for the robot and its neighbours (fake-robotat's
+/// 20 rows: 947 bytes; room for longer numbers).
 const LIST_REPLY_CAPACITY: usize = 4096;
 /// Ids one request names at most: the robot's own and its neighbours'.
 const MAX_IDS: usize = 1 + MAX_NEIGHBOURS;

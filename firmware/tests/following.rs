@@ -895,3 +895,29 @@ fn a_firmware_waits_at_the_entry_while_one_circulates_past_it_then_enters() {
         first.0, first.1, last.0, robot.x
     );
 }
+
+#[test]
+fn a_reply_for_twenty_robots_fits_and_is_read_whole() {
+    let neighbours: Vec<u32> = (1..=19).collect();
+    let bodies: Vec<_> = std::iter::once(OWN)
+        .chain(neighbours.iter().copied())
+        .map(|id| {
+            let k = f64::from(id % 100);
+            (
+                id,
+                -1.812_345 + 0.187_654 * k / 10.0,
+                2.345_678 - k * 0.2,
+                -3.012_345,
+            )
+        })
+        .collect();
+    let firmware = answered(following(0.2, &neighbours), |request| {
+        let bytes = reply(request, &bodies);
+        // more than the published client's 512-byte buffer holds
+        assert!(bytes.len() > 512, "{} bytes", bytes.len());
+        bytes
+    });
+    assert_eq!(firmware.state().mocap.corrections, 1);
+    let known: Vec<_> = firmware.neighbours().known().map(|n| n.agent).collect();
+    assert_eq!(known, neighbours);
+}
