@@ -628,16 +628,19 @@ impl StraightRobot {
 #[test]
 fn a_robot_behind_a_standing_one_holds_at_the_documented_gap_and_goes_when_it_opens() {
     for controller in [ControllerKind::Pid, ControllerKind::Lookahead] {
-        follow_a_standing_robot(controller);
+        for v_max in [0.5, 0.7] {
+            follow_a_standing_robot(controller, v_max);
+        }
     }
 }
 
 /// One robot drives along +x up to a standing one (agent 3), holds, and goes on when
 /// the other leaves.
-fn follow_a_standing_robot(controller: ControllerKind) {
+fn follow_a_standing_robot(controller: ControllerKind, v_max: f64) {
     let keep = 0.2;
     let config = FirmwareConfig {
         controller,
+        v_max,
         first_goal: Point { x: 1.8, y: 0.0 },
         ..following(keep, &[3])
     };
@@ -661,9 +664,14 @@ fn follow_a_standing_robot(controller: ControllerKind) {
         .find(|(_, _, _, s)| s.holding_for.is_some())
         .map(|(t, gap, _, _)| (*t, *gap))
         .expect("a hold");
+    // from 0.55 × keep, and the law's last step (v_max × 100 ms × its share, less than
+    // keep / 2 here) does not carry it past keep / 2 — give or take the estimate's
+    // error: this plant moves in steps at the reports, which the firmware takes for a
+    // continuous motion, and its estimate lags by the report line's 6 ms (4 mm at 0.7 m/s)
+    let documented = keep / 2.0 - 0.005..=0.55 * keep;
     assert!(
-        (keep / 2.0..=0.55 * keep).contains(&first),
-        "{controller:?}: held at {held_at} ms with a gap of {first:.4} m"
+        documented.contains(&first),
+        "{controller:?} at {v_max} m/s: held at {held_at} ms with a gap of {first:.4} m"
     );
     let standing: Vec<_> = gaps
         .iter()
@@ -676,10 +684,7 @@ fn follow_a_standing_robot(controller: ControllerKind) {
         assert!((hold.gap_m - gap).abs() < 0.005, "{hold:?} against {gap}");
     }
     let gap = standing[0].1;
-    assert!(
-        (keep / 2.0..=0.55 * keep).contains(&gap),
-        "stood at {gap:.4} m"
-    );
+    assert!(documented.contains(&gap), "stood at {gap:.4} m");
     // the leader went: it drives again, and follows at its own speed
     let last = gaps.last().unwrap();
     assert!(last.3.holding_for.is_none() && last.1 > keep, "{last:?}");
@@ -687,7 +692,7 @@ fn follow_a_standing_robot(controller: ControllerKind) {
     assert!(x > standing[0].3.estimate.x + 0.3, "drove on to {x}");
     assert_eq!(last.3.following.holds, 1);
     eprintln!(
-        "{controller:?}: held from {held_at} ms at a gap of {first:.4} m, stood at {gap:.4} m"
+        "{controller:?} at {v_max} m/s: held from {held_at} ms at a gap of {first:.4} m, stood at {gap:.4} m"
     );
 }
 
