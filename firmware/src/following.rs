@@ -103,10 +103,10 @@ impl Default for Roundabout {
 
 /// The speed share the car-following law allows at bumper-to-bumper `gap_m`:
 /// 1 from `keep_distance_m` on, 0 up to half of it, linear in between. A
-/// linear law rather than a constant time gap: at the rig's speeds (≤ 0.7 m/s)
-/// and a 100 ms control period a fixed distance is what keeps robots apart
-/// on the track's short straights, and it stops at a known gap whatever the
-/// speed.
+/// distance law rather than a constant time gap: a time gap shrinks to
+/// nothing as the leader stops, and at the rig's speeds (0.2–0.7 m/s) a 0.3 s
+/// one is about the keep distance itself; a distance stops at a known gap
+/// whatever the speed.
 pub fn follow_scale(gap_m: f64, keep_distance_m: f64) -> f64 {
     let half = keep_distance_m / 2.0;
     ((gap_m - half) / half).clamp(0.0, 1.0)
