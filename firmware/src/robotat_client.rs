@@ -45,13 +45,22 @@ const MAX_IDS: usize = 1 + MAX_NEIGHBOURS;
 /// 10 digits with their commas, `]}`.
 const LIST_REQUEST_CAPACITY: usize = 256;
 
+/// Chunk size for draining a link in one poll.
+pub(crate) const READ_CHUNK: usize = 256;
+/// Reads per link per poll, so one poll stays bounded whatever arrives.
+pub(crate) const MAX_READS: usize = 64;
+/// Requests outstanding at once at most (the first and its retries).
+pub(crate) const MAX_OUTSTANDING: usize = 4;
+/// Round trips remembered for the retry deadline.
+const RTT_HISTORY: usize = 8;
+
 /// A pose request naming several ids in a fixed buffer.
-pub(crate) type PoseListRequest = FixedText<LIST_REQUEST_CAPACITY>;
+type PoseListRequest = FixedText<LIST_REQUEST_CAPACITY>;
 
 /// Exactly `{"dst":1,"cmd":1,"pld":[ID,…]}`, the ids in order.
-pub(crate) fn encode_pose_list_request(ids: &[u32]) -> PoseListRequest {
+fn encode_pose_list_request(ids: &[u32]) -> PoseListRequest {
     let mut request = PoseListRequest::new();
-    // 247 bytes at the most for MAX_IDS ids.
+    // 245 bytes at the most for MAX_IDS ids.
     let _ = write!(
         request,
         r#"{{"dst":{DST_ROBOTAT},"cmd":{CMD_GET_POSE},"pld":["#
@@ -62,14 +71,6 @@ pub(crate) fn encode_pose_list_request(ids: &[u32]) -> PoseListRequest {
     let _ = request.write_str("]}");
     request
 }
-/// Chunk size for draining a link in one poll.
-pub(crate) const READ_CHUNK: usize = 256;
-/// Reads per link per poll, so one poll stays bounded whatever arrives.
-pub(crate) const MAX_READS: usize = 64;
-/// Requests outstanding at once at most (the first and its retries).
-pub(crate) const MAX_OUTSTANDING: usize = 4;
-/// Round trips remembered for the retry deadline.
-const RTT_HISTORY: usize = 8;
 
 /// What one [`RobotatClient::service`] came to.
 pub(crate) struct Serviced {
@@ -80,7 +81,6 @@ pub(crate) struct Serviced {
 
 /// The client of one Robotat connection.
 pub(crate) struct RobotatClient {
-    agent: u32,
     /// The ids asked for, the robot's own first; one id: the published request.
     ids: [u32; MAX_IDS],
     ids_len: usize,
@@ -123,7 +123,6 @@ impl RobotatClient {
             }
         }
         RobotatClient {
-            agent: config.agent,
             ids,
             ids_len,
             rows: [[0.0; 7]; MAX_IDS],
@@ -333,7 +332,7 @@ impl RobotatClient {
         let sent = if self.ids_len > 1 {
             io.robotat_send(encode_pose_list_request(&self.ids[..self.ids_len]).as_bytes())
         } else {
-            io.robotat_send(encode_pose_request(self.agent).as_bytes())
+            io.robotat_send(encode_pose_request(self.ids[0]).as_bytes())
         };
         if sent.is_err() {
             self.drop_link(now, io, counters);
