@@ -926,3 +926,35 @@ fn a_reply_for_twenty_robots_fits_and_is_read_whole() {
     let known: Vec<_> = firmware.neighbours().known().map(|n| n.agent).collect();
     assert_eq!(known, neighbours);
 }
+
+#[test]
+fn off_by_either_key_runs_as_the_published_firmware() {
+    // the same drive up to a standing robot: with no keep distance, or no one to keep
+    // it to, every state along the way is the default firmware's
+    let run = |config: FirmwareConfig| {
+        let mut robot = StraightRobot::new(
+            FirmwareConfig {
+                first_goal: Point { x: 1.8, y: 0.0 },
+                ..config
+            },
+            -1.0,
+        );
+        let mut states = Vec::new();
+        for t in 0..4_000u64 {
+            robot.roll(t);
+            robot.poll(t, &[robot.body(), (3, 0.0, 0.0, 0.0)]);
+            if t % 100 == 0 {
+                states.push((robot.x, robot.firmware.state()));
+            }
+        }
+        states
+    };
+    let published = run(FirmwareConfig::default());
+    assert!(
+        published.last().unwrap().0 > 0.0,
+        "it drove through the other"
+    );
+    assert_eq!(run(following(0.0, &[3])), published);
+    assert_eq!(run(following(0.2, &[])), published);
+    assert_ne!(run(following(0.2, &[3])), published);
+}
