@@ -5,7 +5,8 @@
 //! - **uart_tx** every 100 ms: the last wheel command as CBOR float32, clamped;
 //! - **uart_rx** on each complete odometry line: EKF predict, then the controller;
 //! - **robotat** every 100 ms (right after an odometry report, so both describe
-//!   the same moment): one pose request, asked again when no reply came within
+//!   the same moment): one pose request (with car-following on, for its
+//!   neighbours too, [`following`]), asked again when no reply came within
 //!   150 ms (each given up after 1 s), EKF correct with fresh poses; reconnect
 //!   with backoff when the link drops;
 //! - **waypoints**: every complete 8-byte record replaces the goal;
@@ -16,6 +17,7 @@
 //! the periodic tasks fall due), `robotat_client` (the Robotat client state
 //! machine), `alignment` (mocap pose to the estimate's moment), [`screening`]
 //! (what it trusts of its inputs), [`safety`] (the stop near a stale pose),
+//! [`following`] (car-following and the roundabout yield, off by default),
 //! [`control`], [`ekf`] and [`tasks`] (the
 //! tasks themselves). The byte formats are [`robot_wire`]'s, re-exported as
 //! [`wire`].
@@ -29,6 +31,7 @@ pub mod config;
 pub mod control;
 pub mod counters;
 pub mod ekf;
+pub mod following;
 pub mod host;
 pub mod links;
 pub mod memory;
@@ -42,6 +45,6 @@ pub mod tasks;
 pub use robot_wire as wire;
 
 pub use config::{ConfigError, ControllerKind, FirmwareConfig};
-pub use counters::{LinkCounters, MocapCounters, SerialCounters};
+pub use counters::{FollowingCounters, LinkCounters, MocapCounters, SerialCounters};
 pub use links::{FirmwareIo, RobotatLink, SerialLink, TelemetryLink, WaypointLink};
 pub use tasks::{Firmware, FirmwareState};
