@@ -374,8 +374,19 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
             ));
         }
     }
+    let agents: Vec<u32> = robots.iter().map(|r| r.agent).collect();
     for r in &mut robots {
         r.setup.robotat.mocap = mocap.clone();
+        // car-following: the others' rigid bodies, and the Obelisco on the built-in track
+        let firmware = &mut r.setup.firmware;
+        if firmware.keep_distance_m > 0.0 {
+            if firmware.neighbours.is_empty() {
+                firmware.neighbours = agents.iter().copied().filter(|&a| a != r.agent).collect();
+            }
+            if f.track == "builtin" && firmware.roundabout.is_none() {
+                firmware.roundabout = Some(robotat_firmware::following::Roundabout::default());
+            }
+        }
     }
     Ok(robots)
 }

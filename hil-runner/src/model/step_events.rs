@@ -71,6 +71,14 @@ pub fn firmware_events(before: &FirmwareState, after: &FirmwareState, log: &mut 
         ),
     ];
     counter_events(&changes, Tally::Once, log);
+    // car-following: when a hold begins, changes whom it is for, and ends
+    let agent = |s: &FirmwareState| s.holding_for.map(|h| (h.agent, h.reason));
+    if agent(before) != agent(after) {
+        match &after.holding_for {
+            Some(hold) => log.push(format!("firmware: {hold}")),
+            None => log.push("firmware: driving on".into()),
+        }
+    }
 }
 
 /// What the Robotat server counted since the last look, one event per count (the server
