@@ -69,6 +69,9 @@ pub struct MocapConfig {
     /// nearer its edge (y + sign(y) · band_depth_m). For testing against the lab's worst and
     /// best case (README, "The camera model against the lab"). Default 0.
     pub band_depth_m: f64,
+    /// Whether the other defined bodies stand in the lines of sight (their body, electronics
+    /// stack and markers; README, "Many bodies"). Default true; no effect with one body.
+    pub occlusion: bool,
 }
 
 impl Default for MocapConfig {
@@ -82,6 +85,7 @@ impl Default for MocapConfig {
             dead_zones: Vec::new(),
             agents: Vec::new(),
             band_depth_m: 0.0,
+            occlusion: true,
         }
     }
 }
@@ -188,6 +192,11 @@ pub struct AgentConfig {
     pub marker_height_m: f64,
     /// Marker body yaw minus robot heading (the field firmware subtracts 3.2 rad).
     pub marker_yaw_offset_rad: f64,
+    /// Radius of the robot's body, a vertical cylinder standing on the platform, as it hides
+    /// other bodies' markers (Pololu 3pi+: diameter 97 mm, SPEC §5).
+    pub body_radius_m: f64,
+    /// Height of that cylinder (3pi+: 39 mm, SPEC §5).
+    pub body_height_m: f64,
 }
 
 impl Default for AgentConfig {
@@ -197,6 +206,8 @@ impl Default for AgentConfig {
             markers: MarkerLayout::Four,
             marker_height_m: 0.06,
             marker_yaw_offset_rad: 0.0,
+            body_radius_m: 0.0485,
+            body_height_m: 0.039,
         }
     }
 }
@@ -283,6 +294,30 @@ pub struct RobotatFaults {
     pub reset_probability: f64,
     /// Windows during which no request gets a reply.
     pub stalls: Vec<StallWindow>,
+    /// Identity swap: two bodies whose true positions are at most this far apart (m) may have
+    /// their observations exchanged at a frame. Default 0 (off).
+    pub swap_within_m: f64,
+    /// Probability, per frame and pair of bodies that near, that their observations are
+    /// exchanged for that frame. Default 0 (off).
+    pub swap_probability: f64,
+    /// Windows during which one body is untracked whatever the cameras see.
+    pub tracking_loss: Vec<TrackingLoss>,
+}
+
+/// `[start_s, end_s)` of frame time: body `agent` is untracked in this window.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrackingLoss {
+    pub agent: u32,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+impl TrackingLoss {
+    /// Whether the window holds frame time `t_s` for body `id`.
+    pub fn covers(&self, id: u32, t_s: f64) -> bool {
+        self.agent == id && self.start_s <= t_s && t_s < self.end_s
+    }
 }
 
 /// `[start_s, end_s)`: requests arriving in this window get no reply.
@@ -308,6 +343,14 @@ pub enum ConfigError {
     Negative { name: &'static str, value: f64 },
     #[error("stall window [{start_s}, {end_s}) is empty or reversed")]
     Stall { start_s: f64, end_s: f64 },
+    #[error("tracking_loss window [{start_s}, {end_s}) of agent {agent} is empty or reversed")]
+    TrackingLoss {
+        agent: u32,
+        start_s: f64,
+        end_s: f64,
+    },
+    #[error("tracking_loss names agent {0}, which is not defined")]
+    TrackingLossAgent(u32),
     #[error("max_request_bytes = {0}: must be at least 64")]
     RequestCap(usize),
     #[error("max_connections = 0: must be at least 1")]
@@ -334,12 +377,22 @@ impl RobotatConfig {
             return Err(ConfigError::DuplicateAgent(w[0]));
         }
         let faults = &self.faults;
+        let bodies = mocap.agents.iter().flat_map(|a| {
+            [
+                ("body_radius_m", a.body_radius_m),
+                ("body_height_m", a.body_height_m),
+            ]
+        });
         for (name, value) in [
             ("latency_ms", faults.latency_ms),
             ("jitter_ms", faults.jitter_ms),
+            ("swap_within_m", faults.swap_within_m),
             ("position_sigma_mm", mocap.noise.position_sigma_mm),
             ("yaw_sigma_deg", mocap.noise.yaw_sigma_deg),
-        ] {
+        ]
+        .into_iter()
+        .chain(bodies)
+        {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ConfigError::Negative { name, value });
             }
@@ -347,6 +400,7 @@ impl RobotatConfig {
         for (name, value) in [
             ("drop_probability", faults.drop_probability),
             ("reset_probability", faults.reset_probability),
+            ("swap_probability", faults.swap_probability),
         ] {
             if !(0.0..=1.0).contains(&value) {
                 return Err(ConfigError::Probability { name, value });
@@ -358,6 +412,18 @@ impl RobotatConfig {
                     start_s: s.start_s,
                     end_s: s.end_s,
                 });
+            }
+        }
+        for l in &faults.tracking_loss {
+            if !(l.start_s.is_finite() && l.end_s.is_finite() && l.start_s < l.end_s) {
+                return Err(ConfigError::TrackingLoss {
+                    agent: l.agent,
+                    start_s: l.start_s,
+                    end_s: l.end_s,
+                });
+            }
+            if ids.binary_search(&l.agent).is_err() {
+                return Err(ConfigError::TrackingLossAgent(l.agent));
             }
         }
         if self.max_request_bytes < 64 {

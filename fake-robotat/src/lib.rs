@@ -20,8 +20,9 @@ pub mod visibility;
 pub use camera::{Camera, CameraLayout, CameraLayoutError};
 pub use config::{
     AgentConfig, ConfigError, DeadZone, Framing, MarkerLayout, MocapConfig, MocapNoise,
-    RobotatConfig, RobotatFaults, StallWindow, UntrackedMode, VisibilityMode,
+    RobotatConfig, RobotatFaults, StallWindow, TrackingLoss, UntrackedMode, VisibilityMode,
 };
+pub use mocap::Observation;
 pub use pose::{Motion, PlanarPose, PoseSource, ScriptedPoses, Trajectory, TrajectoryError};
 pub use robotat::{BodySample, CloseReason, Counters, Outcome, Robotat, Session};
-pub use visibility::{Visibility, VisibilityMap};
+pub use visibility::{Occluder, Occlusion, Visibility, VisibilityMap};

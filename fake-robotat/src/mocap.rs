@@ -1,9 +1,12 @@
 //! The motion-capture model: frames at a fixed rate, per-frame noise, tracking from the
-//! camera model, and what an untracked body reports.
+//! camera model (with the other bodies in the lines of sight), what an untracked body reports,
+//! and the mocap faults: identity swaps and per-body tracking loss.
 //!
 //! Every request is answered from the latest frame at or before `now`: two requests inside
-//! one frame get the same numbers. A frame's noise is drawn from a ChaCha stream seeded by
-//! (run seed, frame index, body id), so it does not depend on who asks or how often.
+//! one frame get the same numbers, and all ids of one request come from the same frame. A
+//! frame's noise is drawn from a ChaCha stream seeded by (run seed, frame index, body id), and
+//! a swap from (run seed, frame index, pair of ids), so neither depends on who asks or how
+//! often.
 
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -15,16 +18,20 @@ use robot_wire::hash::{splitmix64_mix, GOLDEN_GAMMA};
 use robot_wire::wrap_angle;
 
 use crate::config::{
-    AgentConfig, DeadZone, MocapConfig, MocapNoise, UntrackedMode, VisibilityMode,
+    AgentConfig, DeadZone, MocapConfig, MocapNoise, RobotatFaults, TrackingLoss, UntrackedMode,
+    VisibilityMode,
 };
 use crate::pose::{PlanarPose, PoseSource};
-use crate::visibility::Visibility;
+use crate::visibility::{Occluder, Occlusion, Visibility};
 
 /// What a frame says about one requested id.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Observation {
     /// Tracked: x y z qw qx qy qz.
     Tracked([f64; 7]),
+    /// Tracked, but the identity swap fault gave it body `with`'s measured pose (x y z qw qx
+    /// qy qz) for this frame.
+    Swapped { pose: [f64; 7], with: u32 },
     /// Not tracked: the numbers the untracked mode gives, `None` in `silent` mode.
     Untracked(Option<[f64; 7]>),
     /// No body with this id is defined.
@@ -40,6 +47,16 @@ struct Body {
     last_tracked: Option<[f64; 7]>,
 }
 
+/// What is known of one frame, filled as it is needed: the bodies' true poses and, for
+/// occlusion, every body on the platform as an occluder.
+#[derive(Clone, Debug)]
+struct FrameTruth {
+    index: u64,
+    t: Duration,
+    poses: BTreeMap<u32, Option<PlanarPose>>,
+    occluders: Option<Vec<Occluder>>,
+}
+
 /// The cameras and the bodies they follow.
 #[derive(Clone, Debug)]
 pub struct Mocap {
@@ -51,11 +68,19 @@ pub struct Mocap {
     noise: MocapNoise,
     untracked: UntrackedMode,
     band_depth_m: f64,
+    occlusion: bool,
+    swap_within_m: f64,
+    swap_probability: f64,
+    tracking_loss: Vec<TrackingLoss>,
     seed: u64,
+    truth: Option<FrameTruth>,
 }
 
+/// Tag of the swap draws' seeds (apart from the noise seeds of the same frame).
+const SWAP_STREAM: u64 = 0x5357_4150;
+
 impl Mocap {
-    /// The model for a validated configuration.
+    /// The model for a validated configuration, without faults.
     pub fn new(config: &MocapConfig, seed: u64) -> Mocap {
         let bodies = config
             .agents
@@ -79,8 +104,22 @@ impl Mocap {
             noise: config.noise,
             untracked: config.untracked,
             band_depth_m: config.band_depth_m,
+            occlusion: config.occlusion,
+            swap_within_m: 0.0,
+            swap_probability: 0.0,
+            tracking_loss: Vec::new(),
             seed,
+            truth: None,
         }
+    }
+
+    /// The model with the mocap faults of a validated configuration: identity swaps and
+    /// tracking loss.
+    pub fn with_faults(mut self, faults: &RobotatFaults) -> Mocap {
+        self.swap_within_m = faults.swap_within_m;
+        self.swap_probability = faults.swap_probability;
+        self.tracking_loss = faults.tracking_loss.clone();
+        self
     }
 
     /// Index of the latest frame at or before `now`.
@@ -93,25 +132,34 @@ impl Mocap {
         Duration::from_secs_f64(index as f64 / self.frame_rate_hz)
     }
 
-    /// Whether body `id` (if defined) would be tracked at this true pose.
+    /// Whether body `id` (if defined) would be tracked at this true pose by the camera model
+    /// alone (no other body in the way, no fault).
     pub fn is_tracked(&self, id: u32, pose: PlanarPose) -> Option<bool> {
-        self.bodies.get(&id).map(|body| self.tracks(body, pose))
+        self.bodies
+            .get(&id)
+            .map(|body| self.tracks(body, pose, &[]))
     }
 
-    fn tracks(&self, body: &Body, pose: PlanarPose) -> bool {
+    fn tracks(&self, body: &Body, pose: PlanarPose, occluders: &[&Occluder]) -> bool {
         let in_dead_zone = self.dead_zones.iter().any(|z| z.contains(pose.x, pose.y));
         let seen = match self.mode {
             VisibilityMode::Everywhere => true,
-            VisibilityMode::Cameras => {
-                let shifted = PlanarPose {
-                    y: band_shifted_y(pose.y, self.band_depth_m),
-                    ..pose
-                };
-                self.visibility
-                    .is_tracked(&body.markers, body.config.marker_height_m, shifted)
-            }
+            VisibilityMode::Cameras => self.visibility.is_tracked_among(
+                &body.markers,
+                body.config.marker_height_m,
+                self.camera_pose(pose),
+                occluders,
+            ),
         };
         seen && !in_dead_zone
+    }
+
+    /// Where the camera model is asked about a true pose (the band depth shift).
+    fn camera_pose(&self, pose: PlanarPose) -> PlanarPose {
+        PlanarPose {
+            y: band_shifted_y(pose.y, self.band_depth_m),
+            ..pose
+        }
     }
 
     /// What the latest frame at `now` reports for `id`.
@@ -126,22 +174,187 @@ impl Mocap {
             }
         }
         let t = self.frame_time(frame).min(now);
-        let truth = source.pose(id, t);
-        let tracked = truth.is_some_and(|pose| self.tracks(body, pose));
-        let observation = match truth {
-            Some(pose) if tracked => Observation::Tracked(self.measure(&body.config, pose, frame)),
-            _ => Observation::Untracked(match self.untracked {
-                UntrackedMode::Freeze => Some(body.last_tracked.unwrap_or([0.0; 7])),
-                UntrackedMode::Zeros => Some([0.0; 7]),
-                UntrackedMode::Silent => None,
-            }),
+        let observation = match self.measured(source, frame, t, id) {
+            Some(own) => match self.swap_partner(source, frame, t, id) {
+                Some(with) => match self.measured(source, frame, t, with) {
+                    Some(pose) => Observation::Swapped { pose, with },
+                    None => Observation::Tracked(own),
+                },
+                None => Observation::Tracked(own),
+            },
+            None => {
+                let body = &self.bodies[&id];
+                Observation::Untracked(match self.untracked {
+                    UntrackedMode::Freeze => Some(body.last_tracked.unwrap_or([0.0; 7])),
+                    UntrackedMode::Zeros => Some([0.0; 7]),
+                    UntrackedMode::Silent => None,
+                })
+            }
         };
         let body = self.bodies.get_mut(&id).expect("body looked up above");
         body.frame = Some((frame, observation));
-        if let Observation::Tracked(pose) = observation {
+        if let Observation::Tracked(pose) | Observation::Swapped { pose, .. } = observation {
             body.last_tracked = Some(pose);
         }
         observation
+    }
+
+    /// The lines of sight to body `id`'s markers that the other bodies hide at the latest frame
+    /// at `now` (empty when occlusion is off, with one body, or when `id` is undefined or off
+    /// the platform). For drawing; tracking goes by [`Mocap::observe`].
+    pub fn occlusions(
+        &mut self,
+        source: &mut dyn PoseSource,
+        now: Duration,
+        id: u32,
+    ) -> Vec<Occlusion> {
+        let frame = self.frame_index(now);
+        let t = self.frame_time(frame).min(now);
+        let Some(pose) = self
+            .bodies
+            .contains_key(&id)
+            .then(|| self.true_pose(source, frame, t, id))
+            .flatten()
+        else {
+            return Vec::new();
+        };
+        self.place_occluders(source, frame, t);
+        let occluders = self.occluders(id);
+        let body = &self.bodies[&id];
+        self.visibility.occlusions(
+            &body.markers,
+            body.config.marker_height_m,
+            self.camera_pose(pose),
+            &occluders,
+        )
+    }
+
+    /// Body `id`'s own measured pose at frame `frame` (time `t`), `None` when it is untracked
+    /// there (off the platform, a tracking-loss window, or unseen by the cameras).
+    fn measured(
+        &mut self,
+        source: &mut dyn PoseSource,
+        frame: u64,
+        t: Duration,
+        id: u32,
+    ) -> Option<[f64; 7]> {
+        let pose = self.true_pose(source, frame, t, id)?;
+        let t_s = t.as_secs_f64();
+        if self.tracking_loss.iter().any(|l| l.covers(id, t_s)) {
+            return None;
+        }
+        self.place_occluders(source, frame, t);
+        let occluders = self.occluders(id);
+        let body = &self.bodies[&id];
+        self.tracks(body, pose, &occluders)
+            .then(|| self.measure(&body.config, pose, frame))
+    }
+
+    /// Body `id`'s true pose at frame `frame` (time `t`), asked of `source` once per frame.
+    fn true_pose(
+        &mut self,
+        source: &mut dyn PoseSource,
+        frame: u64,
+        t: Duration,
+        id: u32,
+    ) -> Option<PlanarPose> {
+        let truth = self.frame_truth(frame, t);
+        *truth
+            .poses
+            .entry(id)
+            .or_insert_with(|| source.pose(id, truth.t))
+    }
+
+    /// What is known of frame `frame`, forgetting an earlier frame.
+    fn frame_truth(&mut self, frame: u64, t: Duration) -> &mut FrameTruth {
+        if self.truth.as_ref().is_none_or(|truth| truth.index != frame) {
+            self.truth = Some(FrameTruth {
+                index: frame,
+                t,
+                poses: BTreeMap::new(),
+                occluders: None,
+            });
+        }
+        self.truth.as_mut().expect("set above")
+    }
+
+    /// Builds frame `frame`'s occluders, every body on the platform, unless they are not
+    /// needed: occlusion off, the camera model off, or one body alone.
+    fn place_occluders(&mut self, source: &mut dyn PoseSource, frame: u64, t: Duration) {
+        let needed =
+            self.occlusion && self.mode == VisibilityMode::Cameras && self.bodies.len() > 1;
+        if !needed || self.frame_truth(frame, t).occluders.is_some() {
+            return;
+        }
+        let ids: Vec<u32> = self.bodies.keys().copied().collect();
+        let mut occluders = Vec::with_capacity(ids.len());
+        for other in ids {
+            if let Some(pose) = self.true_pose(source, frame, t, other) {
+                let body = &self.bodies[&other];
+                occluders.push(self.visibility.occluder(
+                    &body.config,
+                    &body.markers,
+                    self.camera_pose(pose),
+                ));
+            }
+        }
+        self.frame_truth(frame, t).occluders = Some(occluders);
+    }
+
+    /// The placed occluders (see [`Mocap::place_occluders`]) other than body `id`.
+    fn occluders(&self, id: u32) -> Vec<&Occluder> {
+        self.truth
+            .iter()
+            .flat_map(|truth| truth.occluders.iter().flatten())
+            .filter(|o| o.id() != id)
+            .collect()
+    }
+
+    /// The body whose observation `id` takes at frame `frame` under the identity swap fault.
+    /// Pairs of bodies nearer than `swap_within_m` are taken in id order (lower id first, then
+    /// the higher); a pair swaps when its draw falls under `swap_probability` and neither body
+    /// already swaps with another.
+    fn swap_partner(
+        &mut self,
+        source: &mut dyn PoseSource,
+        frame: u64,
+        t: Duration,
+        id: u32,
+    ) -> Option<u32> {
+        if self.swap_within_m <= 0.0 || self.swap_probability <= 0.0 {
+            return None;
+        }
+        let ids: Vec<u32> = self.bodies.keys().copied().collect();
+        let mut placed = Vec::with_capacity(ids.len());
+        for other in ids {
+            if let Some(pose) = self.true_pose(source, frame, t, other) {
+                placed.push((other, pose));
+            }
+        }
+        let mut swapped: BTreeMap<u32, u32> = BTreeMap::new();
+        for (i, (a, pa)) in placed.iter().enumerate() {
+            for (b, pb) in &placed[i + 1..] {
+                let near = (pa.x - pb.x).hypot(pa.y - pb.y) <= self.swap_within_m;
+                if near
+                    && !swapped.contains_key(a)
+                    && !swapped.contains_key(b)
+                    && self.swap_draw(frame, *a, *b) < self.swap_probability
+                {
+                    swapped.insert(*a, *b);
+                    swapped.insert(*b, *a);
+                }
+            }
+        }
+        swapped.get(&id).copied()
+    }
+
+    /// The swap draw of the pair (`low`, `high`) at frame `frame`, uniform in [0, 1).
+    fn swap_draw(&self, frame: u64, low: u32, high: u32) -> f64 {
+        let bits = mix(
+            mix(mix(mix(self.seed, SWAP_STREAM), frame), u64::from(low)),
+            u64::from(high),
+        );
+        (bits >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// The reported numbers for a tracked body: x, y, marker height, and the rotation about

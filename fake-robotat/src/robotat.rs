@@ -23,6 +23,7 @@ use crate::config::{ConfigError, Framing, RobotatConfig, RobotatFaults};
 use crate::mocap::{mix, Mocap, Observation};
 use crate::pose::{PlanarPose, PoseSource};
 use crate::protocol::{encode_reply, Request, RequestError, RequestParser};
+use crate::visibility::Occlusion;
 
 /// One body in a reply.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -68,7 +69,7 @@ pub enum CloseReason {
 }
 
 /// Everything the server counted since it started.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counters {
     pub sessions: u64,
     /// Pose requests parsed.
@@ -105,6 +106,38 @@ pub struct Counters {
     /// Idle clients disconnected to make room for a new one (cap reached or out of
     /// file descriptors).
     pub evicted: u64,
+    /// Bodies in replies that carried another body's pose (identity swap fault).
+    #[serde(default)]
+    pub swaps: u64,
+}
+
+/// Every field in order, as `#[derive(Debug)]` would print them, except that `swaps` is left
+/// out while it is 0: transcripts recorded before the identity swap fault stay as they were.
+impl std::fmt::Debug for Counters {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut s = f.debug_struct("Counters");
+        s.field("sessions", &self.sessions)
+            .field("requests", &self.requests)
+            .field("replies", &self.replies)
+            .field("dropped", &self.dropped)
+            .field("stalled", &self.stalled)
+            .field("resets", &self.resets)
+            .field("silent", &self.silent)
+            .field("untracked", &self.untracked)
+            .field("undefined_ids", &self.undefined_ids)
+            .field("unknown_commands", &self.unknown_commands)
+            .field("malformed", &self.malformed)
+            .field("oversized", &self.oversized)
+            .field("exits", &self.exits)
+            .field("slow_clients", &self.slow_clients)
+            .field("refused", &self.refused)
+            .field("timed_out", &self.timed_out)
+            .field("evicted", &self.evicted);
+        if self.swaps != 0 {
+            s.field("swaps", &self.swaps);
+        }
+        s.finish()
+    }
 }
 
 impl Counters {
@@ -140,7 +173,7 @@ impl Robotat {
             max_request_bytes: config.max_request_bytes,
             max_connections: config.max_connections,
             idle_timeout: Duration::from_millis(config.idle_timeout_ms),
-            mocap: Mocap::new(&config.mocap, mix(seed, 1)),
+            mocap: Mocap::new(&config.mocap, mix(seed, 1)).with_faults(&config.faults),
             fault_rng: ChaCha8Rng::seed_from_u64(mix(seed, 2)),
             faults: config.faults,
             counters: Counters::default(),
@@ -180,6 +213,19 @@ impl Robotat {
     /// Whether body `id` (if defined) would be tracked at this true pose.
     pub fn is_tracked(&self, id: u32, pose: PlanarPose) -> Option<bool> {
         self.mocap.is_tracked(id, pose)
+    }
+
+    /// The lines of sight to body `id`'s markers that other bodies hide at the latest frame at
+    /// `now`: marker index, camera index (into the layout's `cameras`), the body in the way.
+    /// Empty when `mocap.occlusion` is off, with one body, or for an undefined or absent body.
+    /// For drawing them; asking changes no reply.
+    pub fn occlusions(
+        &mut self,
+        source: &mut dyn PoseSource,
+        now: Duration,
+        id: u32,
+    ) -> Vec<Occlusion> {
+        self.mocap.occlusions(source, now, id)
     }
 
     /// Counts a client the adapter dropped for not reading.
@@ -239,6 +285,10 @@ impl Robotat {
         for &id in &ids {
             let (tracked, pose) = match self.mocap.observe(source, now, id) {
                 Observation::Tracked(pose) => (true, Some(pose)),
+                Observation::Swapped { pose, .. } => {
+                    self.counters.swaps += 1;
+                    (true, Some(pose))
+                }
                 Observation::Untracked(pose) => {
                     self.counters.untracked += 1;
                     (false, pose)

@@ -12,7 +12,7 @@
 //! (SPEC §2).
 
 use crate::camera::{cross, dot, norm, sub, unit, CameraLayout};
-use crate::config::MarkerLayout;
+use crate::config::{AgentConfig, MarkerLayout};
 use crate::pose::PlanarPose;
 
 /// Cameras needed to triangulate one marker.
@@ -93,29 +93,138 @@ impl Visibility {
 
     /// How many cameras see each marker (world coordinates) of a body centred at `centre`.
     pub fn cameras_per_marker(&self, markers: &[[f64; 3]], centre: [f64; 2]) -> Vec<usize> {
-        let mut counts = vec![0; markers.len()];
-        for camera in &self.cameras {
-            for (i, marker) in markers.iter().enumerate() {
-                let seen = self.in_view(camera, *marker)
-                    && !behind_marker(camera.position, markers, i, self.marker_diameter_m)
-                    && !behind_mast(camera.position, *marker, centre);
-                if seen {
-                    counts[i] += 1;
-                }
-            }
-        }
-        counts
+        (0..markers.len())
+            .map(|i| {
+                self.cameras
+                    .iter()
+                    .filter(|camera| self.sees(camera, markers, i, centre))
+                    .count()
+            })
+            .collect()
     }
 
     /// Whether a body with these markers is tracked at this pose.
     pub fn is_tracked(&self, markers: &[[f64; 2]], marker_height_m: f64, pose: PlanarPose) -> bool {
+        self.is_tracked_among(markers, marker_height_m, pose, &[])
+    }
+
+    /// Whether a body with these markers is tracked at this pose while the `occluders` (the
+    /// other bodies) stand in the lines of sight. Stops
+    /// counting as soon as the answer is known, and ray-tests the occluders only for the lines
+    /// of sight the camera model keeps.
+    pub fn is_tracked_among(
+        &self,
+        markers: &[[f64; 2]],
+        marker_height_m: f64,
+        pose: PlanarPose,
+        occluders: &[&Occluder],
+    ) -> bool {
         let world = Self::marker_positions(markers, marker_height_m, pose);
-        let counted = self
-            .cameras_per_marker(&world, [pose.x, pose.y])
-            .into_iter()
-            .filter(|&n| n >= CAMERAS_PER_MARKER)
+        let centre = [pose.x, pose.y];
+        let counted = (0..world.len())
+            .filter(|&i| {
+                self.cameras
+                    .iter()
+                    .filter(|camera| {
+                        self.sees(camera, &world, i, centre)
+                            && self.hidden_by(camera, world[i], occluders).is_none()
+                    })
+                    .take(CAMERAS_PER_MARKER)
+                    .count()
+                    == CAMERAS_PER_MARKER
+            })
+            .take(MARKERS_PER_BODY)
             .count();
         counted >= MARKERS_PER_BODY
+    }
+
+    /// The lines of sight the camera model keeps for a body at this pose that an occluder
+    /// hides: which marker, which camera (index into the layout's `cameras`), which body.
+    pub fn occlusions(
+        &self,
+        markers: &[[f64; 2]],
+        marker_height_m: f64,
+        pose: PlanarPose,
+        occluders: &[&Occluder],
+    ) -> Vec<Occlusion> {
+        let world = Self::marker_positions(markers, marker_height_m, pose);
+        let centre = [pose.x, pose.y];
+        let mut hidden = Vec::new();
+        for (c, camera) in self.cameras.iter().enumerate() {
+            for (i, marker) in world.iter().enumerate() {
+                if !self.sees(camera, &world, i, centre) {
+                    continue;
+                }
+                if let Some(by) = self.hidden_by(camera, *marker, occluders) {
+                    hidden.push(Occlusion {
+                        marker: i,
+                        camera: c,
+                        by,
+                    });
+                }
+            }
+        }
+        hidden
+    }
+
+    /// Another body as it stands in lines of sight: `agent`'s body cylinder, electronics stack
+    /// and markers (`markers` in its robot frame) at `pose`.
+    pub fn occluder(
+        &self,
+        agent: &AgentConfig,
+        markers: &[[f64; 2]],
+        pose: PlanarPose,
+    ) -> Occluder {
+        let world = Self::marker_positions(markers, agent.marker_height_m, pose);
+        let marker_reach = markers
+            .iter()
+            .map(|[x, y]| x.hypot(*y) + self.marker_diameter_m)
+            .fold(0.0, f64::max);
+        let stack_top_m = agent.marker_height_m + MAST_RISE_M;
+        Occluder {
+            id: agent.id,
+            centre: [pose.x, pose.y],
+            body_radius_m: agent.body_radius_m,
+            body_height_m: agent.body_height_m,
+            stack_top_m,
+            markers: world,
+            reach_m: agent.body_radius_m.max(MAST_RADIUS_M).max(marker_reach),
+            top_m: agent
+                .body_height_m
+                .max(stack_top_m)
+                .max(agent.marker_height_m + self.marker_diameter_m),
+        }
+    }
+
+    /// Whether `camera` sees marker `i` of a body centred at `centre`, other bodies aside.
+    fn sees(&self, camera: &CameraFrame, markers: &[[f64; 3]], i: usize, centre: [f64; 2]) -> bool {
+        let others = markers
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, m)| m);
+        self.in_view(camera, markers[i])
+            && !covered(camera.position, markers[i], others, self.marker_diameter_m)
+            && !behind_cylinder(
+                camera.position,
+                markers[i],
+                centre,
+                MAST_RADIUS_M,
+                MAST_RISE_M,
+            )
+    }
+
+    /// The first of `occluders` that hides `marker` from `camera`.
+    fn hidden_by(
+        &self,
+        camera: &CameraFrame,
+        marker: [f64; 3],
+        occluders: &[&Occluder],
+    ) -> Option<u32> {
+        occluders
+            .iter()
+            .find(|o| o.hides(camera.position, marker, self.marker_diameter_m))
+            .map(|o| o.id)
     }
 
     fn in_view(&self, camera: &CameraFrame, point: [f64; 3]) -> bool {
@@ -130,13 +239,84 @@ impl Visibility {
     }
 }
 
-/// Whether a marker nearer to the eye lies within one marker diameter of the line of sight
-/// to marker `i` (its image covers marker `i`'s).
-fn behind_marker(eye: [f64; 3], markers: &[[f64; 3]], i: usize, diameter: f64) -> bool {
-    let target = markers[i];
+/// A marker of `body`'s that one camera would see but another body hides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Occlusion {
+    /// Index of the marker in the body's marker layout.
+    pub marker: usize,
+    /// Index of the camera in the layout's `cameras`.
+    pub camera: usize,
+    /// Id of the body in the way.
+    pub by: u32,
+}
+
+/// Another body standing in lines of sight: its body (a vertical cylinder on the platform),
+/// its electronics stack (the cylinder every body carries, see the module comment) and its
+/// markers (one hides a marker whose line of sight passes within one marker diameter of it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Occluder {
+    id: u32,
+    centre: [f64; 2],
+    body_radius_m: f64,
+    body_height_m: f64,
+    stack_top_m: f64,
+    markers: Vec<[f64; 3]>,
+    /// A vertical cylinder about `centre` holding all of the above: radius and top.
+    reach_m: f64,
+    top_m: f64,
+}
+
+impl Occluder {
+    /// The body's id.
+    pub fn id(&self) -> u32 {
+        self.id
+    }
+
+    /// Whether this body hides `marker` (of another body) from `eye`.
+    fn hides(&self, eye: [f64; 3], marker: [f64; 3], diameter: f64) -> bool {
+        // Cheap rejection: the line of sight rises from the marker; it misses the bounding
+        // cylinder when that lies behind the marker, beside the line, or below the line where
+        // the line first comes within reach.
+        let (hx, hy) = (eye[0] - marker[0], eye[1] - marker[1]);
+        let horizontal = hx.hypot(hy);
+        let (cx, cy) = (self.centre[0] - marker[0], self.centre[1] - marker[1]);
+        let ahead = (cx * hx + cy * hy) / horizontal;
+        let off_axis_sq = cx * cx + cy * cy - ahead * ahead;
+        let nearest = (ahead - self.reach_m).max(0.0);
+        let height_there = marker[2] + nearest * (eye[2] - marker[2]) / horizontal;
+        if ahead + self.reach_m <= 0.0
+            || off_axis_sq >= self.reach_m * self.reach_m
+            || height_there >= self.top_m
+        {
+            return false;
+        }
+        behind_cylinder(
+            eye,
+            marker,
+            self.centre,
+            self.body_radius_m,
+            self.body_height_m - marker[2],
+        ) || behind_cylinder(
+            eye,
+            marker,
+            self.centre,
+            MAST_RADIUS_M,
+            self.stack_top_m - marker[2],
+        ) || covered(eye, marker, self.markers.iter(), diameter)
+    }
+}
+
+/// Whether one of `others`, nearer to the eye, lies within one marker diameter of the line of
+/// sight to `target` (its image covers the target's).
+fn covered<'a>(
+    eye: [f64; 3],
+    target: [f64; 3],
+    mut others: impl Iterator<Item = &'a [f64; 3]>,
+    diameter: f64,
+) -> bool {
     let axis = unit(sub(target, eye));
     let range = norm(sub(target, eye));
-    markers.iter().enumerate().any(|(j, other)| {
+    others.any(|other| {
         let d = sub(*other, eye);
         let along = dot(d, axis);
         let across = [
@@ -144,25 +324,33 @@ fn behind_marker(eye: [f64; 3], markers: &[[f64; 3]], i: usize, diameter: f64) -
             d[1] - along * axis[1],
             d[2] - along * axis[2],
         ];
-        j != i && norm(d) < range && norm(across) < diameter
+        norm(d) < range && norm(across) < diameter
     })
 }
 
-/// Whether the robot's electronics stack (a cylinder at the body centre) hides `marker`
-/// from `eye`: the line of sight enters the cylinder below its top.
-fn behind_mast(eye: [f64; 3], marker: [f64; 3], centre: [f64; 2]) -> bool {
+/// Whether a vertical cylinder standing on the platform at `centre` hides `marker` from `eye`:
+/// the line of sight enters it less than `rise` above the marker (the cylinder's top minus the
+/// marker's height; an electronics stack rises above its own markers, a 3pi+ body stays below
+/// them). A marker inside the cylinder's footprint is not hidden.
+fn behind_cylinder(
+    eye: [f64; 3],
+    marker: [f64; 3],
+    centre: [f64; 2],
+    radius: f64,
+    rise: f64,
+) -> bool {
     let (hx, hy) = (eye[0] - marker[0], eye[1] - marker[1]);
     let horizontal = hx.hypot(hy);
     let (ux, uy) = (hx / horizontal, hy / horizontal);
     let (cx, cy) = (centre[0] - marker[0], centre[1] - marker[1]);
     let ahead = cx * ux + cy * uy;
     let off_axis_sq = cx * cx + cy * cy - ahead * ahead;
-    if off_axis_sq >= MAST_RADIUS_M * MAST_RADIUS_M {
+    if off_axis_sq >= radius * radius {
         return false;
     }
-    let entry = ahead - (MAST_RADIUS_M * MAST_RADIUS_M - off_axis_sq).sqrt();
+    let entry = ahead - (radius * radius - off_axis_sq).sqrt();
     let rise_at_entry = entry * (eye[2] - marker[2]) / horizontal;
-    entry > 0.0 && rise_at_entry < MAST_RISE_M
+    entry > 0.0 && rise_at_entry < rise
 }
 
 /// Tracked/untracked cells over the whole platform.
