@@ -219,13 +219,13 @@ impl Mocap {
             return Vec::new();
         };
         self.place_occluders(source, frame, t);
-        let occluders = self.occluders(id);
+        let seen_at = self.camera_pose(pose);
         let body = &self.bodies[&id];
         self.visibility.occlusions(
             &body.markers,
             body.config.marker_height_m,
-            self.camera_pose(pose),
-            &occluders,
+            seen_at,
+            &self.occluders(id, seen_at),
         )
     }
 
@@ -244,7 +244,7 @@ impl Mocap {
             return None;
         }
         self.place_occluders(source, frame, t);
-        let occluders = self.occluders(id);
+        let occluders = self.occluders(id, self.camera_pose(pose));
         let body = &self.bodies[&id];
         self.tracks(body, pose, &occluders)
             .then(|| self.measure(&body.config, pose, frame))
@@ -301,12 +301,16 @@ impl Mocap {
         self.frame_truth(frame, t).occluders = Some(occluders);
     }
 
-    /// The placed occluders (see [`Mocap::place_occluders`]) other than body `id`.
-    fn occluders(&self, id: u32) -> Vec<&Occluder> {
+    /// The placed occluders (see [`Mocap::place_occluders`]) that stand in the way of body
+    /// `id` at `pose` (as the camera model sees it): every other body but those whose footprint
+    /// overlaps its own. Robots cannot overlap; poses that do (scripted bodies a centimetre
+    /// apart, a collision the world let through) have no geometry to ray-test.
+    fn occluders(&self, id: u32, pose: PlanarPose) -> Vec<&Occluder> {
+        let radius = self.bodies[&id].config.body_radius_m;
         self.truth
             .iter()
             .flat_map(|truth| truth.occluders.iter().flatten())
-            .filter(|o| o.id() != id)
+            .filter(|o| o.id() != id && !o.overlaps([pose.x, pose.y], radius))
             .collect()
     }
 

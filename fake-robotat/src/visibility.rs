@@ -272,6 +272,11 @@ impl Occluder {
         self.id
     }
 
+    /// Whether this body's footprint overlaps that of a body of `radius` centred at `centre`.
+    pub fn overlaps(&self, centre: [f64; 2], radius: f64) -> bool {
+        (self.centre[0] - centre[0]).hypot(self.centre[1] - centre[1]) < self.body_radius_m + radius
+    }
+
     /// Whether this body hides `marker` (of another body) from `eye`.
     fn hides(&self, eye: [f64; 3], marker: [f64; 3], diameter: f64) -> bool {
         // Cheap rejection: the line of sight rises from the marker; it misses the bounding
