@@ -47,14 +47,15 @@ struct Body {
     last_tracked: Option<[f64; 7]>,
 }
 
-/// What is known of one frame, filled as it is needed: the bodies' true poses and, for
-/// occlusion, every body on the platform as an occluder.
+/// What is known of one frame, filled as it is needed: the bodies' true poses, every body on
+/// the platform as an occluder (for occlusion) and who swaps with whom (for the swap fault).
 #[derive(Clone, Debug)]
 struct FrameTruth {
     index: u64,
     t: Duration,
     poses: BTreeMap<u32, Option<PlanarPose>>,
     occluders: Option<Vec<Occluder>>,
+    partners: Option<BTreeMap<u32, u32>>,
 }
 
 /// The cameras and the bodies they follow.
@@ -273,6 +274,7 @@ impl Mocap {
                 t,
                 poses: BTreeMap::new(),
                 occluders: None,
+                partners: None,
             });
         }
         self.truth.as_mut().expect("set above")
@@ -328,28 +330,33 @@ impl Mocap {
         if self.swap_within_m <= 0.0 || self.swap_probability <= 0.0 {
             return None;
         }
-        let ids: Vec<u32> = self.bodies.keys().copied().collect();
-        let mut placed = Vec::with_capacity(ids.len());
-        for other in ids {
-            if let Some(pose) = self.true_pose(source, frame, t, other) {
-                placed.push((other, pose));
-            }
-        }
-        let mut swapped: BTreeMap<u32, u32> = BTreeMap::new();
-        for (i, (a, pa)) in placed.iter().enumerate() {
-            for (b, pb) in &placed[i + 1..] {
-                let near = (pa.x - pb.x).hypot(pa.y - pb.y) <= self.swap_within_m;
-                if near
-                    && !swapped.contains_key(a)
-                    && !swapped.contains_key(b)
-                    && self.swap_draw(frame, *a, *b) < self.swap_probability
-                {
-                    swapped.insert(*a, *b);
-                    swapped.insert(*b, *a);
+        if self.frame_truth(frame, t).partners.is_none() {
+            let ids: Vec<u32> = self.bodies.keys().copied().collect();
+            let mut placed = Vec::with_capacity(ids.len());
+            for other in ids {
+                if let Some(pose) = self.true_pose(source, frame, t, other) {
+                    placed.push((other, pose));
                 }
             }
+            let mut partners = BTreeMap::new();
+            for (i, (a, pa)) in placed.iter().enumerate() {
+                for (b, pb) in &placed[i + 1..] {
+                    let near = (pa.x - pb.x).hypot(pa.y - pb.y) <= self.swap_within_m;
+                    if near
+                        && !partners.contains_key(a)
+                        && !partners.contains_key(b)
+                        && self.swap_draw(frame, *a, *b) < self.swap_probability
+                    {
+                        partners.insert(*a, *b);
+                        partners.insert(*b, *a);
+                    }
+                }
+            }
+            self.frame_truth(frame, t).partners = Some(partners);
         }
-        swapped.get(&id).copied()
+        self.truth
+            .as_ref()
+            .and_then(|truth| truth.partners.as_ref()?.get(&id).copied())
     }
 
     /// The swap draw of the pair (`low`, `high`) at frame `frame`, uniform in [0, 1).
