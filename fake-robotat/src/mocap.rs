@@ -268,7 +268,7 @@ impl Mocap {
 
     /// What is known of frame `frame`, forgetting an earlier frame.
     fn frame_truth(&mut self, frame: u64, t: Duration) -> &mut FrameTruth {
-        if self.truth.as_ref().is_none_or(|truth| truth.index != frame) {
+        if self.truth.as_ref().map(|truth| truth.index) != Some(frame) {
             self.truth = Some(FrameTruth {
                 index: frame,
                 t,

@@ -10,6 +10,14 @@
 //! the dead zones (three of four still count when one is hidden). A marker counts when at
 //! least two cameras see it; a body is tracked when at least three of its markers count
 //! (SPEC §2).
+//!
+//! With several bodies on the platform, the others stand in the lines of sight too
+//! ([`Occluder`]): each one's body (a vertical cylinder, 3pi+ 97 mm × 39 mm, SPEC §5), its
+//! electronics stack (the same cylinder as above) and its markers (one within a marker diameter
+//! of the line of sight to a farther marker hides it). A line of sight rises from the marker to
+//! the camera, so a body lower than the marker never hides it; what does is a neighbour's stack
+//! or markers, from a camera that sees the marker low (in practice the lateral cameras). Bodies
+//! whose footprints overlap are not ray-tested against each other (robots cannot overlap).
 
 use crate::camera::{cross, dot, norm, sub, unit, CameraLayout};
 use crate::config::{AgentConfig, MarkerLayout};
