@@ -229,3 +229,79 @@ fn a_parked_robot_stands_where_it_started_and_is_an_obstacle() {
     // ana meets the cone's body half a diameter before its centre
     assert!((contact.x + 0.0485).abs() < 0.01, "{contact:?}");
 }
+
+/// Loads a shipped scenario or demo by its path under `fixtures/`.
+fn shipped(path: &str) -> Scenario {
+    Scenario::load(root().join("fixtures").join(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+#[test]
+fn the_shipped_fleet_scenarios_pass() {
+    for name in ["obelisco-crossing", "reforma-convoy", "fleet-20"] {
+        let summary = shipped(&format!("scenarios/{name}.toml")).run().unwrap();
+        assert_eq!(
+            summary.verdict,
+            Verdict::Passed,
+            "{name}: {}",
+            summary.cause
+        );
+        let world = summary.world.as_ref().unwrap();
+        assert_eq!(world.collisions, 0, "{name}");
+        assert!(summary.robots.iter().all(|r| r.completed), "{name}");
+        if name == "fleet-20" {
+            assert_eq!(summary.robots.len(), 20);
+            assert_eq!(world.near_misses, 0, "{name}: {world:?}");
+        }
+    }
+}
+
+#[test]
+fn car_following_is_what_keeps_the_shipped_fleets_apart() {
+    // the convoy and the crossing without it collide; with it the followers held or yielded
+    for name in ["reforma-convoy", "obelisco-crossing"] {
+        let path = root().join(format!("fixtures/scenarios/{name}.toml"));
+        let off = Scenario::load_with(&path, &["firmware.keep_distance_m=0".into()])
+            .unwrap()
+            .run()
+            .unwrap();
+        assert_eq!(
+            off.verdict,
+            Verdict::Collided,
+            "{name} without car-following"
+        );
+        let dir = out_dir(&format!("fleet-{name}"));
+        shipped(&format!("scenarios/{name}.toml"))
+            .out_dir(&dir)
+            .run()
+            .unwrap();
+        let trace = trace_text(&dir);
+        let held = if name == "reforma-convoy" {
+            "firmware: holding for agent 1"
+        } else {
+            "firmware: yielding to agent 1 at the roundabout"
+        };
+        assert!(trace.contains(held), "{name}: no `{held}` event");
+    }
+    let gap = {
+        let s = shipped("scenarios/reforma-convoy.toml").run().unwrap();
+        s.world.unwrap().min_separation.unwrap().gap_m
+    };
+    // keep_distance_m = 0.25: the followers hold at a gap of 0.55 × 0.25 m at the latest,
+    // and a command period's travel or so closer at the most
+    assert!(
+        (0.08..0.25).contains(&gap),
+        "the convoy's closest gap {gap} m"
+    );
+}
+
+#[test]
+fn the_rear_end_demo_is_collided_and_names_both_robots() {
+    let summary = shipped("demos/reforma-rear-end.toml").run().unwrap();
+    assert_eq!(summary.verdict, Verdict::Collided, "{}", summary.to_json());
+    assert!(
+        summary.cause.starts_with("bus and taxi collided"),
+        "{}",
+        summary.cause
+    );
+    assert_eq!(hil_runner::exit_code(&summary), 1);
+}
