@@ -176,7 +176,7 @@ impl Bodies {
             .figures
             .min_separation
             .as_ref()
-            .is_none_or(|s| gap < s.gap_m);
+            .map_or(true, |s| gap < s.gap_m);
         if smaller {
             self.figures.min_separation = Some(Separation {
                 gap_m: gap,
