@@ -305,3 +305,25 @@ fn the_rear_end_demo_is_collided_and_names_both_robots() {
     );
     assert_eq!(hil_runner::exit_code(&summary), 1);
 }
+
+#[test]
+fn the_readme_fleet_example_is_a_scenario() {
+    let readme = std::fs::read_to_string(root().join("hil-runner/README.md")).unwrap();
+    let section = readme
+        .split("## Many robots on one platform")
+        .nth(1)
+        .expect("the README's fleet section");
+    let example = section
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|s| s.split("```").next())
+        .expect("a TOML example in it");
+    let dir = out_dir("fleet-readme");
+    let path = dir.join("example.toml");
+    std::fs::write(&path, format!("route = \"route1\"\n{example}")).unwrap();
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("the README's example: {e}"));
+    assert_eq!(s.file.robots.len(), 2);
+    let taxi = s.file.for_robot(1);
+    assert_eq!(taxi.firmware.agent, 7);
+    assert_eq!(taxi.faults.serial.byte_drop_probability, 0.01);
+}

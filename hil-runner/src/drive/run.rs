@@ -18,7 +18,7 @@ use crate::drive::sim::{OnboardFirmware, WorldRobot};
 use crate::error::RunError;
 use crate::model::record::{summarise, summarise_fleet, RobotRun, RunOutput};
 use crate::model::scenario::{Control, Scenario};
-use crate::model::setup::{resolve_fleet, RobotFirmware, Setup};
+use crate::model::setup::{RobotFirmware, Setup};
 use crate::model::summary::Summary;
 use crate::model::target::{ClockKind, FirmwareTarget};
 
@@ -88,7 +88,7 @@ impl Scenario {
     /// reference firmwares, ESP-IDF apps as processes, parked robots), summarised robot by
     /// robot and as a whole.
     fn run_fleet(&self) -> Result<RunOutput, RunError> {
-        let robots = resolve_fleet(self, &crate::io::input::read_input)?;
+        let robots = Setup::resolve_fleet(self)?;
         if self.effective_fleet_clock() == ClockKind::Real {
             return Err(RunError::Config(
                 "several robots run on the virtual clock only, for now: use --clock virtual \

@@ -91,4 +91,11 @@ impl Setup {
     pub fn resolve(scenario: &Scenario) -> Result<Setup, RunError> {
         Setup::resolve_with(scenario, &read_input)
     }
+
+    /// Resolves every robot of a `[[robots]]` scenario, reading their files.
+    pub fn resolve_fleet(
+        scenario: &Scenario,
+    ) -> Result<Vec<crate::model::setup::FleetRobot>, RunError> {
+        crate::model::setup::resolve_fleet(scenario, &read_input)
+    }
 }
