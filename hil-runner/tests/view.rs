@@ -724,3 +724,87 @@ fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
     let status = run.0.wait().unwrap();
     assert!(matches!(status.code(), Some(0 | 1)), "{status:?}");
 }
+
+#[test]
+fn a_fleet_replay_draws_every_robot_with_its_name() {
+    if !browser_available() {
+        return;
+    }
+    let dir = scratch("view-fleet");
+    let o = hil_runner()
+        .args([
+            "run",
+            "fixtures/scenarios/reforma-convoy.toml",
+            "-q",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    let trace = std::fs::read_to_string(dir.join("trace.jsonl")).unwrap();
+    let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
+    let browser = Browser::start("fleet");
+    let child = hil_runner()
+        .args(["view"])
+        .arg(&dir)
+        .args(["--bind", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut child = child;
+    let lines = lines_of(&mut child);
+    let _view = Process(child);
+    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
+    browser.open(ready.trim_start_matches("view on "));
+    browser.wait_for(
+        "the recording",
+        "return Number(document.getElementById('seek').max) > 50;",
+        Duration::from_secs(10),
+    );
+    browser.js(
+        "document.getElementById('play').click(); const s = document.getElementById('seek'); \
+         s.value = s.max; s.dispatchEvent(new Event('input'));",
+    );
+    let names = browser.wait_for(
+        "the other robots",
+        "const g = [...document.querySelectorAll('.other-robot')]; \
+         return g.length == 2 ? g.map(e => e.dataset.name).join(',') : null;",
+        Duration::from_secs(5),
+    );
+    assert_eq!(names, "car,taxi");
+    let lead = browser.js("return document.getElementById('robot').dataset.name;");
+    assert_eq!(lead, "bus");
+    // each other robot stands where the trace last has it
+    let last = |name: &str| -> (f64, f64) {
+        let step: Value = trace
+            .lines()
+            .rev()
+            .map(|l| serde_json::from_str::<Value>(l).unwrap())
+            .find(|s| s["robot"] == name)
+            .unwrap();
+        (
+            step["pose"][0].as_f64().unwrap(),
+            step["pose"][1].as_f64().unwrap(),
+        )
+    };
+    let at = browser.js(
+        "const g = document.querySelector('.other-robot[data-name=taxi]').parentNode; \
+         return g.getAttribute('transform');",
+    );
+    let (x, y) = last("taxi");
+    let shown = at.as_str().unwrap().to_string();
+    let want = format!("translate({x:.4} {y:.4})");
+    // the frame's pose is the last step of its 50 ms: within a few mm of the trace's last
+    let nums: Vec<f64> = shown
+        .trim_start_matches("translate(")
+        .trim_end_matches(')')
+        .split(' ')
+        .map(|n| n.parse().unwrap())
+        .collect();
+    assert!(
+        (nums[0] - x).abs() < 0.02 && (nums[1] - y).abs() < 0.02,
+        "{shown} against {want}"
+    );
+    browser.screenshot("fleet-replay.png");
+}

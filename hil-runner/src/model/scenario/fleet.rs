@@ -217,7 +217,7 @@ pub fn check_robots(f: &ScenarioFile) -> Vec<Problem> {
                 ),
             ),
             Some(address) => {
-                if address.parse::<std::net::Ipv4Addr>().is_err() {
+                if address.parse::<core::net::Ipv4Addr>().is_err() {
                     fail(
                         format!("{key}.address"),
                         format!("{key}.address = {address:?}: not an IPv4 address"),

@@ -81,6 +81,19 @@ pub struct ViewFrame {
     /// Events left out of this frame (a flood).
     #[serde(skip_serializing_if = "is_zero")]
     pub events_dropped: usize,
+    /// With several robots: the robot drawn above (the first in the trace) and the others
+    /// where they were last seen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub others: Vec<OtherRobot>,
+}
+
+/// Another robot of the world in a frame: its name and true pose.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OtherRobot {
+    pub name: String,
+    pub pose: [f64; 3],
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -99,6 +112,9 @@ pub struct FrameBuilder {
     waypoints: Vec<[f32; 2]>,
     events: Vec<String>,
     events_dropped: usize,
+    /// Several robots: the one the frames follow (the first seen) and the others' poses.
+    lead: Option<String>,
+    others: std::collections::BTreeMap<String, [f64; 3]>,
 }
 
 impl FrameBuilder {
@@ -116,11 +132,19 @@ impl FrameBuilder {
             waypoints: Vec::new(),
             events: Vec::new(),
             events_dropped: 0,
+            lead: None,
+            others: std::collections::BTreeMap::new(),
         }
     }
 
     /// Takes a step in; a frame when one is due.
     pub fn push(&mut self, step: &TraceStep) -> Option<ViewFrame> {
+        if let Some(name) = &step.robot {
+            if self.lead.get_or_insert_with(|| name.clone()) != name {
+                self.others.insert(name.clone(), step.pose);
+                return None;
+            }
+        }
         self.absorb(step);
         if step.t + 1e-9 < self.next_at {
             return None;
@@ -199,6 +223,15 @@ impl FrameBuilder {
             cross_track_m,
             events: std::mem::take(&mut self.events),
             events_dropped: std::mem::take(&mut self.events_dropped),
+            robot: self.lead.clone(),
+            others: self
+                .others
+                .iter()
+                .map(|(name, pose)| OtherRobot {
+                    name: name.clone(),
+                    pose: *pose,
+                })
+                .collect(),
         }
     }
 }

@@ -305,6 +305,8 @@ mod tests {
             cross_track_m: None,
             events: vec!["x".repeat(1000)],
             events_dropped: 0,
+            robot: None,
+            others: Vec::new(),
         };
         // the run's side never waits for a browser: pushing would block for ever on one that
         // does not read, so it must finish, on its own thread, while the client reads nothing

@@ -11,7 +11,10 @@
     truePts: [], estPts: [], xte: [], mocap: null, estimate: null,
     playing: true, speed: 1, playT: 0, lastTick: 0,
   };
-  let overlay, trueTrail, estTrail, robot, estMarker, wpGroup;
+  let overlay, trueTrail, estTrail, robot, estMarker, wpGroup, othersGroup;
+  // the other robots of a world: Okabe and Ito's colour-blind-safe palette, as route.svg
+  const ROBOT_COLOURS = ['#0072b2', '#009e73', '#cc79a7', '#e69f00', '#56b4e9', '#d55e00', '#000000'];
+  const others = new Map();
 
   function el(name, attrs) {
     const e = document.createElementNS(NS, name);
@@ -36,7 +39,8 @@
     robot = el('g', { id: 'robot', visibility: 'hidden' });
     robot.appendChild(el('circle', { r: 0.0485, fill: '#111', 'fill-opacity': 0.85, stroke: 'white', 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke' }));
     robot.appendChild(el('polygon', { points: '0.045,0 0.005,0.025 0.005,-0.025', fill: '#ffd000' }));
-    overlay.append(wpGroup, trueTrail, estTrail, estMarker, robot);
+    othersGroup = el('g', { id: 'others' });
+    overlay.append(wpGroup, othersGroup, trueTrail, estTrail, estMarker, robot);
     svg.appendChild(overlay);
     if (scene.max_cross_track_m != null) $('xte-limit').setAttribute('visibility', 'visible');
     if (scene.mode === 'replay') { $('verdict').textContent = 'replaying…'; await replay(); } else live();
@@ -120,11 +124,36 @@
   function reset() {
     st.truePts = []; st.estPts = []; st.xte = []; st.mocap = null; st.estimate = null;
     wpGroup.replaceChildren();
+    othersGroup.replaceChildren();
+    others.clear();
     $('events').replaceChildren();
     st.shown = -1;
   }
+  // another robot: its body in its colour, its name and its trail
+  function other(name) {
+    let o = others.get(name);
+    if (o) return o;
+    const colour = ROBOT_COLOURS[others.size % ROBOT_COLOURS.length];
+    const trail = el('polyline', { class: 'other-trail', fill: 'none', stroke: colour, 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke', points: '' });
+    const body = el('g', { class: 'other-robot', 'data-name': name });
+    body.appendChild(el('circle', { r: 0.0485, fill: colour, 'fill-opacity': 0.85, stroke: 'white', 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke' }));
+    body.appendChild(el('polygon', { points: '0.045,0 0.005,0.025 0.005,-0.025', fill: 'white' }));
+    const label = el('text', { class: 'robot-name', 'font-size': 0.06, fill: colour, transform: 'scale(1 -1)', x: 0.06, y: -0.06 });
+    label.textContent = name;
+    const at = el('g', {});
+    at.append(body, label);
+    othersGroup.append(trail, at);
+    o = { trail, body, at, pts: [] };
+    others.set(name, o);
+    return o;
+  }
   function apply(f) {
     st.truePts.push(f.pose[0].toFixed(3) + ',' + f.pose[1].toFixed(3));
+    if (f.others) for (const r of f.others) {
+      const o = other(r.name);
+      o.pts.push(r.pose[0].toFixed(3) + ',' + r.pose[1].toFixed(3));
+      o.pose = r.pose;
+    }
     if (f.estimate) {
       st.estimate = f.estimate;
       st.estPts.push(f.estimate[0].toFixed(3) + ',' + f.estimate[1].toFixed(3));
@@ -159,6 +188,13 @@
     robot.dataset.t = f.t.toFixed(3);
     robot.setAttribute('visibility', 'visible');
     trueTrail.setAttribute('points', st.truePts.join(' '));
+    for (const o of others.values()) {
+      const [ox, oy, oth] = o.pose;
+      o.at.setAttribute('transform', `translate(${ox.toFixed(4)} ${oy.toFixed(4)})`);
+      o.body.setAttribute('transform', `rotate(${(oth * 180 / Math.PI).toFixed(2)})`);
+      o.trail.setAttribute('points', o.pts.join(' '));
+    }
+    if (f.robot) robot.dataset.name = f.robot;
     estTrail.setAttribute('points', st.estPts.join(' '));
     if (st.estimate) {
       estMarker.setAttribute('cx', st.estimate[0]);
