@@ -165,6 +165,10 @@ fn every_robot_is_in_the_summary_its_log_and_junit() {
     let on_disk: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(on_disk["robots"].as_array().map(Vec::len), Some(2));
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for needle in ["data-robot=\"ana\"", "data-robot=\"beto\"", "id=\"world\""] {
+        assert!(report.contains(needle), "report.html has no {needle}");
+    }
     let junit = hil_runner::junit::junit_xml(&summary);
     for case in ["robot ana", "robot beto", "max_collisions"] {
         assert!(junit.contains(&format!("name=\"{case}\"")), "{junit}");

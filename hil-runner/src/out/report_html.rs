@@ -105,6 +105,7 @@ pub fn report_html(r: &RunReport) -> String {
         s.verdict_at_s,
         escape_xml(&s.cause)
     );
+    robots_section(&mut h, s);
     let _ = write!(
         h,
         "<section><h2>Figures</h2><table class=\"figures\">\
@@ -189,6 +190,55 @@ pub fn report_html(r: &RunReport) -> String {
     );
     let _ = write!(h, "<script>{SCRIPT}</script>\n</body></html>\n");
     h
+}
+
+/// Several robots: a row per robot (its verdict, figures and cause) and the world's figures.
+fn robots_section(h: &mut String, s: &Summary) {
+    if s.robots.is_empty() {
+        return;
+    }
+    h.push_str(
+        "<section><h2>Robots</h2><table id=\"robots\" class=\"assertions\">\
+         <tr><th>robot</th><th>agent</th><th>address</th><th>firmware</th><th>verdict</th>\
+         <th>cross-track max / mean</th><th>completed</th><th>cause</th></tr>\n",
+    );
+    for r in &s.robots {
+        let verdict = crate::model::verdict::verdict_name(r.verdict);
+        let _ = writeln!(
+            h,
+            "<tr class=\"{}\" data-robot=\"{}\"><td>{}</td><td>{}</td><td>{}</td><td><code>{}</code></td>\
+             <td>{}</td><td>{:.3} / {:.3} m</td><td>{}</td><td>{}</td></tr>",
+            if r.verdict == crate::model::verdict::Verdict::Passed { "ok" } else { "bad" },
+            escape_xml(r.robot.as_deref().unwrap_or("")),
+            escape_xml(r.robot.as_deref().unwrap_or("")),
+            r.agent.unwrap_or(0),
+            escape_xml(r.address.as_deref().unwrap_or("")),
+            escape_xml(&r.firmware),
+            escape_xml(&verdict),
+            r.cross_track_error_m.max,
+            r.cross_track_error_m.mean,
+            r.completed,
+            escape_xml(&r.cause),
+        );
+    }
+    h.push_str("</table>");
+    if let Some(w) = &s.world {
+        let closest = match &w.min_separation {
+            Some(m) => format!(
+                "closest {:.3} m ({} and {} at {:.1} s, ({:.2}, {:.2}))",
+                m.gap_m, m.robots[0], m.robots[1], m.t, m.x, m.y
+            ),
+            None => "one robot".into(),
+        };
+        let _ = write!(
+            h,
+            "<p id=\"world\">World: {}; {} near misses; {} collisions.</p>",
+            escape_xml(&closest),
+            w.near_misses,
+            w.collisions
+        );
+    }
+    h.push_str("</section>\n");
 }
 
 fn events_section(h: &mut String, trace: &[TraceStep]) {
