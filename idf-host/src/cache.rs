@@ -1,7 +1,15 @@
-//! The build cache: one directory per content hash of compiler, flags, runtime and app files,
-//! under the workspace's target directory.
+//! The build cache: one directory per content hash of compiler, options, runtime and the app's
+//! files, under the workspace's target directory; components from outside the app (an
+//! `EXTRA_COMPONENT_DIRS` or manifest path elsewhere) are recorded with their own hash beside
+//! the executable and checked on every hit.
 
-use std::path::PathBuf;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use crate::{app, io_error, IdfError};
+
+/// File of a cache entry listing `hash\tdirectory` of the components outside the app.
+const OUTSIDE: &str = "outside";
 
 use robot_wire::hash::Fnv1a;
 
@@ -56,4 +64,35 @@ pub fn root() -> PathBuf {
             .map(PathBuf::from)
     });
     target.unwrap_or_else(std::env::temp_dir).join("idf-host")
+}
+
+/// Records the component directories outside the app beside a built executable.
+pub fn record_outside(entry: &Path, dirs: &[PathBuf]) -> Result<(), IdfError> {
+    let mut text = String::new();
+    for dir in dirs {
+        text.push_str(&format!("{}\t{}\n", dir_key(dir)?, dir.display()));
+    }
+    let path = entry.join(OUTSIDE);
+    fs::write(&path, text).map_err(io_error(&path))
+}
+
+/// Whether the components outside the app recorded with an entry are as they were built.
+pub fn outside_unchanged(entry: &Path) -> Result<bool, IdfError> {
+    let Ok(text) = fs::read_to_string(entry.join(OUTSIDE)) else {
+        return Ok(false);
+    };
+    for line in text.lines() {
+        let Some((hash, dir)) = line.split_once('\t') else {
+            return Ok(false);
+        };
+        let dir = Path::new(dir);
+        if !dir.is_dir() || dir_key(dir)? != hash {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+fn dir_key(dir: &Path) -> Result<String, IdfError> {
+    Ok(key("", &[], &[], &app::files_under(dir)?))
 }

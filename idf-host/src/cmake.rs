@@ -1,382 +1,230 @@
-//! A small, strict reader of ESP-IDF component `CMakeLists.txt` files: the one call
-//! `idf_component_register(SRCS … SRC_DIRS … EXCLUDE_SRCS … INCLUDE_DIRS … PRIV_INCLUDE_DIRS …
-//! REQUIRES … PRIV_REQUIRES … KCONFIG … KCONFIG_PROJBUILD … LDFRAGMENTS … REQUIRED_IDF_TARGETS …
-//! WHOLE_ARCHIVE)`, with quoted and unquoted arguments, `;`-separated lists, comments and the
-//! variables `${COMPONENT_DIR}` / `${CMAKE_CURRENT_LIST_DIR}`. Anything else (other commands,
-//! other variables, bracket arguments, embedded files) is an error naming file:line, so an app
-//! is never built from a half-understood description.
+//! Runs the real CMake (Debian's `cmake`, generator Ninja) on an app against the host's ESP-IDF
+//! tree (`idf/tools/cmake/project.cmake`): configures it in the discover stage (the component
+//! list and Kconfig files, `hil_components.txt`) and the generate stage (with `sdkconfig.h` and
+//! `sdkconfig.cmake`), then builds the executable with Ninja. An app without a top-level
+//! `CMakeLists.txt` (PlatformIO's `src/`, or `main/` alone) gets a generated one that includes
+//! `project.cmake` as ESP-IDF's template does.
 
+use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
-/// What a component's `idf_component_register` call says, paths relative to the component.
-#[derive(Debug, Default, PartialEq, Eq)]
-pub struct Register {
-    pub srcs: Vec<String>,
-    pub src_dirs: Vec<String>,
-    pub exclude_srcs: Vec<String>,
-    pub include_dirs: Vec<String>,
-    pub priv_include_dirs: Vec<String>,
-    pub requires: Vec<String>,
-    pub priv_requires: Vec<String>,
-    pub kconfig: Option<String>,
-    pub kconfig_projbuild: Option<String>,
-    /// Line of the call, for errors about its arguments.
-    pub line: usize,
+use crate::{io_error, runtime, IdfError};
+
+/// One component of the build, as CMake found it.
+pub struct Component {
+    pub dir: PathBuf,
+    pub kconfig: Option<PathBuf>,
+    pub projbuild: Option<PathBuf>,
 }
 
-/// A reading error: line (1-based) and message.
-#[derive(Debug, PartialEq, Eq)]
-pub struct CmakeError {
-    pub line: usize,
-    pub message: String,
+/// What the configure pass found.
+pub struct Components {
+    pub list: Vec<Component>,
+    /// protocol_examples_common is named (REQUIRES, a directory of it).
+    pub uses_examples_common: bool,
 }
 
-const SUPPORTED: &str = "the host build reads only idf_component_register(SRCS … SRC_DIRS … \
-EXCLUDE_SRCS … INCLUDE_DIRS … PRIV_INCLUDE_DIRS … REQUIRES … PRIV_REQUIRES … KCONFIG … \
-KCONFIG_PROJBUILD …) in a component's CMakeLists.txt";
-
-fn err(line: usize, message: impl Into<String>) -> CmakeError {
-    CmakeError {
-        line,
-        message: message.into(),
+impl Components {
+    pub fn dirs(&self) -> Vec<PathBuf> {
+        self.list.iter().map(|c| c.dir.clone()).collect()
     }
 }
 
-/// One argument: its text and line.
-struct Arg {
-    text: String,
-    line: usize,
+/// Which configure pass.
+pub enum Stage<'a> {
+    /// Components and Kconfig files only: no `CONFIG_` values, requirements not checked.
+    Discover,
+    /// The build: `sdkconfig.h` and `sdkconfig.cmake` from this directory.
+    Generate { sdkconfig_dir: &'a Path },
 }
 
-/// Reads the text of a component CMakeLists.txt in `component_dir`.
-pub fn read(text: &str, component_dir: &Path) -> Result<Register, CmakeError> {
-    let calls = tokenize(text)?;
-    let mut found: Option<Register> = None;
-    for (name, line, args) in calls {
-        if !name.eq_ignore_ascii_case("idf_component_register") {
-            return Err(err(
-                line,
-                format!("`{name}(…)` is not supported: {SUPPORTED}"),
+/// An app's CMake project: its source directory (the app's, or a generated one) and a build
+/// directory of its own.
+pub struct Project {
+    app_dir: PathBuf,
+    source: PathBuf,
+    build: PathBuf,
+    idf_path: PathBuf,
+    cc: String,
+    defines: Vec<String>,
+}
+
+impl Project {
+    /// Sets up the project of `app_dir` in `work` (a fresh directory) against the host tree.
+    pub fn new(
+        app_dir: &Path,
+        work: &Path,
+        idf_path: &Path,
+        cc: &str,
+        defines: &[String],
+    ) -> Result<Project, IdfError> {
+        let app_dir = std::path::absolute(app_dir).unwrap_or_else(|_| app_dir.to_path_buf());
+        let source = if app_dir.join("CMakeLists.txt").is_file() {
+            app_dir.clone()
+        } else {
+            let source = work.join("project");
+            fs::create_dir_all(&source).map_err(io_error(&source))?;
+            let name = app_dir
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "app".into());
+            let name: String = name
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            let text = format!(
+                "# generated by idf-host for {} (no top-level CMakeLists.txt)\n\
+                 cmake_minimum_required(VERSION 3.16)\n\
+                 set(HIL_PROJECT_DIR \"{}\")\n\
+                 include($ENV{{IDF_PATH}}/tools/cmake/project.cmake)\n\
+                 project({name})\n",
+                app_dir.display(),
+                cmake_escape(&app_dir.to_string_lossy()),
+            );
+            let path = source.join("CMakeLists.txt");
+            fs::write(&path, text).map_err(io_error(&path))?;
+            source
+        };
+        Ok(Project {
+            app_dir,
+            source,
+            build: work.join("build"),
+            idf_path: idf_path.to_path_buf(),
+            cc: cc.to_string(),
+            defines: defines.to_vec(),
+        })
+    }
+
+    /// Runs one configure pass with the local dependencies `deps`; CMake's messages (notes,
+    /// warnings) of the generate stage go to stderr.
+    pub fn configure(&self, stage: Stage, deps: &[PathBuf]) -> Result<Components, IdfError> {
+        let mut cmd = self.tool("cmake");
+        cmd.arg("-S")
+            .arg(&self.source)
+            .arg("-B")
+            .arg(&self.build)
+            .args(["-G", "Ninja", "-Wno-dev"])
+            .arg(list_define("HIL_C_FLAGS", runtime::CFLAGS))
+            .arg(list_define("HIL_DEFINES", &self.defines))
+            .arg(list_define("HIL_RUNTIME_SOURCES", runtime::SOURCES))
+            .arg(list_define("HIL_LIBS", runtime::LIBS))
+            .arg(list_define("HIL_LINK_OPTIONS", &[runtime::wrap_flags()]))
+            .arg(format!("-DHIL_CJSON_INCLUDE={}", runtime::CJSON_INCLUDE))
+            .arg(list_define(
+                "HIL_DEPENDENCY_DIRS",
+                &deps
+                    .iter()
+                    .map(|d| d.to_string_lossy().into_owned())
+                    .collect::<Vec<_>>(),
             ));
+        match stage {
+            Stage::Discover => {
+                cmd.arg("-DHIL_STAGE=discover").arg("-DHIL_SDKCONFIG_DIR=");
+            }
+            Stage::Generate { sdkconfig_dir } => {
+                cmd.arg("-DHIL_STAGE=generate")
+                    .arg(format!("-DHIL_SDKCONFIG_DIR={}", sdkconfig_dir.display()));
+            }
         }
-        if found.is_some() {
-            return Err(err(line, "a second idf_component_register call"));
+        let out = run(&mut cmd, "cmake")?;
+        if !out.status.success() {
+            return Err(IdfError::Cmake {
+                app: self.app_dir.clone(),
+                output: String::from_utf8_lossy(&out.stderr).trim_end().to_string(),
+            });
         }
-        found = Some(register(args, line, component_dir)?);
+        if matches!(stage, Stage::Generate { .. }) && !out.stderr.is_empty() {
+            eprint!("{}", String::from_utf8_lossy(&out.stderr));
+        }
+        let list = self.build.join("hil_components.txt");
+        let text = fs::read_to_string(&list).map_err(io_error(&list))?;
+        Ok(parse_components(&text))
     }
-    found.ok_or_else(|| err(1, format!("no idf_component_register call: {SUPPORTED}")))
+
+    /// Builds the executable with Ninja; compiler and linker messages pass through as printed
+    /// (an error's, in [`IdfError::Compile`]; a successful build's warnings, to stderr).
+    pub fn build(&self) -> Result<PathBuf, IdfError> {
+        let jobs = std::thread::available_parallelism().map_or(2, |n| n.get());
+        let mut cmd = self.tool("ninja");
+        cmd.arg("-C")
+            .arg(&self.build)
+            .arg("--quiet")
+            .arg(format!("-j{jobs}"));
+        let out = run(&mut cmd, "ninja")?;
+        let output = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        if !out.status.success() {
+            let hint = if Path::new(runtime::CJSON_INCLUDE).join("cJSON.h").is_file() {
+                String::new()
+            } else {
+                " (cJSON.h is missing: run scripts/setup to install libcjson-dev)".to_string()
+            };
+            return Err(IdfError::Compile {
+                app: self.app_dir.clone(),
+                cc: self.cc.clone(),
+                status: crate::exit::describe_exit(out.status),
+                output,
+                hint,
+            });
+        }
+        if !output.is_empty() {
+            eprint!("{output}");
+        }
+        Ok(self.build.join("app"))
+    }
+
+    fn tool(&self, name: &str) -> Command {
+        let mut cmd = Command::new(name);
+        cmd.env("IDF_PATH", &self.idf_path)
+            .env("IDF_TARGET", "esp32")
+            .env("CC", &self.cc)
+            .env_remove("CFLAGS")
+            .env_remove("LDFLAGS");
+        cmd
+    }
 }
 
-fn register(args: Vec<Arg>, line: usize, dir: &Path) -> Result<Register, CmakeError> {
-    let mut r = Register {
-        line,
-        ..Register::default()
-    };
-    let mut current: Option<&'static str> = None;
-    let mut targets: Vec<String> = Vec::new();
-    for arg in args {
-        let text = substitute(&arg, dir)?;
-        const KEYWORDS: &[&str] = &[
-            "SRCS",
-            "SRC_DIRS",
-            "EXCLUDE_SRCS",
-            "INCLUDE_DIRS",
-            "PRIV_INCLUDE_DIRS",
-            "REQUIRES",
-            "PRIV_REQUIRES",
-            "KCONFIG",
-            "KCONFIG_PROJBUILD",
-            "LDFRAGMENTS",
-            "REQUIRED_IDF_TARGETS",
-        ];
-        if let Some(k) = KEYWORDS.iter().find(|k| **k == text) {
-            current = Some(k);
-            continue;
-        }
-        match text.as_str() {
-            "WHOLE_ARCHIVE" => {
-                current = None;
-                continue;
-            }
-            "EMBED_FILES" | "EMBED_TXTFILES" => {
-                return Err(err(
-                    arg.line,
-                    format!("{text} is not supported by the host build (no embedded binary data)"),
-                ))
-            }
+fn run(cmd: &mut Command, tool: &str) -> Result<Output, IdfError> {
+    cmd.output().map_err(|source| IdfError::NoCmake {
+        tool: tool.to_string(),
+        source,
+    })
+}
+
+/// `-DNAME=a;b;c`: a CMake list (items may not hold `;`).
+fn list_define<S: AsRef<str>>(name: &str, items: &[S]) -> String {
+    let items: Vec<&str> = items.iter().map(|s| s.as_ref()).collect();
+    format!("-D{name}={}", items.join(";"))
+}
+
+fn cmake_escape(s: &str) -> String {
+    s.replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('$', "\\$")
+}
+
+fn parse_components(text: &str) -> Components {
+    let mut list = Vec::new();
+    let mut uses_examples_common = false;
+    let optional = |s: &str| Some(PathBuf::from(s)).filter(|_| s != "-");
+    for line in text.lines() {
+        let fields: Vec<&str> = line.split('\t').collect();
+        match fields.as_slice() {
+            ["component", _name, dir, kconfig, projbuild] => list.push(Component {
+                dir: PathBuf::from(dir),
+                kconfig: optional(kconfig),
+                projbuild: optional(projbuild),
+            }),
+            ["uses", "protocol_examples_common"] => uses_examples_common = true,
             _ => {}
         }
-        let Some(kw) = current else {
-            return Err(err(
-                arg.line,
-                format!("`{text}`: expected a keyword (SRCS, INCLUDE_DIRS, REQUIRES, …)"),
-            ));
-        };
-        for item in text.split(';').filter(|s| !s.is_empty()) {
-            let item = item.to_string();
-            match kw {
-                "SRCS" => r.srcs.push(item),
-                "SRC_DIRS" => r.src_dirs.push(item),
-                "EXCLUDE_SRCS" => r.exclude_srcs.push(item),
-                "INCLUDE_DIRS" => r.include_dirs.push(item),
-                "PRIV_INCLUDE_DIRS" => r.priv_include_dirs.push(item),
-                "REQUIRES" => r.requires.push(item),
-                "PRIV_REQUIRES" => r.priv_requires.push(item),
-                "KCONFIG" => r.kconfig = Some(item),
-                "KCONFIG_PROJBUILD" => r.kconfig_projbuild = Some(item),
-                "REQUIRED_IDF_TARGETS" => targets.push(item),
-                _ => {} // LDFRAGMENTS: placement of code in IRAM or flash, nothing on the host
-            }
-        }
     }
-    if !targets.is_empty() && !targets.iter().any(|t| t == "esp32") {
-        return Err(err(
-            line,
-            format!(
-                "REQUIRED_IDF_TARGETS {} does not include esp32 (the host build stands in for an esp32)",
-                targets.join(" ")
-            ),
-        ));
-    }
-    Ok(r)
-}
-
-/// Replaces the variables the reader knows; any other `${…}` or `$ENV{…}` is an error.
-fn substitute(arg: &Arg, dir: &Path) -> Result<String, CmakeError> {
-    let mut out = String::new();
-    let mut rest = arg.text.as_str();
-    while let Some(i) = rest.find('$') {
-        out.push_str(&rest[..i]);
-        let tail = &rest[i..];
-        let name_start = if tail.starts_with("${") {
-            2
-        } else if tail.starts_with("$ENV{") || tail.starts_with("$CACHE{") {
-            return Err(err(
-                arg.line,
-                format!(
-                    "`{}`: environment and cache variables are not supported ({SUPPORTED})",
-                    arg.text
-                ),
-            ));
-        } else {
-            out.push('$');
-            rest = &tail[1..];
-            continue;
-        };
-        let Some(end) = tail.find('}') else {
-            return Err(err(arg.line, format!("`{}`: unterminated ${{", arg.text)));
-        };
-        let name = &tail[name_start..end];
-        match name {
-            "COMPONENT_DIR" | "CMAKE_CURRENT_LIST_DIR" | "CMAKE_CURRENT_SOURCE_DIR" => {
-                out.push_str(&dir.to_string_lossy())
-            }
-            _ => {
-                return Err(err(
-                    arg.line,
-                    format!(
-                    "the CMake variable ${{{name}}} is not supported (known: ${{COMPONENT_DIR}}, \
-                         ${{CMAKE_CURRENT_LIST_DIR}}); list the files in idf_component_register"
-                ),
-                ))
-            }
-        }
-        rest = &tail[end + 1..];
-    }
-    out.push_str(rest);
-    Ok(out)
-}
-
-/// The command invocations of a CMake file: (name, line, arguments).
-fn tokenize(text: &str) -> Result<Vec<(String, usize, Vec<Arg>)>, CmakeError> {
-    let chars: Vec<char> = text.chars().collect();
-    let mut i = 0;
-    let mut line = 1;
-    let mut calls = Vec::new();
-    let skip_space = |i: &mut usize, line: &mut usize| -> Result<(), CmakeError> {
-        while *i < chars.len() {
-            match chars[*i] {
-                '\n' => {
-                    *line += 1;
-                    *i += 1;
-                }
-                c if c.is_whitespace() => *i += 1,
-                '#' => {
-                    if chars.get(*i + 1) == Some(&'[') {
-                        return Err(err(*line, "bracket comments #[[…]] are not supported"));
-                    }
-                    while *i < chars.len() && chars[*i] != '\n' {
-                        *i += 1;
-                    }
-                }
-                _ => break,
-            }
-        }
-        Ok(())
-    };
-    loop {
-        skip_space(&mut i, &mut line)?;
-        if i >= chars.len() {
-            return Ok(calls);
-        }
-        let start_line = line;
-        let start = i;
-        while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
-            i += 1;
-        }
-        let name: String = chars[start..i].iter().collect();
-        if name.is_empty() || !(chars[start].is_ascii_alphabetic() || chars[start] == '_') {
-            return Err(err(
-                start_line,
-                format!("unexpected `{}`: expected a command", chars[start]),
-            ));
-        }
-        while i < chars.len() && (chars[i] == ' ' || chars[i] == '\t') {
-            i += 1;
-        }
-        if chars.get(i) != Some(&'(') {
-            return Err(err(start_line, format!("`{name}`: expected `(`")));
-        }
-        i += 1;
-        let mut args = Vec::new();
-        loop {
-            skip_space(&mut i, &mut line)?;
-            match chars.get(i) {
-                None => return Err(err(start_line, format!("`{name}(`: no closing `)`"))),
-                Some(')') => {
-                    i += 1;
-                    break;
-                }
-                Some('(') => {
-                    return Err(err(
-                        line,
-                        format!("`{name}`: nested parentheses are not supported"),
-                    ))
-                }
-                Some('"') => {
-                    let arg_line = line;
-                    i += 1;
-                    let mut s = String::new();
-                    loop {
-                        match chars.get(i) {
-                            None => return Err(err(arg_line, "unterminated quoted argument")),
-                            Some('"') => {
-                                i += 1;
-                                break;
-                            }
-                            Some('\\') => {
-                                let c = chars.get(i + 1).copied().unwrap_or('\\');
-                                s.push(match c {
-                                    'n' => '\n',
-                                    't' => '\t',
-                                    c => c,
-                                });
-                                i += 2;
-                            }
-                            Some(&c) => {
-                                if c == '\n' {
-                                    line += 1;
-                                }
-                                s.push(c);
-                                i += 1;
-                            }
-                        }
-                    }
-                    args.push(Arg {
-                        text: s,
-                        line: arg_line,
-                    });
-                }
-                Some('[') if matches!(chars.get(i + 1), Some('[') | Some('=')) => {
-                    return Err(err(line, "bracket arguments [[…]] are not supported"));
-                }
-                Some(_) => {
-                    let s0 = i;
-                    while i < chars.len()
-                        && !chars[i].is_whitespace()
-                        && !matches!(chars[i], '(' | ')' | '"' | '#')
-                    {
-                        i += 1;
-                    }
-                    args.push(Arg {
-                        text: chars[s0..i].iter().collect(),
-                        line,
-                    });
-                }
-            }
-        }
-        calls.push((name, start_line, args));
-    }
-}
-
-/// `path` relative to `dir` unless absolute.
-pub fn resolve(dir: &Path, path: &str) -> PathBuf {
-    let p = Path::new(path);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        dir.join(p)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn reads_the_register_call() {
-        let text = "# main component\nidf_component_register(SRCS \"main.c\" \"wifi.c;extra.c\"\n    SRC_DIRS drivers\n    INCLUDE_DIRS \".\" include # public\n    PRIV_REQUIRES esp_wifi nvs_flash\n    REQUIRES agent WHOLE_ARCHIVE LDFRAGMENTS linker.lf)\n";
-        let r = read(text, Path::new("/app/main")).unwrap();
-        assert_eq!(r.srcs, ["main.c", "wifi.c", "extra.c"]);
-        assert_eq!(r.src_dirs, ["drivers"]);
-        assert_eq!(r.include_dirs, [".", "include"]);
-        assert_eq!(r.priv_requires, ["esp_wifi", "nvs_flash"]);
-        assert_eq!(r.requires, ["agent"]);
-        assert_eq!(r.line, 2);
-        let r = read(
-            "idf_component_register(SRCS ${COMPONENT_DIR}/a.c)",
-            Path::new("/c"),
-        )
-        .unwrap();
-        assert_eq!(r.srcs, ["/c/a.c"]);
-    }
-
-    #[test]
-    fn anything_else_is_an_error_with_its_line() {
-        let e = read(
-            "set(srcs \"a.c\")\nidf_component_register(SRCS ${srcs})\n",
-            Path::new("/c"),
-        )
-        .unwrap_err();
-        assert_eq!(e.line, 1);
-        assert!(e.message.contains("`set(…)` is not supported"), "{e:?}");
-        let e = read(
-            "idf_component_register(\n  SRCS ${srcs})\n",
-            Path::new("/c"),
-        )
-        .unwrap_err();
-        assert_eq!(e.line, 2);
-        assert!(e.message.contains("${srcs} is not supported"), "{e:?}");
-        let e = read(
-            "idf_component_register(SRCS a.c EMBED_FILES x.bin)",
-            Path::new("/c"),
-        )
-        .unwrap_err();
-        assert!(e.message.contains("EMBED_FILES"), "{e:?}");
-        let e = read("idf_component_register(a.c)", Path::new("/c")).unwrap_err();
-        assert!(e.message.contains("expected a keyword"), "{e:?}");
-        let e = read(
-            "idf_component_register(SRCS a.c REQUIRED_IDF_TARGETS esp32s3)",
-            Path::new("/c"),
-        )
-        .unwrap_err();
-        assert!(e.message.contains("esp32s3"), "{e:?}");
-        assert!(read(
-            "idf_component_register(SRCS a.c REQUIRED_IDF_TARGETS esp32 esp32s3)",
-            Path::new("/c")
-        )
-        .is_ok());
-        let e = read("idf_component_register(SRCS \"a.c)\n", Path::new("/c")).unwrap_err();
-        assert!(e.message.contains("unterminated"), "{e:?}");
+    Components {
+        list,
+        uses_examples_common,
     }
 }

@@ -1,21 +1,23 @@
 //! The app's configuration, like idf.py's: kconfiglib (run by `python3`, `$HIL_PYTHON` to pick
-//! another) reads the runtime's Kconfig (ESP-IDF's options with their 5.x defaults), the app's
-//! `Kconfig.projbuild` and component `Kconfig` files, applies `sdkconfig.defaults`, `sdkconfig`
-//! and the build's `--set-config` values, and writes `sdkconfig.h`. The result is cached by the
-//! content of everything that goes in, so an unchanged app costs no Python run.
+//! another, with `IDF_PATH` the host tree and `IDF_TARGET=esp32` for Kconfig's `$IDF_PATH`
+//! sources) reads the runtime's Kconfig (ESP-IDF's options with their 5.x defaults), the
+//! `Kconfig.projbuild` and `Kconfig` files of the components CMake found, applies
+//! `sdkconfig.defaults`, `sdkconfig` and the build's `--set-config` values, and writes
+//! `sdkconfig.h` and `sdkconfig.cmake`. The result is cached by the content of everything that
+//! goes in, so an unchanged app costs no Python run.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::app::App;
+use crate::app::Tree;
+use crate::cmake::Components;
 use crate::{cache, io_error, runtime, IdfError};
 
-/// The generated configuration: the directory holding `sdkconfig.h` (and the merged
-/// `sdkconfig`), and the header's text.
+/// The generated configuration: the directory holding `sdkconfig.h`, `sdkconfig.cmake` and the
+/// merged `sdkconfig`.
 pub struct Generated {
     pub dir: PathBuf,
-    pub header: String,
 }
 
 /// Runtime files the generator needs (paths relative to the crate).
@@ -23,25 +25,39 @@ const KCONFIG: &str = "kconfig/Kconfig";
 const KCONFIG_EXAMPLES: &str = "kconfig/Kconfig.examples";
 const SCRIPT: &str = "kconfig/genconfig.py";
 
-/// Generates (or finds in the cache) the app's `sdkconfig.h` with `overrides` applied last.
+/// Generates (or finds in the cache) the app's `sdkconfig.h` with `overrides` applied last;
+/// `runtime_root` is the unpacked runtime (its `idf/` is `IDF_PATH`).
 pub fn generate(
     app_dir: &Path,
-    app: &App,
+    tree: &Tree,
+    components: &Components,
+    runtime_root: &Path,
     overrides: &[(String, String)],
 ) -> Result<Generated, IdfError> {
     let python = std::env::var("HIL_PYTHON").unwrap_or_else(|_| "python3".to_string());
     let runtime_files: Vec<(&str, &str)> = runtime::FILES
         .iter()
         .copied()
-        .filter(|(p, _)| p.starts_with("kconfig/"))
+        .filter(|(p, _)| p.starts_with("kconfig/") || p.starts_with("idf/"))
         .collect();
-    let mut inputs: Vec<(String, Vec<u8>)> = Vec::new();
-    let kconfig_paths = app
-        .projbuild
+    let projbuild: Vec<PathBuf> = tree
+        .root_kconfig
         .iter()
-        .chain(&app.component_kconfig)
-        .chain(&app.sdkconfig_defaults)
-        .chain(&app.sdkconfig);
+        .cloned()
+        .chain(components.list.iter().filter_map(|c| c.projbuild.clone()))
+        .collect();
+    let component_kconfig: Vec<PathBuf> = components
+        .list
+        .iter()
+        .filter_map(|c| c.kconfig.clone())
+        .collect();
+    let uses_examples_common = components.uses_examples_common || tree.includes_examples_common;
+    let mut inputs: Vec<(String, Vec<u8>)> = Vec::new();
+    let kconfig_paths = projbuild
+        .iter()
+        .chain(&component_kconfig)
+        .chain(&tree.sdkconfig_defaults)
+        .chain(&tree.sdkconfig);
     for p in kconfig_paths {
         inputs.push((
             p.to_string_lossy().into_owned(),
@@ -51,37 +67,39 @@ pub fn generate(
     for (k, v) in overrides {
         inputs.push((format!("--set {k}"), v.as_bytes().to_vec()));
     }
-    inputs.push(("examples".into(), vec![u8::from(app.uses_examples_common)]));
+    inputs.push(("examples".into(), vec![u8::from(uses_examples_common)]));
     let key = cache::key(&python, &[], &runtime_files, &inputs);
     let dir = cache::root().join("config").join(&key);
     let header_path = dir.join("sdkconfig.h");
-    if let Ok(header) = fs::read_to_string(&header_path) {
-        return Ok(Generated { dir, header });
+    if header_path.is_file() {
+        return Ok(Generated { dir });
     }
     static RUNS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = dir.with_extension(format!("{}.{n}.tmp", std::process::id()));
     let _ = fs::remove_dir_all(&tmp);
-    runtime::unpack_only(&tmp, |p| p.starts_with("kconfig/"))?;
+    fs::create_dir_all(&tmp).map_err(io_error(&tmp))?;
     let mut cmd = Command::new(&python);
-    cmd.arg(tmp.join(SCRIPT))
+    cmd.env("IDF_PATH", runtime_root.join("idf"))
+        .env("IDF_TARGET", "esp32")
+        .arg(runtime_root.join(SCRIPT))
         .arg("--app")
         .arg(app_dir)
         .arg("--kconfig")
-        .arg(tmp.join(KCONFIG));
-    for p in &app.projbuild {
+        .arg(runtime_root.join(KCONFIG));
+    for p in &projbuild {
         cmd.arg("--projbuild").arg(absolute(p));
     }
-    if app.uses_examples_common {
-        cmd.arg("--late").arg(tmp.join(KCONFIG_EXAMPLES));
+    if uses_examples_common {
+        cmd.arg("--late").arg(runtime_root.join(KCONFIG_EXAMPLES));
     }
-    for p in &app.component_kconfig {
+    for p in &component_kconfig {
         cmd.arg("--component").arg(absolute(p));
     }
-    for p in &app.sdkconfig_defaults {
+    for p in &tree.sdkconfig_defaults {
         cmd.arg("--defaults").arg(absolute(p));
     }
-    if let Some(p) = &app.sdkconfig {
+    if let Some(p) = &tree.sdkconfig {
         cmd.arg("--config").arg(absolute(p));
     }
     for (k, v) in overrides {
@@ -92,7 +110,9 @@ pub fn generate(
         .arg("--header")
         .arg(tmp.join("sdkconfig.h"))
         .arg("--sdkconfig")
-        .arg(tmp.join("sdkconfig"));
+        .arg(tmp.join("sdkconfig"))
+        .arg("--cmake")
+        .arg(tmp.join("sdkconfig.cmake"));
     let out = cmd.output().map_err(|source| IdfError::NoKconfig {
         message: format!("`{python}` could not be run ({source})"),
     })?;
@@ -116,12 +136,11 @@ pub fn generate(
     if !stderr.is_empty() {
         eprint!("{stderr}");
     }
-    let header = fs::read_to_string(tmp.join("sdkconfig.h")).map_err(io_error(&tmp))?;
     if fs::rename(&tmp, &dir).is_err() {
         // another build made the same configuration first: same inputs, same header
         let _ = fs::remove_dir_all(&tmp);
     }
-    Ok(Generated { dir, header })
+    Ok(Generated { dir })
 }
 
 fn absolute(p: &Path) -> PathBuf {

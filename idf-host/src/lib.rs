@@ -1,8 +1,10 @@
-//! Host build of ESP-IDF C apps: compiles an app written for the ESP32 (PlatformIO `src/` +
-//! `include/`, or ESP-IDF `main/` + `components/` with their `CMakeLists.txt`) with the system
-//! C compiler against this crate's FreeRTOS, UART, WiFi/netif/event, lwIP socket and TinyCBOR
-//! stand-ins and Debian's libcjson, into a content-addressed cache. Its configuration comes from
-//! its Kconfig files, `sdkconfig.defaults`, `sdkconfig` and [`BuildOptions::config`] through
+//! Host build of ESP-IDF C apps: builds an app written for the ESP32 (ESP-IDF's `CMakeLists.txt`
+//! project with `main/` + `components/`, or PlatformIO's `src/` + `lib/` + `include/`) with
+//! Debian's CMake and Ninja against a host ESP-IDF tree whose `project.cmake` stands in for
+//! ESP-IDF's and whose components are this crate's FreeRTOS, UART, WiFi/netif/event, lwIP
+//! socket and TinyCBOR stand-ins and Debian's libcjson, into a content-addressed cache. Its
+//! `idf_component.yml` dependencies are resolved locally; its configuration comes from its
+//! Kconfig files, `sdkconfig.defaults`, `sdkconfig` and [`BuildOptions::config`] through
 //! kconfiglib, as idf.py makes it, into `sdkconfig.h`. The executable talks to the rig through
 //! its environment: `HIL_UART_<n>` (device of `UART_NUM_n`) and `HIL_NET_MAP` (lab address
 //! rewrites).
@@ -12,6 +14,7 @@ mod cache;
 mod cmake;
 mod config;
 mod exit;
+mod manifest;
 mod runtime;
 pub mod vclock;
 
@@ -50,13 +53,15 @@ pub enum IdfError {
     NoSources { app: PathBuf },
     #[error("{}: {source}", .path.display())]
     Io { path: PathBuf, source: io::Error },
-    /// A `CMakeLists.txt` the reader does not understand (path relative to the app).
-    #[error("{}:{line}: {message}", .path.display())]
-    Project {
-        path: PathBuf,
-        line: usize,
-        message: String,
-    },
+    /// `cmake` or `ninja` could not be run.
+    #[error("`{tool}` could not be run ({source}): install cmake and ninja-build (scripts/setup)")]
+    NoCmake { tool: String, source: io::Error },
+    /// CMake stopped configuring the app: its messages, with file:line.
+    #[error("configuring {} with CMake:\n{output}", .app.display())]
+    Cmake { app: PathBuf, output: String },
+    /// An `idf_component.yml` that cannot be used (path relative to the app).
+    #[error("{}: {message}", .path.display())]
+    Manifest { path: PathBuf, message: String },
     /// kconfiglib rejected a Kconfig file or a value (its message, with file:line).
     #[error("configuring {}: {message}", .app.display())]
     Config { app: PathBuf, message: String },
@@ -105,80 +110,86 @@ impl BuildOptions {
     }
 }
 
-/// Compiles an ESP-IDF app (PlatformIO `src/`+`include/` or ESP-IDF `main/`) for the host
-/// into a cache, rebuilding when sources change; compiler errors pass through as printed.
+/// Builds an ESP-IDF app (an ESP-IDF CMake project, or PlatformIO `src/`+`include/`) for the
+/// host into a cache, rebuilding when any of its files changes; CMake's and the compiler's
+/// errors pass through as printed.
 pub fn build(app_dir: &Path) -> Result<PathBuf, IdfError> {
     build_with(app_dir, &BuildOptions::default())
 }
 
 /// [`build`] with options: configuration values applied after the app's own.
 pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, IdfError> {
-    let app = app::App::scan(app_dir)?;
-    let generated = config::generate(app_dir, &app, &options.config)?;
+    let tree = app::Tree::scan(app_dir)?;
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
-    let mut flags = vec![
-        format!("-I{}", generated.dir.display()),
-        "-include".to_string(),
-        generated.dir.join("sdkconfig.h").display().to_string(),
-    ];
-    flags.extend(app.compile_flags());
-    let mut files = app.files.clone();
-    files.push((
-        "<generated>/sdkconfig.h".into(),
-        generated.header.into_bytes(),
-    ));
-    let key = cache::key(&cc, &flags, runtime::FILES, &files);
-    let dir = cache::root().join(&key);
-    let exe = dir.join("app");
-    if exe.is_file() {
+    let mut inputs = tree.defines.clone();
+    inputs.extend(options.config.iter().map(|(k, v)| format!("--set {k}={v}")));
+    let key = cache::key(&cc, &inputs, runtime::FILES, &tree.files);
+    let entry = cache::root().join(&key);
+    let exe = entry.join("app");
+    if exe.is_file() && cache::outside_unchanged(&entry)? {
         return Ok(exe);
     }
-    let runtime_dir = dir.join("runtime");
-    runtime::unpack(&runtime_dir)?;
-    // unique per build in flight, so concurrent builds of one app never share a file
+    Command::new(&cc)
+        .arg("--version")
+        .output()
+        .map_err(|source| IdfError::NoCompiler {
+            cc: cc.clone(),
+            source,
+        })?;
+    let runtime_root = runtime::unpacked()?;
+    let idf_path = runtime_root.join("idf");
+    // unique per build in flight, so concurrent builds of one app never share a directory
     static BUILDS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!("app.{}.{n}.tmp", std::process::id()));
-    let mut cmd = Command::new(&cc);
-    cmd.args(runtime::CFLAGS)
-        .args(&flags[..3])
-        .arg(format!("-I{}", runtime_dir.join("include").display()))
-        .arg(format!("-I{}", runtime_dir.join("csrc").display()))
-        .arg(format!("-I{}", runtime::CJSON_INCLUDE))
-        .args(&flags[3..])
-        .args(&app.sources)
-        .args(runtime::SOURCES.iter().map(|s| runtime_dir.join(s)))
-        .arg("-o")
-        .arg(&tmp)
-        .args(runtime::LIBS)
-        .arg(runtime::wrap_flags());
-    let out = cmd.output().map_err(|source| IdfError::NoCompiler {
-        cc: cc.clone(),
-        source,
-    })?;
-    let output = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    if !out.status.success() {
-        let _ = fs::remove_file(&tmp);
-        let hint = if Path::new(runtime::CJSON_INCLUDE).join("cJSON.h").is_file() {
-            String::new()
-        } else {
-            " (cJSON.h is missing: run scripts/setup to install libcjson-dev)".to_string()
-        };
-        return Err(IdfError::Compile {
-            app: app_dir.to_path_buf(),
-            cc,
-            status: exit::describe_exit(out.status),
-            output,
-            hint,
+    let work = cache::root()
+        .join("work")
+        .join(format!("{key}.{}.{n}", std::process::id()));
+    let _ = fs::remove_dir_all(&work);
+    let result =
+        build_in(app_dir, &tree, &work, &idf_path, &cc, options).and_then(|(built, outside)| {
+            fs::create_dir_all(&entry).map_err(io_error(&entry))?;
+            cache::record_outside(&entry, &outside)?;
+            fs::rename(&built, &exe).map_err(io_error(&exe))
         });
-    }
-    if !output.is_empty() {
-        eprint!("{output}");
-    }
-    fs::rename(&tmp, &exe).map_err(io_error(&exe))?;
-    Ok(exe)
+    let _ = fs::remove_dir_all(&work);
+    result.map(|()| exe)
+}
+
+/// Configures (discover: components and their manifests' dependencies until none is new;
+/// Kconfig; generate) and builds the app in `work`: the executable and the component
+/// directories outside the app and the host tree.
+fn build_in(
+    app_dir: &Path,
+    tree: &app::Tree,
+    work: &Path,
+    idf_path: &Path,
+    cc: &str,
+    options: &BuildOptions,
+) -> Result<(PathBuf, Vec<PathBuf>), IdfError> {
+    let app_abs = std::path::absolute(app_dir).unwrap_or_else(|_| app_dir.to_path_buf());
+    let project = cmake::Project::new(&app_abs, work, idf_path, cc, &tree.defines)?;
+    let mut deps: Vec<PathBuf> = Vec::new();
+    let components = loop {
+        let components = project.configure(cmake::Stage::Discover, &deps)?;
+        let found = manifest::dependencies(&app_abs, &components.dirs(), idf_path)?;
+        if found.iter().all(|d| deps.contains(d)) {
+            break components;
+        }
+        deps = found;
+    };
+    let runtime_root = idf_path.parent().unwrap_or(idf_path);
+    let generated = config::generate(app_dir, tree, &components, runtime_root, &options.config)?;
+    project.configure(
+        cmake::Stage::Generate {
+            sdkconfig_dir: &generated.dir,
+        },
+        &deps,
+    )?;
+    let built = project.build()?;
+    let outside = components
+        .dirs()
+        .into_iter()
+        .filter(|d| !d.starts_with(&app_abs) && !d.starts_with(runtime_root))
+        .collect();
+    Ok((built, outside))
 }

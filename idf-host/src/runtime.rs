@@ -1,10 +1,12 @@
-//! The host runtime (C headers under `include/`, implementation under `csrc/`), embedded in the
-//! crate so a build needs nothing but the compiler, and the flags it is compiled with.
+//! The host runtime (C headers under `include/`, implementation under `csrc/`, the Kconfig tree
+//! under `kconfig/`) and the host's ESP-IDF tree (`idf/`: `tools/cmake/project.cmake` and
+//! `examples/common_components/`), embedded in the crate and unpacked into the cache, so a
+//! build needs nothing but the compiler, CMake and Ninja; and the flags apps are compiled with.
 
 use std::fs;
-use std::path::Path;
+use std::path::PathBuf;
 
-use crate::IdfError;
+use crate::{cache, IdfError};
 
 /// Every runtime file, by path relative to the crate: (path, contents).
 pub const FILES: &[(&str, &str)] = &[
@@ -49,6 +51,26 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/vnet_rx.c", include_str!("../csrc/vnet_rx.c")),
     ("csrc/vnet_sock.h", include_str!("../csrc/vnet_sock.h")),
     ("csrc/wifi.c", include_str!("../csrc/wifi.c")),
+    (
+        "idf/examples/common_components/env_caps/esp32/Kconfig.env_caps",
+        include_str!("../idf/examples/common_components/env_caps/esp32/Kconfig.env_caps"),
+    ),
+    (
+        "idf/examples/common_components/protocol_examples_common/CMakeLists.txt",
+        include_str!("../idf/examples/common_components/protocol_examples_common/CMakeLists.txt"),
+    ),
+    (
+        "idf/tools/cmake/build.cmake",
+        include_str!("../idf/tools/cmake/build.cmake"),
+    ),
+    (
+        "idf/tools/cmake/component.cmake",
+        include_str!("../idf/tools/cmake/component.cmake"),
+    ),
+    (
+        "idf/tools/cmake/project.cmake",
+        include_str!("../idf/tools/cmake/project.cmake"),
+    ),
     ("include/cbor.h", include_str!("../include/cbor.h")),
     (
         "include/driver/gpio.h",
@@ -265,32 +287,36 @@ pub fn wrap_flags() -> String {
     flag
 }
 
-/// Writes the runtime files under `dir` (idempotent: same content, same cache key).
-pub fn unpack(dir: &Path) -> Result<(), IdfError> {
-    unpack_only(dir, |_| true)
-}
-
-/// Writes the runtime files whose path passes `keep` under `dir`.
-pub fn unpack_only(dir: &Path, keep: impl Fn(&str) -> bool) -> Result<(), IdfError> {
-    for (rel, text) in FILES.iter().filter(|(p, _)| keep(p)) {
-        let path = dir.join(rel);
+/// The runtime unpacked in the cache (`<cache>/runtime/<hash of its files>`; its `idf/` is the
+/// `IDF_PATH` of builds), written once: a directory made complete and then renamed into place.
+pub fn unpacked() -> Result<PathBuf, IdfError> {
+    let root = cache::root()
+        .join("runtime")
+        .join(cache::key("", &[], FILES, &[]));
+    if root.is_dir() {
+        return Ok(root);
+    }
+    static UNPACKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = UNPACKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = root.with_extension(format!("{}.{n}.tmp", std::process::id()));
+    for (rel, text) in FILES {
+        let path = tmp.join(rel);
         if let Some(parent) = path.parent() {
             fs::create_dir_all(parent).map_err(crate::io_error(parent))?;
         }
-        if fs::read_to_string(&path)
-            .map(|t| t == *text)
-            .unwrap_or(false)
-        {
-            continue;
-        }
         fs::write(&path, text).map_err(crate::io_error(&path))?;
     }
-    Ok(())
+    if fs::rename(&tmp, &root).is_err() {
+        // another build unpacked the same files first
+        let _ = fs::remove_dir_all(&tmp);
+    }
+    Ok(root)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     fn on_disk(dir: &Path, out: &mut Vec<String>) {
         for entry in fs::read_dir(dir).unwrap() {
@@ -313,6 +339,7 @@ mod tests {
     fn every_runtime_file_is_embedded() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut files = Vec::new();
+        on_disk(&root.join("idf"), &mut files);
         on_disk(&root.join("kconfig"), &mut files);
         on_disk(&root.join("include"), &mut files);
         on_disk(&root.join("csrc"), &mut files);

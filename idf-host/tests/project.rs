@@ -1,64 +1,226 @@
-//! ESP-IDF project structure: main/CMakeLists.txt's and components' idf_component_register
-//! calls decide what is compiled (a stray .c that would not compile stays out), components bring
-//! their include dirs and Kconfig, and what the reader does not understand is an error naming
-//! file:line.
+//! ESP-IDF project structure, built by the real CMake: main/CMakeLists.txt's and components'
+//! idf_component_register calls decide what is compiled (a stray .c that would not compile stays
+//! out), components bring their include dirs and Kconfig, CMake logic (set, if, foreach,
+//! functions, build properties, ${COMPONENT_LIB}, EMBED_FILES, project_include.cmake,
+//! EXTRA_COMPONENT_DIRS) works as on ESP-IDF, idf_component.yml dependencies resolve locally,
+//! PlatformIO projects build, and CMake's, the requirement check's and the manifest's errors name
+//! the file.
 
 mod common;
 
 use std::fs;
+use std::path::{Path, PathBuf};
 
-use idf_host::{build, IdfError};
+use idf_host::{build, build_with, BuildOptions, IdfError};
+
+fn run(exe: &Path) -> String {
+    let out = std::process::Command::new(exe).output().unwrap();
+    assert!(out.status.success(), "{out:?}");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// A scratch app with main/app.c, fresh for each call.
+fn scratch(tag: &str) -> PathBuf {
+    let app = std::env::temp_dir().join(format!("idf-host-project-{}-{tag}", std::process::id()));
+    let _ = fs::remove_dir_all(&app);
+    fs::create_dir_all(app.join("main")).unwrap();
+    fs::write(app.join("main/app.c"), "void app_main(void) {}\n").unwrap();
+    app
+}
 
 #[test]
 fn only_listed_sources_are_compiled_and_components_bring_their_kconfig() {
     let exe = common::build("component");
-    let out = std::process::Command::new(&exe).output().unwrap();
-    assert!(out.status.success(), "{out:?}");
     // 358 ticks per rev on both wheels at 32 mm diameter: one revolution, 100.5 mm
     assert_eq!(
-        String::from_utf8_lossy(&out.stdout),
+        run(&exe),
         "wheel_base_mm=96\ndistance_mm=100.5\nsmoothed=12.50\n"
     );
-    let with = idf_host::build_with(
+    let with = build_with(
         &common::app_dir("component"),
-        &idf_host::BuildOptions {
+        &BuildOptions {
             config: vec![("CONFIG_ODOMETRY_WHEEL_BASE_MM".into(), "85".into())],
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));
-    let out = std::process::Command::new(&with).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stdout).starts_with("wheel_base_mm=85\n"));
+    assert!(run(&with).starts_with("wheel_base_mm=85\n"));
 }
 
 #[test]
-fn what_the_reader_does_not_understand_is_named() {
-    let app = std::env::temp_dir().join(format!("idf-host-project-{}", std::process::id()));
+fn cmake_logic_build_properties_component_lib_and_embedded_files_work() {
+    let exe = common::build("cmake_project");
+    assert_eq!(
+        run(&exe),
+        "target: esp32\n\
+         parts: alpha beta\n\
+         sources: 4, component: main, idf: v5.2-hil\n\
+         build property: 7\n\
+         blob: 5 bytes, first 0x01, last 0xfe\n\
+         hello: 23 bytes + NUL, length 23: hello from a text file\n\
+         gauge: 130\n"
+    );
+    // a CONFIG_ value seen by the component's CMakeLists.txt (if(CONFIG_GAUGE_SCALE GREATER 5))
+    let big = build_with(
+        &common::app_dir("cmake_project"),
+        &BuildOptions {
+            config: vec![("CONFIG_GAUGE_SCALE".into(), "6".into())],
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(run(&big).ends_with("gauge: 161\n"), "{}", run(&big));
+}
+
+#[test]
+fn manifest_dependencies_env_caps_and_rules_resolve_locally() {
+    let app = common::app_dir("manifest");
+    let exe = common::build("manifest");
+    assert_eq!(
+        run(&exe),
+        "gpio range: 0..39 (out 33)\nled gpio: 25\nblinker: 500\nexample_connect: wifi\n"
+    );
+    // env_caps' range applies: 34 is past ENV_GPIO_OUT_RANGE_MAX
+    let err = build_with(
+        &app,
+        &BuildOptions {
+            config: vec![("CONFIG_APP_LED_GPIO".into(), "34".into())],
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, IdfError::Config { .. }), "{err}");
+    assert!(
+        err.to_string()
+            .contains("CONFIG_APP_LED_GPIO=34 not applied"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_platformio_project_builds_its_src_lib_and_include() {
+    let exe = common::build("platformio");
+    // a ring of 4 after pushing 1..6 holds 5 6 3 4
+    assert_eq!(run(&exe), "agent 3 of robotat: ring sum 18\n");
+}
+
+#[test]
+fn a_platformio_glob_main_component_builds() {
+    // PlatformIO's espidf template: src/CMakeLists.txt globbing the sources
+    let app = std::env::temp_dir().join(format!("idf-host-project-{}-glob", std::process::id()));
     let _ = fs::remove_dir_all(&app);
-    fs::create_dir_all(app.join("main")).unwrap();
-    fs::write(app.join("main/app.c"), "void app_main(void) {}\n").unwrap();
-    let cases = [
-        (
-            "# glob like PlatformIO's template\nFILE(GLOB_RECURSE app_sources ${CMAKE_SOURCE_DIR}/src/*.*)\nidf_component_register(SRCS ${app_sources})\n",
-            "main/CMakeLists.txt:2: `FILE(…)` is not supported",
-        ),
-        (
-            "idf_component_register(SRCS \"app.c\"\n    INCLUDE_DIRS ${extra})\n",
-            "main/CMakeLists.txt:2: the CMake variable ${extra} is not supported",
-        ),
-        (
-            "idf_component_register(SRCS \"app.c\" \"missing.c\")\n",
-            "main/CMakeLists.txt:1: SRCS `missing.c`: no such file",
-        ),
-        (
-            "idf_component_register(SRCS \"app.c\" EMBED_TXTFILES cert.pem)\n",
-            "main/CMakeLists.txt:1: EMBED_TXTFILES is not supported",
-        ),
-    ];
-    for (text, expected) in cases {
-        fs::write(app.join("main/CMakeLists.txt"), text).unwrap();
-        let err = build(&app).unwrap_err();
-        assert!(matches!(err, IdfError::Project { .. }), "{err}");
-        assert!(err.to_string().starts_with(expected), "{err}");
-    }
+    fs::create_dir_all(app.join("src")).unwrap();
+    fs::write(
+        app.join("CMakeLists.txt"),
+        "cmake_minimum_required(VERSION 3.16.0)\ninclude($ENV{IDF_PATH}/tools/cmake/project.cmake)\nproject(glob)\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("src/CMakeLists.txt"),
+        "FILE(GLOB_RECURSE app_sources ${CMAKE_SOURCE_DIR}/src/*.*)\nidf_component_register(SRCS ${app_sources})\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("src/main.c"),
+        "#include <stdio.h>\nint twice(int);\nvoid app_main(void) { printf(\"%d\\n\", twice(21)); }\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("src/twice.c"),
+        "int twice(int x) { return 2 * x; }\n",
+    )
+    .unwrap();
+    let exe = build(&app).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(run(&exe), "42\n");
+    let _ = fs::remove_dir_all(app);
+}
+
+#[test]
+fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
+    let app = scratch("errors");
+    // CMake's own message, with file:line
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "set(srcs \"app.c\")\nif(srcs\nidf_component_register(SRCS ${srcs})\n",
+    )
+    .unwrap();
+    let err = build(&app).unwrap_err();
+    assert!(matches!(err, IdfError::Cmake { .. }), "{err}");
+    let text = err.to_string();
+    assert!(
+        text.contains("main/CMakeLists.txt:2") && text.contains("Parse error"),
+        "{text}"
+    );
+
+    // a requirement that is neither the app's nor ESP-IDF's
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "idf_component_register(SRCS \"app.c\"\n                       PRIV_REQUIRES esp_timer nonesuch)\n",
+    )
+    .unwrap();
+    let err = build(&app).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, IdfError::Cmake { .. }), "{text}");
+    assert!(
+        text.contains("main/CMakeLists.txt: component `main` requires `nonesuch`, which is neither a component of this app (main) nor one of ESP-IDF's")
+            && text.contains("main/CMakeLists.txt:1 (idf_component_register)"),
+        "{text}"
+    );
+
+    // a source file that is not there: CMake says so
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "idf_component_register(SRCS \"app.c\" \"missing.c\")\n",
+    )
+    .unwrap();
+    let text = build(&app).unwrap_err().to_string();
+    assert!(text.contains("missing.c"), "{text}");
+
+    // a registry dependency cannot be fetched: the error says how to use a local copy
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "idf_component_register(SRCS \"app.c\" PRIV_REQUIRES led_strip)\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("main/idf_component.yml"),
+        "dependencies:\n  espressif/led_strip: \"^2.4.1\"\n",
+    )
+    .unwrap();
+    let err = build(&app).unwrap_err();
+    assert!(matches!(err, IdfError::Manifest { .. }), "{err}");
+    assert!(
+        err.to_string().starts_with(
+            "main/idf_component.yml: dependency `espressif/led_strip` comes from the ESP Component Registry, which the host build cannot fetch"
+        ) && err.to_string().contains("override_path"),
+        "{err}"
+    );
+    // ... and with override_path to a local copy it builds
+    fs::create_dir_all(app.join("components/led_strip")).unwrap();
+    fs::write(
+        app.join("components/led_strip/CMakeLists.txt"),
+        "idf_component_register(SRCS \"led_strip.c\")\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("components/led_strip/led_strip.c"),
+        "int led_strip_count(void) { return 8; }\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("main/idf_component.yml"),
+        "dependencies:\n  espressif/led_strip:\n    version: \"^2.4.1\"\n    override_path: \"../components/led_strip\"\n",
+    )
+    .unwrap();
+    build(&app).unwrap_or_else(|e| panic!("{e}"));
+
+    // an idf: constraint ESP-IDF 5.2 does not meet
+    fs::write(
+        app.join("main/idf_component.yml"),
+        "dependencies:\n  idf: \">=6.0\"\n",
+    )
+    .unwrap();
+    let err = build(&app).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "main/idf_component.yml: `idf: >=6.0`: the host layer is ESP-IDF 5.2.0"
+    );
     let _ = fs::remove_dir_all(app);
 }

@@ -1,0 +1,205 @@
+//! ESP-IDF's component manifests (`idf_component.yml`, read with yaml-rust2): the `dependencies:`
+//! of every component, as the IDF Component Manager resolves them, for a host without the
+//! registry. Local ones (`path:`, `override_path:`; `${IDF_PATH}` is the host's tree, whose
+//! `examples/common_components/` holds `protocol_examples_common` and `env_caps`) become
+//! components of the build, transitively; `rules:` (`if: "target in [esp32, …]"`,
+//! `if: "idf_version >=5.0"`) are evaluated for an esp32 on ESP-IDF 5.2; `idf:` is a version
+//! constraint checked against 5.2; registry and git dependencies cannot be fetched and are an
+//! error naming the dependency and how to use a local copy.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use yaml_rust2::{Yaml, YamlLoader};
+
+use crate::{io_error, IdfError};
+
+/// The ESP-IDF version the host layer implements, for `idf:` and `idf_version` rules.
+const IDF_VERSION: semver::Version = semver::Version::new(5, 2, 0);
+
+/// The manifest's file name in a component directory.
+pub const MANIFEST: &str = "idf_component.yml";
+
+/// The directories of the local dependencies of `components` (and of those dependencies'
+/// own), in the order first named; `idf_path` stands for `${IDF_PATH}`.
+pub fn dependencies(
+    app_dir: &Path,
+    components: &[PathBuf],
+    idf_path: &Path,
+) -> Result<Vec<PathBuf>, IdfError> {
+    let mut found: Vec<PathBuf> = Vec::new();
+    let mut queue: Vec<PathBuf> = components.to_vec();
+    let mut read: Vec<PathBuf> = Vec::new();
+    while let Some(dir) = queue.first().cloned() {
+        queue.remove(0);
+        if read.contains(&dir) {
+            continue;
+        }
+        read.push(dir.clone());
+        let path = dir.join(MANIFEST);
+        if !path.is_file() {
+            continue;
+        }
+        let text = fs::read_to_string(&path).map_err(io_error(&path))?;
+        let shown = path.strip_prefix(app_dir).unwrap_or(&path).to_path_buf();
+        let error = |message: String| IdfError::Manifest {
+            path: shown.clone(),
+            message,
+        };
+        for dep in local_dependencies(&text, &dir, idf_path).map_err(error)? {
+            if !found.contains(&dep) {
+                found.push(dep.clone());
+                queue.push(dep);
+            }
+        }
+    }
+    Ok(found)
+}
+
+/// The local dependency directories one manifest (in `dir`) names, or why it cannot be used.
+fn local_dependencies(text: &str, dir: &Path, idf_path: &Path) -> Result<Vec<PathBuf>, String> {
+    let docs = YamlLoader::load_from_str(text).map_err(|e| {
+        format!(
+            "line {}: {}",
+            e.marker().line(),
+            e.to_string().split(" at ").next().unwrap_or_default()
+        )
+    })?;
+    let Some(doc) = docs.first() else {
+        return Ok(Vec::new());
+    };
+    let deps = match &doc["dependencies"] {
+        Yaml::BadValue | Yaml::Null => return Ok(Vec::new()),
+        Yaml::Hash(h) => h,
+        _ => return Err("`dependencies` is not a mapping".into()),
+    };
+    let mut out = Vec::new();
+    for (key, spec) in deps {
+        let name = key
+            .as_str()
+            .ok_or_else(|| "a dependency name is not a string".to_string())?;
+        if name == "idf" {
+            let version = match spec {
+                Yaml::Hash(_) => spec["version"].as_str().unwrap_or("*"),
+                _ => spec.as_str().unwrap_or("*"),
+            };
+            if !version_matches(version)? {
+                return Err(format!(
+                    "`idf: {version}`: the host layer is ESP-IDF {IDF_VERSION}"
+                ));
+            }
+            continue;
+        }
+        if !rules_hold(name, spec)? {
+            continue;
+        }
+        let local = ["override_path", "path"]
+            .iter()
+            .find_map(|k| spec[*k].as_str().map(|p| (*k, p)));
+        match local {
+            Some((kind, path)) => {
+                let expanded = path
+                    .replace("${IDF_PATH}", &idf_path.to_string_lossy())
+                    .replace("$IDF_PATH", &idf_path.to_string_lossy());
+                let target = dir.join(expanded);
+                if !target.is_dir() {
+                    return Err(format!(
+                        "dependency `{name}`: {kind} `{path}` is not a directory"
+                    ));
+                }
+                out.push(std::path::absolute(&target).unwrap_or(target));
+            }
+            None => {
+                let what = if spec["git"].as_str().is_some() {
+                    "a git repository"
+                } else {
+                    "the ESP Component Registry"
+                };
+                let short = name.rsplit('/').next().unwrap_or(name);
+                return Err(format!(
+                    "dependency `{name}` comes from {what}, which the host build cannot fetch: \
+                     download a copy (e.g. into components/{short}) and point at it with \
+                     `override_path: \"../components/{short}\"` (relative to this manifest's \
+                     directory), or drop the dependency"
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Whether every `rules:` entry of a dependency holds (`if:` conditions on `target` and
+/// `idf_version`).
+fn rules_hold(name: &str, spec: &Yaml) -> Result<bool, String> {
+    let Some(rules) = spec["rules"].as_vec() else {
+        return Ok(true);
+    };
+    for rule in rules {
+        let Some(cond) = rule["if"].as_str() else {
+            return Err(format!("dependency `{name}`: a rule without `if:`"));
+        };
+        if !condition(cond).map_err(|e| format!("dependency `{name}`: rule `{cond}`: {e}"))? {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// `target in [a, b]`, `target not in […]`, `target == x`, `target != x`, `idf_version <spec>`.
+fn condition(cond: &str) -> Result<bool, String> {
+    let cond = cond.trim();
+    if let Some(rest) = cond.strip_prefix("idf_version") {
+        return version_matches(rest.trim());
+    }
+    let Some(rest) = cond.strip_prefix("target") else {
+        return Err("only `target` and `idf_version` conditions are understood".into());
+    };
+    let rest = rest.trim();
+    let list = |s: &str| -> Vec<String> {
+        s.trim()
+            .trim_start_matches('[')
+            .trim_end_matches(']')
+            .split(',')
+            .map(|t| t.trim().trim_matches(['"', '\'']).to_string())
+            .filter(|t| !t.is_empty())
+            .collect()
+    };
+    let (negated, targets) = if let Some(r) = rest.strip_prefix("not in") {
+        (true, list(r))
+    } else if let Some(r) = rest.strip_prefix("in") {
+        (false, list(r))
+    } else if let Some(r) = rest.strip_prefix("==") {
+        (false, list(r))
+    } else if let Some(r) = rest.strip_prefix("!=") {
+        (true, list(r))
+    } else {
+        return Err("expected `in`, `not in`, `==` or `!=` after `target`".into());
+    };
+    Ok(targets.iter().any(|t| t == "esp32") != negated)
+}
+
+/// Whether ESP-IDF 5.2 satisfies a version constraint (`>=4.1`, `^5`, `~5.1`, `>=5.0,<6`, `*`).
+fn version_matches(spec: &str) -> Result<bool, String> {
+    let spec = spec.trim().replace("==", "=");
+    let req = semver::VersionReq::parse(&spec)
+        .map_err(|e| format!("`{spec}` is not a version constraint ({e})"))?;
+    Ok(req.matches(&IDF_VERSION))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rules_are_evaluated_for_an_esp32_on_idf_5_2() {
+        assert_eq!(condition("target in [esp32, esp32s3]"), Ok(true));
+        assert_eq!(condition("target in [\"esp32c3\"]"), Ok(false));
+        assert_eq!(condition("target not in [esp32c3, esp32h2]"), Ok(true));
+        assert_eq!(condition("target != esp32"), Ok(false));
+        assert_eq!(condition("idf_version >=5.0"), Ok(true));
+        assert_eq!(condition("idf_version <5.1"), Ok(false));
+        assert!(condition("$CONFIG{FOO} == 1").is_err());
+        assert_eq!(version_matches(">=4.1,<6"), Ok(true));
+        assert_eq!(version_matches("^5.3"), Ok(false));
+    }
+}

@@ -1,0 +1,3 @@
+const char *esp32_only(void);
+const char *part_alpha(void);
+const char *part_beta(void);

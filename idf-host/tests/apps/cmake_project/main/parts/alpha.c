@@ -1,0 +1,2 @@
+#include "parts.h"
+const char *part_alpha(void) { return "alpha"; }

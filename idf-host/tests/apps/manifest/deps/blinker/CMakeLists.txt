@@ -1,0 +1,1 @@
+idf_component_register(SRCS "blinker.c" INCLUDE_DIRS include PRIV_REQUIRES helper)

@@ -1,0 +1,4 @@
+version: "1.0.0"
+dependencies:
+  helper:
+    path: ../helper

@@ -1,0 +1,2 @@
+/* an example of the library: not part of the build */
+#error examples are not built

@@ -1,0 +1,2 @@
+void ring_push(int v);
+int ring_sum(void);
