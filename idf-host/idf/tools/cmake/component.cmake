@@ -202,8 +202,9 @@ function(idf_component_register)
 endfunction()
 
 # A directory without a CMakeLists.txt (PlatformIO's src/ and lib/*, or such a component):
-# every .c under it but examples, tests and build output; `dir`, `dir/include` and, with
-# `with_src`, `dir/src` are include directories of the whole app (`__HIL_GLOBAL_INCLUDES`).
+# every .c under it but examples, tests and build output, all linked (WHOLE_ARCHIVE); `dir`,
+# `dir/include` and, with `with_src`, `dir/src` are include directories of the whole app
+# (`__HIL_GLOBAL_INCLUDES`).
 function(__hil_legacy_include_dirs dir with_src)
     foreach(sub "" "/include")
         if(IS_DIRECTORY "${dir}${sub}")
@@ -231,4 +232,6 @@ function(__hil_legacy_component name dir)
         add_library(__idf_${name} INTERFACE)
     endif()
     add_library(idf::${name} ALIAS __idf_${name})
+    # every object linked, as the host build always did with such directories
+    idf_component_set_property(${name} WHOLE_ARCHIVE ON)
 endfunction()
