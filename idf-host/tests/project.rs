@@ -224,3 +224,57 @@ fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
     );
     let _ = fs::remove_dir_all(app);
 }
+
+#[test]
+fn a_component_outside_the_app_is_part_of_the_cache() {
+    let root =
+        std::env::temp_dir().join(format!("idf-host-project-{}-outside", std::process::id()));
+    let _ = fs::remove_dir_all(&root);
+    let app = root.join("app");
+    fs::create_dir_all(app.join("main")).unwrap();
+    fs::create_dir_all(root.join("shared/value")).unwrap();
+    fs::write(
+        app.join("CMakeLists.txt"),
+        "cmake_minimum_required(VERSION 3.16)\nset(EXTRA_COMPONENT_DIRS ../shared)\ninclude($ENV{IDF_PATH}/tools/cmake/project.cmake)\nproject(outside)\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "idf_component_register(SRCS \"app.c\" PRIV_REQUIRES value)\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("main/app.c"),
+        "#include <stdio.h>\nint value(void);\nvoid app_main(void) { printf(\"%d\\n\", value()); }\n",
+    )
+    .unwrap();
+    fs::write(
+        root.join("shared/value/CMakeLists.txt"),
+        "idf_component_register(SRCS \"value.c\")\n",
+    )
+    .unwrap();
+    fs::write(
+        root.join("shared/value/value.c"),
+        "int value(void) { return 1; }\n",
+    )
+    .unwrap();
+    let first = build(&app).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(run(&first), "1\n");
+    let built = fs::metadata(&first).unwrap().modified().unwrap();
+    let again = build(&app).unwrap();
+    assert_eq!(again, first);
+    assert_eq!(
+        fs::metadata(&again).unwrap().modified().unwrap(),
+        built,
+        "unchanged: not rebuilt"
+    );
+    // the app's tree is unchanged, the component outside it is not: rebuilt
+    fs::write(
+        root.join("shared/value/value.c"),
+        "int value(void) { return 2; }\n",
+    )
+    .unwrap();
+    let changed = build(&app).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(run(&changed), "2\n");
+    let _ = fs::remove_dir_all(root);
+}
