@@ -104,7 +104,7 @@ impl Project {
             .arg(&self.source)
             .arg("-B")
             .arg(&self.build)
-            .args(["-G", "Ninja", "-Wno-dev"])
+            .args(["-G", "Ninja", "-Wno-dev", "--no-warn-unused-cli"])
             .arg(list_define("HIL_C_FLAGS", runtime::CFLAGS))
             .arg(list_define("HIL_DEFINES", &self.defines))
             .arg(list_define("HIL_RUNTIME_SOURCES", runtime::SOURCES))
