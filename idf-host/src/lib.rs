@@ -121,7 +121,11 @@ pub fn build(app_dir: &Path) -> Result<PathBuf, IdfError> {
 pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, IdfError> {
     let tree = app::Tree::scan(app_dir)?;
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
-    let mut inputs = tree.defines.clone();
+    // what the build is given beyond the files: the runtime's flags, the app's defines, options
+    let mut inputs: Vec<String> = runtime::CFLAGS.iter().map(|f| f.to_string()).collect();
+    inputs.extend(runtime::LIBS.iter().map(|f| f.to_string()));
+    inputs.push(runtime::wrap_flags());
+    inputs.extend(tree.defines.iter().cloned());
     inputs.extend(options.config.iter().map(|(k, v)| format!("--set {k}={v}")));
     let key = cache::key(&cc, &inputs, runtime::FILES, &tree.files);
     let entry = cache::root().join(&key);
