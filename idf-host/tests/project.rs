@@ -164,6 +164,18 @@ fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
         "{text}"
     );
 
+    // a component for other chips
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "idf_component_register(SRCS \"app.c\" REQUIRED_IDF_TARGETS esp32c3 esp32s3)\n",
+    )
+    .unwrap();
+    let text = build(&app).unwrap_err().to_string();
+    assert!(
+        text.contains("main/CMakeLists.txt: component `main` supports only esp32c3, esp32s3; the host build is esp32"),
+        "{text}"
+    );
+
     // a source file that is not there: CMake says so
     fs::write(
         app.join("main/CMakeLists.txt"),
@@ -277,4 +289,37 @@ fn a_component_outside_the_app_is_part_of_the_cache() {
     let changed = build(&app).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(run(&changed), "2\n");
     let _ = fs::remove_dir_all(root);
+}
+
+#[test]
+fn whole_archive_links_every_object_and_an_unreferenced_one_stays_out() {
+    let app = scratch("whole");
+    fs::write(
+        app.join("main/app.c"),
+        "#include <stdio.h>\nvoid app_main(void) { printf(\"main\\n\"); }\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("main/CMakeLists.txt"),
+        "idf_component_register(SRCS \"app.c\")\n",
+    )
+    .unwrap();
+    for (name, whole) in [("hook", " WHOLE_ARCHIVE"), ("unused", "")] {
+        let dir = app.join("components").join(name);
+        fs::create_dir_all(&dir).unwrap();
+        fs::write(
+            dir.join("CMakeLists.txt"),
+            format!("idf_component_register(SRCS \"{name}.c\"{whole})\n"),
+        )
+        .unwrap();
+        // nothing calls into either: only a constructor says whether the object was linked
+        fs::write(
+            dir.join(format!("{name}.c")),
+            format!("#include <stdio.h>\n__attribute__((constructor)) static void linked(void) {{ printf(\"{name} linked\\n\"); }}\n"),
+        )
+        .unwrap();
+    }
+    let exe = build(&app).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(run(&exe), "hook linked\nmain\n");
+    let _ = fs::remove_dir_all(app);
 }
