@@ -241,7 +241,12 @@ fn shipped(path: &str) -> Scenario {
 
 #[test]
 fn the_shipped_fleet_scenarios_pass() {
-    for name in ["obelisco-crossing", "reforma-convoy", "fleet-20"] {
+    for name in [
+        "obelisco-crossing",
+        "reforma-convoy",
+        "fleet-20",
+        "idf-fleet",
+    ] {
         let summary = shipped(&format!("scenarios/{name}.toml")).run().unwrap();
         assert_eq!(
             summary.verdict,
@@ -330,4 +335,26 @@ fn the_readme_fleet_example_is_a_scenario() {
     let taxi = s.file.for_robot(1);
     assert_eq!(taxi.firmware.agent, 7);
     assert_eq!(taxi.faults.serial.byte_drop_probability, 0.01);
+}
+
+#[test]
+fn each_copy_of_an_app_is_built_with_its_own_rigid_body() {
+    let dir = out_dir("fleet-idf");
+    let summary = shipped("scenarios/idf-fleet.toml")
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    assert_eq!(summary.verdict, Verdict::Passed, "{}", summary.cause);
+    // app-a asked the Robotat for body 2, app-b for body 3 (the field app asks for 125)
+    for (name, id) in [("app-a", 2), ("app-b", 3)] {
+        let asked: std::collections::BTreeSet<u64> = trace_text(&dir)
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|s| s["robot"] == name)
+            .flat_map(|s| s["mocap"].as_array().cloned().unwrap_or_default())
+            .flat_map(|m| m["reply"]["bodies"].as_array().cloned().unwrap_or_default())
+            .filter_map(|b| b["id"].as_u64())
+            .collect();
+        assert_eq!(asked, [id].into(), "{name} asked for {asked:?}");
+    }
 }

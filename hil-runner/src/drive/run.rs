@@ -102,7 +102,10 @@ impl Scenario {
                 RobotFirmware::Parked => OnboardFirmware::Parked,
                 RobotFirmware::Target(FirmwareTarget::Reference) => OnboardFirmware::Reference,
                 RobotFirmware::Target(FirmwareTarget::Idf(dir)) => {
-                    let exe = idf_host::build(dir).map_err(|e| {
+                    let options = idf_host::BuildOptions {
+                        config: r.sdkconfig.clone(),
+                    };
+                    let exe = idf_host::build_with(dir, &options).map_err(|e| {
                         RunError::Setup(format!("idf build {}: {e}", dir.display()))
                     })?;
                     OnboardFirmware::Idf { exe, gdb: self.gdb }

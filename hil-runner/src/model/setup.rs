@@ -305,6 +305,8 @@ pub struct FleetRobot {
     pub firmware: RobotFirmware,
     /// The robot's view of the scenario: what its summary is judged by.
     pub scenario: Scenario,
+    /// An `idf:` robot's own configuration values (`[robots.sdkconfig]`).
+    pub sdkconfig: Vec<(String, String)>,
     pub setup: Setup,
 }
 
@@ -324,10 +326,15 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
         let firmware = match entry.firmware.as_deref() {
             None => RobotFirmware::Target(scenario.target.clone()),
             Some("parked") => RobotFirmware::Parked,
-            Some(word) => RobotFirmware::Target(
-                word.parse()
-                    .map_err(|e: String| at(&format!("robots[{i}].firmware"), e))?,
-            ),
+            Some(word) => match word.parse() {
+                // an app's folder, like a route, is relative to the scenario
+                Ok(FirmwareTarget::Idf(dir)) if dir.is_relative() => {
+                    let base = scenario.path.parent().unwrap_or(Path::new("."));
+                    RobotFirmware::Target(FirmwareTarget::Idf(base.join(dir)))
+                }
+                Ok(target) => RobotFirmware::Target(target),
+                Err(e) => return Err(at(&format!("robots[{i}].firmware"), e)),
+            },
         };
         let mut view = scenario.clone();
         view.file = f.for_robot(i);
@@ -347,6 +354,11 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
             agent: setup.agent,
             address: entry.address_at(i).unwrap_or_default(),
             firmware,
+            sdkconfig: entry
+                .sdkconfig
+                .iter()
+                .filter_map(|(k, v)| Some((k.clone(), scenario::sdkconfig_value(v)?)))
+                .collect(),
             scenario: view,
             setup,
         });

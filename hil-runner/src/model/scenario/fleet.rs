@@ -41,6 +41,21 @@ pub struct RobotEntry {
     pub faults: Option<RobotFaults>,
     /// Its Wi-Fi link, replacing `[network]`.
     pub network: Option<crate::model::link::NetworkSection>,
+    /// An `idf:` robot's own configuration values (`CONFIG_NAME = value`), applied after the
+    /// app's sdkconfig like `--set-config`: each robot's build of one app can differ (its
+    /// rigid-body id, say).
+    pub sdkconfig: std::collections::BTreeMap<String, toml::Value>,
+}
+
+/// A configuration value as `--set-config` takes it: strings bare, bools `y`/`n`.
+pub fn sdkconfig_value(v: &toml::Value) -> Option<String> {
+    match v {
+        toml::Value::String(s) => Some(s.clone()),
+        toml::Value::Integer(i) => Some(i.to_string()),
+        toml::Value::Float(f) => Some(f.to_string()),
+        toml::Value::Boolean(b) => Some(if *b { "y" } else { "n" }.into()),
+        _ => None,
+    }
 }
 
 /// A robot's own faults: those of its serial link.
@@ -238,6 +253,14 @@ pub fn check_robots(f: &ScenarioFile) -> Vec<Problem> {
                         ),
                     );
                 }
+            }
+        }
+        for (name, v) in &r.sdkconfig {
+            if sdkconfig_value(v).is_none() {
+                fail(
+                    format!("{key}.sdkconfig.{name}"),
+                    format!("{key}.sdkconfig.{name}: a string, number or bool"),
+                );
             }
         }
         if let Some(word) = &r.firmware {

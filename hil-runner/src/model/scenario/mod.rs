@@ -25,7 +25,9 @@ mod overrides;
 mod validation;
 
 pub use crate::error::scenario::{KeyLocations, ScenarioError};
-pub use fleet::{default_address, RobotEntry, RobotFaults, WorldSection, MAX_ROBOTS};
+pub use fleet::{
+    default_address, sdkconfig_value, RobotEntry, RobotFaults, WorldSection, MAX_ROBOTS,
+};
 pub use format::{
     Assertions, BenchSection, Control, FaultsSection, MocapSection, RemoteSection, RobotSection,
     ScenarioFile, StartPose, VerdictRules,

@@ -10,7 +10,13 @@
 
 #define ROBOTAT_SERVER_IP "192.168.50.200"
 #define ROBOTAT_SERVER_PORT 1883
+/* The Robotat rigid body this robot carries: 125 as in the field; a fleet's scenario gives each
+ * robot its own (`[robots.sdkconfig] CONFIG_ROBOTAT_AGENT_ID = 2`). */
+#ifdef CONFIG_ROBOTAT_AGENT_ID
+#define AGENT_ID CONFIG_ROBOTAT_AGENT_ID
+#else
 #define AGENT_ID 125
+#endif
 #define MARKER_YAW_OFFSET 3.2 /* rad: marker body yaw minus robot heading */
 #define ROBOTAT_TIMEOUT_MS 1000
 
