@@ -169,8 +169,12 @@ pub fn run_world(
         for (i, r) in fleet.iter().enumerate() {
             platform.poses.record(i, t, r.plant.robot.true_pose());
         }
+        // a robot with nothing due now (another robot's instant) is not stepped; its contacts
+        // wait for its next step
         for r in &mut fleet {
-            r.step(t, &mut platform);
+            if r.next_due().map_or(true, |due| due <= t) || !r.contacts.is_empty() {
+                r.step(t, &mut platform);
+            }
         }
         let interrupted = crate::io::signals::interrupted().is_some();
         // parked robots (no firmware) never end a run by themselves

@@ -113,16 +113,25 @@ impl Bodies {
         let at = |moved: &[(f64, f64)], i: usize| {
             (positions[i].0 + moved[i].0, positions[i].1 + moved[i].1)
         };
-        // the gaps before any push: separation and near misses
+        // the gaps before any push: the smallest separation, who is close, who touches
+        // (squared distances: one square root for the closest pair only)
+        let d = self.diameter_m;
         let mut touched = vec![false; self.pairs.len()];
         let mut close = false;
+        let mut closest: Option<(f64, usize, usize)> = None;
         for (pair, (i, j)) in pairs(n).enumerate() {
             let ((xi, yi), (xj, yj)) = (at(&moved, i), at(&moved, j));
-            let distance = (xj - xi).hypot(yj - yi);
-            let gap = (distance - self.diameter_m).max(0.0);
+            let d2 = (xj - xi).powi(2) + (yj - yi).powi(2);
+            if closest.map_or(true, |(c, _, _)| d2 < c) {
+                closest = Some((d2, i, j));
+            }
+            close |= d2 < (d + CLOSE_GAP_M).powi(2);
+            touched[pair] = d2 < d * d;
+        }
+        if let Some((d2, i, j)) = closest {
+            let ((xi, yi), (xj, yj)) = (at(&moved, i), at(&moved, j));
+            let gap = (d2.sqrt() - d).max(0.0);
             self.separation(t, gap, ((xi + xj) / 2.0, (yi + yj) / 2.0), i, j);
-            close |= gap < CLOSE_GAP_M;
-            touched[pair] = distance < self.diameter_m;
         }
         // push overlapping pairs apart until none overlaps (a chain settles in a few passes)
         for _ in 0..RELAXATION_PASSES {
@@ -130,17 +139,17 @@ impl Bodies {
             for (pair, (i, j)) in pairs(n).enumerate() {
                 let ((xi, yi), (xj, yj)) = (at(&moved, i), at(&moved, j));
                 let (dx, dy) = (xj - xi, yj - yi);
-                let distance = dx.hypot(dy);
-                if distance >= self.diameter_m - OVERLAP_TOLERANCE_M {
+                if dx * dx + dy * dy >= (d - OVERLAP_TOLERANCE_M).powi(2) {
                     continue;
                 }
+                let distance = dx.hypot(dy);
                 // along the centre line (any line when the centres coincide)
                 let (ux, uy) = if distance > 1e-12 {
                     (dx / distance, dy / distance)
                 } else {
                     (1.0, 0.0)
                 };
-                let push = (self.diameter_m - distance) / 2.0;
+                let push = (d - distance) / 2.0;
                 moved[i].0 -= ux * push;
                 moved[i].1 -= uy * push;
                 moved[j].0 += ux * push;
@@ -155,12 +164,13 @@ impl Bodies {
         let mut began = Vec::new();
         for (pair, (i, j)) in pairs(n).enumerate() {
             let ((xi, yi), (xj, yj)) = (at(&moved, i), at(&moved, j));
-            let gap = (xj - xi).hypot(yj - yi) - self.diameter_m;
+            let d2 = (xj - xi).powi(2) + (yj - yi).powi(2);
+            let within = |gap: f64| d2 < (d + gap).powi(2);
             let state = if touched[pair]
-                || (self.pairs[pair] == PairState::Touching && gap < CONTACT_RELEASE_M)
+                || (self.pairs[pair] == PairState::Touching && within(CONTACT_RELEASE_M))
             {
                 PairState::Touching
-            } else if gap < self.near_miss_m {
+            } else if within(self.near_miss_m) {
                 PairState::Near
             } else {
                 PairState::Apart
