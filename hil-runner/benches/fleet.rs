@@ -8,9 +8,11 @@
 //! `cargo bench -p hil-runner --bench fleet`
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use hil_runner::Scenario;
+
+mod common;
 
 /// Runs per fleet size: enough for a stable median, bounded in time.
 const RUNS: usize = 9;
@@ -40,21 +42,8 @@ fn main() {
     let exe = std::env::current_exe().expect("the bench's own path");
     for n in SIZES {
         let scenario = fleet(n);
-        let started = Instant::now();
-        let mut walls = Vec::with_capacity(RUNS);
-        let mut simulated = 0.0;
-        while walls.len() < RUNS && started.elapsed() < TIME_BOUND {
-            let t0 = Instant::now();
-            match scenario.run() {
-                Ok(summary) => simulated = summary.duration_s,
-                Err(e) => {
-                    eprintln!("{n} robots: {e}");
-                    std::process::exit(1);
-                }
-            }
-            walls.push(t0.elapsed().as_secs_f64());
-        }
-        walls.sort_by(f64::total_cmp);
+        let (walls, simulated) =
+            common::timed_runs(&format!("{n} robots"), &scenario, RUNS, TIME_BOUND);
         let median = walls[walls.len() / 2];
         let rss_mb = peak_rss_of_child(&exe, n);
         println!(

@@ -8,9 +8,11 @@
 //! `cargo bench -p hil-runner --bench virtual_clock`
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use hil_runner::{FirmwareTarget, Scenario};
+
+mod common;
 
 /// Runs per route: enough for a stable median, bounded in time.
 const RUNS: usize = 15;
@@ -48,21 +50,7 @@ fn main() {
                 std::process::exit(2);
             }
         };
-        let started = Instant::now();
-        let mut walls = Vec::with_capacity(RUNS);
-        let mut simulated = 0.0;
-        while walls.len() < RUNS && started.elapsed() < TIME_BOUND {
-            let t0 = Instant::now();
-            match scenario.run() {
-                Ok(summary) => simulated = summary.duration_s,
-                Err(e) => {
-                    eprintln!("{name}: {e}");
-                    std::process::exit(1);
-                }
-            }
-            walls.push(t0.elapsed().as_secs_f64());
-        }
-        walls.sort_by(f64::total_cmp);
+        let (walls, simulated) = common::timed_runs(name, &scenario, RUNS, TIME_BOUND);
         let median = walls[walls.len() / 2];
         println!(
             "{name:<12} {label:<10} {simulated:>10.2}  {:>14.3}  {:>11.3}  {:>10.0}x",

@@ -358,3 +358,50 @@ fn each_copy_of_an_app_is_built_with_its_own_rigid_body() {
         assert_eq!(asked, [id].into(), "{name} asked for {asked:?}");
     }
 }
+
+#[test]
+fn the_cli_places_a_fleet_error_and_refuses_what_cannot_run_yet() {
+    let dir = out_dir("fleet-cli");
+    let hil = rig_tests::binaries().join("hil-runner");
+    let run = |path: &Path, extra: &[&str]| {
+        std::process::Command::new(&hil)
+            .arg("run")
+            .arg(path)
+            .args(["-q", "--out"])
+            .arg(dir.join("out"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    // two robots on one rigid body: exit 2, file:line:col, both names
+    let path = dir.join("twins.toml");
+    std::fs::write(
+        &path,
+        "route = \"route1\"\n[[robots]]\nname = \"ana\"\nagent = 4\n\
+         [[robots]]\nname = \"beto\"\nagent = 4\n",
+    )
+    .unwrap();
+    let o = run(&path, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("twins.toml:7:1:"), "{err}");
+    assert!(
+        err.contains("\"ana\" and \"beto\" both carry rigid body 4"),
+        "{err}"
+    );
+    // a fleet on the real clock: not yet, and said so (exit 2)
+    let a = straight(&dir, "a", -1.4, 0.3, 0.4);
+    let path = fleet(&dir, &[("ana", a, 0.5, "")], "");
+    let o = run(&path, &["--clock", "real"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("virtual clock only"), "{err}");
+    // one robot overridden by name on the command line
+    let o = run(&path, &["--set", "robots.ana.speed=0.3"]);
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+            .unwrap();
+    let speed = summary["robots"][0]["feed_speed_m_s"].as_f64().unwrap();
+    assert_eq!(speed, 0.3);
+}
