@@ -405,3 +405,27 @@ fn the_cli_places_a_fleet_error_and_refuses_what_cannot_run_yet() {
     let speed = summary["robots"][0]["feed_speed_m_s"].as_f64().unwrap();
     assert_eq!(speed, 0.3);
 }
+
+#[test]
+fn a_robot_asking_for_another_robots_body_is_told() {
+    // app-a is built to ask for body 3, which is app-b's: both steer by the wrong pose
+    let dir = out_dir("fleet-wrong-body");
+    let path = root().join("fixtures/scenarios/idf-fleet.toml");
+    let s = Scenario::load_with(
+        &path,
+        &["robots.app-a.sdkconfig.CONFIG_ROBOTAT_AGENT_ID=3".into()],
+    )
+    .unwrap();
+    s.out_dir(&dir).run().unwrap();
+    let trace = trace_text(&dir);
+    let told = trace
+        .lines()
+        .find(|l| l.contains("asked for rigid body 3 (app-b's), not its own 2"))
+        .expect("no event naming the wrong body");
+    assert!(told.contains("\"robot\":\"app-a\""), "{told}");
+    assert_eq!(
+        trace.matches("asked for rigid body").count(),
+        1,
+        "said once"
+    );
+}

@@ -30,7 +30,7 @@ use crate::model::scenario::{Control, WorldSection};
 use crate::model::setup::Setup;
 use crate::model::step_events::{device_events, firmware_events};
 use crate::model::target::ClockKind;
-use crate::model::trace::TraceStep;
+use crate::model::trace::{MocapRecord, TraceStep};
 use crate::model::world::{Platform, PoseHistory, Poses};
 
 /// Polls of the firmware within one step while bytes keep arriving.
@@ -120,6 +120,10 @@ struct Robot<'a> {
     over_at: Option<Duration>,
     /// Contacts that began at this step, as events.
     contacts: Vec<String>,
+    /// The other robots' rigid bodies and names, and whether this robot was already seen
+    /// asking for one of them instead of its own.
+    others: Vec<(u32, String)>,
+    asked_for_another: bool,
 }
 
 /// Runs every robot of `robots` in one world on one clock (the virtual clock, or paced
@@ -148,9 +152,19 @@ pub fn run_world(
         .map(|r| r.name.clone().unwrap_or_default())
         .collect();
     let mut bodies = Bodies::new(names, world.robot_diameter_m, world.near_miss_m);
+    let bodies_of: Vec<(u32, String)> = robots
+        .iter()
+        .map(|r| (r.setup.agent, r.name.clone().unwrap_or_default()))
+        .collect();
     let mut fleet = Vec::with_capacity(robots.len());
     for r in robots {
-        fleet.push(Robot::start(r)?);
+        let mut robot = Robot::start(r)?;
+        robot.others = bodies_of
+            .iter()
+            .filter(|(agent, _)| *agent != robot.setup.agent)
+            .cloned()
+            .collect();
+        fleet.push(robot);
     }
     let end = first.duration;
     let mut t = Duration::ZERO;
@@ -279,6 +293,8 @@ impl<'a> Robot<'a> {
             failure: None,
             over_at: None,
             contacts: Vec::new(),
+            others: Vec::new(),
+            asked_for_another: false,
         })
     }
 
@@ -380,6 +396,12 @@ impl<'a> Robot<'a> {
         record.odometry = odometry;
         record.telemetry = step.telemetry;
         step.events.append(&mut self.contacts);
+        if !self.asked_for_another {
+            if let Some(event) = self.asked_for_another_body(&record.mocap) {
+                self.asked_for_another = true;
+                step.events.push(event);
+            }
+        }
         record.events = step.events;
         if self.over_at.is_some() {
             return;
@@ -390,6 +412,28 @@ impl<'a> Robot<'a> {
         if over || self.failure.is_some() {
             self.over_at = Some(t);
         }
+    }
+
+    /// A robot whose request names another robot's rigid body but not its own steers by
+    /// that robot's pose (a firmware built with the wrong agent id): said once, as an event.
+    fn asked_for_another_body(&self, mocap: &[MocapRecord]) -> Option<String> {
+        let own = self.setup.agent;
+        mocap.iter().find_map(|record| {
+            let MocapRecord::Reply { bodies, .. } = record else {
+                return None;
+            };
+            if bodies.iter().any(|b| b.id == own) {
+                return None;
+            }
+            let (agent, name) = self
+                .others
+                .iter()
+                .find(|(agent, _)| bodies.iter().any(|b| b.id == *agent))?;
+            Some(format!(
+                "robotat: asked for rigid body {agent} ({name}'s), not its own {own}: check \
+                 the firmware's agent id"
+            ))
+        })
     }
 
     /// Its record at the end of the world's run at `t`.
