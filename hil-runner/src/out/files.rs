@@ -114,9 +114,14 @@ impl RunOutput {
             String::new()
         };
         let p = dir.join("report.html");
+        let steps: Vec<&trace::TraceStep> = if self.others.is_empty() {
+            self.record.trace.iter().collect()
+        } else {
+            self.fleet_trace()
+        };
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
-            trace: &self.record.trace,
+            trace: &steps,
             console: self.record.console.as_deref(),
             route_svg: &route_svg,
             errors_svg: &errors_svg,

@@ -20,7 +20,8 @@ const LOG_TAIL_LINES: usize = 40;
 /// What the report shows.
 pub struct RunReport<'a> {
     pub summary: &'a Summary,
-    pub trace: &'a [TraceStep],
+    /// Every step of the run (several robots: every robot's, in time order).
+    pub trace: &'a [&'a TraceStep],
     /// The firmware's console (`firmware.log`), when it has one.
     pub console: Option<&'a str>,
     /// `route.svg` and `errors.svg` as written.
@@ -241,7 +242,7 @@ fn robots_section(h: &mut String, s: &Summary) {
     h.push_str("</section>\n");
 }
 
-fn events_section(h: &mut String, trace: &[TraceStep]) {
+fn events_section(h: &mut String, trace: &[&TraceStep]) {
     let total: usize = trace.iter().map(|s| s.events.len()).sum();
     let _ = write!(
         h,
@@ -251,11 +252,14 @@ fn events_section(h: &mut String, trace: &[TraceStep]) {
     );
     let events = trace
         .iter()
-        .flat_map(|s| s.events.iter().map(move |e| (s.t, e)));
-    for (t, e) in events.take(MAX_EVENTS) {
+        .flat_map(|s| s.events.iter().map(move |e| (s.t, s.robot.as_deref(), e)));
+    for (t, robot, e) in events.take(MAX_EVENTS) {
+        let who = robot.map_or(String::new(), |r| {
+            format!("<span class=\"robot\">{}</span> ", escape_xml(r))
+        });
         let _ = writeln!(
             h,
-            "<li><span class=\"t\">{t:9.3}</span> {}</li>",
+            "<li><span class=\"t\">{t:9.3}</span> {who}{}</li>",
             escape_xml(e)
         );
     }
