@@ -396,6 +396,17 @@ fn the_cli_places_a_fleet_error_and_refuses_what_cannot_run_yet() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("virtual clock only"), "{err}");
+    // search takes one robot's scenario for now: a fleet is refused, not searched wrongly
+    let o = std::process::Command::new(&hil)
+        .arg("search")
+        .arg(&path)
+        .args(["--budget", "5", "--out"])
+        .arg(dir.join("search"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("search takes one robot's scenario"), "{err}");
     // one robot overridden by name on the command line
     let o = run(&path, &["--set", "robots.ana.speed=0.3"]);
     assert_eq!(o.status.code(), Some(0), "{o:?}");

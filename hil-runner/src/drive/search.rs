@@ -185,6 +185,15 @@ pub fn search(req: &SearchRequest) -> Result<SearchSummary, RunError> {
     };
     std::fs::create_dir_all(&req.out).map_err(io(&req.out))?;
     let base = Scenario::load_with(&req.scenario_path, &req.overrides)?;
+    if base.file.is_fleet() {
+        // its start and route plans are the scenario's, which every robot without its own
+        // would take: all robots on one start, a collision of the search's own making
+        return Err(RunError::Config(format!(
+            "{}: search takes one robot's scenario for now, not [[robots]] (per-robot plans \
+             and shrinking robots away are not built yet)",
+            req.scenario_path.display()
+        )));
+    }
     let space = base.file.search.clone();
     let setup = crate::model::setup::Setup::resolve(&base)?;
     let log_path = req.out.join("search.jsonl");
