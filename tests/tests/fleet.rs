@@ -440,3 +440,25 @@ fn a_robot_asking_for_another_robots_body_is_told() {
         "said once"
     );
 }
+
+#[test]
+fn one_robot_hanging_is_hung_and_the_others_drive_on() {
+    let dir = out_dir("fleet-hang");
+    let a = straight(&dir, "a", -1.4, 0.3, 0.4);
+    let b = straight(&dir, "b", -1.4, 0.3, 1.18);
+    let app = root().join("idf-host/tests/apps/busy");
+    let firmware = format!("firmware = \"idf:{}\"", app.display());
+    let path = fleet(
+        &dir,
+        &[("ana", a, 0.5, ""), ("spinner", b, 0.5, &firmware)],
+        "[assertions]\ncompleted = true\n",
+    );
+    let summary = Scenario::load(&path).unwrap().run().unwrap();
+    assert_eq!(summary.verdict, Verdict::Hung, "{}", summary.to_json());
+    assert!(summary.cause.starts_with("spinner: "), "{}", summary.cause);
+    let ana = &summary.robots[0];
+    assert_eq!(ana.verdict, Verdict::Passed, "{}", ana.cause);
+    assert!(ana.completed);
+    assert_eq!(summary.robots[1].verdict, Verdict::Hung);
+    assert_eq!(hil_runner::exit_code(&summary), 3);
+}

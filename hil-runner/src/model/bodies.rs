@@ -285,6 +285,41 @@ mod tests {
     }
 
     #[test]
+    fn bodies_touching_on_a_diagonal_are_pushed_along_it() {
+        let mut b = bodies(2);
+        // 0.08 m apart along (0.6, 0.8): each pushed 8.5 mm back along that line
+        let (moved, began, _) = b.step(0.0, &[(0.0, 0.0), (0.048, 0.064)]);
+        let want = [(-0.0051, -0.0068), (0.0051, 0.0068)];
+        for (m, w) in moved.iter().zip(want) {
+            assert!(
+                (m.0 - w.0).abs() < 1e-12 && (m.1 - w.1).abs() < 1e-12,
+                "{moved:?}"
+            );
+        }
+        assert_eq!(began.len(), 1);
+        assert!((began[0].x - 0.024).abs() < 1e-12 && (began[0].y - 0.032).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_smallest_separation_is_the_closest_pair_and_the_first_of_a_tie() {
+        let mut b = bodies(3);
+        // r0–r2 are 0.1 m apart (a 3 mm gap), r0–r1 0.5 m, r1–r2 0.4 m
+        b.step(0.0, &[(0.0, 0.0), (0.3, 0.4), (0.06, 0.08)]);
+        let s = b.figures().min_separation.clone().unwrap();
+        assert_eq!(s.robots, ["r0".to_string(), "r2".to_string()]);
+        assert!((s.gap_m - 0.003).abs() < 1e-12, "{s:?}");
+        assert!(
+            (s.x - 0.03).abs() < 1e-12 && (s.y - 0.04).abs() < 1e-12,
+            "{s:?}"
+        );
+        // two pairs 0.2 m apart: the first pair in order is the one named
+        let mut b = bodies(3);
+        b.step(0.0, &[(0.0, 0.0), (0.2, 0.0), (0.4, 0.0)]);
+        let s = b.figures().min_separation.clone().unwrap();
+        assert_eq!(s.robots, ["r0".to_string(), "r1".to_string()]);
+    }
+
+    #[test]
     fn a_near_approach_is_a_near_miss_once_apart_again() {
         let mut b = bodies(2);
         b.step(0.0, &[(0.0, 0.0), (0.5, 0.0)]);
