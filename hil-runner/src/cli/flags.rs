@@ -107,6 +107,11 @@ pub(super) fn count(range: &'static FlagRange) -> impl Fn(&str) -> Result<usize,
     }
 }
 
+/// Clap's parser for `--shard I/N` (`run`, `search`): whole numbers 1 ≤ I ≤ N ≤ 1000.
+pub(super) fn shard(s: &str) -> Result<crate::model::shard::Shard, String> {
+    crate::model::shard::Shard::parse(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

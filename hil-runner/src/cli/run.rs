@@ -8,6 +8,7 @@ use super::flags;
 use super::{complain, printable, say, shell_words, timestamp, DEFAULT_VIEW};
 use crate::model::record::exit_code;
 use crate::model::scenario::Scenario;
+use crate::model::shard::Shard;
 use crate::model::target::{ClockKind, FirmwareTarget};
 
 #[derive(clap::Args)]
@@ -54,6 +55,10 @@ pub(super) struct RunArgs {
     /// With --view, a virtual-clock run goes X times as fast as the wall clock (default 1).
     #[arg(long, value_name = "X", default_value_t = 1.0, requires = "view", value_parser = flags::number(&flags::VIEW_SPEED))]
     pub(super) view_speed: f64,
+    /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): the scenarios at positions I-1, I-1+N, …
+    /// of the sorted scenario paths; writes DIR/summary.json and DIR/junit.xml for `merge`.
+    #[arg(long, value_name = "I/N", requires = "out", conflicts_with = "view", value_parser = flags::shard)]
+    pub(super) shard: Option<Shard>,
 }
 
 /// One scenario of a `run`: where it came from, the loaded scenario (or
@@ -116,7 +121,8 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         overrides.push(format!("seed={seed}"));
     }
     let files = scenario_files(&args.scenarios)?;
-    let several = files.len() > 1;
+    // a shard always writes DIR/<scenario>/, as the whole list would
+    let several = files.len() > 1 || args.shard.is_some();
     if let Some(dir) = &args.out {
         crate::out::files::check_out_dir(dir, crate::out::files::RUN_FILES, "--out")?;
     }
@@ -127,20 +133,16 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     let stderr_terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let stamp = timestamp();
     let command: Vec<String> = std::env::args().collect();
-    let mut names: Vec<String> = Vec::new();
-    let jobs: Vec<Job> = files
+    // names over the whole list, so a scenario has the same name in every shard
+    let names = run_names(&files);
+    let positions = sorted_positions(&files);
+    let chosen: Vec<usize> = (0..files.len())
+        .filter(|&i| args.shard.is_none_or(|shard| shard.takes(positions[i])))
+        .collect();
+    let jobs: Vec<Job> = chosen
         .iter()
-        .map(|path| {
-            let stem = path
-                .file_stem()
-                .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
-            let mut name = stem.clone();
-            let mut n = 1;
-            while names.contains(&name) {
-                n += 1;
-                name = format!("{stem}-{n}");
-            }
-            names.push(name.clone());
+        .map(|&i| {
+            let (path, name) = (&files[i], names[i].clone());
             let out = match (&args.out, several) {
                 (Some(dir), false) => dir.clone(),
                 (Some(dir), true) => dir.join(&name),
@@ -166,6 +168,35 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
             }
         })
         .collect();
+    let shard_record = args.shard.map(|shard| crate::out::shards::RunShard {
+        shard: shard.to_string(),
+        scenarios: files.len(),
+        runs: chosen
+            .iter()
+            .map(|&i| crate::out::shards::ShardRun {
+                position: positions[i],
+                scenario: names[i].clone(),
+                file: files[i].display().to_string(),
+                dir: names[i].clone(),
+            })
+            .collect(),
+    });
+    if let (Some(shard), Some(dir), Some(record)) = (args.shard, &args.out, &shard_record) {
+        if jobs.is_empty() {
+            let xml = shard_junit(shard, &[]);
+            std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+            write_junit(&dir.join("junit.xml"), &xml, "--out")?;
+            write_shard_record(dir, record)?;
+            if let Some(path) = &args.junit {
+                write_junit(path, &xml, "--junit")?;
+            }
+            say(format!(
+                "shard {shard}: no scenarios (of {} in all); nothing to run",
+                files.len()
+            ));
+            return Ok(0);
+        }
+    }
     if !several {
         if let Err(e) = &jobs[0].scenario {
             return Err(e.clone());
@@ -181,7 +212,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     if let Some(live) = live {
         live.finish(&jobs[0], ended.first().and_then(Option::as_ref));
     }
-    if let Some(path) = &args.junit {
+    if args.junit.is_some() || args.shard.is_some() {
         let runs: Vec<crate::out::junit::JunitRun<'_>> = jobs
             .iter()
             .zip(&ended)
@@ -208,8 +239,18 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
                 }
             })
             .collect();
-        std::fs::write(path, crate::out::junit::junit_xml_runs(&runs))
-            .map_err(|e| format!("--junit {}: {e}", path.display()))?;
+        let xml = match args.shard {
+            Some(shard) => shard_junit(shard, &runs),
+            None => crate::out::junit::junit_xml_runs(&runs),
+        };
+        if let Some(path) = &args.junit {
+            write_junit(path, &xml, "--junit")?;
+        }
+        if let (Some(dir), Some(record)) = (&args.out, &shard_record) {
+            write_junit(&dir.join("junit.xml"), &xml, "--out")?;
+            // last: a shard with its summary.json has finished
+            write_shard_record(dir, record)?;
+        }
     }
     // a signal that came after every run had ended and written its summary cut nothing short:
     // the exit code then says how the runs went, as their summaries do
@@ -244,6 +285,63 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         ));
     }
     Ok(worst)
+}
+
+/// Each file's run name: its stem, `-2`, `-3`… after the first of a stem.
+fn run_names(files: &[PathBuf]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for path in files {
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+        let mut name = stem.clone();
+        let mut n = 1;
+        while names.contains(&name) {
+            n += 1;
+            name = format!("{stem}-{n}");
+        }
+        names.push(name);
+    }
+    names
+}
+
+/// Each file's 0-based position in the list sorted by path (equal paths in the order
+/// given): what `--shard` partitions, the same on every machine for the same command line.
+fn sorted_positions(files: &[PathBuf]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..files.len()).collect();
+    order.sort_by(|&a, &b| files[a].cmp(&files[b]));
+    let mut positions = vec![0; files.len()];
+    for (position, &i) in order.iter().enumerate() {
+        positions[i] = position;
+    }
+    positions
+}
+
+/// The JUnit XML of a shard's runs, its `<testsuites>` named after the shard.
+fn shard_junit(shard: Shard, runs: &[crate::out::junit::JunitRun<'_>]) -> String {
+    crate::out::junit::junit_xml_runs(runs).replacen(
+        "<testsuites name=\"hil-runner\"",
+        &format!(
+            "<testsuites name=\"{}\"",
+            crate::out::shards::junit_name(&shard.to_string())
+        ),
+        1,
+    )
+}
+
+fn write_junit(path: &std::path::Path, xml: &str, what: &str) -> Result<(), String> {
+    std::fs::write(path, xml).map_err(|e| format!("{what} {}: {e}", path.display()))
+}
+
+/// DIR/summary.json of a run shard.
+fn write_shard_record(
+    dir: &std::path::Path,
+    record: &crate::out::shards::RunShard,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    let path = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(record).expect("shard records serialise");
+    std::fs::write(&path, text + "\n").map_err(|e| format!("--out {}: {e}", path.display()))
 }
 
 /// Runs the jobs: virtual-clock ones up to `parallel` at a time, then the

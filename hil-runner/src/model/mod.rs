@@ -14,7 +14,7 @@
 //! - what a run records and concludes: [`trace`], [`step_events`], [`recorder`],
 //!   [`verdict`], [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
 //!   expectations checked against them);
-//! - what a search draws from: [`search_space`].
+//! - what a search draws from: [`search_space`]; how a run or a search is split: [`shard`].
 
 pub mod bodies;
 pub mod builtin;
@@ -30,6 +30,7 @@ pub mod scenario;
 pub mod search_space;
 pub mod seeds;
 pub mod setup;
+pub mod shard;
 pub mod step_events;
 pub mod summary;
 pub mod target;

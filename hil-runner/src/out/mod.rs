@@ -1,6 +1,6 @@
 //! The output layer: what a run and a search leave for people and machines — a run's files
 //! ([`files`]), the plots ([`plots`]), report.html ([`report_html`]), the summary in words
-//! ([`report`]), JUnit ([`junit`]), the reproducer of a search ([`reproducer`]) and the live
+//! ([`report`]), JUnit ([`junit`]), the reproducer of a search ([`reproducer`]), the files of shards and their merge ([`shards`]) and the live
 //! and replay views in the browser (`view`, feature `cli`). It imports the model and the
 //! errors below it, never the I/O layer beside it.
 
@@ -10,5 +10,6 @@ pub mod plots;
 pub mod report;
 pub mod report_html;
 pub mod reproducer;
+pub mod shards;
 #[cfg(feature = "cli")]
 pub mod view;
