@@ -1,10 +1,12 @@
 //! The command line: `run` a scenario (`--view` to watch it in a browser),
-//! `view` a recorded run, `search` fault plans for one that breaks a firmware,
+//! `view` a recorded run, `search` fault plans for one that breaks a firmware, `merge` the
+//! shards of a run or a search,
 //! plan a `route`, draw the `map`, `idf build` an ESP-IDF app for the host and
 //! `bench check` the bench set-up. Exit codes: 0 all assertions hold, 1 an
 //! assertion failed (`search`: a failure found), 2 usage or config error, 3 the
 //! firmware crashed or hung (`bench check`: 0 every step passed, 1 one failed,
-//! 2 usage or config error).
+//! 2 usage or config error; `merge`: 0 merged, 1 a shard missing, duplicated or
+//! unfinished, 2 usage error).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -17,6 +19,7 @@ mod bench;
 mod flags;
 mod idf;
 mod map;
+mod merge;
 mod route;
 mod run;
 mod search;
@@ -25,6 +28,7 @@ mod view;
 use bench::{bench_check, BenchCommand};
 use idf::{idf_build, IdfCommand};
 use map::map;
+use merge::{merge, MergeArgs};
 use route::route;
 use run::{run, RunArgs};
 use search::{search, SearchArgs};
@@ -93,6 +97,9 @@ enum Command {
     /// Searches fault plans on the virtual clock for one that breaks the firmware and shrinks
     /// it to a one-file reproducer (DIR/minimal.toml).
     Search(SearchArgs),
+    /// Merges the `--out` directories of a sharded `run` or `search` (`--shard I/N`) into
+    /// OUT_DIR: junit.xml and runs.json, or search.jsonl, summary.json, runs.json, minimal.toml.
+    Merge(MergeArgs),
 }
 
 /// Where the view listens unless told: loopback.
@@ -144,6 +151,7 @@ pub fn main() -> i32 {
             command: IdfCommand::Build { dir, set_config },
         } => idf_build(dir, set_config),
         Command::Search(args) => search(args),
+        Command::Merge(args) => merge(args),
         Command::Bench {
             command:
                 BenchCommand::Check {

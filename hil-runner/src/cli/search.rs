@@ -34,6 +34,10 @@ pub(super) struct SearchArgs {
     /// Keep searching the whole budget and shrink the worst failure (the earliest verdict).
     #[arg(long)]
     pub(super) keep_searching: bool,
+    /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): plans I-1, I-1+N, … (0-based) of the same
+    /// seeded sequence; `--budget` and `--time` are this shard's; for `merge`.
+    #[arg(long, value_name = "I/N", conflicts_with = "keep_searching", value_parser = flags::shard)]
+    pub(super) shard: Option<crate::model::shard::Shard>,
 }
 
 /// What a search writes into its output directory (`failing/` and `minimal/` are run
@@ -61,7 +65,16 @@ pub(super) fn search(args: SearchArgs) -> Result<i32, String> {
         keep_searching: args.keep_searching,
         progress: true,
     };
-    let summary = crate::drive::search::search(&request).map_err(|e| e.to_string())?;
+    if let Some(shard) = args.shard {
+        say(format!(
+            "search shard {shard}: plans {}, {}, {}, … of the seeded sequence (0-based)",
+            shard.position(0),
+            shard.position(1),
+            shard.position(2)
+        ));
+    }
+    let summary =
+        crate::drive::search::search_shard(&request, args.shard).map_err(|e| e.to_string())?;
     say(format!(
         "search: {} runs ({} searching) in {:.1} s, {:.1} runs/s; failures {:?}",
         summary.runs, summary.search_runs, summary.wall_s, summary.runs_per_s, summary.failures

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::RunError;
 use crate::model::scenario::Scenario;
 use crate::model::search_space::{round3, Outcome, Plan};
+use crate::model::shard::Shard;
 use crate::model::target::{ClockKind, FirmwareTarget};
 use crate::model::verdict::{verdict_name, Verdict};
 use crate::out::reproducer::{write_reproducer, write_route_prefix, Reproducer};
@@ -26,6 +27,9 @@ use crate::out::reproducer::{write_reproducer, write_route_prefix, Reproducer};
 struct LogLine<'a> {
     run: usize,
     phase: &'a str,
+    /// A sharded search's `search` lines: the plan's 0-based index in the seeded sequence.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    index: Option<u64>,
     plan: &'a Plan,
     verdict: Verdict,
     cause: &'a str,
@@ -52,6 +56,15 @@ pub struct SearchSummary {
     pub shrink_attempts: usize,
     pub wall_s: f64,
     pub runs_per_s: f64,
+    /// A sharded search's `I/N`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<String>,
+    /// A sharded search's: the 0-based plan index of `failing_plan`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failing_index: Option<u64>,
+    /// A merged search's: its shards, `I/N` each.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub shards: Vec<String>,
 }
 
 /// What a search is asked to do.
@@ -77,6 +90,7 @@ struct Search<'a> {
     base: Scenario,
     started: Instant,
     runs: usize,
+    shard: Option<Shard>,
     log: std::io::BufWriter<std::fs::File>,
     start: fake_3pi::TruePose,
     route: track::Route,
@@ -124,16 +138,24 @@ impl Search<'_> {
         let t0 = Instant::now();
         let overrides = self.overrides(plan)?;
         let outcome = run_plan(&self.req.scenario_path, &overrides, &self.req.firmware, out)?;
-        self.log(phase, plan, &outcome, t0.elapsed().as_secs_f64());
+        self.log(phase, None, plan, &outcome, t0.elapsed().as_secs_f64());
         Ok(outcome)
     }
 
     /// One line of `search.jsonl`.
-    fn log(&mut self, phase: &str, plan: &Plan, outcome: &Outcome, wall_s: f64) {
+    fn log(
+        &mut self,
+        phase: &str,
+        index: Option<u64>,
+        plan: &Plan,
+        outcome: &Outcome,
+        wall_s: f64,
+    ) {
         self.runs += 1;
         let line = LogLine {
             run: self.runs,
             phase,
+            index: index.filter(|_| self.shard.is_some()),
             plan,
             verdict: outcome.verdict,
             cause: &outcome.cause,
@@ -171,6 +193,13 @@ fn failed(o: &Outcome) -> bool {
 
 /// Runs the search; returns its summary (also in `out/summary.json`).
 pub fn search(req: &SearchRequest) -> Result<SearchSummary, RunError> {
+    search_shard(req, None)
+}
+
+/// Runs shard `shard` of the search (all of it for `None`): the plans at indices I-1, I-1+N,
+/// … of the seeded sequence, `req.budget` of them at most; returns its summary (also in
+/// `out/summary.json`, with the shard and the failing plan's index).
+pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchSummary, RunError> {
     if matches!(
         req.firmware,
         FirmwareTarget::Exec(_) | FirmwareTarget::Bench
@@ -194,6 +223,7 @@ pub fn search(req: &SearchRequest) -> Result<SearchSummary, RunError> {
         base,
         started: Instant::now(),
         runs: 0,
+        shard,
         log,
         start: setup.start,
         route: setup.route.clone(),
@@ -204,26 +234,28 @@ pub fn search(req: &SearchRequest) -> Result<SearchSummary, RunError> {
             .map_err(|e| RunError::Setup(format!("idf build {}: {e}", dir.display())))?;
     }
     let mut failures = std::collections::BTreeMap::<String, usize>::new();
-    let mut found: Option<(Plan, Outcome)> = None;
-    let mut index = 0u64;
+    let mut found: Option<(u64, Plan, Outcome)> = None;
+    // the k-th plan of this shard is plan `index(k)` of the sequence
+    let index = |k: u64| shard.map_or(k, |shard| shard.position(k));
+    let mut k = 0u64;
     let jobs = req.jobs.max(1);
-    'search: while (index as usize) < req.budget && !s.out_of_time() {
-        let batch: Vec<(u64, Plan)> = (index..(index + jobs as u64).min(req.budget as u64))
-            .map(|i| (i, Plan::draw(&space, req.seed, i)))
+    'search: while (k as usize) < req.budget && !s.out_of_time() {
+        let batch: Vec<(u64, Plan)> = (k..(k + jobs as u64).min(req.budget as u64))
+            .map(|k| (index(k), Plan::draw(&space, req.seed, index(k))))
             .collect();
-        index += batch.len() as u64;
+        k += batch.len() as u64;
         let results = run_batch(&s, &batch)?;
-        for ((_, plan), (outcome, wall_s)) in batch.iter().zip(results) {
-            s.log("search", plan, &outcome, wall_s);
+        for ((i, plan), (outcome, wall_s)) in batch.iter().zip(results) {
+            s.log("search", Some(*i), plan, &outcome, wall_s);
             if failed(&outcome) {
                 *failures.entry(verdict_name(outcome.verdict)).or_default() += 1;
                 let better = match &found {
                     None => true,
                     // the worst: an earlier verdict, or the same one sooner
-                    Some((_, f)) => req.keep_searching && outcome.verdict_at_s < f.verdict_at_s,
+                    Some((_, _, f)) => req.keep_searching && outcome.verdict_at_s < f.verdict_at_s,
                 };
                 if better {
-                    found = Some((plan.clone(), outcome));
+                    found = Some((*i, plan.clone(), outcome));
                 }
                 if !req.keep_searching {
                     break 'search;
@@ -237,7 +269,7 @@ pub fn search(req: &SearchRequest) -> Result<SearchSummary, RunError> {
                 failures.values().sum::<usize>(),
                 found
                     .as_ref()
-                    .map(|(_, o)| format!(" (first: {})", verdict_name(o.verdict)))
+                    .map(|(_, _, o)| format!(" (first: {})", verdict_name(o.verdict)))
                     .unwrap_or_default()
             );
         }
@@ -259,8 +291,12 @@ pub fn search(req: &SearchRequest) -> Result<SearchSummary, RunError> {
         shrink_attempts: 0,
         wall_s: 0.0,
         runs_per_s: 0.0,
+        shard: shard.map(|s| s.to_string()),
+        failing_index: None,
+        shards: Vec::new(),
     };
-    if let Some((plan, outcome)) = found {
+    if let Some((i, plan, outcome)) = found {
+        summary.failing_index = shard.map(|_| i);
         s.run(&plan, "failing", Some(&req.out.join("failing")))?;
         let (minimal, last, steps, attempts) = shrink(&mut s, plan.clone(), outcome.clone())?;
         s.run(&minimal, "minimal", Some(&req.out.join("minimal")))?;
