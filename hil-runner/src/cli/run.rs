@@ -57,7 +57,7 @@ pub(super) struct RunArgs {
     pub(super) view_speed: f64,
     /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): the scenarios at positions I-1, I-1+N, …
     /// of the sorted scenario paths; writes DIR/summary.json and DIR/junit.xml for `merge`.
-    #[arg(long, value_name = "I/N", requires = "out", conflicts_with = "view", value_parser = flags::shard)]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true, requires = "out", conflicts_with = "view", value_parser = flags::shard)]
     pub(super) shard: Option<Shard>,
 }
 

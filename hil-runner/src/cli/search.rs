@@ -36,7 +36,7 @@ pub(super) struct SearchArgs {
     pub(super) keep_searching: bool,
     /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): plans I-1, I-1+N, … (0-based) of the same
     /// seeded sequence; `--budget` and `--time` are this shard's; for `merge`.
-    #[arg(long, value_name = "I/N", conflicts_with = "keep_searching", value_parser = flags::shard)]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true, conflicts_with = "keep_searching", value_parser = flags::shard)]
     pub(super) shard: Option<crate::model::shard::Shard>,
 }
 
