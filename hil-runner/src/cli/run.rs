@@ -137,7 +137,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     let names = run_names(&files);
     let positions = sorted_positions(&files);
     let chosen: Vec<usize> = (0..files.len())
-        .filter(|&i| args.shard.is_none_or(|shard| shard.takes(positions[i])))
+        .filter(|&i| args.shard.map_or(true, |shard| shard.takes(positions[i])))
         .collect();
     let jobs: Vec<Job> = chosen
         .iter()
