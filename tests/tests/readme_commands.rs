@@ -58,6 +58,10 @@ const NOT_RUN: &[(&str, &str)] = &[
     ),
     ("target/idf-host/<hash>/app", "placeholder path of a built app"),
     (
+        "hil-runner merge runs/",
+        "merges the --out directories of the shard commands before it, which this test sends to fresh directories of their own; hil-runner/tests/shards.rs merges run and search shards",
+    ),
+    (
         "--view",
         "serves the browser view on the fixed port 8700 while it runs; hil-runner/tests/view.rs runs it on a free port in headless Chromium",
     ),
