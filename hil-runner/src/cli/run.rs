@@ -125,6 +125,15 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     let several = files.len() > 1 || args.shard.is_some();
     if let Some(dir) = &args.out {
         crate::out::files::check_out_dir(dir, crate::out::files::RUN_FILES, "--out")?;
+        if args.shard.is_some() {
+            // a rerun's shard is unfinished until it writes its own
+            match std::fs::remove_file(dir.join("summary.json")) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(format!("--out {}: {e}", dir.display()));
+                }
+                _ => {}
+            }
+        }
     }
     if let Some(path) = &args.junit {
         crate::out::files::check_writable(path, "--junit")?;
@@ -246,10 +255,8 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         if let Some(path) = &args.junit {
             write_junit(path, &xml, "--junit")?;
         }
-        if let (Some(dir), Some(record)) = (&args.out, &shard_record) {
+        if let (Some(dir), Some(_)) = (&args.out, &shard_record) {
             write_junit(&dir.join("junit.xml"), &xml, "--out")?;
-            // last: a shard with its summary.json has finished
-            write_shard_record(dir, record)?;
         }
     }
     // a signal that came after every run had ended and written its summary cut nothing short:
@@ -261,7 +268,12 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     });
     if let Some(signal) = crate::io::signals::interrupted().filter(|_| cut_short) {
         say(format!("interrupted by {}", signal.name()));
+        // no summary.json: `merge` reports the shard unfinished
         return Ok(signal.exit_code());
+    }
+    if let (Some(dir), Some(record)) = (&args.out, &shard_record) {
+        // last: a shard with its summary.json has finished
+        write_shard_record(dir, record)?;
     }
     let worst = ended
         .iter()

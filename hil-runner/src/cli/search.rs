@@ -47,6 +47,15 @@ const SEARCH_FILES: &[&str] = &["search.jsonl", "summary.json", "minimal.toml", 
 pub(super) fn search(args: SearchArgs) -> Result<i32, String> {
     let time = args.time.map(std::time::Duration::from_secs_f64);
     crate::out::files::check_out_dir(&args.out, SEARCH_FILES, "--out")?;
+    if args.shard.is_some() {
+        // a rerun's shard is unfinished until it writes its own
+        match std::fs::remove_file(args.out.join("summary.json")) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(format!("--out {}: {e}", args.out.display()));
+            }
+            _ => {}
+        }
+    }
     let budget = if time.is_some() {
         usize::MAX
     } else {
