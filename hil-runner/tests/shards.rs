@@ -421,4 +421,29 @@ fn search_shards_merge_to_the_single_search() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("shard 2/3 missing"), "{}", text(&o));
+    // a shard of a search with another seed
+    let other = tmp.join("seed2");
+    let o = hil_runner(&[
+        "search",
+        scenario,
+        "--budget",
+        "5",
+        "--seed",
+        "2",
+        "--shard",
+        "2/3",
+        "--out",
+        s(&other),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = hil_runner(&[
+        "merge",
+        s(&tmp.join("m3")),
+        s(&shard_dir(1)),
+        s(&other),
+        s(&shard_dir(3)),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("with seed 2"), "{}", text(&o));
+    assert!(!tmp.join("m3/summary.json").exists());
 }
