@@ -20,13 +20,15 @@ impl RunOutput {
             move |source| RunError::Output { path, source }
         };
         std::fs::create_dir_all(dir).map_err(io(dir))?;
+        // every robot's steps in time order (one robot: its trace as it is)
+        let steps: Vec<&trace::TraceStep> = if self.others.is_empty() {
+            self.record.trace.iter().collect()
+        } else {
+            self.fleet_trace()
+        };
         let p = dir.join("trace.jsonl");
         let mut w = std::io::BufWriter::new(std::fs::File::create(&p).map_err(io(&p))?);
-        if self.others.is_empty() {
-            trace::write_jsonl(&mut w, &self.record.trace).map_err(io(&p))?;
-        } else {
-            trace::write_jsonl(&mut w, self.fleet_trace()).map_err(io(&p))?;
-        }
+        trace::write_jsonl(&mut w, steps.iter().copied()).map_err(io(&p))?;
         let p = dir.join("summary.json");
         std::fs::write(&p, self.summary.to_json() + "\n").map_err(io(&p))?;
         if self.others.is_empty() {
@@ -114,11 +116,6 @@ impl RunOutput {
             String::new()
         };
         let p = dir.join("report.html");
-        let steps: Vec<&trace::TraceStep> = if self.others.is_empty() {
-            self.record.trace.iter().collect()
-        } else {
-            self.fleet_trace()
-        };
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
             trace: &steps,

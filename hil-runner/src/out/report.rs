@@ -47,22 +47,28 @@ pub fn fleet_lines(summary: &Summary) -> Vec<String> {
         })
         .collect();
     if let Some(w) = &summary.world {
-        let closest = match &w.min_separation {
-            Some(s) => format!(
-                "closest {:.3} m ({}–{} at {:.1} s)",
-                s.gap_m, s.robots[0], s.robots[1], s.t
-            ),
-            None => "one robot".into(),
-        };
-        lines.push(format!(
-            "  world: {closest}, {} near miss{}, {} collision{}",
-            w.near_misses,
-            if w.near_misses == 1 { "" } else { "es" },
-            w.collisions,
-            if w.collisions == 1 { "" } else { "s" },
-        ));
+        lines.push(format!("  world: {}", world_words(w)));
     }
     lines
+}
+
+/// The world's figures in words: `closest 0.012 m (ana–beto at 4.2 s, (0.10, 0.40)), 1 near
+/// miss, 0 collisions` (the console and report.html say it alike).
+pub fn world_words(w: &crate::model::bodies::WorldFigures) -> String {
+    let closest = match &w.min_separation {
+        Some(s) => format!(
+            "closest {:.3} m ({}–{} at {:.1} s, ({:.2}, {:.2}))",
+            s.gap_m, s.robots[0], s.robots[1], s.t, s.x, s.y
+        ),
+        None => "one robot".into(),
+    };
+    format!(
+        "{closest}, {} near miss{}, {} collision{}",
+        w.near_misses,
+        if w.near_misses == 1 { "" } else { "es" },
+        w.collisions,
+        if w.collisions == 1 { "" } else { "s" },
+    )
 }
 
 /// `  ok   name: value (limit limit)` or `  FAIL …`; a console assertion adds what it found.

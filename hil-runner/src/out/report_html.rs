@@ -224,19 +224,10 @@ fn robots_section(h: &mut String, s: &Summary) {
     }
     h.push_str("</table>");
     if let Some(w) = &s.world {
-        let closest = match &w.min_separation {
-            Some(m) => format!(
-                "closest {:.3} m ({} and {} at {:.1} s, ({:.2}, {:.2}))",
-                m.gap_m, m.robots[0], m.robots[1], m.t, m.x, m.y
-            ),
-            None => "one robot".into(),
-        };
         let _ = write!(
             h,
-            "<p id=\"world\">World: {}; {} near misses; {} collisions.</p>",
-            escape_xml(&closest),
-            w.near_misses,
-            w.collisions
+            "<p id=\"world\">World: {}.</p>",
+            escape_xml(&crate::out::report::world_words(w))
         );
     }
     h.push_str("</section>\n");

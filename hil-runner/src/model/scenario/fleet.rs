@@ -151,17 +151,20 @@ impl ScenarioFile {
     }
 }
 
-/// The keys a robot's entry can set, as they are named in its view of the scenario, and
-/// as they are named under `robots[i]`.
-const ROBOT_KEYS: &[(&str, &str)] = &[
-    ("route", "route"),
-    ("speed", "speed"),
-    ("feed_speed", "feed_speed"),
-    ("robot.start", "start"),
-    ("robot.", "robot."),
-    ("faults.serial", "faults.serial"),
-    ("network.", "network."),
-    ("firmware.marker_offset_rad", "marker_offset_rad"),
+/// The keys a robot's entry can set: as named in its view of the scenario, as named under
+/// `robots[i]`, and whether the entry set it.
+type RobotKey = (&'static str, &'static str, fn(&RobotEntry) -> bool);
+const ROBOT_KEYS: &[RobotKey] = &[
+    ("route", "route", |r| r.route.is_some()),
+    ("speed", "speed", |r| r.speed.is_some()),
+    ("feed_speed", "feed_speed", |r| r.feed_speed.is_some()),
+    ("robot.start", "start", |r| r.start.is_some()),
+    ("robot.", "robot.", |r| r.robot.is_some()),
+    ("faults.serial", "faults.serial", |r| r.faults.is_some()),
+    ("network.", "network.", |r| r.network.is_some()),
+    ("firmware.marker_offset_rad", "marker_offset_rad", |r| {
+        r.marker_offset_rad.is_some()
+    }),
 ];
 
 /// The problems of the `[[robots]]` tables: the count, names, agents, addresses, firmware
@@ -284,19 +287,9 @@ pub fn check_robots(f: &ScenarioFile) -> Vec<Problem> {
 /// The name under `robots[i]` of a problem's key in a robot's view, when the robot's entry
 /// set it (else the problem is the scenario's own, reported there).
 fn own_key(r: &RobotEntry, key: &str) -> Option<String> {
-    let set = |view: &str| match view {
-        "route" => r.route.is_some(),
-        "speed" => r.speed.is_some(),
-        "feed_speed" => r.feed_speed.is_some(),
-        "robot.start" => r.start.is_some(),
-        "robot." => r.robot.is_some(),
-        "faults.serial" => r.faults.is_some(),
-        "network." => r.network.is_some(),
-        _ => r.marker_offset_rad.is_some(),
-    };
-    ROBOT_KEYS.iter().find_map(|(view, own)| {
+    ROBOT_KEYS.iter().find_map(|(view, own, set)| {
         let rest = key.strip_prefix(view)?;
-        set(view).then(|| format!("{own}{rest}"))
+        set(r).then(|| format!("{own}{rest}"))
     })
 }
 
