@@ -13,6 +13,7 @@
 //! - ids the scenario does not define: seven zeros in their place, so the reply keeps the
 //!   n × 7 shape clients reshape it to.
 
+use std::collections::BTreeMap;
 use std::time::Duration;
 
 use rand::{Rng, SeedableRng};
@@ -158,8 +159,11 @@ pub struct Robotat {
     mocap: Mocap,
     fault_rng: ChaCha8Rng,
     counters: Counters,
-    /// Every session's outcomes with their arrival time, when kept ([`Robotat::keep_journal`]).
-    journal: Option<Vec<(Duration, Outcome)>>,
+    /// The counters of each tag's sessions ([`Robotat::session_tagged`]), beside the totals.
+    by_tag: BTreeMap<u32, Counters>,
+    /// Every session's outcomes with their tag and arrival time, when kept
+    /// ([`Robotat::keep_journal`]).
+    journal: Option<Vec<(u32, Duration, Outcome)>>,
 }
 
 /// Outcomes the journal holds at most before it drops the oldest (nobody is reading it).
@@ -177,22 +181,43 @@ impl Robotat {
             fault_rng: ChaCha8Rng::seed_from_u64(mix(seed, 2)),
             faults: config.faults,
             counters: Counters::default(),
+            by_tag: BTreeMap::new(),
             journal: None,
         })
     }
 
-    /// A new connection's protocol state.
+    /// A new connection's protocol state (tag 0).
     pub fn session(&mut self) -> Session {
-        self.counters.sessions += 1;
+        self.session_tagged(0)
+    }
+
+    /// A new connection's protocol state, its counts and journal entries under `tag`: how
+    /// one server core tells apart the clients of several listeners (the runner's robots,
+    /// each on a port of its own, all seen by one camera model).
+    pub fn session_tagged(&mut self, tag: u32) -> Session {
+        self.count(tag, |c| &mut c.sessions);
         Session {
             parser: RequestParser::new(self.max_request_bytes),
             last_send_at: Duration::ZERO,
             closed: false,
+            tag,
         }
     }
 
+    /// Every session's counts.
     pub fn counters(&self) -> Counters {
         self.counters.clone()
+    }
+
+    /// The counts of the sessions tagged `tag` (zero if it has none).
+    pub fn counters_of(&self, tag: u32) -> Counters {
+        self.by_tag.get(&tag).cloned().unwrap_or_default()
+    }
+
+    /// Adds one to a counter, in the totals and in `tag`'s.
+    fn count(&mut self, tag: u32, counter: impl Fn(&mut Counters) -> &mut u64) {
+        *counter(&mut self.counters) += 1;
+        *counter(self.by_tag.entry(tag).or_default()) += 1;
     }
 
     /// Keeps every session's outcomes, with the time their request arrived, for
@@ -208,6 +233,24 @@ impl Robotat {
             .as_mut()
             .map(std::mem::take)
             .unwrap_or_default()
+            .into_iter()
+            .map(|(_, at, outcome)| (at, outcome))
+            .collect()
+    }
+
+    /// The outcomes of the sessions tagged `tag` journaled since the last take, oldest first;
+    /// the other tags' stay.
+    pub fn take_journal_of(&mut self, tag: u32) -> Vec<(Duration, Outcome)> {
+        let Some(journal) = self.journal.as_mut() else {
+            return Vec::new();
+        };
+        let (mine, others) = std::mem::take(journal)
+            .into_iter()
+            .partition(|(t, _, _)| *t == tag);
+        *journal = others;
+        mine.into_iter()
+            .map(|(_, at, outcome)| (at, outcome))
+            .collect()
     }
 
     /// Whether body `id` (if defined) would be tracked at this true pose.
@@ -229,23 +272,23 @@ impl Robotat {
     }
 
     /// Counts a client the adapter dropped for not reading.
-    pub fn record_slow_client(&mut self) {
-        self.counters.slow_clients += 1;
+    pub fn record_slow_client(&mut self, tag: u32) {
+        self.count(tag, |c| &mut c.slow_clients);
     }
 
     /// Counts a connection the adapter refused (cap reached, or out of descriptors).
-    pub fn record_refused(&mut self) {
-        self.counters.refused += 1;
+    pub fn record_refused(&mut self, tag: u32) {
+        self.count(tag, |c| &mut c.refused);
     }
 
     /// Counts a client the adapter disconnected for being idle too long.
-    pub fn record_timed_out(&mut self) {
-        self.counters.timed_out += 1;
+    pub fn record_timed_out(&mut self, tag: u32) {
+        self.count(tag, |c| &mut c.timed_out);
     }
 
     /// Counts an idle client the adapter disconnected to make room for a new one.
-    pub fn record_evicted(&mut self) {
-        self.counters.evicted += 1;
+    pub fn record_evicted(&mut self, tag: u32) {
+        self.count(tag, |c| &mut c.evicted);
     }
 
     /// The adapter's connection cap and idle timeout.
@@ -260,8 +303,9 @@ impl Robotat {
         now: Duration,
         ids: Vec<u32>,
         earliest: Duration,
+        tag: u32,
     ) -> Outcome {
-        self.counters.requests += 1;
+        self.count(tag, |c| &mut c.requests);
         let now_s = now.as_secs_f64();
         if self
             .faults
@@ -269,7 +313,7 @@ impl Robotat {
             .iter()
             .any(|s| s.start_s <= now_s && now_s < s.end_s)
         {
-            self.counters.stalled += 1;
+            self.count(tag, |c| &mut c.stalled);
             return Outcome::Stalled { ids };
         }
         // Both draws happen for every request, so one fault's setting does not shift the other's.
@@ -277,7 +321,7 @@ impl Robotat {
         let drop = self.fault_rng.random::<f64>() < self.faults.drop_probability;
         let jitter_ms = self.faults.jitter_ms * self.fault_rng.random::<f64>();
         if reset {
-            self.counters.resets += 1;
+            self.count(tag, |c| &mut c.resets);
             return Outcome::Reset;
         }
         let mut samples = Vec::with_capacity(ids.len());
@@ -286,15 +330,15 @@ impl Robotat {
             let (tracked, pose) = match self.mocap.observe(source, now, id) {
                 Observation::Tracked(pose) => (true, Some(pose)),
                 Observation::Swapped { pose, .. } => {
-                    self.counters.swaps += 1;
+                    self.count(tag, |c| &mut c.swaps);
                     (true, Some(pose))
                 }
                 Observation::Untracked(pose) => {
-                    self.counters.untracked += 1;
+                    self.count(tag, |c| &mut c.untracked);
                     (false, pose)
                 }
                 Observation::Undefined => {
-                    self.counters.undefined_ids += 1;
+                    self.count(tag, |c| &mut c.undefined_ids);
                     (false, Some([0.0; 7]))
                 }
             };
@@ -304,14 +348,14 @@ impl Robotat {
             }
         }
         if !silenced.is_empty() {
-            self.counters.silent += 1;
+            self.count(tag, |c| &mut c.silent);
             return Outcome::Silent { ids: silenced };
         }
         if drop {
-            self.counters.dropped += 1;
+            self.count(tag, |c| &mut c.dropped);
             return Outcome::Dropped { ids };
         }
-        self.counters.replies += 1;
+        self.count(tag, |c| &mut c.replies);
         let poses: Vec<[f64; 7]> = samples.iter().map(|s| s.pose).collect();
         let delay = Duration::from_secs_f64((self.faults.latency_ms + jitter_ms) / 1000.0);
         Outcome::Reply {
@@ -328,9 +372,15 @@ pub struct Session {
     parser: RequestParser,
     last_send_at: Duration,
     closed: bool,
+    tag: u32,
 }
 
 impl Session {
+    /// The tag its counts and journal entries go under ([`Robotat::session_tagged`]).
+    pub fn tag(&self) -> u32 {
+        self.tag
+    }
+
     /// Handles bytes received at `now`; returns what the adapter must do, in order.
     /// After a `Close` or `Reset` the session is over and further bytes are ignored.
     pub fn receive(
@@ -347,27 +397,31 @@ impl Session {
         self.parser.feed(bytes);
         while let Some(next) = self.parser.next_request() {
             let outcome = match next {
-                Ok(Request::Pose(ids)) => {
-                    server.answer(source, now, ids.as_slice().to_vec(), self.last_send_at)
-                }
+                Ok(Request::Pose(ids)) => server.answer(
+                    source,
+                    now,
+                    ids.as_slice().to_vec(),
+                    self.last_send_at,
+                    self.tag,
+                ),
                 Ok(Request::Exit) => {
-                    server.counters.exits += 1;
+                    server.count(self.tag, |c| &mut c.exits);
                     Outcome::Close {
                         reason: CloseReason::Exit,
                     }
                 }
                 Err(RequestError::UnknownCommand { dst, cmd }) => {
-                    server.counters.unknown_commands += 1;
+                    server.count(self.tag, |c| &mut c.unknown_commands);
                     Outcome::Ignored { dst, cmd }
                 }
                 Err(RequestError::Malformed(why)) => {
-                    server.counters.malformed += 1;
+                    server.count(self.tag, |c| &mut c.malformed);
                     Outcome::Close {
                         reason: CloseReason::Malformed(why.to_string()),
                     }
                 }
                 Err(RequestError::Oversized { bytes }) => {
-                    server.counters.oversized += 1;
+                    server.count(self.tag, |c| &mut c.oversized);
                     Outcome::Close {
                         reason: CloseReason::Oversized { bytes },
                     }
@@ -381,7 +435,7 @@ impl Session {
                 if journal.len() == JOURNAL_MAX {
                     journal.remove(0);
                 }
-                journal.push((now, outcome.clone()));
+                journal.push((self.tag, now, outcome.clone()));
             }
             outcomes.push(outcome);
             if ends {

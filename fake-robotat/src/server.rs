@@ -148,6 +148,20 @@ pub async fn serve_over(
     start: Instant,
     shutdown: impl Future<Output = ()>,
 ) -> io::Result<()> {
+    serve_tagged(listener, core, source, link, start, 0, shutdown).await
+}
+
+/// [`serve_over`] with every session, count and journal entry of this listener under `tag`
+/// ([`Robotat::session_tagged`]): several listeners on one core, one camera model.
+pub async fn serve_tagged(
+    listener: TcpListener,
+    core: Arc<Mutex<Robotat>>,
+    source: Arc<Mutex<dyn PoseSource>>,
+    link: SharedLink,
+    start: Instant,
+    tag: u32,
+    shutdown: impl Future<Output = ()>,
+) -> io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
     let mut connections = JoinSet::new();
     let mut slots = Slots::default();
@@ -168,11 +182,11 @@ pub async fn serve_over(
                 Ok((stream, peer)) => {
                     if slots.live() >= max_connections && !slots.evict_idlest(now_ms()) {
                         warn!(%peer, max_connections, "connection cap reached, every client active; refusing");
-                        lock(&core).record_refused();
+                        lock(&core).record_refused(tag);
                         drop(stream);
                         continue;
                     }
-                    let session = lock(&core).session();
+                    let session = lock(&core).session_tagged(tag);
                     info!(%peer, "client connected");
                     let slot = Arc::new(Slot::new(now_ms()));
                     let client = Client { stream, peer, session, core: core.clone(), source: source.clone(), link: link.clone(), start, slot: slot.clone(), idle_timeout };
@@ -187,7 +201,7 @@ pub async fn serve_over(
                         drop(file);
                         if let Ok(Ok((stream, peer))) = tokio::time::timeout(EVICT_PAUSE, listener.accept()).await {
                             warn!(%peer, "out of file descriptors, every client active; refusing");
-                            lock(&core).record_refused();
+                            lock(&core).record_refused(tag);
                             drop(stream);
                         }
                         spare = std::fs::File::open("/dev/null").ok();
@@ -274,7 +288,7 @@ impl Client {
             }
             if pending.len() > MAX_PENDING_REPLIES {
                 warn!(%peer, queued = pending.len(), "too many replies waiting for this client; dropping it");
-                lock(&self.core).record_slow_client();
+                lock(&self.core).record_slow_client(self.session.tag());
                 break;
             }
             // Everything already due goes out now, in order, one write per reply.
@@ -305,12 +319,12 @@ impl Client {
                 }
                 _ = self.slot.evict.notified() => {
                     info!(%peer, "idle; closed to make room for a new client");
-                    lock(&self.core).record_evicted();
+                    lock(&self.core).record_evicted(self.session.tag());
                     break;
                 }
                 _ = tokio::time::sleep_until((idle_since + self.idle_timeout).into()), if quiet => {
                     info!(%peer, timeout_ms = self.idle_timeout.as_millis() as u64, "idle too long; closing");
-                    lock(&self.core).record_timed_out();
+                    lock(&self.core).record_timed_out(self.session.tag());
                     break;
                 }
                 _ = tokio::time::sleep_until(next_due.unwrap_or(self.start).into()), if next_due.is_some() => {}
@@ -335,7 +349,7 @@ impl Client {
                             incoming.push_back((passage, buf[..n].to_vec()));
                         } else {
                             warn!(%peer, queued = incoming.len(), "too many reads on their way from this client; dropping it");
-                            lock(&self.core).record_slow_client();
+                            lock(&self.core).record_slow_client(self.session.tag());
                             break;
                         }
                     }
@@ -395,7 +409,7 @@ impl Client {
                     }
                     Err(_) => {
                         warn!(%peer, "reply write timed out; dropping the client");
-                        lock(&self.core).record_slow_client();
+                        lock(&self.core).record_slow_client(self.session.tag());
                         false
                     }
                 }

@@ -522,3 +522,48 @@ fn nonsense_many_body_settings_are_config_errors() {
     );
     assert!(matches!(&outcomes[2], Outcome::Reply { bytes, .. } if bytes == b"[0,0,0,0,0,0,0]"));
 }
+
+#[test]
+fn tagged_sessions_are_counted_and_journaled_apart_on_one_core() {
+    let mut config = RobotatConfig::default();
+    config.mocap.agents = vec![agent(1), agent(2)];
+    let mut robotat = Robotat::new(config, 3).unwrap();
+    robotat.keep_journal();
+    let mut poses = standing(&[(1, pose(0.0, 0.0, 0.0)), (2, pose(0.5, 0.0, 0.0))]);
+    let mut first = robotat.session_tagged(4);
+    let mut second = robotat.session_tagged(9);
+    assert_eq!((first.tag(), second.tag()), (4, 9));
+    let ask = |id: u32| format!(r#"{{"dst":1,"cmd":1,"pld":{id}}}"#);
+    first.receive(&mut robotat, &mut poses, NOW, ask(1).as_bytes());
+    second.receive(&mut robotat, &mut poses, NOW, ask(2).as_bytes());
+    second.receive(&mut robotat, &mut poses, NOW * 2, ask(2).as_bytes());
+    second.receive(&mut robotat, &mut poses, NOW * 2, b"not json");
+
+    let (a, b, all) = (
+        robotat.counters_of(4),
+        robotat.counters_of(9),
+        robotat.counters(),
+    );
+    assert_eq!(
+        (a.sessions, a.requests, a.replies, a.malformed),
+        (1, 1, 1, 0)
+    );
+    assert_eq!(
+        (b.sessions, b.requests, b.replies, b.malformed),
+        (1, 2, 2, 1)
+    );
+    assert_eq!((all.sessions, all.requests, all.replies), (2, 3, 3));
+    assert_eq!(
+        robotat.counters_of(5).requests,
+        0,
+        "an unused tag counts nothing"
+    );
+
+    let mine = robotat.take_journal_of(9);
+    assert_eq!(mine.len(), 3, "two replies and the close: {mine:?}");
+    assert!(mine.iter().all(|(at, _)| *at >= NOW));
+    assert!(matches!(&mine[0].1, Outcome::Reply { samples, .. } if samples[0].id == 2));
+    let rest = robotat.take_journal();
+    assert_eq!(rest.len(), 1, "the other tag's entry stayed: {rest:?}");
+    assert!(matches!(&rest[0].1, Outcome::Reply { samples, .. } if samples[0].id == 1));
+}

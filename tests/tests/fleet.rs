@@ -389,13 +389,9 @@ fn the_cli_places_a_fleet_error_and_refuses_what_cannot_run_yet() {
         err.contains("\"ana\" and \"beto\" both carry rigid body 4"),
         "{err}"
     );
-    // a fleet on the real clock: not yet, and said so (exit 2)
+    // (fleets on the real clock: realtime_fleet.rs)
     let a = straight(&dir, "a", -1.4, 0.3, 0.4);
     let path = fleet(&dir, &[("ana", a, 0.5, "")], "");
-    let o = run(&path, &["--clock", "real"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("virtual clock only"), "{err}");
     // search takes one robot's scenario for now: a fleet is refused, not searched wrongly
     let o = std::process::Command::new(&hil)
         .arg("search")

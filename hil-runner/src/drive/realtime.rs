@@ -1,44 +1,87 @@
-//! Real-time runs of firmware outside the runner's process: a host-built
-//! executable (`exec:`), an ESP-IDF app built for the host (`idf:`) or a real
-//! ESP32 on the bench (`bench`).
+//! Real-time runs of firmware outside the runner's process: a host-built executable
+//! (`exec:`), an ESP-IDF app built for the host (`idf:`) or a real ESP32 on the bench
+//! (`bench`) — one robot, or several on one platform, mixed freely.
 //!
-//! The rig's parts run on their real adapters (`crate::io::realtime`: `servers`): fake-robotat's tokio
-//! server (127.0.0.1:0, or the bench address), fake-3pi on a pty (or the bench's
-//! serial device), the telemetry monitor on a UDP socket; the route feeder is a TCP
-//! client of the firmware's waypoint port (`links`). The firmware process is told
-//! where they are (`wiring`) and supervised ([`crate::io::process`]); the run loop
-//! ([`crate::drive::run_loop`]) watches it (`watchdog`): an exit or 2 s without any wheel command or
-//! pose request ends the run with the failure recorded (exit code 3). The Robotat
-//! answers with the pose at each frame's time (`poses`). Between a host-run firmware
-//! and the rig sits the virtual clock's Wi-Fi model (`wifi`). Remote control scenarios on
-//! the real clock run the PC ([`crate::model::remote::RemotePc`]) here too, on real TCP to
-//! fake-robotat and to fake-3pi's agent port ([`crate::io::remote_tcp`]).
+//! The rig's parts run on their real adapters (`crate::io::realtime`: `servers`): one
+//! fake-robotat core (one camera model, every robot's rigid body) answering on a tokio server
+//! per robot (127.0.0.1:0, or the bench address), its sessions tagged by robot; each robot its
+//! own fake-3pi on a pty (or the bench's serial device), its telemetry monitor on a UDP
+//! socket, and the route feeder as a TCP client of its firmware's waypoint port (`links`). Each
+//! firmware process is told where its wires are (`wiring`) and supervised
+//! ([`crate::io::process`]); the run loop ([`crate::drive::run_loop`]) watches them
+//! (`watchdog`): an exit or 2 s without any wheel command or pose request ends that robot's run
+//! with the failure recorded (exit code 3). The Robotat answers with the pose at each frame's
+//! time (`poses`). Between a host-run firmware and the rig sits the virtual clock's Wi-Fi model
+//! (`wifi`), one link per robot. Remote control scenarios on the real clock run the PC
+//! ([`crate::model::remote::RemotePc`]) here too, on real TCP to fake-robotat and to fake-3pi's
+//! agent port ([`crate::io::remote_tcp`]).
 
 use std::net::SocketAddr;
 use std::os::unix::process::ExitStatusExt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use fake_3pi::adapters::SharedFake3pi;
+use fake_3pi::adapters::{Running, SharedFake3pi};
 use fake_3pi::Fake3pi;
 use fake_robotat::Robotat;
 
-use crate::drive::run_loop::{Driven, Ended, Rig};
+use crate::drive::run_loop::{Driven, Ended, LoopRobot, Rig, World};
+use crate::drive::sim::WorldRecord;
 use crate::error::RunError;
 use crate::io::process::{FirmwareProcess, LineClock};
-use crate::io::realtime::poses::LivePoses;
+use crate::io::realtime::poses::{LivePoses, SharedPoses};
 use crate::io::realtime::servers::{RobotatServer, TelemetryMonitor};
 use crate::io::realtime::watchdog::Watch;
-use crate::io::realtime::wifi::{PowerSaveSocket, RealLink};
+use crate::io::realtime::wifi::{PowerSaveSocket, RealLink, SharedRealLink};
 use crate::io::realtime::wiring::{FirmwareConfigFile, Settings, Wiring};
 use crate::io::remote_tcp::TcpWires;
 use crate::io::serial_console::SerialConsole;
+use crate::model::bodies::Bodies;
 use crate::model::record::Record;
 use crate::model::remote::RemotePc;
-use crate::model::scenario::Control;
+use crate::model::scenario::{Control, WorldSection};
 use crate::model::setup::Setup;
 use crate::model::target::FirmwareTarget;
+
+/// What a robot of a real-clock run runs.
+#[derive(Clone, Debug)]
+pub enum RealFirmware {
+    /// `exec:CMD`, its placeholders filled in per robot.
+    Exec(String),
+    /// A host-built ESP-IDF app: its executable.
+    Idf(PathBuf),
+    /// The ESP32 on the bench (the scenario's `[bench]` wiring).
+    Bench,
+    /// No firmware process: the remote PC drives the robot (`control = "remote"`).
+    Pc,
+    /// None: the robot stands where it started.
+    Parked,
+}
+
+impl RealFirmware {
+    /// `target` for the real clock, building an ESP-IDF app with the default configuration;
+    /// `None` for the in-process reference firmware, which is not a process.
+    pub fn of(target: &FirmwareTarget) -> Result<Option<RealFirmware>, RunError> {
+        Ok(match target {
+            FirmwareTarget::Reference => None,
+            FirmwareTarget::Exec(cmd) => Some(RealFirmware::Exec(cmd.clone())),
+            FirmwareTarget::Bench => Some(RealFirmware::Bench),
+            FirmwareTarget::Idf(dir) => {
+                Some(RealFirmware::Idf(idf_host::build(dir).map_err(|e| {
+                    RunError::Setup(format!("idf build {}: {e}", dir.display()))
+                })?))
+            }
+        })
+    }
+}
+
+/// One robot of a real-clock world: its name (none for a one-robot run), set-up and firmware.
+pub struct RealRobot<'a> {
+    pub name: Option<String>,
+    pub setup: &'a Setup,
+    pub firmware: RealFirmware,
+}
 
 /// Runs `target` on the real clock.
 pub fn run(
@@ -47,234 +90,394 @@ pub fn run(
     gdb: bool,
     progress: &mut dyn FnMut(&crate::io::progress::Status),
 ) -> Result<Record, RunError> {
-    let setup_err = |what: &str| {
-        let what = what.to_string();
-        move |e: std::io::Error| RunError::Setup(format!("{what}: {e}"))
-    };
-    let bench = matches!(target, FirmwareTarget::Bench);
     // The executable first: a build may take a while and must not eat run time.
-    let program = match target {
-        FirmwareTarget::Idf(dir) => Some(
-            idf_host::build(dir)
-                .map_err(|e| RunError::Setup(format!("idf build {}: {e}", dir.display())))?
-                .display()
-                .to_string(),
-        ),
-        FirmwareTarget::Exec(cmd) => Some(cmd.clone()),
-        _ => None,
+    let firmware = match setup.control {
+        Control::Remote => RealFirmware::Pc,
+        Control::Onboard => RealFirmware::of(target)?.ok_or_else(|| {
+            RunError::Config("the reference firmware runs in-process, not as a process".into())
+        })?,
     };
-    let start = Instant::now();
-    let core: SharedFake3pi = Arc::new(Mutex::new(Fake3pi::new(
-        setup.robot.clone(),
-        setup.start,
-        setup.seeds.robot,
-    )));
-    let poses = Arc::new(Mutex::new(LivePoses::new(
-        core.clone(),
-        setup.agent,
-        setup.start,
-    )));
-    let serial = crate::io::realtime::servers::open_robot(setup, bench, &core, start)?;
+    let robot = RealRobot {
+        name: None,
+        setup,
+        firmware,
+    };
+    let mut recorded = run_world(vec![robot], &WorldSection::default(), gdb, progress)?;
+    Ok(recorded.robots.remove(0))
+}
 
-    let (robotat_bind, telemetry_bind) = match bench {
-        true => (
-            setup.bench.robotat_bind.as_str(),
-            setup.bench.telemetry_bind.as_str(),
-        ),
-        false => ("127.0.0.1:0", "127.0.0.1:0"),
-    };
-    let mut robotat_core = Robotat::new(setup.robotat.clone(), setup.seeds.robotat)
+/// Runs every robot of `robots` on the real clock in one world: one Robotat core answers all
+/// of them (a server per robot, its sessions tagged by robot), their bodies meet (`world`),
+/// one loop drives them all, and the run ends when every robot's run is over.
+pub fn run_world(
+    robots: Vec<RealRobot<'_>>,
+    world: &WorldSection,
+    gdb: bool,
+    progress: &mut dyn FnMut(&crate::io::progress::Status),
+) -> Result<WorldRecord, RunError> {
+    let first = robots.first().expect("a world has a robot").setup;
+    let start = Instant::now();
+    let cores: Vec<SharedFake3pi> = robots
+        .iter()
+        .map(|r| {
+            let s = r.setup;
+            Arc::new(Mutex::new(Fake3pi::new(
+                s.robot.clone(),
+                s.start,
+                s.seeds.robot,
+            )))
+        })
+        .collect();
+    let poses: SharedPoses = Arc::new(Mutex::new(LivePoses::of(
+        robots
+            .iter()
+            .zip(&cores)
+            .map(|(r, core)| (core.clone(), r.setup.agent, r.setup.start))
+            .collect(),
+    )));
+    let mut robotat_core = Robotat::new(first.robotat.clone(), first.seeds.robotat)
         .map_err(|e| RunError::Config(format!("mocap: {e}")))?;
-    // the server answers on its own thread: its journal gives the trace every reply
+    // the servers answer on their own threads: the journal gives the trace every reply
     robotat_core.keep_journal();
     let robotat = Arc::new(Mutex::new(robotat_core));
-    // on the bench, a bind that fails says what to change
-    let next_step = |key: &str, bind: &str, e: &std::io::Error, tcp: bool| match bench {
-        true => crate::io::bench::next_step_for_bind(key, bind, e, tcp),
-        false => String::new(),
-    };
-    let wifi = RealLink::for_run(setup, target);
-    let client_link: fake_robotat::link::SharedLink = match &wifi {
-        Some(link) => link.clone(),
-        None => fake_robotat::link::direct(),
-    };
-    let server = RobotatServer::start(
-        robotat_bind,
-        robotat.clone(),
-        poses.clone(),
-        client_link,
-        start,
-    )
-    .map_err(|(message, e)| {
-        let next = next_step("bench.robotat_bind", robotat_bind, &e, true);
-        RunError::Setup(format!("{message}{next}"))
-    })?;
-    let monitor = TelemetryMonitor::start(telemetry_bind, start, wifi.clone()).map_err(|e| {
-        let next = next_step("bench.telemetry_bind", telemetry_bind, &e, false);
-        RunError::Setup(format!("telemetry monitor {telemetry_bind}: {e}{next}"))
-    })?;
-    let waypoints = if bench {
-        setup
-            .bench
-            .waypoints
-            .parse()
-            .map_err(|e| RunError::Config(format!("bench.waypoints: {e}")))?
-    } else {
-        crate::io::realtime::wiring::free_loopback_port().map_err(setup_err("waypoint port"))?
-    };
-    let config_file = FirmwareConfigFile::write(setup)?;
-    let wiring = Wiring {
-        settings: Settings::of(setup, &config_file),
-        robotat: server.addr,
-        serial: serial.location().to_string(),
-        waypoints,
-        telemetry: monitor.local_addr(),
-    };
-    // An ESP-IDF app reports esp_wifi_set_ps to the link.
-    let power_save = match (&wifi, target) {
-        (Some(_), FirmwareTarget::Idf(_)) => {
-            Some(PowerSaveSocket::bind().map_err(setup_err("power-save socket"))?)
-        }
-        _ => None,
-    };
-    let power_save_env = match &power_save {
-        Some(socket) => vec![(
-            crate::io::realtime::wifi::WIFI_PS_ENV.to_string(),
-            socket
-                .local_addr()
-                .map_err(setup_err("power-save socket"))?
-                .to_string(),
-        )],
-        None => Vec::new(),
-    };
-    let mut child = match (&program, target) {
-        // the app is the process itself (its pid is what gdb and /proc are pointed at)
-        (Some(program), FirmwareTarget::Idf(_)) => Some(FirmwareProcess::spawn_timed(
-            &format!("exec {}", crate::io::realtime::wiring::shell_quote(program)),
-            &[
-                wiring.env(),
-                crate::io::realtime::wiring::idf_env(&wiring, gdb)?,
-                power_save_env,
-            ]
-            .concat(),
-            None,
-            LineClock::Wall(start),
-        )?),
-        (Some(cmd), _) => Some(FirmwareProcess::spawn_timed(
-            &crate::io::realtime::wiring::substitute(cmd, &wiring),
-            &wiring.env(),
-            None,
-            LineClock::Wall(start),
-        )?),
-        (None, _) => None,
-    };
-    // The bench ESP32's USB console, read beside the run.
-    let bench_console = match (&setup.bench.console, bench) {
-        (Some(path), true) => Some(
-            SerialConsole::open(path, setup.bench.console_baud, start).map_err(|e| {
-                RunError::Setup(format!(
-                    "{e}{}",
-                    crate::io::bench::next_step_for_device("bench.console", path, &e)
-                ))
-            })?,
-        ),
-        _ => None,
-    };
-    if let (true, Some(c)) = (gdb, &child) {
-        let hint = match (target, &program) {
-            (FirmwareTarget::Idf(_), Some(exe)) => idf_host::gdb_hint(Path::new(exe), c.pid()),
-            _ => format!("attach with: gdb -p {}", c.pid()),
+    let mut wired = Vec::with_capacity(robots.len());
+    for (tag, (r, core)) in (0u32..).zip(robots.iter().zip(&cores)) {
+        let shared = Shared {
+            core,
+            poses: &poses,
+            robotat: &robotat,
+            start,
+            tag,
         };
-        eprintln!(
-            "hil-runner: firmware pid {}; {hint}; hang detection is off",
-            c.pid()
-        );
+        wired.push(Wired::start(r, shared, gdb)?);
     }
-    let wait_limit = if bench {
-        Duration::from_secs_f64(setup.bench.wait_s)
-    } else {
-        crate::model::liveness::STARTUP_GRACE
-    };
-    let driven = if setup.control == Control::Remote {
-        let agent: SocketAddr = serial
-            .location()
-            .parse()
-            .map_err(|e| RunError::Setup(format!("agent port address: {e}")))?;
-        Driven::Pc(
-            Box::new(RemotePc::new(&setup.remote, setup.speed)),
-            TcpWires::connect(server.addr, agent)?,
-        )
-    } else {
-        Driven::Firmware {
-            waypoints,
-            child: child.as_mut(),
-            watch: Watch {
-                hang: !gdb,
-                first_activity_by: wait_limit,
-            },
-        }
-    };
-    let rig = Rig {
+    let names = robots
+        .iter()
+        .map(|r| r.name.clone().unwrap_or_default())
+        .collect();
+    let bodies = Bodies::new(names, world.robot_diameter_m, world.near_miss_m);
+    let mut loop_robots = Vec::with_capacity(robots.len());
+    for ((tag, (r, core)), w) in (0u32..).zip(robots.iter().zip(&cores)).zip(&mut wired) {
+        loop_robots.push(w.loop_robot(r.name.clone(), r.setup, core, tag)?);
+    }
+    let world_parts = World {
         start,
-        core: &core,
         poses: &poses,
         robotat: &robotat,
-        monitor: &monitor,
-        wifi: wifi.as_ref(),
-        power_save: power_save.as_ref(),
+        bodies,
     };
-    let Ended {
-        duration,
-        mut recorded,
-        waypoints_sent,
-        mut failure,
-    } = crate::drive::run_loop::drive(setup, rig, driven, progress);
-    if let Some(c) = child.as_mut() {
-        let exited = c.stop();
-        if failure.is_none() {
-            if let Some(status) =
-                exited.filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))
-            {
-                failure = Some(c.describe_exit(status));
+    let (ended, figures) = crate::drive::run_loop::drive(loop_robots, world_parts, progress);
+    let records = wired
+        .into_iter()
+        .zip(ended)
+        .zip(&cores)
+        .enumerate()
+        .map(|(tag, ((w, ended), core))| w.finish(ended, core, &robotat, tag as u32))
+        .collect();
+    Ok(WorldRecord {
+        robots: records,
+        world: figures,
+    })
+}
+
+/// What every robot's wires share: its core, the poses, the Robotat, the start, its tag.
+struct Shared<'a> {
+    core: &'a SharedFake3pi,
+    poses: &'a SharedPoses,
+    robotat: &'a Arc<Mutex<Robotat>>,
+    start: Instant,
+    tag: u32,
+}
+
+/// One robot's wires and firmware process, started (a parked robot has none).
+struct Wired {
+    bench: bool,
+    gdb: bool,
+    serial: Option<Running>,
+    server: Option<RobotatServer>,
+    monitor: Option<TelemetryMonitor>,
+    wifi: Option<SharedRealLink>,
+    power_save: Option<PowerSaveSocket>,
+    waypoints: Option<SocketAddr>,
+    child: Option<FirmwareProcess>,
+    bench_console: Option<SerialConsole>,
+    /// Removed when the run is over.
+    _config_file: Option<FirmwareConfigFile>,
+}
+
+impl Wired {
+    /// Opens the robot's wires and starts its firmware process.
+    fn start(r: &RealRobot<'_>, shared: Shared<'_>, gdb: bool) -> Result<Wired, RunError> {
+        let setup = r.setup;
+        let bench = matches!(r.firmware, RealFirmware::Bench);
+        let mut wired = Wired {
+            bench,
+            gdb,
+            serial: None,
+            server: None,
+            monitor: None,
+            wifi: None,
+            power_save: None,
+            waypoints: None,
+            child: None,
+            bench_console: None,
+            _config_file: None,
+        };
+        if matches!(r.firmware, RealFirmware::Parked) {
+            return Ok(wired);
+        }
+        let setup_err = |what: &str| {
+            let what = what.to_string();
+            move |e: std::io::Error| RunError::Setup(format!("{what}: {e}"))
+        };
+        let serial =
+            crate::io::realtime::servers::open_robot(setup, bench, shared.core, shared.start)?;
+        let (robotat_bind, telemetry_bind) = match bench {
+            true => (
+                setup.bench.robotat_bind.as_str(),
+                setup.bench.telemetry_bind.as_str(),
+            ),
+            false => ("127.0.0.1:0", "127.0.0.1:0"),
+        };
+        // on the bench, a bind that fails says what to change
+        let next_step = |key: &str, bind: &str, e: &std::io::Error, tcp: bool| match bench {
+            true => crate::io::bench::next_step_for_bind(key, bind, e, tcp),
+            false => String::new(),
+        };
+        let wifi = RealLink::for_run(setup, bench);
+        let client_link: fake_robotat::link::SharedLink = match &wifi {
+            Some(link) => link.clone(),
+            None => fake_robotat::link::direct(),
+        };
+        let server = RobotatServer::start(
+            robotat_bind,
+            shared.robotat.clone(),
+            shared.poses.clone(),
+            client_link,
+            shared.start,
+            shared.tag,
+        )
+        .map_err(|(message, e)| {
+            let next = next_step("bench.robotat_bind", robotat_bind, &e, true);
+            RunError::Setup(format!("{message}{next}"))
+        })?;
+        let robotat_addr = server.addr;
+        wired.server = Some(server);
+        let monitor =
+            TelemetryMonitor::start(telemetry_bind, shared.start, wifi.clone()).map_err(|e| {
+                let next = next_step("bench.telemetry_bind", telemetry_bind, &e, false);
+                RunError::Setup(format!("telemetry monitor {telemetry_bind}: {e}{next}"))
+            })?;
+        let waypoints = if bench {
+            setup
+                .bench
+                .waypoints
+                .parse()
+                .map_err(|e| RunError::Config(format!("bench.waypoints: {e}")))?
+        } else {
+            crate::io::realtime::wiring::free_loopback_port().map_err(setup_err("waypoint port"))?
+        };
+        let config_file = FirmwareConfigFile::write(setup)?;
+        let wiring = Wiring {
+            settings: Settings::of(setup, &config_file),
+            robotat: robotat_addr,
+            serial: serial.location().to_string(),
+            waypoints,
+            telemetry: monitor.local_addr(),
+        };
+        // An ESP-IDF app reports esp_wifi_set_ps to the link.
+        let power_save = match (&wifi, &r.firmware) {
+            (Some(_), RealFirmware::Idf(_)) => {
+                Some(PowerSaveSocket::bind().map_err(setup_err("power-save socket"))?)
+            }
+            _ => None,
+        };
+        let power_save_env = match &power_save {
+            Some(socket) => vec![(
+                crate::io::realtime::wifi::WIFI_PS_ENV.to_string(),
+                socket
+                    .local_addr()
+                    .map_err(setup_err("power-save socket"))?
+                    .to_string(),
+            )],
+            None => Vec::new(),
+        };
+        let clock = LineClock::Wall(shared.start);
+        let child = match &r.firmware {
+            // the app is the process itself (its pid is what gdb and /proc are pointed at)
+            RealFirmware::Idf(exe) => Some(FirmwareProcess::spawn_timed(
+                &format!(
+                    "exec {}",
+                    crate::io::realtime::wiring::shell_quote(&exe.display().to_string())
+                ),
+                &[
+                    wiring.env(),
+                    crate::io::realtime::wiring::idf_env(&wiring, gdb)?,
+                    power_save_env,
+                ]
+                .concat(),
+                None,
+                clock,
+            )?),
+            RealFirmware::Exec(cmd) => Some(FirmwareProcess::spawn_timed(
+                &crate::io::realtime::wiring::substitute(cmd, &wiring),
+                &wiring.env(),
+                None,
+                clock,
+            )?),
+            RealFirmware::Bench | RealFirmware::Pc | RealFirmware::Parked => None,
+        };
+        // The bench ESP32's USB console, read beside the run.
+        let bench_console = match (&setup.bench.console, bench) {
+            (Some(path), true) => Some(
+                SerialConsole::open(path, setup.bench.console_baud, shared.start).map_err(|e| {
+                    RunError::Setup(format!(
+                        "{e}{}",
+                        crate::io::bench::next_step_for_device("bench.console", path, &e)
+                    ))
+                })?,
+            ),
+            _ => None,
+        };
+        if let (true, Some(c)) = (gdb, &child) {
+            let hint = match &r.firmware {
+                RealFirmware::Idf(exe) => idf_host::gdb_hint(Path::new(exe), c.pid()),
+                _ => format!("attach with: gdb -p {}", c.pid()),
+            };
+            let who = r
+                .name
+                .as_ref()
+                .map(|n| format!("robot {n}'s "))
+                .unwrap_or_default();
+            eprintln!(
+                "hil-runner: {who}firmware pid {}; {hint}; hang detection is off",
+                c.pid()
+            );
+        }
+        wired.serial = Some(serial);
+        wired.monitor = Some(monitor);
+        wired.wifi = wifi;
+        wired.power_save = power_save;
+        wired.waypoints = Some(waypoints);
+        wired.child = child;
+        wired.bench_console = bench_console;
+        wired._config_file = Some(config_file);
+        Ok(wired)
+    }
+
+    /// The robot as the run loop drives it.
+    fn loop_robot<'a>(
+        &'a mut self,
+        name: Option<String>,
+        setup: &'a Setup,
+        core: &'a SharedFake3pi,
+        tag: u32,
+    ) -> Result<LoopRobot<'a>, RunError> {
+        let wait_limit = if self.bench {
+            Duration::from_secs_f64(setup.bench.wait_s)
+        } else {
+            crate::model::liveness::STARTUP_GRACE
+        };
+        let driven = match (&self.waypoints, &self.server, &self.serial) {
+            (Some(_), Some(server), Some(serial)) if setup.control == Control::Remote => {
+                let agent: SocketAddr = serial
+                    .location()
+                    .parse()
+                    .map_err(|e| RunError::Setup(format!("agent port address: {e}")))?;
+                Driven::Pc(
+                    Box::new(RemotePc::new(&setup.remote, setup.speed)),
+                    TcpWires::connect(server.addr, agent)?,
+                )
+            }
+            (Some(waypoints), _, _) => Driven::Firmware {
+                waypoints: *waypoints,
+                child: self.child.as_mut(),
+                watch: Watch {
+                    hang: !self.gdb,
+                    first_activity_by: wait_limit,
+                },
+            },
+            (None, _, _) => Driven::Parked,
+        };
+        Ok(LoopRobot {
+            name,
+            setup,
+            rig: Rig {
+                core,
+                monitor: self.monitor.as_ref(),
+                wifi: self.wifi.as_ref(),
+                power_save: self.power_save.as_ref(),
+                tag,
+            },
+            driven,
+        })
+    }
+
+    /// Stops the firmware and the robot's wires and makes its record.
+    fn finish(
+        mut self,
+        ended: Ended,
+        core: &SharedFake3pi,
+        robotat: &Mutex<Robotat>,
+        tag: u32,
+    ) -> Record {
+        let Ended {
+            duration,
+            mut recorded,
+            waypoints_sent,
+            mut failure,
+        } = ended;
+        if let Some(c) = self.child.as_mut() {
+            let exited = c.stop();
+            if failure.is_none() {
+                if let Some(status) =
+                    exited.filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))
+                {
+                    failure = Some(c.describe_exit(status));
+                }
+            }
+            if let Some(f) = failure.as_mut() {
+                f.push_str(&c.last_output());
             }
         }
-        if let Some(f) = failure.as_mut() {
-            f.push_str(&c.last_output());
+        if let Some(server) = self.server.take() {
+            server.stop();
         }
+        if let Some(serial) = self.serial.take() {
+            let lost = serial.lost_output_bytes();
+            drop(serial);
+            if lost > 0 {
+                if let Some(last) = recorded.trace.last_mut() {
+                    last.events
+                        .push(format!("3pi: {lost} output bytes found no reader"));
+                }
+            }
+        }
+        let mocap = robotat
+            .lock()
+            .map(|r| r.counters_of(tag))
+            .unwrap_or_default()
+            .into();
+        let serial_counts = core.lock().map(|c| c.counters()).unwrap_or_default().into();
+        let (console, console_lines) = match (self.child.as_ref(), self.bench_console.take()) {
+            (Some(c), _) => (Some(c.console_log()), Some(c.console_lines())),
+            (None, Some(serial)) => {
+                let lines = serial.finish();
+                let log = lines.iter().map(|l| format!("{}\n", l.text)).collect();
+                (Some(log), Some(lines))
+            }
+            (None, None) => (None, None),
+        };
+        let mut record = Record::new(
+            duration,
+            recorded,
+            waypoints_sent,
+            mocap,
+            serial_counts,
+            failure,
+        );
+        record.console = console;
+        record.console_lines = console_lines;
+        record
     }
-    server.stop();
-    let lost = serial.lost_output_bytes();
-    drop(serial);
-    if lost > 0 {
-        if let Some(last) = recorded.trace.last_mut() {
-            last.events
-                .push(format!("3pi: {lost} output bytes found no reader"));
-        }
-    }
-    let mocap = robotat
-        .lock()
-        .map(|r| r.counters())
-        .unwrap_or_default()
-        .into();
-    let serial_counts = core.lock().map(|c| c.counters()).unwrap_or_default().into();
-    let (console, console_lines) = match (child.as_ref(), bench_console) {
-        (Some(c), _) => (Some(c.console_log()), Some(c.console_lines())),
-        (None, Some(serial)) => {
-            let lines = serial.finish();
-            let log = lines.iter().map(|l| format!("{}\n", l.text)).collect();
-            (Some(log), Some(lines))
-        }
-        (None, None) => (None, None),
-    };
-    let mut record = Record::new(
-        duration,
-        recorded,
-        waypoints_sent,
-        mocap,
-        serial_counts,
-        failure,
-    );
-    record.console = console;
-    record.console_lines = console_lines;
-    Ok(record)
 }

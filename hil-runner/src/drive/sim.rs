@@ -247,15 +247,9 @@ fn meet(bodies: &mut Bodies, fleet: &mut [Robot<'_>], t: Duration) -> bool {
         }
     }
     for c in contacts {
-        for (me, other) in [(0, 1), (1, 0)] {
-            if let Some(r) = fleet
-                .iter_mut()
-                .find(|r| r.name.as_deref() == Some(c.robots[me].as_str()))
-            {
-                r.contacts.push(format!(
-                    "world: contact with {} at ({:.3}, {:.3})",
-                    c.robots[other], c.x, c.y
-                ));
+        for r in fleet.iter_mut() {
+            if let Some(event) = r.name.as_deref().and_then(|name| c.event_for(name)) {
+                r.contacts.push(event);
             }
         }
     }

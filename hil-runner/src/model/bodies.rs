@@ -18,6 +18,21 @@ pub struct ContactEvent {
     pub robots: [String; 2],
 }
 
+impl ContactEvent {
+    /// The contact as an event of robot `name`'s trace (naming the other robot), if it is one
+    /// of the two.
+    pub fn event_for(&self, name: &str) -> Option<String> {
+        let other = match &self.robots {
+            [me, other] | [other, me] if me == name => other,
+            _ => return None,
+        };
+        Some(format!(
+            "world: contact with {other} at ({:.3}, {:.3})",
+            self.x, self.y
+        ))
+    }
+}
+
 /// The smallest gap between two robots' bodies over a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Separation {
@@ -256,6 +271,25 @@ mod tests {
 
     fn bodies(n: usize) -> Bodies {
         Bodies::new((0..n).map(|i| format!("r{i}")).collect(), 0.097, 0.05)
+    }
+
+    #[test]
+    fn a_contact_is_an_event_of_each_of_its_two_robots_naming_the_other() {
+        let c = ContactEvent {
+            t: 1.0,
+            x: 0.5,
+            y: -0.25,
+            robots: ["bus".into(), "taxi".into()],
+        };
+        assert_eq!(
+            c.event_for("bus").as_deref(),
+            Some("world: contact with taxi at (0.500, -0.250)")
+        );
+        assert_eq!(
+            c.event_for("taxi").as_deref(),
+            Some("world: contact with bus at (0.500, -0.250)")
+        );
+        assert_eq!(c.event_for("moto"), None);
     }
 
     #[test]

@@ -119,8 +119,12 @@ pub fn summarise_fleet(
     let mut top = summaries[worst].clone();
     top.scenario = scenario.name.clone();
     (top.agent, top.address) = (None, None);
-    let mut firmwares: Vec<&str> = summaries.iter().map(|s| s.firmware.as_str()).collect();
-    firmwares.dedup();
+    let mut firmwares: Vec<&str> = Vec::new();
+    for s in &summaries {
+        if !firmwares.contains(&s.firmware.as_str()) {
+            firmwares.push(&s.firmware);
+        }
+    }
     top.firmware = firmwares.join(", ");
     top.duration_s = summaries.iter().map(|s| s.duration_s).fold(0.0, f64::max);
     let limit = scenario.file.assertions.max_collisions;

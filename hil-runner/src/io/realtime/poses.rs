@@ -1,9 +1,9 @@
-//! The robot's true pose on the real clock. fake-3pi's core is shared: its adapter's
-//! thread and the run loop advance it, and fake-robotat's server asks for the pose at
-//! each mocap frame's time, which lies a little in the past (up to a frame period).
-//! [`LivePoses`] keeps the poses the core went through — the run loop records one every
-//! tick — in the same bounded, interpolating [`PoseHistory`] the virtual clock uses, so
-//! a frame is the pose at its time on both clocks.
+//! The robots' true poses on the real clock. Each robot's fake-3pi core is shared: its
+//! adapter's thread and the run loop advance it, and fake-robotat's server asks for a pose
+//! at each mocap frame's time, which lies a little in the past (up to a frame period).
+//! [`LivePoses`] keeps the poses every core went through — the run loop records them every
+//! tick — in the same bounded, interpolating [`PoseHistory`]s the virtual clock uses
+//! ([`Poses`]), so a frame is the pose at its time on both clocks, for any robot's body.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -12,35 +12,64 @@ use fake_3pi::adapters::SharedFake3pi;
 use fake_3pi::TruePose;
 use fake_robotat::{PlanarPose, PoseSource};
 
-use crate::model::world::PoseHistory;
+use crate::model::world::{PoseHistory, Poses};
 
-/// The shared core and the poses it went through.
+/// The shared cores (one a robot, in the world's order) and the poses they went through.
 pub struct LivePoses {
-    core: SharedFake3pi,
-    history: PoseHistory,
+    cores: Vec<SharedFake3pi>,
+    poses: Poses,
 }
 
 /// [`LivePoses`] as the run loop and the Robotat server share it. Lock order: the
-/// server holds its own lock, then this one, then the core's; never the core's first.
+/// server holds its own lock, then this one, then a core's; never a core's first.
 pub type SharedPoses = Arc<Mutex<LivePoses>>;
 
 impl LivePoses {
+    /// One robot: its core, rigid body and start.
     pub fn new(core: SharedFake3pi, agent: u32, start: TruePose) -> LivePoses {
+        LivePoses::of(vec![(core, agent, start)])
+    }
+
+    /// Every robot of a world: its core, rigid body and start.
+    pub fn of(robots: Vec<(SharedFake3pi, u32, TruePose)>) -> LivePoses {
+        let histories = robots
+            .iter()
+            .map(|(_, agent, start)| PoseHistory::new(*agent, Duration::ZERO, *start))
+            .collect();
         LivePoses {
-            core,
-            history: PoseHistory::new(agent, Duration::ZERO, start),
+            cores: robots.into_iter().map(|(core, _, _)| core).collect(),
+            poses: Poses::new(histories),
         }
     }
 
-    /// Advances the robot to `now` (a core already past it stays where it is) and records
-    /// its pose at the core's time; `None` if the core's lock is poisoned.
-    pub fn advance(&mut self, now: Duration) -> Option<TruePose> {
+    /// Advances every robot to `now` (a core already past it stays where it is) and records
+    /// each pose at its core's time; `None` if a core's lock is poisoned.
+    pub fn advance(&mut self, now: Duration) -> Option<Vec<TruePose>> {
+        (0..self.cores.len())
+            .map(|i| self.advance_one(i, now))
+            .collect()
+    }
+
+    /// Advances robot `index` to `now` and records its pose.
+    fn advance_one(&mut self, index: usize, now: Duration) -> Option<TruePose> {
         let (at, pose) = {
-            let mut core = self.core.lock().ok()?;
+            let mut core = self.cores[index].lock().ok()?;
             core.advance(now);
             (core.now(), core.true_pose())
         };
-        self.history.record(at, pose);
+        self.poses.record(index, at, pose);
+        Some(pose)
+    }
+
+    /// Moves robot `index` by (`dx`, `dy`) — pushed by another body, its wheels slipping —
+    /// and records where it is now.
+    pub fn displace(&mut self, index: usize, dx: f64, dy: f64) -> Option<TruePose> {
+        let (at, pose) = {
+            let mut core = self.cores[index].lock().ok()?;
+            core.displace(dx, dy);
+            (core.now(), core.true_pose())
+        };
+        self.poses.record(index, at, pose);
         Some(pose)
     }
 }
@@ -48,7 +77,7 @@ impl LivePoses {
 impl PoseSource for LivePoses {
     fn pose(&mut self, id: u32, t: Duration) -> Option<PlanarPose> {
         self.advance(t)?;
-        self.history.pose(id, t)
+        self.poses.pose(id, t)
     }
 }
 
@@ -87,7 +116,7 @@ mod tests {
         // the run loop's ticks, every 5 ms up to 1 s
         for k in 0..=200 {
             drive(&mut core.lock().unwrap(), ms(5 * k));
-            live.advance(ms(5 * k));
+            live.advance(ms(5 * k)).unwrap();
         }
         // the same robot driven only up to the frame's time, 502 ms
         let mut reference = Fake3pi::new(Fake3piConfig::default(), START, 1);

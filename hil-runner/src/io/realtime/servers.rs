@@ -61,13 +61,15 @@ pub struct RobotatServer {
 
 impl RobotatServer {
     /// Binds `bind` and serves `core`'s answers with the poses of `poses`, each client
-    /// behind `link`; the error names what failed beside the I/O error.
+    /// behind `link`, its sessions under `tag` (one robot's, on a core several robots share);
+    /// the error names what failed beside the I/O error.
     pub fn start(
         bind: &str,
         core: Arc<Mutex<Robotat>>,
         poses: SharedPoses,
         link: SharedLink,
         start: Instant,
+        tag: u32,
     ) -> Result<RobotatServer, (String, std::io::Error)> {
         let failed = |e: std::io::Error| (format!("fake-robotat on {bind}: {e}"), e);
         let listener = TcpListener::bind(bind).map_err(failed)?;
@@ -92,8 +94,8 @@ impl RobotatServer {
                     let shutdown = async {
                         let _ = rx.await;
                     };
-                    if let Err(e) = fake_robotat::server::serve_over(
-                        listener, core, source, link, start, shutdown,
+                    if let Err(e) = fake_robotat::server::serve_tagged(
+                        listener, core, source, link, start, tag, shutdown,
                     )
                     .await
                     {

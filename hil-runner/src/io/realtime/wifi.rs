@@ -24,7 +24,6 @@ use idf_host::vclock::WifiPs;
 
 use crate::model::link::{Direction, WifiLink};
 use crate::model::setup::Setup;
-use crate::model::target::FirmwareTarget;
 use crate::model::trace::MocapRecord;
 
 /// The variable that tells a host-built ESP-IDF app where to report `esp_wifi_set_ps`
@@ -62,8 +61,8 @@ impl RealLink {
 
     /// The link of a real-clock run: the scenario's model for a host-run firmware (an ideal
     /// network delays nothing); `None` on the bench, whose radio is real.
-    pub fn for_run(setup: &Setup, target: &FirmwareTarget) -> Option<SharedRealLink> {
-        (!matches!(target, FirmwareTarget::Bench)).then(|| {
+    pub fn for_run(setup: &Setup, bench: bool) -> Option<SharedRealLink> {
+        (!bench).then(|| {
             Arc::new(Mutex::new(RealLink::new(WifiLink::new(
                 setup.link,
                 setup.seeds.link,
@@ -266,11 +265,10 @@ mod tests {
     fn a_host_run_firmware_gets_the_scenarios_link_the_bench_none() {
         let scenario = crate::model::scenario::Scenario::builtin("idf-route1").unwrap();
         let setup = Setup::resolve(&scenario).unwrap();
-        let idf = FirmwareTarget::Idf("app".into());
-        let link = RealLink::for_run(&setup, &idf).expect("a link for a host-run app");
+        let link = RealLink::for_run(&setup, false).expect("a link for a host-run app");
         let power_save = link.lock().unwrap().link.power_save();
         assert_eq!(power_save, Some(crate::model::link::PowerSave::MinModem));
-        assert!(RealLink::for_run(&setup, &FirmwareTarget::Bench).is_none());
+        assert!(RealLink::for_run(&setup, true).is_none());
     }
 
     #[test]
