@@ -806,5 +806,77 @@ fn a_fleet_replay_draws_every_robot_with_its_name() {
         (nums[0] - x).abs() < 0.02 && (nums[1] - y).abs() < 0.02,
         "{shown} against {want}"
     );
+    // the others' estimates, each a ring in its robot's colour
+    let rings = browser.js(
+        "return [...document.querySelectorAll('.other-estimate')]          .filter(e => e.getAttribute('visibility') == 'visible')          .map(e => e.dataset.name).join(',');",
+    );
+    assert_eq!(rings, "car,taxi");
+    // every robot's events in the one list, each after its name
+    let events = browser.js("return document.getElementById('events').textContent;");
+    let events = events.as_str().unwrap();
+    for name in ["bus", "car", "taxi"] {
+        assert!(
+            events.contains(&format!("{name}: ")),
+            "no event of {name}: {events}"
+        );
+    }
     browser.screenshot("fleet-replay.png");
+}
+
+#[test]
+fn a_hidden_line_of_sight_is_drawn_to_its_camera() {
+    if !browser_available() {
+        return;
+    }
+    // robot a beside a parked robot p, which hides a's marker 1 from the east lateral camera
+    // at (1.9, 0) (tests/tests/fleet.rs has the geometry)
+    let dir = scratch("view-hidden-sight");
+    std::fs::write(dir.join("south.csv"), "x,y\n-1.0,0.0\n-1.0,-0.6\n").unwrap();
+    let scenario = dir.join("beside.toml");
+    std::fs::write(
+        &scenario,
+        "route = \"south.csv\"\nseed = 1\nduration = 2.0\nspeed = 0.2\n[mocap]\n\
+         framing = \"object\"\n[[robots]]\nname = \"a\"\n[[robots]]\nname = \"p\"\n\
+         firmware = \"parked\"\nstart = { x = -0.9, y = 0.0 }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = hil_runner()
+        .arg("run")
+        .arg(&scenario)
+        .args(["-q", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
+    let browser = Browser::start("hidden-sight");
+    let mut child = hil_runner()
+        .args(["view"])
+        .arg(&out)
+        .args(["--bind", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lines = lines_of(&mut child);
+    let _view = Process(child);
+    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
+    browser.open(ready.trim_start_matches("view on "));
+    browser.wait_for(
+        "the recording",
+        "return Number(document.getElementById('seek').max) > 10;",
+        Duration::from_secs(10),
+    );
+    browser.js(
+        "document.getElementById('play').click(); const s = document.getElementById('seek'); \
+         s.value = 5; s.dispatchEvent(new Event('input'));",
+    );
+    let line = browser.wait_for(
+        "the hidden line of sight",
+        "const l = document.querySelector('.hidden-sight'); \
+         return l ? [l.dataset.robot, l.dataset.by, l.getAttribute('x2'), l.getAttribute('y2')].join(' ') : null;",
+        Duration::from_secs(5),
+    );
+    assert_eq!(line, "a p 1.9 0", "from a, hidden by p, to the east camera");
+    browser.screenshot("hidden-sight.png");
 }

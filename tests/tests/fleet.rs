@@ -458,3 +458,56 @@ fn one_robot_hanging_is_hung_and_the_others_drive_on() {
     assert_eq!(summary.robots[1].verdict, Verdict::Hung);
     assert_eq!(hil_runner::exit_code(&summary), 3);
 }
+
+/// Robot "a" at (−1.0, 0) leaving south, robot "p" parked 0.1 m east of it: fake-robotat's
+/// hand-checked case (fake-robotat/tests/fleet.rs) turned a quarter: p's electronics stack
+/// stands in the line of sight from a's marker 1, then at (−0.965, 0, 0.06), to the east
+/// lateral camera (index 1, at (1.9, 0, 0.5)).
+fn beside_a_parked_robot(dir: &Path) -> PathBuf {
+    std::fs::write(dir.join("south.csv"), "x,y\n-1.0,0.0\n-1.0,-0.6\n").unwrap();
+    let path = dir.join("beside.toml");
+    std::fs::write(
+        &path,
+        "route = \"south.csv\"\nseed = 1\nduration = 2.0\nspeed = 0.2\n[mocap]\n\
+         framing = \"object\"\n[[robots]]\nname = \"a\"\n[[robots]]\nname = \"p\"\n\
+         firmware = \"parked\"\nstart = { x = -0.9, y = 0.0 }\n",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn a_robot_in_the_line_of_sight_is_in_the_trace_as_a_hidden_sight() {
+    let dir = out_dir("fleet-hidden-sight");
+    let path = beside_a_parked_robot(&dir);
+    let run = |overrides: &[&str], out: &str| {
+        let out = dir.join(out);
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        Scenario::load_with(&path, &overrides)
+            .unwrap()
+            .firmware(FirmwareTarget::Reference)
+            .out_dir(&out)
+            .run()
+            .unwrap();
+        let trace = trace_text(&out);
+        trace
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|s| s["robot"] == "a" && s.get("mocap").is_some())
+            .map(|s| s["hidden"].clone())
+            .collect::<Vec<_>>()
+    };
+    let with = run(&[], "on");
+    let first = &with[0];
+    assert_eq!(
+        first,
+        &serde_json::json!([{ "camera": 1, "marker": 1, "by": "p" }]),
+        "a's first reply: {first}"
+    );
+    let without = run(&["mocap.occlusion=false"], "off");
+    assert!(!without.is_empty());
+    assert!(
+        without.iter().all(|h| h.is_null()),
+        "no occlusion, nothing hidden: {without:?}"
+    );
+}

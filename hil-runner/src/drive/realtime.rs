@@ -156,9 +156,19 @@ pub fn run_world(
         .map(|r| r.name.clone().unwrap_or_default())
         .collect();
     let bodies = Bodies::new(names, world.robot_diameter_m, world.near_miss_m);
+    let bodies_of: Vec<(u32, String)> = robots
+        .iter()
+        .map(|r| (r.setup.agent, r.name.clone().unwrap_or_default()))
+        .collect();
     let mut loop_robots = Vec::with_capacity(robots.len());
     for ((tag, (r, core)), w) in (0u32..).zip(robots.iter().zip(&cores)).zip(&mut wired) {
-        loop_robots.push(w.loop_robot(r.name.clone(), r.setup, core, tag)?);
+        let mut robot = w.loop_robot(r.name.clone(), r.setup, core, tag)?;
+        robot.others = bodies_of
+            .iter()
+            .filter(|(agent, _)| *agent != r.setup.agent)
+            .cloned()
+            .collect();
+        loop_robots.push(robot);
     }
     let world_parts = World {
         start,
@@ -410,6 +420,7 @@ impl Wired {
                 tag,
             },
             driven,
+            others: Vec::new(),
         })
     }
 

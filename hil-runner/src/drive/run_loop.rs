@@ -30,8 +30,11 @@ use crate::model::link::{Direction, InFlight};
 use crate::model::recorder::{Recorded, Recorder};
 use crate::model::remote::RemotePc;
 use crate::model::setup::Setup;
-use crate::model::step_events::{device_events, note_outcome, report_lines, robotat_events};
-use crate::model::trace::TraceStep;
+use crate::model::step_events::{
+    asked_for_another_body, device_events, note_outcome, parked_event, replied_with, report_lines,
+    robotat_events,
+};
+use crate::model::trace::{HiddenSight, TraceStep};
 
 /// How often the runner looks at the world.
 pub const TICK: Duration = Duration::from_millis(5);
@@ -69,6 +72,8 @@ pub struct LoopRobot<'a> {
     pub setup: &'a Setup,
     pub rig: Rig<'a>,
     pub driven: Driven<'a>,
+    /// The other robots' rigid bodies and names.
+    pub others: Vec<(u32, String)>,
 }
 
 /// What every robot shares: the run's start, the poses, the Robotat, the bodies.
@@ -116,7 +121,7 @@ pub fn drive(
             meet(&mut bodies, &mut fleet, poses, now, &mut at);
         }
         for (r, pose) in fleet.iter_mut().zip(&at) {
-            r.tick(now, *pose, robotat, start);
+            r.tick(now, *pose, (robotat, poses), start);
         }
         if fleet
             .iter()
@@ -196,6 +201,11 @@ struct RobotLoop<'a> {
     over_at: Option<Duration>,
     /// Contacts that began at this tick, as events.
     contacts: Vec<String>,
+    others: Vec<(u32, String)>,
+    /// Whether it was already seen asking for another robot's body instead of its own.
+    asked_for_another: bool,
+    /// A parked robot said where it stands.
+    parked_said: bool,
 }
 
 impl<'a> RobotLoop<'a> {
@@ -229,17 +239,50 @@ impl<'a> RobotLoop<'a> {
             failure: None,
             over_at: None,
             contacts: Vec::new(),
+            others: r.others,
+            asked_for_another: false,
+            parked_said: false,
         }
     }
 
     /// One tick at `now`, the robot at `pose`.
-    fn tick(&mut self, now: Duration, pose: TruePose, robotat: &Mutex<Robotat>, start: Instant) {
+    fn tick(
+        &mut self,
+        now: Duration,
+        pose: TruePose,
+        (robotat, poses): (&Mutex<Robotat>, &SharedPoses),
+        start: Instant,
+    ) {
         let rig = &self.rig;
         // One lock at a time: the Robotat server locks the poses (and the robots) inside its own lock.
         let (counters, journal) = robotat
             .lock()
             .map(|mut r| (r.counters_of(rig.tag), r.take_journal_of(rig.tag)))
             .unwrap_or_default();
+        if matches!(self.driven, Driven::Parked) && !self.parked_said {
+            // where it stands, once: its body is in the trace from the start
+            self.parked_said = true;
+            let step = TraceStep {
+                t: now.as_secs_f64(),
+                robot: self.name.clone(),
+                pose: [pose.x, pose.y, pose.theta],
+                events: vec![parked_event(pose)],
+                ..TraceStep::default()
+            };
+            self.end_step(now, step, pose);
+            return;
+        }
+        if !self.contacts.is_empty() && matches!(self.driven, Driven::Parked) {
+            // pushed: where it was pushed to
+            let step = TraceStep {
+                t: now.as_secs_f64(),
+                robot: self.name.clone(),
+                pose: [pose.x, pose.y, pose.theta],
+                ..TraceStep::default()
+            };
+            self.end_step(now, step, pose);
+            return;
+        }
         if self.over_at.is_some() || matches!(self.driven, Driven::Parked) {
             // not recorded: what came is let go
             if let Some(monitor) = rig.monitor {
@@ -280,6 +323,20 @@ impl<'a> RobotLoop<'a> {
                 if let Ok(mut link) = link.lock() {
                     step.events.push(link.follow_app(mode));
                 }
+            }
+        }
+        let own = self.setup.agent;
+        if !self.asked_for_another {
+            if let Some(event) = asked_for_another_body(own, &self.others, &step.mocap) {
+                self.asked_for_another = true;
+                step.events.push(event);
+            }
+        }
+        if !self.others.is_empty() && replied_with(own, &step.mocap) {
+            // lock order: the Robotat, then the poses (as the servers take them)
+            if let (Ok(mut robotat), Ok(mut poses)) = (robotat.lock(), poses.lock()) {
+                let occlusions = robotat.occlusions(&mut *poses, now, own);
+                step.hidden = HiddenSight::named(occlusions, &self.others);
             }
         }
         robotat_events(&self.seen, &counters, &mut step.events);

@@ -28,9 +28,11 @@ use crate::model::remote::in_process::InProcessSession;
 use crate::model::remote::RemotePc;
 use crate::model::scenario::{Control, WorldSection};
 use crate::model::setup::Setup;
-use crate::model::step_events::{device_events, firmware_events};
+use crate::model::step_events::{
+    asked_for_another_body, device_events, firmware_events, parked_event, replied_with,
+};
 use crate::model::target::ClockKind;
-use crate::model::trace::{MocapRecord, TraceStep};
+use crate::model::trace::{HiddenSight, TraceStep};
 use crate::model::world::{Platform, PoseHistory, Poses};
 
 /// Polls of the firmware within one step while bytes keep arriving.
@@ -118,8 +120,9 @@ struct Robot<'a> {
     /// Its run is over (route completed, a verdict, its firmware failed) at this time: it is
     /// no longer recorded; a firmware still alive goes on driving its robot.
     over_at: Option<Duration>,
-    /// Contacts that began at this step, as events.
-    contacts: Vec<String>,
+    /// Events waiting for the robot's next step (the contacts that began; a parked robot's
+    /// word that it stands there, so its body is in the trace from the start).
+    pending: Vec<String>,
     /// The other robots' rigid bodies and names, and whether this robot was already seen
     /// asking for one of them instead of its own.
     others: Vec<(u32, String)>,
@@ -183,10 +186,10 @@ pub fn run_world(
         for (i, r) in fleet.iter().enumerate() {
             platform.poses.record(i, t, r.plant.robot.true_pose());
         }
-        // a robot with nothing due now (another robot's instant) is not stepped; its contacts
-        // wait for its next step
+        // a robot with nothing due now (another robot's instant) is not stepped; its pending
+        // events wait for its next step
         for r in &mut fleet {
-            if r.next_due().map_or(true, |due| due <= t) || !r.contacts.is_empty() {
+            if r.next_due().map_or(true, |due| due <= t) || !r.pending.is_empty() {
                 r.step(t, &mut platform);
             }
         }
@@ -249,7 +252,7 @@ fn meet(bodies: &mut Bodies, fleet: &mut [Robot<'_>], t: Duration) -> bool {
     for c in contacts {
         for r in fleet.iter_mut() {
             if let Some(event) = r.name.as_deref().and_then(|name| c.event_for(name)) {
-                r.contacts.push(event);
+                r.pending.push(event);
             }
         }
     }
@@ -274,6 +277,10 @@ impl<'a> Robot<'a> {
                 Some(Driver::Idf(Box::new(IdfApp::start(&exe, gdb)?)))
             }
         };
+        let pending = match driver {
+            None => vec![parked_event(setup.start)],
+            Some(_) => Vec::new(),
+        };
         Ok(Robot {
             name: r.name,
             setup,
@@ -286,7 +293,7 @@ impl<'a> Robot<'a> {
             feeder_connected: false,
             failure: None,
             over_at: None,
-            contacts: Vec::new(),
+            pending,
             others: Vec::new(),
             asked_for_another: false,
         })
@@ -389,12 +396,20 @@ impl<'a> Robot<'a> {
         record.mocap = step.mocap;
         record.odometry = odometry;
         record.telemetry = step.telemetry;
-        step.events.append(&mut self.contacts);
+        step.events.append(&mut self.pending);
         if !self.asked_for_another {
-            if let Some(event) = self.asked_for_another_body(&record.mocap) {
+            if let Some(event) =
+                asked_for_another_body(self.setup.agent, &self.others, &record.mocap)
+            {
                 self.asked_for_another = true;
                 step.events.push(event);
             }
+        }
+        if !self.others.is_empty() && replied_with(self.setup.agent, &record.mocap) {
+            let occlusions = platform
+                .robotat
+                .occlusions(&mut platform.poses, t, self.setup.agent);
+            record.hidden = HiddenSight::named(occlusions, &self.others);
         }
         record.events = step.events;
         if self.over_at.is_some() {
@@ -406,28 +421,6 @@ impl<'a> Robot<'a> {
         if over || self.failure.is_some() {
             self.over_at = Some(t);
         }
-    }
-
-    /// A robot whose request names another robot's rigid body but not its own steers by
-    /// that robot's pose (a firmware built with the wrong agent id): said once, as an event.
-    fn asked_for_another_body(&self, mocap: &[MocapRecord]) -> Option<String> {
-        let own = self.setup.agent;
-        mocap.iter().find_map(|record| {
-            let MocapRecord::Reply { bodies, .. } = record else {
-                return None;
-            };
-            if bodies.iter().any(|b| b.id == own) {
-                return None;
-            }
-            let (agent, name) = self
-                .others
-                .iter()
-                .find(|(agent, _)| bodies.iter().any(|b| b.id == *agent))?;
-            Some(format!(
-                "robotat: asked for rigid body {agent} ({name}'s), not its own {own}: check \
-                 the firmware's agent id"
-            ))
-        })
     }
 
     /// Its record at the end of the world's run at `t`.

@@ -198,6 +198,46 @@ pub fn note_outcome(
     }
 }
 
+/// A robot whose request names another robot's rigid body but not its own steers by that
+/// robot's pose (a firmware built with the wrong agent id): the event that says so, from the
+/// step's mocap records; `others` are the other robots' (rigid body, name).
+pub fn asked_for_another_body(
+    own: u32,
+    others: &[(u32, String)],
+    mocap: &[MocapRecord],
+) -> Option<String> {
+    mocap.iter().find_map(|record| {
+        let MocapRecord::Reply { bodies, .. } = record else {
+            return None;
+        };
+        if bodies.iter().any(|b| b.id == own) {
+            return None;
+        }
+        let (agent, name) = others
+            .iter()
+            .find(|(agent, _)| bodies.iter().any(|b| b.id == *agent))?;
+        Some(format!(
+            "robotat: asked for rigid body {agent} ({name}'s), not its own {own}: check the \
+             firmware's agent id"
+        ))
+    })
+}
+
+/// Whether one of the step's replies carried body `own`.
+pub fn replied_with(own: u32, mocap: &[MocapRecord]) -> bool {
+    mocap.iter().any(|record| {
+        matches!(record, MocapRecord::Reply { bodies, .. } if bodies.iter().any(|b| b.id == own))
+    })
+}
+
+/// A parked robot's one event, at the start: where it stands (so its body is in the trace).
+pub fn parked_event(start: fake_3pi::TruePose) -> String {
+    format!(
+        "parked: no firmware, standing at ({:.3}, {:.3}) as an obstacle",
+        start.x, start.y
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -36,6 +36,42 @@ pub struct TraceStep {
     pub waypoint: Option<[f32; 2]>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<String>,
+    /// Lines of sight to this robot's markers that other robots hid at the frame its last
+    /// reply came from (several robots only; occlusion on).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hidden: Vec<HiddenSight>,
+}
+
+/// One line of sight from a camera to one of a robot's markers that another robot hides.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HiddenSight {
+    /// Index of the camera in the mocap's camera layout.
+    pub camera: usize,
+    /// Index of the marker in the robot's marker layout.
+    pub marker: usize,
+    /// The robot in the way.
+    pub by: String,
+}
+
+impl HiddenSight {
+    /// fake-robotat's occlusions of a robot's markers, the bodies in the way named by
+    /// `names` (rigid body, robot name).
+    pub fn named(
+        occlusions: Vec<fake_robotat::Occlusion>,
+        names: &[(u32, String)],
+    ) -> Vec<HiddenSight> {
+        occlusions
+            .into_iter()
+            .map(|o| HiddenSight {
+                camera: o.camera,
+                marker: o.marker,
+                by: names
+                    .iter()
+                    .find(|(agent, _)| *agent == o.by)
+                    .map_or_else(|| format!("body {}", o.by), |(_, name)| name.clone()),
+            })
+            .collect()
+    }
 }
 
 impl TraceStep {
@@ -47,6 +83,7 @@ impl TraceStep {
             && self.telemetry.is_none()
             && self.waypoint.is_none()
             && self.events.is_empty()
+            && self.hidden.is_empty()
     }
 }
 

@@ -30,7 +30,7 @@ use track::{MapFrame, MapSvg, PathStyle, Point, Route, Track};
 
 use crate::model::summary::Summary;
 use crate::model::trace::StepObserver;
-use crate::model::trace::{MocapRecord, TraceStep, UntrackedSent};
+use crate::model::trace::{HiddenSight, MocapRecord, TraceStep, UntrackedSent};
 use crate::model::verdict::CONVERGED_M;
 
 /// Run time between two frames.
@@ -81,19 +81,30 @@ pub struct ViewFrame {
     /// Events left out of this frame (a flood).
     #[serde(skip_serializing_if = "is_zero")]
     pub events_dropped: usize,
+    /// Lines of sight to the robot's markers that other robots hid at its latest reply.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hidden: Vec<HiddenSight>,
     /// With several robots: the robot drawn above (the first in the trace) and the others
-    /// where they were last seen.
+    /// where they were last seen. Every robot's events are in `events`, each after its name.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robot: Option<String>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub others: Vec<OtherRobot>,
 }
 
-/// Another robot of the world in a frame: its name and true pose.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// Another robot of the world in a frame: its name and true pose, its firmware's estimate
+/// (once it converged, as the lead's), the mocap's latest answer for it and the lines of sight
+/// to its markers that other robots hid at its latest reply.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct OtherRobot {
     pub name: String,
     pub pose: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mocap: Option<MocapState>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hidden: Vec<HiddenSight>,
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -112,9 +123,49 @@ pub struct FrameBuilder {
     waypoints: Vec<[f32; 2]>,
     events: Vec<String>,
     events_dropped: usize,
-    /// Several robots: the one the frames follow (the first seen) and the others' poses.
+    hidden: Vec<HiddenSight>,
+    /// Several robots: the one the frames follow (the first seen) and the others.
     lead: Option<String>,
-    others: std::collections::BTreeMap<String, [f64; 3]>,
+    others: std::collections::BTreeMap<String, OtherState>,
+    /// Each robot's rigid body, by name, when known (else a reply's first body is its own).
+    agents: std::collections::BTreeMap<String, u32>,
+}
+
+/// Another robot as the frames have seen it so far.
+#[derive(Default)]
+struct OtherState {
+    shown: OtherRobot,
+    converged: bool,
+}
+
+/// The mocap's answer for body `agent` (`None`: a reply's first body) in one record.
+fn mocap_state(agent: Option<u32>, record: &MocapRecord) -> Option<MocapState> {
+    match record {
+        MocapRecord::Reply { bodies, .. } => {
+            let body = match agent {
+                Some(id) => bodies.iter().find(|b| b.id == id),
+                None => bodies.first(),
+            }?;
+            Some(match (body.tracked, body.untracked_sent) {
+                (true, _) => MocapState::Tracked,
+                (false, Some(UntrackedSent::Frozen)) => MocapState::Frozen,
+                (false, _) => MocapState::Untracked,
+            })
+        }
+        MocapRecord::Untracked { ids } if agent.map_or(true, |id| ids.contains(&id)) => {
+            Some(MocapState::Untracked)
+        }
+        _ => None,
+    }
+}
+
+/// The firmware's estimate in a step's telemetry once it has come within [`CONVERGED_M`] of
+/// the true pose (`converged` remembers it did).
+fn converged_estimate(step: &TraceStep, converged: &mut bool) -> Option<[f64; 3]> {
+    let tel = step.telemetry?;
+    let off = (tel.x - step.pose[0]).hypot(tel.y - step.pose[1]);
+    *converged |= off < CONVERGED_M;
+    converged.then_some([tel.x, tel.y, tel.theta_k])
 }
 
 impl FrameBuilder {
@@ -132,16 +183,24 @@ impl FrameBuilder {
             waypoints: Vec::new(),
             events: Vec::new(),
             events_dropped: 0,
+            hidden: Vec::new(),
             lead: None,
             others: std::collections::BTreeMap::new(),
+            agents: std::collections::BTreeMap::new(),
         }
+    }
+
+    /// Knows each robot's rigid body by name (a recorded fleet's summary has them).
+    pub fn with_agents(mut self, agents: impl IntoIterator<Item = (String, u32)>) -> FrameBuilder {
+        self.agents = agents.into_iter().collect();
+        self
     }
 
     /// Takes a step in; a frame when one is due.
     pub fn push(&mut self, step: &TraceStep) -> Option<ViewFrame> {
         if let Some(name) = &step.robot {
             if self.lead.get_or_insert_with(|| name.clone()) != name {
-                self.others.insert(name.clone(), step.pose);
+                self.absorb_other(name, step);
                 return None;
             }
         }
@@ -160,48 +219,56 @@ impl FrameBuilder {
     }
 
     fn absorb(&mut self, step: &TraceStep) {
+        let agent = step
+            .robot
+            .as_ref()
+            .and_then(|name| self.agents.get(name).copied())
+            .or(self.agent);
         for record in &step.mocap {
-            if let Some(state) = self.mocap_state(record) {
+            if let Some(state) = mocap_state(agent, record) {
                 self.mocap = Some(state);
+                self.hidden.clone_from(&step.hidden);
             }
         }
-        if let Some(tel) = step.telemetry {
-            let off = (tel.x - step.pose[0]).hypot(tel.y - step.pose[1]);
-            self.converged |= off < CONVERGED_M;
-            if self.converged {
-                self.estimate = Some([tel.x, tel.y, tel.theta_k]);
-            }
+        if let Some(estimate) = converged_estimate(step, &mut self.converged) {
+            self.estimate = Some(estimate);
         }
         if let Some(w) = step.waypoint {
             self.waypoints.push(w);
             self.fed += 1;
         }
+        self.note_events(step);
+    }
+
+    /// Another robot's step: where it is, its estimate, its mocap answer, its events.
+    fn absorb_other(&mut self, name: &str, step: &TraceStep) {
+        let agent = self.agents.get(name).copied();
+        let other = self.others.entry(name.to_string()).or_default();
+        other.shown.name = name.to_string();
+        other.shown.pose = step.pose;
+        for record in &step.mocap {
+            if let Some(state) = mocap_state(agent, record) {
+                other.shown.mocap = Some(state);
+                other.shown.hidden.clone_from(&step.hidden);
+            }
+        }
+        if let Some(estimate) = converged_estimate(step, &mut other.converged) {
+            other.shown.estimate = Some(estimate);
+        }
+        self.note_events(step);
+    }
+
+    /// The step's events, each after its robot's name when there are several.
+    fn note_events(&mut self, step: &TraceStep) {
         for e in &step.events {
             if self.events.len() < MAX_EVENTS_PER_FRAME {
-                self.events.push(e.clone());
+                self.events.push(match &step.robot {
+                    Some(name) => format!("{name}: {e}"),
+                    None => e.clone(),
+                });
             } else {
                 self.events_dropped += 1;
             }
-        }
-    }
-
-    fn mocap_state(&self, record: &MocapRecord) -> Option<MocapState> {
-        match record {
-            MocapRecord::Reply { bodies, .. } => {
-                let body = match self.agent {
-                    Some(id) => bodies.iter().find(|b| b.id == id),
-                    None => bodies.first(),
-                }?;
-                Some(match (body.tracked, body.untracked_sent) {
-                    (true, _) => MocapState::Tracked,
-                    (false, Some(UntrackedSent::Frozen)) => MocapState::Frozen,
-                    (false, _) => MocapState::Untracked,
-                })
-            }
-            MocapRecord::Untracked { ids } if self.agent.map_or(true, |id| ids.contains(&id)) => {
-                Some(MocapState::Untracked)
-            }
-            _ => None,
         }
     }
 
@@ -223,15 +290,9 @@ impl FrameBuilder {
             cross_track_m,
             events: std::mem::take(&mut self.events),
             events_dropped: std::mem::take(&mut self.events_dropped),
+            hidden: self.hidden.clone(),
             robot: self.lead.clone(),
-            others: self
-                .others
-                .iter()
-                .map(|(name, pose)| OtherRobot {
-                    name: name.clone(),
-                    pose: *pose,
-                })
-                .collect(),
+            others: self.others.values().map(|o| o.shown.clone()).collect(),
         }
     }
 }
@@ -251,6 +312,8 @@ pub struct Scene {
     /// The `max_cross_track_m` limit, if asserted (drawn on the error plot).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_cross_track_m: Option<f64>,
+    /// Where each camera of the mocap stands (x, y): a hidden line of sight is drawn to it.
+    pub cameras: Vec<[f64; 2]>,
 }
 
 impl Scene {
@@ -277,6 +340,7 @@ impl Scene {
             mode,
             route_points: route.points.len(),
             max_cross_track_m,
+            cameras: camera_positions(&fake_robotat::CameraLayout::builtin()),
         }
     }
 
@@ -286,15 +350,26 @@ impl Scene {
         setup: &crate::model::setup::Setup,
         mode: &'static str,
     ) -> Scene {
-        Scene::new(
+        let mut scene = Scene::new(
             title,
             &setup.track,
             &setup.route,
             &crate::model::setup::dead_cells(setup),
             mode,
             None,
-        )
+        );
+        scene.cameras = camera_positions(&setup.robotat.mocap.cameras);
+        scene
     }
+}
+
+/// The cameras' places on the platform (x, y).
+fn camera_positions(layout: &fake_robotat::CameraLayout) -> Vec<[f64; 2]> {
+    layout
+        .cameras
+        .iter()
+        .map(|c| [c.position[0], c.position[1]])
+        .collect()
 }
 
 /// How the run ended, for the page.

@@ -63,7 +63,11 @@ impl Recording {
             }
         };
         scene.max_cross_track_m = limit;
-        let frames = frames(&trace, route, agent);
+        let agents = summary
+            .robots
+            .iter()
+            .filter_map(|r| Some((r.robot.clone()?, r.agent?)));
+        let frames = frames(&trace, FrameBuilder::new(route, agent).with_agents(agents));
         let report_path = dir.join("report.html");
         let report = read(&report_path, InputKind::Report).ok();
         let end = RunEnd::of_summary(
@@ -108,8 +112,7 @@ fn fed_route(trace: &[TraceStep]) -> Route {
 }
 
 /// The page's frames of a recorded trace (the last step always ends one).
-pub fn frames(trace: &[TraceStep], route: Route, agent: Option<u32>) -> Vec<ViewFrame> {
-    let mut builder = FrameBuilder::new(route, agent);
+pub fn frames(trace: &[TraceStep], mut builder: FrameBuilder) -> Vec<ViewFrame> {
     let mut frames: Vec<ViewFrame> = trace.iter().filter_map(|s| builder.push(s)).collect();
     if let Some(last) = trace.last() {
         if frames.last().map_or(true, |f| f.t < last.t) {

@@ -305,6 +305,7 @@ mod tests {
             cross_track_m: None,
             events: vec!["x".repeat(1000)],
             events_dropped: 0,
+            hidden: Vec::new(),
             robot: None,
             others: Vec::new(),
         };

@@ -8,10 +8,10 @@
   const $ = (id) => document.getElementById(id);
   const st = {
     scene: null, frames: [], shown: -1, end: null, dropped: 0,
-    truePts: [], estPts: [], xte: [], mocap: null, estimate: null,
+    truePts: [], estPts: [], xte: [], mocap: null, estimate: null, hidden: [],
     playing: true, speed: 1, playT: 0, lastTick: 0,
   };
-  let overlay, trueTrail, estTrail, robot, estMarker, wpGroup, othersGroup;
+  let overlay, trueTrail, estTrail, robot, estMarker, wpGroup, othersGroup, sightsGroup;
   // the other robots of a world: Okabe and Ito's colour-blind-safe palette, as route.svg
   const ROBOT_COLOURS = ['#0072b2', '#009e73', '#cc79a7', '#e69f00', '#56b4e9', '#d55e00', '#000000'];
   const others = new Map();
@@ -40,7 +40,9 @@
     robot.appendChild(el('circle', { r: 0.0485, fill: '#111', 'fill-opacity': 0.85, stroke: 'white', 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke' }));
     robot.appendChild(el('polygon', { points: '0.045,0 0.005,0.025 0.005,-0.025', fill: '#ffd000' }));
     othersGroup = el('g', { id: 'others' });
-    overlay.append(wpGroup, othersGroup, trueTrail, estTrail, estMarker, robot);
+    // lines of sight to a robot's markers that another robot hides: to the camera, dashed
+    sightsGroup = el('g', { id: 'hidden-sights', stroke: '#d6261b', 'stroke-width': 1.5, 'stroke-dasharray': '3 3' });
+    overlay.append(wpGroup, sightsGroup, othersGroup, trueTrail, estTrail, estMarker, robot);
     svg.appendChild(overlay);
     if (scene.max_cross_track_m != null) $('xte-limit').setAttribute('visibility', 'visible');
     if (scene.mode === 'replay') { $('verdict').textContent = 'replaying…'; await replay(); } else live();
@@ -122,8 +124,9 @@
 
   // ---- drawing ----
   function reset() {
-    st.truePts = []; st.estPts = []; st.xte = []; st.mocap = null; st.estimate = null;
+    st.truePts = []; st.estPts = []; st.xte = []; st.mocap = null; st.estimate = null; st.hidden = [];
     wpGroup.replaceChildren();
+    sightsGroup.replaceChildren();
     othersGroup.replaceChildren();
     others.clear();
     $('events').replaceChildren();
@@ -142,8 +145,10 @@
     label.textContent = name;
     const at = el('g', {});
     at.append(body, label);
-    othersGroup.append(trail, at);
-    o = { trail, body, at, pts: [] };
+    // its firmware's estimate: a ring in its colour
+    const estimate = el('circle', { class: 'other-estimate', 'data-name': name, r: 0.02, fill: 'none', stroke: colour, 'stroke-width': 2, 'vector-effect': 'non-scaling-stroke', visibility: 'hidden' });
+    othersGroup.append(trail, estimate, at);
+    o = { trail, body, at, estimate, pts: [], hidden: [] };
     others.set(name, o);
     return o;
   }
@@ -153,7 +158,11 @@
       const o = other(r.name);
       o.pts.push(r.pose[0].toFixed(3) + ',' + r.pose[1].toFixed(3));
       o.pose = r.pose;
+      o.est = r.estimate || null;
+      o.mocap = r.mocap || null;
+      o.hidden = r.hidden || [];
     }
+    st.hidden = f.hidden || [];
     if (f.estimate) {
       st.estimate = f.estimate;
       st.estPts.push(f.estimate[0].toFixed(3) + ',' + f.estimate[1].toFixed(3));
@@ -193,7 +202,16 @@
       o.at.setAttribute('transform', `translate(${ox.toFixed(4)} ${oy.toFixed(4)})`);
       o.body.setAttribute('transform', `rotate(${(oth * 180 / Math.PI).toFixed(2)})`);
       o.trail.setAttribute('points', o.pts.join(' '));
+      // untracked by the mocap (hidden, off the platform): drawn faint
+      o.body.dataset.mocap = o.mocap || '';
+      o.body.setAttribute('opacity', o.mocap && o.mocap !== 'tracked' ? 0.35 : 1);
+      if (o.est) {
+        o.estimate.setAttribute('cx', o.est[0]);
+        o.estimate.setAttribute('cy', o.est[1]);
+        o.estimate.setAttribute('visibility', 'visible');
+      } else o.estimate.setAttribute('visibility', 'hidden');
     }
+    drawSights(f);
     if (f.robot) robot.dataset.name = f.robot;
     estTrail.setAttribute('points', st.estPts.join(' '));
     if (st.estimate) {
@@ -214,6 +232,21 @@
     $('xte').textContent = f.cross_track_m != null ? f.cross_track_m.toFixed(3) + ' m' : '–';
     plot();
     if (grew) { const list = $('events'); list.scrollTop = list.scrollHeight; }
+  }
+  // each hidden line of sight, from the robot to the camera it is hidden from
+  function drawSights(f) {
+    const cams = st.scene.cameras || [];
+    const lines = [];
+    const add = (name, pose, hidden) => {
+      for (const h of hidden) {
+        const c = cams[h.camera];
+        if (!c) continue;
+        lines.push(el('line', { class: 'hidden-sight', 'data-robot': name, 'data-by': h.by, x1: pose[0], y1: pose[1], x2: c[0], y2: c[1], 'vector-effect': 'non-scaling-stroke' }));
+      }
+    };
+    add(f.robot || '', f.pose, st.hidden);
+    for (const [name, o] of others) add(name, o.pose, o.hidden);
+    sightsGroup.replaceChildren(...lines);
   }
   function plot() {
     const pts = st.xte;
