@@ -59,10 +59,11 @@ pub mod console {
     pub use crate::model::console::*;
 }
 
-/// The fault search: its space and plans ([`model::search_space`]) and the search itself
-/// ([`drive::search`]).
+/// The fault search: its space and plans ([`model::search_space`], a fleet's in
+/// [`model::fleet_plan`]) and the search itself ([`drive::search`]).
 pub mod search {
     pub use crate::drive::search::*;
+    pub use crate::model::fleet_plan::*;
     pub use crate::model::search_space::*;
 }
 

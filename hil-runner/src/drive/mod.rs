@@ -7,4 +7,5 @@ pub mod realtime;
 pub mod run;
 pub mod run_loop;
 pub mod search;
+mod search_fleet;
 pub mod sim;

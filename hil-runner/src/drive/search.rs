@@ -5,6 +5,11 @@
 //! windows, drop the start perturbation, keep a prefix of the route — each step confirmed by a
 //! re-run; and writes a one-file reproducer, `minimal.toml`.
 //!
+//! A `[[robots]]` scenario's plans put faults on each robot and on the world, and shrinking
+//! also removes the robots that do not matter ([`crate::model::fleet_plan`], the scenario a
+//! plan makes in [`super::search_fleet`]): a step is kept only when the same robots, by name,
+//! fail with the same verdict.
+//!
 //! Everything is deterministic: plan `i` comes from its own ChaCha stream split from the search
 //! seed, runs are virtual-clock runs, shrinking tries candidates in a fixed order.
 
@@ -17,10 +22,13 @@ use serde::{Deserialize, Serialize};
 use crate::error::RunError;
 use crate::model::scenario::Scenario;
 use crate::model::search_space::{round3, Outcome, Plan};
+use crate::model::setup::Setup;
 use crate::model::shard::Shard;
 use crate::model::target::{ClockKind, FirmwareTarget};
 use crate::model::verdict::{verdict_name, Verdict};
 use crate::out::reproducer::{write_reproducer, write_route_prefix, Reproducer};
+
+use super::search_fleet::FleetBase;
 
 /// One line of `search.jsonl`.
 #[derive(Serialize)]
@@ -33,6 +41,9 @@ struct LogLine<'a> {
     plan: &'a Plan,
     verdict: Verdict,
     cause: &'a str,
+    /// A fleet's: the robots that failed.
+    #[serde(skip_serializing_if = "<[String]>::is_empty")]
+    failing: &'a [String],
     wall_s: f64,
 }
 
@@ -94,6 +105,8 @@ struct Search<'a> {
     log: std::io::BufWriter<std::fs::File>,
     start: fake_3pi::TruePose,
     route: track::Route,
+    /// A `[[robots]]` scenario's robots and text.
+    fleet: Option<FleetBase>,
 }
 
 impl Search<'_> {
@@ -133,11 +146,30 @@ impl Search<'_> {
         Ok(o)
     }
 
+    /// The scenario `plan` makes, on the virtual clock with the search's firmware.
+    fn scenario(&self, plan: &Plan) -> Result<Scenario, RunError> {
+        let path = &self.req.scenario_path;
+        let overrides = self.overrides(plan)?;
+        let s = match &self.fleet {
+            Some(fleet) => fleet.scenario(path, &overrides, plan)?,
+            None => Scenario::load_with(path, &overrides)?,
+        };
+        Ok(s.firmware(self.req.firmware.clone())
+            .clock(ClockKind::Virtual))
+    }
+
+    /// Plan `index` of the seeded sequence: a fleet's, or one robot's.
+    fn draw(&self, space: &crate::model::search_space::SearchSpace, index: u64) -> Plan {
+        match &self.fleet {
+            Some(f) => Plan::draw_fleet(space, self.req.seed, index, &f.robots, f.clearance_m),
+            None => Plan::draw(space, self.req.seed, index),
+        }
+    }
+
     /// Runs `plan`; with `out`, writes the run's outputs there.
     fn run(&mut self, plan: &Plan, phase: &str, out: Option<&Path>) -> Result<Outcome, RunError> {
         let t0 = Instant::now();
-        let overrides = self.overrides(plan)?;
-        let outcome = run_plan(&self.req.scenario_path, &overrides, &self.req.firmware, out)?;
+        let outcome = run_plan(self.scenario(plan)?, out)?;
         self.log(phase, None, plan, &outcome, t0.elapsed().as_secs_f64());
         Ok(outcome)
     }
@@ -159,6 +191,7 @@ impl Search<'_> {
             plan,
             verdict: outcome.verdict,
             cause: &outcome.cause,
+            failing: &outcome.failing,
             wall_s,
         };
         let _ = serde_json::to_writer(&mut self.log, &line);
@@ -166,24 +199,23 @@ impl Search<'_> {
     }
 }
 
-/// One virtual-clock run of the scenario with `overrides`.
-fn run_plan(
-    path: &Path,
-    overrides: &[String],
-    firmware: &FirmwareTarget,
-    out: Option<&Path>,
-) -> Result<Outcome, RunError> {
-    let mut s = Scenario::load_with(path, overrides)?
-        .firmware(firmware.clone())
-        .clock(ClockKind::Virtual);
+/// One run of a plan's scenario; a fleet's outcome names the robots that failed.
+fn run_plan(mut s: Scenario, out: Option<&Path>) -> Result<Outcome, RunError> {
     if let Some(dir) = out {
         s = s.out_dir(dir);
     }
     let summary = s.run()?;
+    let failing = summary
+        .robots
+        .iter()
+        .filter(|r| !matches!(r.verdict, Verdict::Passed | Verdict::Interrupted))
+        .filter_map(|r| r.robot.clone())
+        .collect();
     Ok(Outcome {
         verdict: summary.verdict,
         cause: summary.cause,
         verdict_at_s: summary.verdict_at_s,
+        failing,
     })
 }
 
@@ -214,17 +246,16 @@ pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchS
     };
     std::fs::create_dir_all(&req.out).map_err(io(&req.out))?;
     let base = Scenario::load_with(&req.scenario_path, &req.overrides)?;
-    if base.file.is_fleet() {
-        // its start and route plans are the scenario's, which every robot without its own
-        // would take: all robots on one start, a collision of the search's own making
-        return Err(RunError::Config(format!(
-            "{}: search takes one robot's scenario for now, not [[robots]] (per-robot plans \
-             and shrinking robots away are not built yet)",
-            req.scenario_path.display()
-        )));
-    }
     let space = base.file.search.clone();
-    let setup = crate::model::setup::Setup::resolve(&base)?;
+    // a fleet's robots keep their own routes and starts; the one-robot fields are unused
+    let fleet = match base.file.is_fleet() {
+        true => Some(FleetBase::new(&base)?),
+        false => None,
+    };
+    let setup = match fleet {
+        Some(_) => Setup::resolve_fleet(&base)?.remove(0).setup,
+        None => Setup::resolve(&base)?,
+    };
     let log_path = req.out.join("search.jsonl");
     let log = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io(&log_path))?);
     let mut s = Search {
@@ -236,6 +267,7 @@ pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchS
         log,
         start: setup.start,
         route: setup.route.clone(),
+        fleet,
     };
     if let FirmwareTarget::Idf(dir) = &req.firmware {
         // built once, before the clock starts
@@ -250,7 +282,7 @@ pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchS
     let jobs = req.jobs.max(1);
     'search: while (k as usize) < req.budget && !s.out_of_time() {
         let batch: Vec<(u64, Plan)> = (k..(k + jobs as u64).min(req.budget as u64))
-            .map(|k| (index(k), Plan::draw(&space, req.seed, index(k))))
+            .map(|k| (index(k), s.draw(&space, index(k))))
             .collect();
         k += batch.len() as u64;
         let results = run_batch(&s, &batch)?;
@@ -310,7 +342,12 @@ pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchS
         let (minimal, last, steps, attempts) = shrink(&mut s, plan.clone(), outcome.clone())?;
         s.run(&minimal, "minimal", Some(&req.out.join("minimal")))?;
         let overrides = s.overrides(&minimal)?;
+        let table = match &s.fleet {
+            Some(fleet) => Some(fleet.table(&req.scenario_path, &overrides, &minimal)?),
+            None => None,
+        };
         write_reproducer(&Reproducer {
+            table: table.as_ref(),
             scenario_path: &req.scenario_path,
             scenario_name: &s.base.name,
             overrides: &overrides,
@@ -341,18 +378,13 @@ pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchS
 
 /// Runs plans in parallel (`jobs` at a time); each result with its wall time.
 fn run_batch(s: &Search<'_>, batch: &[(u64, Plan)]) -> Result<Vec<(Outcome, f64)>, RunError> {
-    let overrides: Vec<Vec<String>> = batch
-        .iter()
-        .map(|(_, p)| s.overrides(p))
-        .collect::<Result<_, _>>()?;
     let results: Vec<Result<(Outcome, f64), RunError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = overrides
+        let handles: Vec<_> = batch
             .iter()
-            .map(|o| {
+            .map(|(_, plan)| {
                 scope.spawn(move || {
                     let t0 = Instant::now();
-                    run_plan(&s.req.scenario_path, o, &s.req.firmware, None)
-                        .map(|r| (r, t0.elapsed().as_secs_f64()))
+                    run_plan(s.scenario(plan)?, None).map(|r| (r, t0.elapsed().as_secs_f64()))
                 })
             })
             .collect();
@@ -367,8 +399,8 @@ fn run_batch(s: &Search<'_>, batch: &[(u64, Plan)]) -> Result<Vec<(Outcome, f64)
     results.into_iter().collect()
 }
 
-/// Shrinks `plan` while it fails with `outcome`'s verdict: returns the minimal plan, its
-/// outcome, the accepted steps and the re-runs tried.
+/// Shrinks `plan` while it fails with `outcome`'s verdict (a fleet's: and the same robots
+/// fail): returns the minimal plan, its outcome, the accepted steps and the re-runs tried.
 fn shrink(
     s: &mut Search<'_>,
     mut plan: Plan,
@@ -377,12 +409,18 @@ fn shrink(
     let mut steps = 0;
     let mut attempts = 0;
     let verdict = outcome.verdict;
+    let failing = outcome.failing.clone();
     'outer: loop {
-        let mut candidates = plan.candidates();
-        // a prefix of the route: the points up to a little after the failure
+        let fleet = plan.is_fleet();
+        let mut candidates = match fleet {
+            true => plan.fleet_candidates(&failing),
+            false => plan.candidates(),
+        };
+        // a prefix of the route: the points up to a little after the failure (a fleet's
+        // robots keep their whole routes)
         let total = route_len(s, &plan);
         let keep = plan.route_points.unwrap_or(total);
-        if keep > 10 {
+        if keep > 10 && !fleet {
             candidates.push(Plan {
                 route_points: Some(keep / 2),
                 ..plan.clone()
@@ -398,14 +436,18 @@ fn shrink(
             }
             attempts += 1;
             let o = s.run(&candidate, "shrink", None)?;
-            if o.verdict == verdict {
+            if o.verdict == verdict && o.failing == failing {
                 plan = candidate;
                 outcome = o;
                 steps += 1;
                 if s.req.progress {
+                    let robots = match plan.is_fleet() {
+                        true => format!(", {} robots", plan.robots.len()),
+                        false => String::new(),
+                    };
                     eprintln!(
-                        "search: shrink step {steps}: {} fault kinds left ({:?})",
-                        plan.faults.len(),
+                        "search: shrink step {steps}: {} fault kinds left ({:?}){robots}",
+                        plan.kinds().len(),
                         plan.kinds()
                     );
                 }

@@ -20,6 +20,7 @@ pub mod bodies;
 pub mod builtin;
 pub mod console;
 pub mod feeder;
+pub mod fleet_plan;
 pub mod link;
 pub mod liveness;
 pub mod plant;

@@ -1,5 +1,8 @@
 //! What a search leaves beside its log: `minimal.toml`, the one-file reproducer of the
 //! failure a search found, and the route prefixes its plans run on (`routes/prefix-N.csv`).
+//! A fleet's reproducer is the `[[robots]]` scenario its minimal plan made (even when one
+//! robot is left: a one-entry `[[robots]]` keeps the robot's name, rigid body and seeds, so
+//! it fails the same way), its robots' route and app paths made absolute.
 
 use std::path::{Path, PathBuf};
 
@@ -12,6 +15,9 @@ use crate::model::verdict::verdict_name;
 /// fails and how the plan was shrunk.
 #[derive(Clone, Copy)]
 pub struct Reproducer<'a> {
+    /// A fleet's: the scenario table the minimal plan made (else it is the scenario with
+    /// `overrides`).
+    pub table: Option<&'a toml::Table>,
     pub scenario_path: &'a Path,
     pub scenario_name: &'a str,
     /// The `--set` overrides that make the minimal plan's scenario.
@@ -55,6 +61,7 @@ pub fn write_route_prefix(
 /// fails, when, and how the plan was shrunk.
 pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
     let Reproducer {
+        table: made,
         scenario_path,
         scenario_name,
         overrides,
@@ -70,7 +77,10 @@ pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
         path: scenario_path.to_path_buf(),
         source,
     })?;
-    let mut table = crate::model::scenario::overridden_table(scenario_path, &text, overrides)?;
+    let mut table = match made {
+        Some(t) => t.clone(),
+        None => crate::model::scenario::overridden_table(scenario_path, &text, overrides)?,
+    };
     // paths in the scenario are relative to its folder; the reproducer lives elsewhere
     let dir = scenario_path
         .parent()
@@ -78,19 +88,40 @@ pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
         .unwrap_or_default();
     // a route prefix the search wrote stays beside the reproducer (`routes/…`), so DIR can move
     let out = std::fs::canonicalize(out_dir).unwrap_or_else(|_| out_dir.to_path_buf());
+    let fix = |v: &str| {
+        let builtin = v == "builtin" || (v.starts_with("route") && !v.ends_with(".csv"));
+        let path = Path::new(v);
+        if let Ok(inside) = path.strip_prefix(&out) {
+            Some(inside.display().to_string())
+        } else if !builtin && path.is_relative() {
+            Some(dir.join(v).display().to_string())
+        } else {
+            None
+        }
+    };
     for key in ["route", "track"] {
-        if let Some(toml::Value::String(v)) = table.get(key) {
-            let builtin = v == "builtin" || (v.starts_with("route") && !v.ends_with(".csv"));
-            let path = Path::new(v);
-            let fixed = if let Ok(inside) = path.strip_prefix(&out) {
-                Some(inside.to_path_buf())
-            } else if !builtin && path.is_relative() {
-                Some(dir.join(v))
-            } else {
-                None
-            };
-            if let Some(fixed) = fixed {
-                table.insert(key.into(), toml::Value::String(fixed.display().to_string()));
+        if let Some(fixed) = table.get(key).and_then(toml::Value::as_str).and_then(fix) {
+            table.insert(key.into(), toml::Value::String(fixed));
+        }
+    }
+    // a fleet's robots: their routes, and their apps' folders (`idf:DIR`)
+    if let Some(toml::Value::Array(robots)) = table.get_mut("robots") {
+        for robot in robots.iter_mut().filter_map(toml::Value::as_table_mut) {
+            if let Some(fixed) = robot
+                .get("route")
+                .and_then(toml::Value::as_str)
+                .and_then(fix)
+            {
+                robot.insert("route".into(), toml::Value::String(fixed));
+            }
+            let app = robot
+                .get("firmware")
+                .and_then(toml::Value::as_str)
+                .and_then(|f| f.strip_prefix("idf:"))
+                .filter(|d| Path::new(d).is_relative())
+                .map(|d| format!("idf:{}", dir.join(d).display()));
+            if let Some(app) = app {
+                robot.insert("firmware".into(), toml::Value::String(app));
             }
         }
     }
@@ -118,17 +149,21 @@ pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
         outcome.verdict_at_s,
         outcome.cause.replace('\n', " ")
     ));
-    header.push_str(&format!(
-        "# The faults that matter: {}.\n",
-        if kinds.is_empty() {
-            "none (the run seed or start pose alone)".to_string()
-        } else {
-            kinds.join(", ")
-        }
-    ));
+    if minimal.is_fleet() {
+        header.push_str(&fleet_lines(minimal, original, outcome));
+    } else {
+        header.push_str(&format!(
+            "# The faults that matter: {}.\n",
+            if kinds.is_empty() {
+                "none (the run seed or start pose alone)".to_string()
+            } else {
+                kinds.join(", ")
+            }
+        ));
+    }
     header.push_str(&format!(
         "# Shrunk in {steps} confirmed steps from a plan with {} fault kinds ({}); every step was re-run and failed the same way.\n",
-        original.faults.len(),
+        original.kinds().len(),
         original
             .kinds()
             .iter()
@@ -141,4 +176,48 @@ pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
     ));
     let p = out_dir.join("minimal.toml");
     std::fs::write(&p, header + &body).map_err(|source| RunError::Output { path: p, source })
+}
+
+/// A fleet reproducer's header lines: which robots are left and fail, and the faults that
+/// matter, the world's and each robot's.
+fn fleet_lines(minimal: &Plan, original: &Plan, outcome: &Outcome) -> String {
+    let name = |f: &crate::model::search_space::Fault| {
+        serde_json::to_value(f.kind())
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    };
+    let mut faults: Vec<String> = minimal
+        .faults
+        .iter()
+        .map(|f| format!("{} (world)", name(f)))
+        .collect();
+    for r in &minimal.robots {
+        faults.extend(r.faults.iter().map(|f| format!("{} ({})", name(f), r.name)));
+        if r.start_offset.is_some() {
+            faults.push(format!("start offset ({})", r.name));
+        }
+    }
+    let left: Vec<&str> = minimal.robots.iter().map(|r| r.name.as_str()).collect();
+    let mut text = format!(
+        "# Robots: {} of {} left ({}); removed: {}. Failing: {}.\n",
+        left.len(),
+        original.robots.len(),
+        left.join(", "),
+        if minimal.removed.is_empty() {
+            "none".to_string()
+        } else {
+            minimal.removed.join(", ")
+        },
+        outcome.failing.join(", ")
+    );
+    text.push_str(&format!(
+        "# The faults that matter: {}.\n",
+        if faults.is_empty() {
+            "none (the run seed alone)".to_string()
+        } else {
+            faults.join(", ")
+        }
+    ));
+    text
 }
