@@ -205,11 +205,22 @@ fn run_plan(mut s: Scenario, out: Option<&Path>) -> Result<Outcome, RunError> {
         s = s.out_dir(dir);
     }
     let summary = s.run()?;
+    // a robot fails by its own verdict, or by touching another (the world's `collided`)
+    let touched = |name: &str| {
+        summary.world.as_ref().is_some_and(|w| {
+            w.contacts
+                .iter()
+                .any(|c| c.robots.iter().any(|r| r == name))
+        })
+    };
     let failing = summary
         .robots
         .iter()
-        .filter(|r| !matches!(r.verdict, Verdict::Passed | Verdict::Interrupted))
-        .filter_map(|r| r.robot.clone())
+        .filter_map(|r| Some((r, r.robot.as_deref()?)))
+        .filter(|(r, name)| {
+            !matches!(r.verdict, Verdict::Passed | Verdict::Interrupted) || touched(name)
+        })
+        .map(|(_, name)| name.to_string())
         .collect();
     Ok(Outcome {
         verdict: summary.verdict,

@@ -338,6 +338,16 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
         };
         let mut view = scenario.clone();
         view.file = f.for_robot(i);
+        if f.mocap.model.agents.is_empty() {
+            // a view's mocap knows its own body only: the others' tracking losses are checked
+            // below, against the platform's
+            let own = view.file.firmware.agent;
+            view.file
+                .faults
+                .robotat
+                .tracking_loss
+                .retain(|l| l.agent == own);
+        }
         if let RobotFirmware::Target(target) = &firmware {
             view.target = target.clone();
         }
@@ -387,8 +397,22 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
         }
     }
     let agents: Vec<u32> = robots.iter().map(|r| r.agent).collect();
+    if let Some(first) = robots.first() {
+        let platform = RobotatConfig {
+            mocap: mocap.clone(),
+            faults: f.faults.robotat.clone(),
+            ..first.setup.robotat.clone()
+        };
+        platform.validate().map_err(|e| {
+            RunError::Scenario(ScenarioError::Invalid {
+                path: scenario.path.clone(),
+                message: format!("mocap: {e}"),
+            })
+        })?;
+    }
     for r in &mut robots {
         r.setup.robotat.mocap = mocap.clone();
+        r.setup.robotat.faults = f.faults.robotat.clone();
         // car-following: the others' rigid bodies, and the Obelisco on the built-in track
         let firmware = &mut r.setup.firmware;
         if firmware.keep_distance_m > 0.0 {
