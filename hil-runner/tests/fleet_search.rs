@@ -214,7 +214,7 @@ fn fleet_search_shards_merge_to_the_single_search() {
             "--out",
             s(&tmp.join(format!("shard{i}"))),
         ]);
-        assert_eq!(o.status.code(), Some(i as i32 - 1), "{shard}: {}", text(&o));
+        assert_eq!(o.status.code(), Some(i - 1), "{shard}: {}", text(&o));
     }
     let merged = tmp.join("merged");
     let o = hil_runner(&[

@@ -396,17 +396,19 @@ fn the_cli_places_a_fleet_error_and_refuses_what_cannot_run_yet() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("virtual clock only"), "{err}");
-    // search takes one robot's scenario for now: a fleet is refused, not searched wrongly
+    // a fleet is searched robot by robot: each plan names its robots, on their own routes
     let o = std::process::Command::new(&hil)
         .arg("search")
         .arg(&path)
-        .args(["--budget", "5", "--out"])
+        .args(["--budget", "2", "--set", "search.faults=[]", "--out"])
         .arg(dir.join("search"))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("search takes one robot's scenario"), "{err}");
+    assert!(matches!(o.status.code(), Some(0 | 1)), "{err}");
+    let log = std::fs::read_to_string(dir.join("search/search.jsonl")).unwrap();
+    let first: serde_json::Value = serde_json::from_str(log.lines().next().unwrap()).unwrap();
+    assert_eq!(first["plan"]["robots"][0]["name"], "ana", "{first}");
     // one robot overridden by name on the command line
     let o = run(&path, &["--set", "robots.ana.speed=0.3"]);
     assert_eq!(o.status.code(), Some(0), "{o:?}");
