@@ -240,3 +240,41 @@ fn fleet_search_shards_merge_to_the_single_search() {
         std::fs::read_to_string(one.join("minimal.toml")).unwrap()
     );
 }
+
+#[test]
+fn a_fleet_search_names_what_it_cannot_take() {
+    let tmp = scratch("fleet-search-refused");
+    // a tracking loss of a body no robot carries: the platform's mocap refuses it
+    let o = search(
+        &tmp.join("a"),
+        &[
+            "--budget",
+            "1",
+            "--set",
+            "faults.robotat.tracking_loss=[{ agent = 9, start_s = 1.0, end_s = 2.0 }]",
+        ],
+        2,
+    );
+    assert!(
+        text(&o).contains("tracking_loss names agent 9, which is not defined"),
+        "{}",
+        text(&o)
+    );
+    // a one-robot search does not draw a fleet's kinds
+    let o = hil_runner(&[
+        "search",
+        "fixtures/demos/search-route1.toml",
+        "--budget",
+        "1",
+        "--set",
+        "search.faults=[\"tracking_loss\"]",
+        "--out",
+        s(&tmp.join("b")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("\"tracking_loss\" is a fleet's fault kind"),
+        "{}",
+        text(&o)
+    );
+}

@@ -99,6 +99,18 @@ pub(super) fn search(args: SearchArgs) -> Result<i32, String> {
                 summary.shrink_steps,
                 plan.kinds()
             ));
+            if plan.is_fleet() {
+                let left: Vec<&str> = plan.robots.iter().map(|r| r.name.as_str()).collect();
+                say(format!(
+                    "  robots left: {} (removed: {})",
+                    left.join(", "),
+                    if plan.removed.is_empty() {
+                        "none".to_string()
+                    } else {
+                        plan.removed.join(", ")
+                    }
+                ));
+            }
             say(format!(
                 "  reproducer: {}",
                 args.out.join("minimal.toml").display()

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::RunError;
 use crate::model::scenario::Scenario;
-use crate::model::search_space::{round3, Outcome, Plan};
+use crate::model::search_space::{round3, FaultKind, Outcome, Plan};
 use crate::model::setup::Setup;
 use crate::model::shard::Shard;
 use crate::model::target::{ClockKind, FirmwareTarget};
@@ -263,6 +263,18 @@ pub fn search_shard(req: &SearchRequest, shard: Option<Shard>) -> Result<SearchS
         true => Some(FleetBase::new(&base)?),
         false => None,
     };
+    if let Some(kind) = space
+        .faults
+        .iter()
+        .find(|k| fleet.is_none() && FaultKind::FLEET.contains(k))
+    {
+        return Err(RunError::Config(format!(
+            "{}: search.faults: {} is a fleet's fault kind (two bodies, a robot's rigid body \
+             by name): a one-robot search does not draw it",
+            req.scenario_path.display(),
+            serde_json::to_string(kind).unwrap_or_default()
+        )));
+    }
     let setup = match fleet {
         Some(_) => Setup::resolve_fleet(&base)?.remove(0).setup,
         None => Setup::resolve(&base)?,
