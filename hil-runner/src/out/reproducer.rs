@@ -88,43 +88,7 @@ pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
         .unwrap_or_default();
     // a route prefix the search wrote stays beside the reproducer (`routes/…`), so DIR can move
     let out = std::fs::canonicalize(out_dir).unwrap_or_else(|_| out_dir.to_path_buf());
-    let fix = |v: &str| {
-        let builtin = v == "builtin" || (v.starts_with("route") && !v.ends_with(".csv"));
-        let path = Path::new(v);
-        if let Ok(inside) = path.strip_prefix(&out) {
-            Some(inside.display().to_string())
-        } else if !builtin && path.is_relative() {
-            Some(dir.join(v).display().to_string())
-        } else {
-            None
-        }
-    };
-    for key in ["route", "track"] {
-        if let Some(fixed) = table.get(key).and_then(toml::Value::as_str).and_then(fix) {
-            table.insert(key.into(), toml::Value::String(fixed));
-        }
-    }
-    // a fleet's robots: their routes, and their apps' folders (`idf:DIR`)
-    if let Some(toml::Value::Array(robots)) = table.get_mut("robots") {
-        for robot in robots.iter_mut().filter_map(toml::Value::as_table_mut) {
-            if let Some(fixed) = robot
-                .get("route")
-                .and_then(toml::Value::as_str)
-                .and_then(fix)
-            {
-                robot.insert("route".into(), toml::Value::String(fixed));
-            }
-            let app = robot
-                .get("firmware")
-                .and_then(toml::Value::as_str)
-                .and_then(|f| f.strip_prefix("idf:"))
-                .filter(|d| Path::new(d).is_relative())
-                .map(|d| format!("idf:{}", dir.join(d).display()));
-            if let Some(app) = app {
-                robot.insert("firmware".into(), toml::Value::String(app));
-            }
-        }
-    }
+    rebase_paths(&mut table, &dir, &out);
     let body =
         toml::to_string(&table).map_err(|e| RunError::Config(format!("minimal.toml: {e}")))?;
     let kinds: Vec<String> = minimal
@@ -178,6 +142,49 @@ pub fn write_reproducer(r: &Reproducer<'_>) -> Result<(), RunError> {
     std::fs::write(&p, header + &body).map_err(|source| RunError::Output { path: p, source })
 }
 
+/// Makes `table`'s paths hold from the reproducer's folder: a path in the scenario (relative
+/// to its folder `dir`) made absolute, one the search wrote under `out` made relative to it,
+/// a built-in route left as it is; for a fleet also each robot's `route` and `idf:` folder.
+fn rebase_paths(table: &mut toml::Table, dir: &Path, out: &Path) {
+    let fix = |v: &str| {
+        let builtin = v == "builtin" || (v.starts_with("route") && !v.ends_with(".csv"));
+        let path = Path::new(v);
+        if let Ok(inside) = path.strip_prefix(out) {
+            Some(inside.display().to_string())
+        } else if !builtin && path.is_relative() {
+            Some(dir.join(v).display().to_string())
+        } else {
+            None
+        }
+    };
+    for key in ["route", "track"] {
+        if let Some(fixed) = table.get(key).and_then(toml::Value::as_str).and_then(fix) {
+            table.insert(key.into(), toml::Value::String(fixed));
+        }
+    }
+    // a fleet's robots: their routes, and their apps' folders (`idf:DIR`)
+    if let Some(toml::Value::Array(robots)) = table.get_mut("robots") {
+        for robot in robots.iter_mut().filter_map(toml::Value::as_table_mut) {
+            if let Some(fixed) = robot
+                .get("route")
+                .and_then(toml::Value::as_str)
+                .and_then(fix)
+            {
+                robot.insert("route".into(), toml::Value::String(fixed));
+            }
+            let app = robot
+                .get("firmware")
+                .and_then(toml::Value::as_str)
+                .and_then(|f| f.strip_prefix("idf:"))
+                .filter(|d| Path::new(d).is_relative())
+                .map(|d| format!("idf:{}", dir.join(d).display()));
+            if let Some(app) = app {
+                robot.insert("firmware".into(), toml::Value::String(app));
+            }
+        }
+    }
+}
+
 /// A fleet reproducer's header lines: which robots are left and fail, and the faults that
 /// matter, the world's and each robot's.
 fn fleet_lines(minimal: &Plan, original: &Plan, outcome: &Outcome) -> String {
@@ -220,4 +227,33 @@ fn fleet_lines(minimal: &Plan, original: &Plan, outcome: &Outcome) -> String {
         }
     ));
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    fn table(text: &str) -> toml::Table {
+        text.parse().unwrap()
+    }
+
+    #[test]
+    fn paths_hold_from_the_reproducers_folder() {
+        let mut t = table(
+            "route = \"r.csv\"\ntrack = \"builtin\"\n\
+             [[robots]]\nname = \"a\"\nroute = \"../routes/a.csv\"\nfirmware = \"idf:apps/x\"\n\
+             [[robots]]\nname = \"b\"\nroute = \"route2\"\nfirmware = \"idf:/abs/y\"\n\
+             [[robots]]\nname = \"c\"\nroute = \"/out/routes/prefix-5.csv\"\n",
+        );
+        super::rebase_paths(&mut t, Path::new("/s/demos"), Path::new("/out"));
+        assert_eq!(t["route"].as_str(), Some("/s/demos/r.csv"));
+        assert_eq!(t["track"].as_str(), Some("builtin"));
+        let robots = t["robots"].as_array().unwrap();
+        let key = |i: usize, k: &str| robots[i][k].as_str().unwrap().to_string();
+        assert_eq!(key(0, "route"), "/s/demos/../routes/a.csv");
+        assert_eq!(key(0, "firmware"), "idf:/s/demos/apps/x");
+        assert_eq!(key(1, "route"), "route2");
+        assert_eq!(key(1, "firmware"), "idf:/abs/y");
+        assert_eq!(key(2, "route"), "routes/prefix-5.csv");
+    }
 }
