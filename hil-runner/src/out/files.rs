@@ -75,7 +75,11 @@ impl RunOutput {
             others: self
                 .others
                 .iter()
-                .map(|o| (o.name.as_str(), o.record.metrics.path()))
+                .map(|o| plots::OtherPath {
+                    name: &o.name,
+                    path: o.record.metrics.path(),
+                    estimate: &o.record.estimate,
+                })
                 .collect(),
             contacts: self
                 .summary

@@ -45,7 +45,7 @@ pub struct RoutePlot<'a> {
     /// With several robots: the name of the robot drawn above, the others (name, true path)
     /// each in its own colour, and where robots touched.
     pub robot: Option<&'a str>,
-    pub others: Vec<(&'a str, &'a [PathSample])>,
+    pub others: Vec<OtherPath<'a>>,
     pub contacts: Vec<Point>,
 }
 
@@ -118,14 +118,25 @@ pub fn route_svg(plot: &RoutePlot) -> String {
                 "firmware's estimate"
             },
         );
-    for (i, (name, path)) in plot.others.iter().enumerate() {
-        let points: Vec<Point> = path.iter().map(|s| Point { x: s.x, y: s.y }).collect();
+    for (i, other) in plot.others.iter().enumerate() {
+        let name = other.name;
+        let colour = ROBOT_COLOURS[i % ROBOT_COLOURS.len()];
+        let points: Vec<Point> = other.path.iter().map(|s| Point { x: s.x, y: s.y }).collect();
         let style = PathStyle {
-            colour: ROBOT_COLOURS[i % ROBOT_COLOURS.len()].into(),
+            colour: colour.into(),
             width_px: 2.0,
             dashed: false,
         };
         map = map.polyline(&points, style, &format!("{name}: true path"));
+        let estimated = crate::model::recorder::estimated_path(other.estimate);
+        if !estimated.is_empty() {
+            let style = PathStyle {
+                colour: colour.into(),
+                width_px: 1.5,
+                dashed: true,
+            };
+            map = map.polyline(&estimated, style, &format!("{name}: estimate"));
+        }
         let end: Vec<Point> = points.last().copied().into_iter().collect();
         map = map.markers(
             &end,
@@ -144,6 +155,13 @@ pub fn route_svg(plot: &RoutePlot) -> String {
         .markers(&at(true), Marker::Circle, "#7b2cbf", "tracking regained")
         .markers(&worst, Marker::Cross, "#d6261b", "largest error")
         .finish()
+}
+
+/// Another robot of the world on `route.svg`: its name, true path and its firmware's estimate.
+pub struct OtherPath<'a> {
+    pub name: &'a str,
+    pub path: &'a [PathSample],
+    pub estimate: &'a [EstimateSample],
 }
 
 /// What `errors.svg` shows.
