@@ -200,7 +200,9 @@ pub struct Fake3piConfig {
     pub frame_timeout_ms: f64,
     /// Serial baud rate (8N1: 10 bits per byte), used when `wire_timing` is on.
     pub baud: u32,
-    /// Model the serial line's transfer time in both directions.
+    /// Model the serial line's transfer time in both directions (on by default: a 66-byte
+    /// report takes 5.7 ms at 115200 baud, as on the robot). Off on a real serial device,
+    /// whose wire is real.
     pub wire_timing: bool,
     /// Faults on the reports.
     pub faults: SerialFaults,
@@ -225,7 +227,7 @@ impl Default for Fake3piConfig {
             watchdog_ms: None,
             frame_timeout_ms: 50.0,
             baud: 115_200,
-            wire_timing: false,
+            wire_timing: true,
             faults: SerialFaults::default(),
         }
     }
@@ -240,11 +242,14 @@ pub struct ConfigError {
 }
 
 impl Fake3piConfig {
-    /// An ideal robot: no scale error, no slip (odometry matches the truth to quantisation).
+    /// An ideal robot: no scale error, no slip (odometry matches the truth to quantisation)
+    /// and an instant serial line (a reply is there the moment the command is): the kinematics
+    /// and the protocol alone.
     pub fn ideal() -> Self {
         Fake3piConfig {
             wheel_scale_error: [0.0, 0.0],
             slip_sigma: 0.0,
+            wire_timing: false,
             ..Fake3piConfig::default()
         }
     }

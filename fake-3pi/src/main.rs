@@ -103,6 +103,8 @@ fn run() -> anyhow::Result<()> {
             ReportMode::Reply
         }),
         baud: cli.baud.unwrap_or(Fake3piConfig::default().baud),
+        // a real serial device has a real wire: its time is not modelled twice
+        wire_timing: cli.serial.is_none(),
         ..Fake3piConfig::default()
     };
     config.validate()?;

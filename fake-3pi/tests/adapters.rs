@@ -281,3 +281,46 @@ fn binary_rejects_bad_flags_with_a_message() {
         .unwrap();
     assert!(!out.status.success(), "a port flag is required");
 }
+
+/// The pty on the default (timed) wire: a reply never comes before the command's and its own
+/// wire time at 115200 baud (11 + 66-ish bytes · 86.8 µs ≈ 6.6 ms), however fast the host is;
+/// how late after that it comes is the host's scheduling, printed for the README's figure.
+#[test]
+fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
+    let config = Fake3piConfig {
+        report: ReportMode::Reply,
+        ..Fake3piConfig::default()
+    };
+    assert!(config.wire_timing, "the wire is timed by default");
+    let core: SharedFake3pi = Arc::new(Mutex::new(Fake3pi::new(config, TruePose::default(), 1)));
+    let pty = Pty::open(None).expect("pty");
+    let path = pty.path().to_path_buf();
+    let running = pty.spawn(Arc::clone(&core), Instant::now()).expect("spawn");
+    let mut uart = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&path)
+        .expect("open slave");
+    let byte = Duration::from_secs_f64(10.0 / 115_200.0);
+    let mut lateness = Vec::new();
+    for _ in 0..20 {
+        let sent = Instant::now();
+        uart.write_all(&frame(0.0, 0.0)).unwrap();
+        let line = read_line(&mut uart);
+        let took = sent.elapsed();
+        assert_report(&line);
+        let wire = byte * (11 + line.len() as u32);
+        assert!(
+            took >= wire,
+            "a reply in {took:?}, its wire time is {wire:?}"
+        );
+        lateness.push(took - wire);
+    }
+    lateness.sort();
+    eprintln!(
+        "reply after its wire time: median {:?}, max {:?}",
+        lateness[lateness.len() / 2],
+        lateness.last().unwrap()
+    );
+    running.join().expect("clean stop");
+}

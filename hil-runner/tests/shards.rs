@@ -282,8 +282,8 @@ fn bad_shard_values_exit_2_with_the_rule() {
 }
 
 /// Search shards with the seed and a share of the budget each, merged, give the single
-/// search's first failure, shrunk to the same minimal plan. Route 3 with seed 1: plan 265
-/// (0-based) is the first to fail. One search of 300 plans runs plans 0..=265; 3 shards of 100
+/// search's first failure, shrunk to the same minimal plan. Route 3 with seed 5: plan 124
+/// (0-based, shard 2's) is the first to fail. One search of 300 plans runs plans 0..=124; 3 shards of 100
 /// cover plans 0..300 between them (shard I: I-1, I-1+3, …, I-1+297), so every plan the
 /// single search ran is run by one shard.
 #[test]
@@ -297,7 +297,7 @@ fn search_shards_merge_to_the_single_search() {
         "--budget",
         "300",
         "--seed",
-        "1",
+        "5",
         "--out",
         s(&one),
     ]);
@@ -311,7 +311,7 @@ fn search_shards_merge_to_the_single_search() {
             "--budget",
             "100",
             "--seed",
-            "1",
+            "5",
             "--jobs",
             "2",
             "--shard",
@@ -348,7 +348,7 @@ fn search_shards_merge_to_the_single_search() {
         s(&shard_dir(3)),
     ]);
     assert!(
-        text(&o).contains("first failure at plan 265"),
+        text(&o).contains("first failure at plan 124"),
         "{}",
         text(&o)
     );
@@ -368,7 +368,7 @@ fn search_shards_merge_to_the_single_search() {
     ] {
         assert_eq!(m[key], single[key], "{key}");
     }
-    assert_eq!(m["failing_index"], 265);
+    assert_eq!(m["failing_index"], 124);
     assert_eq!(m["shards"], serde_json::json!(["1/3", "2/3", "3/3"]));
     assert_eq!(
         std::fs::read_to_string(merged.join("minimal.toml")).unwrap(),
@@ -398,7 +398,7 @@ fn search_shards_merge_to_the_single_search() {
         .into_iter()
         .filter(|l| l["phase"] == "search")
         .collect();
-    assert_eq!(single_lines.len(), 266);
+    assert_eq!(single_lines.len(), 125);
     for (k, (a, b)) in single_lines.iter().zip(&searched).enumerate() {
         assert_eq!(b["index"], k as u64);
         for key in ["plan", "verdict", "cause"] {

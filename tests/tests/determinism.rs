@@ -66,9 +66,12 @@ fn every_output_is_written() {
     ] {
         assert!(json.get(key).is_some(), "summary.json has {key}");
     }
-    assert_eq!(
-        json["cross_track_error_m"]["p95"],
-        summary.cross_track_error_m.p95
+    // serde_json's default float parser reads a written f64 back within one ulp
+    let written = json["cross_track_error_m"]["p95"].as_f64().unwrap();
+    let p95 = summary.cross_track_error_m.p95;
+    assert!(
+        (written - p95).abs() <= 4.0 * f64::EPSILON * p95.abs(),
+        "{written} against {p95}"
     );
     assert_eq!(json["clock"], "virtual");
     let first = std::fs::read_to_string(dir.join("trace.jsonl")).unwrap();

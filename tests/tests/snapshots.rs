@@ -79,7 +79,13 @@ fn faulted_run_event_log() {
             "drop at {t} s: timeouts {timeouts:?}"
         );
     }
-    assert_eq!(at("robotat: stalled"), [3.0]);
+    // the first request inside the stall (from 3.0 s): the firmware asks once a report is in,
+    // a command's and a report's wire time (6.6 ms) after its 100 ms tick
+    let stalled = at("robotat: stalled");
+    assert!(
+        stalled.len() == 1 && (3.0..3.05).contains(&stalled[0]),
+        "{stalled:?}"
+    );
     assert!(near(&timeouts, 4.0), "{timeouts:?}");
     assert_eq!(timeouts.len(), drops.len() + 1, "nothing else timed out");
     // the reset is followed by the firmware's reconnect within a second

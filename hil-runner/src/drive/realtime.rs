@@ -121,11 +121,10 @@ pub fn run_world(
         .iter()
         .map(|r| {
             let s = r.setup;
-            Arc::new(Mutex::new(Fake3pi::new(
-                s.robot.clone(),
-                s.start,
-                s.seeds.robot,
-            )))
+            let mut config = s.robot.clone();
+            // the bench's serial device has a real wire: its time is not modelled twice
+            config.wire_timing &= !matches!(r.firmware, RealFirmware::Bench);
+            Arc::new(Mutex::new(Fake3pi::new(config, s.start, s.seeds.robot)))
         })
         .collect();
     let poses: SharedPoses = Arc::new(Mutex::new(LivePoses::of(

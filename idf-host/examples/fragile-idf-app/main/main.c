@@ -15,7 +15,9 @@
 #include "cJSON.h"
 #include "cbor.h"
 #include "driver/uart.h"
+#include "esp_event.h"
 #include "esp_log.h"
+#include "esp_netif.h"
 #include "freertos/FreeRTOS.h"
 #include "freertos/semphr.h"
 #include "freertos/task.h"
@@ -147,6 +149,9 @@ static void waypoints_task(void *arg) {
 
 void app_main(void) {
     lock = xSemaphoreCreateMutex();
+    /* as Espressif's examples start: the netif and the default event loop before connecting */
+    ESP_ERROR_CHECK(esp_netif_init());
+    ESP_ERROR_CHECK(esp_event_loop_create_default());
     ESP_ERROR_CHECK(example_connect());
     struct sockaddr_in server = {.sin_family = AF_INET, .sin_port = htons(1883)};
     server.sin_addr.s_addr = inet_addr("192.168.50.200");
