@@ -116,6 +116,15 @@ fn four_firmware_processes_share_the_real_clock_each_at_its_own_period() {
             "{name}: longest command gap {:?} s (the watchdog's limit is 2 s)",
             gaps.last()
         );
+        // the summary says the same of the 32U4's commands (rounded to the millisecond)
+        let said = r
+            .command_gaps_s
+            .expect("a real-clock run reports its command gaps");
+        assert_eq!(said.count, gaps.len(), "{name}");
+        assert!(
+            (said.median - median).abs() < 1e-6,
+            "{name}: {said:?} against {median}"
+        );
     }
     assert!(out.join("robots/sur/firmware.log").exists());
 }

@@ -288,6 +288,17 @@ pub fn summarise(
         heading_error_at_lag_rad: heading_at_lag,
         feed_speed_m_s: setup.feed_speed,
         achieved_speed_m_s: summary::achieved_speed(record.metrics.path()),
+        command_gaps_s: (scenario.effective_clock() == crate::model::target::ClockKind::Real)
+            .then(|| {
+                let times: Vec<f64> = record
+                    .trace
+                    .iter()
+                    .filter(|s| s.wheel.is_some())
+                    .map(|s| s.t)
+                    .collect();
+                summary::CommandGaps::of(&times)
+            })
+            .flatten(),
         mocap,
         serial: record.serial,
         assertions,

@@ -70,6 +70,10 @@ pub struct Summary {
     /// first waypoint.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub achieved_speed_m_s: Option<f64>,
+    /// On the real clock: the gaps between the wheel commands the 32U4 received — how far the
+    /// host's scheduling moved the firmware's period (on the chip they are tick-exact).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_gaps_s: Option<CommandGaps>,
     pub mocap: MocapCounts,
     pub serial: SerialCounts,
     pub assertions: Vec<AssertionResult>,
@@ -94,6 +98,43 @@ pub struct Summary {
     /// The world's figures: smallest separation, near misses, collisions (several robots).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world: Option<crate::model::bodies::WorldFigures>,
+}
+
+/// The gaps between consecutive wheel commands (s), as the 32U4 saw them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CommandGaps {
+    pub count: usize,
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+    /// Gaps more than [`CommandGaps::OFF_S`] away from the median.
+    pub off: usize,
+}
+
+impl CommandGaps {
+    /// A gap this far from the median (s) is the host's doing: a chip's periodic task keeps
+    /// its period to the tick, and the 32U4's view of it to the wire's microseconds.
+    pub const OFF_S: f64 = 0.002;
+
+    /// The gaps between the command times `times` (s, in order); `None` below three commands.
+    pub fn of(times: &[f64]) -> Option<CommandGaps> {
+        if times.len() < 3 {
+            return None;
+        }
+        let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        gaps.sort_by(f64::total_cmp);
+        let median = gaps[gaps.len() / 2];
+        Some(CommandGaps {
+            count: gaps.len(),
+            median,
+            min: gaps[0],
+            max: gaps[gaps.len() - 1],
+            off: gaps
+                .iter()
+                .filter(|g| (*g - median).abs() > CommandGaps::OFF_S)
+                .count(),
+        })
+    }
 }
 
 /// fake-robotat's view of the run, and the robot's tracking over it.
@@ -187,6 +228,9 @@ impl Summary {
         s.estimate_lag_s = s.estimate_lag_s.map(r);
         s.feed_speed_m_s = r(s.feed_speed_m_s);
         s.achieved_speed_m_s = s.achieved_speed_m_s.map(r);
+        if let Some(g) = s.command_gaps_s.as_mut() {
+            (g.median, g.min, g.max) = (r(g.median), r(g.min), r(g.max));
+        }
         s.mocap.first_untracked_s = s.mocap.first_untracked_s.map(r);
         s.mocap.longest_untracked_s = r(s.mocap.longest_untracked_s);
         for a in &mut s.assertions {
@@ -318,6 +362,27 @@ mod tests {
     use robot_wire::Telemetry;
 
     use super::*;
+
+    #[test]
+    fn command_gaps_count_what_strayed_from_the_median() {
+        assert_eq!(
+            CommandGaps::of(&[0.0, 0.1]),
+            None,
+            "two commands, one gap: too few"
+        );
+        // a late wake (0.305) and the short gap after it (0.395), as delay-until gives them
+        let g = CommandGaps::of(&[0.0, 0.1, 0.2, 0.305, 0.4, 0.5]).unwrap();
+        assert_eq!(g.count, 5);
+        assert!((g.median - 0.1).abs() < 1e-9, "{g:?}");
+        assert!(
+            (g.min - 0.095).abs() < 1e-9 && (g.max - 0.105).abs() < 1e-9,
+            "{g:?}"
+        );
+        assert_eq!(g.off, 2);
+        // within 2 ms is the tick's, not the host's
+        let g = CommandGaps::of(&[0.0, 0.1, 0.2019, 0.3, 0.4]).unwrap();
+        assert_eq!(g.off, 0, "{g:?}");
+    }
     use crate::model::feeder::RouteFeeder;
     use crate::model::recorder::Recorder;
     use crate::model::scenario::Scenario;
