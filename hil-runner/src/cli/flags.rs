@@ -18,6 +18,8 @@ pub(super) struct FlagRange {
 pub(super) const VIEW_SPEED: FlagRange = closed("--view-speed", 0.01, 10_000.0, "");
 /// `run --jobs N`, `search --jobs N`: runs at a time.
 pub(super) const JOBS: FlagRange = closed("--jobs", 1.0, 256.0, "");
+/// `run --seeds A..B|S,S,…`: how many seeds one sweep runs (per scenario).
+pub(super) const SEEDS: FlagRange = closed("--seeds", 1.0, 100_000.0, "");
 /// `search --budget N`: runs to try.
 pub(super) const BUDGET: FlagRange = closed("--budget", 1.0, 10_000_000.0, "");
 /// `search --time S`: wall time to search for.
@@ -112,6 +114,56 @@ pub(super) fn shard(s: &str) -> Result<crate::model::shard::Shard, String> {
     crate::model::shard::Shard::parse(s)
 }
 
+/// The seeds of `run --seeds`, in the order given.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct SeedList(pub(super) Vec<u64>);
+
+/// Clap's parser for `--seeds A..B` (inclusive, A ≤ B) or `--seeds S,S,…` (each once): whole
+/// seeds from 0 to 2⁶⁴−1, from 1 to 100 000 of them ([`SEEDS`]).
+pub(super) fn seeds(s: &str) -> Result<SeedList, String> {
+    let form = "A..B (inclusive) or a list S,S,…";
+    let seed = |t: &str| {
+        t.trim().parse::<u64>().map_err(|_| {
+            format!(
+                "`{}` is not a seed; {form} of whole numbers from 0 to {}",
+                t.trim(),
+                u64::MAX
+            )
+        })
+    };
+    let too_many = |n: u128| {
+        format!(
+            "`{s}` is {n} seeds; {} takes from {} to {}",
+            SEEDS.flag,
+            SEEDS.range.start(),
+            SEEDS.range.end()
+        )
+    };
+    let list: Vec<u64> = if let Some((a, b)) = s.split_once("..") {
+        let (a, b) = (seed(a)?, seed(b)?);
+        if b < a {
+            return Err(format!("`{s}`: in A..B, A must not be above B"));
+        }
+        let n = u128::from(b - a) + 1;
+        if n > *SEEDS.range.end() as u128 {
+            return Err(too_many(n));
+        }
+        (a..=b).collect()
+    } else {
+        let list = s.split(',').map(seed).collect::<Result<Vec<u64>, _>>()?;
+        for (i, x) in list.iter().enumerate() {
+            if list[..i].contains(x) {
+                return Err(format!("`{s}`: seed {x} is given twice"));
+            }
+        }
+        list
+    };
+    SEEDS
+        .check_count(list.len() as u64)
+        .map_err(|_| too_many(list.len() as u128))?;
+    Ok(SeedList(list))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,6 +196,24 @@ mod tests {
         let jobs = count(&JOBS);
         assert_eq!(jobs("256"), Ok(256));
         assert!(jobs("257").is_err() && jobs("0").is_err());
+    }
+
+    #[test]
+    fn seeds_are_a_range_or_a_list() {
+        assert_eq!(seeds("1..3"), Ok(SeedList(vec![1, 2, 3])));
+        assert_eq!(seeds("9,1,5"), Ok(SeedList(vec![9, 1, 5])));
+        assert_eq!(seeds("7"), Ok(SeedList(vec![7])));
+        let top = format!("{0}..{0}", u64::MAX);
+        assert_eq!(seeds(&top), Ok(SeedList(vec![u64::MAX])));
+        assert!(seeds("3..1").unwrap_err().contains("A must not be above B"));
+        assert!(seeds("1,2,1")
+            .unwrap_err()
+            .contains("seed 1 is given twice"));
+        assert!(seeds("1..100001").unwrap_err().contains("from 1 to 100000"));
+        assert!(seeds("0..18446744073709551615").is_err());
+        for bad in ["", "a..b", "1..", "-1,2", "1.5", "1,,2"] {
+            assert!(seeds(bad).unwrap_err().contains("is not a seed"), "{bad}");
+        }
     }
 
     #[test]

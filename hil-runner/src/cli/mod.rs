@@ -16,8 +16,11 @@ use clap::{Parser, Subcommand};
 use track::Point;
 
 mod bench;
+mod ci;
 mod flags;
 mod idf;
+mod jobs;
+mod live;
 mod map;
 mod merge;
 mod route;

@@ -1,12 +1,12 @@
-//! `hil-runner run SCENARIO|DIR…`: scenarios run, one by one or in parallel, each result
-//! printed as it comes, JUnit written, and with `--view` a live view in the browser.
+//! `hil-runner run SCENARIO|DIR…`: scenarios run (with `--seeds` once per seed), one by one
+//! or in parallel, each result printed as it comes, JUnit written, `--shard` writing its
+//! share, the CI service told (`cli::ci`), and with `--view` a live view in the browser.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use super::flags;
-use super::{complain, printable, say, shell_words, timestamp, DEFAULT_VIEW};
-use crate::model::record::exit_code;
+use super::jobs::{run_jobs, Ended, Job};
+use super::{say, shell_words, timestamp, DEFAULT_VIEW};
 use crate::model::scenario::Scenario;
 use crate::model::shard::Shard;
 use crate::model::target::{ClockKind, FirmwareTarget};
@@ -26,6 +26,16 @@ pub(super) struct RunArgs {
     /// Run seed (the scenario's `seed`).
     #[arg(long)]
     pub(super) seed: Option<u64>,
+    /// A seed sweep: runs each scenario once per seed, each a run of its own — `A..B`
+    /// (inclusive) or `S,S,…`, 1 to 100000 seeds. Each writes DIR/<scenario>-seed-S/ and is
+    /// the JUnit test suite `<scenario>[seed=S]`.
+    #[arg(long, value_name = "A..B|S,S,…", allow_hyphen_values = true, conflicts_with = "seed", value_parser = flags::seeds)]
+    pub(super) seeds: Option<flags::SeedList>,
+    /// Runs every virtual-clock run twice with its seed (the second into RUN_DIR/rerun/) and
+    /// fails it (exit 1, assertion `deterministic`) when the two trace.jsonl differ, naming
+    /// the first differing line; a real-clock run is noted as not checkable.
+    #[arg(long, conflicts_with = "view")]
+    pub(super) check_determinism: bool,
     /// Output directory; default runs/<scenario>-<timestamp>. With several
     /// scenarios, each writes into DIR/<scenario>/.
     #[arg(long)]
@@ -55,36 +65,11 @@ pub(super) struct RunArgs {
     /// With --view, a virtual-clock run goes X times as fast as the wall clock (default 1).
     #[arg(long, value_name = "X", default_value_t = 1.0, requires = "view", value_parser = flags::number(&flags::VIEW_SPEED))]
     pub(super) view_speed: f64,
-    /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): the scenarios at positions I-1, I-1+N, …
-    /// of the sorted scenario paths; writes DIR/summary.json and DIR/junit.xml for `merge`.
+    /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): the runs at positions I-1, I-1+N, … of the
+    /// sorted scenario paths (with --seeds: each path's seeds in turn); writes DIR/summary.json
+    /// and DIR/junit.xml for `merge`.
     #[arg(long, value_name = "I/N", allow_hyphen_values = true, requires = "out", conflicts_with = "view", value_parser = flags::shard)]
     pub(super) shard: Option<Shard>,
-}
-
-/// One scenario of a `run`: where it came from, the loaded scenario (or
-/// why it did not load) and its output directory.
-pub(super) struct Job {
-    name: String,
-    scenario: Result<Scenario, String>,
-    out: PathBuf,
-}
-
-/// How one scenario's run ended.
-pub(super) enum Ended {
-    Ran(Box<crate::model::summary::Summary>),
-    /// The target is not available here (a bench serial device not plugged in).
-    Unavailable(String),
-    /// Config or setup error.
-    Error(String),
-}
-
-impl Ended {
-    fn exit_code(&self) -> i32 {
-        match self {
-            Ended::Ran(summary) => exit_code(summary),
-            Ended::Unavailable(_) | Ended::Error(_) => 2,
-        }
-    }
 }
 
 /// The scenario files named on the command line: files as given, directories as every entry
@@ -121,8 +106,13 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         overrides.push(format!("seed={seed}"));
     }
     let files = scenario_files(&args.scenarios)?;
-    // a shard always writes DIR/<scenario>/, as the whole list would
-    let several = files.len() > 1 || args.shard.is_some();
+    let seeds: Vec<Option<u64>> = match &args.seeds {
+        Some(list) => list.0.iter().copied().map(Some).collect(),
+        None => vec![None],
+    };
+    // a shard or a sweep always writes DIR/<run>/, as the whole list would
+    let several = files.len() > 1 || args.shard.is_some() || args.seeds.is_some();
+
     if let Some(dir) = &args.out {
         crate::out::files::check_out_dir(dir, crate::out::files::RUN_FILES, "--out")?;
         if args.shard.is_some() {
@@ -145,13 +135,35 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     // names over the whole list, so a scenario has the same name in every shard
     let names = run_names(&files);
     let positions = sorted_positions(&files);
-    let chosen: Vec<usize> = (0..files.len())
-        .filter(|&i| args.shard.map_or(true, |shard| shard.takes(positions[i])))
+    // every (scenario, seed) and its position: the sorted path's, then the seed's in the list
+    let mut items: Vec<Item> = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        for (k, &seed) in seeds.iter().enumerate() {
+            let (name, label) = match seed {
+                Some(s) => (format!("{name}-seed-{s}"), format!("{name}[seed={s}]")),
+                None => (name.clone(), name.clone()),
+            };
+            items.push(Item {
+                file: i,
+                seed,
+                position: positions[i] * seeds.len() + k,
+                name,
+                label,
+            });
+        }
+    }
+    let chosen: Vec<&Item> = items
+        .iter()
+        .filter(|item| args.shard.map_or(true, |shard| shard.takes(item.position)))
         .collect();
     let jobs: Vec<Job> = chosen
         .iter()
-        .map(|&i| {
-            let (path, name) = (&files[i], names[i].clone());
+        .map(|item| {
+            let (path, name) = (&files[item.file], item.name.clone());
+            let mut overrides = overrides.clone();
+            if let Some(seed) = item.seed {
+                overrides.push(format!("seed={seed}"));
+            }
             let out = match (&args.out, several) {
                 (Some(dir), false) => dir.clone(),
                 (Some(dir), true) => dir.join(&name),
@@ -172,6 +184,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
                 .map_err(|e| e.to_string());
             Job {
                 name,
+                label: item.label.clone(),
                 scenario,
                 out,
             }
@@ -179,14 +192,14 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         .collect();
     let shard_record = args.shard.map(|shard| crate::out::shards::RunShard {
         shard: shard.to_string(),
-        scenarios: files.len(),
+        scenarios: items.len(),
         runs: chosen
             .iter()
-            .map(|&i| crate::out::shards::ShardRun {
-                position: positions[i],
-                scenario: names[i].clone(),
-                file: files[i].display().to_string(),
-                dir: names[i].clone(),
+            .map(|item| crate::out::shards::ShardRun {
+                position: item.position,
+                scenario: item.label.clone(),
+                file: files[item.file].display().to_string(),
+                dir: item.name.clone(),
             })
             .collect(),
     });
@@ -201,7 +214,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
             }
             say(format!(
                 "shard {shard}: no scenarios (of {} in all); nothing to run",
-                files.len()
+                items.len()
             ));
             return Ok(0);
         }
@@ -213,11 +226,15 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     }
     let mut jobs = jobs;
     let live = match &args.view {
-        Some(bind) => Some(start_live_view(&mut jobs, bind, args.view_speed)?),
+        Some(bind) => Some(super::live::start_live_view(
+            &mut jobs,
+            bind,
+            args.view_speed,
+        )?),
         None => None,
     };
     crate::io::signals::install();
-    let ended = run_jobs(&jobs, args.jobs, args.quiet);
+    let ended = run_jobs(&jobs, args.jobs, args.quiet, args.check_determinism);
     if let Some(live) = live {
         live.finish(&jobs[0], ended.first().and_then(Option::as_ref));
     }
@@ -228,7 +245,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
             .map(|(job, ended)| {
                 let Some(ended) = ended else {
                     return crate::out::junit::JunitRun::Skipped {
-                        scenario: job.name.clone(),
+                        scenario: job.label.clone(),
                         reason: "interrupted: not run".into(),
                     };
                 };
@@ -236,13 +253,14 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
                     Ended::Ran(summary) => crate::out::junit::JunitRun::Ran {
                         summary,
                         out_dir: Some(&job.out),
+                        name: args.seeds.is_some().then(|| job.label.clone()),
                     },
                     Ended::Unavailable(reason) => crate::out::junit::JunitRun::Skipped {
-                        scenario: job.name.clone(),
+                        scenario: job.label.clone(),
                         reason: reason.clone(),
                     },
                     Ended::Error(message) => crate::out::junit::JunitRun::Error {
-                        scenario: job.name.clone(),
+                        scenario: job.label.clone(),
                         message: message.clone(),
                     },
                 }
@@ -259,6 +277,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
             write_junit(&dir.join("junit.xml"), &xml, "--out")?;
         }
     }
+    super::ci::report(&jobs, &ended)?;
     // a signal that came after every run had ended and written its summary cut nothing short:
     // the exit code then says how the runs went, as their summaries do
     let cut_short = ended.iter().any(|e| match e {
@@ -297,6 +316,16 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
         ));
     }
     Ok(worst)
+}
+
+/// One run of the whole list: its scenario file (an index), seed, 0-based position (what
+/// `--shard` partitions), directory name and label.
+struct Item {
+    file: usize,
+    seed: Option<u64>,
+    position: usize,
+    name: String,
+    label: String,
 }
 
 /// Each file's run name: its stem, `-2`, `-3`… after the first of a stem.
@@ -354,182 +383,4 @@ fn write_shard_record(
     let path = dir.join("summary.json");
     let text = serde_json::to_string_pretty(record).expect("shard records serialise");
     std::fs::write(&path, text + "\n").map_err(|e| format!("--out {}: {e}", path.display()))
-}
-
-/// Runs the jobs: virtual-clock ones up to `parallel` at a time, then the
-/// real-clock ones one by one; each result is printed as it comes. `None`
-/// for a job not started because a signal ended the run.
-pub(super) fn run_jobs(jobs: &[Job], parallel: usize, quiet: bool) -> Vec<Option<Ended>> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::Mutex;
-    let results: Vec<Mutex<Option<Ended>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
-    let run_one = |i: usize| {
-        if crate::io::signals::interrupted().is_some() {
-            return;
-        }
-        let job = &jobs[i];
-        let ended = match &job.scenario {
-            Err(e) => Ended::Error(e.clone()),
-            Ok(scenario) => match scenario.run() {
-                Ok(summary) => Ended::Ran(Box::new(summary)),
-                Err(crate::error::RunError::Setup(e)) if scenario_is_bench(scenario) => {
-                    Ended::Unavailable(e)
-                }
-                Err(e) => Ended::Error(e.to_string()),
-            },
-        };
-        print_result(job, &ended, quiet);
-        if let Ok(mut slot) = results[i].lock() {
-            *slot = Some(ended);
-        }
-    };
-    let is_virtual = |job: &Job| {
-        job.scenario
-            .as_ref()
-            .is_ok_and(|s| s.effective_clock() == ClockKind::Virtual)
-    };
-    let virtual_jobs: Vec<usize> = (0..jobs.len()).filter(|&i| is_virtual(&jobs[i])).collect();
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|scope| {
-        for _ in 0..parallel.min(virtual_jobs.len()).max(1) {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                match virtual_jobs.get(k) {
-                    Some(&i) => run_one(i),
-                    None => break,
-                }
-            });
-        }
-    });
-    for i in (0..jobs.len()).filter(|&i| !is_virtual(&jobs[i])) {
-        run_one(i);
-    }
-    results
-        .into_iter()
-        .map(|m| m.into_inner().unwrap_or_else(|p| p.into_inner()))
-        .collect()
-}
-
-/// A live view of the one run: its server and feed.
-pub(super) struct LiveView {
-    server: crate::out::view::server::ViewServer,
-    feed: std::sync::Arc<crate::out::view::LiveFeed>,
-}
-
-/// Starts the view of `jobs`' one scenario at `bind` and sets the run to feed it.
-pub(super) fn start_live_view(
-    jobs: &mut [Job],
-    bind: &str,
-    speed: f64,
-) -> Result<LiveView, String> {
-    let [job] = jobs else {
-        return Err("--view watches one scenario; name one".into());
-    };
-    let scenario = job.scenario.as_ref().map_err(Clone::clone)?;
-    let setup = crate::model::setup::Setup::resolve(scenario).map_err(|e| e.to_string())?;
-    let clock = scenario.effective_clock();
-    let title = format!(
-        "{} · {} · {clock} clock · network {} · seed {}",
-        job.name,
-        scenario.target(),
-        crate::model::setup::network_name(scenario.target(), &setup),
-        setup.seed
-    );
-    let mut scene = crate::out::view::Scene::of_setup(title, &setup, "live");
-    scene.max_cross_track_m = scenario.file.assertions.max_cross_track_m;
-    let feed = crate::out::view::LiveFeed::new();
-    let pace = (clock == ClockKind::Virtual).then_some(speed);
-    let observer =
-        crate::out::view::live_observer(feed.clone(), setup.route.clone(), setup.agent, pace);
-    let server = crate::out::view::server::ViewServer::start(
-        bind,
-        &scene,
-        crate::out::view::server::Source::Live(feed.clone()),
-    )?;
-    say(format!("view on {}", server.url()));
-    job.scenario = Ok(scenario.clone().observe(observer));
-    Ok(LiveView { server, feed })
-}
-
-impl LiveView {
-    /// Shows the run's end to every browser (up to 2 s for them to read it), then stops.
-    fn finish(self, job: &Job, ended: Option<&Ended>) {
-        use std::sync::atomic::Ordering;
-        let end = match ended {
-            Some(Ended::Ran(summary)) => {
-                let report = job.out.join("report.html");
-                crate::out::view::RunEnd::of_summary(summary, Some(report.display().to_string()))
-            }
-            Some(Ended::Unavailable(e)) | Some(Ended::Error(e)) => crate::out::view::RunEnd {
-                verdict: "not run".into(),
-                at_s: 0.0,
-                cause: e.clone(),
-                passed: false,
-                report: None,
-            },
-            None => crate::out::view::RunEnd {
-                verdict: "interrupted".into(),
-                at_s: 0.0,
-                cause: "interrupted before it started".into(),
-                passed: false,
-                report: None,
-            },
-        };
-        self.feed.finish(&end);
-        self.feed.wait_delivered(std::time::Duration::from_secs(2));
-        let _ = writeln!(
-            std::io::stderr(),
-            "view: {} frames, {} browser(s) connected, {} frames dropped for slow browsers",
-            self.feed.frames.load(Ordering::Relaxed),
-            self.feed.connected.load(Ordering::Relaxed),
-            self.feed.dropped.load(Ordering::Relaxed)
-        );
-        self.server.stop();
-    }
-}
-
-pub(super) fn scenario_is_bench(scenario: &Scenario) -> bool {
-    scenario.target() == &FirmwareTarget::Bench
-}
-
-/// Prints one run's result as one block (runs in parallel do not interleave).
-pub(super) fn print_result(job: &Job, ended: &Ended, quiet: bool) {
-    let mut lines = Vec::new();
-    match ended {
-        Ended::Ran(summary) => {
-            lines.push(crate::out::report::summary_line(summary));
-            lines.extend(crate::out::report::fleet_lines(summary));
-            for a in &summary.assertions {
-                if !quiet || !a.ok {
-                    lines.push(crate::out::report::assertion_line(a));
-                }
-            }
-            lines.push(crate::out::report::verdict_line(summary));
-            if let Some(failure) = &summary.firmware_failure {
-                lines.push(format!("  firmware failed: {failure}"));
-            }
-            if !quiet {
-                lines.push(format!("  outputs in {}", job.out.display()));
-                lines.push(format!(
-                    "  report: {}",
-                    job.out.join("report.html").display()
-                ));
-            }
-        }
-        Ended::Unavailable(e) => {
-            complain(e);
-            lines.push(format!(
-                "{}: not run, the target is not available",
-                job.name
-            ));
-        }
-        Ended::Error(e) => {
-            complain(e);
-            lines.push(format!("{}: not run (config or setup error)", job.name));
-        }
-    }
-    let mut out = std::io::stdout().lock();
-    for line in lines {
-        let _ = writeln!(out, "{}", printable(&line));
-    }
 }

@@ -76,6 +76,13 @@ impl KeyLocations {
         }
     }
 
+    /// The 1-based line where `key` itself is written in the file; `None` for a key set only
+    /// by `--set` or left to its default.
+    pub fn line_of(&self, key: &str) -> Option<usize> {
+        let (_, span, _) = self.keys.iter().find(|(k, _, _)| k == key)?;
+        (span.start < self.text.len()).then(|| line_column(&self.text, span.start).0)
+    }
+
     /// The error for a toml error at `span`: placed at the innermost key
     /// whose name or value holds it.
     pub(crate) fn error_at_span(

@@ -31,6 +31,8 @@ pub enum JunitRun<'a> {
         summary: &'a Summary,
         /// Where trace.jsonl, summary.json, route.svg and errors.svg went.
         out_dir: Option<&'a Path>,
+        /// The test suite's name when not the scenario's (a sweep's `route1[seed=17]`).
+        name: Option<String>,
     },
     /// The target is not available here: reported as skipped.
     Skipped { scenario: String, reason: String },
@@ -43,6 +45,7 @@ pub fn junit_xml(summary: &Summary) -> String {
     junit_xml_runs(&[JunitRun::Ran {
         summary,
         out_dir: None,
+        name: None,
     }])
 }
 
@@ -126,7 +129,11 @@ struct Suite {
 impl Suite {
     fn of(run: &JunitRun<'_>) -> Suite {
         match run {
-            JunitRun::Ran { summary, out_dir } => {
+            JunitRun::Ran {
+                summary,
+                out_dir,
+                name,
+            } => {
                 let mut out = summary_line(summary);
                 let _ = write!(out, "\n{}", verdict_line(summary).trim_start());
                 if let Some(dir) = out_dir {
@@ -169,7 +176,7 @@ impl Suite {
                     summary.robots.iter().map(robot_case).chain(world).collect()
                 };
                 Suite {
-                    name: summary.scenario.clone(),
+                    name: name.clone().unwrap_or_else(|| summary.scenario.clone()),
                     time: summary.wall_s,
                     cases,
                     out,

@@ -121,7 +121,11 @@ pub fn route_svg(plot: &RoutePlot) -> String {
     for (i, other) in plot.others.iter().enumerate() {
         let name = other.name;
         let colour = ROBOT_COLOURS[i % ROBOT_COLOURS.len()];
-        let points: Vec<Point> = other.path.iter().map(|s| Point { x: s.x, y: s.y }).collect();
+        let points: Vec<Point> = other
+            .path
+            .iter()
+            .map(|s| Point { x: s.x, y: s.y })
+            .collect();
         let style = PathStyle {
             colour: colour.into(),
             width_px: 2.0,
