@@ -76,10 +76,10 @@ impl KeyLocations {
         }
     }
 
-    /// The 1-based line where `key` itself is written in the file; `None` for a key set only
-    /// by `--set` or left to its default.
+    /// The 1-based line where `key`'s value was set in the file; `None` for a key left to its
+    /// default or set last by `--set` (an override comes after the file's text).
     pub fn line_of(&self, key: &str) -> Option<usize> {
-        let (_, span, _) = self.keys.iter().find(|(k, _, _)| k == key)?;
+        let (_, span, _) = self.keys.iter().rev().find(|(k, _, _)| k == key)?;
         (span.start < self.text.len()).then(|| line_column(&self.text, span.start).0)
     }
 
