@@ -250,6 +250,11 @@ fn check_determinism_passes_a_shipped_scenario() {
         0,
     );
     assert!(text(&o).contains("ok   deterministic"), "{}", text(&o));
+    // again into the same directory: the rerun's directory is the run's own
+    run(
+        &["run", ROUTE1, "--check-determinism", "-q", "--out", s(&out)],
+        0,
+    );
     assert_eq!(
         read(&out.join("trace.jsonl")),
         read(&out.join("rerun/trace.jsonl"))

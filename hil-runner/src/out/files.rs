@@ -172,6 +172,8 @@ pub const RUN_FILES: &[&str] = &[
     "report.html",
     // several robots: robots/<name>/firmware.log
     "robots",
+    // `run --check-determinism`: the second run of the same seed
+    "rerun",
 ];
 
 /// Whether `dir` may take a run's outputs (`what` names the flag in the message): it does
