@@ -270,6 +270,22 @@ fn check_determinism_passes_a_shipped_scenario() {
         .map(|a| a["name"].as_str().unwrap())
         .collect();
     assert!(names.contains(&"deterministic"), "{names:?}");
+    // a fleet: one world, one trace, the check a test case of the world's
+    let fleet_junit = tmp.join("fleet.xml");
+    run(
+        &[
+            "run",
+            "fixtures/scenarios/fleet-20.toml",
+            "--check-determinism",
+            "-q",
+            "--out",
+            s(&tmp.join("fleet")),
+            "--junit",
+            s(&fleet_junit),
+        ],
+        0,
+    );
+    assert!(read(&fleet_junit).contains("name=\"deterministic\""));
 }
 
 #[test]

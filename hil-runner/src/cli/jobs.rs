@@ -178,6 +178,8 @@ fn check_rerun(job: &Job, scenario: &Scenario, summary: &mut Summary) -> Option<
     let rerun = scenario.clone().progress(false).out_dir(&rerun_dir).run();
     let outcome = match rerun {
         Err(e) => Err(format!("the rerun did not run: {e}")),
+        // a signal cut the rerun short: its trace is not the whole run's, so nothing to say
+        Ok(again) if again.interrupted => return None,
         Ok(_) => crate::out::determinism::compare_traces(&job.out, &rerun_dir),
     };
     let (ok, detail) = match outcome {

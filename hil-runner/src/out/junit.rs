@@ -171,8 +171,10 @@ impl Suite {
                 let cases = if summary.robots.is_empty() {
                     std::iter::once(alive).chain(assertions).collect()
                 } else {
-                    // several robots: a testcase per robot, then the world's assertions
-                    let world = assertions.filter(|c| c.name == "max_collisions");
+                    // several robots: a testcase per robot, then the world's assertions (and
+                    // `run --check-determinism`'s, of the whole world's trace)
+                    let world = assertions
+                        .filter(|c| c.name == "max_collisions" || c.name == "deterministic");
                     summary.robots.iter().map(robot_case).chain(world).collect()
                 };
                 Suite {
