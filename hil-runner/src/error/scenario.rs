@@ -76,6 +76,13 @@ impl KeyLocations {
         }
     }
 
+    /// The 1-based line where `key`'s value was set in the file; `None` for a key left to its
+    /// default or set last by `--set` (an override comes after the file's text).
+    pub fn line_of(&self, key: &str) -> Option<usize> {
+        let (_, span, _) = self.keys.iter().rev().find(|(k, _, _)| k == key)?;
+        (span.start < self.text.len()).then(|| line_column(&self.text, span.start).0)
+    }
+
     /// The error for a toml error at `span`: placed at the innermost key
     /// whose name or value holds it.
     pub(crate) fn error_at_span(

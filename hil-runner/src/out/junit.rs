@@ -31,6 +31,8 @@ pub enum JunitRun<'a> {
         summary: &'a Summary,
         /// Where trace.jsonl, summary.json, route.svg and errors.svg went.
         out_dir: Option<&'a Path>,
+        /// The test suite's name when not the scenario's (a sweep's `route1[seed=17]`).
+        name: Option<String>,
     },
     /// The target is not available here: reported as skipped.
     Skipped { scenario: String, reason: String },
@@ -43,6 +45,7 @@ pub fn junit_xml(summary: &Summary) -> String {
     junit_xml_runs(&[JunitRun::Ran {
         summary,
         out_dir: None,
+        name: None,
     }])
 }
 
@@ -126,7 +129,11 @@ struct Suite {
 impl Suite {
     fn of(run: &JunitRun<'_>) -> Suite {
         match run {
-            JunitRun::Ran { summary, out_dir } => {
+            JunitRun::Ran {
+                summary,
+                out_dir,
+                name,
+            } => {
                 let mut out = summary_line(summary);
                 let _ = write!(out, "\n{}", verdict_line(summary).trim_start());
                 if let Some(dir) = out_dir {
@@ -164,12 +171,14 @@ impl Suite {
                 let cases = if summary.robots.is_empty() {
                     std::iter::once(alive).chain(assertions).collect()
                 } else {
-                    // several robots: a testcase per robot, then the world's assertions
-                    let world = assertions.filter(|c| c.name == "max_collisions");
+                    // several robots: a testcase per robot, then the world's assertions (and
+                    // `run --check-determinism`'s, of the whole world's trace)
+                    let world = assertions
+                        .filter(|c| c.name == "max_collisions" || c.name == "deterministic");
                     summary.robots.iter().map(robot_case).chain(world).collect()
                 };
                 Suite {
-                    name: summary.scenario.clone(),
+                    name: name.clone().unwrap_or_else(|| summary.scenario.clone()),
                     time: summary.wall_s,
                     cases,
                     out,
