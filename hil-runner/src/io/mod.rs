@@ -1,6 +1,6 @@
 //! The I/O layer: the rig's adapters to the outside world, each around a model core —
-//! reading input files ([`input`]), the firmware process and its supervision ([`process`],
-//! [`signals`]), an ESP-IDF app on the virtual clock's control link ([`idf_app`]), the bench
+//! reading input files ([`input`]), the firmware process and its supervision ([`process`], its
+//! cgroup [`cgroup`], [`signals`]), an ESP-IDF app on the virtual clock's control link ([`idf_app`]), the bench
 //! ESP32's USB console ([`serial_console`]), both read by one bounded line reader
 //! ([`line_reader`]), the remote PC over TCP ([`remote_tcp`]), the
 //! real clock's servers, links, poses, wiring and watchdog ([`realtime`]), the bench checks
@@ -8,6 +8,7 @@
 //! errors below it, never the output layer beside it.
 
 pub mod bench;
+pub mod cgroup;
 pub mod idf_app;
 pub mod input;
 pub mod line_reader;

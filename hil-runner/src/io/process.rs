@@ -1,9 +1,11 @@
 //! The firmware under test as a child process, supervised like a service
-//! manager would: started in its own process group (and killed with the
-//! runner), with the runner a child subreaper so that descendants that
-//! `setsid` away or outlive their parent are still caught; when the run
-//! ends every descendant is stopped (SIGTERM, then SIGKILL after
-//! [`STOP_GRACE`]) and reaped. Output is read by bounded readers that never
+//! manager would: started in its own process group and its own cgroup
+//! ([`crate::io::cgroup`]: the kernel tracks every descendant, whatever it does to its
+//! session or environment), its direct process killed with the runner (`PR_SET_PDEATHSIG`);
+//! where cgroups are not writable, the runner is a child subreaper and tags the firmware's
+//! environment instead, so that descendants that `setsid` away or outlive their parent are
+//! still caught while they keep the tag. When the run ends every descendant is stopped
+//! (SIGTERM, then SIGKILL after [`STOP_GRACE`]) and reaped. Output is read by bounded readers that never
 //! hold `stop()` up: lines are cut at [`MAX_LINE_BYTES`], the console log
 //! (`firmware.log`) keeps the first [`CONSOLE_LOG_BYTES`] and says how much
 //! more there was, whatever the firmware prints. Every kept line carries the run time it was
@@ -20,6 +22,7 @@ use nix::sys::signal::{kill, killpg, Signal};
 use nix::unistd::Pid;
 
 use crate::error::RunError;
+use crate::io::cgroup::{self, FirmwareCgroup};
 use crate::io::line_reader::{ByteSource, LineReader, Read};
 use crate::model::console::{ConsoleLine, ConsoleLog};
 
@@ -37,23 +40,31 @@ pub const SETTLE_LIMIT: Duration = Duration::from_millis(50);
 pub const CONTROL_FD: i32 = idf_host::vclock::CHILD_FD;
 
 /// The environment variable that marks a run's processes (and everything
-/// they start), so the runner can tell its descendants from another run's.
+/// they start that keeps its environment), so the runner can tell its descendants from
+/// another run's where there is no cgroup to tell.
 const TAG_ENV: &str = "HIL_RUNNER_FIRMWARE_TAG";
 
-/// The firmware processes running now (process group and tag), for
-/// [`kill_all_now`].
-static RUNNING: Mutex<Vec<(i32, String)>> = Mutex::new(Vec::new());
+/// A running firmware for [`kill_all_now`]: its process group, its tag, its cgroup.
+type Running = (i32, String, Option<std::path::PathBuf>);
+
+/// The firmware processes running now, for [`kill_all_now`].
+static RUNNING: Mutex<Vec<Running>> = Mutex::new(Vec::new());
 
 /// Kills every firmware process the runner has started and not yet
 /// stopped, with SIGKILL and without waiting: the forced exit of a second
-/// Ctrl-C. Descendants that left the group are found by their tag.
+/// Ctrl-C. Descendants that left the group are found by their cgroup, or their tag.
 pub fn kill_all_now() {
     let running = RUNNING.lock().map(|r| r.clone()).unwrap_or_default();
     let me = std::process::id() as i32;
-    for (group, tag) in running {
+    for (group, tag, cgroup) in running {
         let _ = killpg(Pid::from_raw(group), Signal::SIGKILL);
-        for pid in tagged_descendants(me, &tag) {
-            let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
+        match cgroup {
+            Some(dir) => cgroup::kill_now(&dir),
+            None => {
+                for pid in tagged_descendants(me, &tag) {
+                    let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
+                }
+            }
         }
     }
 }
@@ -62,6 +73,8 @@ pub fn kill_all_now() {
 pub struct FirmwareProcess {
     child: Child,
     tag: String,
+    /// Its cgroup, where the machine allows one; else descendants are found by their tag.
+    cgroup: Option<FirmwareCgroup>,
     console: Arc<Mutex<ConsoleLog>>,
     /// Bytes the firmware printed in all (kept or not).
     printed: Arc<AtomicU64>,
@@ -94,12 +107,9 @@ impl FirmwareProcess {
         control: Option<OwnedFd>,
         clock: LineClock,
     ) -> Result<FirmwareProcess, RunError> {
-        // Orphaned descendants (a `setsid` daemon, a child that outlives its
-        // parent) are re-parented to the runner instead of init, so they stay
-        // in its tree to be found and reaped.
-        // SAFETY: prctl with these arguments only sets a flag of this process.
-        unsafe {
-            libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0);
+        let mut cgroup = FirmwareCgroup::create();
+        if cgroup.is_none() {
+            set_subreaper();
         }
         static NEXT: AtomicU64 = AtomicU64::new(0);
         let tag = format!(
@@ -107,47 +117,28 @@ impl FirmwareProcess {
             std::process::id(),
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
-        // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
-        // and the status is CMD's (a command killed by a signal comes back as the shell's
-        // status 128 + N, said as the signal: `describe_exit`); a caller that needs the program
-        // itself as the process (an ESP-IDF app: its pid) passes `exec PROGRAM`
-        let mut cmd = Command::new("/bin/sh");
-        cmd.arg("-c")
-            .arg(command)
-            .envs(env.iter().map(|(k, v)| (k, v)))
-            .env(TAG_ENV, &tag)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .process_group(0);
-        // SAFETY: prctl is async-signal-safe; nothing else runs between fork
-        // and exec. The firmware dies with the runner (a killed or crashed
-        // runner leaves no orphan driving a pty nobody reads).
         let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
-        unsafe {
-            cmd.pre_exec(move || {
-                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
-                    return Err(std::io::Error::last_os_error());
+        let started = match start(command, env, &tag, control_raw, cgroup.as_ref()) {
+            // a cgroup the child could not enter: without it, as where there are none
+            Err(e) if cgroup.is_some() => {
+                tracing::warn!("a cgroup for `{command}`: {e}; tracking its processes by tag");
+                if let Some(c) = cgroup.take() {
+                    c.remove(Duration::ZERO, || {});
                 }
-                // dup2 clears close-on-exec on the copy; the original closes at exec.
-                if let Some(fd) = control_raw {
-                    if fd != CONTROL_FD && libc::dup2(fd, CONTROL_FD) == -1 {
-                        return Err(std::io::Error::last_os_error());
-                    }
-                    if fd == CONTROL_FD {
-                        let flags = libc::fcntl(fd, libc::F_GETFD);
-                        libc::fcntl(fd, libc::F_SETFD, flags & !libc::FD_CLOEXEC);
-                    }
-                }
-                Ok(())
-            });
-        }
-        let mut child = cmd
-            .spawn()
-            .map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+                set_subreaper();
+                start(command, env, &tag, control_raw, None)
+            }
+            other => other,
+        };
+        let mut child =
+            started.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
         drop(control);
         if let Ok(mut running) = RUNNING.lock() {
-            running.push((child.id() as i32, tag.clone()));
+            running.push((
+                child.id() as i32,
+                tag.clone(),
+                cgroup.as_ref().map(|c| c.dir().to_path_buf()),
+            ));
         }
         let console = Arc::new(Mutex::new(ConsoleLog::default()));
         let printed = Arc::new(AtomicU64::new(0));
@@ -173,6 +164,7 @@ impl FirmwareProcess {
         Ok(FirmwareProcess {
             child,
             tag,
+            cgroup,
             console,
             printed,
             stop_readers,
@@ -239,6 +231,9 @@ impl FirmwareProcess {
                 std::thread::sleep(Duration::from_millis(10));
             }
             let _ = killpg(group, Signal::SIGKILL);
+            if let Some(cgroup) = &self.cgroup {
+                cgroup.kill_all();
+            }
             // Until none is left: a dying process may still have started one.
             for _ in 0..50 {
                 stragglers = self.descendants();
@@ -256,9 +251,20 @@ impl FirmwareProcess {
             self.ended = self.child.wait().ok();
         }
         self.reap();
+        if let Some(cgroup) = self.cgroup.take() {
+            // what the firmware started while it was being stopped, too
+            cgroup.kill_all();
+            let left = cgroup.remove(STOP_GRACE, || self.reap());
+            if left > 0 {
+                tracing::warn!(
+                    "{left} of the firmware's processes would not die ({})",
+                    cgroup.dir().display()
+                );
+            }
+        }
         let group = self.child.id() as i32;
         if let Ok(mut running) = RUNNING.lock() {
-            running.retain(|(g, _)| *g != group);
+            running.retain(|(g, _, _)| *g != group);
         }
         self.stop_readers.store(true, Ordering::Relaxed);
         for r in self.readers.drain(..) {
@@ -326,13 +332,16 @@ impl FirmwareProcess {
         self.printed.load(Ordering::Relaxed)
     }
 
-    /// Live descendants: processes carrying this run's tag whose parent
-    /// chain leads to the runner (with the runner a subreaper, orphans stay
-    /// in that chain). Zombies are left to [`reap`](Self::reap).
+    /// Live descendants: the processes in its cgroup, or where it has none, those carrying
+    /// this run's tag whose parent chain leads to the runner (with the runner a subreaper,
+    /// orphans stay in that chain). Zombies are left to [`reap`](Self::reap).
     fn descendants(&mut self) -> Vec<i32> {
         let me = std::process::id() as i32;
         let main = self.child.id() as i32;
-        let mut found = tagged_descendants(me, &self.tag);
+        let mut found = match &self.cgroup {
+            Some(cgroup) => cgroup.pids(),
+            None => tagged_descendants(me, &self.tag),
+        };
         if self.ended.is_some() {
             found.retain(|&p| p != main);
         }
@@ -374,6 +383,71 @@ impl Drop for FirmwareProcess {
             self.stop();
         }
     }
+}
+
+/// Makes the runner a child subreaper: orphaned descendants (a `setsid` daemon, a child
+/// that outlives its parent) are re-parented to it instead of init, so they stay in its tree
+/// to be found by their tag and reaped. The fallback where there are no cgroups.
+fn set_subreaper() {
+    // SAFETY: prctl with these arguments only sets a flag of this process.
+    unsafe {
+        libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0);
+    }
+}
+
+/// Starts `sh -c COMMAND` in its own process group, in `cgroup` when given (the child
+/// moves itself in before exec, so all it starts is inside), killed when the runner dies.
+fn start(
+    command: &str,
+    env: &[(String, String)],
+    tag: &str,
+    control_raw: Option<i32>,
+    cgroup: Option<&FirmwareCgroup>,
+) -> std::io::Result<Child> {
+    // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
+    // and the status is CMD's (a command killed by a signal comes back as the shell's
+    // status 128 + N, said as the signal: `describe_exit`); a caller that needs the program
+    // itself as the process (an ESP-IDF app: its pid) passes `exec PROGRAM`
+    let mut cmd = Command::new("/bin/sh");
+    cmd.arg("-c")
+        .arg(command)
+        .envs(env.iter().map(|(k, v)| (k, v)))
+        .env(TAG_ENV, tag)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .process_group(0);
+    let procs = cgroup.map(|c| c.procs());
+    let runner = std::process::id() as libc::pid_t;
+    // SAFETY: only async-signal-safe calls (open, write, close, prctl, getppid, dup2,
+    // fcntl) between fork and exec, on memory allocated before the fork. The firmware dies
+    // with the runner (a killed or crashed runner leaves no orphan driving a pty nobody
+    // reads); a runner that died before the death signal was set is seen by the parent pid.
+    unsafe {
+        cmd.pre_exec(move || {
+            if let Some(procs) = &procs {
+                cgroup::enter(procs)?;
+            }
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != runner {
+                libc::_exit(137);
+            }
+            // dup2 clears close-on-exec on the copy; the original closes at exec.
+            if let Some(fd) = control_raw {
+                if fd != CONTROL_FD && libc::dup2(fd, CONTROL_FD) == -1 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                if fd == CONTROL_FD {
+                    let flags = libc::fcntl(fd, libc::F_GETFD);
+                    libc::fcntl(fd, libc::F_SETFD, flags & !libc::FD_CLOEXEC);
+                }
+            }
+            Ok(())
+        });
+    }
+    cmd.spawn()
 }
 
 /// Live (not zombie) processes carrying `tag` that descend from `me`.

@@ -26,3 +26,31 @@ pub fn hil_runner(args: &[&str]) -> Output {
         .output()
         .expect("running hil-runner")
 }
+
+/// `base` made unique to this test process (`1001.0012345` for pid 12345), so the checks
+/// here never see another test run's firmware. Fixed width, so no marker is part of
+/// another; a number, so `sleep` takes it as its duration (about `base` s).
+pub fn marker(base: u32) -> String {
+    format!("{base}.{:07}", std::process::id())
+}
+
+/// Processes whose command line holds `marker` (zombies have none: they are not listed).
+pub fn processes_with(marker: &str) -> Vec<(i32, String)> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<i32>().ok())
+        else {
+            continue;
+        };
+        if let Ok(cmdline) = std::fs::read(format!("/proc/{pid}/cmdline")) {
+            let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+            if cmdline.contains(marker) {
+                found.push((pid, cmdline));
+            }
+        }
+    }
+    found
+}
