@@ -9,7 +9,7 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{root, scratch};
+use common::{marker, processes_with, root, scratch};
 
 /// Runs route 1 with `firmware` for at most `duration` s; the output, the
 /// wall time and the summary.
@@ -42,13 +42,6 @@ fn run(name: &str, firmware: &str, duration: f64) -> (Output, Duration, serde_js
     (o, took, summary)
 }
 
-/// `base` made unique to this test process (`1001.0012345` for pid 12345), so the checks
-/// here never see another test run's firmware. Fixed width, so no marker is part of
-/// another; a number, so `sleep` takes it as its duration (about `base` s).
-fn marker(base: u32) -> String {
-    format!("{base}.{:07}", std::process::id())
-}
-
 /// A path to `device` (`/dev/zero`) whose name holds [`marker`]`(base)`, so the `cat` that
 /// reads it carries the marker in its command line.
 fn device_alias(device: &str, base: u32) -> String {
@@ -57,27 +50,6 @@ fn device_alias(device: &str, base: u32) -> String {
     let _ = std::fs::remove_file(&path);
     std::os::unix::fs::symlink(device, &path).unwrap();
     path.display().to_string()
-}
-
-/// Processes whose command line holds `marker`.
-fn processes_with(marker: &str) -> Vec<(i32, String)> {
-    let mut found = Vec::new();
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Some(pid) = entry
-            .file_name()
-            .to_str()
-            .and_then(|s| s.parse::<i32>().ok())
-        else {
-            continue;
-        };
-        if let Ok(cmdline) = std::fs::read(format!("/proc/{pid}/cmdline")) {
-            let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
-            if cmdline.contains(marker) {
-                found.push((pid, cmdline));
-            }
-        }
-    }
-    found
 }
 
 fn failure(summary: &serde_json::Value) -> String {
@@ -349,6 +321,21 @@ fn exec_runs_its_command_as_sh_c_and_reports_its_status() {
             "{firmware}: {failure}"
         );
     }
+}
+
+#[test]
+fn the_verdict_comes_from_how_the_firmware_ended_not_from_its_words() {
+    // it exits after printing "hung" (and "never started"): crashed, not hung; before, the
+    // verdict was found by words in the failure's text, its last output included
+    let firmware = "exec:echo 'wifi hung up: the AP never started'; exit 1";
+    let (o, _, summary) = run("words-not-verdict", firmware, 5.0);
+    assert_eq!(o.status.code(), Some(3), "{summary}");
+    assert_eq!(summary["verdict"], "crashed", "{summary}");
+    assert!(failure(&summary).contains("hung up"), "{summary}");
+    assert_eq!(
+        summary["cause"], "firmware exited with status 1",
+        "{summary}"
+    );
 }
 
 #[test]

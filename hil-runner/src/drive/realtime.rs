@@ -235,11 +235,11 @@ pub fn run(
             if let Some(status) =
                 exited.filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))
             {
-                failure = Some(c.describe_exit(status));
+                failure = Some(c.exit_failure(status));
             }
         }
         if let Some(f) = failure.as_mut() {
-            f.push_str(&c.last_output());
+            f.text.push_str(&c.last_output());
         }
     }
     server.stop();

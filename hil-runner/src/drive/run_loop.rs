@@ -20,6 +20,7 @@ use crate::io::realtime::servers::TelemetryMonitor;
 use crate::io::realtime::watchdog::{Watch, Watchdog};
 use crate::io::realtime::wifi::{PowerSaveSocket, SharedRealLink};
 use crate::io::remote_tcp::TcpWires;
+use crate::model::failure::{FailureKind, FirmwareFailure};
 use crate::model::feeder::RouteFeeder;
 use crate::model::link::{Direction, InFlight};
 use crate::model::recorder::{Recorded, Recorder};
@@ -61,7 +62,7 @@ pub struct Ended {
     pub duration: Duration,
     pub recorded: Recorded,
     pub waypoints_sent: usize,
-    pub failure: Option<String>,
+    pub failure: Option<FirmwareFailure>,
 }
 
 /// Runs the loop until the route is done, the time is up or the firmware fails.
@@ -115,7 +116,7 @@ pub fn drive(
         };
         if let Some(c) = child.as_mut() {
             if let Some(status) = c.exited() {
-                failure = Some(c.describe_exit(status));
+                failure = Some(c.exit_failure(status));
                 step.events.push("firmware: process ended".into());
                 let pose = advance(now).unwrap_or(setup.start);
                 recorder.end_step(&setup.track, now, step, pose, &feeder);
@@ -147,7 +148,10 @@ pub fn drive(
         let requests = counters.requests;
         seen = counters;
         let Some(pose) = advance(now) else {
-            failure = Some("fake-3pi core poisoned".into());
+            failure = Some(FirmwareFailure::new(
+                FailureKind::Crashed,
+                "fake-3pi core poisoned",
+            ));
             break;
         };
         let Some((events, serial_now)) = core
@@ -155,7 +159,10 @@ pub fn drive(
             .ok()
             .map(|mut r| (r.drain_events(), r.counters()))
         else {
-            failure = Some("fake-3pi core poisoned".into());
+            failure = Some(FirmwareFailure::new(
+                FailureKind::Crashed,
+                "fake-3pi core poisoned",
+            ));
             break;
         };
         step.pose = [pose.x, pose.y, pose.theta];

@@ -19,6 +19,7 @@ use robotat_firmware::Firmware;
 use crate::error::RunError;
 use crate::io::idf_app::IdfApp;
 use crate::model::bodies::{Bodies, WorldFigures};
+use crate::model::failure::FirmwareFailure;
 use crate::model::feeder::RouteFeeder;
 use crate::model::link::WifiLink;
 use crate::model::plant::Plant;
@@ -114,7 +115,7 @@ struct Robot<'a> {
     driver: Option<Driver>,
     recorder: Recorder,
     feeder_connected: bool,
-    failure: Option<String>,
+    failure: Option<FirmwareFailure>,
     /// Its run is over (route completed, a verdict, its firmware failed) at this time: it is
     /// no longer recorded; a firmware still alive goes on driving its robot.
     over_at: Option<Duration>,
@@ -443,7 +444,7 @@ impl<'a> Robot<'a> {
         let mut console_lines = None;
         if let Some(Driver::Idf(app)) = self.driver {
             let (late, output, log, lines) = app.finish();
-            failure = failure.or(late).map(|f| f + &output);
+            failure = failure.or(late).map(|f| f.with_output(&output));
             console = Some(log);
             console_lines = Some(lines);
         }

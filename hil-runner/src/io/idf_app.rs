@@ -31,6 +31,7 @@ use robotat_firmware::RobotatLink;
 use crate::error::RunError;
 use crate::io::process::{FirmwareProcess, LineClock};
 use crate::model::console::ConsoleLine;
+use crate::model::failure::{FailureKind, FirmwareFailure};
 
 /// The Robotat server in the lab.
 pub const ROBOTAT: SocketAddrV4 = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 200), 1883);
@@ -149,7 +150,7 @@ impl IdfApp {
 
     /// Gives the app what the rig delivered by `now` and runs it until it is idle again; what
     /// it sent lands in `io`. An `Err` is the firmware's failure (crash, hang, busy task).
-    pub fn poll(&mut self, now: Duration, io: &mut MemoryIo) -> Result<(), String> {
+    pub fn poll(&mut self, now: Duration, io: &mut MemoryIo) -> Result<(), FirmwareFailure> {
         if self.ended {
             io.serial_to_firmware.clear();
             io.robotat_to_firmware.clear();
@@ -176,9 +177,12 @@ impl IdfApp {
                 return self.check_alive(now);
             }
         }
-        Err(format!(
-            "firmware spins at t = {:.3} s: {MAX_TURNS_AT_ONE_INSTANT} exchanges with the rig at one instant",
-            now.as_secs_f64()
+        Err(FirmwareFailure::new(
+            FailureKind::Hung,
+            format!(
+                "firmware spins at t = {:.3} s: {MAX_TURNS_AT_ONE_INSTANT} exchanges with the rig at one instant",
+                now.as_secs_f64()
+            ),
         ))
     }
 
@@ -225,8 +229,13 @@ impl IdfApp {
         now: Duration,
         turn: Result<vclock::Turn, vclock::LinkError>,
         io: &mut MemoryIo,
-    ) -> Result<(), String> {
-        let turn = turn.map_err(|e| format!("firmware broke its control channel: {e}"))?;
+    ) -> Result<(), FirmwareFailure> {
+        let turn = turn.map_err(|e| {
+            FirmwareFailure::new(
+                FailureKind::Crashed,
+                format!("firmware broke its control channel: {e}"),
+            )
+        })?;
         for message in turn.said {
             self.apply(now, message, io);
         }
@@ -242,11 +251,14 @@ impl IdfApp {
                     Some(name) => format!("task \"{name}\" never blocks"),
                     None => "no task gives the CPU back (a host call that never returns?)".into(),
                 };
-                Err(format!(
-                    "firmware hung at t = {:.3} s: {who} — it kept the CPU for {:.0} s of wall time \
-                     while virtual time cannot move (a busy loop, or polling a clock instead of waiting)",
-                    now.as_secs_f64(),
-                    limit.as_secs_f64()
+                Err(FirmwareFailure::new(
+                    FailureKind::Hung,
+                    format!(
+                        "firmware hung at t = {:.3} s: {who} — it kept the CPU for {:.0} s of wall time \
+                         while virtual time cannot move (a busy loop, or polling a clock instead of waiting)",
+                        now.as_secs_f64(),
+                        limit.as_secs_f64()
+                    ),
                 ))
             }
         }
@@ -255,19 +267,24 @@ impl IdfApp {
     /// The app closed its channel: it exited or crashed. Either ends its run as `crashed`,
     /// whatever the status, as on the real clock and for `exec:`: a firmware runs until the
     /// rig stops it (`app_main` returning leaves the process running its tasks).
-    fn ended(&mut self, now: Duration) -> Result<(), String> {
+    fn ended(&mut self, now: Duration) -> Result<(), FirmwareFailure> {
         self.ended = true;
         self.robotat = None;
         let status = self.process.wait_exit(Duration::from_secs(2));
         match status {
-            Some(s) => Err(format!(
-                "{} at t = {:.3} s",
-                self.process.describe_exit(s),
-                now.as_secs_f64()
-            )),
-            None => Err(format!(
-                "firmware closed its control channel at t = {:.3} s but did not exit",
-                now.as_secs_f64()
+            Some(s) => {
+                let failure = self.process.exit_failure(s);
+                Err(FirmwareFailure::new(
+                    failure.kind,
+                    format!("{} at t = {:.3} s", failure.text, now.as_secs_f64()),
+                ))
+            }
+            None => Err(FirmwareFailure::new(
+                FailureKind::Crashed,
+                format!(
+                    "firmware closed its control channel at t = {:.3} s but did not exit",
+                    now.as_secs_f64()
+                ),
             )),
         }
     }
@@ -350,7 +367,7 @@ impl IdfApp {
     }
 
     /// The hang rule of the real clock, on run time ([`crate::model::liveness::silence`]).
-    fn check_alive(&self, now: Duration) -> Result<(), String> {
+    fn check_alive(&self, now: Duration) -> Result<(), FirmwareFailure> {
         if self.ended || self.busy_limit.is_none() {
             return Ok(());
         }
@@ -366,13 +383,13 @@ impl IdfApp {
 
     /// Ends the app (its whole process group); returns the failure to add, if it had ended by
     /// itself badly, its last output lines, its console and the console's timed lines.
-    pub fn finish(mut self) -> (Option<String>, String, String, Vec<ConsoleLine>) {
+    pub fn finish(mut self) -> (Option<FirmwareFailure>, String, String, Vec<ConsoleLine>) {
         self.process.settle_output();
         let _ = self.link.send(&[RigMessage::Stop]);
         let exited = self.process.stop();
         let failure = exited
             .filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))
-            .map(|s| self.process.describe_exit(s));
+            .map(|s| self.process.exit_failure(s));
         (
             failure,
             self.process.last_output(),

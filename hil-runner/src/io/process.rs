@@ -25,6 +25,7 @@ use crate::error::RunError;
 use crate::io::cgroup::{self, FirmwareCgroup};
 use crate::io::line_reader::{ByteSource, LineReader, Read};
 use crate::model::console::{ConsoleLine, ConsoleLog};
+use crate::model::failure::{FailureKind, FirmwareFailure};
 
 pub use crate::io::line_reader::LineClock;
 pub use crate::model::console::{CONSOLE_LOG_BYTES, MAX_LINE_BYTES};
@@ -204,6 +205,12 @@ impl FirmwareProcess {
     /// How it ended, in words ("firmware killed by signal 11 (SIGSEGV, …)").
     pub fn describe_exit(&self, status: std::process::ExitStatus) -> String {
         format!("firmware {}", describe_shell_exit(status))
+    }
+
+    /// How it ended, as a failure: crashed when a signal ended it (or its shell said so with
+    /// 128 + N), exited when it returned a status.
+    pub fn exit_failure(&self, status: std::process::ExitStatus) -> FirmwareFailure {
+        FirmwareFailure::new(exit_kind(status), self.describe_exit(status))
     }
 
     /// Stops the process and every descendant (its process group, and any
@@ -551,6 +558,14 @@ fn describe_shell_exit(status: std::process::ExitStatus) -> String {
             None => idf_host::describe_exit(status),
         },
         _ => idf_host::describe_exit(status),
+    }
+}
+
+/// The kind of an end: a signal (or a shell's 128 + N for one) is a crash, a status an exit.
+fn exit_kind(status: std::process::ExitStatus) -> FailureKind {
+    match status.code() {
+        Some(129..=192) | None => FailureKind::Crashed,
+        Some(_) => FailureKind::Exited,
     }
 }
 

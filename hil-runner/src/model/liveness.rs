@@ -4,6 +4,8 @@
 
 use std::time::Duration;
 
+use crate::model::failure::{FailureKind, FirmwareFailure};
+
 /// Silence (no wheel command, no pose request) that counts as a hang, on either clock.
 pub const HANG_AFTER: Duration = Duration::from_secs(2);
 /// Time a firmware has to show first signs of life (WiFi, 2 s pause, connect).
@@ -15,16 +17,22 @@ pub fn silence(
     last_activity: Option<Duration>,
     first_activity_by: Duration,
     now: Duration,
-) -> Option<String> {
+) -> Option<FirmwareFailure> {
     match last_activity {
-        Some(t) if now > t + HANG_AFTER => Some(format!(
-            "firmware hung: no wheel command or pose request for {} s (since t = {:.3} s)",
-            HANG_AFTER.as_secs(),
-            t.as_secs_f64()
+        Some(t) if now > t + HANG_AFTER => Some(FirmwareFailure::new(
+            FailureKind::Hung,
+            format!(
+                "firmware hung: no wheel command or pose request for {} s (since t = {:.3} s)",
+                HANG_AFTER.as_secs(),
+                t.as_secs_f64()
+            ),
         )),
-        None if now > first_activity_by => Some(format!(
-            "firmware never started: no wheel command or pose request within {:.0} s",
-            first_activity_by.as_secs_f64()
+        None if now > first_activity_by => Some(FirmwareFailure::new(
+            FailureKind::NeverStarted,
+            format!(
+                "firmware never started: no wheel command or pose request within {:.0} s",
+                first_activity_by.as_secs_f64()
+            ),
         )),
         _ => None,
     }

@@ -12,13 +12,14 @@
 //!   [`link`] (every delay between a controller and the rig), [`feeder`] (the route
 //!   feeder), [`remote`] (the remote PC's sans-IO core and its in-process wires);
 //! - what a run records and concludes: [`trace`], [`step_events`], [`recorder`],
-//!   [`verdict`], [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
+//!   [`verdict`], [`failure`] (how a firmware failed), [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
 //!   expectations checked against them);
 //! - what a search draws from: [`search_space`]; how a run or a search is split: [`shard`].
 
 pub mod bodies;
 pub mod builtin;
 pub mod console;
+pub mod failure;
 pub mod feeder;
 pub mod link;
 pub mod liveness;

@@ -4,6 +4,7 @@
 
 use std::time::Duration;
 
+use crate::model::failure::FirmwareFailure;
 use crate::model::recorder::{EstimateSample, GoalSample, Recorded, Tracking, TrackingChange};
 use crate::model::scenario::Scenario;
 use crate::model::setup::{network_name, Setup};
@@ -23,7 +24,7 @@ pub struct Record {
     pub serial: SerialCounts,
     pub metrics: Metrics,
     /// The firmware crashed or hung: how, and its last output.
-    pub failure: Option<String>,
+    pub failure: Option<FirmwareFailure>,
     /// The verdict that ended the run early (left the platform, lost, stalled).
     pub stopped: Option<VerdictReport>,
     /// The firmware's reported estimate against the truth.
@@ -44,7 +45,7 @@ impl Record {
         waypoints_sent: usize,
         mocap: MocapCounts,
         serial: SerialCounts,
-        failure: Option<String>,
+        failure: Option<FirmwareFailure>,
     ) -> Record {
         Record {
             duration,
@@ -234,7 +235,7 @@ pub fn summarise(
     let duration_s = record.duration.as_secs_f64();
     let verdict = crate::model::verdict::decide(
         record.stopped.as_ref(),
-        record.failure.as_deref(),
+        record.failure.as_ref(),
         signal,
         failed,
         duration_s,
@@ -287,7 +288,7 @@ pub fn summarise(
         mocap,
         serial: record.serial,
         assertions,
-        firmware_failure: record.failure.clone(),
+        firmware_failure: record.failure.as_ref().map(|f| f.text.clone()),
         firmware_log_tail: log_tail,
         interrupted: signal.is_some(),
         command: scenario.command.clone(),

@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use robot_wire::wrap_angle;
 
+use crate::model::failure::{FailureKind, FirmwareFailure};
 use crate::model::scenario::VerdictRules;
 
 /// How a run ended.
@@ -298,11 +299,12 @@ pub fn dead_band(x: f64, y: f64) -> String {
     format!("{band} at ({x:.2}, {y:.2})")
 }
 
-/// The verdict of a finished run, from what stopped it (if anything), the firmware's failure,
-/// a signal and the assertions, in that order of weight.
+/// The verdict of a finished run, from what stopped it (if anything), the firmware's failure
+/// (its kind: hung and never started are `hung`, crashed and exited `crashed`), a signal and
+/// the assertions, in that order of weight.
 pub fn decide(
     stopped: Option<&VerdictReport>,
-    failure: Option<&str>,
+    failure: Option<&FirmwareFailure>,
     interrupted: Option<&str>,
     failed_assertion: Option<String>,
     duration_s: f64,
@@ -315,16 +317,13 @@ pub fn decide(
         };
     }
     if let Some(failure) = failure {
-        let hung = ["hung", "never started", "spins"]
-            .iter()
-            .any(|w| failure.contains(w));
-        let first_line = failure.lines().next().unwrap_or(failure);
+        let text = &failure.text;
+        let first_line = text.lines().next().unwrap_or(text);
         let first_line = first_line.split("; its last output").next().unwrap_or("");
         return VerdictReport {
-            verdict: if hung {
-                Verdict::Hung
-            } else {
-                Verdict::Crashed
+            verdict: match failure.kind {
+                FailureKind::Hung | FailureKind::NeverStarted => Verdict::Hung,
+                FailureKind::Crashed | FailureKind::Exited => Verdict::Crashed,
             },
             at_s: duration_s,
             cause: first_line.trim().to_string(),
@@ -564,33 +563,47 @@ mod tests {
             at_s: 3.0,
             cause: "off".into(),
         };
-        let v = decide(
-            Some(&stop),
-            Some("firmware hung: x"),
-            Some("SIGINT"),
-            None,
-            9.0,
-        );
+        let hung = FirmwareFailure::new(FailureKind::Hung, "firmware hung: x");
+        let v = decide(Some(&stop), Some(&hung), Some("SIGINT"), None, 9.0);
         assert_eq!(v.verdict, Verdict::Interrupted);
-        let v = decide(
-            Some(&stop),
-            Some("firmware hung: no wheel command; its last output:\n  a"),
-            None,
-            None,
-            9.0,
-        );
-        assert_eq!(
-            (v.verdict, v.cause.as_str()),
-            (Verdict::Hung, "firmware hung: no wheel command")
-        );
-        let v = decide(
-            None,
-            Some("firmware killed by signal 11 (SIGSEGV, segmentation fault)"),
-            None,
-            None,
-            9.0,
-        );
-        assert_eq!(v.verdict, Verdict::Crashed);
+        // the kind decides, not the words: a crash that printed "hung", a silence not named so
+        let cases = [
+            (
+                FailureKind::Hung,
+                "no wheel command; its last output:\n  a",
+                Verdict::Hung,
+            ),
+            (
+                FailureKind::NeverStarted,
+                "silent from the start",
+                Verdict::Hung,
+            ),
+            (
+                FailureKind::Crashed,
+                "SIGSEGV; its last output:\n  hung",
+                Verdict::Crashed,
+            ),
+            (
+                FailureKind::Exited,
+                "exit 0, never started",
+                Verdict::Crashed,
+            ),
+        ];
+        for (kind, text, verdict) in cases {
+            let v = decide(
+                Some(&stop),
+                Some(&FirmwareFailure::new(kind, text)),
+                None,
+                None,
+                9.0,
+            );
+            let cause = text.split(';').next().unwrap();
+            assert_eq!(
+                (v.verdict, v.cause.as_str(), v.at_s),
+                (verdict, cause, 9.0),
+                "{kind:?}"
+            );
+        }
         assert_eq!(decide(Some(&stop), None, None, Some("x".into()), 9.0), stop);
         let v = decide(None, None, None, Some("mean too high".into()), 9.0);
         assert_eq!((v.verdict, v.at_s), (Verdict::Failed, 9.0));

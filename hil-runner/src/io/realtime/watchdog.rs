@@ -7,6 +7,8 @@
 
 use std::time::Duration;
 
+use crate::model::failure::{FailureKind, FirmwareFailure};
+
 /// A serial stream that decodes as garbage (no well-formed wheel command
 /// between undecodable bytes) this long counts as a hang too.
 pub const GARBAGE_AFTER: Duration = Duration::from_secs(2);
@@ -23,7 +25,7 @@ pub struct Watch {
 /// A hang: the failure for the summary and the event for the trace.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Hung {
-    pub failure: String,
+    pub failure: FirmwareFailure,
     pub event: &'static str,
 }
 
@@ -77,10 +79,13 @@ impl Watchdog {
         }
         if let Some(since) = self.garbage_since.filter(|t| now > *t + GARBAGE_AFTER) {
             return Some(Hung {
-                failure: format!(
-                    "firmware hung: garbage on the serial line for {:.1} s ({} undecodable bytes, no well-formed wheel command)",
-                    (now - since).as_secs_f64(),
-                    serial.garbage_bytes
+                failure: FirmwareFailure::new(
+                    FailureKind::Hung,
+                    format!(
+                        "firmware hung: garbage on the serial line for {:.1} s ({} undecodable bytes, no well-formed wheel command)",
+                        (now - since).as_secs_f64(),
+                        serial.garbage_bytes
+                    ),
                 ),
                 event: "firmware: hung (garbage on the serial line)",
             });
@@ -130,9 +135,9 @@ mod tests {
         let hung = dog.look(ms(3700), &counters(6, 40), 6).expect("hung");
         assert_eq!(hung.event, "firmware: hung (garbage on the serial line)");
         assert!(
-            hung.failure.contains("2.1 s (40 undecodable bytes"),
+            hung.failure.text.contains("2.1 s (40 undecodable bytes"),
             "{}",
-            hung.failure
+            hung.failure.text
         );
     }
 
