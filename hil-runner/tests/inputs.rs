@@ -146,3 +146,55 @@ fn every_toml_entry_of_a_directory_is_run_or_reported() {
     }
     assert_eq!(xml.matches("<error").count(), 3, "{xml}");
 }
+
+#[test]
+fn a_route_denser_than_the_feeder_sends_is_warned_of_and_drawn_in_bounded_files() {
+    // 60 001 points 0.005 mm apart along a straight 0.3 m of the Obelisco lane: it asks for
+    // 140 000 waypoints/s at 0.7 m/s, the feeder sends 700; a 3 s run cannot complete it
+    let dir = scratch("inputs-dense-route");
+    let mut csv = String::from("x,y\n");
+    for i in 0..=60_000 {
+        csv.push_str(&format!(
+            "{:.6},-1.1555\n",
+            -1.46 + i as f64 * 0.3 / 60_000.0
+        ));
+    }
+    std::fs::write(dir.join("dense.csv"), csv).unwrap();
+    let route1 = std::fs::read_to_string(root().join("fixtures/scenarios/route1.toml")).unwrap();
+    let scenario = route1
+        .replace("route = \"route1\"", "route = \"dense.csv\"")
+        .replace("duration = 120.0", "duration = 3.0");
+    assert!(
+        scenario.contains("dense.csv"),
+        "route1.toml names its route"
+    );
+    std::fs::write(dir.join("dense.toml"), scenario).unwrap();
+    let out = dir.join("out");
+    let o = within(
+        Duration::from_secs(60),
+        &[
+            "run",
+            dir.join("dense.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let warning = "feeder sends at most 700 waypoints/s";
+    assert!(stdout.contains("warning: route: 60001 points"), "{stdout}");
+    assert!(
+        stdout.contains(warning) && stdout.contains("cannot be completed"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["warnings"][0].as_str().unwrap().contains(warning),
+        "{summary}"
+    );
+    // the trace is whole; the drawings are thinned (60 001 planned points would be ~1 MB)
+    for (file, limit) in [("route.svg", 400_000), ("report.html", 1_000_000)] {
+        let size = std::fs::metadata(out.join(file)).unwrap().len();
+        assert!(size < limit, "{file} is {size} bytes");
+    }
+}

@@ -498,6 +498,9 @@ pub(super) fn print_result(job: &Job, ended: &Ended, quiet: bool) {
     match ended {
         Ended::Ran(summary) => {
             lines.push(crate::out::report::summary_line(summary));
+            for warning in &summary.warnings {
+                lines.push(format!("  warning: {warning}"));
+            }
             lines.extend(crate::out::report::fleet_lines(summary));
             for a in &summary.assertions {
                 if !quiet || !a.ok {

@@ -2,6 +2,11 @@
 //! (two little-endian float32, x then y), every spacing / speed seconds,
 //! starting once the firmware's waypoint port accepts. Sans-IO: it says what
 //! to send and when; the adapters write it.
+//!
+//! Its limit: it never sends closer than one waypoint per [`MIN_SPACING_M`] of the route at
+//! the feed speed (≈ 700 waypoints/s at 0.7 m/s). A route whose points are closer asks for
+//! more than that; it is fed more slowly than its speed, and [`rate_warning`] says so, with
+//! how long feeding it takes and whether the run is long enough.
 
 use std::time::Duration;
 
@@ -71,10 +76,52 @@ impl RouteFeeder {
     }
 }
 
-/// A route's mean point spacing (0.1 m for the planned routes).
+/// The smallest spacing the feeder honours (m): points closer than this go out one per
+/// `MIN_SPACING_M / speed` seconds all the same.
+pub const MIN_SPACING_M: f64 = 1e-3;
+
+/// A route's mean point spacing (0.1 m for the planned routes), at least [`MIN_SPACING_M`].
 pub fn spacing(route: &Route) -> f64 {
+    mean_spacing(route).max(MIN_SPACING_M)
+}
+
+fn mean_spacing(route: &Route) -> f64 {
     let gaps = route.points.len().saturating_sub(1).max(1);
-    (route.length() / gaps as f64).max(1e-3)
+    route.length() / gaps as f64
+}
+
+/// The feeder's limit, as a warning for the console and `summary.json`, when `route` asks
+/// for more waypoints a second at `speed_m_s` than the feeder sends: how many it asks for,
+/// the most the feeder sends, how long feeding takes against the route's own time, and
+/// whether a run of `duration` can be completed at all. `None` for a route it keeps up with.
+pub fn rate_warning(route: &Route, speed_m_s: f64, duration: Duration) -> Option<String> {
+    let mean = mean_spacing(route);
+    if route.points.len() < 2 || mean >= MIN_SPACING_M || speed_m_s <= 0.0 {
+        return None;
+    }
+    let most = speed_m_s / MIN_SPACING_M;
+    let asked = if mean > 0.0 {
+        format!("{:.0} waypoints/s", speed_m_s / mean)
+    } else {
+        "every waypoint at once".into()
+    };
+    let feed_s = (route.points.len() - 1) as f64 / most;
+    let route_s = route.length() / speed_m_s;
+    let run_s = duration.as_secs_f64();
+    let verdict = if feed_s > run_s {
+        format!("longer than the run's {run_s:.1} s: it cannot be completed")
+    } else {
+        "the robot follows it more slowly than its speed".into()
+    };
+    Some(format!(
+        "route: {} points {:.3} mm apart on average ask for {asked} at {speed_m_s} m/s; the \
+         feeder sends at most {most:.0} waypoints/s (one per {:.0} mm), so feeding it takes \
+         {feed_s:.1} s, not {route_s:.1} s; {verdict} (thin the route to points at least {:.0} mm apart)",
+        route.points.len(),
+        mean * 1000.0,
+        MIN_SPACING_M * 1000.0,
+        MIN_SPACING_M * 1000.0,
+    ))
 }
 
 #[cfg(test)]
@@ -90,6 +137,59 @@ mod tests {
                 })
                 .collect(),
         }
+    }
+
+    #[test]
+    fn a_route_denser_than_the_feeder_sends_is_a_warning() {
+        let duration = Duration::from_secs(20);
+        // 0.1 m apart (the planned routes), and exactly the limit: no warning
+        assert_eq!(rate_warning(&line(100), 0.7, duration), None);
+        let at_limit = Route {
+            points: (0..100)
+                .map(|i| Point {
+                    x: i as f64 * 1e-3,
+                    y: 0.0,
+                })
+                .collect(),
+        };
+        assert_eq!(rate_warning(&at_limit, 0.7, duration), None);
+        // 10⁶ points 0.01 mm apart: 10 m, 14.3 s at 0.7 m/s, fed in 1428.6 s
+        let dense = Route {
+            points: (0..1_000_000)
+                .map(|i| Point {
+                    x: i as f64 * 1e-5,
+                    y: 0.0,
+                })
+                .collect(),
+        };
+        let w = rate_warning(&dense, 0.7, duration).expect("a warning");
+        for part in [
+            "1000000 points 0.010 mm apart",
+            "70000 waypoints/s",
+            "at most 700 waypoints/s",
+            "takes 1428.6 s, not 14.3 s",
+            "longer than the run's 20.0 s: it cannot be completed",
+        ] {
+            assert!(w.contains(part), "{part}: {w}");
+        }
+        // the feeder does send at that limit
+        let mut f = RouteFeeder::new(&dense, 0.7);
+        assert_eq!(f.interval(), Duration::from_secs_f64(MIN_SPACING_M / 0.7));
+        f.connected(Duration::ZERO);
+        let in_a_second = (0..)
+            .take_while(|_| f.poll(Duration::from_secs(1)).is_some())
+            .count();
+        assert_eq!(in_a_second, 701, "one at t = 0, then one per interval");
+        // a long run completes it, more slowly than its speed
+        let w = rate_warning(&dense, 0.7, Duration::from_secs(2000)).unwrap();
+        assert!(w.contains("more slowly than its speed"), "{w}");
+        // points all in one place
+        let heap = Route {
+            points: vec![Point { x: 1.0, y: 1.0 }; 10],
+        };
+        assert!(rate_warning(&heap, 0.7, duration)
+            .unwrap()
+            .contains("every waypoint at once"));
     }
 
     #[test]

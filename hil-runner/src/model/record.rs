@@ -150,6 +150,14 @@ pub fn summarise_fleet(
         let name = top.robot.clone().unwrap_or_default();
         top.cause = format!("{name}: {}", top.cause);
     }
+    // every robot's warnings at the top, each named
+    top.warnings = summaries
+        .iter()
+        .flat_map(|s| {
+            let name = s.robot.clone().unwrap_or_default();
+            s.warnings.iter().map(move |w| format!("{name}: {w}"))
+        })
+        .collect();
     top.robots = summaries;
     top.world = Some(world.clone());
     (top, worst)
@@ -293,6 +301,13 @@ pub fn summarise(
         interrupted: signal.is_some(),
         command: scenario.command.clone(),
         overrides: scenario.overrides.clone(),
+        warnings: crate::model::feeder::rate_warning(
+            &setup.route,
+            setup.feed_speed,
+            setup.duration,
+        )
+        .into_iter()
+        .collect(),
         robots: Vec::new(),
         world: None,
     }

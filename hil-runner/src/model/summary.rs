@@ -88,6 +88,10 @@ pub struct Summary {
     /// Every `--set` override, in order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<String>,
+    /// What the run could not do as asked, said before its figures are read: a route denser
+    /// than the feeder sends ([`crate::model::feeder::rate_warning`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Every robot's summary, in the scenario's order (several robots only).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub robots: Vec<Summary>,

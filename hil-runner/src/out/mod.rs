@@ -1,9 +1,10 @@
 //! The output layer: what a run and a search leave for people and machines — a run's files
-//! ([`files`]), the plots ([`plots`]), report.html ([`report_html`]), the summary in words
+//! ([`files`]), the plots ([`plots`], their lines thinned by [`decimate`]), report.html ([`report_html`]), the summary in words
 //! ([`report`]), JUnit ([`junit`]), the reproducer of a search ([`reproducer`]), the files of shards and their merge ([`shards`]) and the live
 //! and replay views in the browser (`view`, feature `cli`). It imports the model and the
 //! errors below it, never the I/O layer beside it.
 
+pub mod decimate;
 pub mod files;
 pub mod junit;
 pub mod plots;

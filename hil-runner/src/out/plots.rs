@@ -5,7 +5,8 @@
 //! lost and regained, and a title with the verdict).
 //!
 //! `errors.svg` is drawn with plotters, behind the default feature `plots`; without it a run
-//! writes `route.svg` only.
+//! writes `route.svg` only. Every line is drawn with at most [`MAX_DRAWN`] points
+//! ([`crate::out::decimate`]): the files stay small for a route of a million points.
 
 #[cfg(feature = "plots")]
 use plotters::prelude::*;
@@ -14,6 +15,7 @@ use track::{MapSvg, Marker, PathStyle, Point, Track};
 use crate::model::recorder::GoalSample;
 use crate::model::recorder::{EstimateSample, TrackingChange};
 use crate::model::world::PathSample;
+use crate::out::decimate::{self, MAX_DRAWN};
 
 /// One panel: its label and its series (name, colour, dashed, points).
 #[cfg(feature = "plots")]
@@ -57,7 +59,12 @@ const ROBOT_COLOURS: [&str; 7] = [
 /// `route.svg`.
 pub fn route_svg(plot: &RoutePlot) -> String {
     let executed: Vec<Point> = plot.path.iter().map(|s| Point { x: s.x, y: s.y }).collect();
-    let estimated = crate::model::recorder::estimated_path(plot.estimate);
+    let executed = decimate::path(&executed, MAX_DRAWN);
+    let estimated = decimate::path(
+        &crate::model::recorder::estimated_path(plot.estimate),
+        MAX_DRAWN,
+    );
+    let planned = decimate::path(plot.planned, MAX_DRAWN);
     let departures: Vec<Point> = plot
         .path
         .windows(2)
@@ -103,7 +110,7 @@ pub fn route_svg(plot: &RoutePlot) -> String {
     let mut map = MapSvg::new(plot.track)
         .title(&plot.title)
         .shade_cells(plot.dead_cells, "mocap dead zone")
-        .polyline(plot.planned, PathStyle::planned(), "planned route")
+        .polyline(&planned, PathStyle::planned(), "planned route")
         .polyline(&executed, PathStyle::executed(), &true_path)
         .polyline(
             &estimated,
@@ -120,6 +127,7 @@ pub fn route_svg(plot: &RoutePlot) -> String {
         );
     for (i, (name, path)) in plot.others.iter().enumerate() {
         let points: Vec<Point> = path.iter().map(|s| Point { x: s.x, y: s.y }).collect();
+        let points = decimate::path(&points, MAX_DRAWN);
         let style = PathStyle {
             colour: ROBOT_COLOURS[i % ROBOT_COLOURS.len()].into(),
             width_px: 2.0,
@@ -165,7 +173,7 @@ pub fn errors_svg(plot: &ErrorsPlot) -> Result<String, String> {
         name: name.into(),
         colour,
         dashed,
-        points,
+        points: decimate::series(points, MAX_DRAWN),
     };
     let path = plot.path;
     let goals = plot.goals;

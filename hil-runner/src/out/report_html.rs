@@ -157,6 +157,13 @@ pub fn report_html(r: &RunReport) -> String {
         h.push_str("<tr><td colspan=\"4\">no assertions</td></tr>\n");
     }
     h.push_str("</table></section>\n");
+    if !s.warnings.is_empty() {
+        h.push_str("<section><h2>Warnings</h2><ul>");
+        for w in &s.warnings {
+            let _ = write!(h, "<li>{}</li>", escape_xml(w));
+        }
+        h.push_str("</ul></section>\n");
+    }
     if let Some(failure) = &s.firmware_failure {
         let _ = writeln!(
             h,
