@@ -54,3 +54,32 @@ pub fn processes_with(marker: &str) -> Vec<(i32, String)> {
     }
     found
 }
+
+/// Whether this machine lets a process make a child of its own cgroup v2 (what the runner
+/// needs to give a firmware a cgroup): a probe directory made and removed.
+pub fn cgroups_writable() -> bool {
+    let own = std::fs::read_to_string("/proc/self/cgroup").unwrap_or_default();
+    let Some(path) = own.lines().find_map(|l| l.strip_prefix("0::")) else {
+        return false;
+    };
+    let mounts = std::fs::read_to_string("/proc/self/mountinfo").unwrap_or_default();
+    let Some((root, point)) = mounts.lines().find_map(|line| {
+        let (before, after) = line.split_once(" - ")?;
+        (after.split_whitespace().next()? == "cgroup2").then_some(())?;
+        let mut fields = before.split_whitespace();
+        Some((fields.nth(3)?.to_string(), fields.next()?.to_string()))
+    }) else {
+        return false;
+    };
+    let relative = path
+        .trim()
+        .strip_prefix(root.trim_end_matches('/'))
+        .unwrap_or(path.trim())
+        .trim_start_matches('/');
+    let probe = Path::new(&point)
+        .join(relative)
+        .join(format!("hil-test-probe.{}", std::process::id()));
+    let made = std::fs::create_dir(&probe).is_ok() && probe.join("cgroup.procs").exists();
+    let _ = std::fs::remove_dir(&probe);
+    made
+}
