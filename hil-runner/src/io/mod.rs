@@ -1,6 +1,6 @@
 //! The I/O layer: the rig's adapters to the outside world, each around a model core —
 //! reading input files ([`input`]), the firmware process and its supervision ([`process`], its
-//! cgroup [`cgroup`], [`signals`]), an ESP-IDF app on the virtual clock's control link ([`idf_app`]), the bench
+//! cgroup [`cgroup`] or, without one, its tag [`tagged`], [`signals`]), an ESP-IDF app on the virtual clock's control link ([`idf_app`]), the bench
 //! ESP32's USB console ([`serial_console`]), both read by one bounded line reader
 //! ([`line_reader`]), the remote PC over TCP ([`remote_tcp`]), the
 //! real clock's servers, links, poses, wiring and watchdog ([`realtime`]), the bench checks
@@ -18,3 +18,4 @@ pub mod realtime;
 pub mod remote_tcp;
 pub mod serial_console;
 pub mod signals;
+pub mod tagged;

@@ -24,6 +24,7 @@ use nix::unistd::Pid;
 use crate::error::RunError;
 use crate::io::cgroup::{self, FirmwareCgroup};
 use crate::io::line_reader::{ByteSource, LineReader, Read};
+use crate::io::tagged::{proc_stat, set_subreaper, tagged_descendants, TAG_ENV};
 use crate::model::console::{ConsoleLine, ConsoleLog};
 use crate::model::failure::{FailureKind, FirmwareFailure};
 
@@ -39,11 +40,6 @@ pub const SETTLE_LIMIT: Duration = Duration::from_millis(50);
 
 /// The descriptor number a control channel gets in the child.
 pub const CONTROL_FD: i32 = idf_host::vclock::CHILD_FD;
-
-/// The environment variable that marks a run's processes (and everything
-/// they start that keeps its environment), so the runner can tell its descendants from
-/// another run's where there is no cgroup to tell.
-const TAG_ENV: &str = "HIL_RUNNER_FIRMWARE_TAG";
 
 /// A running firmware for [`kill_all_now`]: its process group, its tag, its cgroup.
 type Running = (i32, String, Option<std::path::PathBuf>);
@@ -273,6 +269,9 @@ impl FirmwareProcess {
         if let Ok(mut running) = RUNNING.lock() {
             running.retain(|(g, _, _)| *g != group);
         }
+        // what it wrote before it ended is read before the readers stop (a firmware that
+        // prints and exits at once keeps its last words)
+        self.settle_output();
         self.stop_readers.store(true, Ordering::Relaxed);
         for r in self.readers.drain(..) {
             let _ = r.join();
@@ -392,16 +391,6 @@ impl Drop for FirmwareProcess {
     }
 }
 
-/// Makes the runner a child subreaper: orphaned descendants (a `setsid` daemon, a child
-/// that outlives its parent) are re-parented to it instead of init, so they stay in its tree
-/// to be found by their tag and reaped. The fallback where there are no cgroups.
-fn set_subreaper() {
-    // SAFETY: prctl with these arguments only sets a flag of this process.
-    unsafe {
-        libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0);
-    }
-}
-
 /// Starts `sh -c COMMAND` in its own process group, in `cgroup` when given (the child
 /// moves itself in before exec, so all it starts is inside), killed when the runner dies.
 fn start(
@@ -455,62 +444,6 @@ fn start(
         });
     }
     cmd.spawn()
-}
-
-/// Live (not zombie) processes carrying `tag` that descend from `me`.
-fn tagged_descendants(me: i32, tag: &str) -> Vec<i32> {
-    let mut found = Vec::new();
-    let Ok(dir) = std::fs::read_dir("/proc") else {
-        return found;
-    };
-    for entry in dir.flatten() {
-        let Some(pid) = entry
-            .file_name()
-            .to_str()
-            .and_then(|s| s.parse::<i32>().ok())
-        else {
-            continue;
-        };
-        if pid == me || !matches!(proc_stat(pid), Some((state, _)) if state != 'Z') {
-            continue;
-        }
-        if has_tag(pid, tag) && descends_from(pid, me) {
-            found.push(pid);
-        }
-    }
-    found
-}
-
-/// State letter and parent pid of `pid`, from /proc/PID/stat.
-fn proc_stat(pid: i32) -> Option<(char, i32)> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // The command name is in parentheses and may hold spaces: parse after the last ')'.
-    let rest = &text[text.rfind(')')? + 1..];
-    let mut fields = rest.split_whitespace();
-    let state = fields.next()?.chars().next()?;
-    let ppid = fields.next()?.parse().ok()?;
-    Some((state, ppid))
-}
-
-fn has_tag(pid: i32, tag: &str) -> bool {
-    let Ok(env) = std::fs::read(format!("/proc/{pid}/environ")) else {
-        return false;
-    };
-    let want = format!("{TAG_ENV}={tag}");
-    env.split(|b| *b == 0).any(|var| var == want.as_bytes())
-}
-
-/// Whether `ancestor` is on `pid`'s parent chain (bounded walk).
-fn descends_from(pid: i32, ancestor: i32) -> bool {
-    let mut p = pid;
-    for _ in 0..64 {
-        match proc_stat(p) {
-            Some((_, ppid)) if ppid == ancestor => return true,
-            Some((_, ppid)) if ppid > 1 => p = ppid,
-            _ => return false,
-        }
-    }
-    false
 }
 
 /// One output pipe of the child, read by a [`LineReader`]: a wait never blocks longer than
@@ -579,7 +512,20 @@ mod tests {
     use std::os::unix::process::ExitStatusExt;
     use std::process::ExitStatus;
 
-    use super::describe_shell_exit;
+    use super::{describe_shell_exit, exit_kind};
+    use crate::model::failure::FailureKind;
+
+    #[test]
+    fn a_signal_or_its_shell_status_is_a_crash_a_status_an_exit() {
+        let kind = |raw| exit_kind(ExitStatus::from_raw(raw));
+        assert_eq!(kind(11), FailureKind::Crashed, "SIGSEGV");
+        assert_eq!(kind(139 << 8), FailureKind::Crashed, "the shell's 128 + 11");
+        assert_eq!(kind(129 << 8), FailureKind::Crashed, "the shell's 128 + 1");
+        assert_eq!(kind(192 << 8), FailureKind::Crashed, "the shell's 128 + 64");
+        for code in [0, 1, 128, 193, 255] {
+            assert_eq!(kind(code << 8), FailureKind::Exited, "status {code}");
+        }
+    }
 
     #[test]
     fn a_shell_status_above_128_is_said_as_its_signal() {
