@@ -123,7 +123,8 @@ fn an_estimate_that_never_converged_is_not_divergence() {
     let v = drive(&mut j, 4.0, 20.0, 21, |_| (0.0, 1.0)).unwrap();
     assert!(!v.cause.contains("diverged"), "{}", v.cause);
     assert!(
-        v.cause.contains("largest cross-track error 1.00 m"),
+        v.cause
+            .contains("largest cross-track error 1.00 m at t = 4.0 s"),
         "{}",
         v.cause
     );
@@ -269,4 +270,70 @@ fn decide_weighs_signal_failure_stop_and_assertions() {
     let v = decide(None, None, None, Some("mean too high".into()), 9.0);
     assert_eq!((v.verdict, v.at_s), (Verdict::Failed, 9.0));
     assert_eq!(decide(None, None, None, None, 9.0).verdict, Verdict::Passed);
+}
+
+#[test]
+fn severity_orders_the_verdicts_of_several_robots() {
+    use Verdict::*;
+    let order = [
+        Passed,
+        Failed,
+        Stalled,
+        Lost,
+        LeftPlatform,
+        Collided,
+        Hung,
+        Crashed,
+        Interrupted,
+    ];
+    assert!(
+        order.windows(2).all(|w| w[0].severity() < w[1].severity()),
+        "{order:?}"
+    );
+    assert_eq!(Passed.severity(), 0);
+}
+
+#[test]
+fn an_estimate_is_judged_by_its_difference_from_the_truth_away_from_the_origin() {
+    // the first report against a truth at (x0, 2) heading 1 rad, then three reports `off` m off
+    let cause = |first: (f64, f64, f64), x0: f64, off: f64| {
+        let mut j = judge();
+        j.mocap(0.0, true, 0.0, 0.0);
+        j.estimate(0.0, first, (x0, 2.0, 1.0));
+        for i in 1..4 {
+            j.estimate(0.1 * f64::from(i), (x0 + off, 2.0, 1.0), (x0, 2.0, 1.0));
+        }
+        drive(&mut j, 4.0, 20.0, 21, |_| (0.0, 1.0)).unwrap().cause
+    };
+    // at the truth: converged, then diverged from the first report off (a sum of the two
+    // would never converge; a summed heading would be off from t = 0)
+    let c = cause((1.0, 2.0, 1.0), 1.0, 0.5);
+    assert!(c.contains("diverged while tracked at t = 0.1 s"), "{c}");
+    // exactly CONVERGED_M from the truth is not within it: never converged, never diverged
+    let c = cause((CONVERGED_M, 2.0, 1.0), 0.0, 0.5);
+    assert!(!c.contains("diverged"), "{c}");
+    // exactly DIVERGED_M off is not more than it
+    let c = cause((0.0, 2.0, 1.0), 0.0, DIVERGED_M);
+    assert!(!c.contains("diverged"), "{c}");
+}
+
+#[test]
+fn one_report_off_is_not_yet_divergence_and_a_divergence_outlasts_tracking() {
+    let mut j = judge();
+    j.mocap(0.0, true, 0.0, 0.0);
+    j.estimate(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0));
+    j.estimate(0.1, (0.0, 0.0, 2.0), (0.0, 0.0, 0.0));
+    let c = drive(&mut j, 4.0, 20.0, 21, |_| (0.0, 1.0)).unwrap().cause;
+    assert!(!c.contains("diverged"), "{c}");
+    let mut j = judge();
+    j.mocap(0.0, true, 0.0, 0.0);
+    for i in 0..4 {
+        let heading = if i == 0 { 0.0 } else { 2.0 };
+        j.estimate(0.1 * f64::from(i), (0.0, 0.0, heading), (0.0, 0.0, 0.0));
+    }
+    // tracking lost, the heading still off: the divergence stands
+    j.mocap(0.5, false, 0.0, 0.0);
+    j.estimate(0.5, (0.0, 0.0, 2.0), (0.0, 0.0, 0.0));
+    let c = drive(&mut j, 4.0, 20.0, 21, |_| (0.0, 1.0)).unwrap().cause;
+    assert!(c.contains("diverged while tracked at t = 0.1 s"), "{c}");
 }
