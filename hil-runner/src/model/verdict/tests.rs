@@ -337,3 +337,16 @@ fn one_report_off_is_not_yet_divergence_and_a_divergence_outlasts_tracking() {
     let c = drive(&mut j, 4.0, 20.0, 21, |_| (0.0, 1.0)).unwrap().cause;
     assert!(c.contains("diverged while tracked at t = 0.1 s"), "{c}");
 }
+
+#[test]
+fn a_report_exactly_at_the_divergence_limit_neither_counts_nor_clears() {
+    // off, off, exactly DIVERGED_M off (neither more than it nor within it), off: three in a row
+    let mut j = judge();
+    j.mocap(0.0, true, 0.0, 0.0);
+    j.estimate(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0));
+    for (i, off) in [0.5, 0.5, DIVERGED_M, 0.5].into_iter().enumerate() {
+        j.estimate(0.1 * (i + 1) as f64, (off, 0.0, 0.0), (0.0, 0.0, 0.0));
+    }
+    let c = drive(&mut j, 4.0, 20.0, 21, |_| (0.0, 1.0)).unwrap().cause;
+    assert!(c.contains("diverged while tracked at t = 0.1 s"), "{c}");
+}
