@@ -120,6 +120,9 @@ pub(super) fn print_result(job: &Job, ended: &Ended, quiet: bool, notes: &[Strin
                 Some(rest) if job.label != summary.scenario => format!("{}{rest}", job.label),
                 _ => line,
             });
+            for warning in &summary.warnings {
+                lines.push(format!("  warning: {warning}"));
+            }
             lines.extend(crate::out::report::fleet_lines(summary));
             lines.extend(crate::out::report::command_gaps_line(summary));
             for a in &summary.assertions {

@@ -25,6 +25,7 @@ use crate::io::realtime::watchdog::{Watch, Watchdog};
 use crate::io::realtime::wifi::{PowerSaveSocket, SharedRealLink};
 use crate::io::remote_tcp::TcpWires;
 use crate::model::bodies::{Bodies, WorldFigures};
+use crate::model::failure::{FailureKind, FirmwareFailure};
 use crate::model::feeder::RouteFeeder;
 use crate::model::link::{Direction, InFlight};
 use crate::model::recorder::{Recorded, Recorder};
@@ -90,7 +91,7 @@ pub struct Ended {
     pub duration: Duration,
     pub recorded: Recorded,
     pub waypoints_sent: usize,
-    pub failure: Option<String>,
+    pub failure: Option<FirmwareFailure>,
 }
 
 /// Runs the loop until every driven robot's run is over, the time is up or a signal comes;
@@ -112,7 +113,10 @@ pub fn drive(
     while now <= end {
         let Some(mut at) = poses.lock().ok().and_then(|mut p| p.advance(now)) else {
             for r in fleet.iter_mut().filter(|r| r.over_at.is_none()) {
-                r.failure = Some("fake-3pi core poisoned".into());
+                r.failure = Some(FirmwareFailure::new(
+                    FailureKind::Crashed,
+                    "fake-3pi core poisoned",
+                ));
                 r.over_at = Some(now);
             }
             break;
@@ -196,7 +200,7 @@ struct RobotLoop<'a> {
     waypoint_client: Option<WaypointClient>,
     watchdog: Option<Watchdog>,
     seen: fake_robotat::Counters,
-    failure: Option<String>,
+    failure: Option<FirmwareFailure>,
     /// Its run is over at this time: no longer recorded.
     over_at: Option<Duration>,
     /// Contacts that began at this tick, as events.
@@ -297,7 +301,7 @@ impl<'a> RobotLoop<'a> {
         };
         if let Driven::Firmware { child: Some(c), .. } = &mut self.driven {
             if let Some(status) = c.exited() {
-                self.failure = Some(c.describe_exit(status));
+                self.failure = Some(c.exit_failure(status));
                 step.events.push("firmware: process ended".into());
                 self.end_step(now, step, pose);
                 self.over_at = Some(now);
@@ -348,7 +352,10 @@ impl<'a> RobotLoop<'a> {
             .ok()
             .map(|mut r| (r.drain_events(), r.counters()))
         else {
-            self.failure = Some("fake-3pi core poisoned".into());
+            self.failure = Some(FirmwareFailure::new(
+                FailureKind::Crashed,
+                "fake-3pi core poisoned",
+            ));
             self.over_at = Some(now);
             return;
         };

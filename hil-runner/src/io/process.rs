@@ -1,9 +1,11 @@
 //! The firmware under test as a child process, supervised like a service
-//! manager would: started in its own process group (and killed with the
-//! runner), with the runner a child subreaper so that descendants that
-//! `setsid` away or outlive their parent are still caught; when the run
-//! ends every descendant is stopped (SIGTERM, then SIGKILL after
-//! [`STOP_GRACE`]) and reaped. Output is read by bounded readers that never
+//! manager would: started in its own process group and its own cgroup
+//! ([`crate::io::cgroup`]: the kernel tracks every descendant, whatever it does to its
+//! session or environment), its direct process killed with the runner (`PR_SET_PDEATHSIG`);
+//! where cgroups are not writable, the runner is a child subreaper and tags the firmware's
+//! environment instead, so that descendants that `setsid` away or outlive their parent are
+//! still caught while they keep the tag. When the run ends every descendant is stopped
+//! (SIGTERM, then SIGKILL after [`STOP_GRACE`]) and reaped. Output is read by bounded readers that never
 //! hold `stop()` up: lines are cut at [`MAX_LINE_BYTES`], the console log
 //! (`firmware.log`) keeps the first [`CONSOLE_LOG_BYTES`] and says how much
 //! more there was, whatever the firmware prints. Every kept line carries the run time it was
@@ -20,8 +22,11 @@ use nix::sys::signal::{kill, killpg, Signal};
 use nix::unistd::Pid;
 
 use crate::error::RunError;
+use crate::io::cgroup::{self, FirmwareCgroup};
 use crate::io::line_reader::{ByteSource, LineReader, Read};
+use crate::io::tagged::{proc_stat, set_subreaper, tagged_descendants, TAG_ENV};
 use crate::model::console::{ConsoleLine, ConsoleLog};
+use crate::model::failure::{FailureKind, FirmwareFailure};
 
 pub use crate::io::line_reader::LineClock;
 pub use crate::model::console::{CONSOLE_LOG_BYTES, MAX_LINE_BYTES};
@@ -36,24 +41,27 @@ pub const SETTLE_LIMIT: Duration = Duration::from_millis(50);
 /// The descriptor number a control channel gets in the child.
 pub const CONTROL_FD: i32 = idf_host::vclock::CHILD_FD;
 
-/// The environment variable that marks a run's processes (and everything
-/// they start), so the runner can tell its descendants from another run's.
-const TAG_ENV: &str = "HIL_RUNNER_FIRMWARE_TAG";
+/// A running firmware for [`kill_all_now`]: its process group, its tag, its cgroup.
+type Running = (i32, String, Option<std::path::PathBuf>);
 
-/// The firmware processes running now (process group and tag), for
-/// [`kill_all_now`].
-static RUNNING: Mutex<Vec<(i32, String)>> = Mutex::new(Vec::new());
+/// The firmware processes running now, for [`kill_all_now`].
+static RUNNING: Mutex<Vec<Running>> = Mutex::new(Vec::new());
 
 /// Kills every firmware process the runner has started and not yet
 /// stopped, with SIGKILL and without waiting: the forced exit of a second
-/// Ctrl-C. Descendants that left the group are found by their tag.
+/// Ctrl-C. Descendants that left the group are found by their cgroup, or their tag.
 pub fn kill_all_now() {
     let running = RUNNING.lock().map(|r| r.clone()).unwrap_or_default();
     let me = std::process::id() as i32;
-    for (group, tag) in running {
+    for (group, tag, cgroup) in running {
         let _ = killpg(Pid::from_raw(group), Signal::SIGKILL);
-        for pid in tagged_descendants(me, &tag) {
-            let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
+        match cgroup {
+            Some(dir) => cgroup::kill_now(&dir),
+            None => {
+                for pid in tagged_descendants(me, &tag) {
+                    let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
+                }
+            }
         }
     }
 }
@@ -62,6 +70,8 @@ pub fn kill_all_now() {
 pub struct FirmwareProcess {
     child: Child,
     tag: String,
+    /// Its cgroup, where the machine allows one; else descendants are found by their tag.
+    cgroup: Option<FirmwareCgroup>,
     console: Arc<Mutex<ConsoleLog>>,
     /// Bytes the firmware printed in all (kept or not).
     printed: Arc<AtomicU64>,
@@ -94,12 +104,9 @@ impl FirmwareProcess {
         control: Option<OwnedFd>,
         clock: LineClock,
     ) -> Result<FirmwareProcess, RunError> {
-        // Orphaned descendants (a `setsid` daemon, a child that outlives its
-        // parent) are re-parented to the runner instead of init, so they stay
-        // in its tree to be found and reaped.
-        // SAFETY: prctl with these arguments only sets a flag of this process.
-        unsafe {
-            libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0);
+        let mut cgroup = FirmwareCgroup::create();
+        if cgroup.is_none() {
+            set_subreaper();
         }
         static NEXT: AtomicU64 = AtomicU64::new(0);
         let tag = format!(
@@ -107,47 +114,28 @@ impl FirmwareProcess {
             std::process::id(),
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
-        // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
-        // and the status is CMD's (a command killed by a signal comes back as the shell's
-        // status 128 + N, said as the signal: `describe_exit`); a caller that needs the program
-        // itself as the process (an ESP-IDF app: its pid) passes `exec PROGRAM`
-        let mut cmd = Command::new("/bin/sh");
-        cmd.arg("-c")
-            .arg(command)
-            .envs(env.iter().map(|(k, v)| (k, v)))
-            .env(TAG_ENV, &tag)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .process_group(0);
-        // SAFETY: prctl is async-signal-safe; nothing else runs between fork
-        // and exec. The firmware dies with the runner (a killed or crashed
-        // runner leaves no orphan driving a pty nobody reads).
         let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
-        unsafe {
-            cmd.pre_exec(move || {
-                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
-                    return Err(std::io::Error::last_os_error());
+        let started = match start(command, env, &tag, control_raw, cgroup.as_ref()) {
+            // a cgroup the child could not enter: without it, as where there are none
+            Err(e) if cgroup.is_some() => {
+                tracing::warn!("a cgroup for `{command}`: {e}; tracking its processes by tag");
+                if let Some(c) = cgroup.take() {
+                    c.remove(Duration::ZERO, || {});
                 }
-                // dup2 clears close-on-exec on the copy; the original closes at exec.
-                if let Some(fd) = control_raw {
-                    if fd != CONTROL_FD && libc::dup2(fd, CONTROL_FD) == -1 {
-                        return Err(std::io::Error::last_os_error());
-                    }
-                    if fd == CONTROL_FD {
-                        let flags = libc::fcntl(fd, libc::F_GETFD);
-                        libc::fcntl(fd, libc::F_SETFD, flags & !libc::FD_CLOEXEC);
-                    }
-                }
-                Ok(())
-            });
-        }
-        let mut child = cmd
-            .spawn()
-            .map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+                set_subreaper();
+                start(command, env, &tag, control_raw, None)
+            }
+            other => other,
+        };
+        let mut child =
+            started.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
         drop(control);
         if let Ok(mut running) = RUNNING.lock() {
-            running.push((child.id() as i32, tag.clone()));
+            running.push((
+                child.id() as i32,
+                tag.clone(),
+                cgroup.as_ref().map(|c| c.dir().to_path_buf()),
+            ));
         }
         let console = Arc::new(Mutex::new(ConsoleLog::default()));
         let printed = Arc::new(AtomicU64::new(0));
@@ -173,6 +161,7 @@ impl FirmwareProcess {
         Ok(FirmwareProcess {
             child,
             tag,
+            cgroup,
             console,
             printed,
             stop_readers,
@@ -214,6 +203,12 @@ impl FirmwareProcess {
         format!("firmware {}", describe_shell_exit(status))
     }
 
+    /// How it ended, as a failure: crashed when a signal ended it (or its shell said so with
+    /// 128 + N), exited when it returned a status.
+    pub fn exit_failure(&self, status: std::process::ExitStatus) -> FirmwareFailure {
+        FirmwareFailure::new(exit_kind(status), self.describe_exit(status))
+    }
+
     /// Stops the process and every descendant (its process group, and any
     /// that left it with `setsid`): SIGTERM, then SIGKILL after
     /// [`STOP_GRACE`]; reaps them and stops the output readers. Returns how
@@ -239,6 +234,9 @@ impl FirmwareProcess {
                 std::thread::sleep(Duration::from_millis(10));
             }
             let _ = killpg(group, Signal::SIGKILL);
+            if let Some(cgroup) = &self.cgroup {
+                cgroup.kill_all();
+            }
             // Until none is left: a dying process may still have started one.
             for _ in 0..50 {
                 stragglers = self.descendants();
@@ -256,10 +254,24 @@ impl FirmwareProcess {
             self.ended = self.child.wait().ok();
         }
         self.reap();
+        if let Some(cgroup) = self.cgroup.take() {
+            // what the firmware started while it was being stopped, too
+            cgroup.kill_all();
+            let left = cgroup.remove(STOP_GRACE, || self.reap());
+            if left > 0 {
+                tracing::warn!(
+                    "{left} of the firmware's processes would not die ({})",
+                    cgroup.dir().display()
+                );
+            }
+        }
         let group = self.child.id() as i32;
         if let Ok(mut running) = RUNNING.lock() {
-            running.retain(|(g, _)| *g != group);
+            running.retain(|(g, _, _)| *g != group);
         }
+        // what it wrote before it ended is read before the readers stop (a firmware that
+        // prints and exits at once keeps its last words)
+        self.settle_output();
         self.stop_readers.store(true, Ordering::Relaxed);
         for r in self.readers.drain(..) {
             let _ = r.join();
@@ -326,13 +338,16 @@ impl FirmwareProcess {
         self.printed.load(Ordering::Relaxed)
     }
 
-    /// Live descendants: processes carrying this run's tag whose parent
-    /// chain leads to the runner (with the runner a subreaper, orphans stay
-    /// in that chain). Zombies are left to [`reap`](Self::reap).
+    /// Live descendants: the processes in its cgroup, or where it has none, those carrying
+    /// this run's tag whose parent chain leads to the runner (with the runner a subreaper,
+    /// orphans stay in that chain). Zombies are left to [`reap`](Self::reap).
     fn descendants(&mut self) -> Vec<i32> {
         let me = std::process::id() as i32;
         let main = self.child.id() as i32;
-        let mut found = tagged_descendants(me, &self.tag);
+        let mut found = match &self.cgroup {
+            Some(cgroup) => cgroup.pids(),
+            None => tagged_descendants(me, &self.tag),
+        };
         if self.ended.is_some() {
             found.retain(|&p| p != main);
         }
@@ -376,60 +391,59 @@ impl Drop for FirmwareProcess {
     }
 }
 
-/// Live (not zombie) processes carrying `tag` that descend from `me`.
-fn tagged_descendants(me: i32, tag: &str) -> Vec<i32> {
-    let mut found = Vec::new();
-    let Ok(dir) = std::fs::read_dir("/proc") else {
-        return found;
-    };
-    for entry in dir.flatten() {
-        let Some(pid) = entry
-            .file_name()
-            .to_str()
-            .and_then(|s| s.parse::<i32>().ok())
-        else {
-            continue;
-        };
-        if pid == me || !matches!(proc_stat(pid), Some((state, _)) if state != 'Z') {
-            continue;
-        }
-        if has_tag(pid, tag) && descends_from(pid, me) {
-            found.push(pid);
-        }
+/// Starts `sh -c COMMAND` in its own process group, in `cgroup` when given (the child
+/// moves itself in before exec, so all it starts is inside), killed when the runner dies.
+fn start(
+    command: &str,
+    env: &[(String, String)],
+    tag: &str,
+    control_raw: Option<i32>,
+    cgroup: Option<&FirmwareCgroup>,
+) -> std::io::Result<Child> {
+    // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
+    // and the status is CMD's (a command killed by a signal comes back as the shell's
+    // status 128 + N, said as the signal: `describe_exit`); a caller that needs the program
+    // itself as the process (an ESP-IDF app: its pid) passes `exec PROGRAM`
+    let mut cmd = Command::new("/bin/sh");
+    cmd.arg("-c")
+        .arg(command)
+        .envs(env.iter().map(|(k, v)| (k, v)))
+        .env(TAG_ENV, tag)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .process_group(0);
+    let procs = cgroup.map(|c| c.procs());
+    let runner = std::process::id() as libc::pid_t;
+    // SAFETY: only async-signal-safe calls (open, write, close, prctl, getppid, dup2,
+    // fcntl) between fork and exec, on memory allocated before the fork. The firmware dies
+    // with the runner (a killed or crashed runner leaves no orphan driving a pty nobody
+    // reads); a runner that died before the death signal was set is seen by the parent pid.
+    unsafe {
+        cmd.pre_exec(move || {
+            if let Some(procs) = &procs {
+                cgroup::enter(procs)?;
+            }
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != runner {
+                libc::_exit(137);
+            }
+            // dup2 clears close-on-exec on the copy; the original closes at exec.
+            if let Some(fd) = control_raw {
+                if fd != CONTROL_FD && libc::dup2(fd, CONTROL_FD) == -1 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                if fd == CONTROL_FD {
+                    let flags = libc::fcntl(fd, libc::F_GETFD);
+                    libc::fcntl(fd, libc::F_SETFD, flags & !libc::FD_CLOEXEC);
+                }
+            }
+            Ok(())
+        });
     }
-    found
-}
-
-/// State letter and parent pid of `pid`, from /proc/PID/stat.
-fn proc_stat(pid: i32) -> Option<(char, i32)> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // The command name is in parentheses and may hold spaces: parse after the last ')'.
-    let rest = &text[text.rfind(')')? + 1..];
-    let mut fields = rest.split_whitespace();
-    let state = fields.next()?.chars().next()?;
-    let ppid = fields.next()?.parse().ok()?;
-    Some((state, ppid))
-}
-
-fn has_tag(pid: i32, tag: &str) -> bool {
-    let Ok(env) = std::fs::read(format!("/proc/{pid}/environ")) else {
-        return false;
-    };
-    let want = format!("{TAG_ENV}={tag}");
-    env.split(|b| *b == 0).any(|var| var == want.as_bytes())
-}
-
-/// Whether `ancestor` is on `pid`'s parent chain (bounded walk).
-fn descends_from(pid: i32, ancestor: i32) -> bool {
-    let mut p = pid;
-    for _ in 0..64 {
-        match proc_stat(p) {
-            Some((_, ppid)) if ppid == ancestor => return true,
-            Some((_, ppid)) if ppid > 1 => p = ppid,
-            _ => return false,
-        }
-    }
-    false
+    cmd.spawn()
 }
 
 /// One output pipe of the child, read by a [`LineReader`]: a wait never blocks longer than
@@ -480,6 +494,14 @@ fn describe_shell_exit(status: std::process::ExitStatus) -> String {
     }
 }
 
+/// The kind of an end: a signal (or a shell's 128 + N for one) is a crash, a status an exit.
+fn exit_kind(status: std::process::ExitStatus) -> FailureKind {
+    match status.code() {
+        Some(129..=192) | None => FailureKind::Crashed,
+        Some(_) => FailureKind::Exited,
+    }
+}
+
 /// Whether the last system call was interrupted by a signal.
 fn interrupted() -> bool {
     std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted
@@ -490,7 +512,20 @@ mod tests {
     use std::os::unix::process::ExitStatusExt;
     use std::process::ExitStatus;
 
-    use super::describe_shell_exit;
+    use super::{describe_shell_exit, exit_kind};
+    use crate::model::failure::FailureKind;
+
+    #[test]
+    fn a_signal_or_its_shell_status_is_a_crash_a_status_an_exit() {
+        let kind = |raw| exit_kind(ExitStatus::from_raw(raw));
+        assert_eq!(kind(11), FailureKind::Crashed, "SIGSEGV");
+        assert_eq!(kind(139 << 8), FailureKind::Crashed, "the shell's 128 + 11");
+        assert_eq!(kind(129 << 8), FailureKind::Crashed, "the shell's 128 + 1");
+        assert_eq!(kind(192 << 8), FailureKind::Crashed, "the shell's 128 + 64");
+        for code in [0, 1, 128, 193, 255] {
+            assert_eq!(kind(code << 8), FailureKind::Exited, "status {code}");
+        }
+    }
 
     #[test]
     fn a_shell_status_above_128_is_said_as_its_signal() {

@@ -4,6 +4,7 @@
 
 use std::time::Duration;
 
+use crate::model::failure::FirmwareFailure;
 use crate::model::recorder::{EstimateSample, GoalSample, Recorded, Tracking, TrackingChange};
 use crate::model::scenario::Scenario;
 use crate::model::setup::{network_name, Setup};
@@ -23,7 +24,7 @@ pub struct Record {
     pub serial: SerialCounts,
     pub metrics: Metrics,
     /// The firmware crashed or hung: how, and its last output.
-    pub failure: Option<String>,
+    pub failure: Option<FirmwareFailure>,
     /// The verdict that ended the run early (left the platform, lost, stalled).
     pub stopped: Option<VerdictReport>,
     /// The firmware's reported estimate against the truth.
@@ -44,7 +45,7 @@ impl Record {
         waypoints_sent: usize,
         mocap: MocapCounts,
         serial: SerialCounts,
-        failure: Option<String>,
+        failure: Option<FirmwareFailure>,
     ) -> Record {
         Record {
             duration,
@@ -153,6 +154,14 @@ pub fn summarise_fleet(
         let name = top.robot.clone().unwrap_or_default();
         top.cause = format!("{name}: {}", top.cause);
     }
+    // every robot's warnings at the top, each named
+    top.warnings = summaries
+        .iter()
+        .flat_map(|s| {
+            let name = s.robot.clone().unwrap_or_default();
+            s.warnings.iter().map(move |w| format!("{name}: {w}"))
+        })
+        .collect();
     top.robots = summaries;
     top.world = Some(world.clone());
     (top, worst)
@@ -238,7 +247,7 @@ pub fn summarise(
     let duration_s = record.duration.as_secs_f64();
     let verdict = crate::model::verdict::decide(
         record.stopped.as_ref(),
-        record.failure.as_deref(),
+        record.failure.as_ref(),
         signal,
         failed,
         duration_s,
@@ -302,11 +311,18 @@ pub fn summarise(
         mocap,
         serial: record.serial,
         assertions,
-        firmware_failure: record.failure.clone(),
+        firmware_failure: record.failure.as_ref().map(|f| f.text.clone()),
         firmware_log_tail: log_tail,
         interrupted: signal.is_some(),
         command: scenario.command.clone(),
         overrides: scenario.overrides.clone(),
+        warnings: crate::model::feeder::rate_warning(
+            &setup.route,
+            setup.feed_speed,
+            setup.duration,
+        )
+        .into_iter()
+        .collect(),
         robots: Vec::new(),
         world: None,
     }

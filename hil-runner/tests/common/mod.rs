@@ -26,3 +26,60 @@ pub fn hil_runner(args: &[&str]) -> Output {
         .output()
         .expect("running hil-runner")
 }
+
+/// `base` made unique to this test process (`1001.0012345` for pid 12345), so the checks
+/// here never see another test run's firmware. Fixed width, so no marker is part of
+/// another; a number, so `sleep` takes it as its duration (about `base` s).
+pub fn marker(base: u32) -> String {
+    format!("{base}.{:07}", std::process::id())
+}
+
+/// Processes whose command line holds `marker` (zombies have none: they are not listed).
+pub fn processes_with(marker: &str) -> Vec<(i32, String)> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<i32>().ok())
+        else {
+            continue;
+        };
+        if let Ok(cmdline) = std::fs::read(format!("/proc/{pid}/cmdline")) {
+            let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+            if cmdline.contains(marker) {
+                found.push((pid, cmdline));
+            }
+        }
+    }
+    found
+}
+
+/// Whether this machine lets a process make a child of its own cgroup v2 (what the runner
+/// needs to give a firmware a cgroup): a probe directory made and removed.
+pub fn cgroups_writable() -> bool {
+    let own = std::fs::read_to_string("/proc/self/cgroup").unwrap_or_default();
+    let Some(path) = own.lines().find_map(|l| l.strip_prefix("0::")) else {
+        return false;
+    };
+    let mounts = std::fs::read_to_string("/proc/self/mountinfo").unwrap_or_default();
+    let Some((root, point)) = mounts.lines().find_map(|line| {
+        let (before, after) = line.split_once(" - ")?;
+        (after.split_whitespace().next()? == "cgroup2").then_some(())?;
+        let mut fields = before.split_whitespace();
+        Some((fields.nth(3)?.to_string(), fields.next()?.to_string()))
+    }) else {
+        return false;
+    };
+    let relative = path
+        .trim()
+        .strip_prefix(root.trim_end_matches('/'))
+        .unwrap_or(path.trim())
+        .trim_start_matches('/');
+    let probe = Path::new(&point)
+        .join(relative)
+        .join(format!("hil-test-probe.{}", std::process::id()));
+    let made = std::fs::create_dir(&probe).is_ok() && probe.join("cgroup.procs").exists();
+    let _ = std::fs::remove_dir(&probe);
+    made
+}
