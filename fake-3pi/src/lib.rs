@@ -31,6 +31,9 @@ pub use transmit::{FaultCounters, FaultKind, Transmitter};
 
 /// Received bytes waiting for their time on the wire (wire timing), at most this many.
 pub const MAX_PENDING_INPUT: usize = 4096;
+/// Bytes an adapter lets onto the timed wire at most before it waits for them to arrive (the
+/// ESP32's 128-byte UART TX FIFO's worth).
+pub const WIRE_BACKLOG: usize = 128;
 /// Undrained events kept, at most this many (the oldest go first).
 pub const MAX_PENDING_EVENTS: usize = 65_536;
 
@@ -176,6 +179,23 @@ impl Fake3pi {
                 self.input_line_free = arrival;
             }
         }
+    }
+
+    /// How many more bytes the wire takes now: with wire timing, what is left of
+    /// [`WIRE_BACKLOG`] bytes on their way (an adapter reads no more, so a writer faster than
+    /// the baud rate waits as on a real UART); without it, any number.
+    pub fn input_room(&self) -> usize {
+        match self.byte_time {
+            Some(_) => WIRE_BACKLOG.saturating_sub(self.input.len()),
+            None => usize::MAX,
+        }
+    }
+
+    /// When the wire will have taken in all but `left` of the bytes on their way (`None`:
+    /// no more than that are on their way).
+    pub fn input_drained_at(&self, left: usize) -> Option<Duration> {
+        let n = self.input.len().checked_sub(left)?.checked_sub(1)?;
+        self.input.get(n).map(|&(at, _)| at)
     }
 
     /// Runs everything due up to `now`: bytes arriving off the wire, periodic reports, the

@@ -324,3 +324,35 @@ fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
     );
     running.join().expect("clean stop");
 }
+
+/// A writer faster than the baud rate waits, as on a real UART: the adapter lets no more than
+/// the wire's backlog on at once, the pty fills, and 2 s of bytes at 115200 baud (23 040) take
+/// most of those 2 s to write (the pty's own buffer, a few KiB, is the only head start); none
+/// is dropped for want of room.
+#[test]
+fn a_writer_faster_than_the_wire_is_held_back_not_dropped() {
+    let config = Fake3piConfig {
+        report: ReportMode::Off,
+        ..Fake3piConfig::default()
+    };
+    let core: SharedFake3pi = Arc::new(Mutex::new(Fake3pi::new(config, TruePose::default(), 1)));
+    let pty = Pty::open(None).expect("pty");
+    let path = pty.path().to_path_buf();
+    let running = pty.spawn(Arc::clone(&core), Instant::now()).expect("spawn");
+    let mut uart = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&path)
+        .expect("open slave");
+    let bytes = vec![0x55u8; 23_040];
+    let started = Instant::now();
+    uart.write_all(&bytes).unwrap();
+    let took = started.elapsed();
+    assert!(took >= Duration::from_millis(1000), "written in {took:?}");
+    // 0x55 is no frame: every byte that crosses is skipped as garbage
+    wait_for(&core, "the bytes to cross the wire", |c| {
+        c.counters().garbage_bytes >= 20_000
+    });
+    assert_eq!(core.lock().unwrap().counters().input_overflow_bytes, 0);
+    running.join().expect("clean stop");
+}

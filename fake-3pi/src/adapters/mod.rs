@@ -23,7 +23,7 @@ pub use agent::AgentPort;
 pub use pty::Pty;
 pub use serial::SerialDevice;
 
-use crate::Fake3pi;
+use crate::{Fake3pi, WIRE_BACKLOG};
 
 /// Longest wait for input before the adapter looks at its stop flag and the core again.
 pub const MAX_WAIT: Duration = Duration::from_millis(10);
@@ -146,14 +146,34 @@ fn exchange(
     start: Instant,
     buf: &mut [u8],
 ) -> io::Result<u64> {
-    let wait = {
+    let (wait, room) = {
         let core = lock(core)?;
         let now = start.elapsed();
-        core.next_deadline()
+        let wait = core
+            .next_deadline()
             .map_or(MAX_WAIT, |deadline| deadline.saturating_sub(now))
-            .min(MAX_WAIT)
+            .min(MAX_WAIT);
+        let room = core.input_room();
+        // a full wire: nothing is read until half of it has arrived (the writer waits)
+        let drained = core
+            .input_drained_at(WIRE_BACKLOG / 2)
+            .map(|at| at.saturating_sub(now).min(MAX_WAIT));
+        (
+            if room == 0 {
+                drained.unwrap_or(wait)
+            } else {
+                wait
+            },
+            room,
+        )
     };
-    let input = link.read_wait(buf, wait)?;
+    let input = if room == 0 {
+        std::thread::sleep(wait);
+        Input::Nothing
+    } else {
+        let n = room.min(buf.len());
+        link.read_wait(&mut buf[..n], wait)?
+    };
     let writes = {
         let mut core = lock(core)?;
         let now = start.elapsed();

@@ -124,7 +124,6 @@ pub(super) fn print_result(job: &Job, ended: &Ended, quiet: bool, notes: &[Strin
                 lines.push(format!("  warning: {warning}"));
             }
             lines.extend(crate::out::report::fleet_lines(summary));
-            lines.extend(crate::out::report::command_gaps_line(summary));
             for a in &summary.assertions {
                 if !quiet || !a.ok {
                     lines.push(crate::out::report::assertion_line(a));

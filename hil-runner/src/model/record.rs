@@ -272,6 +272,18 @@ pub fn summarise(
         (_, crate::model::verdict::Verdict::Passed) | (None, _) => Vec::new(),
         (Some(log), _) => tail(log, LOG_TAIL_LINES),
     };
+    // on the real clock, the 32U4's view of the firmware's period
+    let command_gaps = (scenario.effective_clock() == crate::model::target::ClockKind::Real)
+        .then(|| {
+            let times: Vec<f64> = record
+                .trace
+                .iter()
+                .filter(|s| s.wheel.is_some())
+                .map(|s| s.t)
+                .collect();
+            summary::CommandGaps::of(&times)
+        })
+        .flatten();
     Summary {
         scenario: scenario.name.clone(),
         robot: None,
@@ -297,17 +309,7 @@ pub fn summarise(
         heading_error_at_lag_rad: heading_at_lag,
         feed_speed_m_s: setup.feed_speed,
         achieved_speed_m_s: summary::achieved_speed(record.metrics.path()),
-        command_gaps_s: (scenario.effective_clock() == crate::model::target::ClockKind::Real)
-            .then(|| {
-                let times: Vec<f64> = record
-                    .trace
-                    .iter()
-                    .filter(|s| s.wheel.is_some())
-                    .map(|s| s.t)
-                    .collect();
-                summary::CommandGaps::of(&times)
-            })
-            .flatten(),
+        command_gaps_s: command_gaps,
         mocap,
         serial: record.serial,
         assertions,
@@ -322,6 +324,7 @@ pub fn summarise(
             setup.duration,
         )
         .into_iter()
+        .chain(command_gaps.and_then(|g| g.warning()))
         .collect(),
         robots: Vec::new(),
         world: None,

@@ -120,6 +120,27 @@ impl CommandGaps {
     /// its period to the tick, and the 32U4's view of it to the wire's microseconds.
     pub const OFF_S: f64 = 0.002;
 
+    /// Gaps a run needs before the spread says anything of a period.
+    pub const ENOUGH: usize = 10;
+
+    /// The warning when the host moved the firmware's period: `wheel commands every 101.4 ms
+    /// (median), 96.2–140.4 ms: 12 of 126 gaps more than 2 ms off it — the host's scheduling; a
+    /// chip keeps its period to the tick`.
+    pub fn warning(&self) -> Option<String> {
+        (self.off > 0 && self.count >= CommandGaps::ENOUGH).then(|| {
+            format!(
+                "wheel commands every {:.1} ms (median), {:.1}–{:.1} ms: {} of {} gaps more than \
+                 {:.0} ms off it — the host's scheduling; a chip keeps its period to the tick",
+                self.median * 1e3,
+                self.min * 1e3,
+                self.max * 1e3,
+                self.off,
+                self.count,
+                CommandGaps::OFF_S * 1e3
+            )
+        })
+    }
+
     /// The gaps between the command times `times` (s, in order); `None` below three commands.
     pub fn of(times: &[f64]) -> Option<CommandGaps> {
         if times.len() < 3 {
@@ -377,6 +398,7 @@ mod tests {
         // a late wake (0.305) and the short gap after it (0.395), as delay-until gives them
         let g = CommandGaps::of(&[0.0, 0.1, 0.2, 0.305, 0.4, 0.5]).unwrap();
         assert_eq!(g.count, 5);
+        assert_eq!(g.warning(), None, "five gaps say nothing of a period");
         assert!((g.median - 0.1).abs() < 1e-9, "{g:?}");
         assert!(
             (g.min - 0.095).abs() < 1e-9 && (g.max - 0.105).abs() < 1e-9,
@@ -386,6 +408,15 @@ mod tests {
         // within 2 ms is the tick's, not the host's
         let g = CommandGaps::of(&[0.0, 0.1, 0.2019, 0.3, 0.4]).unwrap();
         assert_eq!(g.off, 0, "{g:?}");
+        let times: Vec<f64> = (0..12).map(|k| f64::from(k) * 0.1).chain([1.205]).collect();
+        let g = CommandGaps::of(&times).unwrap();
+        assert_eq!(
+            g.warning().as_deref(),
+            Some(
+                "wheel commands every 100.0 ms (median), 100.0–105.0 ms: 1 of 12 gaps more than \
+                 2 ms off it — the host's scheduling; a chip keeps its period to the tick"
+            )
+        );
     }
     use crate::model::feeder::RouteFeeder;
     use crate::model::recorder::Recorder;

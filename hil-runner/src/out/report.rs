@@ -21,22 +21,6 @@ pub fn summary_line(summary: &Summary) -> String {
     )
 }
 
-/// On the real clock, when the host moved the firmware's period: `  wheel commands every
-/// 101.4 ms (median), 96.2–140.4 ms: 12 of 126 gaps more than 2 ms off it — the host's
-/// scheduling; a chip keeps its period to the tick`.
-pub fn command_gaps_line(summary: &Summary) -> Option<String> {
-    let g = summary.command_gaps_s.filter(|g| g.off > 0)?;
-    Some(format!(
-        "  wheel commands every {:.1} ms (median), {:.1}–{:.1} ms: {} of {} gaps more than {:.0} ms          off it — the host's scheduling; a chip keeps its period to the tick",
-        g.median * 1e3,
-        g.min * 1e3,
-        g.max * 1e3,
-        g.off,
-        g.count,
-        crate::model::summary::CommandGaps::OFF_S * 1e3
-    ))
-}
-
 /// With several robots, a line per robot and one for the world:
 /// `  robot ana (agent 1): passed — cross-track max …, mean …; completed: true` and
 /// `  world: closest 0.012 m (ana–beto at 4.2 s), 1 near miss, 0 collisions`.
