@@ -282,13 +282,11 @@ fn binary_rejects_bad_flags_with_a_message() {
     assert!(!out.status.success(), "a port flag is required");
 }
 
-/// The pty on the default (timed) wire: a reply never comes before the command's and its own
-/// wire time at 115200 baud (11 + 66-ish bytes · 86.8 µs ≈ 6.6 ms), however fast the host is;
-/// how late after that it comes is the host's scheduling, printed for the README's figure.
-#[test]
-fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
+/// fake-3pi with the default configuration (a timed wire) in `report` mode on a pty, and the
+/// firmware's end of it.
+fn on_the_default_wire(report: ReportMode) -> (SharedFake3pi, fake_3pi::adapters::Running, File) {
     let config = Fake3piConfig {
-        report: ReportMode::Reply,
+        report,
         ..Fake3piConfig::default()
     };
     assert!(config.wire_timing, "the wire is timed by default");
@@ -296,11 +294,20 @@ fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
     let pty = Pty::open(None).expect("pty");
     let path = pty.path().to_path_buf();
     let running = pty.spawn(Arc::clone(&core), Instant::now()).expect("spawn");
-    let mut uart = OpenOptions::new()
+    let uart = OpenOptions::new()
         .read(true)
         .write(true)
         .open(&path)
         .expect("open slave");
+    (core, running, uart)
+}
+
+/// The pty on the default (timed) wire: a reply never comes before the command's and its own
+/// wire time at 115200 baud (11 + 66-ish bytes · 86.8 µs ≈ 6.6 ms), however fast the host is;
+/// how late after that it comes is the host's scheduling, printed for the README's figure.
+#[test]
+fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
+    let (_core, running, mut uart) = on_the_default_wire(ReportMode::Reply);
     let byte = Duration::from_secs_f64(10.0 / 115_200.0);
     let mut lateness = Vec::new();
     for _ in 0..20 {
@@ -331,19 +338,7 @@ fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
 /// is dropped for want of room.
 #[test]
 fn a_writer_faster_than_the_wire_is_held_back_not_dropped() {
-    let config = Fake3piConfig {
-        report: ReportMode::Off,
-        ..Fake3piConfig::default()
-    };
-    let core: SharedFake3pi = Arc::new(Mutex::new(Fake3pi::new(config, TruePose::default(), 1)));
-    let pty = Pty::open(None).expect("pty");
-    let path = pty.path().to_path_buf();
-    let running = pty.spawn(Arc::clone(&core), Instant::now()).expect("spawn");
-    let mut uart = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(&path)
-        .expect("open slave");
+    let (core, running, mut uart) = on_the_default_wire(ReportMode::Off);
     let bytes = vec![0x55u8; 23_040];
     let started = Instant::now();
     uart.write_all(&bytes).unwrap();

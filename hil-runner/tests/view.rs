@@ -725,6 +725,28 @@ fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
     assert!(matches!(status.code(), Some(0 | 1)), "{status:?}");
 }
 
+/// `hil-runner view DIR` on a loopback port and the page open in a browser of its own (the
+/// browser lock held while the guard lives).
+fn replay_in_browser(
+    dir: &Path,
+    name: &str,
+) -> (std::sync::MutexGuard<'static, ()>, Browser, Process) {
+    let one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
+    let browser = Browser::start(name);
+    let mut child = hil_runner()
+        .args(["view"])
+        .arg(dir)
+        .args(["--bind", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lines = lines_of(&mut child);
+    let view = Process(child);
+    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
+    browser.open(ready.trim_start_matches("view on "));
+    (one, browser, view)
+}
+
 #[test]
 fn a_fleet_replay_draws_every_robot_with_its_name() {
     if !browser_available() {
@@ -743,20 +765,7 @@ fn a_fleet_replay_draws_every_robot_with_its_name() {
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     let trace = std::fs::read_to_string(dir.join("trace.jsonl")).unwrap();
-    let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
-    let browser = Browser::start("fleet");
-    let child = hil_runner()
-        .args(["view"])
-        .arg(&dir)
-        .args(["--bind", "127.0.0.1:0"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut child = child;
-    let lines = lines_of(&mut child);
-    let _view = Process(child);
-    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
-    browser.open(ready.trim_start_matches("view on "));
+    let (_one, browser, _view) = replay_in_browser(&dir, "fleet");
     browser.wait_for(
         "the recording",
         "return Number(document.getElementById('seek').max) > 50;",
@@ -849,19 +858,7 @@ fn a_hidden_line_of_sight_is_drawn_to_its_camera() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{o:?}");
-    let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
-    let browser = Browser::start("hidden-sight");
-    let mut child = hil_runner()
-        .args(["view"])
-        .arg(&out)
-        .args(["--bind", "127.0.0.1:0"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lines = lines_of(&mut child);
-    let _view = Process(child);
-    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
-    browser.open(ready.trim_start_matches("view on "));
+    let (_one, browser, _view) = replay_in_browser(&out, "hidden-sight");
     browser.wait_for(
         "the recording",
         "return Number(document.getElementById('seek').max) > 10;",
