@@ -149,11 +149,7 @@ impl Plan {
                 }));
             }
         }
-        for i in 0..self.faults.len() {
-            let mut p = self.clone();
-            p.faults.remove(i);
-            out.push(p);
-        }
+        self.push_without_each_fault(&mut out);
         for (i, r) in self.robots.iter().enumerate() {
             for k in 0..r.faults.len() {
                 out.push(with_robot(i, &|r| {
@@ -164,19 +160,7 @@ impl Plan {
                 out.push(with_robot(i, &|r| r.start_offset = None));
             }
         }
-        if self.seed.is_some() {
-            out.push(Plan {
-                seed: None,
-                ..self.clone()
-            });
-        }
-        for (i, f) in self.faults.iter().enumerate() {
-            for smaller in f.smaller() {
-                let mut p = self.clone();
-                p.faults[i] = smaller;
-                out.push(p);
-            }
-        }
+        self.push_without_seed_and_smaller_faults(&mut out);
         for (i, r) in self.robots.iter().enumerate() {
             for (k, f) in r.faults.iter().enumerate() {
                 for smaller in f.smaller() {

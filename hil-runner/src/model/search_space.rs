@@ -417,17 +417,28 @@ impl Plan {
     /// Simpler plans, in the order shrinking tries them.
     pub fn candidates(&self) -> Vec<Plan> {
         let mut out = Vec::new();
-        for i in 0..self.faults.len() {
-            let mut p = self.clone();
-            p.faults.remove(i);
-            out.push(p);
-        }
+        self.push_without_each_fault(&mut out);
         if self.start_offset.is_some() {
             out.push(Plan {
                 start_offset: None,
                 ..self.clone()
             });
         }
+        self.push_without_seed_and_smaller_faults(&mut out);
+        out
+    }
+
+    /// The plan without each of its (world) faults in turn, onto `out`.
+    pub(crate) fn push_without_each_fault(&self, out: &mut Vec<Plan>) {
+        for i in 0..self.faults.len() {
+            let mut p = self.clone();
+            p.faults.remove(i);
+            out.push(p);
+        }
+    }
+
+    /// The plan without its seed, then with each (world) fault made smaller, onto `out`.
+    pub(crate) fn push_without_seed_and_smaller_faults(&self, out: &mut Vec<Plan>) {
         if self.seed.is_some() {
             out.push(Plan {
                 seed: None,
@@ -441,7 +452,6 @@ impl Plan {
                 out.push(p);
             }
         }
-        out
     }
 }
 
