@@ -229,9 +229,10 @@ impl Visibility {
         marker: [f64; 3],
         occluders: &[&Occluder],
     ) -> Option<u32> {
+        let sight = Sight::new(camera.position, marker);
         occluders
             .iter()
-            .find(|o| o.hides(camera.position, marker, self.marker_diameter_m))
+            .find(|o| o.hides(&sight, self.marker_diameter_m))
             .map(|o| o.id)
     }
 
@@ -285,13 +286,17 @@ impl Occluder {
         (self.centre[0] - centre[0]).hypot(self.centre[1] - centre[1]) < self.body_radius_m + radius
     }
 
-    /// Whether this body hides `marker` (of another body) from `eye`.
-    fn hides(&self, eye: [f64; 3], marker: [f64; 3], diameter: f64) -> bool {
+    /// Whether this body hides the marker (of another body) at the near end of `sight`.
+    fn hides(&self, sight: &Sight, diameter: f64) -> bool {
+        let Sight {
+            eye,
+            marker,
+            towards: (hx, hy),
+            horizontal,
+        } = *sight;
         // Cheap rejection: the line of sight rises from the marker; it misses the bounding
         // cylinder when that lies behind the marker, beside the line, or below the line where
         // the line first comes within reach.
-        let (hx, hy) = (eye[0] - marker[0], eye[1] - marker[1]);
-        let horizontal = hx.hypot(hy);
         let (cx, cy) = (self.centre[0] - marker[0], self.centre[1] - marker[1]);
         let ahead = (cx * hx + cy * hy) / horizontal;
         let off_axis_sq = cx * cx + cy * cy - ahead * ahead;
@@ -316,6 +321,30 @@ impl Occluder {
             MAST_RADIUS_M,
             self.stack_top_m - marker[2],
         ) || covered(eye, marker, self.markers.iter(), diameter)
+    }
+}
+
+/// A line of sight from a marker up to a camera's eye, with its horizontal run worked out once
+/// for every occluder it is tested against.
+#[derive(Clone, Copy)]
+struct Sight {
+    eye: [f64; 3],
+    marker: [f64; 3],
+    /// The eye minus the marker, in the platform's plane.
+    towards: (f64, f64),
+    /// The length of `towards`.
+    horizontal: f64,
+}
+
+impl Sight {
+    fn new(eye: [f64; 3], marker: [f64; 3]) -> Sight {
+        let towards = (eye[0] - marker[0], eye[1] - marker[1]);
+        Sight {
+            eye,
+            marker,
+            towards,
+            horizontal: towards.0.hypot(towards.1),
+        }
     }
 }
 

@@ -28,10 +28,16 @@ pub enum TrackError {
 
 impl Track {
     /// The scaled Guatemala City track (`fixtures/track/guatemala.json`,
-    /// embedded at build time).
+    /// embedded at build time), parsed once per process: a fleet of 20 robots asks for it
+    /// 20 times, and parsing it costs more than cloning it.
     pub fn builtin() -> Track {
-        Track::parse(GUATEMALA_JSON, "fixtures/track/guatemala.json")
-            .expect("the embedded track fixture is valid (checked by tests)")
+        static BUILTIN: std::sync::OnceLock<Track> = std::sync::OnceLock::new();
+        BUILTIN
+            .get_or_init(|| {
+                Track::parse(GUATEMALA_JSON, "fixtures/track/guatemala.json")
+                    .expect("the embedded track fixture is valid (checked by tests)")
+            })
+            .clone()
     }
 
     /// Reads a track from a JSON file.
