@@ -30,6 +30,9 @@ pub struct HostConfig {
     pub serial: PathBuf,
     pub waypoints_bind: SocketAddr,
     pub telemetry: SocketAddr,
+    /// The robot's own address, which its telemetry is sent from (the lab's monitor PC tells
+    /// robots apart by it); `None`: any.
+    pub source: Option<std::net::IpAddr>,
 }
 
 /// How the serial device was opened.
@@ -135,12 +138,17 @@ impl HostIo {
             )
         })?;
         waypoints.set_nonblocking(true)?;
-        let unspecified: SocketAddr = if config.telemetry.is_ipv4() {
-            ([0, 0, 0, 0], 0).into()
-        } else {
-            (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+        let from: SocketAddr = match config.source {
+            Some(address) => (address, 0).into(),
+            None if config.telemetry.is_ipv4() => ([0, 0, 0, 0], 0).into(),
+            None => (std::net::Ipv6Addr::UNSPECIFIED, 0).into(),
         };
-        let telemetry = UdpSocket::bind(unspecified)?;
+        let telemetry = UdpSocket::bind(from).map_err(|e| {
+            io::Error::new(
+                e.kind(),
+                format!("cannot bind the telemetry socket to {from}: {e}"),
+            )
+        })?;
         telemetry.set_nonblocking(true)?;
         let mut io = HostIo {
             config,

@@ -71,6 +71,10 @@ struct Args {
         default_value = "192.168.50.116:8888"
     )]
     telemetry: SocketAddr,
+    /// The robot's own address, which telemetry is sent from (hil-runner gives each robot of
+    /// a fleet its own in HIL_ADDRESS); default: any.
+    #[arg(long, env = "HIL_ADDRESS", value_name = "IP")]
+    address: Option<std::net::IpAddr>,
     /// TOML file with a firmware configuration (the keys of FirmwareConfig);
     /// hil-runner hands one in HIL_FIRMWARE_CONFIG.
     #[arg(long, env = "HIL_FIRMWARE_CONFIG", value_name = "FILE")]
@@ -190,6 +194,7 @@ fn main() -> ExitCode {
         serial: args.serial.clone(),
         waypoints_bind: args.waypoints_bind,
         telemetry: args.telemetry,
+        source: args.address,
     };
     let mut io = match HostIo::new(host_config) {
         Ok(io) => io,

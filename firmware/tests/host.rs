@@ -21,6 +21,8 @@ use std::sync::{mpsc, Arc};
 use std::thread;
 use std::time::{Duration, Instant};
 
+/// The robot's own address on loopback (robot 7 of a fleet, 192.168.50.107 in the lab).
+const ROBOT_ADDRESS: &str = "127.168.50.107";
 const DEADLINE: Duration = Duration::from_secs(10);
 
 /// A Robotat server: fake-robotat's core (agent 125 at the origin, heading 0, marker offset
@@ -111,6 +113,7 @@ fn the_host_links_carry_the_field_bytes() {
         serial: slave_path.clone(),
         waypoints_bind: "127.0.0.1:0".parse().unwrap(),
         telemetry: telemetry.local_addr().unwrap(),
+        source: Some(ROBOT_ADDRESS.parse().unwrap()),
     })
     .expect("host links");
     let backend = io.serial_backend();
@@ -180,7 +183,9 @@ fn the_host_links_carry_the_field_bytes() {
     let mut seen_goal = false;
     let mut datagram = [0u8; 256];
     while !seen_goal && started.elapsed() < DEADLINE {
-        if let Ok(n) = telemetry.recv(&mut datagram) {
+        if let Ok((n, from)) = telemetry.recv_from(&mut datagram) {
+            // sent from the robot's own address, as the monitor PC tells robots apart
+            assert_eq!(from.ip().to_string(), ROBOT_ADDRESS);
             let value: serde_json::Value =
                 serde_json::from_slice(&datagram[..n]).expect("telemetry JSON");
             seen_goal = value["xg"] == -0.5 && value["yg"] == 1.25;
@@ -259,6 +264,7 @@ fn the_serial_device_is_reopened_after_it_goes_away() {
         serial: link.clone(),
         waypoints_bind: "127.0.0.1:0".parse().unwrap(),
         telemetry: "127.0.0.1:9".parse().unwrap(),
+        source: None,
     })
     .expect("host links");
     drop(slave);

@@ -2,7 +2,10 @@
  * here. On the virtual clock every socket lives in the rig (vnet.c). On the real clock they are the
  * host's: HIL_NET_MAP (`LABIP:PORT=HOSTIP:PORT,…`) rewrites lab addresses in connect, sendto and
  * bind (`0.0.0.0:PORT` keys rewrite binds of that port); any other non-loopback destination is
- * refused with ENETUNREACH and a log line, so nothing leaves loopback; and the blocking calls give
+ * refused with ENETUNREACH and a log line, so nothing leaves loopback; HIL_NET_SELF (`127.x.x.x`, the
+ * robot's own lab address on loopback) is the source of every IPv4 socket the app connects or sends
+ * from without binding it first, as the chip's packets carry its static IP (the rig's monitor tells
+ * robots apart by it); and the blocking calls give
  * up the CPU token while they block. The descriptor calls (read, write, fcntl, ioctl, close) hand
  * /dev/uart/N descriptors to the UART VFS (uart_vfs.c); select and poll are select.c's. A build with
  * CONFIG_HIL_NET_DIRECT has no map: every address is used as written, and the app starts only
@@ -84,7 +87,28 @@ static bool in_named_netns(char *why, size_t len) {
     return found;
 }
 
+/* The robot's own address on loopback (HIL_NET_SELF), when the rig gave one. */
+static struct in_addr self_addr;
+static bool has_self;
+
+static bool is_loopback(const struct sockaddr_in *a);
+
+/* HIL_NET_SELF: `127.x.x.x`, or unset; false with a message on anything else. */
+static bool parse_self(void) {
+    const char *text = getenv("HIL_NET_SELF");
+    if (!text || !*text) return true;
+    struct sockaddr_in a = {.sin_family = AF_INET};
+    if (inet_pton(AF_INET, text, &a.sin_addr) != 1 || !is_loopback(&a)) {
+        fprintf(stderr, "hil: HIL_NET_SELF=%s: expected a loopback address 127.x.x.x\n", text);
+        return false;
+    }
+    self_addr = a.sin_addr;
+    has_self = true;
+    return true;
+}
+
 bool hil_net_init(void) {
+    if (!direct && !parse_self()) return false;
     const char *map = getenv("HIL_NET_MAP");
     if (direct && !hil_virtual) {
         char why[160];
@@ -274,11 +298,25 @@ int __wrap_ioctl(int fd, unsigned long request, ...) {
     return rig(fd) ? hil_vnet_ioctl(fd, request, arg) : __real_ioctl(fd, request, arg);
 }
 
+/* Binds an IPv4 socket the app has not bound to the robot's own address (HIL_NET_SELF, any port)
+ * before it connects or sends to `to` on loopback; an app's own bind, a socket already bound and any
+ * other destination are left alone. */
+static void bind_to_self(int fd, const struct sockaddr *to) {
+    if (!has_self || !to || to->sa_family != AF_INET || !is_loopback((const struct sockaddr_in *)to)) return;
+    struct sockaddr_in now;
+    socklen_t len = sizeof now;
+    if (__real_getsockname(fd, (struct sockaddr *)&now, &len) != 0 || now.sin_family != AF_INET || now.sin_port != 0)
+        return;
+    struct sockaddr_in self = {.sin_family = AF_INET, .sin_addr = self_addr};
+    (void)__real_bind(fd, (const struct sockaddr *)&self, sizeof self);
+}
+
 int __wrap_connect(int fd, const struct sockaddr *addr, socklen_t len) {
     if (rig(fd)) return hil_vnet_connect(fd, addr, len);
     struct sockaddr_in scratch;
     const struct sockaddr *to = route("connect", addr, &len, &scratch, false);
     if (addr && !to) return -1;
+    bind_to_self(fd, to);
     OFF_CPU(int, __real_connect(fd, to, len));
 }
 
@@ -295,6 +333,7 @@ ssize_t __wrap_sendto(int fd, const void *buf, size_t n, int flags, const struct
     struct sockaddr_in scratch;
     const struct sockaddr *to = route("sendto", addr, &len, &scratch, false);
     if (addr && !to) return -1;
+    bind_to_self(fd, to);
     OFF_CPU(ssize_t, __real_sendto(fd, buf, n, flags, to, len));
 }
 

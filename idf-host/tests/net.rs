@@ -1,4 +1,5 @@
 //! Sockets of host-built apps: HIL_NET_MAP rewrites lab addresses in connect, sendto and bind;
+//! HIL_NET_SELF is the source of what the app connects or sends from without binding;
 //! unmapped ones are refused with ENETUNREACH and a log line; blocking calls free the CPU. A build
 //! without the map (CONFIG_HIL_NET_DIRECT) refuses to start outside a network namespace that
 //! `ip netns add` made.
@@ -6,11 +7,42 @@
 mod common;
 
 use std::io::{Read, Write};
-use std::net::{TcpListener, TcpStream, UdpSocket};
+use std::net::{IpAddr, TcpListener, TcpStream, UdpSocket};
 use std::time::Duration;
 
 #[test]
 fn lab_addresses_are_mapped_to_loopback_and_others_refused() {
+    let sources = net_app(None);
+    assert_eq!(sources, ["127.0.0.1".parse::<IpAddr>().unwrap(); 2]);
+}
+
+#[test]
+fn with_hil_net_self_the_app_sends_from_its_robots_own_address() {
+    let own: IpAddr = "127.168.50.105".parse().unwrap();
+    // the Robotat connection and the telemetry datagram both come from it; the app's own
+    // bind (its waypoint server) is left alone
+    assert_eq!(net_app(Some("127.168.50.105")), [own, own]);
+}
+
+#[test]
+fn a_hil_net_self_off_loopback_stops_the_app_with_a_message() {
+    let exe = common::build("net");
+    let mut app = common::spawn(&exe, &[("HIL_NET_SELF", "192.168.50.105".into())]);
+    let status = app.wait_exit(Duration::from_secs(10));
+    app.drain(Duration::from_millis(200));
+    assert_eq!(status.code(), Some(2), "{:?}", app.seen);
+    assert!(
+        app.seen
+            .iter()
+            .any(|l| l == "hil: HIL_NET_SELF=192.168.50.105: expected a loopback address 127.x.x.x"),
+        "{:?}",
+        app.seen
+    );
+}
+
+/// Runs the net app through its steps with the lab's addresses mapped (and HIL_NET_SELF when
+/// `own` is given); returns where its Robotat connection and its telemetry came from.
+fn net_app(own: Option<&str>) -> [IpAddr; 2] {
     let exe = common::build("net");
     let robotat = TcpListener::bind("127.0.0.1:0").unwrap();
     let monitor = UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -36,10 +68,12 @@ fn lab_addresses_are_mapped_to_loopback_and_others_refused() {
             format!("127.0.0.1:{server_port}").parse().unwrap(),
         ),
     ]);
-    let mut app = common::spawn(&exe, &[(idf_host::NET_MAP_ENV, map)]);
+    let mut env = vec![(idf_host::NET_MAP_ENV, map)];
+    env.extend(own.map(|a| ("HIL_NET_SELF", a.to_string())));
+    let mut app = common::spawn(&exe, &env);
     let t = Duration::from_secs(10);
 
-    let (mut conn, _) = robotat.accept().unwrap();
+    let (mut conn, peer) = robotat.accept().unwrap();
     conn.set_read_timeout(Some(t)).unwrap();
     let mut buf = [0u8; 16];
     let n = conn.read(&mut buf).unwrap();
@@ -60,7 +94,7 @@ fn lab_addresses_are_mapped_to_loopback_and_others_refused() {
         "{:?}",
         app.seen
     );
-    let n = monitor.recv(&mut buf).unwrap();
+    let (n, sender) = monitor.recv_from(&mut buf).unwrap();
     assert_eq!(&buf[..n], b"telemetry");
     assert_eq!(app.expect_line("sendto mapped", t), "sendto mapped: 9");
     assert_eq!(
@@ -75,6 +109,7 @@ fn lab_addresses_are_mapped_to_loopback_and_others_refused() {
     client.write_all(b"ping").unwrap();
     assert_eq!(app.expect_line("server got", t), "server got 4 'ping'");
     app.expect_line("done", t);
+    [peer.ip(), sender.ip()]
 }
 
 #[test]

@@ -46,6 +46,24 @@ fn run(scenario: &Path, out: &Path, args: &[&str]) -> (Output, Option<Summary>) 
 struct Seen {
     commands: Vec<f64>,
     bodies: std::collections::BTreeSet<u64>,
+    /// How far each telemetry datagram's estimate lay from the robot's true position then (m).
+    telemetry_off_m: Vec<f64>,
+}
+
+impl Seen {
+    /// Asserts the robot's telemetry reached the robot, not another: the monitor tells robots
+    /// apart by source address. Neighbours drive 0.19 m apart; an estimate lags its robot by
+    /// its age (~0.1 s at 0.4 m/s, 0.04 m).
+    fn assert_own_telemetry(&self, name: &str) {
+        let mut off = self.telemetry_off_m.clone();
+        assert!(off.len() > 10, "{name}: {} telemetry datagrams", off.len());
+        off.sort_by(f64::total_cmp);
+        let median = off[off.len() / 2];
+        assert!(
+            median < 0.08,
+            "{name}: estimates a median {median} m from its robot"
+        );
+    }
 }
 
 fn seen_by_robot(out: &Path) -> BTreeMap<String, Seen> {
@@ -58,6 +76,13 @@ fn seen_by_robot(out: &Path) -> BTreeMap<String, Seen> {
         let t = step["t"].as_f64().unwrap();
         if step.get("wheel").is_some() {
             entry.commands.push(t);
+        }
+        if let Some(telemetry) = step.get("telemetry") {
+            let at = |v: &serde_json::Value| v.as_f64().unwrap();
+            let (x, y) = (at(&telemetry["x"]), at(&telemetry["y"]));
+            let pose = &step["pose"];
+            let off = (x - at(&pose[0])).hypot(y - at(&pose[1]));
+            entry.telemetry_off_m.push(off);
         }
         for record in step["mocap"].as_array().into_iter().flatten() {
             for body in record["reply"]["bodies"].as_array().into_iter().flatten() {
@@ -98,6 +123,7 @@ fn four_firmware_processes_share_the_real_clock_each_at_its_own_period() {
             r.serial
         );
         let mine = &seen[name];
+        mine.assert_own_telemetry(name);
         let agent = u64::from(r.agent.unwrap());
         assert_eq!(
             mine.bodies,
@@ -161,6 +187,10 @@ fn an_exec_firmware_and_an_esp_idf_app_mix_on_the_real_clock() {
     );
     let seen = seen_by_robot(&out);
     assert_eq!(seen["norte"].bodies, [3].into(), "the app asked for body 3");
+    // the app sends from its robot's address (HIL_NET_SELF), the exec robots from theirs
+    for (name, robot) in &seen {
+        robot.assert_own_telemetry(name);
+    }
     assert!(summary.robots.iter().all(|r| r.completed));
 }
 

@@ -31,7 +31,7 @@ use crate::drive::sim::WorldRecord;
 use crate::error::RunError;
 use crate::io::process::{FirmwareProcess, LineClock};
 use crate::io::realtime::poses::{LivePoses, SharedPoses};
-use crate::io::realtime::servers::{RobotatServer, TelemetryMonitor};
+use crate::io::realtime::servers::{RobotatServer, TelemetryMonitor, TelemetryStation};
 use crate::io::realtime::watchdog::Watch;
 use crate::io::realtime::wifi::{PowerSaveSocket, RealLink, SharedRealLink};
 use crate::io::realtime::wiring::{FirmwareConfigFile, Settings, Wiring};
@@ -81,6 +81,9 @@ pub struct RealRobot<'a> {
     pub name: Option<String>,
     pub setup: &'a Setup,
     pub firmware: RealFirmware,
+    /// Its lab address on loopback, the source of its packets (a fleet's robots; a lone
+    /// robot has none).
+    pub address: Option<std::net::Ipv4Addr>,
 }
 
 /// Runs `target` on the real clock.
@@ -101,6 +104,7 @@ pub fn run(
         name: None,
         setup,
         firmware,
+        address: None,
     };
     let mut recorded = run_world(vec![robot], &WorldSection::default(), gdb, progress)?;
     Ok(recorded.robots.remove(0))
@@ -139,12 +143,16 @@ pub fn run_world(
     // the servers answer on their own threads: the journal gives the trace every reply
     robotat_core.keep_journal();
     let robotat = Arc::new(Mutex::new(robotat_core));
+    // the monitor PC: one socket for every robot on loopback (a bench ESP32 sends to its own)
+    let monitor = TelemetryMonitor::start("127.0.0.1:0", start)
+        .map_err(|e| RunError::Setup(format!("telemetry monitor 127.0.0.1:0: {e}")))?;
     let mut wired = Vec::with_capacity(robots.len());
     for (tag, (r, core)) in (0u32..).zip(robots.iter().zip(&cores)) {
         let shared = Shared {
             core,
             poses: &poses,
             robotat: &robotat,
+            monitor: &monitor,
             start,
             tag,
         };
@@ -194,6 +202,8 @@ struct Shared<'a> {
     core: &'a SharedFake3pi,
     poses: &'a SharedPoses,
     robotat: &'a Arc<Mutex<Robotat>>,
+    /// The monitor PC of the robots on loopback.
+    monitor: &'a Arc<TelemetryMonitor>,
     start: Instant,
     tag: u32,
 }
@@ -204,7 +214,7 @@ struct Wired {
     gdb: bool,
     serial: Option<Running>,
     server: Option<RobotatServer>,
-    monitor: Option<TelemetryMonitor>,
+    monitor: Option<TelemetryStation>,
     wifi: Option<SharedRealLink>,
     power_save: Option<PowerSaveSocket>,
     waypoints: Option<SocketAddr>,
@@ -241,12 +251,9 @@ impl Wired {
         };
         let serial =
             crate::io::realtime::servers::open_robot(setup, bench, shared.core, shared.start)?;
-        let (robotat_bind, telemetry_bind) = match bench {
-            true => (
-                setup.bench.robotat_bind.as_str(),
-                setup.bench.telemetry_bind.as_str(),
-            ),
-            false => ("127.0.0.1:0", "127.0.0.1:0"),
+        let robotat_bind = match bench {
+            true => setup.bench.robotat_bind.as_str(),
+            false => "127.0.0.1:0",
         };
         // on the bench, a bind that fails says what to change
         let next_step = |key: &str, bind: &str, e: &std::io::Error, tcp: bool| match bench {
@@ -272,11 +279,21 @@ impl Wired {
         })?;
         let robotat_addr = server.addr;
         wired.server = Some(server);
-        let monitor =
-            TelemetryMonitor::start(telemetry_bind, shared.start, wifi.clone()).map_err(|e| {
-                let next = next_step("bench.telemetry_bind", telemetry_bind, &e, false);
-                RunError::Setup(format!("telemetry monitor {telemetry_bind}: {e}{next}"))
-            })?;
+        let monitor = match bench {
+            // the bench ESP32 sends over its own network to the monitor it is configured with
+            true => {
+                let bind = setup.bench.telemetry_bind.as_str();
+                TelemetryMonitor::start(bind, shared.start)
+                    .map_err(|e| {
+                        let next = next_step("bench.telemetry_bind", bind, &e, false);
+                        RunError::Setup(format!("telemetry monitor {bind}: {e}{next}"))
+                    })?
+                    .station(None, wifi.clone())
+            }
+            false => shared
+                .monitor
+                .station(r.address.map(std::net::IpAddr::V4), wifi.clone()),
+        };
         let waypoints = if bench {
             setup
                 .bench
@@ -293,6 +310,7 @@ impl Wired {
             serial: serial.location().to_string(),
             waypoints,
             telemetry: monitor.local_addr(),
+            address: r.address,
         };
         // An ESP-IDF app reports esp_wifi_set_ps to the link.
         let power_save = match (&wifi, &r.firmware) {

@@ -137,6 +137,11 @@ impl Scenario {
                         name: Some(r.name.clone()),
                         setup: &r.setup,
                         firmware,
+                        address: r
+                            .address
+                            .parse()
+                            .ok()
+                            .map(crate::io::realtime::wiring::loopback_of),
                     })
                     .collect();
                 crate::drive::realtime::run_world(

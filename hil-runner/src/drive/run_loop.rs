@@ -20,7 +20,7 @@ use fake_robotat::Robotat;
 use crate::io::process::FirmwareProcess;
 use crate::io::realtime::links::WaypointClient;
 use crate::io::realtime::poses::SharedPoses;
-use crate::io::realtime::servers::TelemetryMonitor;
+use crate::io::realtime::servers::TelemetryStation;
 use crate::io::realtime::watchdog::{Watch, Watchdog};
 use crate::io::realtime::wifi::{PowerSaveSocket, SharedRealLink};
 use crate::io::remote_tcp::TcpWires;
@@ -58,7 +58,7 @@ pub enum Driven<'a> {
 pub struct Rig<'a> {
     pub core: &'a SharedFake3pi,
     /// The robot's telemetry monitor (none for a parked robot).
-    pub monitor: Option<&'a TelemetryMonitor>,
+    pub monitor: Option<&'a TelemetryStation>,
     /// The Wi-Fi model between the firmware and the rig, if the run has one.
     pub wifi: Option<&'a SharedRealLink>,
     /// Where an ESP-IDF app reports `esp_wifi_set_ps`, if it can.

@@ -3,7 +3,7 @@
 //! fake-robotat's tokio server on its own runtime thread (its clients behind the Wi-Fi
 //! link, [`super::wifi`]), and the telemetry monitor's UDP socket.
 
-use std::net::{SocketAddr, TcpListener, UdpSocket};
+use std::net::{IpAddr, SocketAddr, TcpListener, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -121,14 +121,33 @@ impl RobotatServer {
     }
 }
 
-/// The monitor PC's UDP socket: the firmware's telemetry datagrams. A reader thread takes
-/// each one in as it comes (its send time, to the thread's wake-up) and puts it on the Wi-Fi
-/// link; the run loop decodes those that have arrived.
+/// The monitor PC's UDP socket: every robot's telemetry datagrams, told apart by their source
+/// address as the lab's monitor PC tells them (each robot sends from its own static address;
+/// on loopback, [`crate::io::realtime::wiring::loopback_of`] its lab address). A reader thread
+/// takes each datagram in as it comes (its send time, to the thread's wake-up) and puts it on
+/// its robot's Wi-Fi link; each robot's run loop decodes those of its own that have arrived
+/// ([`TelemetryStation::receive`]).
 pub struct TelemetryMonitor {
     addr: SocketAddr,
-    received: Arc<Mutex<Received>>,
+    stations: Arc<Mutex<Stations>>,
     stop: Arc<AtomicBool>,
     reader: Option<std::thread::JoinHandle<()>>,
+}
+
+/// The robots the monitor knows, and the datagrams that came from none of them.
+#[derive(Default)]
+struct Stations {
+    list: Vec<Station>,
+    strays: u64,
+    stray_from: Option<SocketAddr>,
+}
+
+/// One robot at the monitor: where its datagrams come from, the link they cross, and those on
+/// their way.
+struct Station {
+    source: Option<IpAddr>,
+    link: Option<SharedRealLink>,
+    received: Received,
 }
 
 /// Datagrams on their way to the monitor, and how many found the queue full.
@@ -138,42 +157,98 @@ struct Received {
     overflowed: u64,
 }
 
+/// Which of the stations (their source addresses, in order) a datagram from `from` belongs to:
+/// the station with that address; a lone station that gave none takes every datagram (one
+/// robot, as the monitor of a single-robot run hears it).
+fn station_for(sources: &[Option<IpAddr>], from: IpAddr) -> Option<usize> {
+    match sources {
+        [None] => Some(0),
+        _ => sources.iter().position(|s| *s == Some(from)),
+    }
+}
+
 impl TelemetryMonitor {
-    /// Binds `bind` and starts the reader; datagrams cross `link` if there is one.
-    pub fn start(
-        bind: &str,
-        start: Instant,
-        link: Option<SharedRealLink>,
-    ) -> std::io::Result<TelemetryMonitor> {
+    /// Binds `bind` and starts the reader.
+    pub fn start(bind: &str, start: Instant) -> std::io::Result<Arc<TelemetryMonitor>> {
         let socket = UdpSocket::bind(bind)?;
         socket.set_read_timeout(Some(READER_POLL))?;
         let addr = socket.local_addr()?;
-        let received = Arc::new(Mutex::new(Received::default()));
+        let stations = Arc::new(Mutex::new(Stations::default()));
         let stop = Arc::new(AtomicBool::new(false));
         let reader = {
-            let (received, stop) = (received.clone(), stop.clone());
+            let (stations, stop) = (stations.clone(), stop.clone());
             std::thread::Builder::new()
                 .name("telemetry-monitor".into())
-                .spawn(move || read_datagrams(&socket, start, link, &received, &stop))?
+                .spawn(move || read_datagrams(&socket, start, &stations, &stop))?
         };
-        Ok(TelemetryMonitor {
+        Ok(Arc::new(TelemetryMonitor {
             addr,
-            received,
+            stations,
             stop,
             reader: Some(reader),
-        })
+        }))
+    }
+
+    /// A robot's place at the monitor: its datagrams come from `source` (any source when it is
+    /// the monitor's only robot and says none) and cross `link` if there is one.
+    pub fn station(
+        self: &Arc<Self>,
+        source: Option<IpAddr>,
+        link: Option<SharedRealLink>,
+    ) -> TelemetryStation {
+        let mut stations = self.stations.lock().unwrap_or_else(|e| e.into_inner());
+        stations.list.push(Station {
+            source,
+            link,
+            received: Received::default(),
+        });
+        TelemetryStation {
+            monitor: self.clone(),
+            index: stations.list.len() - 1,
+        }
     }
 
     pub fn local_addr(&self) -> SocketAddr {
         self.addr
     }
+}
 
-    /// Decodes the datagrams arrived by `now` into the step: the latest one's telemetry, an
-    /// event for each undecodable one, and one for datagrams the full queue turned away.
+/// One robot's telemetry at the monitor ([`TelemetryMonitor::station`]).
+pub struct TelemetryStation {
+    monitor: Arc<TelemetryMonitor>,
+    index: usize,
+}
+
+impl TelemetryStation {
+    /// Where the robot's firmware sends its telemetry.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.monitor.addr
+    }
+
+    /// Decodes the robot's datagrams arrived by `now` into the step: the latest one's
+    /// telemetry, an event for each undecodable one, and one for datagrams the full queue
+    /// turned away. The first robot's step also names datagrams that came from no robot's
+    /// address.
     pub fn receive(&self, now: Duration, step: &mut TraceStep) {
-        let Ok(mut received) = self.received.lock() else {
+        let Ok(mut stations) = self.monitor.stations.lock() else {
             return;
         };
+        if self.index == 0 && stations.strays > 0 {
+            let from = stations
+                .stray_from
+                .map(|a| a.to_string())
+                .unwrap_or_default();
+            step.events.push(format!(
+                "telemetry: {} datagrams from {from}, which is no robot's address (a firmware \
+                 that does not send from HIL_ADDRESS)",
+                stations.strays
+            ));
+            stations.strays = 0;
+        }
+        let Some(station) = stations.list.get_mut(self.index) else {
+            return;
+        };
+        let received = &mut station.received;
         while let Some(datagram) = received.in_flight.arrived(now) {
             match robot_wire::decode_telemetry(&datagram) {
                 Some(t) => step.telemetry = Some(t),
@@ -204,24 +279,34 @@ impl Drop for TelemetryMonitor {
 
 /// How long the reader waits for a datagram before it looks whether to stop.
 const READER_POLL: Duration = Duration::from_millis(20);
-/// Datagrams on their way at most (a firmware sends one per control period).
+/// Datagrams on their way at most, per robot (a firmware sends one per control period).
 const MAX_IN_FLIGHT: usize = 1024;
 
-/// The reader: each datagram onto the link at the time it came, until `stop`.
+/// The reader: each datagram onto its robot's link at the time it came, until `stop`.
 fn read_datagrams(
     socket: &UdpSocket,
     start: Instant,
-    link: Option<SharedRealLink>,
-    received: &Mutex<Received>,
+    stations: &Mutex<Stations>,
     stop: &AtomicBool,
 ) {
     let mut datagram = [0u8; 512];
     while !stop.load(Ordering::Relaxed) {
-        let Ok((n, _)) = socket.recv_from(&mut datagram) else {
+        let Ok((n, from)) = socket.recv_from(&mut datagram) else {
             continue;
         };
         let sent = start.elapsed();
-        let at = link
+        let Ok(mut stations) = stations.lock() else {
+            return;
+        };
+        let sources: Vec<Option<IpAddr>> = stations.list.iter().map(|s| s.source).collect();
+        let Some(index) = station_for(&sources, from.ip()) else {
+            stations.strays += 1;
+            stations.stray_from = Some(from);
+            continue;
+        };
+        let station = &mut stations.list[index];
+        let at = station
+            .link
             .as_ref()
             .and_then(|l| {
                 l.lock()
@@ -229,13 +314,10 @@ fn read_datagrams(
                     .map(|mut l| l.arrival(sent, Direction::Uplink))
             })
             .unwrap_or(sent);
-        let Ok(mut received) = received.lock() else {
-            return;
-        };
-        if received.in_flight.len() < MAX_IN_FLIGHT {
-            received.in_flight.send(at, datagram[..n].to_vec());
+        if station.received.in_flight.len() < MAX_IN_FLIGHT {
+            station.received.in_flight.send(at, datagram[..n].to_vec());
         } else {
-            received.overflowed += 1;
+            station.received.overflowed += 1;
         }
     }
 }
@@ -257,9 +339,9 @@ mod tests {
             },
             3,
         ));
-        let monitor =
-            TelemetryMonitor::start("127.0.0.1:0", start, Some(Arc::new(Mutex::new(link))))
-                .unwrap();
+        let monitor = TelemetryMonitor::start("127.0.0.1:0", start)
+            .unwrap()
+            .station(None, Some(Arc::new(Mutex::new(link))));
         let firmware = UdpSocket::bind("127.0.0.1:0").unwrap();
         let sent = Telemetry {
             x: 1.25,
@@ -291,5 +373,81 @@ mod tests {
         assert_eq!(telemetry, Some(sent));
         assert_eq!(events.len(), 1, "{events:?}");
         assert!(events[0].contains("undecodable"), "{events:?}");
+    }
+
+    /// What the stations take in, per station, and their events, until `until` holds of
+    /// them (or 5 s).
+    fn collect(
+        stations: &[&TelemetryStation],
+        start: Instant,
+        until: impl Fn(&[Vec<Telemetry>], &[String]) -> bool,
+    ) -> (Vec<Vec<Telemetry>>, Vec<String>) {
+        let mut got = vec![Vec::new(); stations.len()];
+        let mut events = Vec::new();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while !until(&got, &events) && Instant::now() < deadline {
+            for (i, station) in stations.iter().enumerate() {
+                let mut step = TraceStep::default();
+                station.receive(start.elapsed(), &mut step);
+                got[i].extend(step.telemetry);
+                events.extend(step.events);
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        (got, events)
+    }
+
+    #[test]
+    fn robots_are_told_apart_by_source_address_and_strays_are_named() {
+        let start = Instant::now();
+        let monitor = TelemetryMonitor::start("127.0.0.1:0", start).unwrap();
+        let a: IpAddr = "127.168.50.101".parse().unwrap();
+        let b: IpAddr = "127.168.50.102".parse().unwrap();
+        let (first, second) = (
+            monitor.station(Some(a), None),
+            monitor.station(Some(b), None),
+        );
+        let telemetry = |x: f64| Telemetry {
+            x,
+            y: 0.0,
+            theta_k: 0.0,
+            xg: 0.0,
+            yg: 0.0,
+        };
+        let send = |from: IpAddr, x: f64| {
+            let socket = UdpSocket::bind((from, 0)).unwrap();
+            socket
+                .send_to(
+                    encode_telemetry(&telemetry(x)).as_bytes(),
+                    monitor.local_addr(),
+                )
+                .unwrap();
+        };
+        send(b, 2.0);
+        send(a, 1.0);
+        send("127.0.0.1".parse().unwrap(), 9.0);
+        let (got, events) = collect(&[&first, &second], start, |got, events| {
+            got.iter().all(|g| !g.is_empty()) && !events.is_empty()
+        });
+        assert_eq!(got, vec![vec![telemetry(1.0)], vec![telemetry(2.0)]]);
+        assert_eq!(events.len(), 1, "{events:?}");
+        assert!(
+            events[0].contains("1 datagrams from 127.0.0.1:") && events[0].contains("no robot's"),
+            "{events:?}"
+        );
+    }
+
+    #[test]
+    fn a_lone_robot_without_an_address_hears_every_source() {
+        let sources = [None];
+        assert_eq!(station_for(&sources, "127.0.0.1".parse().unwrap()), Some(0));
+        assert_eq!(station_for(&sources, "127.9.9.9".parse().unwrap()), Some(0));
+        let a: IpAddr = "127.168.50.101".parse().unwrap();
+        assert_eq!(station_for(&[Some(a)], "127.0.0.1".parse().unwrap()), None);
+        assert_eq!(station_for(&[None, Some(a)], a), Some(1));
+        assert_eq!(
+            station_for(&[None, Some(a)], "127.0.0.1".parse().unwrap()),
+            None
+        );
     }
 }

@@ -3,7 +3,7 @@
 //! `exec:` command; for a host-built ESP-IDF app, the lab's addresses mapped onto the
 //! rig's loopback ones; the scenario's `[firmware]` section as a TOML file.
 
-use std::net::{SocketAddr, TcpListener};
+use std::net::{Ipv4Addr, SocketAddr, TcpListener};
 
 use crate::error::RunError;
 use crate::model::setup::Setup;
@@ -14,7 +14,18 @@ pub struct Wiring {
     pub serial: String,
     pub waypoints: SocketAddr,
     pub telemetry: SocketAddr,
+    /// The robot's own address on loopback ([`loopback_of`] its lab address), the source of
+    /// its packets; `None` for a lone robot, which sends from wherever it likes.
+    pub address: Option<Ipv4Addr>,
     pub settings: Settings,
+}
+
+/// A lab address on loopback: `a.b.c.d` → `127.b.c.d` (192.168.50.101 → 127.168.50.101).
+/// Linux routes all of 127.0.0.0/8 to the loopback interface, so each robot can send from
+/// an address of its own without configuring anything.
+pub fn loopback_of(lab: Ipv4Addr) -> Ipv4Addr {
+    let [_, b, c, d] = lab.octets();
+    Ipv4Addr::new(127, b, c, d)
 }
 
 /// The scenario's values a firmware process is told (placeholders and
@@ -45,6 +56,11 @@ impl Settings {
 }
 
 impl Wiring {
+    /// The address the firmware sends from: its own, else 127.0.0.1.
+    pub fn source(&self) -> Ipv4Addr {
+        self.address.unwrap_or(Ipv4Addr::LOCALHOST)
+    }
+
     /// The addresses and settings as `HIL_*` environment variables.
     pub fn env(&self) -> Vec<(String, String)> {
         let s = &self.settings;
@@ -53,6 +69,7 @@ impl Wiring {
             ("HIL_SERIAL".into(), self.serial.clone()),
             ("HIL_WAYPOINTS".into(), self.waypoints.to_string()),
             ("HIL_TELEMETRY".into(), self.telemetry.to_string()),
+            ("HIL_ADDRESS".into(), self.source().to_string()),
             ("HIL_SPEED".into(), s.speed.to_string()),
             ("HIL_AGENT".into(), s.agent.to_string()),
             ("HIL_MARKER_OFFSET".into(), s.marker_offset_rad.to_string()),
@@ -149,6 +166,7 @@ pub fn substitute(cmd: &str, w: &Wiring) -> String {
         .replace("{serial}", &w.serial)
         .replace("{waypoints}", &w.waypoints.to_string())
         .replace("{telemetry}", &w.telemetry.to_string())
+        .replace("{address}", &w.source().to_string())
         .replace("{speed}", &s.speed.to_string())
         .replace("{agent}", &s.agent.to_string())
         .replace("{marker_offset}", &s.marker_offset_rad.to_string())
@@ -178,6 +196,9 @@ pub fn idf_env(w: &Wiring, gdb: bool) -> Result<Vec<(String, String)>, RunError>
         (idf_host::uart_env_var(2), w.serial.clone()),
         (idf_host::NET_MAP_ENV.to_string(), map),
     ];
+    if let Some(address) = w.address {
+        env.push(("HIL_NET_SELF".into(), address.to_string()));
+    }
     if gdb {
         env.push(("HIL_GDB_WAIT".into(), "1".into()));
     }
@@ -204,6 +225,7 @@ mod tests {
             serial: "/dev/pts/9".into(),
             waypoints: "127.0.0.1:4001".parse().unwrap(),
             telemetry: "127.0.0.1:4002".parse().unwrap(),
+            address: None,
             settings: Settings {
                 speed: 0.7,
                 agent: 125,
@@ -261,5 +283,26 @@ mod tests {
             "192.168.50.200:1883=127.0.0.1:4000,192.168.50.116:8888=127.0.0.1:4002,0.0.0.0:5005=127.0.0.1:4001"
         );
         assert_eq!(shell_quote("/a b/it's"), r"'/a b/it'\''s'");
+        assert!(
+            env.iter().all(|(k, _)| k != "HIL_NET_SELF"),
+            "a lone robot: {env:?}"
+        );
+    }
+
+    #[test]
+    fn a_fleet_robot_sends_from_its_own_address() {
+        let lab: Ipv4Addr = "192.168.50.107".parse().unwrap();
+        assert_eq!(loopback_of(lab), Ipv4Addr::new(127, 168, 50, 107));
+        let mut w = wiring();
+        assert_eq!(substitute("fw --bind {address}", &w), "fw --bind 127.0.0.1");
+        w.address = Some(loopback_of(lab));
+        assert_eq!(
+            substitute("fw --bind {address}", &w),
+            "fw --bind 127.168.50.107"
+        );
+        let env = w.env();
+        assert!(env.contains(&("HIL_ADDRESS".into(), "127.168.50.107".into())));
+        let env = idf_env(&w, false).unwrap();
+        assert!(env.contains(&("HIL_NET_SELF".into(), "127.168.50.107".into())));
     }
 }
