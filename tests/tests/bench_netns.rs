@@ -36,20 +36,40 @@ const LISTEN_WITHIN: Duration = Duration::from_secs(10);
 /// How long the whole run may take (route 1 at 0.7 m/s completes in about 13 s).
 const RUN_WITHIN: Duration = Duration::from_secs(120);
 
-#[test]
-fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
-    let test = "the_bench_run_drives_route1_against_the_example_app_in_network_namespaces";
-    let mut lab = match Lab::create() {
-        Ok(lab) => lab,
+/// Makes the lab's two namespaces, or says why the test is skipped.
+fn lab_or_skip(test: &str) -> Option<Lab> {
+    match Lab::create() {
+        Ok(lab) => Some(lab),
         Err(Unavailable(reason)) => {
             eprintln!(
                 "SKIPPED: {test}: cannot create a network namespace ({reason}); it needs root \
                  (CAP_SYS_ADMIN and CAP_NET_ADMIN) and iproute2's `ip`"
             );
-            return;
+            None
         }
-    };
-    let _turn = realtime_turn::take();
+    }
+}
+
+/// What a bench run left: its exit, its outputs, and both sides' logs for a failure message.
+struct BenchRun {
+    status: ExitStatus,
+    out: std::path::PathBuf,
+    app_log: std::path::PathBuf,
+    context: String,
+}
+
+impl BenchRun {
+    fn summary(&self) -> Summary {
+        let text =
+            std::fs::read_to_string(self.out.join("run/summary.json")).expect("summary.json");
+        serde_json::from_str(&text).expect("summary.json parses")
+    }
+}
+
+/// Builds the example app without an address map, runs `hil-runner run SCENARIO --firmware
+/// bench ARGS…` in the rig's namespace and the app as the ESP32 in its own, the two joined by
+/// the serial wire and the veth pair, until the rig ends.
+fn bench_run(lab: &mut Lab, name: &str, scenario: &Path, args: &[&str]) -> BenchRun {
     let bin = binaries().join("hil-runner");
     let build = Command::new(&bin)
         .current_dir(root())
@@ -63,29 +83,23 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
         String::from_utf8_lossy(&build.stderr)
     );
     let app = String::from_utf8(build.stdout).unwrap().trim().to_string();
-    let started = Instant::now();
-    let out = out_dir("bench-netns");
+    let out = out_dir(name);
     let wire = SerialWire::new();
 
     let rig_log = out.join("hil-runner.log");
     let rig_ns = lab.rig.clone();
     let rig = lab.exec(&rig_ns, &bin, &rig_log, |c| {
-        c.args([
-            "run",
-            "fixtures/scenarios/idf-route1.toml",
-            "--firmware",
-            "bench",
-        ])
-        .arg("--set")
-        .arg(format!("bench.serial={}", wire.adapter))
-        // the app connects 2 s after start-up: well within
-        .args(["--set", "bench.wait_s=15"])
-        // the real clock under the suite's load (tests/tests/realtime.rs measures the app
-        // there); the virtual clock is the gate for the figures
-        .args(["--set", "assertions.mean_cross_track_m=0.10"])
-        .arg("--out")
-        .arg(out.join("run"))
-        .arg("-q");
+        c.arg("run")
+            .arg(scenario)
+            .args(["--firmware", "bench"])
+            .arg("--set")
+            .arg(format!("bench.serial={}", wire.adapter))
+            // the app connects 2 s after start-up: well within
+            .args(["--set", "bench.wait_s=15"])
+            .args(args)
+            .arg("--out")
+            .arg(out.join("run"))
+            .arg("-q");
     });
     // The app connects to the Robotat server once, as the field firmware does: the rig must be
     // listening first.
@@ -100,7 +114,6 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
     });
 
     let status = lab.wait(rig, RUN_WITHIN);
-    let run_s = started.elapsed().as_secs_f64();
     let status = status.unwrap_or_else(|| {
         panic!(
             "no end within {RUN_WITHIN:?}\n{}\n{}",
@@ -113,9 +126,46 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
         log("hil-runner", &rig_log),
         log("esp32", &app_log)
     );
-    assert_eq!(status.code(), Some(0), "{context}");
-    let text = std::fs::read_to_string(out.join("run/summary.json")).expect("summary.json");
-    let summary: Summary = serde_json::from_str(&text).expect("summary.json parses");
+    BenchRun {
+        status,
+        out,
+        app_log,
+        context,
+    }
+}
+
+/// The app's own words: it reached the lab server over the pair, with no address map.
+fn assert_app_reached_the_lab(run: &BenchRun) {
+    let app_said = std::fs::read_to_string(&run.app_log).unwrap();
+    assert!(
+        app_said.contains("robotat: connected to 192.168.50.200:1883")
+            && app_said.contains("no address map (CONFIG_HIL_NET_DIRECT)")
+            && !app_said.contains("refused"),
+        "{}",
+        run.context
+    );
+}
+
+#[test]
+fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
+    let test = "the_bench_run_drives_route1_against_the_example_app_in_network_namespaces";
+    let Some(mut lab) = lab_or_skip(test) else {
+        return;
+    };
+    let _turn = realtime_turn::take();
+    let started = Instant::now();
+    let run = bench_run(
+        &mut lab,
+        "bench-netns",
+        &root().join("fixtures/scenarios/idf-route1.toml"),
+        // the real clock under the suite's load (tests/tests/realtime.rs measures the app
+        // there); the virtual clock is the gate for the figures
+        &["--set", "assertions.mean_cross_track_m=0.10"],
+    );
+    let run_s = started.elapsed().as_secs_f64();
+    let context = &run.context;
+    assert_eq!(run.status.code(), Some(0), "{context}");
+    let summary = run.summary();
     assert_eq!(summary.verdict, Verdict::Passed, "{summary:?}\n{context}");
     assert!(summary.completed, "{summary:?}");
     assert_eq!(
@@ -135,18 +185,12 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
     );
     assert!(summary.mocap.replies > 50, "{:?}", summary.mocap);
     assert!(summary.waypoints_sent > 10, "{summary:?}");
-    let trace = std::fs::read_to_string(out.join("run/trace.jsonl")).unwrap();
+    let trace = std::fs::read_to_string(run.out.join("run/trace.jsonl")).unwrap();
     assert!(
         trace.contains("\"telemetry\""),
         "the monitor at 192.168.50.116:8888 heard the app"
     );
-    let app_said = std::fs::read_to_string(&app_log).unwrap();
-    assert!(
-        app_said.contains("robotat: connected to 192.168.50.200:1883")
-            && app_said.contains("no address map (CONFIG_HIL_NET_DIRECT)")
-            && !app_said.contains("refused"),
-        "{context}"
-    );
+    assert_app_reached_the_lab(&run);
     // What crossed the pair, and that nothing else could be crossed.
     for (ns, link) in [(&lab.rig, RIG_LINK), (&lab.esp32, ESP32_LINK)] {
         let (rx, tx) = packets(ns, link);
@@ -171,6 +215,100 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
         "{test}: route 1 driven in {:.1} s of run time; {run_s:.1} s from the rig's start to its end",
         summary.duration_s
     );
+}
+
+/// A fleet of two on the real clock: the bench ESP32 (the app in its namespace) on route 1, and
+/// the host-built reference firmware under `exec:` beside it in the rig's namespace on Avenida
+/// Reforma; one Robotat core answers both, one loop drives both.
+#[test]
+fn a_bench_robot_drives_in_a_fleet_beside_a_host_process() {
+    let test = "a_bench_robot_drives_in_a_fleet_beside_a_host_process";
+    let Some(mut lab) = lab_or_skip(test) else {
+        return;
+    };
+    let _turn = realtime_turn::take();
+    let dir = out_dir("bench-netns-fleet-scenario");
+    let scenario = dir.join("bench-fleet.toml");
+    let routes = root().join("fixtures/routes");
+    std::fs::write(
+        &scenario,
+        format!(
+            r#"seed = 1
+duration = 60.0
+speed = 0.7
+
+[robot]
+edition = "standard"
+report = "reply"
+
+[mocap]
+framing = "object"
+untracked = "freeze"
+
+# the host robot's reference firmware, set up as the app is (field marker offset)
+[firmware]
+marker_offset_rad = 3.2
+controller = "lookahead"
+
+[assertions]
+mean_cross_track_m = 0.10
+completed = true
+max_collisions = 0
+
+[[robots]]
+name = "esp32"
+agent = 125
+# the ESP32's own static address (the example app's ROBOT_IP)
+address = "192.168.50.100"
+route = "{route1}"
+
+[[robots]]
+name = "host"
+agent = 7
+firmware = "exec:{firmware} --quiet"
+route = "{reforma}"
+"#,
+            route1 = routes.join("route1.csv").display(),
+            reforma = routes.join("reforma-west-lane-0.99.csv").display(),
+            firmware = rig_tests::reference_firmware().display(),
+        ),
+    )
+    .unwrap();
+    let run = bench_run(&mut lab, "bench-netns-fleet", &scenario, &[]);
+    let context = &run.context;
+    assert_eq!(run.status.code(), Some(0), "{context}");
+    let summary = run.summary();
+    assert_eq!(summary.verdict, Verdict::Passed, "{summary:?}\n{context}");
+    assert_eq!(summary.clock, "real");
+    let robots: Vec<(&str, &str)> = summary
+        .robots
+        .iter()
+        .map(|r| (r.robot.as_deref().unwrap(), r.firmware.as_str()))
+        .collect();
+    assert_eq!(robots.len(), 2, "{robots:?}");
+    assert_eq!(robots[0], ("esp32", "bench"));
+    assert!(robots[1].1.starts_with("exec:"), "{robots:?}");
+    for r in &summary.robots {
+        let name = r.robot.as_deref().unwrap();
+        assert!(r.completed, "{name}: {r:?}");
+        assert!(
+            r.mocap.replies > 50 && r.serial.commands > 50,
+            "{name}: {:?} {:?}",
+            r.mocap,
+            r.serial
+        );
+    }
+    // each robot's telemetry reached its own monitor: the bench's over the pair, the host's
+    // over loopback from its own address
+    let trace = std::fs::read_to_string(run.out.join("run/trace.jsonl")).unwrap();
+    for name in ["esp32", "host"] {
+        let heard = trace
+            .lines()
+            .filter(|l| l.contains(&format!("\"robot\":\"{name}\"")) && l.contains("\"telemetry\""))
+            .count();
+        assert!(heard > 10, "{name}: {heard} steps with telemetry");
+    }
+    assert_app_reached_the_lab(&run);
 }
 
 /// Why the test cannot make its namespaces here.
