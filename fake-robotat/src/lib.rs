@@ -25,4 +25,4 @@ pub use config::{
 pub use mocap::Observation;
 pub use pose::{Motion, PlanarPose, PoseSource, ScriptedPoses, Trajectory, TrajectoryError};
 pub use robotat::{BodySample, CloseReason, Counters, Outcome, Robotat, Session};
-pub use visibility::{Occluder, Occlusion, Visibility, VisibilityMap};
+pub use visibility::{map_fingerprint, Occluder, Occlusion, Visibility, VisibilityMap};

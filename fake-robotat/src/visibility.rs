@@ -229,6 +229,9 @@ impl Visibility {
         marker: [f64; 3],
         occluders: &[&Occluder],
     ) -> Option<u32> {
+        if occluders.is_empty() {
+            return None;
+        }
         let sight = Sight::new(camera.position, marker);
         occluders
             .iter()
@@ -418,6 +421,21 @@ impl VisibilityMap {
         marker_height_m: f64,
         cell_m: f64,
     ) -> VisibilityMap {
+        let fingerprint = map_fingerprint(cameras, markers, marker_height_m, cell_m);
+        STORED_MAPS
+            .iter()
+            .find(|stored| stored.fingerprint() == Some(fingerprint))
+            .and_then(|stored| Self::from_ascii(cameras, cell_m, stored.cells()))
+            .unwrap_or_else(|| Self::compute_fresh(cameras, markers, marker_height_m, cell_m))
+    }
+
+    /// [`VisibilityMap::compute`] without the stored maps: the heading sweep itself.
+    pub fn compute_fresh(
+        cameras: &CameraLayout,
+        markers: &MarkerLayout,
+        marker_height_m: f64,
+        cell_m: f64,
+    ) -> VisibilityMap {
         let headings: Vec<f64> = (0..MAP_HEADINGS)
             .map(|k| k as f64 * std::f64::consts::TAU / MAP_HEADINGS as f64)
             .collect();
@@ -517,6 +535,36 @@ impl VisibilityMap {
             .sum()
     }
 
+    /// A map of `cameras`' platform in cells of `cell_m` from its text ([`Self::to_ascii`]);
+    /// `None` when the text does not fit that grid.
+    pub fn from_ascii(cameras: &CameraLayout, cell_m: f64, text: &str) -> Option<VisibilityMap> {
+        let (half_x, half_y) = cameras.half_platform();
+        let columns = (2.0 * half_x / cell_m).ceil() as usize;
+        let rows = (2.0 * half_y / cell_m).ceil() as usize;
+        let lines: Vec<&str> = text.lines().collect();
+        if lines.len() != rows || lines.iter().any(|l| l.len() != columns) {
+            return None;
+        }
+        let mut tracked = Vec::with_capacity(columns * rows);
+        for line in lines.iter().rev() {
+            for c in line.chars() {
+                tracked.push(match c {
+                    '.' => true,
+                    '#' => false,
+                    _ => return None,
+                });
+            }
+        }
+        Some(VisibilityMap {
+            cell_m,
+            columns,
+            rows,
+            half_x,
+            half_y,
+            tracked,
+        })
+    }
+
     /// The map as text: one line per row, top (y = +half) first; `.` tracked, `#` dead.
     pub fn to_ascii(&self) -> String {
         let mut out = String::with_capacity((self.columns + 1) * self.rows);
@@ -532,4 +580,60 @@ impl VisibilityMap {
         }
         out
     }
+}
+
+/// A map computed once and kept as text in `fixtures/visibility/` (the heading sweep costs
+/// ~0.1 s, and every run's route.svg and report shade the dead zones): a first line
+/// `# fingerprint HEX` of its inputs ([`map_fingerprint`]), then [`VisibilityMap::to_ascii`].
+/// The test `the_stored_maps_are_what_the_model_computes` (tests/visibility.rs) recomputes
+/// each and writes `NAME.txt.new` when the model has moved away from it.
+struct StoredMap {
+    text: &'static str,
+}
+
+impl StoredMap {
+    /// The fingerprint on its first line.
+    fn fingerprint(&self) -> Option<u64> {
+        let first = self.text.lines().next()?;
+        u64::from_str_radix(first.strip_prefix("# fingerprint ")?, 16).ok()
+    }
+
+    /// The cells, after the first line.
+    fn cells(&self) -> &'static str {
+        self.text.split_once('\n').map_or("", |(_, cells)| cells)
+    }
+}
+
+/// The stored maps: the built-in cameras, both standard marker layouts at the default marker
+/// height, in 10 cm cells (the runs' dead zones) and 5 cm cells (`hil-runner map`).
+const STORED_MAPS: [StoredMap; 4] = [
+    StoredMap {
+        text: include_str!("../../fixtures/visibility/builtin-4-markers-10cm.txt"),
+    },
+    StoredMap {
+        text: include_str!("../../fixtures/visibility/builtin-3-markers-10cm.txt"),
+    },
+    StoredMap {
+        text: include_str!("../../fixtures/visibility/builtin-4-markers-5cm.txt"),
+    },
+    StoredMap {
+        text: include_str!("../../fixtures/visibility/builtin-3-markers-5cm.txt"),
+    },
+];
+
+/// The inputs of a map, hashed (FNV-1a over their debug text, stable across builds): the
+/// cameras, the marker positions and height, the cell size and the headings swept.
+pub fn map_fingerprint(
+    cameras: &CameraLayout,
+    markers: &MarkerLayout,
+    marker_height_m: f64,
+    cell_m: f64,
+) -> u64 {
+    let text = format!(
+        "{cameras:?}|{:?}|{marker_height_m:?}|{cell_m:?}|{MAP_HEADINGS}",
+        markers.positions()
+    );
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |hash, byte| {
+        (hash ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3)
+    })
 }

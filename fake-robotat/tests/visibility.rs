@@ -2,7 +2,7 @@
 //! platform, and the fourth marker shrinks them.
 
 use fake_robotat::{
-    AgentConfig, CameraLayout, MarkerLayout, PlanarPose, Visibility, VisibilityMap,
+    map_fingerprint, AgentConfig, CameraLayout, MarkerLayout, PlanarPose, Visibility, VisibilityMap,
 };
 
 const CELL_M: f64 = 0.05;
@@ -163,4 +163,60 @@ fn a_map_at_one_heading_is_tracked_wherever_the_every_heading_map_is() {
         assert!(every.cells().zip(one.cells()).all(|(e, o)| !e.2 || o.2));
         assert!(one.dead_area_m2() < every.dead_area_m2());
     }
+}
+
+/// The maps kept in fixtures/visibility/ are what the camera model computes today, and
+/// `compute` gives them: a change to the model (a camera, the mast, the marker rules) shows
+/// here first. When one differs, the fresh map is written beside it as `NAME.txt.new`:
+/// review it (`diff`), then move it over the old one.
+#[test]
+fn the_stored_maps_are_what_the_model_computes() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/visibility");
+    let cameras = CameraLayout::builtin();
+    let height = AgentConfig::default().marker_height_m;
+    let mut stale = Vec::new();
+    for (name, markers, cell_m) in [
+        ("builtin-4-markers-10cm", MarkerLayout::Four, 0.1),
+        ("builtin-3-markers-10cm", MarkerLayout::Three, 0.1),
+        ("builtin-4-markers-5cm", MarkerLayout::Four, 0.05),
+        ("builtin-3-markers-5cm", MarkerLayout::Three, 0.05),
+    ] {
+        let fresh = VisibilityMap::compute_fresh(&cameras, &markers, height, cell_m);
+        let text = format!(
+            "# fingerprint {:016x}\n{}",
+            map_fingerprint(&cameras, &markers, height, cell_m),
+            fresh.to_ascii()
+        );
+        let path = dir.join(format!("{name}.txt"));
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            std::fs::write(dir.join(format!("{name}.txt.new")), &text).unwrap();
+            stale.push(name);
+            continue;
+        }
+        assert_eq!(
+            VisibilityMap::compute(&cameras, &markers, height, cell_m),
+            fresh,
+            "{name}: the stored map is the one computed"
+        );
+    }
+    assert!(
+        stale.is_empty(),
+        "stored maps out of date: {stale:?} (fresh ones written beside them as .txt.new)"
+    );
+}
+
+#[test]
+fn a_map_of_other_inputs_is_computed_not_stored() {
+    let cameras = CameraLayout::builtin();
+    let lower = VisibilityMap::compute(&cameras, &MarkerLayout::Four, 0.045, 0.1);
+    assert_eq!(
+        lower,
+        VisibilityMap::compute_fresh(&cameras, &MarkerLayout::Four, 0.045, 0.1)
+    );
+    assert_ne!(
+        map_fingerprint(&cameras, &MarkerLayout::Four, 0.045, 0.1),
+        map_fingerprint(&cameras, &MarkerLayout::Four, 0.06, 0.1),
+        "another marker height is another map"
+    );
+    assert!(VisibilityMap::from_ascii(&cameras, 0.1, "..#\n").is_none());
 }
