@@ -7,103 +7,20 @@
 //! Without Chromium (scripts/setup installs it) the tests say so and skip,
 //! except under CI (`CI` set), where that is a failure.
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{self, Receiver};
+use std::process::{Command, Stdio};
+use std::sync::mpsc::Receiver;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use base64::Engine;
 use serde_json::{json, Value};
 
-const CHROMIUM: &str = "/usr/bin/chromium";
-const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+mod common;
+use common::browser::{browser_available, lines_of, wait_line, Browser, Process};
+use common::{root, scratch};
 
 /// One browser at a time: two cores, and the real-clock run keeps time.
 static BROWSER: Mutex<()> = Mutex::new(());
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// `target/view-screenshots/`, from the test executable's path (`target/debug/deps/…`).
-fn screenshots() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let target = exe.ancestors().nth(3).unwrap().to_path_buf();
-    let dir = target.join("view-screenshots");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Whether a browser is here; under CI its absence fails the test.
-fn browser_available() -> bool {
-    if Path::new(CHROMIUM).exists() && Path::new(CHROMEDRIVER).exists() {
-        return true;
-    }
-    let message = format!(
-        "no {CHROMIUM} or {CHROMEDRIVER}: run scripts/setup (installs Debian's chromium and chromium-driver)"
-    );
-    assert!(std::env::var_os("CI").is_none(), "{message}");
-    eprintln!("SKIPPED: {message}");
-    false
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-/// A child killed (by its own pid) when dropped.
-struct Process(Child);
-
-impl Drop for Process {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// The lines a child prints on stdout, as they come.
-fn lines_of(child: &mut Child) -> Receiver<String> {
-    let out = child.stdout.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(out).lines().map_while(Result::ok) {
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
-    rx
-}
-
-/// Waits for the line starting with `prefix`; fails with what came instead.
-fn wait_line(rx: &Receiver<String>, prefix: &str, limit: Duration) -> String {
-    let start = Instant::now();
-    let mut seen = Vec::new();
-    while let Some(left) = limit.checked_sub(start.elapsed()) {
-        match rx.recv_timeout(left) {
-            Ok(line) if line.starts_with(prefix) => return line,
-            Ok(line) => seen.push(line),
-            Err(_) => break,
-        }
-    }
-    panic!("no `{prefix}` line within {limit:?}; got {seen:#?}");
-}
 
 /// The `host:port` of the live view a run announces (`view on http://…/`) within 20 s.
 fn view_address(lines: &Receiver<String>) -> String {
@@ -112,137 +29,6 @@ fn view_address(lines: &Receiver<String>) -> String {
         .trim_start_matches("view on http://")
         .trim_end_matches('/')
         .to_string()
-}
-
-/// A headless Chromium session over WebDriver.
-struct Browser {
-    base: String,
-    session: String,
-    _driver: Process,
-    _profile: PathBuf,
-}
-
-impl Browser {
-    fn start(name: &str) -> Browser {
-        let port = free_port();
-        let mut driver = Command::new(CHROMEDRIVER)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("starting chromedriver");
-        let lines = lines_of(&mut driver);
-        let driver = Process(driver);
-        wait_line(&lines, "ChromeDriver was started", Duration::from_secs(10));
-        let base = format!("http://127.0.0.1:{port}");
-        let profile = scratch(&format!("chromium-profile-{name}"));
-        let args = [
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--disable-dev-shm-usage",
-            "--window-size=1500,1000",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .chain([format!("--user-data-dir={}", profile.display())])
-        .collect::<Vec<_>>();
-        let caps = json!({"capabilities": {"alwaysMatch": {
-            "browserName": "chrome",
-            "goog:chromeOptions": {"binary": CHROMIUM, "args": args}
-        }}});
-        let reply: Value = ureq::post(&format!("{base}/session"))
-            .timeout(Duration::from_secs(30))
-            .send_json(caps)
-            .expect("new WebDriver session")
-            .into_json()
-            .unwrap();
-        let session = reply["value"]["sessionId"]
-            .as_str()
-            .unwrap_or_else(|| panic!("no session: {reply}"))
-            .to_string();
-        Browser {
-            base,
-            session,
-            _driver: driver,
-            _profile: profile,
-        }
-    }
-
-    fn post(&self, path: &str, body: Value) -> Value {
-        let url = format!("{}/session/{}/{path}", self.base, self.session);
-        match ureq::post(&url)
-            .timeout(Duration::from_secs(20))
-            .send_json(body)
-        {
-            Ok(r) => r.into_json::<Value>().unwrap()["value"].clone(),
-            Err(ureq::Error::Status(code, r)) => {
-                panic!("{path}: {code} {}", r.into_string().unwrap_or_default())
-            }
-            Err(e) => panic!("{path}: {e}"),
-        }
-    }
-
-    fn open(&self, url: &str) {
-        self.post("url", json!({ "url": url }));
-    }
-
-    /// Runs `script` (a function body) in the page and returns its value.
-    fn js(&self, script: &str) -> Value {
-        self.post("execute/sync", json!({ "script": script, "args": [] }))
-    }
-
-    /// Polls `script` until it returns something truthy (not null, false, "" or 0).
-    fn wait_for(&self, what: &str, script: &str, limit: Duration) -> Value {
-        let start = Instant::now();
-        loop {
-            let v = self.js(script);
-            let truthy = match &v {
-                Value::Null => false,
-                Value::Bool(b) => *b,
-                Value::String(s) => !s.is_empty(),
-                Value::Number(n) => n.as_f64() != Some(0.0),
-                _ => true,
-            };
-            if truthy {
-                return v;
-            }
-            assert!(
-                start.elapsed() < limit,
-                "{what}: not within {limit:?} (last {v})"
-            );
-            std::thread::sleep(Duration::from_millis(50));
-        }
-    }
-
-    fn screenshot(&self, name: &str) -> PathBuf {
-        let url = format!("{}/session/{}/screenshot", self.base, self.session);
-        let v: Value = ureq::get(&url)
-            .timeout(Duration::from_secs(20))
-            .call()
-            .unwrap()
-            .into_json()
-            .unwrap();
-        let png = base64::engine::general_purpose::STANDARD
-            .decode(v["value"].as_str().unwrap())
-            .unwrap();
-        assert!(png.starts_with(b"\x89PNG"), "a PNG");
-        let path = screenshots().join(name);
-        std::fs::write(&path, png).unwrap();
-        path
-    }
-}
-
-impl Drop for Browser {
-    fn drop(&mut self) {
-        let url = format!("{}/session/{}", self.base, self.session);
-        let _ = ureq::delete(&url).timeout(Duration::from_secs(5)).call();
-    }
 }
 
 fn hil_runner() -> Command {

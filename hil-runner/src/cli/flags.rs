@@ -20,6 +20,8 @@ pub(super) const VIEW_SPEED: FlagRange = closed("--view-speed", 0.01, 10_000.0, 
 pub(super) const JOBS: FlagRange = closed("--jobs", 1.0, 256.0, "");
 /// `run --seeds A..B|S,S,…`: how many seeds one sweep runs (per scenario).
 pub(super) const SEEDS: FlagRange = closed("--seeds", 1.0, 100_000.0, "");
+/// `compare --repeat N`: runs of each firmware on the real clock.
+pub(super) const REPEAT: FlagRange = closed("--repeat", 1.0, 100.0, "");
 /// `search --budget N`: runs to try.
 pub(super) const BUDGET: FlagRange = closed("--budget", 1.0, 10_000_000.0, "");
 /// `search --time S`: wall time to search for.

@@ -1,12 +1,13 @@
 //! The command line: `run` a scenario (`--view` to watch it in a browser),
 //! `view` a recorded run, `search` fault plans for one that breaks a firmware, `merge` the
-//! shards of a run or a search,
+//! shards of a run or a search, `compare` one scenario across firmwares and clocks,
 //! plan a `route`, draw the `map`, `idf build` an ESP-IDF app for the host and
 //! `bench check` the bench set-up. Exit codes: 0 all assertions hold, 1 an
 //! assertion failed (`search`: a failure found), 2 usage or config error, 3 the
 //! firmware crashed or hung (`bench check`: 0 every step passed, 1 one failed,
 //! 2 usage or config error; `merge`: 0 merged, 1 a shard missing, duplicated or
-//! unfinished, 2 usage error).
+//! unfinished, 2 usage error; `compare`: 0 all agree, 1 verdicts disagree or a figure
+//! differs, 2 usage or config error, 3 every firmware crashed or hung).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -17,6 +18,7 @@ use track::Point;
 
 mod bench;
 mod ci;
+mod compare;
 mod flags;
 mod idf;
 mod jobs;
@@ -29,6 +31,7 @@ mod search;
 mod view;
 
 use bench::{bench_check, BenchCommand};
+use compare::{compare, CompareArgs};
 use idf::{idf_build, IdfCommand};
 use map::map;
 use merge::{merge, MergeArgs};
@@ -103,6 +106,9 @@ enum Command {
     /// Merges the `--out` directories of a sharded `run` or `search` (`--shard I/N`) into
     /// OUT_DIR: junit.xml and runs.json, or search.jsonl, summary.json, runs.json, minimal.toml.
     Merge(MergeArgs),
+    /// Runs one scenario and seed on every firmware × clock (`--repeat N` on the real clock)
+    /// into DIR/runs/ and compares them: DIR/compare.json, DIR/compare.html.
+    Compare(CompareArgs),
 }
 
 /// Where the view listens unless told: loopback.
@@ -155,6 +161,7 @@ pub fn main() -> i32 {
         } => idf_build(dir, set_config),
         Command::Search(args) => search(args),
         Command::Merge(args) => merge(args),
+        Command::Compare(args) => compare(args),
         Command::Bench {
             command:
                 BenchCommand::Check {

@@ -14,10 +14,12 @@
 //! - what a run records and concludes: [`trace`], [`step_events`], [`recorder`],
 //!   [`verdict`], [`failure`] (how a firmware failed), [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
 //!   expectations checked against them);
-//! - what a search draws from: [`search_space`]; how a run or a search is split: [`shard`].
+//! - what a search draws from: [`search_space`]; how a run or a search is split: [`shard`];
+//!   runs of one scenario on several firmwares and clocks compared: [`compare`].
 
 pub mod bodies;
 pub mod builtin;
+pub mod compare;
 pub mod console;
 pub mod failure;
 pub mod feeder;

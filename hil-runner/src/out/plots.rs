@@ -51,8 +51,9 @@ pub struct RoutePlot<'a> {
     pub contacts: Vec<Point>,
 }
 
-/// The other robots' colours: Okabe and Ito's palette, safe for colour-blind readers.
-const ROBOT_COLOURS: [&str; 7] = [
+/// The other robots' colours (and `compare`'s runs'): Okabe and Ito's palette, safe for
+/// colour-blind readers.
+pub const ROBOT_COLOURS: [&str; 7] = [
     "#0072b2", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#d55e00", "#000000",
 ];
 

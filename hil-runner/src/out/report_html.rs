@@ -30,7 +30,7 @@ pub struct RunReport<'a> {
 }
 
 /// An SVG document as an inline element: without its XML declaration.
-fn inline_svg(svg: &str) -> &str {
+pub fn inline_svg(svg: &str) -> &str {
     let s = svg.trim_start();
     match (s.starts_with("<?xml"), s.find("?>")) {
         (true, Some(end)) => s[end + 2..].trim_start(),

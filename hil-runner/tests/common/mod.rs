@@ -1,6 +1,8 @@
 //! Shared by hil-runner's CLI tests: the repository root, a fresh scratch directory, and
-//! running the built `hil-runner` binary from the root.
+//! running the built `hil-runner` binary from the root; [`browser`]: headless Chromium.
 #![allow(dead_code)]
+
+pub mod browser;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
