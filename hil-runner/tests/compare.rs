@@ -66,9 +66,15 @@ fn the_reference_firmware_against_the_example_app_disagrees_and_says_where_they_
     // route 1's limits (max 0.10 m) are the reference firmware's: the app's 0.18 m fails them
     assert_eq!(code, Some(1), "{text}");
     assert_eq!(c["exit_code"], 1);
-    assert_eq!(labels(&c), ["reference-virtual", "idf-robotat-idf-app-virtual"]);
+    assert_eq!(
+        labels(&c),
+        ["reference-virtual", "idf-robotat-idf-app-virtual"]
+    );
     assert_eq!(c["reference"], "reference-virtual");
-    assert_eq!((c["scenario"].as_str(), c["seed"].as_u64()), (Some("route1"), Some(1)));
+    assert_eq!(
+        (c["scenario"].as_str(), c["seed"].as_u64()),
+        (Some("route1"), Some(1))
+    );
     let runs = c["runs"].as_array().unwrap();
     for run in runs {
         let dir = out.join("runs").join(run["label"].as_str().unwrap());
@@ -104,12 +110,20 @@ fn the_reference_firmware_against_the_example_app_disagrees_and_says_where_they_
             "{side}: the wheel commands around the parting"
         );
         assert!(
-            records.iter().any(|r| r.get("mocap").is_some() || r.get("odometry").is_some()),
+            records
+                .iter()
+                .any(|r| r.get("mocap").is_some() || r.get("odometry").is_some()),
             "{side}: what the firmware saw"
         );
     }
-    assert!(text.contains("compare: 2 runs: verdicts disagree"), "{text}");
-    assert!(text.contains("compare: run 2/2: idf-robotat-idf-app-virtual"), "{text}");
+    assert!(
+        text.contains("compare: 2 runs: verdicts disagree"),
+        "{text}"
+    );
+    assert!(
+        text.contains("compare: run 2/2: idf-robotat-idf-app-virtual"),
+        "{text}"
+    );
 
     let html = std::fs::read_to_string(out.join("compare.html")).unwrap();
     for outside in ["src=\"http", "href=\"http", "<link", "<script src", "url("] {
@@ -131,13 +145,20 @@ fn the_reference_firmware_against_the_example_app_disagrees_and_says_where_they_
         "return [...document.querySelectorAll('#figures tr:first-child th.run')]\
          .map(th => document.querySelectorAll(`#map svg path[stroke=\"${th.dataset.colour}\"]`).length);",
     );
-    assert_eq!(colours, serde_json::json!([1, 1]), "one path per run on the map");
+    assert_eq!(
+        colours,
+        serde_json::json!([1, 1]),
+        "one path per run on the map"
+    );
     let marked = browser.js(
         "return document.querySelector('#figures tr[data-figure=cross_track_max_m] td.differs') !== null;",
     );
     assert_eq!(marked, true, "the differing cell is marked");
     let parting = browser.js("return document.querySelectorAll('#parting-run li').length;");
-    assert!(parting.as_u64().unwrap() > 0, "the records around the parting");
+    assert!(
+        parting.as_u64().unwrap() > 0,
+        "the records around the parting"
+    );
     let errors = browser.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:?}");
     browser.screenshot("compare.png");
@@ -163,16 +184,26 @@ fn the_same_firmware_twice_agrees_and_never_parts() {
     assert_eq!(code, Some(0), "{text}");
     assert_eq!(labels(&c), ["reference-virtual", "reference-2-virtual"]);
     assert_eq!(c["seed"], 3);
-    assert_eq!((c["verdicts_agree"].as_bool(), c["figures_agree"].as_bool()), (Some(true), Some(true)));
+    assert_eq!(
+        (c["verdicts_agree"].as_bool(), c["figures_agree"].as_bool()),
+        (Some(true), Some(true))
+    );
     assert_eq!(c["parting"], Value::Null);
     for f in c["figures"].as_array().unwrap() {
-        assert_eq!(f["values"][0], f["values"][1], "deterministic: {}", f["name"]);
+        assert_eq!(
+            f["values"][0], f["values"][1],
+            "deterministic: {}",
+            f["name"]
+        );
     }
     let summary: Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("runs/reference-2-virtual/summary.json")).unwrap(),
     )
     .unwrap();
-    assert_eq!(summary["overrides"], serde_json::json!(["speed=0.5", "seed=3"]));
+    assert_eq!(
+        summary["overrides"],
+        serde_json::json!(["speed=0.5", "seed=3"])
+    );
     // a second compare into the same directory is allowed (its own files)
     let (again, text, _) = compare(
         &[
@@ -220,7 +251,12 @@ fn the_real_clocks_repeats_are_runs_of_their_own_and_their_spread_is_reported() 
     let series = max["series"].as_array().unwrap();
     assert_eq!(series.len(), 2, "the virtual series and the real one");
     assert_eq!(series[1]["series"], "reference-real");
-    let values: Vec<f64> = max["values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let values: Vec<f64> = max["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     let (lo, hi) = (values[1].min(values[2]), values[1].max(values[2]));
     assert_eq!(series[1]["min"].as_f64(), Some(lo));
     assert_eq!(series[1]["max"].as_f64(), Some(hi));
@@ -236,38 +272,111 @@ fn usage_errors_exit_2_with_a_message() {
     let out = dir.join("out").display().to_string();
     let scenario = "fixtures/scenarios/route1.toml";
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec![scenario, "--firmware", "reference", "--firmware", "reference"], "--out"),
+        (
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--firmware",
+                "reference",
+            ],
+            "--out",
+        ),
         (vec![scenario, "--out", &out], "--firmware"),
         (
             vec![scenario, "--firmware", "reference", "--out", &out],
             "nothing to compare",
         ),
         (
-            vec![scenario, "--firmware", "reference", "--repeat", "3", "--out", &out],
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--repeat",
+                "3",
+                "--out",
+                &out,
+            ],
             "nothing to compare",
         ),
         (
-            vec![scenario, "--firmware", "reference", "--clock", "real", "--repeat", "0", "--out", &out],
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--clock",
+                "real",
+                "--repeat",
+                "0",
+                "--out",
+                &out,
+            ],
             "from 1 to 100",
         ),
         (
-            vec![scenario, "--firmware", "reference", "--clock", "sundial", "--out", &out],
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--clock",
+                "sundial",
+                "--out",
+                &out,
+            ],
             "unknown clock",
         ),
         (
-            vec![scenario, "--firmware", "reference", "--clock", "virtual", "--clock", "virtual", "--out", &out],
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--clock",
+                "virtual",
+                "--clock",
+                "virtual",
+                "--out",
+                &out,
+            ],
             "given twice",
         ),
         (
-            vec![scenario, "--firmware", "reference", "--firmware", "exec:true", "--clock", "virtual", "--out", &out],
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--firmware",
+                "exec:true",
+                "--clock",
+                "virtual",
+                "--out",
+                &out,
+            ],
             "real clock only",
         ),
         (
-            vec!["fixtures/scenarios/no-such.toml", "--firmware", "reference", "--firmware", "reference", "--out", &out],
+            vec![
+                "fixtures/scenarios/no-such.toml",
+                "--firmware",
+                "reference",
+                "--firmware",
+                "reference",
+                "--out",
+                &out,
+            ],
             "no-such.toml",
         ),
         (
-            vec![scenario, "--firmware", "reference", "--firmware", "reference", "--set", "speed=fast", "--out", &out],
+            vec![
+                scenario,
+                "--firmware",
+                "reference",
+                "--firmware",
+                "reference",
+                "--set",
+                "speed=fast",
+                "--out",
+                &out,
+            ],
             "speed",
         ),
         (

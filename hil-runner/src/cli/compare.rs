@@ -70,7 +70,10 @@ pub(super) fn compare(args: CompareArgs) -> Result<i32, String> {
     for p in &planned {
         check_out_dir(&p.dir, RUN_FILES, "--out")?;
     }
-    if args.repeat > 1 && planned.iter().any(|p| p.scenario.effective_clock() == ClockKind::Virtual)
+    if args.repeat > 1
+        && planned
+            .iter()
+            .any(|p| p.scenario.effective_clock() == ClockKind::Virtual)
     {
         progress("note: the virtual clock is deterministic: its runs run once (--repeat is the real clock's)");
     }
@@ -159,8 +162,8 @@ pub(super) fn compare(args: CompareArgs) -> Result<i32, String> {
     ));
     if let Some(p) = &comparison.parting {
         say(format!(
-            "  {} parts from {} at t = {:.3} s ({:.3} m apart)",
-            p.run, p.reference_run, p.t_s, p.distance_m
+            "  {} parts from {} {:.3} s after the first waypoint (its t = {:.3} s): {:.3} m apart",
+            p.run, p.reference_run, p.since_start_s, p.t_s, p.distance_m
         ));
     }
     say(format!(

@@ -49,8 +49,8 @@ pub struct Comparison {
     /// No figure differs beyond its tolerance.
     pub figures_agree: bool,
     pub parting_threshold_m: f64,
-    /// The earliest instant a run's true position parted from the reference run's by more
-    /// than [`PARTING_THRESHOLD_M`]; absent when no run did.
+    /// The earliest (since the first waypoint fed) a run's true position parted from the
+    /// reference run's by more than [`PARTING_THRESHOLD_M`]; absent when no run did.
     pub parting: Option<Parting>,
     /// 0 all agree, 1 verdicts disagree or a figure differs, 3 every run's firmware crashed or
     /// hung (nothing was driven to compare).
@@ -70,8 +70,8 @@ pub struct ComparedRun {
     pub cause: String,
     /// Why the firmware stopped, when it crashed or hung.
     pub firmware_failure: Option<String>,
-    /// When its true position first parted from the reference run's (absent: never, or it
-    /// is the reference run).
+    /// When its true position first parted from the reference run's, in its own run time
+    /// (absent: never, or it is the reference run).
     pub parted_at_s: Option<f64>,
 }
 
@@ -111,7 +111,11 @@ pub struct Parting {
     /// The run that parted from the reference run.
     pub run: String,
     pub reference_run: String,
+    /// The instant in the run's own time, in the reference run's, and since the first
+    /// waypoint fed (the same in both: the runs are compared at equal times since then).
     pub t_s: f64,
+    pub reference_t_s: f64,
+    pub since_start_s: f64,
     pub distance_m: f64,
     /// True poses `[x, y, θ]` then: the run's, and the reference run's at the same instant
     /// (interpolated between its samples).
@@ -233,7 +237,9 @@ pub fn compare(runs: &[RunToCompare]) -> Option<Comparison> {
                 .map(|p| p.t_s),
         })
         .collect();
-    let verdicts_agree = runs.iter().all(|r| r.summary.verdict == reference.summary.verdict);
+    let verdicts_agree = runs
+        .iter()
+        .all(|r| r.summary.verdict == reference.summary.verdict);
     let figures_agree = figures.iter().all(|f| !f.differs);
     let all_failed = runs
         .iter()
@@ -255,7 +261,7 @@ pub fn compare(runs: &[RunToCompare]) -> Option<Comparison> {
         parting: partings
             .into_iter()
             .flatten()
-            .min_by(|a, b| a.t_s.total_cmp(&b.t_s)),
+            .min_by(|a, b| a.since_start_s.total_cmp(&b.since_start_s)),
         exit_code,
     })
 }
@@ -290,11 +296,15 @@ fn compare_figure(f: &Figure, runs: &[RunToCompare], series: &[String]) -> Figur
         .map(|name| {
             let these = of(name);
             let own = range(&these);
-            let present = |v: &[Option<f64>]| (v.iter().all(Option::is_some), v.iter().any(Option::is_some));
+            let present =
+                |v: &[Option<f64>]| (v.iter().all(Option::is_some), v.iter().any(Option::is_some));
             let (gap, differs) = match (own, reference_range) {
                 (Some((lo, hi)), Some((rlo, rhi))) => {
                     let gap = (lo - rhi).max(rlo - hi).max(0.0);
-                    (Some(gap), gap > tolerance || present(&these) != present(&reference))
+                    (
+                        Some(gap),
+                        gap > tolerance || present(&these) != present(&reference),
+                    )
                 }
                 (None, None) => (None, false),
                 _ => (None, true),
@@ -329,26 +339,41 @@ fn range(values: &[Option<f64>]) -> Option<(f64, f64)> {
 }
 
 /// The first step of `run` (inside the reference run's time span) whose true position is
-/// more than [`PARTING_THRESHOLD_M`] from the reference run's at the same instant.
+/// more than [`PARTING_THRESHOLD_M`] from the reference run's at the same time since the
+/// first waypoint fed (a firmware that connects later starts the route later).
 fn parting(reference: &RunToCompare, run: &RunToCompare) -> Option<Parting> {
     let (first, last) = (reference.trace.first()?.t, reference.trace.last()?.t);
-    run.trace
-        .iter()
-        .filter(|s| s.t >= first && s.t <= last)
-        .find_map(|s| {
-            let at = pose_at(reference.trace, s.t);
-            let distance = (s.pose[0] - at[0]).hypot(s.pose[1] - at[1]);
-            (distance > PARTING_THRESHOLD_M).then(|| Parting {
-                run: run.label.clone(),
-                reference_run: reference.label.clone(),
-                t_s: s.t,
-                distance_m: distance,
-                pose: s.pose,
-                reference_pose: at,
-                records: records_around(run.trace, s.t),
-                reference_records: records_around(reference.trace, s.t),
-            })
+    let (start, reference_start) = (route_start(run.trace), route_start(reference.trace));
+    run.trace.iter().find_map(|s| {
+        let since_start = s.t - start;
+        let reference_t = reference_start + since_start;
+        if reference_t < first || reference_t > last {
+            return None;
+        }
+        let at = pose_at(reference.trace, reference_t);
+        let distance = (s.pose[0] - at[0]).hypot(s.pose[1] - at[1]);
+        (distance > PARTING_THRESHOLD_M).then(|| Parting {
+            run: run.label.clone(),
+            reference_run: reference.label.clone(),
+            t_s: s.t,
+            reference_t_s: reference_t,
+            since_start_s: since_start,
+            distance_m: distance,
+            pose: s.pose,
+            reference_pose: at,
+            records: records_around(run.trace, s.t),
+            reference_records: records_around(reference.trace, reference_t),
         })
+    })
+}
+
+/// When a run's route began: its first waypoint fed, else its first step.
+fn route_start(trace: &[TraceStep]) -> f64 {
+    trace
+        .iter()
+        .find(|s| s.waypoint.is_some())
+        .or(trace.first())
+        .map_or(0.0, |s| s.t)
 }
 
 /// The true pose at `t` of a trace that spans it: positions interpolated between the steps
@@ -582,6 +607,41 @@ mod tests {
         assert!(p.records.iter().all(|r| r.wheel.is_some()));
         assert!(p.records.windows(2).all(|w| w[0].t < w[1].t));
         assert_eq!(p.reference_records.len(), 10);
+    }
+
+    #[test]
+    fn runs_are_aligned_on_their_first_waypoint() {
+        let s = summary(Verdict::Passed, 0.04, 0.02);
+        let mut reference = straight(10.0, 0.0);
+        reference[0].waypoint = Some([0.0, 0.0]);
+        // the same path started 2 s later: parked at the start until then
+        let mut late = vec![TraceStep {
+            t: 0.0,
+            ..TraceStep::default()
+        }];
+        late.extend(straight(10.0, 0.0).into_iter().map(|mut step| {
+            step.t += 2.0;
+            step
+        }));
+        late[1].waypoint = Some([0.0, 0.0]);
+        let runs = [
+            run("ref", "ref", ClockKind::Virtual, &s, &reference),
+            run("late", "late", ClockKind::Virtual, &s, &late),
+        ];
+        assert_eq!(compare(&runs).unwrap().parting, None);
+        // without the alignment it would part at once: bend the late run off at 3 s (1 s
+        // after its start) and the parting is at 1.26 s since the start in both runs' terms
+        let mut bent = late.clone();
+        for step in bent.iter_mut().filter(|step| step.t > 3.0) {
+            step.pose[1] = (step.t - 3.0) * 0.2;
+        }
+        let runs = [
+            run("ref", "ref", ClockKind::Virtual, &s, &reference),
+            run("bent", "bent", ClockKind::Virtual, &s, &bent),
+        ];
+        let p = compare(&runs).unwrap().parting.expect("parts");
+        assert!((p.since_start_s - 1.26).abs() < 1e-9, "{p:?}");
+        assert!((p.t_s - 3.26).abs() < 1e-9 && (p.reference_t_s - 1.26).abs() < 1e-9);
     }
 
     #[test]

@@ -52,7 +52,8 @@ pub fn compare_html(page: &ComparePage) -> String {
         .filter(|f| f.differs)
         .map(|f| f.name.as_str())
         .collect();
-    let _ = writeln!(
+    let _ =
+        writeln!(
         h,
         "<div id=\"outcome\" class=\"verdict {}\" data-exit=\"{}\">verdicts {}; {}</div></header>",
         if c.exit_code == 0 { "ok" } else { "bad" },
@@ -195,13 +196,16 @@ fn parting_section(h: &mut String, c: &Comparison) {
     };
     let _ = write!(
         h,
-        "<p id=\"parting-at\" data-t=\"{}\"><code>{}</code> parts from <code>{}</code> at t = {:.3} s: \
-         {:.3} m apart (threshold {:.2} m), at ({:.3}, {:.3}) against ({:.3}, {:.3}).</p>\
+        "<p id=\"parting-at\" data-t=\"{}\"><code>{}</code> parts from <code>{}</code> {:.3} s after \
+         the first waypoint (its t = {:.3} s, the reference run's t = {:.3} s): {:.3} m apart \
+         (threshold {:.2} m), at ({:.3}, {:.3}) against ({:.3}, {:.3}).</p>\
          <div class=\"sides\">",
         p.t_s,
         escape_xml(&p.run),
         escape_xml(&p.reference_run),
+        p.since_start_s,
         p.t_s,
+        p.reference_t_s,
         p.distance_m,
         c.parting_threshold_m,
         p.pose[0],
@@ -209,7 +213,12 @@ fn parting_section(h: &mut String, c: &Comparison) {
         p.reference_pose[0],
         p.reference_pose[1]
     );
-    records(h, "parting-reference", &p.reference_run, &p.reference_records);
+    records(
+        h,
+        "parting-reference",
+        &p.reference_run,
+        &p.reference_records,
+    );
     records(h, "parting-run", &p.run, &p.records);
     h.push_str("</div></section>\n");
 }

@@ -16,7 +16,6 @@ use super::scratch;
 pub const CHROMIUM: &str = "/usr/bin/chromium";
 pub const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
 
-
 /// `target/view-screenshots/`, from the test executable's path (`target/debug/deps/…`).
 pub fn screenshots() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
