@@ -541,7 +541,7 @@ mod tests {
             (max.series[1].min, max.series[1].max),
             (Some(0.110), Some(0.140))
         );
-        assert_eq!(max.series[1].gap, Some(0.010));
+        assert!((max.series[1].gap.unwrap() - 0.010).abs() < 1e-12);
     }
 
     #[test]
