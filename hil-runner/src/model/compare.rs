@@ -80,7 +80,7 @@ pub struct ComparedRun {
 pub struct FigureComparison {
     pub name: String,
     pub unit: String,
-    /// The tolerance: `abs + rel × |the reference series' largest value|`.
+    /// The tolerance before noise: `abs + rel × |the reference series' largest value|`.
     pub abs: f64,
     pub rel: f64,
     /// Each run's value, in the order of `runs` (absent: the run has no such figure).
@@ -99,6 +99,8 @@ pub struct SeriesSpread {
     pub max: Option<f64>,
     /// How far its range lies from the reference series' (0 when they overlap).
     pub gap: Option<f64>,
+    /// The figure's `abs + rel × |the reference series' largest value|`, widened by the
+    /// spread (max − min) of this series and of the reference series: their repeats' noise.
     pub tolerance: f64,
     /// The gap is beyond the tolerance, or the figure is present in one series and not the
     /// other.
@@ -290,12 +292,14 @@ fn compare_figure(f: &Figure, runs: &[RunToCompare], series: &[String]) -> Figur
     let reference = of(&series[0]);
     let reference_range = range(&reference);
     let scale = reference_range.map_or(0.0, |(lo, hi)| lo.abs().max(hi.abs()));
-    let tolerance = f.abs + f.rel * scale;
+    let width = |r: Option<(f64, f64)>| r.map_or(0.0, |(lo, hi)| hi - lo);
     let spreads: Vec<SeriesSpread> = series
         .iter()
         .map(|name| {
             let these = of(name);
             let own = range(&these);
+            // the repeats' spread is noise: it widens the tolerance
+            let tolerance = f.abs + f.rel * scale + width(own) + width(reference_range);
             let present =
                 |v: &[Option<f64>]| (v.iter().all(Option::is_some), v.iter().any(Option::is_some));
             let (gap, differs) = match (own, reference_range) {
@@ -542,6 +546,28 @@ mod tests {
             (Some(0.110), Some(0.140))
         );
         assert!((max.series[1].gap.unwrap() - 0.010).abs() < 1e-12);
+        // 0.130..0.160 lies 0.030 beyond 0.100: more than the tolerance's 0.020, less once
+        // the spread of 0.030 widens it; a tight 0.140..0.150 does not widen it enough
+        let (wide1, wide2) = (
+            summary(Verdict::Passed, 0.160, 0.020),
+            summary(Verdict::Passed, 0.130, 0.020),
+        );
+        let (tight1, tight2) = (
+            summary(Verdict::Passed, 0.150, 0.020),
+            summary(Verdict::Passed, 0.140, 0.020),
+        );
+        for ((a, b), differs) in [((&wide1, &wide2), false), ((&tight1, &tight2), true)] {
+            let runs = [
+                run("v", "x-virtual", ClockKind::Virtual, &virtual_run, &trace),
+                run("r-1", "x-real", ClockKind::Real, a, &trace),
+                run("r-2", "x-real", ClockKind::Real, b, &trace),
+            ];
+            let c = compare(&runs).unwrap();
+            let max = figure(&c, "cross_track_max_m");
+            assert_eq!(max.differs, differs, "{max:#?}");
+            let widened = 0.020 + (a.cross_track_error_m.max - b.cross_track_error_m.max);
+            assert!((max.series[1].tolerance - widened).abs() < 1e-12);
+        }
     }
 
     #[test]
