@@ -7,13 +7,13 @@
 //! Without Chromium (scripts/setup installs it) the tests say so and skip,
 //! except under CI (`CI` set), where that is a failure.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::mpsc::Receiver;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use serde_json::{json, Value};
+use serde_json::Value;
 
 mod common;
 use common::browser::{browser_available, lines_of, wait_line, Browser, Process};

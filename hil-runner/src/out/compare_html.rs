@@ -132,7 +132,7 @@ fn figures_section(h: &mut String, c: &Comparison) {
             escape_xml(&f.name),
             if f.differs { " class=\"differs\"" } else { "" },
             escape_xml(&f.name),
-            escape_xml(&format!("{} {}", f.abs, f.unit).trim().to_string()),
+            escape_xml(format!("{} {}", f.abs, f.unit).trim()),
             f.rel * 100.0
         );
         for (r, v) in c.runs.iter().zip(&f.values) {
@@ -186,10 +186,10 @@ fn map_svg(page: &ComparePage) -> String {
 fn parting_section(h: &mut String, c: &Comparison) {
     h.push_str("<section id=\"parting\"><h2>Where the runs part</h2>");
     let Some(p) = &c.parting else {
-        let _ = write!(
+        let _ = writeln!(
             h,
             "<p class=\"none\">No run's true position parted from the reference run's by more \
-             than {:.2} m.</p></section>\n",
+             than {:.2} m.</p></section>",
             c.parting_threshold_m
         );
         return;
