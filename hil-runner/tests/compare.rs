@@ -133,6 +133,10 @@ fn the_reference_firmware_against_the_example_app_disagrees_and_says_where_they_
         return;
     }
     let browser = Browser::start("compare");
+    // the console check sees a script error: a planted one first
+    browser.open("data:text/html,<script>throw new Error('planted')</script>");
+    let planted = browser.console_errors();
+    assert!(planted.iter().any(|e| e.contains("planted")), "{planted:?}");
     let page = std::fs::canonicalize(out.join("compare.html")).unwrap();
     browser.open(&format!("file://{}", page.display()));
     let columns = browser.wait_for(
