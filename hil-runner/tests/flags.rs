@@ -107,6 +107,38 @@ fn out_of_range_flags_exit_2_naming_the_flag_and_its_range() {
             "--wait-s",
             "(0, 600] s",
         ),
+        (
+            &[
+                "compare",
+                scenario,
+                "--firmware",
+                "reference",
+                "--clock",
+                "real",
+                "--repeat",
+                "0",
+                "--out",
+                dir,
+            ],
+            "--repeat",
+            "from 1 to 100",
+        ),
+        (
+            &[
+                "compare",
+                scenario,
+                "--firmware",
+                "reference",
+                "--clock",
+                "real",
+                "--repeat",
+                "101",
+                "--out",
+                dir,
+            ],
+            "--repeat",
+            "from 1 to 100",
+        ),
     ];
     for (args, flag, range) in cases {
         let o = hil_runner(args);
@@ -116,7 +148,9 @@ fn out_of_range_flags_exit_2_naming_the_flag_and_its_range() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     assert!(
-        !out.join("summary.json").exists() && !out.join("search.jsonl").exists(),
+        !out.join("summary.json").exists()
+            && !out.join("search.jsonl").exists()
+            && !out.join("compare.json").exists(),
         "nothing ran"
     );
 }
