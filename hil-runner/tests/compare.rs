@@ -2,7 +2,7 @@
 //! app on the virtual clock (their verdicts disagree on route 1: exit 1; compare.json's
 //! structure; compare.html in headless Chromium), the reference firmware against itself (all
 //! agree: exit 0), the reference firmware on both clocks with `--repeat 2` (the real clock's
-//! spread), and usage errors (exit 2).
+//! spread), two firmwares that crash (exit 3), and usage errors (exit 2).
 
 use std::path::Path;
 use std::time::Duration;
@@ -265,6 +265,34 @@ fn the_real_clocks_repeats_are_runs_of_their_own_and_their_spread_is_reported() 
     assert_eq!(series[1]["min"].as_f64(), Some(lo));
     assert_eq!(series[1]["max"].as_f64(), Some(hi));
     assert_eq!(c["runs"][2]["clock"], "real");
+}
+
+#[test]
+fn every_firmware_crashed_is_exit_3_with_compare_json_written() {
+    let _turn = realtime_turn::take();
+    let out = scratch("compare-crashed");
+    let (code, text, c) = compare(
+        &[
+            "fixtures/scenarios/route1.toml",
+            "--firmware",
+            "exec:sh -c 'exit 1'",
+            "--firmware",
+            "exec:true",
+        ],
+        &out,
+    );
+    assert_eq!(code, Some(3), "{text}");
+    assert_eq!(c["exit_code"], 3);
+    assert_eq!(labels(&c), ["exec-sh-real", "exec-true-real"]);
+    for run in c["runs"].as_array().unwrap() {
+        assert_eq!(run["verdict"], "crashed", "{run}");
+        assert!(
+            run["firmware_failure"].as_str().unwrap().contains("exited"),
+            "{run}"
+        );
+    }
+    assert_eq!(c["parting"], Value::Null, "fed no waypoint: no parting");
+    assert!(out.join("compare.html").is_file());
 }
 
 #[test]

@@ -344,10 +344,11 @@ fn range(values: &[Option<f64>]) -> Option<(f64, f64)> {
 
 /// The first step of `run` (inside the reference run's time span) whose true position is
 /// more than [`PARTING_THRESHOLD_M`] from the reference run's at the same time since the
-/// first waypoint fed (a firmware that connects later starts the route later).
+/// first waypoint fed (a firmware that connects later starts the route later); none when
+/// either run was fed no waypoint.
 fn parting(reference: &RunToCompare, run: &RunToCompare) -> Option<Parting> {
     let (first, last) = (reference.trace.first()?.t, reference.trace.last()?.t);
-    let (start, reference_start) = (route_start(run.trace), route_start(reference.trace));
+    let (start, reference_start) = (route_start(run.trace)?, route_start(reference.trace)?);
     run.trace.iter().find_map(|s| {
         let since_start = s.t - start;
         let reference_t = reference_start + since_start;
@@ -371,13 +372,10 @@ fn parting(reference: &RunToCompare, run: &RunToCompare) -> Option<Parting> {
     })
 }
 
-/// When a run's route began: its first waypoint fed, else its first step.
-fn route_start(trace: &[TraceStep]) -> f64 {
-    trace
-        .iter()
-        .find(|s| s.waypoint.is_some())
-        .or(trace.first())
-        .map_or(0.0, |s| s.t)
+/// When a run's route began: its first waypoint fed (none: the firmware never took the
+/// route — it crashed or hung first —, and its poses say nothing of how it drove).
+fn route_start(trace: &[TraceStep]) -> Option<f64> {
+    trace.iter().find(|s| s.waypoint.is_some()).map(|s| s.t)
 }
 
 /// The true pose at `t` of a trace that spans it: positions interpolated between the steps
@@ -439,7 +437,7 @@ mod tests {
     }
 
     /// A straight run along x at 0.5 m/s, sampled every 20 ms for 2 s, bent off by `bend` m/s
-    /// in y from `from` s on; one wheel command every 0.1 s.
+    /// in y from `from` s on; the first waypoint at 0 s, one wheel command every 0.1 s.
     fn straight(from: f64, bend: f64) -> Vec<TraceStep> {
         (0..=100)
             .map(|i| {
@@ -449,6 +447,7 @@ mod tests {
                     t,
                     pose: [0.5 * t, y, 0.0],
                     wheel: (i % 5 == 0).then_some([100.0, 100.0]),
+                    waypoint: (i == 0).then_some([0.0, 0.0]),
                     ..TraceStep::default()
                 }
             })
@@ -638,8 +637,7 @@ mod tests {
     #[test]
     fn runs_are_aligned_on_their_first_waypoint() {
         let s = summary(Verdict::Passed, 0.04, 0.02);
-        let mut reference = straight(10.0, 0.0);
-        reference[0].waypoint = Some([0.0, 0.0]);
+        let reference = straight(10.0, 0.0);
         // the same path started 2 s later: parked at the start until then
         let mut late = vec![TraceStep {
             t: 0.0,
@@ -649,7 +647,6 @@ mod tests {
             step.t += 2.0;
             step
         }));
-        late[1].waypoint = Some([0.0, 0.0]);
         let runs = [
             run("ref", "ref", ClockKind::Virtual, &s, &reference),
             run("late", "late", ClockKind::Virtual, &s, &late),
@@ -668,6 +665,25 @@ mod tests {
         let p = compare(&runs).unwrap().parting.expect("parts");
         assert!((p.since_start_s - 1.26).abs() < 1e-9, "{p:?}");
         assert!((p.t_s - 3.26).abs() < 1e-9 && (p.reference_t_s - 1.26).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_run_fed_no_waypoint_never_parts() {
+        let s = summary(Verdict::Passed, 0.04, 0.02);
+        let reference = straight(10.0, 0.0);
+        // a firmware that died at once: one step, the pose not yet placed
+        let died = [TraceStep {
+            t: 0.013,
+            pose: [2.0, 2.0, 0.0],
+            events: vec!["firmware: process ended".into()],
+            ..TraceStep::default()
+        }];
+        let runs = [
+            run("ref", "ref", ClockKind::Virtual, &s, &reference),
+            run("died", "died", ClockKind::Real, &s, &died),
+        ];
+        let c = compare(&runs).unwrap();
+        assert_eq!((c.parting, c.runs[1].parted_at_s), (None, None));
     }
 
     #[test]
