@@ -46,7 +46,7 @@ pub struct Comparison {
     pub figures: Vec<FigureComparison>,
     /// Every run has the same verdict.
     pub verdicts_agree: bool,
-    /// No figure differs beyond its tolerance.
+    /// No counted figure ([`FigureComparison::counted`]) differs beyond its tolerance.
     pub figures_agree: bool,
     pub parting_threshold_m: f64,
     /// The earliest (since the first waypoint fed) a run's true position parted from the
@@ -89,6 +89,10 @@ pub struct FigureComparison {
     pub series: Vec<SeriesSpread>,
     /// Some series differs from the reference series.
     pub differs: bool,
+    /// Whether a difference here decides the exit code: not for the figures the rig measures
+    /// by the arrival of the firmware's telemetry ([`Figure::by_arrival`]) once a series runs
+    /// on the real clock, where the host's scheduling and the link move every arrival.
+    pub counted: bool,
 }
 
 /// One series' values of one figure: their range over its repeats (one value: min = max).
@@ -137,6 +141,11 @@ struct Figure {
     abs: f64,
     rel: f64,
     read: fn(&Summary) -> Option<f64>,
+    /// Measured by pairing each telemetry datagram with the true pose when it arrives (the
+    /// estimate's error and lag): on the real clock that instant carries host scheduling and
+    /// link jitter — the same app's estimate error max spread 0.013–0.35 m over twelve real
+    /// runs against 0.034 m on the virtual clock — so a difference is shown, not counted.
+    by_arrival: bool,
 }
 
 /// The figures compared, with their tolerances (the README's table).
@@ -147,6 +156,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.01,
         rel: 0.10,
         read: |s| Some(s.cross_track_error_m.max),
+        by_arrival: false,
     },
     Figure {
         name: "cross_track_mean_m",
@@ -154,6 +164,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.005,
         rel: 0.10,
         read: |s| Some(s.cross_track_error_m.mean),
+        by_arrival: false,
     },
     Figure {
         name: "cross_track_p95_m",
@@ -161,6 +172,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.01,
         rel: 0.10,
         read: |s| Some(s.cross_track_error_m.p95),
+        by_arrival: false,
     },
     Figure {
         name: "lane_departures",
@@ -168,6 +180,7 @@ const FIGURES: &[Figure] = &[
         abs: 1.0,
         rel: 0.0,
         read: |s| Some(s.lane_departures as f64),
+        by_arrival: false,
     },
     Figure {
         name: "completion_s",
@@ -175,6 +188,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.5,
         rel: 0.05,
         read: |s| s.completed.then_some(s.duration_s),
+        by_arrival: false,
     },
     Figure {
         name: "achieved_speed_m_s",
@@ -182,6 +196,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.02,
         rel: 0.05,
         read: |s| s.achieved_speed_m_s,
+        by_arrival: false,
     },
     Figure {
         name: "estimate_error_max_m",
@@ -189,6 +204,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.01,
         rel: 0.20,
         read: |s| s.estimate_error_m.map(|e| e.max),
+        by_arrival: true,
     },
     Figure {
         name: "estimate_error_mean_m",
@@ -196,6 +212,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.005,
         rel: 0.20,
         read: |s| s.estimate_error_m.map(|e| e.mean),
+        by_arrival: true,
     },
     Figure {
         name: "estimate_lag_s",
@@ -203,6 +220,7 @@ const FIGURES: &[Figure] = &[
         abs: 0.02,
         rel: 0.20,
         read: |s| s.estimate_lag_s,
+        by_arrival: true,
     },
 ];
 
@@ -211,9 +229,10 @@ const FIGURES: &[Figure] = &[
 pub fn compare(runs: &[RunToCompare]) -> Option<Comparison> {
     let reference = runs.first()?;
     let series = series_order(runs);
+    let real = runs.iter().any(|r| r.clock == ClockKind::Real);
     let figures: Vec<FigureComparison> = FIGURES
         .iter()
-        .map(|f| compare_figure(f, runs, &series))
+        .map(|f| compare_figure(f, runs, &series, !(real && f.by_arrival)))
         .collect();
     let partings: Vec<Option<Parting>> = runs
         .iter()
@@ -242,7 +261,7 @@ pub fn compare(runs: &[RunToCompare]) -> Option<Comparison> {
     let verdicts_agree = runs
         .iter()
         .all(|r| r.summary.verdict == reference.summary.verdict);
-    let figures_agree = figures.iter().all(|f| !f.differs);
+    let figures_agree = figures.iter().all(|f| !f.counted || !f.differs);
     let all_failed = runs
         .iter()
         .all(|r| crate::model::record::exit_code(r.summary) == 3);
@@ -280,7 +299,12 @@ fn series_order(runs: &[RunToCompare]) -> Vec<String> {
 }
 
 /// One figure across the runs, each series against the reference (the first).
-fn compare_figure(f: &Figure, runs: &[RunToCompare], series: &[String]) -> FigureComparison {
+fn compare_figure(
+    f: &Figure,
+    runs: &[RunToCompare],
+    series: &[String],
+    counted: bool,
+) -> FigureComparison {
     let values: Vec<Option<f64>> = runs.iter().map(|r| (f.read)(r.summary)).collect();
     let of = |name: &String| -> Vec<Option<f64>> {
         runs.iter()
@@ -331,6 +355,7 @@ fn compare_figure(f: &Figure, runs: &[RunToCompare], series: &[String]) -> Figur
         values,
         differs: spreads.iter().any(|s| s.differs),
         series: spreads,
+        counted,
     }
 }
 
@@ -514,6 +539,30 @@ mod tests {
         assert!(mean.differs && mean.series[1].differs && !mean.series[0].differs);
         assert!(c.verdicts_agree && !c.figures_agree);
         assert_eq!(c.exit_code, 1);
+    }
+
+    #[test]
+    fn estimate_figures_differ_but_decide_nothing_once_a_run_is_on_the_real_clock() {
+        let a = summary(Verdict::Passed, 0.100, 0.020);
+        let mut b = a.clone();
+        b.estimate_error_m = Some(crate::model::summary::MaxMean {
+            max: 0.15,
+            mean: 0.012,
+        });
+        let trace = straight(10.0, 0.0);
+        for (clock, counted) in [(ClockKind::Virtual, true), (ClockKind::Real, false)] {
+            let runs = [
+                run("a", "a", ClockKind::Virtual, &a, &trace),
+                run("b", "b", clock, &b, &trace),
+            ];
+            let c = compare(&runs).unwrap();
+            let est = figure(&c, "estimate_error_max_m");
+            assert!(est.differs, "{est:#?}");
+            assert_eq!(est.counted, counted, "{clock:?}");
+            assert!(figure(&c, "cross_track_max_m").counted);
+            assert_eq!(c.figures_agree, !counted, "{clock:?}");
+            assert_eq!(c.exit_code, if counted { 1 } else { 0 }, "{clock:?}");
+        }
     }
 
     #[test]

@@ -128,10 +128,15 @@ fn figures_section(h: &mut String, c: &Comparison) {
     for f in &c.figures {
         let _ = write!(
             h,
-            "<tr data-figure=\"{}\"{}><th>{}</th><td>{} + {:.0} %</td>",
+            "<tr data-figure=\"{}\"{}><th>{}{}</th><td>{} + {:.0} %</td>",
             escape_xml(&f.name),
             if f.differs { " class=\"differs\"" } else { "" },
             escape_xml(&f.name),
+            if f.counted {
+                ""
+            } else {
+                " <small>(not counted: measured by telemetry arrival on the real clock)</small>"
+            },
             escape_xml(format!("{} {}", f.abs, f.unit).trim()),
             f.rel * 100.0
         );
