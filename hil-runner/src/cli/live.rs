@@ -62,6 +62,7 @@ impl LiveView {
                 at_s: 0.0,
                 cause: e.clone(),
                 passed: false,
+                warnings: Vec::new(),
                 report: None,
             },
             None => crate::out::view::RunEnd {
@@ -69,6 +70,7 @@ impl LiveView {
                 at_s: 0.0,
                 cause: "interrupted before it started".into(),
                 passed: false,
+                warnings: Vec::new(),
                 report: None,
             },
         };

@@ -12,7 +12,7 @@
 //!   [`link`] (every delay between a controller and the rig), [`feeder`] (the route
 //!   feeder), [`remote`] (the remote PC's sans-IO core and its in-process wires);
 //! - what a run records and concludes: [`trace`], [`step_events`], [`recorder`],
-//!   [`verdict`], [`failure`] (how a firmware failed), [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
+//!   [`verdict`], [`warnings`], [`failure`] (how a firmware failed), [`liveness`] (the hang rule), [`summary`], [`record`], [`console`] (console lines, their limits and the
 //!   expectations checked against them);
 //! - what a search draws from: [`search_space`]; how a run or a search is split: [`shard`].
 
@@ -38,4 +38,5 @@ pub mod summary;
 pub mod target;
 pub mod trace;
 pub mod verdict;
+pub mod warnings;
 pub mod world;

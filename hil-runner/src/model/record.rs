@@ -10,7 +10,8 @@ use crate::model::scenario::Scenario;
 use crate::model::setup::{network_name, Setup};
 use crate::model::summary::{self, AssertionResult, MocapCounts, SerialCounts, Summary};
 use crate::model::trace::TraceStep;
-use crate::model::verdict::VerdictReport;
+use crate::model::verdict::{Divergence, VerdictReport};
+use crate::model::warnings::{self, FeedLead};
 use crate::model::world::Metrics;
 
 /// What one run recorded.
@@ -31,6 +32,10 @@ pub struct Record {
     pub estimate: Vec<EstimateSample>,
     pub tracking: Tracking,
     pub tracking_changes: Vec<TrackingChange>,
+    /// The estimate's divergences from the truth while tracked ([`crate::model::verdict`]).
+    pub divergences: Vec<Divergence>,
+    /// How far the feed ran ahead of the robot.
+    pub feed_lead: FeedLead,
     /// The firmware's console (`firmware.log`), when it has one.
     pub console: Option<String>,
     /// The console's lines with the run time each was seen ([`crate::model::console`]), when it has one.
@@ -60,6 +65,8 @@ impl Record {
             estimate: recorded.estimate,
             tracking: recorded.tracking,
             tracking_changes: recorded.tracking_changes,
+            divergences: recorded.divergences,
+            feed_lead: recorded.feed_lead,
             console: None,
             console_lines: None,
         }
@@ -154,17 +161,29 @@ pub fn summarise_fleet(
         let name = top.robot.clone().unwrap_or_default();
         top.cause = format!("{name}: {}", top.cause);
     }
-    // every robot's warnings at the top, each named
-    top.warnings = summaries
-        .iter()
-        .flat_map(|s| {
-            let name = s.robot.clone().unwrap_or_default();
-            s.warnings.iter().map(move |w| format!("{name}: {w}"))
-        })
-        .collect();
+    top.warnings = fleet_warnings(&summaries);
     top.robots = summaries;
     top.world = Some(world.clone());
     (top, worst)
+}
+
+/// Every robot's warnings for the top of a fleet's summary, each named by its robots: one line
+/// per text, in the order first seen, `taxi, bus: …` when several robots have it.
+fn fleet_warnings(summaries: &[Summary]) -> Vec<String> {
+    let mut lines: Vec<(Vec<&str>, &str)> = Vec::new();
+    for s in summaries {
+        let name = s.robot.as_deref().unwrap_or_default();
+        for w in &s.warnings {
+            match lines.iter_mut().find(|(_, text)| text == w) {
+                Some((names, _)) => names.push(name),
+                None => lines.push((vec![name], w)),
+            }
+        }
+    }
+    lines
+        .into_iter()
+        .map(|(names, text)| format!("{}: {text}", names.join(", ")))
+        .collect()
 }
 
 impl RunOutput {
@@ -284,6 +303,25 @@ pub fn summarise(
             summary::CommandGaps::of(&times)
         })
         .flatten();
+    let passed = verdict.verdict == crate::model::verdict::Verdict::Passed;
+    let network = network_name(&scenario.target, setup);
+    let achieved_speed = summary::achieved_speed(record.metrics.path());
+    let warnings =
+        crate::model::feeder::rate_warning(&setup.route, setup.feed_speed, setup.duration)
+            .into_iter()
+            .chain(command_gaps.and_then(|g| g.warning()))
+            .chain(record.feed_lead.warning(setup.feed_speed, achieved_speed))
+            .chain(warnings::near_limits(&assertions, passed))
+            .chain(warnings::lane_departures(
+                departures,
+                record.metrics.first_lane_departure_s(),
+                passed,
+            ))
+            .chain(warnings::network_defaulted(
+                scenario.file.network.profile.is_some(),
+                network,
+            ))
+            .collect();
     Summary {
         scenario: scenario.name.clone(),
         robot: None,
@@ -291,7 +329,7 @@ pub fn summarise(
         address: None,
         firmware: scenario.target.to_string(),
         clock: scenario.effective_clock().to_string(),
-        network: network_name(&scenario.target, setup).into(),
+        network: network.into(),
         seed: setup.seed,
         duration_s: record.duration.as_secs_f64(),
         wall_s,
@@ -308,7 +346,7 @@ pub fn summarise(
         estimate_error_at_lag_m: estimate_at_lag,
         heading_error_at_lag_rad: heading_at_lag,
         feed_speed_m_s: setup.feed_speed,
-        achieved_speed_m_s: summary::achieved_speed(record.metrics.path()),
+        achieved_speed_m_s: achieved_speed,
         command_gaps_s: command_gaps,
         mocap,
         serial: record.serial,
@@ -318,14 +356,8 @@ pub fn summarise(
         interrupted: signal.is_some(),
         command: scenario.command.clone(),
         overrides: scenario.overrides.clone(),
-        warnings: crate::model::feeder::rate_warning(
-            &setup.route,
-            setup.feed_speed,
-            setup.duration,
-        )
-        .into_iter()
-        .chain(command_gaps.and_then(|g| g.warning()))
-        .collect(),
+        divergences: record.divergences.clone(),
+        warnings,
         robots: Vec::new(),
         world: None,
     }
@@ -341,4 +373,31 @@ fn tail(log: &str, n: usize) -> Vec<String> {
         .iter()
         .map(|l| l.to_string())
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fleets_warnings_are_named_by_their_robots_and_said_once() {
+        let robot = |name: &str, warnings: &[&str]| {
+            let mut s: Summary =
+                serde_json::from_str(include_str!("../../tests/data/summary.json")).unwrap();
+            s.robot = Some(name.into());
+            s.warnings = warnings.iter().map(|w| w.to_string()).collect();
+            s
+        };
+        let summaries = [
+            robot("taxi", &["slow feed", "near the limit"]),
+            robot("bus", &["near the limit"]),
+            robot("car", &[]),
+            robot("van", &["slow feed"]),
+        ];
+        assert_eq!(
+            fleet_warnings(&summaries),
+            ["taxi, van: slow feed", "taxi, bus: near the limit"]
+        );
+        assert!(fleet_warnings(&summaries[2..3]).is_empty());
+    }
 }

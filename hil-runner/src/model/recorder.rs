@@ -13,7 +13,8 @@ use track::Point;
 use crate::model::feeder::RouteFeeder;
 use crate::model::setup::Setup;
 use crate::model::trace::{MocapRecord, StepObserver, TraceStep, UntrackedSent};
-use crate::model::verdict::{Judge, VerdictReport, CONVERGED_M};
+use crate::model::verdict::{Divergence, Judge, VerdictReport};
+use crate::model::warnings::FeedLead;
 use crate::model::world::Metrics;
 
 /// How far back the estimate is also held against the truth: a firmware's estimate may be
@@ -78,6 +79,10 @@ pub struct Recorded {
     pub estimate: Vec<EstimateSample>,
     pub tracking: Tracking,
     pub tracking_changes: Vec<TrackingChange>,
+    /// The estimate's divergences ([`Judge::divergences`]).
+    pub divergences: Vec<Divergence>,
+    /// How far the feed ran ahead of the robot ([`Judge::feed_lead`]).
+    pub feed_lead: FeedLead,
 }
 
 /// Records a run step by step.
@@ -89,7 +94,6 @@ pub struct Recorder {
     next_sample: Option<Duration>,
     judge: Judge,
     stopped: Option<VerdictReport>,
-    converged: bool,
     estimate: Vec<EstimateSample>,
     tracking: Tracking,
     changes: Vec<TrackingChange>,
@@ -111,7 +115,6 @@ impl Recorder {
             next_sample: None,
             judge: Judge::new(setup.verdict_rules, &route),
             stopped: None,
-            converged: false,
             estimate: Vec::new(),
             tracking: Tracking::default(),
             changes: Vec::new(),
@@ -255,31 +258,29 @@ impl Recorder {
         });
     }
 
+    /// The estimate against the truth now and at its age, for the judge and (once it has
+    /// converged, [`Judge::converged`]) the estimate's figures.
     fn telemetry(&mut self, t: f64, estimate: (f64, f64, f64), pose: TruePose) {
-        self.judge
-            .estimate(t, estimate, (pose.x, pose.y, pose.theta));
-        let position_error_m = (estimate.0 - pose.x).hypot(estimate.1 - pose.y);
-        if position_error_m < CONVERGED_M {
-            self.converged = true;
-        }
-        if self.converged {
-            let off = |p: &TruePose| (estimate.0 - p.x).hypot(estimate.1 - p.y);
-            let (at, nearest) = self
-                .recent
-                .iter()
-                .min_by(|a, b| off(&a.1).total_cmp(&off(&b.1)))
-                .copied()
-                .unwrap_or((t, pose));
-            self.estimate.push(EstimateSample {
-                t,
-                x: estimate.0,
-                y: estimate.1,
-                position_error_m,
-                heading_error_rad: wrap_angle(estimate.2 - pose.theta).abs(),
-                lag_s: t - at,
-                position_error_at_lag_m: off(&nearest),
-                heading_error_at_lag_rad: wrap_angle(estimate.2 - nearest.theta).abs(),
-            });
+        let off = |p: &TruePose| (estimate.0 - p.x).hypot(estimate.1 - p.y);
+        let (at, nearest) = self
+            .recent
+            .iter()
+            .min_by(|a, b| off(&a.1).total_cmp(&off(&b.1)))
+            .copied()
+            .unwrap_or((t, pose));
+        let sample = EstimateSample {
+            t,
+            x: estimate.0,
+            y: estimate.1,
+            position_error_m: off(&pose),
+            heading_error_rad: wrap_angle(estimate.2 - pose.theta).abs(),
+            lag_s: t - at,
+            position_error_at_lag_m: off(&nearest),
+            heading_error_at_lag_rad: wrap_angle(estimate.2 - nearest.theta).abs(),
+        };
+        self.judge.estimate(t, &sample);
+        if self.judge.converged() {
+            self.estimate.push(sample);
         }
     }
 
@@ -296,6 +297,8 @@ impl Recorder {
             estimate: self.estimate,
             tracking: self.tracking,
             tracking_changes: self.changes,
+            divergences: self.judge.divergences().to_vec(),
+            feed_lead: self.judge.feed_lead(),
         }
     }
 }

@@ -62,6 +62,10 @@ pub struct Summary {
     pub estimate_error_at_lag_m: Option<MaxMean>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_error_at_lag_rad: Option<MaxMean>,
+    /// Every stretch of the estimate diverged from the truth while tracked, in order
+    /// ([`crate::model::verdict`]: its start, end, worst errors at its age and when).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub divergences: Vec<crate::model::verdict::Divergence>,
     /// The waypoint feed rate (m/s): `feed_speed`, else `speed`.
     #[serde(default)]
     pub feed_speed_m_s: f64,
@@ -92,8 +96,9 @@ pub struct Summary {
     /// Every `--set` override, in order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<String>,
-    /// What the run could not do as asked, said before its figures are read: a route denser
-    /// than the feeder sends ([`crate::model::feeder::rate_warning`]).
+    /// What the run could not do as asked or came near failing, said before its figures are
+    /// read: a route denser than the feeder sends ([`crate::model::feeder::rate_warning`]),
+    /// the host's jitter ([`CommandGaps::warning`]) and [`crate::model::warnings`]' rules.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
     /// Every robot's summary, in the scenario's order (several robots only).
@@ -251,6 +256,14 @@ impl Summary {
             (m.max, m.mean) = (r(m.max), r(m.mean));
         }
         s.estimate_lag_s = s.estimate_lag_s.map(r);
+        for d in &mut s.divergences {
+            d.start_s = r(d.start_s);
+            d.end_s = d.end_s.map(r);
+            d.worst_heading_error_rad = r(d.worst_heading_error_rad);
+            d.worst_heading_error_at_s = r(d.worst_heading_error_at_s);
+            d.worst_position_error_m = r(d.worst_position_error_m);
+            d.worst_position_error_at_s = r(d.worst_position_error_at_s);
+        }
         s.feed_speed_m_s = r(s.feed_speed_m_s);
         s.achieved_speed_m_s = s.achieved_speed_m_s.map(r);
         if let Some(g) = s.command_gaps_s.as_mut() {

@@ -13,20 +13,33 @@
 //! - **stalled**: waypoints have been fed at least 0.3 m beyond the robot's progress along the
 //!   route, and that progress has not grown by 5 cm for `stall_after_s` (default 10 s). The run stops.
 //! - The cause of a departure names, in this order: an estimate that diverged from the truth
-//!   while the robot was tracked (the firmware's telemetry, once its position had been within
-//!   0.2 m of the truth, more than 0.8 rad or 0.3 m off in three reports in a row:
-//!   more than its lag between two odometry reports on the tightest curve); tracking lost
-//!   (an untracked mocap reply or none) and not regained since, with the dead band it happened
-//!   in; otherwise the largest error.
+//!   while the robot was tracked; tracking lost (an untracked mocap reply or none) and not
+//!   regained since, with the dead band it happened in; otherwise the largest error.
+//! - A **divergence** ([`Divergence`]) is judged on the estimate against the truth at the
+//!   estimate's age (the instant it is for, [`EstimateSample`]'s `…_at_lag` figures, as the
+//!   summary's `estimate_error_at_lag_m`), not at the instant it was reported: a firmware's
+//!   estimate a control period old is not wrong, only old. It starts, once the estimate's
+//!   position had been within 0.2 m of the truth, with the first of three reports in a row more
+//!   than 0.8 rad or 0.3 m off while the robot was tracked (more than its lag between two
+//!   odometry reports on the tightest curve). It ends only when the estimate has been within
+//!   both limits for [`RECOVERED_AFTER_S`] (1.0 s: ten telemetry reports at the reference
+//!   firmware's 10 Hz, longer than a heading swinging through the truth stays near it, so a
+//!   good report or two in the middle of a divergence does not end it); its end is the first
+//!   of those good reports. A report exactly at a limit neither counts nor clears.
+//! - The cause names the divergence that led to the verdict: the first one still open at the
+//!   verdict's time or ended at most [`CAUSE_LOOK_BACK_S`] before it (2 s: the recovery's 1 s
+//!   and the second a robot at 0.5 m/s needs to come back 0.5 m), if it began before tracking
+//!   was lost; with its start (and end), its worst heading and position errors at the
+//!   estimate's age and when, degrees beside radians, and what it means ([`meaning`]).
 //! - crashed, hung and interrupted come from the firmware's supervision and the signals; failed
 //!   is an assertion that does not hold; passed, everything held.
 
 use serde::{Deserialize, Serialize};
 
-use robot_wire::wrap_angle;
-
 use crate::model::failure::{FailureKind, FirmwareFailure};
+use crate::model::recorder::EstimateSample;
 use crate::model::scenario::VerdictRules;
+use crate::model::warnings::FeedLead;
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -79,12 +92,108 @@ pub const OFF_PLATFORM_M: f64 = 0.1;
 /// before its first pose. The estimate must once come this near before it can diverge; the
 /// recorder and the view count and show it from then on.
 pub const CONVERGED_M: f64 = 0.2;
-const DIVERGED_RAD: f64 = 0.8;
-const DIVERGED_M: f64 = 0.3;
+/// The estimate is off when its heading is more than this off the truth at its age (rad)…
+pub const DIVERGED_RAD: f64 = 0.8;
+/// …or its position more than this (m).
+pub const DIVERGED_M: f64 = 0.3;
+/// Reports off in a row that start a divergence.
+const DIVERGED_REPORTS: u32 = 3;
+/// A divergence ends once the estimate has been within its limits this long (s).
+pub const RECOVERED_AFTER_S: f64 = 1.0;
+/// A divergence that ended at most this long before the verdict's time still explains it (s).
+pub const CAUSE_LOOK_BACK_S: f64 = 2.0;
+/// A heading error beyond this (150°) is an estimate facing backwards (rad).
+pub const FACING_BACKWARDS_RAD: f64 = 150.0 * std::f64::consts::PI / 180.0;
 /// Progress along the route below this is no progress.
 const PROGRESS_STEP_M: f64 = 0.05;
 /// Waypoints fed this far beyond the robot's progress: it has somewhere to go.
 const FED_AHEAD_M: f64 = 0.3;
+
+/// One stretch of the estimate diverged from the truth while tracked: from the first of the
+/// reports that started it to the first of the good reports that ended it, with its worst
+/// errors at the estimate's age and when they were reported.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    pub start_s: f64,
+    /// `None` while it lasts (at the run's end: it never ended).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_s: Option<f64>,
+    pub worst_heading_error_rad: f64,
+    pub worst_heading_error_at_s: f64,
+    pub worst_position_error_m: f64,
+    pub worst_position_error_at_s: f64,
+}
+
+impl Divergence {
+    fn starting(t: f64) -> Divergence {
+        Divergence {
+            start_s: t,
+            end_s: None,
+            worst_heading_error_rad: 0.0,
+            worst_heading_error_at_s: t,
+            worst_position_error_m: 0.0,
+            worst_position_error_at_s: t,
+        }
+    }
+
+    /// Takes in a report off the truth at `t`.
+    fn report(&mut self, t: f64, heading_rad: f64, position_m: f64) {
+        if heading_rad > self.worst_heading_error_rad {
+            (self.worst_heading_error_rad, self.worst_heading_error_at_s) = (heading_rad, t);
+        }
+        if position_m > self.worst_position_error_m {
+            (self.worst_position_error_m, self.worst_position_error_at_s) = (position_m, t);
+        }
+    }
+
+    /// The divergence as a cause: `the estimate diverged while tracked from t = 7.4 s (worst
+    /// heading error 176° / 3.07 rad at t = 7.9 s, worst position error 0.04 m at t = 7.5 s,
+    /// at the estimate's age): the estimate faces backwards (176°): check the marker offset …`.
+    pub fn describe(&self) -> String {
+        let until = self
+            .end_s
+            .map_or(String::new(), |end| format!(" to {end:.1} s"));
+        format!(
+            "the estimate diverged while tracked from t = {:.1} s{until} (worst heading error {} at \
+             t = {:.1} s, worst position error {:.2} m at t = {:.1} s, at the estimate's age): {}",
+            self.start_s,
+            angle(self.worst_heading_error_rad),
+            self.worst_heading_error_at_s,
+            self.worst_position_error_m,
+            self.worst_position_error_at_s,
+            self.meaning()
+        )
+    }
+
+    /// What the divergence means, by its worst heading error: facing backwards (more than
+    /// 150°: the marker offset), turned (more than 0.8 rad: the heading's fusion), else a
+    /// position drifting with the heading right (the mocap's corrections).
+    pub fn meaning(&self) -> String {
+        let degrees = self.worst_heading_error_rad.to_degrees();
+        if self.worst_heading_error_rad > FACING_BACKWARDS_RAD {
+            format!(
+                "the estimate faces backwards ({degrees:.0}°): check the marker offset \
+                 (firmware.marker_offset_rad against the rigid body's marker yaw offset)"
+            )
+        } else if self.worst_heading_error_rad > DIVERGED_RAD {
+            format!(
+                "the estimate's heading turned {degrees:.0}° from the truth: check how the \
+                 heading is fused (the mocap heading's weight against the gyro's) and the gyro's sign"
+            )
+        } else {
+            format!(
+                "the estimate drifted {:.2} m from the truth with its heading right: check that \
+                 the mocap's corrections reach the filter (odometry alone drifts)",
+                self.worst_position_error_m
+            )
+        }
+    }
+}
+
+/// An angle as causes say it: degrees beside radians, `176° / 3.07 rad`.
+pub fn angle(rad: f64) -> String {
+    format!("{:.0}° / {rad:.2} rad", rad.to_degrees())
+}
 
 /// The run as the judge sees it, fed as it happens.
 pub struct Judge {
@@ -100,11 +209,16 @@ pub struct Judge {
     /// Untracked since (t, x, y), until a tracked reply.
     untracked_since: Option<(f64, f64, f64)>,
     converged: bool,
-    /// Reports in a row off the truth while tracked, and since when.
+    /// Reports in a row off the truth while tracked, fewer than start a divergence, and the
+    /// divergence they would start.
     off_reports: u32,
-    off_first: Option<(f64, f64, f64)>,
-    /// Diverged since (t, heading error, position error), until it is good again.
-    diverged_since: Option<(f64, f64, f64)>,
+    pending: Option<Divergence>,
+    /// Every divergence so far, in order; the last may still last (no `end_s`).
+    divergences: Vec<Divergence>,
+    /// The estimate within its limits since, while a divergence lasts.
+    within_since: Option<f64>,
+    /// How far the waypoints fed ran ahead of the robot's progress.
+    feed_lead: FeedLead,
 }
 
 impl Judge {
@@ -130,8 +244,10 @@ impl Judge {
             untracked_since: None,
             converged: false,
             off_reports: 0,
-            off_first: None,
-            diverged_since: None,
+            pending: None,
+            divergences: Vec::new(),
+            within_since: None,
+            feed_lead: FeedLead::default(),
         }
     }
 
@@ -146,27 +262,62 @@ impl Judge {
         }
     }
 
-    /// The firmware reported its estimate `(x, y, θ)`; the truth at that instant is `truth`.
-    pub fn estimate(&mut self, t: f64, estimate: (f64, f64, f64), truth: (f64, f64, f64)) {
-        let position = (estimate.0 - truth.0).hypot(estimate.1 - truth.1);
-        let heading = wrap_angle(estimate.2 - truth.2).abs();
-        if position < CONVERGED_M {
+    /// The firmware reported its estimate at `t`, held against the truth at the same instant
+    /// (for convergence) and at its age (for divergence).
+    pub fn estimate(&mut self, t: f64, sample: &EstimateSample) {
+        let position = sample.position_error_at_lag_m;
+        let heading = sample.heading_error_at_lag_rad;
+        if sample.position_error_m < CONVERGED_M {
             self.converged = true;
         }
+        let within = heading < DIVERGED_RAD && position < DIVERGED_M;
         let off = self.converged
             && self.tracked == Some(true)
             && (heading > DIVERGED_RAD || position > DIVERGED_M);
-        if off {
-            self.off_reports += 1;
-            let first = *self.off_first.get_or_insert((t, heading, position));
-            if self.off_reports >= 3 && self.diverged_since.is_none() {
-                self.diverged_since = Some(first);
-            }
-        } else if heading < DIVERGED_RAD && position < DIVERGED_M {
-            self.off_reports = 0;
-            self.off_first = None;
-            self.diverged_since = None;
+        if !within {
+            self.within_since = None;
         }
+        let lasting = self.divergences.last_mut().filter(|d| d.end_s.is_none());
+        match lasting {
+            Some(d) if off => d.report(t, heading, position),
+            Some(d) if within => {
+                let since = *self.within_since.get_or_insert(t);
+                if t - since >= RECOVERED_AFTER_S {
+                    d.end_s = Some(since);
+                    self.within_since = None;
+                }
+            }
+            Some(_) => {}
+            None if off => {
+                self.off_reports += 1;
+                let pending = self.pending.get_or_insert(Divergence::starting(t));
+                pending.report(t, heading, position);
+                if self.off_reports >= DIVERGED_REPORTS {
+                    self.divergences.extend(self.pending.take());
+                    self.off_reports = 0;
+                }
+            }
+            None if within => {
+                self.off_reports = 0;
+                self.pending = None;
+            }
+            None => {}
+        }
+    }
+
+    /// The estimate's position has once been within [`CONVERGED_M`] of the truth.
+    pub fn converged(&self) -> bool {
+        self.converged
+    }
+
+    /// Every divergence of the estimate so far, in order.
+    pub fn divergences(&self) -> &[Divergence] {
+        &self.divergences
+    }
+
+    /// How far the waypoints fed ran ahead of the robot's progress along the route.
+    pub fn feed_lead(&self) -> FeedLead {
+        self.feed_lead
     }
 
     /// A metrics sample at `t`: the true position, its cross-track error, and how many route
@@ -219,6 +370,9 @@ impl Judge {
             .and_then(|i| self.arc.get(i))
             .copied()
             .unwrap_or(0.0);
+        let on_route = cross_track_m <= self.rules.lost_distance_m;
+        self.feed_lead
+            .sample(t, on_route.then_some(fed_to - self.progress_m));
         let waiting = fed_to > self.progress_m + FED_AHEAD_M;
         if !waiting {
             // nothing fed ahead: the robot waits for waypoints, the stall clock does not run
@@ -240,16 +394,18 @@ impl Judge {
         None
     }
 
-    /// Why the robot went wrong around `t`, as a clause to append ("; …"), or nothing.
+    /// Why the robot went wrong around `t`, as a clause to append ("; …"), or nothing: the
+    /// divergence that led to it (the first still lasting or ended at most
+    /// [`CAUSE_LOOK_BACK_S`] before `t`) if it began before tracking was lost, else tracking
+    /// lost, else the largest error.
     fn why(&self, t: f64) -> String {
         let diverged = self
-            .diverged_since
-            .filter(|d| d.0 <= t + self.rules.lost_after_s);
+            .divergences
+            .iter()
+            .find(|d| d.end_s.map_or(true, |end| end >= t - CAUSE_LOOK_BACK_S));
         let untracked = self.untracked_since.filter(|u| u.0 <= t + 1.0);
         match (diverged, untracked) {
-            (Some((at, heading, position)), u) if u.map_or(true, |u| at <= u.0) => format!(
-                ": the estimate diverged while tracked at t = {at:.1} s (heading error {heading:.2} rad, position error {position:.2} m)"
-            ),
+            (Some(d), u) if u.map_or(true, |u| d.start_s <= u.0) => format!(": {}", d.describe()),
             (_, Some((at, x, y))) => format!(
                 ": tracking lost at t = {at:.1} s {} and not regained",
                 dead_band(x, y)

@@ -125,6 +125,7 @@ pub struct Metrics {
     path: Vec<PathSample>,
     out_of_lane: bool,
     lane_departures: u64,
+    first_lane_departure_s: Option<f64>,
     completed_at: Option<f64>,
 }
 
@@ -149,6 +150,7 @@ impl Metrics {
             path: Vec::new(),
             out_of_lane: false,
             lane_departures: 0,
+            first_lane_departure_s: None,
             completed_at: None,
         }
     }
@@ -163,6 +165,7 @@ impl Metrics {
         let out = track.lane_departure(p);
         if out && !self.out_of_lane {
             self.lane_departures += 1;
+            self.first_lane_departure_s.get_or_insert(t.as_secs_f64());
         }
         self.out_of_lane = out;
         self.path.push(PathSample {
@@ -183,6 +186,11 @@ impl Metrics {
 
     pub fn lane_departures(&self) -> u64 {
         self.lane_departures
+    }
+
+    /// Run time of the first lane departure, if any.
+    pub fn first_lane_departure_s(&self) -> Option<f64> {
+        self.first_lane_departure_s
     }
 
     pub fn path(&self) -> &[PathSample] {

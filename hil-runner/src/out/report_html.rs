@@ -106,6 +106,13 @@ pub fn report_html(r: &RunReport) -> String {
         s.verdict_at_s,
         escape_xml(&s.cause)
     );
+    if !s.warnings.is_empty() {
+        h.push_str("<section><h2>Warnings</h2><ul id=\"warnings\">");
+        for w in &s.warnings {
+            let _ = write!(h, "<li>{}</li>", escape_xml(w));
+        }
+        h.push_str("</ul></section>\n");
+    }
     robots_section(&mut h, s);
     let _ = write!(
         h,
@@ -157,13 +164,6 @@ pub fn report_html(r: &RunReport) -> String {
         h.push_str("<tr><td colspan=\"4\">no assertions</td></tr>\n");
     }
     h.push_str("</table></section>\n");
-    if !s.warnings.is_empty() {
-        h.push_str("<section><h2>Warnings</h2><ul>");
-        for w in &s.warnings {
-            let _ = write!(h, "<li>{}</li>", escape_xml(w));
-        }
-        h.push_str("</ul></section>\n");
-    }
     if let Some(failure) = &s.firmware_failure {
         let _ = writeln!(
             h,

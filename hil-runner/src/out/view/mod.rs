@@ -379,6 +379,8 @@ pub struct RunEnd {
     pub at_s: f64,
     pub cause: String,
     pub passed: bool,
+    /// The summary's `warnings`, shown under the verdict.
+    pub warnings: Vec<String>,
     /// `report.html`'s path, when the run wrote one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub report: Option<String>,
@@ -391,6 +393,7 @@ impl RunEnd {
             at_s: summary.verdict_at_s,
             cause: summary.cause.clone(),
             passed: summary.verdict == crate::model::verdict::Verdict::Passed,
+            warnings: summary.warnings.clone(),
             report,
         }
     }

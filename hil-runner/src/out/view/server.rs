@@ -329,6 +329,7 @@ mod tests {
             at_s: 1.0,
             cause: "test".into(),
             passed: true,
+            warnings: Vec::new(),
             report: None,
         });
         // now it reads: it is told how many frames it lost, then gets the end

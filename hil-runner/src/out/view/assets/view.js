@@ -279,6 +279,13 @@
     const b = document.createElement('b');
     b.textContent = end.verdict.toUpperCase();
     v.append(b, ` at t = ${end.at_s.toFixed(1)} s — ${end.cause}`);
+    const w = $('warnings');
+    w.replaceChildren(...(end.warnings || []).map((text) => {
+      const li = document.createElement('li');
+      li.textContent = text;
+      return li;
+    }));
+    w.hidden = w.children.length === 0;
     if (st.scene.mode === 'replay' && end.report) {
       const a = document.createElement('a');
       a.href = 'report.html';
@@ -292,6 +299,8 @@
     v.className = 'verdict pending';
     v.dataset.verdict = '';
     v.textContent = 'replaying…';
+    $('warnings').replaceChildren();
+    $('warnings').hidden = true;
   }
 
   main().catch((e) => status('error: ' + e));
