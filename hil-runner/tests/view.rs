@@ -260,6 +260,28 @@ fn robot(b: &Browser) -> Option<(f64, f64, f64)> {
     Some((n(0)?, n(1)?, n(2)?))
 }
 
+/// The warnings a page shows (`#warnings li`, those visible).
+fn shown_warnings(b: &Browser) -> Vec<String> {
+    let v = b.js("const w = document.getElementById('warnings'); \
+         if (!w || w.hidden) return []; \
+         return [...w.querySelectorAll('li')].map((li) => li.textContent);");
+    serde_json::from_value(v).unwrap()
+}
+
+/// A summary's warnings; route1's run has one (the 0.7 m/s feed outpaces the reference
+/// firmware's 0.5 m/s), so the pages have something to show.
+fn summary_warnings(summary: &Value) -> Vec<String> {
+    let warnings: Vec<String> =
+        serde_json::from_value(summary["warnings"].clone()).expect("summary.warnings");
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.starts_with("the feed outpaced the robot")),
+        "{warnings:?}"
+    );
+    warnings
+}
+
 /// A virtual-clock run of route1 into `dir`, as the CLI writes it.
 fn recorded_run(dir: &Path) -> Value {
     let o = hil_runner()
@@ -440,10 +462,19 @@ fn a_recorded_run_replays_and_seeks() {
     );
     let verdict = browser.js("return document.getElementById('verdict').dataset.verdict;");
     assert_eq!(verdict, summary["verdict"]);
+    assert_eq!(
+        shown_warnings(&browser),
+        summary_warnings(&summary),
+        "the summary's warnings under the verdict"
+    );
     browser.screenshot("replay-end.png");
     // back to the start: the trail is short again
     let (x0, y0, t0) = seek(0);
     assert!(t0 < 0.06, "{t0}");
+    assert!(
+        shown_warnings(&browser).is_empty(),
+        "no warnings before the end"
+    );
     let first = &trace[0]["pose"];
     assert!(
         (x0 - first[0].as_f64().unwrap()).abs() < 1e-3
@@ -496,6 +527,19 @@ fn report_html_shows_the_verdict_both_plots_and_needs_no_network() {
         Duration::from_secs(10),
     );
     assert_eq!(verdict, summary["verdict"]);
+    assert_eq!(
+        shown_warnings(&browser),
+        summary_warnings(&summary),
+        "the summary's warnings near the verdict"
+    );
+    let below = browser.js(
+        "return document.getElementById('warnings').getBoundingClientRect().top \
+         < document.getElementById('assertions').getBoundingClientRect().top;",
+    );
+    assert_eq!(
+        below, true,
+        "the warnings before the figures and assertions"
+    );
     let meta = browser.js("return document.querySelector('header .meta').textContent;");
     let meta = meta.as_str().unwrap_or_default();
     let network = summary["network"].as_str().expect("summary.network");

@@ -17,10 +17,11 @@
 
 use crate::model::summary::AssertionResult;
 
-/// The last waypoint fed this far ahead of the robot's progress along the route (m): half a
-/// metre is more than a lookahead controller's lead (the reference firmware's goal is the
-/// last waypoint, ~0.1–0.3 m ahead when it keeps up) and a second of feed at 0.5 m/s.
-pub const FEED_AHEAD_WARN_M: f64 = 0.5;
+/// The last waypoint fed this far ahead of the robot's progress along the route (m): a metre,
+/// more than the example ESP-IDF app ever lags (0.7–0.8 m on route1 and route3 at 0.7 m/s,
+/// which it keeps up with at 0.66 m/s) and less than the reference firmware, whose top speed
+/// is 0.5 m/s, falls behind a 0.7 m/s feed (1.6–2.2 m on route1–3).
+pub const FEED_AHEAD_WARN_M: f64 = 1.0;
 /// …for longer than this (s): a corner's slow-down is shorter.
 pub const FEED_AHEAD_WARN_S: f64 = 2.0;
 /// A figure nearer its limit than this fraction of the limit is nearly at it.
@@ -141,27 +142,27 @@ mod tests {
 
     #[test]
     fn a_feed_ahead_for_long_enough_is_a_warning_naming_both_speeds() {
-        // 0.6 m ahead from t = 1 s to t = 3 s: exactly 2 s is not more than it
+        // 1.2 m ahead from t = 1 s to t = 3 s: exactly 2 s is not more than it
         let mut lead = FeedLead::default();
         for i in 0..=200 {
             let t = f64::from(i) * 0.02;
-            let ahead = if (1.0..=3.0).contains(&t) { 0.6 } else { 0.2 };
+            let ahead = if (1.0..=3.0).contains(&t) { 1.2 } else { 0.2 };
             lead.sample(t, Some(ahead));
         }
         assert_eq!(lead.warning(0.7, Some(0.47)), None, "{lead:?}");
-        // then 0.8 m ahead from t = 5 s to 8 s: the longest stretch, the most ahead
+        // then 1.5 m ahead from t = 5 s to 8 s: the longest stretch, the most ahead
         for i in 250..=450 {
             let t = f64::from(i) * 0.02;
-            let ahead = if (5.0..=8.0).contains(&t) { 0.8 } else { 0.4 };
+            let ahead = if (5.0..=8.0).contains(&t) { 1.5 } else { 0.8 };
             lead.sample(t, Some(ahead));
         }
         let w = lead.warning(0.7, Some(0.47)).expect("a warning");
         for part in [
             "waypoints fed at 0.70 m/s",
             "mean speed 0.47 m/s",
-            "more than 0.5 m ahead",
+            "more than 1.0 m ahead",
             "for 3.0 s from t = 5.0 s",
-            "at most 0.80 m",
+            "at most 1.50 m",
         ] {
             assert!(w.contains(part), "{part}: {w}");
         }
@@ -176,7 +177,7 @@ mod tests {
         for i in 0..=200 {
             let t = f64::from(i) * 0.02;
             let off_route = (1.5..2.5).contains(&t);
-            lead.sample(t, (!off_route).then_some(1.0));
+            lead.sample(t, (!off_route).then_some(1.2));
         }
         assert_eq!(lead.warning(0.7, None), None, "{lead:?}");
     }
