@@ -259,6 +259,8 @@ impl Summary {
         for d in &mut s.divergences {
             d.start_s = r(d.start_s);
             d.end_s = d.end_s.map(r);
+            d.start_heading_error_rad = r(d.start_heading_error_rad);
+            d.start_position_error_m = r(d.start_position_error_m);
             d.worst_heading_error_rad = r(d.worst_heading_error_rad);
             d.worst_heading_error_at_s = r(d.worst_heading_error_at_s);
             d.worst_position_error_m = r(d.worst_position_error_m);

@@ -110,14 +110,17 @@ const PROGRESS_STEP_M: f64 = 0.05;
 const FED_AHEAD_M: f64 = 0.3;
 
 /// One stretch of the estimate diverged from the truth while tracked: from the first of the
-/// reports that started it to the first of the good reports that ended it, with its worst
-/// errors at the estimate's age and when they were reported.
+/// reports that started it to the first of the good reports that ended it, with its errors at
+/// the estimate's age at its start and at their worst, and when they were reported.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Divergence {
     pub start_s: f64,
     /// `None` while it lasts (at the run's end: it never ended).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end_s: Option<f64>,
+    /// The errors of the report that started it.
+    pub start_heading_error_rad: f64,
+    pub start_position_error_m: f64,
     pub worst_heading_error_rad: f64,
     pub worst_heading_error_at_s: f64,
     pub worst_position_error_m: f64,
@@ -125,13 +128,15 @@ pub struct Divergence {
 }
 
 impl Divergence {
-    fn starting(t: f64) -> Divergence {
+    fn starting(t: f64, heading_rad: f64, position_m: f64) -> Divergence {
         Divergence {
             start_s: t,
             end_s: None,
-            worst_heading_error_rad: 0.0,
+            start_heading_error_rad: heading_rad,
+            start_position_error_m: position_m,
+            worst_heading_error_rad: heading_rad,
             worst_heading_error_at_s: t,
-            worst_position_error_m: 0.0,
+            worst_position_error_m: position_m,
             worst_position_error_at_s: t,
         }
     }
@@ -146,19 +151,23 @@ impl Divergence {
         }
     }
 
-    /// The divergence as a cause: `the estimate diverged while tracked from t = 7.4 s (worst
-    /// heading error 176° / 3.07 rad at t = 7.9 s, worst position error 0.04 m at t = 7.5 s,
-    /// at the estimate's age): the estimate faces backwards (176°): check the marker offset …`.
+    /// The divergence as a cause: `the estimate diverged while tracked from t = 7.4 s (heading
+    /// error 3.01 rad / 172° at its start, 3.07 rad / 176° at worst at t = 7.9 s; position error
+    /// 0.01 m at its start, 0.04 m at worst at t = 7.5 s; at the estimate's age): the estimate
+    /// faces backwards (176°): check the marker offset …`.
     pub fn describe(&self) -> String {
         let until = self
             .end_s
             .map_or(String::new(), |end| format!(" to {end:.1} s"));
         format!(
-            "the estimate diverged while tracked from t = {:.1} s{until} (worst heading error {} at \
-             t = {:.1} s, worst position error {:.2} m at t = {:.1} s, at the estimate's age): {}",
+            "the estimate diverged while tracked from t = {:.1} s{until} (heading error {} at its \
+             start, {} at worst at t = {:.1} s; position error {:.2} m at its start, {:.2} m at \
+             worst at t = {:.1} s; at the estimate's age): {}",
             self.start_s,
+            angle(self.start_heading_error_rad),
             angle(self.worst_heading_error_rad),
             self.worst_heading_error_at_s,
+            self.start_position_error_m,
             self.worst_position_error_m,
             self.worst_position_error_at_s,
             self.meaning()
@@ -190,9 +199,9 @@ impl Divergence {
     }
 }
 
-/// An angle as causes say it: degrees beside radians, `176° / 3.07 rad`.
+/// An angle as causes say it: radians beside degrees, `3.07 rad / 176°`.
 pub fn angle(rad: f64) -> String {
-    format!("{:.0}° / {rad:.2} rad", rad.to_degrees())
+    format!("{rad:.2} rad / {:.0}°", rad.to_degrees())
 }
 
 /// The run as the judge sees it, fed as it happens.
@@ -290,8 +299,9 @@ impl Judge {
             Some(_) => {}
             None if off => {
                 self.off_reports += 1;
-                let pending = self.pending.get_or_insert(Divergence::starting(t));
-                pending.report(t, heading, position);
+                self.pending
+                    .get_or_insert(Divergence::starting(t, heading, position))
+                    .report(t, heading, position);
                 if self.off_reports >= DIVERGED_REPORTS {
                     self.divergences.extend(self.pending.take());
                     self.off_reports = 0;

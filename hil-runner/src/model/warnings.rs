@@ -68,8 +68,8 @@ impl FeedLead {
             "the feed outpaced the robot: waypoints fed at {feed_speed_m_s:.2} m/s, the robot's \
              mean speed {achieved}; the last waypoint fed was more than {FEED_AHEAD_WARN_M:.1} m \
              ahead of its progress along the route for {stretch:.1} s from t = {since:.1} s (at \
-             most {:.2} m): it cuts corners to a goal far ahead — feed no faster than the \
-             firmware's top speed (`feed_speed`)",
+             most {:.2} m): the firmware steers for a goal far ahead and may cut corners — feed \
+             no faster than its top speed (`feed_speed`)",
             self.most_m
         ))
     }

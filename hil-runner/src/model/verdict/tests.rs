@@ -129,7 +129,7 @@ fn a_diverged_estimate_is_named_as_the_cause() {
     assert_eq!(v.verdict, Verdict::Lost);
     assert!(
         v.cause
-            .contains("the estimate diverged while tracked from t = 1.0 s (worst heading error 172° / 3.00 rad at t = 1.0 s"),
+            .contains("the estimate diverged while tracked from t = 1.0 s (heading error 3.00 rad / 172° at its start, 3.00 rad / 172° at worst at t = 1.0 s"),
         "{}",
         v.cause
     );
@@ -483,8 +483,9 @@ fn a_divergence_keeps_its_worst_errors_and_when() {
     let text = d.describe();
     assert!(
         text.starts_with(
-            "the estimate diverged while tracked from t = 1.0 s (worst heading error 178° / \
-             3.10 rad at t = 1.5 s, worst position error 0.40 m at t = 1.2 s, at the estimate's age)"
+            "the estimate diverged while tracked from t = 1.0 s (heading error 2.60 rad / 149° at \
+             its start, 3.10 rad / 178° at worst at t = 1.5 s; position error 0.10 m at its start, \
+             0.40 m at worst at t = 1.2 s; at the estimate's age)"
         ),
         "{text}"
     );
@@ -525,7 +526,7 @@ fn the_words_of_a_divergence_follow_its_worst_heading() {
         drifted.starts_with("the estimate drifted 0.35 m from the truth with its heading right"),
         "{drifted}"
     );
-    assert_eq!(angle(std::f64::consts::PI), "180° / 3.14 rad");
+    assert_eq!(angle(std::f64::consts::PI), "3.14 rad / 180°");
 }
 
 #[test]
@@ -577,7 +578,7 @@ fn the_cause_names_the_divergence_that_led_to_the_verdict() {
     };
     let c = lost(4.0);
     assert!(
-        c.contains(": the estimate diverged while tracked from t = 1.0 s to 2.0 s (worst heading error 172° / 3.00 rad"),
+        c.contains(": the estimate diverged while tracked from t = 1.0 s to 2.0 s (heading error 3.00 rad / 172° at its start"),
         "{c}"
     );
     assert!(c.contains("the estimate faces backwards (172°)"), "{c}");
@@ -598,7 +599,7 @@ fn the_cause_names_the_divergence_that_led_to_the_verdict() {
     });
     let c = drive(&mut j, 8.0, 30.0, 21, |_| (0.0, 1.0)).unwrap().cause;
     assert!(
-        c.contains("from t = 5.1 s (worst heading error 0° / 0.00 rad at t = 5.1 s, worst position error 0.50 m"),
+        c.contains("from t = 5.1 s (heading error 0.00 rad / 0° at its start, 0.00 rad / 0° at worst at t = 5.1 s; position error 0.50 m at its start, 0.50 m at worst"),
         "{c}"
     );
     assert!(c.contains("the estimate drifted 0.50 m"), "{c}");
