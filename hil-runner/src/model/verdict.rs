@@ -29,8 +29,9 @@
 //! - The cause names the divergence that led to the verdict: the first one still open at the
 //!   verdict's time or ended at most [`CAUSE_LOOK_BACK_S`] before it (2 s: the recovery's 1 s
 //!   and the second a robot at 0.5 m/s needs to come back 0.5 m), if it began before tracking
-//!   was lost; with its start (and end), its worst heading and position errors at the
-//!   estimate's age and when, degrees beside radians, and what it means ([`meaning`]).
+//!   was lost; with its start (and end), its heading and position errors at the estimate's
+//!   age at its start and at their worst (and when), radians beside degrees, and what it
+//!   means ([`Divergence::meaning`]).
 //! - crashed, hung and interrupted come from the firmware's supervision and the signals; failed
 //!   is an assertion that does not hold; passed, everything held.
 

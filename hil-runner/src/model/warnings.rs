@@ -18,9 +18,9 @@
 use crate::model::summary::AssertionResult;
 
 /// The last waypoint fed this far ahead of the robot's progress along the route (m): a metre,
-/// more than the example ESP-IDF app ever lags (0.7–0.8 m on route1 and route3 at 0.7 m/s,
-/// which it keeps up with at 0.66 m/s) and less than the reference firmware, whose top speed
-/// is 0.5 m/s, falls behind a 0.7 m/s feed (1.6–2.2 m on route1–3).
+/// a goal far enough ahead for a firmware steering at it to cut corners (the reference
+/// firmware, top speed 0.5 m/s, fed at 0.7 m/s falls 1.6–2.2 m behind on route1–3); no run of
+/// the shipped scenarios at a 0.2–0.5 m/s feed comes near it.
 pub const FEED_AHEAD_WARN_M: f64 = 1.0;
 /// …for longer than this (s): a corner's slow-down is shorter.
 pub const FEED_AHEAD_WARN_S: f64 = 2.0;
