@@ -175,20 +175,23 @@ impl Divergence {
         )
     }
 
-    /// What the divergence means, by its worst heading error: facing backwards (more than
-    /// 150°: the marker offset), turned (more than 0.8 rad: the heading's fusion), else a
-    /// position drifting with the heading right (the mocap's corrections).
+    /// What the divergence means, by its heading errors: facing backwards from its start
+    /// (both more than 150°: a constant offset, the marker offset's), turned (at worst more
+    /// than 0.8 rad: the heading's fusion), else a position drifting with the heading right
+    /// (the mocap's corrections).
     pub fn meaning(&self) -> String {
         let degrees = self.worst_heading_error_rad.to_degrees();
-        if self.worst_heading_error_rad > FACING_BACKWARDS_RAD {
+        if self.start_heading_error_rad > FACING_BACKWARDS_RAD {
             format!(
-                "the estimate faces backwards ({degrees:.0}°): check the marker offset \
-                 (firmware.marker_offset_rad against the rigid body's marker yaw offset)"
+                "the estimate faces backwards ({degrees:.0}°) from the start: check the marker \
+                 offset (firmware.marker_offset_rad against the rigid body's marker yaw offset)"
             )
         } else if self.worst_heading_error_rad > DIVERGED_RAD {
             format!(
-                "the estimate's heading turned {degrees:.0}° from the truth: check how the \
-                 heading is fused (the mocap heading's weight against the gyro's) and the gyro's sign"
+                "the estimate's heading turned {degrees:.0}° from the truth (from {:.0}° at the \
+                 start): check how the heading is fused (late or stale mocap poses, the mocap \
+                 heading's weight against the gyro's, the gyro's sign)",
+                self.start_heading_error_rad.to_degrees()
             )
         } else {
             format!(

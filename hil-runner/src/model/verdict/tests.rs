@@ -506,7 +506,9 @@ fn the_words_of_a_divergence_follow_its_worst_heading() {
     };
     let backwards = divergence(3.07, 0.04).meaning();
     assert!(
-        backwards.starts_with("the estimate faces backwards (176°): check the marker offset"),
+        backwards.starts_with(
+            "the estimate faces backwards (176°) from the start: check the marker offset"
+        ),
         "{backwards}"
     );
     // just beyond 150° faces backwards, just within it has turned
@@ -516,9 +518,26 @@ fn the_words_of_a_divergence_follow_its_worst_heading() {
     let turned = divergence(FACING_BACKWARDS_RAD - 0.01, 0.0).meaning();
     assert!(
         turned.starts_with(
-            "the estimate's heading turned 149° from the truth: check how the heading is fused"
+            "the estimate's heading turned 149° from the truth (from 149° at the start): check \
+             how the heading is fused"
         ),
         "{turned}"
+    );
+    // turning backwards from 63° is the heading's fusion, not an offset
+    let mut j = judge();
+    reports(&mut j, 0.0, 2.0, |t| {
+        if t > 0.05 {
+            (1.0 + t, 0.0)
+        } else {
+            (0.0, 0.0)
+        }
+    });
+    let swung = j.divergences()[0].meaning();
+    assert!(
+        swung.starts_with(
+            "the estimate's heading turned 172° from the truth (from 63° at the start)"
+        ),
+        "{swung}"
     );
     assert!(divergence(0.9, 0.0).meaning().contains("turned 52°"));
     let drifted = divergence(0.1, 0.35).meaning();
@@ -581,7 +600,10 @@ fn the_cause_names_the_divergence_that_led_to_the_verdict() {
         c.contains(": the estimate diverged while tracked from t = 1.0 s to 2.0 s (heading error 3.00 rad / 172° at its start"),
         "{c}"
     );
-    assert!(c.contains("the estimate faces backwards (172°)"), "{c}");
+    assert!(
+        c.contains("the estimate faces backwards (172°) from the start"),
+        "{c}"
+    );
     // more than the look-back before: not the cause
     let c = lost(4.2);
     assert!(!c.contains("diverged"), "{c}");
