@@ -26,7 +26,14 @@ pub struct RobotatConfig {
     /// A client that sends nothing for this long is disconnected (counted as `timed_out`);
     /// default 120 s, far above any polling client's period.
     pub idle_timeout_ms: u64,
+    /// Whether a new connection is first sent [`GREETING`] (52 bytes, no line terminator), as
+    /// the lab's server does (SPEC §3a). Default false.
+    pub greeting: bool,
 }
+
+/// What the lab's server sends on accept (SPEC §3a): 52 bytes, no line terminator. A client
+/// that sends its first request without draining it reads it glued in front of the reply.
+pub const GREETING: &[u8; 52] = b"Connected to the Robotat server... Type EXIT to stop";
 
 impl Default for RobotatConfig {
     fn default() -> Self {
@@ -37,6 +44,7 @@ impl Default for RobotatConfig {
             max_request_bytes: 64 * 1024,
             max_connections: 128,
             idle_timeout_ms: 120_000,
+            greeting: false,
         }
     }
 }
@@ -54,10 +62,18 @@ pub struct MocapConfig {
     pub cameras: CameraLayout,
     /// Frames per second (180 nominal, at most 250).
     pub frame_rate_hz: f64,
+    /// How often the server publishes a new pose (Hz): a request is answered from the latest
+    /// camera frame at or before the latest publication instant `k / pose_rate_hz` (a fixed
+    /// grid from t = 0). The lab's server changes its poses at about 82 Hz (SPEC §3a). At or
+    /// above `frame_rate_hz`, every frame is published. Default 180.
+    pub pose_rate_hz: f64,
     /// Per-frame measurement noise.
     pub noise: MocapNoise,
     /// What an untracked body's reply holds.
     pub untracked: UntrackedMode,
+    /// The row of a body that was never tracked (in `freeze` mode) and of an id the scenario
+    /// does not define.
+    pub never_tracked: NeverTracked,
     /// How tracking is decided.
     pub visibility: VisibilityMode,
     /// Extra dead zones (polygons in platform metres) added to the camera model.
@@ -79,8 +95,10 @@ impl Default for MocapConfig {
         MocapConfig {
             cameras: CameraLayout::builtin(),
             frame_rate_hz: 180.0,
+            pose_rate_hz: 180.0,
             noise: MocapNoise::default(),
             untracked: UntrackedMode::Freeze,
+            never_tracked: NeverTracked::Zeros,
             visibility: VisibilityMode::Cameras,
             dead_zones: Vec::new(),
             agents: Vec::new(),
@@ -144,6 +162,28 @@ pub enum UntrackedMode {
     Zeros,
     /// No reply at all to a request naming the body.
     Silent,
+}
+
+/// The row the server answers for an id it has no pose of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NeverTracked {
+    /// Seven zeros.
+    #[default]
+    Zeros,
+    /// The identity pose at the origin, `[0,-0,0,1,0,-0,0]`, as the lab's server answers
+    /// (SPEC §3a; the reply encoder prints −0 as `0`).
+    Identity,
+}
+
+impl NeverTracked {
+    /// The seven numbers of the row.
+    pub fn row(self) -> [f64; 7] {
+        match self {
+            NeverTracked::Zeros => [0.0; 7],
+            NeverTracked::Identity => [0.0, -0.0, 0.0, 1.0, 0.0, -0.0, 0.0],
+        }
+    }
 }
 
 /// How the server decides whether a body is tracked.
@@ -284,9 +324,11 @@ impl From<MarkerLayout> for MarkerRepr {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotatFaults {
-    /// Fixed delay added to every reply.
+    /// The request latency model ([`LatencyProfile`]); `latency_ms` and `jitter_ms` add to it.
+    pub latency_profile: LatencyProfile,
+    /// Fixed delay added to every reply (on top of the profile's).
     pub latency_ms: f64,
-    /// Extra delay, uniform in `[0, jitter_ms]`, drawn per reply.
+    /// Extra delay, uniform in `[0, jitter_ms]`, drawn per reply (on top of the profile's).
     pub jitter_ms: f64,
     /// Probability that a reply is dropped.
     pub drop_probability: f64,
@@ -302,6 +344,79 @@ pub struct RobotatFaults {
     pub swap_probability: f64,
     /// Windows during which one body is untracked whatever the cameras see.
     pub tracking_loss: Vec<TrackingLoss>,
+    /// Windows during which the motion-capture software is not running: the server still
+    /// accepts and answers, every row frozen garbage (SPEC §3a: values like 9.083e+223).
+    pub mocap_down: Vec<StallWindow>,
+}
+
+/// The request latency on the lab's network as a model (SPEC §3a; README, "Latency"). The
+/// delay of a reply naming `n` ids is `base_ms + per_id_ms · (n − 1)`, plus a lognormal body of
+/// median `body_median_ms` and log-spread `body_sigma`, plus, with probability `tail_probability`,
+/// a heavy-tail delay log-uniform in `[tail_min_ms, tail_max_ms]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LatencyProfile {
+    /// No modelled latency: only `latency_ms` and `jitter_ms`.
+    #[default]
+    #[serde(rename = "none")]
+    None,
+    /// The lab's network in an ordinary session (one id: min ≈ 1.9 ms, p50 2.6 ms, p95 4.2 ms;
+    /// six ids: p50 3.7 ms, p95 5.3 ms, max ≈ 34–38 ms in 10 000 requests).
+    #[serde(rename = "lab-2026")]
+    Lab2026,
+    /// The degraded session of the same study (six ids: p50 3.7 ms, p95 20–30 ms, max ≈ 730 ms).
+    #[serde(rename = "lab-2026-degraded")]
+    Lab2026Degraded,
+}
+
+/// The parameters of a [`LatencyProfile`] (milliseconds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatencyModel {
+    pub base_ms: f64,
+    pub per_id_ms: f64,
+    pub body_median_ms: f64,
+    pub body_sigma: f64,
+    pub tail_probability: f64,
+    pub tail_min_ms: f64,
+    pub tail_max_ms: f64,
+}
+
+impl LatencyProfile {
+    /// The model's parameters; `None` for no modelled latency.
+    pub fn model(self) -> Option<LatencyModel> {
+        let lab = LatencyModel {
+            base_ms: 1.8,
+            per_id_ms: 0.22,
+            body_median_ms: 0.8,
+            body_sigma: 0.64,
+            tail_probability: 0.005,
+            tail_min_ms: 5.0,
+            tail_max_ms: 34.0,
+        };
+        match self {
+            LatencyProfile::None => None,
+            LatencyProfile::Lab2026 => Some(lab),
+            LatencyProfile::Lab2026Degraded => Some(LatencyModel {
+                tail_probability: 0.06,
+                tail_min_ms: 10.0,
+                tail_max_ms: 730.0,
+                ..lab
+            }),
+        }
+    }
+}
+
+impl LatencyModel {
+    /// The delay of a reply naming `ids` ids, from three draws: `normal` standard normal,
+    /// `tail` and `tail_size` uniform in [0, 1).
+    pub fn delay_ms(&self, ids: usize, normal: f64, tail: f64, tail_size: f64) -> f64 {
+        let body = self.body_median_ms * (self.body_sigma * normal).exp();
+        let heavy = if tail < self.tail_probability {
+            self.tail_min_ms * (self.tail_max_ms / self.tail_min_ms).powf(tail_size)
+        } else {
+            0.0
+        };
+        self.base_ms + self.per_id_ms * ids.saturating_sub(1) as f64 + body + heavy
+    }
 }
 
 /// `[start_s, end_s)` of frame time: body `agent` is untracked in this window.
@@ -337,6 +452,10 @@ pub enum ConfigError {
     ZeroAgentId,
     #[error("frame_rate_hz = {0}: must be in (0, 250]")]
     FrameRate(f64),
+    #[error("pose_rate_hz = {0}: must be in (0, 250]")]
+    PoseRate(f64),
+    #[error("mocap_down window [{start_s}, {end_s}) is empty or reversed")]
+    MocapDown { start_s: f64, end_s: f64 },
     #[error("{name} = {value}: must be a probability in [0, 1]")]
     Probability { name: &'static str, value: f64 },
     #[error("{name} = {value}: must be finite and not negative")]
@@ -367,6 +486,9 @@ impl RobotatConfig {
         let mocap = &self.mocap;
         if !(mocap.frame_rate_hz > 0.0 && mocap.frame_rate_hz <= 250.0) {
             return Err(ConfigError::FrameRate(mocap.frame_rate_hz));
+        }
+        if !(mocap.pose_rate_hz > 0.0 && mocap.pose_rate_hz <= 250.0) {
+            return Err(ConfigError::PoseRate(mocap.pose_rate_hz));
         }
         let mut ids: Vec<u32> = mocap.agents.iter().map(|a| a.id).collect();
         ids.sort_unstable();
@@ -411,6 +533,14 @@ impl RobotatConfig {
                 return Err(ConfigError::Stall {
                     start_s: s.start_s,
                     end_s: s.end_s,
+                });
+            }
+        }
+        for w in &faults.mocap_down {
+            if !(w.start_s.is_finite() && w.end_s.is_finite() && w.start_s < w.end_s) {
+                return Err(ConfigError::MocapDown {
+                    start_s: w.start_s,
+                    end_s: w.end_s,
                 });
             }
         }

@@ -19,8 +19,9 @@ pub mod visibility;
 
 pub use camera::{Camera, CameraLayout, CameraLayoutError};
 pub use config::{
-    AgentConfig, ConfigError, DeadZone, Framing, MarkerLayout, MocapConfig, MocapNoise,
-    RobotatConfig, RobotatFaults, StallWindow, TrackingLoss, UntrackedMode, VisibilityMode,
+    AgentConfig, ConfigError, DeadZone, Framing, LatencyModel, LatencyProfile, MarkerLayout,
+    MocapConfig, MocapNoise, NeverTracked, RobotatConfig, RobotatFaults, StallWindow, TrackingLoss,
+    UntrackedMode, VisibilityMode, GREETING,
 };
 pub use mocap::Observation;
 pub use pose::{Motion, PlanarPose, PoseSource, ScriptedPoses, Trajectory, TrajectoryError};

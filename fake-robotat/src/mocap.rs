@@ -2,11 +2,14 @@
 //! camera model (with the other bodies in the lines of sight), what an untracked body reports,
 //! and the mocap faults: identity swaps and per-body tracking loss.
 //!
-//! Every request is answered from the latest frame at or before `now`: two requests inside
-//! one frame get the same numbers, and all ids of one request come from the same frame. A
+//! Every request is answered from the latest published frame at or before `now` (poses are
+//! published at `pose_rate_hz`, on a fixed grid from t = 0; at or above the frame rate every
+//! frame is): two requests inside one published frame get the same numbers, and all ids of
+//! one request come from the same frame. A
 //! frame's noise is drawn from a ChaCha stream seeded by (run seed, frame index, body id), and
 //! a swap from (run seed, frame index, pair of ids), so neither depends on who asks or how
-//! often.
+//! often. While the motion-capture software is down ([`Mocap::garbage`]) every row is frozen
+//! garbage, drawn from (run seed, window, id).
 
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -18,8 +21,8 @@ use robot_wire::hash::{splitmix64_mix, GOLDEN_GAMMA};
 use robot_wire::wrap_angle;
 
 use crate::config::{
-    AgentConfig, DeadZone, MocapConfig, MocapNoise, RobotatFaults, TrackingLoss, UntrackedMode,
-    VisibilityMode,
+    AgentConfig, DeadZone, MocapConfig, MocapNoise, NeverTracked, RobotatFaults, TrackingLoss,
+    UntrackedMode, VisibilityMode,
 };
 use crate::pose::{PlanarPose, PoseSource};
 use crate::visibility::{Occluder, Occlusion, Visibility};
@@ -66,8 +69,10 @@ pub struct Mocap {
     mode: VisibilityMode,
     dead_zones: Vec<DeadZone>,
     frame_rate_hz: f64,
+    pose_rate_hz: f64,
     noise: MocapNoise,
     untracked: UntrackedMode,
+    never_tracked: NeverTracked,
     band_depth_m: f64,
     occlusion: bool,
     swap_within_m: f64,
@@ -79,6 +84,8 @@ pub struct Mocap {
 
 /// Tag of the swap draws' seeds (apart from the noise seeds of the same frame).
 const SWAP_STREAM: u64 = 0x5357_4150;
+/// Tag of the garbage rows' seeds (mocap software down).
+const GARBAGE_STREAM: u64 = 0x4741_5242;
 
 impl Mocap {
     /// The model for a validated configuration, without faults.
@@ -102,8 +109,10 @@ impl Mocap {
             mode: config.visibility,
             dead_zones: config.dead_zones.clone(),
             frame_rate_hz: config.frame_rate_hz,
+            pose_rate_hz: config.pose_rate_hz,
             noise: config.noise,
             untracked: config.untracked,
+            never_tracked: config.never_tracked,
             band_depth_m: config.band_depth_m,
             occlusion: config.occlusion,
             swap_within_m: 0.0,
@@ -123,9 +132,21 @@ impl Mocap {
         self
     }
 
-    /// Index of the latest frame at or before `now`.
+    /// Index of the frame a request at `now` is answered from: the latest frame at or before
+    /// `now`, or, when poses are published more slowly than frames come, the latest published
+    /// frame. The server publishes at the ticks `k / pose_rate_hz` (a fixed grid from t = 0),
+    /// each the first camera frame at or after its tick, so published poses are two or three
+    /// frames apart at 82 Hz of 180 (11.1 or 16.7 ms): two requests 14 ms apart can get the
+    /// same frame (SPEC §3a).
     pub fn frame_index(&self, now: Duration) -> u64 {
-        (now.as_secs_f64() * self.frame_rate_hz).floor() as u64
+        let latest = (now.as_secs_f64() * self.frame_rate_hz).floor();
+        if self.pose_rate_hz >= self.frame_rate_hz {
+            return latest as u64;
+        }
+        // A hair of slack both ways so a tick that falls on a frame keeps that frame.
+        let per_tick = self.frame_rate_hz / self.pose_rate_hz;
+        let tick = (latest / per_tick + 1e-9).floor();
+        (tick * per_tick - 1e-9).ceil().max(0.0) as u64
     }
 
     /// Time of frame `index`.
@@ -186,7 +207,9 @@ impl Mocap {
             None => {
                 let body = &self.bodies[&id];
                 Observation::Untracked(match self.untracked {
-                    UntrackedMode::Freeze => Some(body.last_tracked.unwrap_or([0.0; 7])),
+                    UntrackedMode::Freeze => {
+                        Some(body.last_tracked.unwrap_or(self.never_tracked.row()))
+                    }
                     UntrackedMode::Zeros => Some([0.0; 7]),
                     UntrackedMode::Silent => None,
                 })
@@ -357,6 +380,24 @@ impl Mocap {
         self.truth
             .as_ref()
             .and_then(|truth| truth.partners.as_ref()?.get(&id).copied())
+    }
+
+    /// Body `id`'s row while the motion-capture software is down (the `window`-th of
+    /// `faults.mocap_down`): seven doubles of random bits, as memory the server never wrote
+    /// reads (SPEC §3a saw values like 9.083e+223), redrawn until finite; the same for the
+    /// whole window.
+    pub fn garbage(&self, window: usize, id: u32) -> [f64; 7] {
+        let seed = mix(
+            mix(mix(self.seed, GARBAGE_STREAM), window as u64),
+            u64::from(id),
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        std::array::from_fn(|_| loop {
+            let value = f64::from_bits(rng.random::<u64>());
+            if value.is_finite() {
+                break value;
+            }
+        })
     }
 
     /// The swap draw of the pair (`low`, `high`) at frame `frame`, uniform in [0, 1).

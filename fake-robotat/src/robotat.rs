@@ -10,17 +10,22 @@
 //! - more than `max_request_bytes` buffered without a complete request: `Close { Oversized }`.
 //! - a well-formed request with another `dst`/`cmd`: no reply, the connection goes on
 //!   (`Ignored`).
-//! - ids the scenario does not define: seven zeros in their place, so the reply keeps the
-//!   n × 7 shape clients reshape it to.
+//! - ids the scenario does not define: the never-tracked row (`mocap.never_tracked`: seven
+//!   zeros, or the lab's identity row) in their place, so the reply keeps the n × 7 shape
+//!   clients reshape it to.
+//!
+//! A session opens with the lab server's greeting when `greeting` is on
+//! ([`Session::greeting`]: the adapter sends it on accept).
 
 use std::collections::BTreeMap;
 use std::time::Duration;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, Framing, RobotatConfig, RobotatFaults};
+use crate::config::{ConfigError, Framing, NeverTracked, RobotatConfig, RobotatFaults, GREETING};
 use crate::mocap::{mix, Mocap, Observation};
 use crate::pose::{PlanarPose, PoseSource};
 use crate::protocol::{encode_reply, Request, RequestError, RequestParser};
@@ -110,10 +115,14 @@ pub struct Counters {
     /// Bodies in replies that carried another body's pose (identity swap fault).
     #[serde(default)]
     pub swaps: u64,
+    /// Rows of frozen garbage answered while the motion-capture software was down.
+    #[serde(default)]
+    pub garbage: u64,
 }
 
 /// Every field in order, as `#[derive(Debug)]` would print them, except that `swaps` is left
-/// out while it is 0: transcripts recorded before the identity swap fault stay as they were.
+/// out while it is 0, and so is `garbage`: transcripts recorded before these faults stay as
+/// they were.
 impl std::fmt::Debug for Counters {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut s = f.debug_struct("Counters");
@@ -137,6 +146,9 @@ impl std::fmt::Debug for Counters {
         if self.swaps != 0 {
             s.field("swaps", &self.swaps);
         }
+        if self.garbage != 0 {
+            s.field("garbage", &self.garbage);
+        }
         s.finish()
     }
 }
@@ -155,6 +167,8 @@ pub struct Robotat {
     max_request_bytes: usize,
     max_connections: usize,
     idle_timeout: Duration,
+    greeting: bool,
+    never_tracked: NeverTracked,
     faults: RobotatFaults,
     mocap: Mocap,
     fault_rng: ChaCha8Rng,
@@ -177,6 +191,8 @@ impl Robotat {
             max_request_bytes: config.max_request_bytes,
             max_connections: config.max_connections,
             idle_timeout: Duration::from_millis(config.idle_timeout_ms),
+            greeting: config.greeting,
+            never_tracked: config.mocap.never_tracked,
             mocap: Mocap::new(&config.mocap, mix(seed, 1)).with_faults(&config.faults),
             fault_rng: ChaCha8Rng::seed_from_u64(mix(seed, 2)),
             faults: config.faults,
@@ -200,6 +216,7 @@ impl Robotat {
             parser: RequestParser::new(self.max_request_bytes),
             last_send_at: Duration::ZERO,
             closed: false,
+            greeting: self.greeting,
             tag,
         }
     }
@@ -320,13 +337,36 @@ impl Robotat {
         let reset = self.fault_rng.random::<f64>() < self.faults.reset_probability;
         let drop = self.fault_rng.random::<f64>() < self.faults.drop_probability;
         let jitter_ms = self.faults.jitter_ms * self.fault_rng.random::<f64>();
+        // The profile's three draws come after, and only with a profile: without one the
+        // stream is as it always was.
+        let profile_ms = self.faults.latency_profile.model().map_or(0.0, |model| {
+            let normal: f64 = self.fault_rng.sample(StandardNormal);
+            let tail = self.fault_rng.random::<f64>();
+            let tail_size = self.fault_rng.random::<f64>();
+            model.delay_ms(ids.len(), normal, tail, tail_size)
+        });
         if reset {
             self.count(tag, |c| &mut c.resets);
             return Outcome::Reset;
         }
         let mut samples = Vec::with_capacity(ids.len());
         let mut silenced = Vec::new();
+        let down = self
+            .faults
+            .mocap_down
+            .iter()
+            .position(|w| w.start_s <= now_s && now_s < w.end_s);
         for &id in &ids {
+            if let Some(window) = down {
+                self.count(tag, |c| &mut c.garbage);
+                let pose = self.mocap.garbage(window, id);
+                samples.push(BodySample {
+                    id,
+                    tracked: false,
+                    pose,
+                });
+                continue;
+            }
             let (tracked, pose) = match self.mocap.observe(source, now, id) {
                 Observation::Tracked(pose) => (true, Some(pose)),
                 Observation::Swapped { pose, .. } => {
@@ -339,7 +379,7 @@ impl Robotat {
                 }
                 Observation::Undefined => {
                     self.count(tag, |c| &mut c.undefined_ids);
-                    (false, Some([0.0; 7]))
+                    (false, Some(self.never_tracked.row()))
                 }
             };
             match pose {
@@ -357,7 +397,8 @@ impl Robotat {
         }
         self.count(tag, |c| &mut c.replies);
         let poses: Vec<[f64; 7]> = samples.iter().map(|s| s.pose).collect();
-        let delay = Duration::from_secs_f64((self.faults.latency_ms + jitter_ms) / 1000.0);
+        let delay =
+            Duration::from_secs_f64((profile_ms + self.faults.latency_ms + jitter_ms) / 1000.0);
         Outcome::Reply {
             send_at: (now + delay).max(earliest),
             bytes: encode_reply(self.framing, &poses),
@@ -372,10 +413,18 @@ pub struct Session {
     parser: RequestParser,
     last_send_at: Duration,
     closed: bool,
+    greeting: bool,
     tag: u32,
 }
 
 impl Session {
+    /// The bytes the server sends on accept, before anything is read: [`GREETING`] when the
+    /// configuration's `greeting` is on, else nothing. The adapter (TCP, or a runner's virtual
+    /// wire) writes them at the moment of the connection.
+    pub fn greeting(&self) -> Option<&'static [u8]> {
+        self.greeting.then_some(GREETING.as_slice())
+    }
+
     /// The tag its counts and journal entries go under ([`Robotat::session_tagged`]).
     pub fn tag(&self) -> u32 {
         self.tag

@@ -1,5 +1,6 @@
 //! The real-time tokio adapter: accepts connections and runs one task per client around a
-//! [`Session`], writing each reply at its `send_at` (relative to the run's start `Instant`).
+//! [`Session`], writing each reply at its `send_at` (relative to the run's start `Instant`),
+//! and the session's greeting (if any) on accept.
 //! Between the server and its clients sits a [`ClientLink`](crate::link::ClientLink) ([`serve_over`]): each read is
 //! handled when the link says it reaches the server, each reply written when it reaches the
 //! client; [`serve`] has none ([`Direct`](crate::link::Direct)).
@@ -269,6 +270,19 @@ impl Client {
         }
         let mut buf = vec![0u8; READ_CHUNK];
         let mut pending: VecDeque<Action> = VecDeque::new();
+        if let Some(greeting) = self.session.greeting() {
+            // Sent on accept, across the link as a reply would be.
+            let now = self.start.elapsed();
+            let passage = Passage {
+                read_at: now,
+                arrival: now,
+            };
+            let at = lock(&self.link).reply_arrival(passage, now).max(now);
+            pending.push_back(Action::Write {
+                at,
+                bytes: greeting.to_vec(),
+            });
+        }
         // Reads on their way across the link, each with its passage.
         let mut incoming: VecDeque<(Passage, Vec<u8>)> = VecDeque::new();
         let mut reading = true;

@@ -18,6 +18,11 @@
 //! the robot's own id and then its neighbours' (`"pld":[ID,N1,N2,…]`), and a
 //! reply must hold exactly one row per id; otherwise it is the published
 //! `{"dst":1,"cmd":1,"pld":ID}`, whose reply's first row is taken.
+//!
+//! The lab's server greets every connection with [`ROBOTAT_GREETING`] (SPEC §3a, no line
+//! terminator). Bytes that come before the first request are drained before it goes out; a
+//! greeting that comes later, glued in front of the first reply, is skipped there, so the
+//! first query succeeds either way (the MATLAB toolbox flushes before every request).
 
 use std::fmt::Write as _;
 use std::io;
@@ -53,6 +58,35 @@ pub(crate) const MAX_READS: usize = 64;
 pub(crate) const MAX_OUTSTANDING: usize = 4;
 /// Round trips remembered for the retry deadline.
 const RTT_HISTORY: usize = 8;
+
+/// What the lab's Robotat server sends on accept (SPEC §3a): 52 bytes, no terminator.
+pub(crate) const ROBOTAT_GREETING: &[u8] = b"Connected to the Robotat server... Type EXIT to stop";
+
+/// What the front of a connection's first reply holds of the greeting.
+#[derive(Debug, PartialEq, Eq)]
+enum Greeting {
+    /// The whole greeting: skip it.
+    Whole,
+    /// Only a beginning of it so far: wait for more bytes.
+    Partial,
+    /// Not the greeting.
+    Absent,
+}
+
+fn greeting_at_front(bytes: &[u8]) -> Greeting {
+    let common = bytes
+        .iter()
+        .zip(ROBOTAT_GREETING)
+        .take_while(|(a, b)| a == b)
+        .count();
+    if common == ROBOTAT_GREETING.len() {
+        Greeting::Whole
+    } else if common == bytes.len() && common > 0 {
+        Greeting::Partial
+    } else {
+        Greeting::Absent
+    }
+}
 
 /// A pose request naming several ids in a fixed buffer.
 type PoseListRequest = FixedText<LIST_REQUEST_CAPACITY>;
@@ -110,6 +144,8 @@ pub(crate) struct RobotatClient {
     rtts: [Duration; RTT_HISTORY],
     rtt_next: usize,
     rtt_len: usize,
+    /// Connected, and no reply read yet: the greeting may still be at the front.
+    greeting_possible: bool,
 }
 
 impl RobotatClient {
@@ -147,6 +183,7 @@ impl RobotatClient {
             rtts: [Duration::ZERO; RTT_HISTORY],
             rtt_next: 0,
             rtt_len: 0,
+            greeting_possible: false,
         }
     }
 
@@ -203,6 +240,7 @@ impl RobotatClient {
                     counters.connects += 1;
                     self.backoff = self.reconnect_initial;
                     self.retry_connect_at = None;
+                    self.greeting_possible = true;
                 }
                 Err(_) => {
                     counters.connect_failures += 1;
@@ -415,6 +453,21 @@ impl RobotatClient {
                 }
                 self.reply_len = (self.reply_len + n).min(self.reply_limit);
             }
+            if self.greeting_possible {
+                match greeting_at_front(&self.reply[..self.reply_len]) {
+                    Greeting::Partial => continue,
+                    Greeting::Whole => {
+                        let skip = ROBOTAT_GREETING.len();
+                        self.reply.copy_within(skip..self.reply_len, 0);
+                        self.reply_len -= skip;
+                        self.greeting_possible = false;
+                        if self.reply_len == 0 {
+                            continue;
+                        }
+                    }
+                    Greeting::Absent => self.greeting_possible = false,
+                }
+            }
             match self.parse_reply() {
                 Err(PoseReplyError::Incomplete) => continue,
                 Ok((pose, len)) if self.outstanding_len > 1 => {
@@ -534,6 +587,101 @@ mod tests {
                 && (same.y - anchor.y).abs() < 1e-12
                 && (same.theta - anchor.theta).abs() < 1e-12,
             "{same:?}"
+        );
+    }
+
+    /// A Robotat connection whose every read returns the next chunk queued.
+    #[derive(Default)]
+    struct Chunks {
+        incoming: std::collections::VecDeque<Vec<u8>>,
+        sent: Vec<Vec<u8>>,
+    }
+
+    impl RobotatLink for Chunks {
+        fn robotat_connect(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+        fn robotat_send(&mut self, bytes: &[u8]) -> io::Result<()> {
+            self.sent.push(bytes.to_vec());
+            Ok(())
+        }
+        fn robotat_recv(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+            let Some(chunk) = self.incoming.pop_front() else {
+                return Ok(0);
+            };
+            buf[..chunk.len()].copy_from_slice(&chunk);
+            Ok(chunk.len())
+        }
+        fn robotat_disconnect(&mut self) {}
+    }
+
+    const REPLY: &[u8] = b"[0.5,-0.25,0.06,1,0,0,0]";
+
+    /// Connects, sends the first request, then the server's bytes come as `chunks` (after the
+    /// request went out); the first service's reply.
+    fn first_query(
+        before_request: &[&[u8]],
+        chunks: &[&[u8]],
+    ) -> Option<Result<[f64; 7], PoseReplyError>> {
+        let mut client = RobotatClient::new(&FirmwareConfig::default());
+        let mut link = Chunks::default();
+        let mut counters = MocapCounters::default();
+        let now = Duration::from_millis(10);
+        client.service(now, &mut link, &mut counters);
+        link.incoming
+            .extend(before_request.iter().map(|c| c.to_vec()));
+        assert!(client.settle(now, &mut link, &mut counters));
+        let anchor = RequestAnchor {
+            sent_at: now,
+            estimate: Pose::default(),
+            lead_s: 0.0,
+            applied: crate::control::Twist::default(),
+        };
+        client.send_request(anchor, &mut link, &mut counters);
+        assert_eq!(link.sent.len(), 1);
+        link.incoming.extend(chunks.iter().map(|c| c.to_vec()));
+        let mut reply = None;
+        for _ in 0..chunks.len().max(1) {
+            reply = client.service(now, &mut link, &mut counters).reply;
+            if reply.is_some() {
+                break;
+            }
+        }
+        reply
+    }
+
+    fn glued(split: usize) -> (Vec<u8>, Vec<u8>) {
+        let mut whole = ROBOTAT_GREETING.to_vec();
+        whole.extend_from_slice(REPLY);
+        let rest = whole.split_off(split);
+        (whole, rest)
+    }
+
+    #[test]
+    fn the_greeting_is_the_lab_servers() {
+        assert_eq!(ROBOTAT_GREETING, fake_robotat::GREETING.as_slice());
+    }
+
+    #[test]
+    fn a_greeting_glued_to_the_first_reply_is_skipped_and_the_first_query_succeeds() {
+        let pose = [0.5, -0.25, 0.06, 1.0, 0.0, 0.0, 0.0];
+        // what a client that does not skip it reads: no pose
+        let (whole, _) = glued(ROBOTAT_GREETING.len() + REPLY.len());
+        assert!(parse_first_pose(&whole).is_err());
+        // in one read, and split anywhere over two reads
+        assert_eq!(first_query(&[], &[&whole]), Some(Ok(pose)));
+        for split in [1, 20, 51, 52, 53, 60] {
+            let (a, b) = glued(split);
+            assert_eq!(first_query(&[], &[&a, &b]), Some(Ok(pose)), "split {split}");
+        }
+        // drained before the request, as the MATLAB toolbox flushes
+        assert_eq!(first_query(&[ROBOTAT_GREETING], &[REPLY]), Some(Ok(pose)));
+        // no greeting at all (the field firmware's server): unchanged
+        assert_eq!(first_query(&[], &[REPLY]), Some(Ok(pose)));
+        // other bytes in front are still refused
+        assert_eq!(
+            first_query(&[], &[b"Connected?[0.5,-0.25,0.06,1,0,0,0]"]),
+            Some(Err(PoseReplyError::Malformed))
         );
     }
 }

@@ -1,5 +1,7 @@
 //! What the firmware trusts of its inputs: mocap samples screened for frozen,
-//! untracked or invalid poses before they reach the EKF, and odometry reports
+//! untracked or invalid poses (the lab server's never-tracked row, its garbage while the
+//! motion capture is down, poses tilted more than 30°: SPEC §3a) before they reach the
+//! EKF, and odometry reports
 //! screened for motion the robot cannot have made or deltas that disagree with
 //! the 32U4's own pose.
 
@@ -17,9 +19,11 @@ pub enum MocapVerdict {
     Fresh(Pose),
     /// Identical to the previous sample: the server is repeating a lost body.
     Frozen,
-    /// All zeros: the server's untracked body.
+    /// All zeros, or the identity at the origin (`[0,-0,0,1,0,-0,0]`, the lab server's
+    /// never-tracked body): the server's untracked body.
     Untracked,
-    /// Not a usable pose (a quaternion far from unit length).
+    /// Not a usable pose: not finite, a quaternion far from unit length, a position far off
+    /// any platform (the server's garbage), or tilted more than [`MAX_TILT_DEG`].
     Invalid,
 }
 
@@ -40,14 +44,15 @@ impl MocapScreen {
 
     pub fn judge(&mut self, sample: [f64; 7]) -> MocapVerdict {
         let previous = self.previous.replace(sample);
-        if sample.iter().all(|&v| v == 0.0) {
+        if sample.iter().all(|&v| v == 0.0) || sample == NEVER_TRACKED {
             return MocapVerdict::Untracked;
         }
         if previous == Some(sample) {
             return MocapVerdict::Frozen;
         }
-        let [x, y, _z, qw, qx, qy, qz] = sample;
-        if !near_unit_quaternion(qw, qx, qy, qz) {
+        let [x, y, z, qw, qx, qy, qz] = sample;
+        let on_a_platform = [x, y, z].iter().all(|v| v.abs() <= MAX_POSITION_M);
+        if !on_a_platform || !near_unit_quaternion(qw, qx, qy, qz) || tilted(qw, qx, qy, qz) {
             return MocapVerdict::Invalid;
         }
         MocapVerdict::Fresh(Pose {
@@ -56,6 +61,22 @@ impl MocapScreen {
             theta: wrap_angle(yaw_from_quaternion(qw, qx, qy, qz) - self.marker_offset_rad),
         })
     }
+}
+
+/// The lab server's row for a body it never tracked (SPEC §3a).
+const NEVER_TRACKED: [f64; 7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+/// Farther than this from the origin on any axis (m) is no pose on a platform of a few
+/// metres: the garbage the server answers while the motion capture is down (9.083e+223).
+const MAX_POSITION_M: f64 = 100.0;
+/// The 2026 swarm client rejects poses tilted more than this (SPEC §3a).
+pub const MAX_TILT_DEG: f64 = 30.0;
+
+/// Whether the body's z axis leans more than [`MAX_TILT_DEG`] from the vertical (its
+/// vertical component, 1 − 2(qx² + qy²) of the normalised quaternion, below cos 30°).
+fn tilted(qw: f64, qx: f64, qy: f64, qz: f64) -> bool {
+    let norm2 = qw * qw + qx * qx + qy * qy + qz * qz;
+    let up = 1.0 - 2.0 * (qx * qx + qy * qy) / norm2;
+    up < MAX_TILT_DEG.to_radians().cos()
 }
 
 /// Whether a quaternion is near enough unit length (0.5–1.5) to be a rotation.
