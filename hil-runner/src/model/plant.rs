@@ -135,9 +135,15 @@ impl Plant {
         }
         if self.io.robotat_connects > self.connects_seen {
             self.connects_seen = self.io.robotat_connects;
-            self.session = Some(platform.robotat.session());
+            let session = platform.robotat.session();
             self.requests.clear();
             self.in_flight.clear();
+            if let Some(greeting) = session.greeting() {
+                // the server greets on accept; the bytes cross the link like a reply
+                let at = self.link.arrival(self.now, Direction::Downlink);
+                self.in_flight.send(at, greeting.to_vec());
+            }
+            self.session = Some(session);
             self.step.events.push("robotat: firmware connected".into());
         }
         if !self.io.robotat_connected && self.session.take().is_some() {

@@ -149,6 +149,7 @@ impl Setup {
         }
         let robotat = RobotatConfig {
             framing: f.mocap.framing,
+            greeting: f.mocap.greeting,
             mocap,
             faults: f.faults.robotat.clone(),
             ..RobotatConfig::default()

@@ -62,7 +62,14 @@ impl PcWires for InProcessWires<'_> {
         replies: &mut InFlight<Vec<u8>>,
         events: &mut Vec<String>,
     ) -> Connection {
-        let session = self.session.get_or_insert_with(|| self.robotat.session());
+        let session = self.session.get_or_insert_with(|| {
+            let session = self.robotat.session();
+            if let Some(greeting) = session.greeting() {
+                // the server greets on accept, before the first reply
+                replies.send(now, greeting.to_vec());
+            }
+            session
+        });
         let poses = &mut *self.poses;
         let outcomes = counted(self.robotat, self.counts, |robotat| {
             session.receive(robotat, poses, now, request)

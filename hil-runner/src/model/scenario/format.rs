@@ -198,6 +198,8 @@ pub struct StartPose {
 #[derive(Clone, Debug, Serialize)]
 pub struct MocapSection {
     pub framing: Framing,
+    /// Whether the Robotat greets each connection (`RobotatConfig::greeting`, SPEC §3a).
+    pub greeting: bool,
     #[serde(flatten)]
     pub model: MocapConfig,
 }
@@ -206,9 +208,11 @@ impl<'de> Deserialize<'de> for MocapSection {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let mut table = toml::Table::deserialize(d)?;
         let framing = take::<Framing, D>(&mut table, "framing")?;
+        let greeting = take::<bool, D>(&mut table, "greeting")?;
         let model = rest::<MocapConfig, D>(table, "mocap")?;
         Ok(MocapSection {
             framing: framing.unwrap_or_default(),
+            greeting: greeting.unwrap_or(fake_robotat::RobotatConfig::default().greeting),
             model,
         })
     }
@@ -219,6 +223,7 @@ impl Default for MocapSection {
         let robotat = fake_robotat::RobotatConfig::default();
         MocapSection {
             framing: robotat.framing,
+            greeting: robotat.greeting,
             model: robotat.mocap,
         }
     }

@@ -109,11 +109,16 @@ fn deserialize(doc: Spanned<DeTable<'_>>) -> Result<ScenarioFile, SpannedError> 
     }
     if let Some(mocap) = mocap {
         let (framing, rest) = split(mocap, "framing")?;
+        let (greeting, rest) = split(rest, "greeting")?;
         file.mocap = MocapSection {
             framing: framing
                 .map(value::<Framing>)
                 .transpose()?
                 .unwrap_or_default(),
+            greeting: greeting
+                .map(value::<bool>)
+                .transpose()?
+                .unwrap_or(fake_robotat::RobotatConfig::default().greeting),
             model: value(rest)?,
         };
     }
