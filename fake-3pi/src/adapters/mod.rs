@@ -19,7 +19,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-pub use agent::AgentPort;
+pub use agent::{AgentLinkFaults, AgentPort};
 pub use pty::Pty;
 pub use serial::SerialDevice;
 
