@@ -142,14 +142,26 @@ fn four_firmware_processes_share_the_real_clock_each_at_its_own_period() {
             "{name}: longest command gap {:?} s (the watchdog's limit is 2 s)",
             gaps.last()
         );
-        // the summary says the same of the 32U4's commands (rounded to the millisecond)
+        // the summary gives the 32U4's own view: every command it took (the trace keeps the
+        // last of a 5 ms tick), timed off the wire rather than at the loop's tick
         let said = r
             .command_gaps_s
             .expect("a real-clock run reports its command gaps");
-        assert_eq!(said.count, gaps.len(), "{name}");
         assert!(
-            (said.median - median).abs() < 1e-6,
-            "{name}: {said:?} against {median}"
+            said.count >= gaps.len() && said.count <= gaps.len() + 3,
+            "{name}: {} gaps against the trace's {}",
+            said.count,
+            gaps.len()
+        );
+        assert!(
+            (said.median - median).abs() <= 0.006,
+            "{name}: {said:?} against the trace's {median} (a tick apart at most)"
+        );
+        assert!(
+            said.min > gaps[0] - 0.006 && said.max < gaps[gaps.len() - 1] + 0.006,
+            "{name}: {said:?} against the trace's {}..{}",
+            gaps[0],
+            gaps[gaps.len() - 1]
         );
     }
     assert!(out.join("robots/sur/firmware.log").exists());

@@ -454,6 +454,7 @@ impl Wired {
             mut recorded,
             waypoints_sent,
             mut failure,
+            command_times,
         } = ended;
         if let Some(c) = self.child.as_mut() {
             let exited = c.stop();
@@ -506,6 +507,7 @@ impl Wired {
         );
         record.console = console;
         record.console_lines = console_lines;
+        record.command_times = command_times;
         record
     }
 }

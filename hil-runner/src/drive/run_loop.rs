@@ -32,8 +32,8 @@ use crate::model::recorder::{Recorded, Recorder};
 use crate::model::remote::RemotePc;
 use crate::model::setup::Setup;
 use crate::model::step_events::{
-    asked_for_another_body, device_events, note_outcome, parked_event, replied_with, report_lines,
-    robotat_events,
+    asked_for_another_body, command_times, device_events, note_outcome, parked_event, replied_with,
+    report_lines, robotat_events,
 };
 use crate::model::trace::{HiddenSight, TraceStep};
 
@@ -92,6 +92,8 @@ pub struct Ended {
     pub recorded: Recorded,
     pub waypoints_sent: usize,
     pub failure: Option<FirmwareFailure>,
+    /// When its 32U4 took each wheel command (s, its own clock).
+    pub command_times: Vec<f64>,
 }
 
 /// Runs the loop until every driven robot's run is over, the time is up or a signal comes;
@@ -210,6 +212,8 @@ struct RobotLoop<'a> {
     asked_for_another: bool,
     /// A parked robot said where it stands.
     parked_said: bool,
+    /// When its 32U4 took each wheel command (s).
+    command_times: Vec<f64>,
 }
 
 impl<'a> RobotLoop<'a> {
@@ -246,6 +250,7 @@ impl<'a> RobotLoop<'a> {
             others: r.others,
             asked_for_another: false,
             parked_said: false,
+            command_times: Vec::new(),
         }
     }
 
@@ -361,6 +366,7 @@ impl<'a> RobotLoop<'a> {
         };
         step.pose = [pose.x, pose.y, pose.theta];
         step.odometry = report_lines(&events);
+        self.command_times.extend(command_times(&events));
         step.wheel = device_events(events, &mut step.events);
         if let Some(hung) = self
             .watchdog
@@ -415,6 +421,7 @@ impl<'a> RobotLoop<'a> {
             recorded: self.recorder.finish(),
             waypoints_sent: self.feeder.sent(),
             failure: self.failure,
+            command_times: self.command_times,
         }
     }
 }

@@ -30,7 +30,8 @@ use crate::model::remote::RemotePc;
 use crate::model::scenario::{Control, WorldSection};
 use crate::model::setup::Setup;
 use crate::model::step_events::{
-    asked_for_another_body, device_events, firmware_events, parked_event, replied_with,
+    asked_for_another_body, command_times, device_events, firmware_events, parked_event,
+    replied_with,
 };
 use crate::model::target::ClockKind;
 use crate::model::trace::{HiddenSight, TraceStep};
@@ -128,6 +129,8 @@ struct Robot<'a> {
     /// asking for one of them instead of its own.
     others: Vec<(u32, String)>,
     asked_for_another: bool,
+    /// When its 32U4 took each wheel command (s).
+    command_times: Vec<f64>,
 }
 
 /// Runs every robot of `robots` in one world on one clock (the virtual clock, or paced
@@ -297,6 +300,7 @@ impl<'a> Robot<'a> {
             pending,
             others: Vec::new(),
             asked_for_another: false,
+            command_times: Vec::new(),
         })
     }
 
@@ -393,7 +397,9 @@ impl<'a> Robot<'a> {
             }
         }
         let mut step = plant.take_step();
-        record.wheel = device_events(plant.robot.drain_events(), &mut step.events);
+        let events = plant.robot.drain_events();
+        self.command_times.extend(command_times(&events));
+        record.wheel = device_events(events, &mut step.events);
         record.mocap = step.mocap;
         record.odometry = odometry;
         record.telemetry = step.telemetry;
@@ -452,6 +458,7 @@ impl<'a> Robot<'a> {
         );
         record.console = console;
         record.console_lines = console_lines;
+        record.command_times = self.command_times;
         record
     }
 }

@@ -36,6 +36,9 @@ pub struct Record {
     pub divergences: Vec<Divergence>,
     /// How far the feed ran ahead of the robot.
     pub feed_lead: FeedLead,
+    /// When the 32U4 took each wheel command (s), on the real clock: its own clock, the
+    /// command's last byte off the wire, not the loop's tick the trace records it at.
+    pub command_times: Vec<f64>,
     /// The firmware's console (`firmware.log`), when it has one.
     pub console: Option<String>,
     /// The console's lines with the run time each was seen ([`crate::model::console`]), when it has one.
@@ -67,6 +70,7 @@ impl Record {
             tracking_changes: recorded.tracking_changes,
             divergences: recorded.divergences,
             feed_lead: recorded.feed_lead,
+            command_times: Vec::new(),
             console: None,
             console_lines: None,
         }
@@ -291,17 +295,10 @@ pub fn summarise(
         (_, crate::model::verdict::Verdict::Passed) | (None, _) => Vec::new(),
         (Some(log), _) => tail(log, LOG_TAIL_LINES),
     };
-    // on the real clock, the 32U4's view of the firmware's period
+    // on the real clock, the 32U4's view of the firmware's period (its own receipt times:
+    // the loop's 5 ms ticks would add their own quantisation)
     let command_gaps = (scenario.effective_clock() == crate::model::target::ClockKind::Real)
-        .then(|| {
-            let times: Vec<f64> = record
-                .trace
-                .iter()
-                .filter(|s| s.wheel.is_some())
-                .map(|s| s.t)
-                .collect();
-            summary::CommandGaps::of(&times)
-        })
+        .then(|| summary::CommandGaps::of(&record.command_times))
         .flatten();
     let passed = verdict.verdict == crate::model::verdict::Verdict::Passed;
     let network = network_name(&scenario.target, setup);

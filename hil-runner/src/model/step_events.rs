@@ -130,6 +130,14 @@ pub fn device_events(events: Vec<DeviceEvent>, log: &mut Vec<String>) -> Option<
     wheel
 }
 
+/// When fake-3pi took each wheel command among `events` (s, its own clock).
+pub fn command_times(events: &[DeviceEvent]) -> impl Iterator<Item = f64> + '_ {
+    events.iter().filter_map(|e| match e {
+        DeviceEvent::CommandAccepted { at, .. } => Some(at.as_secs_f64()),
+        _ => None,
+    })
+}
+
 /// The odometry lines fake-3pi sent during a step, as the trace records them.
 pub fn report_lines(events: &[DeviceEvent]) -> Option<String> {
     let lines: String = events
