@@ -463,25 +463,30 @@ impl VisibilityMap {
     ) -> VisibilityMap {
         let visibility = Visibility::new(cameras);
         let positions = markers.positions();
-        let (half_x, half_y) = cameras.half_platform();
-        let columns = (2.0 * half_x / cell_m).ceil() as usize;
-        let rows = (2.0 * half_y / cell_m).ceil() as usize;
-        let mut tracked = Vec::with_capacity(columns * rows);
-        for row in 0..rows {
-            for column in 0..columns {
-                let (x, y) = Self::centre(half_x, half_y, cell_m, column, row);
-                tracked.push(headings.iter().all(|&yaw| {
+        let mut map = Self::empty(cameras, cell_m);
+        for row in 0..map.rows {
+            for column in 0..map.columns {
+                let (x, y) = Self::centre(map.half_x, map.half_y, cell_m, column, row);
+                map.tracked.push(headings.iter().all(|&yaw| {
                     visibility.is_tracked(&positions, marker_height_m, PlanarPose { x, y, yaw })
                 }));
             }
         }
+        map
+    }
+
+    /// The grid of `cameras`' platform in cells of `cell_m`, no cell filled in yet.
+    fn empty(cameras: &CameraLayout, cell_m: f64) -> VisibilityMap {
+        let (half_x, half_y) = cameras.half_platform();
+        let columns = (2.0 * half_x / cell_m).ceil() as usize;
+        let rows = (2.0 * half_y / cell_m).ceil() as usize;
         VisibilityMap {
             cell_m,
             columns,
             rows,
             half_x,
             half_y,
-            tracked,
+            tracked: Vec::with_capacity(columns * rows),
         }
     }
 
@@ -538,31 +543,21 @@ impl VisibilityMap {
     /// A map of `cameras`' platform in cells of `cell_m` from its text ([`Self::to_ascii`]);
     /// `None` when the text does not fit that grid.
     pub fn from_ascii(cameras: &CameraLayout, cell_m: f64, text: &str) -> Option<VisibilityMap> {
-        let (half_x, half_y) = cameras.half_platform();
-        let columns = (2.0 * half_x / cell_m).ceil() as usize;
-        let rows = (2.0 * half_y / cell_m).ceil() as usize;
+        let mut map = Self::empty(cameras, cell_m);
         let lines: Vec<&str> = text.lines().collect();
-        if lines.len() != rows || lines.iter().any(|l| l.len() != columns) {
+        if lines.len() != map.rows || lines.iter().any(|l| l.len() != map.columns) {
             return None;
         }
-        let mut tracked = Vec::with_capacity(columns * rows);
         for line in lines.iter().rev() {
             for c in line.chars() {
-                tracked.push(match c {
+                map.tracked.push(match c {
                     '.' => true,
                     '#' => false,
                     _ => return None,
                 });
             }
         }
-        Some(VisibilityMap {
-            cell_m,
-            columns,
-            rows,
-            half_x,
-            half_y,
-            tracked,
-        })
+        Some(map)
     }
 
     /// The map as text: one line per row, top (y = +half) first; `.` tracked, `#` dead.
