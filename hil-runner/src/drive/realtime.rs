@@ -301,7 +301,10 @@ impl Wired {
                 .parse()
                 .map_err(|e| RunError::Config(format!("bench.waypoints: {e}")))?
         } else {
-            crate::io::realtime::wiring::free_loopback_port().map_err(setup_err("waypoint port"))?
+            crate::io::realtime::wiring::free_loopback_port(
+                r.address.unwrap_or(std::net::Ipv4Addr::LOCALHOST),
+            )
+            .map_err(setup_err("waypoint port"))?
         };
         let config_file = FirmwareConfigFile::write(setup)?;
         let wiring = Wiring {

@@ -205,9 +205,12 @@ pub fn idf_env(w: &Wiring, gdb: bool) -> Result<Vec<(String, String)>, RunError>
     Ok(env)
 }
 
-/// A loopback port free right now, for a server the firmware will bind.
-pub fn free_loopback_port() -> std::io::Result<SocketAddr> {
-    TcpListener::bind("127.0.0.1:0")?.local_addr()
+/// A port free right now on `address` (loopback), for a server the firmware will bind. A
+/// fleet robot's is on its own address, where only its own sockets live: on 127.0.0.1 the
+/// other firmwares' outgoing connections take ephemeral ports too, and one once took the
+/// port between this probe and the firmware's bind.
+pub fn free_loopback_port(address: Ipv4Addr) -> std::io::Result<SocketAddr> {
+    TcpListener::bind((address, 0))?.local_addr()
 }
 
 /// `path` quoted for `sh -c`.
