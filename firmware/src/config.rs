@@ -197,6 +197,10 @@ impl FirmwareConfig {
         non_negative("ekf.sigma_theta", self.ekf.sigma_theta)?;
         positive("ekf.initial_p", self.ekf.initial_p)?;
         non_negative("ekf.heading_gate_rad", self.ekf.heading_gate_rad)?;
+        non_negative(
+            "ekf.heading_drift_rad_per_m",
+            self.ekf.heading_drift_rad_per_m,
+        )?;
         non_negative("stale_pose_stop_m", self.stale_pose_stop_m)?;
         positive("geometry.wheel_radius_mm", self.geometry.wheel_radius_mm)?;
         positive("geometry.half_axle_mm", self.geometry.half_axle_mm)?;

@@ -33,6 +33,17 @@ pub struct EkfConfig {
     /// the spot) become a radian. 0 turns the gate off (the field firmware has
     /// none).
     pub heading_gate_rad: f64,
+    /// How far the odometry's heading may drift per metre rolled (rad/m, one
+    /// σ), added to the heading's process noise in each predict as
+    /// (k·|δρ|)². The field tuning's σδθ (10⁻⁵ rad a report) holds the
+    /// odometry heading nearly exact, so after a few corrections the filter
+    /// all but ignores the mocap heading and learns the heading only from
+    /// sideways position innovations; a late reply, moved to the estimate's
+    /// moment with the estimate's own motion, carries almost none of them,
+    /// and the heading then drifts with the odometry (0.33 rad over 6 s,
+    /// replies 0.17–0.35 s late). A 3pi+ on the canvas drifts about
+    /// 0.08 rad/m (wheel scale error and slip). 0 is the field tuning.
+    pub heading_drift_rad_per_m: f64,
 }
 
 impl Default for EkfConfig {
@@ -46,6 +57,7 @@ impl Default for EkfConfig {
             initial_p: 1.0,
             midpoint_heading: true,
             heading_gate_rad: 0.3,
+            heading_drift_rad_per_m: 0.1,
         }
     }
 }
@@ -158,6 +170,7 @@ impl Ekf {
                 *cell = f[i][0] * q[0] * f[j][0] + f[i][1] * q[1] * f[j][1];
             }
         }
+        noise[2][2] += (self.config.heading_drift_rad_per_m * drho).powi(2);
         let propagated = mul(&mul(&a, &self.covariance), &transpose(&a));
         let mut covariance = propagated;
         for (row, noise_row) in covariance.iter_mut().zip(noise) {

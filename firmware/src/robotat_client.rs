@@ -260,16 +260,29 @@ impl RobotatClient {
 
     /// Says which outstanding request (index into [`RobotatClient::outstanding`])
     /// the reply from the last [`RobotatClient::service`] answers: it and every
-    /// older one (dropped by the server) are done with. Its round trip counts
-    /// for the retry deadline.
-    pub(crate) fn resolve(&mut self, now: Duration, index: usize, counters: &mut MocapCounters) {
-        let index = index.min(self.outstanding_len.saturating_sub(1));
+    /// older one (dropped by the server) are done with. The round trip that
+    /// counts for the retry deadline is the one of `newest_fitting`, the newest
+    /// request the reply could equally answer (at or after `index`): when the
+    /// robot stands, every request fits alike and the reply is taken for the
+    /// oldest, but timing it from the oldest would read a drop and its retry
+    /// as one slow round trip — twice that is the whole timeout, and retries
+    /// would be off for the next [`RTT_HISTORY`] replies.
+    pub(crate) fn resolve(
+        &mut self,
+        now: Duration,
+        index: usize,
+        newest_fitting: usize,
+        counters: &mut MocapCounters,
+    ) {
+        let last = self.outstanding_len.saturating_sub(1);
+        let index = index.min(last);
         let Some(anchor) = self.outstanding[index] else {
             return;
         };
+        let timed = self.outstanding[newest_fitting.clamp(index, last)].unwrap_or(anchor);
         counters.timeouts += index as u64;
         self.answered = Some(anchor);
-        self.rtts[self.rtt_next] = now.saturating_sub(anchor.sent_at);
+        self.rtts[self.rtt_next] = now.saturating_sub(timed.sent_at);
         self.rtt_next = (self.rtt_next + 1) % RTT_HISTORY;
         self.rtt_len = (self.rtt_len + 1).min(RTT_HISTORY);
         self.remove_oldest(index + 1);

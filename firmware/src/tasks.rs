@@ -16,7 +16,7 @@ use crate::counters::{FollowingCounters, LinkCounters, MocapCounters, SerialCoun
 use crate::ekf::{Correction, Ekf};
 use crate::following::{Follower, Hold, Neighbours};
 use crate::links::FirmwareIo;
-use crate::robotat_client::{RobotatClient, MAX_READS, READ_CHUNK};
+use crate::robotat_client::{RobotatClient, MAX_OUTSTANDING, MAX_READS, READ_CHUNK};
 use crate::safety::{self, StalePoseGuard};
 use crate::schedule::{ms, Periodic};
 use crate::screening::{deltas_agree, line_transit, plausible, MocapScreen, MocapVerdict};
@@ -442,8 +442,10 @@ impl Firmware {
     /// answers in order), unless the pose, lined up with a newer request's
     /// moment, fits the estimate better by more than [`MATCH_MARGIN_M`] — then
     /// the older ones were dropped (a reply taken for the wrong request is off
-    /// by the motion between the two; at rest they all fit alike).
-    fn answered_request(&self, pose: Pose) -> usize {
+    /// by the motion between the two; at rest they all fit alike). Also the
+    /// newest request it fits within that margin of the best: the reply's
+    /// round trip is timed from there ([`RobotatClient::resolve`]).
+    fn answered_request(&self, pose: Pose) -> (usize, usize) {
         let estimate = self.ekf.pose();
         let misfit = |anchor: &RequestAnchor| {
             let aligned = align_to_estimate(anchor, pose, estimate);
@@ -451,14 +453,24 @@ impl Firmware {
             ((aligned.x - estimate.x).powi(2) + (aligned.y - estimate.y).powi(2) + turn.powi(2))
                 .sqrt()
         };
+        let mut misfits = [f64::INFINITY; MAX_OUTSTANDING];
+        let mut count = 0;
+        for (slot, anchor) in misfits.iter_mut().zip(self.robotat.outstanding()) {
+            *slot = misfit(anchor);
+            count += 1;
+        }
+        let misfits = &misfits[..count];
         let mut best = (0, f64::INFINITY);
-        for (i, anchor) in self.robotat.outstanding().enumerate() {
-            let m = misfit(anchor);
+        for (i, &m) in misfits.iter().enumerate() {
             if i == 0 || m < best.1 - MATCH_MARGIN_M {
                 best = (i, m);
             }
         }
-        best.0
+        let newest_fitting = misfits
+            .iter()
+            .rposition(|&m| m <= best.1 + MATCH_MARGIN_M)
+            .map_or(best.0, |i| i.max(best.0));
+        (best.0, newest_fitting)
     }
 
     fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
@@ -469,23 +481,25 @@ impl Firmware {
                 sample
             }
             Err(PoseReplyError::WrongLength) => {
-                self.robotat.resolve(now, 0, &mut self.mocap);
+                self.robotat.resolve(now, 0, usize::MAX, &mut self.mocap);
                 self.mocap.untracked += 1;
                 return;
             }
             Err(_) => {
-                self.robotat.resolve(now, 0, &mut self.mocap);
+                self.robotat.resolve(now, 0, usize::MAX, &mut self.mocap);
                 self.mocap.malformed += 1;
                 return;
             }
         };
         let verdict = self.screen.judge(sample);
-        // with no pose to tell by, the oldest (the server answers in order)
-        let index = match verdict {
+        // with no pose to tell by, the oldest (the server answers in order),
+        // timed from the newest
+        let (index, newest_fitting) = match verdict {
             MocapVerdict::Fresh(pose) => self.answered_request(pose),
-            _ => 0,
+            _ => (0, usize::MAX),
         };
-        self.robotat.resolve(now, index, &mut self.mocap);
+        self.robotat
+            .resolve(now, index, newest_fitting, &mut self.mocap);
         match verdict {
             MocapVerdict::Fresh(pose) => {
                 let aligned = match self.robotat.answered() {

@@ -92,6 +92,15 @@ fn unknown_keys_and_bad_values_are_refused() {
     .validate()
     .unwrap_err();
     assert_eq!(error.field, "command_period_ms");
+    let mut ekf = FirmwareConfig::default().ekf;
+    ekf.heading_drift_rad_per_m = -0.1;
+    let error = FirmwareConfig {
+        ekf,
+        ..FirmwareConfig::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(error.field, "ekf.heading_drift_rad_per_m");
 }
 
 fn firmware_binary() -> Command {

@@ -29,6 +29,7 @@ fn predict_with_the_field_form_matches_the_hand_computed_step() {
         sigma_drho: 0.02,
         sigma_dtheta: 0.01,
         midpoint_heading: false,
+        heading_drift_rad_per_m: 0.5,
         ..EkfConfig::default()
     };
     let mut ekf = Ekf::new(
@@ -47,8 +48,9 @@ fn predict_with_the_field_form_matches_the_hand_computed_step() {
     // A = [[1, 0, s], [0, 1, c], [0, 0, 1]] with s = −δρ sin θ, c = δρ cos θ; P = I:
     // A Aᵀ = [[1 + s², s c, s], [s c, 1 + c², c], [s, c, 1]].
     let (s, c) = (-0.1 * 0.5f64.sin(), 0.1 * 0.5f64.cos());
-    // F = [[cos θ, 0], [sin θ, 0], [0, 1]]: F Qw Fᵀ puts σδρ² along the heading, σδθ² on θ.
-    let (q_rho, q_theta) = (0.02f64.powi(2), 0.01f64.powi(2));
+    // F = [[cos θ, 0], [sin θ, 0], [0, 1]]: F Qw Fᵀ puts σδρ² along the heading, σδθ² on θ,
+    // and the heading's drift over the distance rolled, (0.5 rad/m · 0.1 m)², on θ too.
+    let (q_rho, q_theta) = (0.02f64.powi(2), 0.01f64.powi(2) + (0.5f64 * 0.1).powi(2));
     let (cos, sin) = (0.5f64.cos(), 0.5f64.sin());
     let expected = [
         [
@@ -72,6 +74,7 @@ fn predict_along_the_mid_step_heading_adds_the_turn_jacobian() {
         sigma_drho: 0.02,
         sigma_dtheta: 0.01,
         midpoint_heading: true,
+        heading_drift_rad_per_m: 0.0,
         ..EkfConfig::default()
     };
     let mut ekf = Ekf::new(
@@ -403,4 +406,40 @@ fn a_covariance_too_large_to_invert_is_refused() {
     });
     assert_eq!(outcome, Correction::Refused);
     assert_eq!((ekf.pose(), ekf.covariance()), before);
+}
+
+/// A converged filter, then cycles of 0.18 m rolled (three reports) and a
+/// mocap pose that agrees on the position but says the heading is 0.1 rad
+/// off: a late reply's case, where the estimate's own motion since the
+/// request has been moved onto the measurement, so no sideways innovation is
+/// left to learn the heading from, only the mocap heading. The heading after
+/// `cycles` corrections.
+fn heading_after_late_fixes(config: EkfConfig, cycles: usize) -> f64 {
+    let mut ekf = converged(config);
+    for _ in 0..cycles {
+        for _ in 0..3 {
+            ekf.predict(0.06, 0.0);
+        }
+        let at = ekf.pose();
+        let fix = Pose { theta: 0.1, ..at };
+        assert_eq!(ekf.correct(fix), Correction::Applied);
+    }
+    ekf.pose().theta
+}
+
+#[test]
+fn the_heading_drift_lets_mocap_headings_correct_the_heading() {
+    let field = EkfConfig {
+        heading_drift_rad_per_m: 0.0,
+        ..EkfConfig::default()
+    };
+    // the field tuning holds the odometry heading to 10⁻⁵ rad and takes
+    // nothing of the mocap heading: after ten fixes it has moved 3·10⁻⁷ rad
+    assert!(heading_after_late_fixes(field, 10).abs() < 1e-6);
+    // 0.1 rad/m of drift over 0.18 m (σ ≈ 0.018 rad against σθ = 0.016):
+    // a sixth of it at the first fix, most of it after ten
+    let first = heading_after_late_fixes(EkfConfig::default(), 1);
+    let tenth = heading_after_late_fixes(EkfConfig::default(), 10);
+    assert!((0.01..0.03).contains(&first), "{first}");
+    assert!((0.075..0.1).contains(&tenth), "{tenth}");
 }

@@ -336,6 +336,33 @@ fn a_dropped_reply_is_asked_for_again_after_the_retry_deadline() {
 }
 
 #[test]
+fn a_retry_answered_at_rest_is_timed_from_the_retry() {
+    // standing still, every outstanding request fits a reply alike and it is taken for the
+    // oldest; timed from there, a drop and its retry would read as one slow round trip and
+    // push the retry deadline to twice that
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    // the request at 100 ms is dropped, its retry at 300 ms answered a millisecond later
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 100, 300),
+        [100, 300]
+    );
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    // taken for the request at 100 ms, so the one at 300 ms is awaited still, and asked
+    // for again at the first report past 150 ms and every 200 ms after — not past twice the
+    // 201 ms from the oldest request (802 ms)
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 301, 1000),
+        [500, 700, 900]
+    );
+    assert_eq!(firmware.state().mocap.replies, 2);
+}
+
+#[test]
 fn a_late_reply_answers_the_older_request_it_fits() {
     // the robot drives 0.05 m per report; the first request's reply comes late, after the
     // retry went out: lined up with the older request it fits the estimate, with the newer
