@@ -94,7 +94,7 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names.len(), 7, "{names:?}");
+    assert_eq!(names.len(), 8, "{names:?}");
 
     let shard_dir = |i: usize| tmp.join(format!("shard{i}"));
     let mut seen: Vec<String> = Vec::new();
@@ -115,7 +115,7 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
         assert!(!mine.is_empty(), "shard {shard} ran nothing");
         let record = json(&shard_dir(i).join("summary.json"));
         assert_eq!(record["shard"], shard.as_str());
-        assert_eq!(record["scenarios"], 7);
+        assert_eq!(record["scenarios"], 8);
         for name in &mine {
             assert!(
                 shard_dir(i).join(name).join("summary.json").is_file(),
@@ -282,14 +282,15 @@ fn bad_shard_values_exit_2_with_the_rule() {
 }
 
 /// Search shards with the seed and a share of the budget each, merged, give the single
-/// search's first failure, shrunk to the same minimal plan. Route 3 with seed 5: plan 124
-/// (0-based, shard 2's) is the first to fail. One search of 300 plans runs plans 0..=124; 3 shards of 100
+/// search's first failure, shrunk to the same minimal plan. Route 3 with the published
+/// firmware and seed 25: plan 16 (0-based, shard 2's) is the first to fail (shards 1 and 3
+/// find later ones). One search of 300 plans runs plans 0..=16; 3 shards of 100
 /// cover plans 0..300 between them (shard I: I-1, I-1+3, …, I-1+297), so every plan the
 /// single search ran is run by one shard.
 #[test]
 fn search_shards_merge_to_the_single_search() {
     let tmp = scratch("shards-search");
-    let scenario = "fixtures/demos/search-route3.toml";
+    let scenario = "fixtures/demos/search-route3-published.toml";
     let one = tmp.join("one");
     let o = hil_runner(&[
         "search",
@@ -297,7 +298,7 @@ fn search_shards_merge_to_the_single_search() {
         "--budget",
         "300",
         "--seed",
-        "5",
+        "25",
         "--out",
         s(&one),
     ]);
@@ -311,7 +312,7 @@ fn search_shards_merge_to_the_single_search() {
             "--budget",
             "100",
             "--seed",
-            "5",
+            "25",
             "--jobs",
             "2",
             "--shard",
@@ -348,7 +349,7 @@ fn search_shards_merge_to_the_single_search() {
         s(&shard_dir(3)),
     ]);
     assert!(
-        text(&o).contains("first failure at plan 124"),
+        text(&o).contains("first failure at plan 16"),
         "{}",
         text(&o)
     );
@@ -368,7 +369,7 @@ fn search_shards_merge_to_the_single_search() {
     ] {
         assert_eq!(m[key], single[key], "{key}");
     }
-    assert_eq!(m["failing_index"], 124);
+    assert_eq!(m["failing_index"], 16);
     assert_eq!(m["shards"], serde_json::json!(["1/3", "2/3", "3/3"]));
     assert_eq!(
         std::fs::read_to_string(merged.join("minimal.toml")).unwrap(),

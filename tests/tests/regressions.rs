@@ -48,6 +48,7 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
         "firmware.ekf.heading_gate_rad=0".to_string(),
         "firmware.robotat_retry_ms=0".to_string(),
         "firmware.stale_pose_stop_m=0".to_string(),
+        "firmware.ekf.heading_drift_rad_per_m=0".to_string(),
     ];
     let summary = hil_runner::Scenario::load_with(&path, &overrides)
         .unwrap()
@@ -65,16 +66,25 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
     );
 }
 
-/// Each fix of this kind is a setting whose published value brings the failure back.
+/// Each fix of this kind is a setting whose published value brings the failure back —
+/// with the field EKF's heading noise, since the heading-drift fix (found later on route 3)
+/// alone also keeps these on the platform. `lost-lines-in-a-turn` is not among them any more:
+/// since a reply's round trip is timed from the newest request it fits, its drops no longer
+/// turn the retries off, the robot is not blind long enough for the lost lines' heading to
+/// matter, and it passes with `odometry_catch_up = false` too; the catch-up's effect is held
+/// by `firmware/tests/firmware.rs` (`the_motion_of_lost_lines_comes_back_after_a_corrupted_pose`).
 #[test]
 fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
     for (file, published) in [
         ("dropped-replies", "firmware.robotat_retry_ms=0"),
         ("stall-after-heading-reset", "firmware.stale_pose_stop_m=0"),
-        ("lost-lines-in-a-turn", "firmware.odometry_catch_up=false"),
     ] {
         let path = root().join(format!("fixtures/regressions/{file}.toml"));
-        let summary = hil_runner::Scenario::load_with(&path, &[published.to_string()])
+        let overrides = [
+            published.to_string(),
+            "firmware.ekf.heading_drift_rad_per_m=0".to_string(),
+        ];
+        let summary = hil_runner::Scenario::load_with(&path, &overrides)
             .unwrap()
             .out_dir(out_dir(&format!("regression-{file}-published")))
             .run()
@@ -102,5 +112,24 @@ fn the_heading_gate_fires_and_says_so() {
     assert!(
         log.contains("firmware: heading reset to the mocap heading"),
         "{log}"
+    );
+}
+
+#[test]
+fn with_the_field_heading_noise_late_replies_weave_again() {
+    let path = root().join("fixtures/regressions/late-replies-heading-drift.toml");
+    let summary = hil_runner::Scenario::load_with(
+        &path,
+        &["firmware.ekf.heading_drift_rad_per_m=0".to_string()],
+    )
+    .unwrap()
+    .out_dir(out_dir("regression-late-replies-field-ekf"))
+    .run()
+    .unwrap();
+    assert_eq!(summary.verdict, Verdict::Failed, "{}", summary.cause);
+    assert!(
+        summary.cause.contains("mean_cross_track_m"),
+        "{}",
+        summary.cause
     );
 }
