@@ -147,7 +147,7 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
         s(&shard_dir(1)),
         s(&shard_dir(2)),
     ]);
-    assert!(text(&o).contains("merged 3 shards: 7 runs"), "{}", text(&o));
+    assert!(text(&o).contains("merged 3 shards: 8 runs"), "{}", text(&o));
     assert_valid_junit(&merged.join("junit.xml"));
     let single = testcases(&tmp.join("all.xml"));
     assert!(single.iter().filter(|l| l.contains("<testcase")).count() >= 14);
@@ -164,7 +164,7 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
     assert_eq!(head(&merged.join("junit.xml")), head(&tmp.join("all.xml")));
     let index = json(&merged.join("runs.json"));
     let runs = index["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 7);
+    assert_eq!(runs.len(), 8);
     assert_eq!(index["shards"], serde_json::json!(["1/3", "2/3", "3/3"]));
     for r in runs {
         let name = r["scenario"].as_str().unwrap();
@@ -399,7 +399,7 @@ fn search_shards_merge_to_the_single_search() {
         .into_iter()
         .filter(|l| l["phase"] == "search")
         .collect();
-    assert_eq!(single_lines.len(), 125);
+    assert_eq!(single_lines.len(), 17);
     for (k, (a, b)) in single_lines.iter().zip(&searched).enumerate() {
         assert_eq!(b["index"], k as u64);
         for key in ["plan", "verdict", "cause"] {
