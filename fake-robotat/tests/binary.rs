@@ -1,44 +1,59 @@
 //! The standalone binary: its one stdout line, a pose over TCP with the toolboxes' framing,
-//! clear flag errors, and counters printed when SIGTERM stops it.
+//! clear flag errors, counters printed when SIGTERM stops it, the `--bind` forms (`:PORT` is
+//! loopback, the default 127.0.0.1:1883) and EXIT with replies still in flight. Every server
+//! runs under a [`ChildGuard`], so a failed assertion leaves none behind.
 
 use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
-use std::process::{Command, Stdio};
-use std::time::Duration;
+use std::net::{TcpListener, TcpStream};
+use std::process::{ChildStdout, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use test_support::ChildGuard;
 
 const BINARY: &str = env!("CARGO_BIN_EXE_fake-robotat");
 
-#[test]
-fn serves_static_bodies_and_prints_counters_on_sigterm() {
-    let dir = std::env::temp_dir().join(format!("fake-robotat-binary-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join("square.csv");
-    std::fs::write(&csv, "t,x,y,yaw_deg\n0,0,0,0\n1,1,0,90\n2,1,1,180\n").unwrap();
-    let mut child = Command::new(BINARY)
-        .args([
-            "--bind",
-            "127.0.0.1:0",
-            "--static",
-            "125=0.5,-0.5,90",
-            "--trajectory",
-        ])
-        .arg(format!("7={}", csv.display()))
-        .args(["--markers", "4", "--seed", "3"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+/// Starts the binary with `args`; its guard, its stdout after the listening line, and the
+/// address that line names.
+fn start(args: &[&str]) -> (ChildGuard, BufReader<ChildStdout>, String) {
+    let mut child = ChildGuard::spawn(
+        Command::new(BINARY)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap();
     let mut stdout = BufReader::new(child.stdout.take().unwrap());
     let mut line = String::new();
     stdout.read_line(&mut line).unwrap();
     let address = line
         .trim()
         .strip_prefix("fake-robotat listening on ")
-        .expect("the listening line")
+        .unwrap_or_else(|| panic!("the listening line, not {line:?}"))
         .to_string();
+    (child, stdout, address)
+}
+
+#[test]
+fn serves_static_bodies_and_prints_counters_on_sigterm() {
+    let dir = test_support::temp_dir("fake-robotat-binary");
+    let csv = dir.path().join("square.csv");
+    std::fs::write(&csv, "t,x,y,yaw_deg\n0,0,0,0\n1,1,0,90\n2,1,1,180\n").unwrap();
+    let trajectory = format!("7={}", csv.display());
+    let (child, mut stdout, address) = start(&[
+        "--bind",
+        "127.0.0.1:0",
+        "--static",
+        "125=0.5,-0.5,90",
+        "--trajectory",
+        &trajectory,
+        "--markers",
+        "4",
+        "--seed",
+        "3",
+    ]);
     assert!(
         address.starts_with("127.0.0.1:") && !address.ends_with(":0"),
-        "{line}"
+        "{address}"
     );
 
     let mut stream = TcpStream::connect(&address).unwrap();
@@ -74,13 +89,82 @@ fn serves_static_bodies_and_prints_counters_on_sigterm() {
     let mut rest = String::new();
     stdout.read_to_string(&mut rest).unwrap();
     assert_eq!(rest, "", "stdout holds only the listening line");
-    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bare_port_means_loopback() {
+    let (_child, _stdout, address) = start(&["--bind", ":0"]);
+    assert!(
+        address.starts_with("127.0.0.1:") && !address.ends_with(":0"),
+        "`--bind :0` listened on {address}"
+    );
+}
+
+/// The default address is 127.0.0.1:1883. The test holds that port itself (or finds it held),
+/// so the binary must fail to listen there and say so: checked without racing anyone for 1883.
+#[test]
+fn the_default_address_is_loopback_1883() {
+    let _held = TcpListener::bind("127.0.0.1:1883").ok();
+    let output = ChildGuard::spawn(
+        Command::new(BINARY)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap()
+    .wait_with_output()
+    .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("cannot listen on 127.0.0.1:1883"),
+        "the default bind is not 127.0.0.1:1883: {stderr}"
+    );
+}
+
+/// README: EXIT — "replies already due go out, then the connection closes". With 300 ms of
+/// latency, a request and EXIT sent together: the reply still arrives, then the close.
+#[test]
+fn exit_sends_the_replies_in_flight_then_closes() {
+    let (_child, _stdout, address) = start(&[
+        "--bind",
+        "127.0.0.1:0",
+        "--static",
+        "125=0.5,-0.5,90",
+        "--latency-ms",
+        "300",
+    ]);
+    let mut stream = TcpStream::connect(&address).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let sent = Instant::now();
+    stream
+        .write_all(br#"{"dst": 1, "cmd": 1, "pld": [125]}EXIT"#)
+        .unwrap();
+    let mut received = Vec::new();
+    stream.read_to_end(&mut received).unwrap();
+    assert!(
+        sent.elapsed() >= Duration::from_millis(300),
+        "closed before the latency passed"
+    );
+    let numbers: Vec<f64> =
+        serde_json::from_slice(&received).expect("the reply in flight, then the close");
+    assert_eq!(numbers.len(), 7);
+    assert!((numbers[0] - 0.5).abs() < 0.001, "{numbers:?}");
 }
 
 #[test]
 fn bad_flags_get_clear_errors() {
     let run = |args: &[&str]| {
-        let output = Command::new(BINARY).args(args).output().unwrap();
+        let output = ChildGuard::spawn(
+            Command::new(BINARY)
+                .args(args)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped()),
+        )
+        .unwrap()
+        .wait_with_output()
+        .unwrap();
         assert!(!output.status.success(), "{args:?} should fail");
         String::from_utf8_lossy(&output.stderr).into_owned()
     };

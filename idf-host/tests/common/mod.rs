@@ -7,9 +7,11 @@ pub mod rig;
 use std::io::Read;
 use std::os::fd::{AsRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
+
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+use test_support::ChildGuard;
 
 pub fn app_dir(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -42,9 +44,10 @@ pub fn ticks_about(line: &str, unit: &str, expected: u32) -> String {
     format!("{}~{expected} {}", &line[..start], &line[end..])
 }
 
-/// A running app whose stdout lines arrive on a channel.
+/// A running app whose stdout lines arrive on a channel; killed with its process group when
+/// dropped (also when a test's assertion fails).
 pub struct Running {
-    pub child: Child,
+    pub child: ChildGuard,
     lines: mpsc::Receiver<String>,
     pub seen: Vec<String>,
 }
@@ -58,7 +61,7 @@ pub fn spawn(exe: &Path, env: &[(&str, String)]) -> Running {
     for (k, v) in env {
         cmd.env(k, v);
     }
-    let mut child = cmd.spawn().expect("spawn app");
+    let mut child = ChildGuard::spawn(&mut cmd).expect("spawn app");
     let (tx, lines) = mpsc::channel();
     for stream in [
         Box::new(child.stdout.take().unwrap()) as Box<dyn Read + Send>,
@@ -128,13 +131,6 @@ impl Running {
         while let Ok(line) = self.lines.recv_timeout(quiet) {
             self.seen.push(line);
         }
-    }
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 

@@ -3,10 +3,11 @@
 //! at their instants.
 
 use std::net::{Ipv4Addr, SocketAddrV4};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use idf_host::vclock::{self, AppMessage, ControlLink, RigMessage, Turn, TurnEnd};
+use test_support::ChildGuard;
 
 pub const ROBOTAT: SocketAddrV4 = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 200), 1883);
 pub const WALL_LIMIT: Option<Duration> = Some(Duration::from_secs(10));
@@ -15,7 +16,7 @@ pub const WALL_LIMIT: Option<Duration> = Some(Duration::from_secs(10));
 /// app's next timeout or the next scripted delivery.
 pub struct ScriptedRig {
     pub link: ControlLink,
-    pub child: Child,
+    pub child: ChildGuard,
     now: Duration,
     pub next_timeout: Option<Duration>,
     /// (when, what) deliveries still to make, in time order.
@@ -25,8 +26,8 @@ pub struct ScriptedRig {
 }
 
 /// Builds `app` and starts it on the virtual clock: the rig's end of the channel, and the app with
-/// its stdout piped.
-pub fn spawn_virtual(app: &str) -> (ControlLink, Child) {
+/// its stdout piped, killed with its process group when the guard is dropped.
+pub fn spawn_virtual(app: &str) -> (ControlLink, ChildGuard) {
     let exe = super::build(app);
     let (link, app_end) = ControlLink::pair().unwrap();
     let mut cmd = Command::new(exe);
@@ -34,7 +35,7 @@ pub fn spawn_virtual(app: &str) -> (ControlLink, Child) {
         .stderr(Stdio::inherit())
         .stdin(Stdio::null());
     vclock::attach(&mut cmd, app_end);
-    let child = cmd.spawn().unwrap();
+    let child = ChildGuard::spawn(&mut cmd).unwrap();
     drop(cmd); // it holds the app's end of the channel: the app's exit must close it
     (link, child)
 }
