@@ -25,16 +25,18 @@ fn higher_priority_task_runs_before_create_returns_and_tasks_keep_time() {
         "delay 100 ms = ~10 ticks"
     );
     // the wake times advance by exactly 5 ticks a period; the tick count read after the last
-    // wake-up may be a tick or two past it
+    // wake-up is never before it, and late by at most LATE_TICKS on a loaded host
     let until = app.expect_line("delay_until", t);
     let (took, advanced) = until
         .strip_prefix("delay_until 10 x 5 ticks = ")
         .and_then(|rest| rest.split_once(" ticks (last advanced "))
         .unwrap_or_else(|| panic!("{until:?}"));
     let took: u32 = took.parse().unwrap_or_else(|_| panic!("{until:?}"));
+    assert!(took >= 50, "{until:?}: early, 50 ticks");
     assert!(
-        (50..=52).contains(&took),
-        "{until:?}: 50 ticks (+2 for load)"
+        took <= 50 + common::LATE_TICKS,
+        "{until:?}: 50 ticks (+{} for load)",
+        common::LATE_TICKS
     );
     assert_eq!(advanced, "50)", "{until:?}");
     assert_eq!(

@@ -1,6 +1,7 @@
 //! FreeRTOS software timers and esp_timer timers (tests/apps/timers): exact firing times on the
 //! virtual clock, with the test as the rig moving the clock to each timeout the app names; and a
-//! smoke test of the same app on the real clock, with two ticks of slack for a loaded host.
+//! smoke test of the same app on the real clock: never early, late by at most
+//! `common::LATE_TICKS` on a loaded host.
 
 mod common;
 
@@ -119,7 +120,7 @@ fn timers_run_on_the_real_clock() {
             .0
     };
     let tick = 10_000u64;
-    let slack = 2 * tick;
+    let slack = u64::from(common::LATE_TICKS) * tick;
     // FreeRTOS timers expire at tick boundaries: k periods of 10 ticks after the tick of the
     // start (the tick the "started" line was printed in), never early, at most `slack` late
     let start_tick = at("blink started, active 0") / tick;

@@ -44,9 +44,11 @@ fn uart_reads_wait_for_the_count_or_the_timeout() {
         .and_then(|s| s.parse().ok())
         .unwrap();
     assert!(short.starts_with("short read 3 bytes 'abc' in "), "{short}");
+    assert!(ticks >= 20, "early: 200 ms timeout = 20 ticks: {short}");
     assert!(
-        (20..=22).contains(&ticks),
-        "200 ms timeout = 20 ticks: {short}"
+        ticks <= 20 + common::LATE_TICKS,
+        "200 ms timeout = 20 ticks (+{} for load): {short}",
+        common::LATE_TICKS
     );
     let runs: u32 = short
         .rsplit("ran ")
@@ -104,9 +106,18 @@ fn uart_reads_follow_esp_idf_on_a_pty() {
     );
 
     prompt("chunks");
+    // the gap between the chunks is made by sleeping (the stimulus), but measured, not
+    // assumed: the assertion
+    // below uses the gap the chunks really had (it must stay under the 20-tick timeout)
     to_app.write_all(b"ab").unwrap();
-    std::thread::sleep(Duration::from_millis(100)); // the gap between the chunks (< the timeout)
+    let first_chunk = std::time::Instant::now();
+    std::thread::sleep(Duration::from_millis(100));
     to_app.write_all(b"cd").unwrap();
+    let gap_ticks = (first_chunk.elapsed().as_millis() / 10) as u32;
+    assert!(
+        gap_ticks < 20,
+        "the host stalled the test {gap_ticks} ticks between the chunks: inconclusive"
+    );
     let chunks = app.expect_line("chunks:", t);
     assert!(
         rest(&chunks).starts_with("chunks: 4 'abcd' in "),
@@ -118,9 +129,16 @@ fn uart_reads_follow_esp_idf_on_a_pty() {
         .and_then(|s| s.split(' ').next())
         .and_then(|s| s.parse().ok())
         .unwrap();
+    // a timeout restarted by the second chunk ends ≥ gap + 20 ticks after the read began (a
+    // total deadline would end at 20); the first chunk may reach the app up to a tick late
     assert!(
-        (29..=40).contains(&ticks),
-        "100 ms gap + a fresh 20-tick timeout ≈ 30 ticks (a total deadline would give 20): {chunks}"
+        ticks + 1 >= gap_ticks + 20,
+        "{gap_ticks}-tick gap + a fresh 20-tick timeout (a total deadline would give 20): {chunks}"
+    );
+    assert!(
+        ticks <= gap_ticks + 20 + common::LATE_TICKS,
+        "{gap_ticks}-tick gap + 20 ticks (+{} for load): {chunks}",
+        common::LATE_TICKS
     );
 
     prompt("count");

@@ -26,8 +26,13 @@ pub fn build(name: &str) -> PathBuf {
     }
 }
 
+/// How late (in 10 ms ticks) a real-clock wake-up may come on a shared, loaded 2-core machine:
+/// generous, because lateness there is the host's, not the app's. Never early is strict; the
+/// exact tick belongs to the virtual clock's tests (vclock.rs, timers.rs' `run_virtual`).
+pub const LATE_TICKS: u32 = 25;
+
 /// Replaces the number before `unit` in `line` with `~expected` after checking it lies in
-/// expected..=expected+2: real time on a loaded machine may wake a task a tick or two late.
+/// expected..=expected+[`LATE_TICKS`]: never early, late within a generous bound.
 pub fn ticks_about(line: &str, unit: &str, expected: u32) -> String {
     let Some(end) = line.find(unit) else {
         return line.to_string();
@@ -37,9 +42,10 @@ pub fn ticks_about(line: &str, unit: &str, expected: u32) -> String {
         .trim()
         .parse()
         .unwrap_or_else(|_| panic!("no count before {unit:?} in {line:?}"));
+    assert!(n >= expected, "{line:?}: early, expected {expected}");
     assert!(
-        (expected..=expected + 2).contains(&n),
-        "{line:?}: expected {expected} (+2 for load)"
+        n <= expected + LATE_TICKS,
+        "{line:?}: expected {expected} (+{LATE_TICKS} for load)"
     );
     format!("{}~{expected} {}", &line[..start], &line[end..])
 }
