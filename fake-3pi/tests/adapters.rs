@@ -214,20 +214,22 @@ fn tcp_agent_port_in_reply_mode_answers() {
 
 #[test]
 fn binary_serves_a_pty_and_prints_counters_at_sigterm() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fake-3pi"))
-        .args([
-            "--pty",
-            "--report",
-            "reply",
-            "--edition",
-            "standard",
-            "--seed",
-            "3",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run fake-3pi");
+    // under a guard: a failed assertion below leaves no fake-3pi (and no pty) behind
+    let mut child = test_support::ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_fake-3pi"))
+            .args([
+                "--pty",
+                "--report",
+                "reply",
+                "--edition",
+                "standard",
+                "--seed",
+                "3",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .expect("run fake-3pi");
     let mut stdout = BufReader::new(child.stdout.take().unwrap());
     let mut ready = String::new();
     stdout.read_line(&mut ready).unwrap();

@@ -291,6 +291,9 @@ fn serial_faults_split_and_concatenate() {
     let t = transcript(&mut robot, &inputs, 850);
     insta::assert_snapshot!(t.render());
     let f = t.counters.faults;
+    // seed 3's counts, exact: the snapshot above shows these very faults, so the counts are
+    // the same contract (determinism); that the rates follow the configured probabilities is
+    // `fault_rates_follow_their_probabilities`'
     assert_eq!((f.splits, f.concatenations), (2, 3), "{f:?}");
     // split reports end a write without their newline; concatenated ones share a write
     let outs = t.outs();
@@ -328,6 +331,7 @@ fn serial_faults_drops_flips_delays() {
     let t = transcript(&mut robot, &inputs, 650);
     insta::assert_snapshot!(t.render());
     let f = t.counters.faults;
+    // seed 5's counts, exact for the same reason as in serial_faults_split_and_concatenate
     assert_eq!(
         (f.dropped_bytes, f.flipped_bits, f.delays),
         (5, 12, 3),
@@ -353,4 +357,66 @@ fn serial_faults_drops_flips_delays() {
             assert!(serde_json::from_slice::<serde_json::Value>(b).is_ok());
         }
     }
+}
+
+/// The serial faults' counts over many reports, derived from the configured probabilities:
+/// each within 5 binomial standard deviations of its expectation (a fault wired to the wrong
+/// probability, or drawn twice, is far outside).
+#[test]
+fn fault_rates_follow_their_probabilities() {
+    use rand::SeedableRng;
+    let within = |name: &str, count: u64, trials: f64, p: f64| {
+        let (mean, sd) = (trials * p, (trials * p * (1.0 - p)).sqrt());
+        assert!(
+            (count as f64 - mean).abs() <= 5.0 * sd,
+            "{name}: {count} in {trials} trials, expected {mean:.0} ± {:.0}",
+            5.0 * sd
+        );
+    };
+    let faults = SerialFaults {
+        byte_drop_probability: 0.02,
+        bit_flip_probability: 0.03,
+        split_probability: 0.5,
+        split_gap_ms: 30.0,
+        concatenate_probability: 0.3,
+        delay_probability: 0.2,
+        delay_ms: 40.0,
+    };
+    let mut tx = fake_3pi::Transmitter::new(
+        faults.clone(),
+        None,
+        rand_chacha::ChaCha8Rng::seed_from_u64(11),
+    );
+    let report = b"{\"x\":1,\"y\":2,\"theta\":0.1,\"drho\":0.01,\"dtheta\":0.02}\n";
+    let reports = 4000u64;
+    for i in 0..reports {
+        tx.send(Duration::from_millis(i * 100), report, |_| {});
+    }
+    let f = tx.counters();
+    // a report is held back (concatenated) with p when none is held: holds are p / (1 + p) of
+    // the reports; every other report is written with what was held
+    let pc = faults.concatenate_probability;
+    within(
+        "concatenations",
+        f.concatenations,
+        reports as f64,
+        pc / (1.0 + pc),
+    );
+    let writes = (reports - f.concatenations) as f64;
+    let bytes = reports as f64 * report.len() as f64;
+    within(
+        "dropped bytes",
+        f.dropped_bytes,
+        bytes,
+        faults.byte_drop_probability,
+    );
+    let kept = bytes - f.dropped_bytes as f64;
+    within(
+        "flipped bits",
+        f.flipped_bits,
+        kept,
+        faults.bit_flip_probability,
+    );
+    within("delays", f.delays, writes, faults.delay_probability);
+    within("splits", f.splits, writes, faults.split_probability);
 }

@@ -332,6 +332,8 @@ fn latency_jitter_drops_resets_and_stalls_are_applied_and_counted() {
 
 #[test]
 fn one_agent_reply_stays_well_under_256_bytes_in_both_framings() {
+    // `{"data":[…]}` around the array
+    const OBJECT_FRAMING: usize = r#"{"data":}"#.len();
     for framing in [Framing::Array, Framing::Object] {
         let mut config = config(MocapNoise {
             position_sigma_mm: 5.0,
@@ -347,9 +349,14 @@ fn one_agent_reply_stays_well_under_256_bytes_in_both_framings() {
                 Duration::from_millis(ms * 7),
                 REQUEST_125,
             ));
+            // README (Protocol): 39–70 bytes for one agent
+            let range = match framing {
+                Framing::Array => 39..=70,
+                Framing::Object => 39 + OBJECT_FRAMING..=70 + OBJECT_FRAMING,
+            };
             assert!(
-                bytes.len() <= 80,
-                "{} bytes: {}",
+                range.contains(&bytes.len()),
+                "{framing:?}: {} bytes, not in {range:?}: {}",
                 bytes.len(),
                 String::from_utf8_lossy(&bytes)
             );

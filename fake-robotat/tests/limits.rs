@@ -253,10 +253,10 @@ fn a_good_client_is_served_while_idle_sockets_exhaust_the_descriptors() {
         child.0.try_wait().unwrap().is_none(),
         "the server still runs"
     );
-    // And again, at once: the server keeps serving.
+    // And again, at once (the served client's descriptor is free again): one try, no retries.
     assert!(
-        ask(address, Duration::from_secs(2)).is_some()
-            || served_by(address, Duration::from_secs(3)).is_some()
+        ask(address, Duration::from_secs(2)).is_some(),
+        "not served again at once"
     );
     println!(
         "served after {tries} tries with {} idle sockets",

@@ -37,9 +37,24 @@ proptest! {
 
     #[test]
     fn parsers_take_any_bytes(bytes in noisy_bytes()) {
-        let _ = parse_first_pose(&bytes);
-        let _ = parse_poses(&bytes, &mut [[0.0; 7]; 3]);
-        let _ = parse_odometry_report(&bytes);
+        // any Ok is finite and of the documented shape: a reply of whole 7-number bodies that
+        // takes no more bytes than it was given; a report with steps within their bounds
+        if let Ok((pose, len)) = parse_first_pose(&bytes) {
+            prop_assert!(pose.iter().all(|v| v.is_finite()), "{pose:?}");
+            prop_assert!(len > 0 && len <= bytes.len());
+        }
+        let mut poses = [[0.0; 7]; 3];
+        if let Ok(extent) = parse_poses(&bytes, &mut poses) {
+            prop_assert!(extent.bodies >= 1 && extent.len > 0 && extent.len <= bytes.len());
+            let kept = extent.bodies.min(poses.len());
+            prop_assert!(poses[..kept].iter().flatten().all(|v| v.is_finite()), "{poses:?}");
+            prop_assert!(poses[kept..].iter().flatten().all(|v| *v == 0.0), "{poses:?}");
+        }
+        if let Ok(r) = parse_odometry_report(&bytes) {
+            let fields = [r.x_mm, r.y_mm, r.theta, r.drho, r.dtheta];
+            prop_assert!(fields.iter().all(|v| v.is_finite()), "{r:?}");
+            prop_assert!(r.drho.abs() <= 1.0 && r.dtheta.abs() <= 2.0 * std::f64::consts::PI, "{r:?}");
+        }
         let mut reader = OdometryReader::default();
         reader.feed(&bytes, |outcome, _| {
             if let Ok(r) = outcome {

@@ -286,3 +286,132 @@ fn the_issues_cases_exit_2_with_a_place() {
         assert!(!out.exists(), "case {i}: a refused scenario runs nothing");
     }
 }
+
+/// The step tried beyond each bound of a README range row (`hil-runner/README.md`, the ranges
+/// table), per key: a README row of one key with a range is tried here, and a row without a
+/// step fails the test below, so the table and the checks cannot drift apart.
+const RANGE_STEPS: &[(&str, f64)] = &[
+    ("duration", 0.01),
+    ("speed", 0.0001),
+    ("mocap.frame_rate_hz", 0.1),
+    ("firmware.stale_pose_stop_m", 0.01),
+    ("bench.wait_s", 0.01),
+    ("network.beacon_interval_ms", 0.1),
+    ("bench.console_baud", 1.0),
+];
+
+/// A README range: its bounds and whether each is included.
+#[derive(Debug)]
+struct Range {
+    lo: f64,
+    lo_in: bool,
+    hi: f64,
+    hi_in: bool,
+}
+
+/// The ranges table's rows of one key with a range, `(key, range)`: `| \`speed\` | [0.01, 2.0] m/s … |`.
+fn readme_ranges() -> Vec<(String, Range)> {
+    let readme = std::fs::read_to_string(root().join("hil-runner/README.md")).unwrap();
+    let table = readme
+        .split("| keys | range |")
+        .nth(1)
+        .expect("the README's ranges table");
+    let mut rows = Vec::new();
+    for line in table.lines().skip(2).take_while(|l| l.starts_with('|')) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let (keys, range) = (cells[1], cells[2]);
+        let Some(key) = keys
+            .strip_prefix('`')
+            .and_then(|k| k.strip_suffix('`'))
+            .filter(|k| !k.contains('`') && !k.contains('*'))
+        else {
+            continue;
+        };
+        let Some(open) = range.chars().next().filter(|c| *c == '[' || *c == '(') else {
+            continue;
+        };
+        let close_at = range.find([']', ')']).unwrap();
+        let (lo, hi) = range[1..close_at].split_once(',').unwrap();
+        let number = |s: &str| s.trim().parse::<f64>().unwrap_or_else(|_| panic!("{line}"));
+        rows.push((
+            key.to_string(),
+            Range {
+                lo: number(lo),
+                lo_in: open == '[',
+                hi: number(hi),
+                hi_in: range[close_at..].starts_with(']'),
+            },
+        ));
+    }
+    rows
+}
+
+/// Every row of the README's ranges table with one key, at both sides of both bounds: the
+/// value at (or just inside) a bound is accepted, the one just outside is refused with a
+/// message naming the key and the README's range.
+#[test]
+fn every_readme_range_holds_at_both_sides_of_each_bound() {
+    let dir = scratch("ranges");
+    let path = dir.join("ranges.toml");
+    std::fs::write(&path, "route = \"route1\"\n").unwrap();
+    let rows = readme_ranges();
+    assert!(rows.len() >= RANGE_STEPS.len(), "{rows:?}");
+    for (key, range) in &rows {
+        let step = RANGE_STEPS
+            .iter()
+            .find(|(k, _)| k == key)
+            .unwrap_or_else(|| panic!("README range row `{key}` has no step in RANGE_STEPS"))
+            .1;
+        let lo_inside = if range.lo_in {
+            range.lo
+        } else {
+            range.lo + step
+        };
+        let lo_outside = if range.lo_in {
+            range.lo - step
+        } else {
+            range.lo
+        };
+        let hi_inside = if range.hi_in {
+            range.hi
+        } else {
+            range.hi - step
+        };
+        let hi_outside = if range.hi_in {
+            range.hi + step
+        } else {
+            range.hi
+        };
+        for v in [lo_inside, hi_inside] {
+            let set = format!("{key}={v}");
+            if let Err(e) = Scenario::load_with(&path, std::slice::from_ref(&set)) {
+                panic!("{set} is inside {range:?} but refused: {e}");
+            }
+        }
+        for v in [lo_outside, hi_outside] {
+            let set = format!("{key}={v}");
+            match Scenario::load_with(&path, std::slice::from_ref(&set)) {
+                Ok(_) => panic!("{set} is outside {range:?} but accepted"),
+                Err(ScenarioError::Override {
+                    assignment,
+                    message,
+                }) => {
+                    assert_eq!(assignment, set);
+                    assert!(message.contains(key.as_str()), "{set}: {message}");
+                    let stated = format!(
+                        "{}{}, {}{}",
+                        if range.lo_in { '[' } else { '(' },
+                        range.lo,
+                        range.hi,
+                        if range.hi_in { ']' } else { ')' },
+                    );
+                    assert!(
+                        message.contains(&format!("must be in {stated}")),
+                        "{set}: {message:?} does not state the README's range {stated}"
+                    );
+                }
+                Err(other) => panic!("{set}: not placed at its --set: {other}"),
+            }
+        }
+    }
+}

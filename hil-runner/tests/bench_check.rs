@@ -12,7 +12,7 @@ use std::process::{Command, Output};
 use std::time::Duration;
 
 mod common;
-use common::hil_runner;
+use common::{hil_runner, LOOPBACK_BENCH};
 
 fn text(o: &Output) -> String {
     format!(
@@ -38,21 +38,11 @@ fn adapter() -> (std::fs::File, String) {
     (std::fs::File::from(pair.master), path)
 }
 
-/// Loopback addresses for the two lab binds, so that only the step under test fails.
-fn loopback_binds() -> [String; 4] {
-    [
-        "--set".into(),
-        "bench.robotat_bind=127.0.0.1:0".into(),
-        "--set".into(),
-        "bench.telemetry_bind=127.0.0.1:0".into(),
-    ]
-}
-
+/// `bench check` with loopback for the two lab binds, so that only the step under test fails.
 fn check(serial: &str, extra: &[&str]) -> Output {
-    let binds = loopback_binds();
     let serial = format!("bench.serial={serial}");
     let mut args = vec!["bench", "check", "--set", &serial];
-    args.extend(binds.iter().map(String::as_str));
+    args.extend(LOOPBACK_BENCH);
     args.extend(extra);
     hil_runner(&args)
 }
@@ -108,24 +98,28 @@ fn a_device_this_user_cannot_write_names_its_group() {
     let is_root = unsafe { libc::geteuid() } == 0;
     let runuser = Path::new("/usr/sbin/runuser").exists() || Path::new("/sbin/runuser").exists();
     if !is_root || !runuser {
-        eprintln!(
-            "skipped a_device_this_user_cannot_write_names_its_group: needs root and runuser \
-             to run the check as another user (the hint itself is unit-tested in bench.rs)"
+        test_support::skipped(
+            "a_device_this_user_cannot_write_names_its_group",
+            "needs root and runuser to run the check as another user (the hint itself is \
+             unit-tested in bench.rs)",
         );
         return;
     }
     let (_esp32, path) = adapter();
     let exe = env!("CARGO_BIN_EXE_hil-runner");
-    let o = Command::new("runuser")
-        .args(["-u", "nobody", "--", exe, "bench", "check", "--set"])
-        .arg(format!("bench.serial={path}"))
-        .args(loopback_binds())
-        .current_dir("/")
-        .output()
-        .unwrap();
+    let o = common::output(
+        Command::new("runuser")
+            .args(["-u", "nobody", "--", exe, "bench", "check", "--set"])
+            .arg(format!("bench.serial={path}"))
+            .args(LOOPBACK_BENCH)
+            .current_dir("/"),
+    );
     let out = text(&o);
     if out.contains("Permission denied") && out.contains(exe) {
-        eprintln!("skipped: nobody cannot run {exe} here ({out})");
+        test_support::skipped(
+            "a_device_this_user_cannot_write_names_its_group",
+            &format!("nobody cannot run {exe} here ({out})"),
+        );
         return;
     }
     assert_eq!(o.status.code(), Some(1), "{out}");
@@ -242,14 +236,20 @@ fn a_silent_esp32_is_a_failure_with_what_to_check() {
 
 #[test]
 fn bench_run_setup_errors_end_with_the_next_step() {
-    let o = hil_runner(&[
-        "run",
-        "fixtures/scenarios/route1.toml",
-        "--firmware",
-        "bench",
-        "--set",
-        "bench.serial=/nonexistent/ttyUSB9",
-    ]);
+    let o = hil_runner(
+        &[
+            &[
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--firmware",
+                "bench",
+                "--set",
+                "bench.serial=/nonexistent/ttyUSB9",
+            ][..],
+            &LOOPBACK_BENCH,
+        ]
+        .concat(),
+    );
     let out = text(&o);
     assert_eq!(o.status.code(), Some(2), "{out}");
     assert!(out.contains("next: plug the USB–UART adapter in"), "{out}");

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{hil_runner, root, scratch};
+use common::{hil_runner, root, scratch, LOOPBACK_BENCH};
 
 fn text(o: &Output) -> String {
     format!(
@@ -168,6 +168,11 @@ fn an_unavailable_bench_is_skipped_in_junit() {
         "bench",
         "--set",
         "bench.serial=/nonexistent/ttyUSB9",
+        // loopback for the lab binds: the outcome does not depend on the order of the checks
+        LOOPBACK_BENCH[0],
+        LOOPBACK_BENCH[1],
+        LOOPBACK_BENCH[2],
+        LOOPBACK_BENCH[3],
         "--junit",
         junit.to_str().unwrap(),
         "--out",

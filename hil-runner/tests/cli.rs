@@ -5,7 +5,7 @@
 use std::path::Path;
 
 mod common;
-use common::{hil_runner, scratch};
+use common::{hil_runner, scratch, LOOPBACK_BENCH};
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -173,6 +173,11 @@ fn bench_without_its_serial_device_is_a_clear_setup_error() {
         "bench",
         "--set",
         "bench.serial=/nonexistent/ttyUSB9",
+        // loopback for the lab binds: the outcome does not depend on the order of the checks
+        LOOPBACK_BENCH[0],
+        LOOPBACK_BENCH[1],
+        LOOPBACK_BENCH[2],
+        LOOPBACK_BENCH[3],
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

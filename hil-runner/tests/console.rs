@@ -121,21 +121,26 @@ fn the_bench_console_is_read_from_its_serial_device() {
     esp32
         .write_all(b"\x1b[0;32mI (312) app: robotat: connected\x1b[0m\r\n")
         .unwrap();
-    std::thread::sleep(Duration::from_millis(300));
+    // the second line is written once the first was read, and when it was written is
+    // measured: each line's time is never before its write, and late by a generous bound
+    test_support::wait_until(Duration::from_secs(5), || console.lines().len() == 1)
+        .expect("the first line read");
+    let second_written = start.elapsed().as_secs_f64();
     esp32.write_all(b"W (612) app: no reply\r\n").unwrap();
-    // wait for both lines (bounded), then stop the reader
-    let deadline = Instant::now() + Duration::from_secs(5);
-    while console.lines().len() < 2 && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    test_support::wait_until(Duration::from_secs(5), || console.lines().len() == 2)
+        .expect("the second line read");
     let lines = console.finish();
     let texts: Vec<&str> = lines.iter().map(|l| l.text.as_str()).collect();
     assert_eq!(
         texts,
         ["I (312) app: robotat: connected", "W (612) app: no reply"]
     );
-    assert!(lines[0].t < 0.25, "{}", lines[0].t);
-    assert!(lines[1].t - lines[0].t >= 0.25, "{lines:?}");
+    assert!(lines[0].t <= second_written, "{lines:?}");
+    assert!(
+        lines[1].t >= second_written,
+        "{lines:?} before {second_written}"
+    );
+    assert!(lines[1].t - second_written < 2.0, "{lines:?}");
 }
 
 /// The example app's console on the virtual clock: its "connected" line at the virtual

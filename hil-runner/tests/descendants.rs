@@ -107,17 +107,18 @@ fn a_sigkilled_runners_firmware_dies_with_it_and_the_next_run_sweeps_the_rest() 
     let out = scratch("runner-sigkilled");
     // the firmware's own process (the shell exec'd into the sleep) has the death signal; the
     // background sleep, a grandchild, does not
-    let mut runner = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(root())
-        .args(["run", "fixtures/scenarios/route1.toml", "--firmware"])
-        .arg(format!(
-            "exec:setsid /bin/sleep {grandchild} & exec /bin/sleep {child}"
-        ))
-        .args(["--set", "duration=30", "--out", out.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("starting hil-runner");
+    let mut runner = test_support::ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args(["run", "fixtures/scenarios/route1.toml", "--firmware"])
+            .arg(format!(
+                "exec:setsid /bin/sleep {grandchild} & exec /bin/sleep {child}"
+            ))
+            .args(["--set", "duration=30", "--out", out.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    )
+    .expect("starting hil-runner");
     let started = wait_started(&child, Duration::from_secs(10));
     let grandchild_started = wait_started(&grandchild, Duration::from_secs(10));
     let _ = runner.kill();

@@ -188,7 +188,7 @@ fn check(i: usize, case: &Case) -> Vec<String> {
         cmd.args(["--set", set]);
     }
     let started = Instant::now();
-    let mut child = cmd.spawn().expect("starting hil-runner");
+    let mut child = test_support::ChildGuard::spawn(&mut cmd).expect("starting hil-runner");
     // the pipes drained on threads: a full pipe must not hold the runner up
     let (stdout, stderr) = (child.stdout.take().unwrap(), child.stderr.take().unwrap());
     let read = |mut r: Box<dyn std::io::Read + Send>| {
@@ -200,17 +200,11 @@ fn check(i: usize, case: &Case) -> Vec<String> {
     };
     let (stdout, stderr) = (read(Box::new(stdout)), read(Box::new(stderr)));
     let limit = case.within + secs(5);
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break Some(status);
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let status = child.wait_timeout(limit).unwrap();
+    if status.is_none() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
     let took = started.elapsed();
     let said = format!(
         "{}{}",

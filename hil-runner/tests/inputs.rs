@@ -3,28 +3,24 @@
 //! FIFOs, oversized files, links and directories where scenarios are expected.
 
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod common;
 use common::{root, scratch};
 
 /// Runs hil-runner with `args`, killed after `limit` (then the test fails).
 fn within(limit: Duration, args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(root())
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let until = Instant::now() + limit;
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > until {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?}: still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
+    let mut child = test_support::ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap();
+    // the output is small (refusals): the pipes do not fill while the runner is awaited
+    if child.wait_timeout(limit).unwrap().is_none() {
+        panic!("{args:?}: still running after {limit:?}");
     }
     child.wait_with_output().unwrap()
 }

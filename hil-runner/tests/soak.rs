@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use test_support::{wait_until, ChildGuard};
 
 /// Every firmware command line carries this, so survivors can be found.
 const MARKER: &str = "hil-soak-marker";
@@ -131,18 +132,25 @@ fn fault_soak() {
                 format!("duration={:.1}", rng.random_range(1.0..3.0)),
             ]);
         }
-        let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-            .current_dir(root())
-            .args(&args)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let mut child = ChildGuard::spawn(
+            Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+                .current_dir(root())
+                .args(&args)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null()),
+        )
+        .unwrap();
         let mut forced = false;
         if !virtual_run && rng.random_bool(0.4) {
-            // A signal at a random instant of the run (after the handlers are
-            // in place: the run directory's parent exists from the start).
-            std::thread::sleep(Duration::from_millis(rng.random_range(150..1500)));
+            // A signal at a random instant of the run, once the handlers are in place: the
+            // runner installs them before it starts the firmware, so wait for the firmware's
+            // process (or the run's end, for a firmware that is gone at once), then a while.
+            let after_start = Duration::from_millis(rng.random_range(0..1350));
+            wait_until(Duration::from_secs(10), || {
+                !survivors().is_empty() || child.try_wait().is_ok_and(|s| s.is_some())
+            })
+            .unwrap_or_else(|e| panic!("run {runs} {args:?}: no firmware started: {e}"));
+            std::thread::sleep(after_start);
             let sig = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP][rng.random_range(0..3)];
             signals += 1;
             // SAFETY: kill(2) on our own child.
@@ -153,18 +161,10 @@ fn fault_soak() {
                 unsafe { libc::kill(child.id() as i32, sig) };
             }
         }
-        let deadline = Instant::now() + Duration::from_secs(40);
-        let status = loop {
-            if let Some(s) = child.try_wait().unwrap() {
-                break s;
-            }
-            if Instant::now() > deadline {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!("run {runs} {args:?} did not end within 40 s");
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        };
+        let status = child
+            .wait_timeout(Duration::from_secs(40))
+            .unwrap()
+            .unwrap_or_else(|| panic!("run {runs} {args:?} did not end within 40 s"));
         let code = status.code().unwrap_or(-1);
         *codes.entry(code).or_default() += 1;
         assert_ne!(code, 101, "run {runs} {args:?} panicked");

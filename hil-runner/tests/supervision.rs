@@ -2,11 +2,14 @@
 //! clear exit code within seconds of the cause, keeps its outputs, leaves no
 //! process behind, and holds the runner's memory and summary bounded
 //! whatever the firmware prints. Every firmware command carries markers unique
-//! to this test process, so the checks for leftovers see only its own children.
+//! to this test process, so the checks for leftovers see only its own children. Every runner
+//! runs under a [`ChildGuard`]: a failed assertion leaves none behind.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+use test_support::ChildGuard;
 
 mod common;
 use common::{marker, processes_with, root, scratch};
@@ -14,22 +17,36 @@ use common::{marker, processes_with, root, scratch};
 /// Runs route 1 with `firmware` for at most `duration` s; the output, the
 /// wall time and the summary.
 fn run(name: &str, firmware: &str, duration: f64) -> (Output, Duration, serde_json::Value) {
+    let (o, took, _, summary) = run_with_text(name, firmware, duration);
+    (o, took, summary)
+}
+
+/// [`run`], also giving summary.json's text as the run wrote it.
+fn run_with_text(
+    name: &str,
+    firmware: &str,
+    duration: f64,
+) -> (Output, Duration, String, serde_json::Value) {
     let out = scratch(name);
     let started = Instant::now();
-    let o = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(root())
-        .args([
-            "run",
-            "fixtures/scenarios/route1.toml",
-            "--firmware",
-            firmware,
-            "--set",
-            &format!("duration={duration}"),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .expect("running hil-runner");
+    let runner = ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--firmware",
+                firmware,
+                "--set",
+                &format!("duration={duration}"),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .expect("running hil-runner");
+    let o = runner.wait_with_output().expect("running hil-runner");
     let took = started.elapsed();
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
         panic!(
@@ -39,7 +56,7 @@ fn run(name: &str, firmware: &str, duration: f64) -> (Output, Duration, serde_js
     });
     let summary = serde_json::from_str(&text).expect("summary.json parses");
     assert!(out.join("trace.jsonl").exists(), "{name}: trace.jsonl kept");
-    (o, took, summary)
+    (o, took, text, summary)
 }
 
 /// A path to `device` (`/dev/zero`) whose name holds [`marker`]`(base)`, so the `cat` that
@@ -108,30 +125,71 @@ fn setsid_descendants_and_children_that_outlive_their_parent_are_stopped() {
     }
 }
 
+/// The hung verdict's other path (`model/liveness.rs`): a firmware silent from the start has
+/// "never started" once the start-up grace (10 s) has passed — exit 3, that cause, and a run
+/// that ends there.
+#[test]
+fn a_firmware_silent_from_the_start_never_started() {
+    let _turn = realtime_turn::take();
+    let sleeper = marker(1013);
+    let (o, took, summary) = run("never-started", &format!("exec:sleep {sleeper}"), 30.0);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(summary["verdict"], "hung", "{summary}");
+    assert!(
+        failure(&summary)
+            .starts_with("firmware never started: no wheel command or pose request within 10 s"),
+        "{summary}"
+    );
+    assert_eq!(summary["cause"], summary["firmware_failure"], "{summary}");
+    let duration = summary["duration_s"].as_f64().expect("duration_s");
+    assert!(
+        (10.0..10.5).contains(&duration),
+        "ends at the 10 s grace: {duration}"
+    );
+    assert!(took < Duration::from_secs(15), "took {took:?}");
+    assert!(
+        processes_with(&sleeper).is_empty(),
+        "{:?}",
+        processes_with(&sleeper)
+    );
+}
+
 #[test]
 fn a_firmware_that_floods_its_output_keeps_memory_and_summary_bounded() {
     let _turn = realtime_turn::take();
-    // Never a wheel command: the run ends at its duration (3 s) or as never started.
+    // Never a wheel command while it floods (`cat` keeps it up after the 50 MB): the run
+    // ends as never started at the 10 s grace, exit 3 (a 12 s run, so the grace ends first).
     let (zero, flood) = (
         device_alias("/dev/zero", 1004),
         format!("flood-{}", marker(1004)),
     );
-    let (o, took, summary) = run(
+    let (o, took, text, summary) = run_with_text(
         "flood",
         &format!("exec:sh -c 'cat {zero} & yes {flood} | head -c 50000000; wait'"),
-        3.0,
+        12.0,
     );
-    assert!(
-        matches!(o.status.code(), Some(1) | Some(3)),
+    assert_eq!(
+        o.status.code(),
+        Some(3),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(took < Duration::from_secs(8), "took {took:?}");
-    let json = serde_json::to_string(&summary).unwrap();
+    assert_eq!(summary["verdict"], "hung", "{summary}");
     assert!(
-        json.len() < 64 * 1024,
+        failure(&summary).starts_with("firmware never started"),
+        "{summary}"
+    );
+    assert!(took < Duration::from_secs(14), "took {took:?}");
+    // summary.json as written on disk (pretty-printed), not a re-serialisation of it
+    assert!(
+        text.len() < 64 * 1024,
         "summary.json is {} bytes",
-        json.len()
+        text.len()
     );
     // SAFETY: getrusage fills the struct we pass.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
@@ -171,37 +229,29 @@ fn wait_for_process(marker: &str, limit: Duration) -> bool {
 }
 
 /// Waits up to `limit` for `child` to exit.
-fn wait_exit(child: &mut std::process::Child, limit: Duration) -> Option<std::process::ExitStatus> {
-    let until = Instant::now() + limit;
-    while Instant::now() < until {
-        if let Ok(Some(status)) = child.try_wait() {
-            return Some(status);
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-    None
+fn wait_exit(child: &mut ChildGuard, limit: Duration) -> Option<std::process::ExitStatus> {
+    child.wait_timeout(limit).expect("waiting for the runner")
 }
 
 /// A 30 s real-clock run of route 1 with `exec:FIRMWARE_CMD`, its output discarded.
-fn spawn_route1(firmware_cmd: &str, out: &Path) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(root())
-        .args([
-            "run",
-            "fixtures/scenarios/route1.toml",
-            "--firmware",
-            &format!("exec:{firmware_cmd}"),
-            "--set",
-            "duration=30",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap()
+fn spawn_route1(firmware_cmd: &str, out: &Path) -> ChildGuard {
+    ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--firmware",
+                &format!("exec:{firmware_cmd}"),
+                "--set",
+                "duration=30",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    )
+    .unwrap()
 }
 
 /// A real-clock run signalled once the firmware runs (`signals` sent in a
@@ -220,8 +270,7 @@ fn signalled(
     );
     let sent = Instant::now();
     for &s in signals {
-        // SAFETY: kill(2) on our own child's pid.
-        unsafe { libc::kill(child.id() as i32, s) };
+        child.signal(s).expect("signalling the runner");
     }
     let status = wait_exit(&mut child, Duration::from_secs(5)).expect("the runner exits");
     let took = sent.elapsed();
@@ -346,11 +395,11 @@ fn out_and_junit_are_checked_before_anything_runs() {
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("notes.txt"), "mine").unwrap();
     let refused = |args: &[&str], what: &str| {
-        let o = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-            .current_dir(root())
-            .args(args)
-            .output()
-            .unwrap();
+        let o = common::output(
+            Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+                .current_dir(root())
+                .args(args),
+        );
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(what), "{args:?}: {err}");
@@ -393,11 +442,11 @@ fn out_and_junit_are_checked_before_anything_runs() {
     // a previous run's directory is taken again (one scenario, then several)
     let again = dir.join("again");
     for _ in 0..2 {
-        let o = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-            .current_dir(root())
-            .args(["run", route1, "--out", again.to_str().unwrap(), "-q"])
-            .output()
-            .unwrap();
+        let o = common::output(
+            Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+                .current_dir(root())
+                .args(["run", route1, "--out", again.to_str().unwrap(), "-q"]),
+        );
         assert_eq!(
             o.status.code(),
             Some(0),
@@ -413,31 +462,31 @@ fn an_interrupted_run_of_several_scenarios_accounts_for_each_in_junit() {
     let dir = scratch("interrupted-junit");
     let marker = marker(1010);
     let junit = dir.join("junit.xml");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(root())
-        .args([
-            "run",
-            "fixtures/scenarios/route1.toml",
-            "fixtures/scenarios/route2.toml",
-            "--firmware",
-            &format!("exec:sleep {marker}"),
-            "--set",
-            "duration=30",
-            "--out",
-            dir.join("runs").to_str().unwrap(),
-            "--junit",
-            junit.to_str().unwrap(),
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "fixtures/scenarios/route2.toml",
+                "--firmware",
+                &format!("exec:sleep {marker}"),
+                "--set",
+                "duration=30",
+                "--out",
+                dir.join("runs").to_str().unwrap(),
+                "--junit",
+                junit.to_str().unwrap(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    )
+    .unwrap();
     assert!(
         wait_for_process(&marker, Duration::from_secs(10)),
         "the first run started"
     );
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    child.signal(libc::SIGINT).expect("signalling the runner");
     let status = wait_exit(&mut child, Duration::from_secs(5)).expect("the runner exits");
     assert_eq!(status.code(), Some(130));
     let xml = std::fs::read_to_string(&junit).expect("junit.xml written");

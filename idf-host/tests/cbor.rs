@@ -26,11 +26,12 @@ fn encoded(
 /// Runs the cbor test app with `input` lines on stdin and returns its stdout lines.
 fn run(input: &str) -> Vec<String> {
     let exe = common::build("cbor");
-    let mut child = Command::new(exe)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("spawn");
+    let mut child = test_support::ChildGuard::spawn(
+        Command::new(exe)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped()),
+    )
+    .expect("spawn");
     child
         .stdin
         .take()

@@ -1,7 +1,8 @@
 //! What every test that spawns a process or makes files needs, so a failed assertion never
 //! leaves anything behind: [`ChildGuard`] (a child in its own process group, the group
 //! killed with SIGKILL and the child reaped on drop), [`TempDir`] (removed on drop), and
-//! [`wait_until`] (poll a condition with a deadline, instead of sleeping and hoping).
+//! [`wait_until`] (poll a condition with a deadline, instead of sleeping and hoping), and
+//! [`skipped`] (a test whose prerequisite is missing says so, and fails under CI).
 
 use std::io;
 use std::ops::{Deref, DerefMut};
@@ -19,9 +20,12 @@ pub fn temp_dir(prefix: &str) -> TempDir {
         .expect("making a temp dir")
 }
 
-/// A spawned child in a process group of its own: dropping the guard kills the whole group
-/// (the child and whatever it started) with SIGKILL and reaps the child, so a failed
-/// assertion leaves no process running. Derefs to the [`Child`] for its pipes and pid.
+/// A spawned child in a process group of its own: dropping the guard while the child runs, or
+/// while the test panics, kills the whole group (the child and whatever it started) with
+/// SIGKILL and reaps the child, so a failed assertion leaves no process running. A child that
+/// was waited for and a test that goes on leave the group alone: what the child left behind
+/// is then the test's to check (a runner's leaked firmware is not hidden by its guard).
+/// Derefs to the [`Child`] for its pipes and pid.
 #[derive(Debug)]
 pub struct ChildGuard {
     child: Child,
@@ -117,12 +121,15 @@ impl DerefMut for ChildGuard {
 
 impl Drop for ChildGuard {
     fn drop(&mut self) {
-        // SAFETY: killpg(2) on the group this child leads; the group id stays ours until
-        // the child is reaped, and an already-empty group only gives ESRCH.
-        unsafe { libc::killpg(self.pid(), libc::SIGKILL) };
-        if !self.reaped {
-            let _ = self.child.wait();
+        let reaped = self.reaped || matches!(self.child.try_wait(), Ok(Some(_)));
+        if reaped && !std::thread::panicking() {
+            return;
         }
+        // SAFETY: killpg(2) on the group this child leads: an unreaped child keeps the id
+        // ours; after a reap the id is reused only once the whole pid space has cycled, and
+        // an empty group only gives ESRCH.
+        unsafe { libc::killpg(self.pid(), libc::SIGKILL) };
+        let _ = self.child.wait();
     }
 }
 
@@ -155,6 +162,17 @@ pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> Res
         }
         std::thread::sleep(Duration::from_millis(2));
     }
+}
+
+/// A test that cannot run here (`why`: the missing prerequisite) says so on stderr and
+/// returns, except under CI (`CI` set), where the missing prerequisite fails the test: a
+/// skip that passes is never silent where nobody reads the captured output.
+pub fn skipped(test: &str, why: &str) {
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{test} cannot run under CI: {why}"
+    );
+    eprintln!("SKIPPED: {test}: {why}");
 }
 
 #[cfg(test)]
@@ -216,6 +234,28 @@ mod tests {
         let (pid, path) = pid_rx.recv().unwrap();
         assert!(!alive(pid), "sleep {pid} outlived the panic");
         assert!(!path.exists(), "{} outlived the panic", path.display());
+    }
+
+    #[test]
+    fn a_child_waited_for_leaves_its_group_to_the_test() {
+        let dir = temp_dir("waited");
+        let pidfile = dir.path().join("left");
+        let mut guard = ChildGuard::spawn(
+            Command::new("sh")
+                .arg("-c")
+                .arg(format!("sleep 300 & echo $! > {}", pidfile.display())),
+        )
+        .unwrap();
+        assert!(guard.wait().unwrap().success());
+        drop(guard);
+        let left: i32 = std::fs::read_to_string(&pidfile)
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap();
+        assert!(alive(left), "the guard hid what its child left");
+        // SAFETY: kill(2) on the sleep this test started.
+        unsafe { libc::kill(left, libc::SIGKILL) };
     }
 
     #[test]

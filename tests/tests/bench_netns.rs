@@ -41,9 +41,12 @@ fn lab_or_skip(test: &str) -> Option<Lab> {
     match Lab::create() {
         Ok(lab) => Some(lab),
         Err(Unavailable(reason)) => {
-            eprintln!(
-                "SKIPPED: {test}: cannot create a network namespace ({reason}); it needs root \
-                 (CAP_SYS_ADMIN and CAP_NET_ADMIN) and iproute2's `ip`"
+            test_support::skipped(
+                test,
+                &format!(
+                    "cannot create a network namespace ({reason}); it needs root \
+                     (CAP_SYS_ADMIN and CAP_NET_ADMIN) and iproute2's `ip`"
+                ),
             );
             None
         }

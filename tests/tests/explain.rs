@@ -153,19 +153,62 @@ fn untracked_answers_are_counted_by_what_was_sent() {
 
 #[test]
 fn the_console_is_kept_and_bounded() {
+    use hil_runner::model::console::{CONSOLE_LOG_BYTES, MAX_LINE_BYTES};
     let _turn = realtime_turn::take();
-    // one 50 MB line, then silence: the run is cut short by the hang rule or the duration
-    let cmd = r#"exec:sh -c 'head -c 50000000 /dev/zero | tr "\0" x; echo; echo after the flood; sleep 30'"#;
+    // The README (Reliability) states the two bounds the code holds: one source of the facts.
+    let readme = std::fs::read_to_string(rig_tests::root().join("hil-runner/README.md")).unwrap();
+    let cut = format!("lines are cut at {MAX_LINE_BYTES} bytes");
+    let kept = format!("keeps the first {} MiB of lines", CONSOLE_LOG_BYTES >> 20);
+    let flat = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(flat.contains(&cut), "the README does not say {cut:?}");
+    assert!(flat.contains(&kept), "the README does not say {kept:?}");
+    // one 5000-byte line, then 12 MB of short lines (past the log's limit), then silence: the
+    // run is cut short by its duration
+    let cmd = r#"exec:sh -c 'head -c 5000 /dev/zero | tr "\0" x; echo; yes 0123456789abcdef | head -c 12000000; echo after the flood; sleep 30'"#;
     let dir = out_dir("explain-console");
-    let summary = scenario("route1", &["duration=3"])
+    let summary = scenario("route1", &["duration=8"])
         .firmware(cmd.parse::<FirmwareTarget>().unwrap())
         .out_dir(&dir)
         .run()
         .unwrap();
     let log = std::fs::read_to_string(dir.join("firmware.log")).unwrap();
-    assert!(log.len() < 64 * 1024, "{} bytes", log.len());
-    assert!(log.contains("line cut"), "the cut is marked");
-    assert!(log.contains("after the flood"), "later lines are kept");
+    let lines: Vec<&str> = log.lines().collect();
+    let long = format!(
+        "{} …[line cut, {} more bytes]",
+        "x".repeat(MAX_LINE_BYTES),
+        5000 - MAX_LINE_BYTES
+    );
+    assert_eq!(
+        lines[0], long,
+        "the long line is cut at {MAX_LINE_BYTES} bytes"
+    );
+    assert!(
+        lines.iter().all(|l| l.len() <= long.len()),
+        "no line longer than the cut one"
+    );
+    // the first CONSOLE_LOG_BYTES of lines are kept (up to one line short of the limit), then
+    // one line says how many more there were
+    let footer = lines.last().unwrap();
+    let body = log.len() - footer.len() - 1;
+    assert!(
+        body <= CONSOLE_LOG_BYTES && body + long.len() + 1 > CONSOLE_LOG_BYTES,
+        "{body} bytes of lines kept, the limit is {CONSOLE_LOG_BYTES}"
+    );
+    let more: u64 = footer
+        .strip_prefix(&format!(
+            "[hil-runner: firmware.log is full at {} MiB; ",
+            CONSOLE_LOG_BYTES >> 20
+        ))
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no footer counting the lines not kept: {footer:?}"));
+    // 12 000 000 bytes of 17-byte lines; the kept ones counted from the log itself
+    let short_kept = lines.len() as u64 - 2;
+    assert_eq!(more, 12_000_000 / 17 + 1 - short_kept, "{footer}");
+    assert!(
+        !log.contains("after the flood"),
+        "past the limit nothing is kept"
+    );
     assert_ne!(summary.verdict, Verdict::Passed);
     assert!(
         summary

@@ -28,6 +28,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use rig_tests::{binaries, out_dir, root};
+use test_support::ChildGuard;
 
 /// The READMEs whose commands must run.
 const READMES: &[&str] = &["README.md", "hil-runner/README.md", "idf-host/README.md"];
@@ -181,16 +182,18 @@ fn translate(text: &str, bin: &Path, out: &Path) -> String {
     s
 }
 
-/// Runs `cmd` under `sh -c` from the repository root; its exit code and output.
+/// Runs `cmd` under `sh -c` from the repository root; its exit code and output. On a
+/// timeout (or a panic) `sh` and everything it started are killed, as a process group.
 fn run(cmd: &str) -> (Option<i32>, String) {
-    let mut child = Command::new("sh")
-        .args(["-c", cmd])
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting sh");
+    let mut child = ChildGuard::spawn(
+        Command::new("sh")
+            .args(["-c", cmd])
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .expect("starting sh");
     let mut readers = Vec::new();
     for mut pipe in [
         Box::new(child.stdout.take().unwrap()) as Box<dyn Read + Send>,
@@ -202,18 +205,9 @@ fn run(cmd: &str) -> (Option<i32>, String) {
             text
         }));
     }
-    let deadline = Instant::now() + COMMAND_TIMEOUT;
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("waiting for sh") {
-            break Some(status);
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let status = child.wait_timeout(COMMAND_TIMEOUT).expect("waiting for sh");
+    // what `sh` left running would hold the pipes open: the group goes before the readers end
+    drop(child);
     let output: String = readers
         .into_iter()
         .map(|r| r.join().unwrap_or_default())
@@ -223,15 +217,16 @@ fn run(cmd: &str) -> (Option<i32>, String) {
 
 /// A server command: started, its ready line awaited, then stopped. Returns
 /// the ready line.
-fn start_server(cmd: &str, ready: &str) -> (std::process::Child, String) {
-    let mut child = Command::new("sh")
-        .args(["-c", &format!("exec {cmd}")])
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("starting sh");
+fn start_server(cmd: &str, ready: &str) -> (ChildGuard, String) {
+    let mut child = ChildGuard::spawn(
+        Command::new("sh")
+            .args(["-c", &format!("exec {cmd}")])
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit()),
+    )
+    .expect("starting sh");
     let stdout = child.stdout.take().unwrap();
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
@@ -245,11 +240,7 @@ fn start_server(cmd: &str, ready: &str) -> (std::process::Child, String) {
         match rx.recv_timeout(left) {
             Ok(line) if line.contains(ready) => return (child, line),
             Ok(_) => continue,
-            Err(_) => {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!("`{cmd}`: no `{ready}` line within 30 s");
-            }
+            Err(_) => panic!("`{cmd}`: no `{ready}` line within 30 s"),
         }
     }
 }
@@ -286,17 +277,15 @@ fn every_readme_command_runs_as_written() {
         let cmd = translate(&f.text, bin, &dir);
         eprintln!("running {place}: {cmd}");
         if f.text.contains("-p fake-robotat") {
-            let (mut child, line) = start_server(&cmd, "listening on");
+            let (child, line) = start_server(&cmd, "listening on");
             let addr = line.rsplit(' ').next().unwrap().to_string();
             let reply = pose_reply(&addr);
-            let _ = child.kill();
-            let _ = child.wait();
+            drop(child);
             let reply = reply.unwrap_or_else(|e| panic!("{place}: `{cmd}`: no pose reply: {e}"));
             assert!(reply.starts_with('['), "{place}: array framing: {reply}");
         } else if f.text.contains("-p fake-3pi") {
-            let (mut child, line) = start_server(&cmd, "ready on");
-            let _ = child.kill();
-            let _ = child.wait();
+            let (child, line) = start_server(&cmd, "ready on");
+            drop(child);
             assert!(line.contains("/tmp/ttyFAKE3PI"), "{place}: {line}");
         } else {
             let _turn = realtime_turn::take();

@@ -33,8 +33,7 @@ pub fn browser_available() -> bool {
     let message = format!(
         "no {CHROMIUM} or {CHROMEDRIVER}: run scripts/setup (installs Debian's chromium and chromium-driver)"
     );
-    assert!(std::env::var_os("CI").is_none(), "{message}");
-    eprintln!("SKIPPED: {message}");
+    test_support::skipped("the browser tests", &message);
     false
 }
 

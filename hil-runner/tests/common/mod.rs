@@ -1,11 +1,14 @@
 //! Shared by hil-runner's CLI tests: the repository root, a fresh scratch directory, and
-//! running the built `hil-runner` binary from the root; [`browser`]: headless Chromium.
+//! running the built `hil-runner` binary from the root (under a [`ChildGuard`], so a failed
+//! assertion leaves no runner behind); [`browser`]: headless Chromium.
 #![allow(dead_code)]
 
 pub mod browser;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+
+use test_support::ChildGuard;
 
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -22,11 +25,28 @@ pub fn scratch(name: &str) -> PathBuf {
 }
 
 pub fn hil_runner(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("running hil-runner")
+    output(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(root())
+            .args(args),
+    )
+}
+
+/// Loopback for the bench's two listening addresses (the lab's 192.168.50.x are the defaults):
+/// a bench test's outcome never depends on which check the runner makes first.
+pub const LOOPBACK_BENCH: [&str; 4] = [
+    "--set",
+    "bench.robotat_bind=127.0.0.1:0",
+    "--set",
+    "bench.telemetry_bind=127.0.0.1:0",
+];
+
+/// `command`'s output, as [`Command::output`] gives it, with the process (and its process
+/// group) killed if the test panics while it runs.
+pub fn output(command: &mut Command) -> Output {
+    ChildGuard::spawn(command.stdout(Stdio::piped()).stderr(Stdio::piped()))
+        .and_then(ChildGuard::wait_with_output)
+        .unwrap_or_else(|e| panic!("running {command:?}: {e}"))
 }
 
 /// `base` made unique to this test process (`1001.0012345` for pid 12345), so the checks

@@ -229,6 +229,34 @@ fn stalled_when_fed_ahead_and_not_moving() {
     );
 }
 
+/// The stall rule's three thresholds (README, "Verdicts"), each at both sides: waypoints fed
+/// 0.3 m beyond the progress, 5 cm of progress, `stall_after_s` of none.
+#[test]
+fn the_stall_thresholds_at_their_boundaries() {
+    let rules = VerdictRules::default();
+    // five points fed: to 0.4 m along the route; standing 0.099 m along it is 0.301 m behind
+    // (a stall), 0.101 m along is 0.299 m behind (waiting for waypoints, no stall)
+    let mut j = judge();
+    let v = drive(&mut j, 0.0, 30.0, 5, |_| (-1.0 + 0.099, 0.0)).expect("0.301 m fed ahead");
+    assert_eq!(v.verdict, Verdict::Stalled, "{v:?}");
+    let mut j = judge();
+    assert_eq!(drive(&mut j, 0.0, 30.0, 5, |_| (-1.0 + 0.101, 0.0)), None);
+    // decided once stall_after_s has passed, not a sample before
+    let mut j = judge();
+    let before = rules.stall_after_s - 0.02;
+    assert_eq!(drive(&mut j, 0.0, before, 21, |_| (-1.0, 0.0)), None);
+    assert!(j
+        .sample(rules.stall_after_s, (-1.0, 0.0), 0.0, 21)
+        .is_some());
+    // creeping 4.9 cm per stall_after_s is a stall; 5.1 cm per stall_after_s is progress
+    let creep = |cm: f64| move |t: f64| (-1.0 + cm / 100.0 * t / rules.stall_after_s, 0.0);
+    let mut j = judge();
+    let v = drive(&mut j, 0.0, 60.0, 21, creep(4.9)).expect("4.9 cm per window");
+    assert_eq!(v.verdict, Verdict::Stalled, "{v:?}");
+    let mut j = judge();
+    assert_eq!(drive(&mut j, 0.0, 60.0, 21, creep(5.1)), None);
+}
+
 #[test]
 fn names_and_dead_bands_as_the_summary_says_them() {
     assert_eq!(verdict_name(Verdict::LeftPlatform), "left_platform");
