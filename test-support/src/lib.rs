@@ -167,6 +167,7 @@ pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> Res
 /// A test that cannot run here (`why`: the missing prerequisite) says so on stderr and
 /// returns, except under CI (`CI` set), where the missing prerequisite fails the test: a
 /// skip that passes is never silent where nobody reads the captured output.
+#[track_caller]
 pub fn skipped(test: &str, why: &str) {
     assert!(
         std::env::var_os("CI").is_none(),
