@@ -210,14 +210,11 @@ fn the_console_is_kept_and_bounded() {
         "past the limit nothing is kept"
     );
     assert_ne!(summary.verdict, Verdict::Passed);
-    assert!(
-        summary
-            .firmware_log_tail
-            .iter()
-            .any(|l| l.contains("after the flood")),
-        "the tail is in the summary: {:?}",
-        summary.firmware_log_tail
-    );
+    // the summary's tail is firmware.log's (README, summary.json): its last kept lines and the
+    // line saying how many more there were; the firmware's own last words are in the failure
+    let tail = &summary.firmware_log_tail;
+    assert_eq!(tail.len(), 20, "{tail:?}");
+    assert_eq!(tail[..], lines[lines.len() - 20..], "{tail:?}");
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     assert!(
         text.len() < 64 * 1024,
