@@ -1,6 +1,6 @@
 //! What every test that spawns a process or makes files needs, so a failed assertion never
-//! leaves anything behind: [`ChildGuard`] (a child in its own process group, the group
-//! killed with SIGKILL and the child reaped on drop), [`TempDir`] (removed on drop), and
+//! leaves anything behind: [`ChildGuard`] (a child in its own process group, the group ended
+//! with SIGTERM, then SIGKILL, and the child reaped on drop), [`TempDir`] (removed on drop),
 //! [`wait_until`] (poll a condition with a deadline, instead of sleeping and hoping), and
 //! [`skipped`] (a test whose prerequisite is missing says so, and fails under CI).
 
@@ -21,8 +21,8 @@ pub fn temp_dir(prefix: &str) -> TempDir {
 }
 
 /// A spawned child in a process group of its own: dropping the guard while the child runs, or
-/// while the test panics, kills the whole group (the child and whatever it started) with
-/// SIGKILL and reaps the child, so a failed assertion leaves no process running. A child that
+/// while the test panics, ends the whole group (the child and whatever it started): SIGTERM,
+/// then after at most [`TERM_GRACE`] SIGKILL, and reaps the child, so a failed assertion leaves no process running. A child that
 /// was waited for and a test that goes on leave the group alone: what the child left behind
 /// is then the test's to check (a runner's leaked firmware is not hidden by its guard).
 /// Derefs to the [`Child`] for its pipes and pid.
@@ -119,6 +119,10 @@ impl DerefMut for ChildGuard {
     }
 }
 
+/// How long a dropped guard's group has to end after SIGTERM before SIGKILL: a runner stops its
+/// firmware on SIGTERM (500 ms grace), where SIGKILL would leave the firmware's descendants.
+pub const TERM_GRACE: Duration = Duration::from_secs(3);
+
 impl Drop for ChildGuard {
     fn drop(&mut self) {
         let reaped = self.reaped || matches!(self.child.try_wait(), Ok(Some(_)));
@@ -128,6 +132,11 @@ impl Drop for ChildGuard {
         // SAFETY: killpg(2) on the group this child leads: an unreaped child keeps the id
         // ours; after a reap the id is reused only once the whole pid space has cycled, and
         // an empty group only gives ESRCH.
+        unsafe { libc::killpg(self.pid(), libc::SIGTERM) };
+        if !reaped {
+            let _ = self.wait_timeout(TERM_GRACE);
+        }
+        // SAFETY: as above.
         unsafe { libc::killpg(self.pid(), libc::SIGKILL) };
         let _ = self.child.wait();
     }
