@@ -7,9 +7,11 @@ pub mod rig;
 use std::io::Read;
 use std::os::fd::{AsRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
+
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+use test_support::ChildGuard;
 
 pub fn app_dir(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -24,8 +26,13 @@ pub fn build(name: &str) -> PathBuf {
     }
 }
 
+/// How late (in 10 ms ticks) a real-clock wake-up may come on a shared, loaded 2-core machine:
+/// generous, because lateness there is the host's, not the app's. Never early is strict; the
+/// exact tick belongs to the virtual clock's tests (vclock.rs, timers.rs' `run_virtual`).
+pub const LATE_TICKS: u32 = 25;
+
 /// Replaces the number before `unit` in `line` with `~expected` after checking it lies in
-/// expected..=expected+2: real time on a loaded machine may wake a task a tick or two late.
+/// expected..=expected+[`LATE_TICKS`]: never early, late within a generous bound.
 pub fn ticks_about(line: &str, unit: &str, expected: u32) -> String {
     let Some(end) = line.find(unit) else {
         return line.to_string();
@@ -35,16 +42,18 @@ pub fn ticks_about(line: &str, unit: &str, expected: u32) -> String {
         .trim()
         .parse()
         .unwrap_or_else(|_| panic!("no count before {unit:?} in {line:?}"));
+    assert!(n >= expected, "{line:?}: early, expected {expected}");
     assert!(
-        (expected..=expected + 2).contains(&n),
-        "{line:?}: expected {expected} (+2 for load)"
+        n <= expected + LATE_TICKS,
+        "{line:?}: expected {expected} (+{LATE_TICKS} for load)"
     );
     format!("{}~{expected} {}", &line[..start], &line[end..])
 }
 
-/// A running app whose stdout lines arrive on a channel.
+/// A running app whose stdout lines arrive on a channel; killed with its process group when
+/// dropped (also when a test's assertion fails).
 pub struct Running {
-    pub child: Child,
+    pub child: ChildGuard,
     lines: mpsc::Receiver<String>,
     pub seen: Vec<String>,
 }
@@ -58,7 +67,7 @@ pub fn spawn(exe: &Path, env: &[(&str, String)]) -> Running {
     for (k, v) in env {
         cmd.env(k, v);
     }
-    let mut child = cmd.spawn().expect("spawn app");
+    let mut child = ChildGuard::spawn(&mut cmd).expect("spawn app");
     let (tx, lines) = mpsc::channel();
     for stream in [
         Box::new(child.stdout.take().unwrap()) as Box<dyn Read + Send>,
@@ -128,13 +137,6 @@ impl Running {
         while let Ok(line) = self.lines.recv_timeout(quiet) {
             self.seen.push(line);
         }
-    }
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
