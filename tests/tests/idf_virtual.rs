@@ -55,6 +55,44 @@ fn example_app_route_summaries() {
     }
 }
 
+/// The lab's server greets each connection (SPEC §3a). The example app drains its socket before
+/// each request, as the MATLAB toolbox does, so the greeting costs it nothing: route 1 passes with
+/// the same replies per request and the same pose lag as without it. Read one request late (no
+/// drain), every pose would reach its EKF a request period (≈ 100 ms) older.
+#[test]
+fn the_example_app_drains_the_greeting() {
+    let run = |greeting: &str| {
+        let summary = scenario("idf-route1", &[&format!("mocap.greeting={greeting}")])
+            .firmware(example_app())
+            .run()
+            .unwrap();
+        assert!(
+            summary.passed(),
+            "greeting = {greeting}: {}",
+            summary.to_json()
+        );
+        summary
+    };
+    let plain = run("false");
+    let greeted = run("true");
+    let per_request = |s: &Summary| s.mocap.replies as f64 / s.mocap.requests as f64;
+    assert_eq!(per_request(&greeted), per_request(&plain));
+    let lag = |s: &Summary| s.estimate_lag_s.expect("a pose lag");
+    assert!(
+        (lag(&greeted) - lag(&plain)).abs() < 0.02,
+        "pose lag {} s with the greeting, {} s without",
+        lag(&greeted),
+        lag(&plain)
+    );
+    let mean = |s: &Summary| s.cross_track_error_m.mean;
+    assert!(
+        (mean(&greeted) - mean(&plain)).abs() < 0.01,
+        "mean cross-track {} m with the greeting, {} m without",
+        mean(&greeted),
+        mean(&plain)
+    );
+}
+
 #[test]
 fn same_seed_same_run_another_seed_another() {
     let (trace_a, summary_a) = run_into(&out_dir("idf-determinism-a"), "idf-route1", &[]);

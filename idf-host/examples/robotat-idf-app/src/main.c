@@ -156,6 +156,19 @@ static bool parse_pose(const char *reply, double pose[7]) {
     return ok;
 }
 
+/* Discards whatever is already waiting on the socket (the server's greeting on connect, a late
+ * reply to an earlier request), as the lab's MATLAB toolbox flushes before every request: the
+ * next recv then reads the reply to the request just sent. False when the connection is gone. */
+static bool robotat_drain(int sock) {
+    char stale[256];
+    for (;;) {
+        int len = recv(sock, stale, sizeof stale, MSG_DONTWAIT);
+        if (len > 0) continue;
+        if (len == 0) return false;
+        return errno == EWOULDBLOCK || errno == EAGAIN;
+    }
+}
+
 static void robotat_task(void *arg) {
     int sock = *(int *)arg; /* app_main's local: read before xTaskCreate returns */
     char request[64];
@@ -166,6 +179,10 @@ static void robotat_task(void *arg) {
         /* Right after each odometry report (or every 100 ms without one): the pose then comes
          * from the start of the next report's interval, so predict never counts motion twice. */
         ulTaskNotifyTake(pdTRUE, pdMS_TO_TICKS(PERIOD_MS));
+        if (!robotat_drain(sock)) {
+            ESP_LOGE(TAG, "robotat: connection lost");
+            break;
+        }
         if (send(sock, request, request_len, 0) != request_len) {
             ESP_LOGE(TAG, "robotat: send failed: errno %d", errno);
             continue;
