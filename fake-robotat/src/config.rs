@@ -27,7 +27,7 @@ pub struct RobotatConfig {
     /// default 120 s, far above any polling client's period.
     pub idle_timeout_ms: u64,
     /// Whether a new connection is first sent [`GREETING`] (52 bytes, no line terminator), as
-    /// the lab's server does (SPEC §3a). Default false.
+    /// the lab's server does (SPEC §3a). Default true ([`RobotatConfig::before_2026`]: false).
     pub greeting: bool,
 }
 
@@ -44,7 +44,29 @@ impl Default for RobotatConfig {
             max_request_bytes: 64 * 1024,
             max_connections: 128,
             idle_timeout_ms: 120_000,
+            greeting: true,
+        }
+    }
+}
+
+impl RobotatConfig {
+    /// The server as the rig modelled it before the 2026 measurements (SPEC §3a) became the
+    /// defaults: no greeting, never-tracked rows of zeros, every camera frame published (the
+    /// default frame rate), no modelled request latency. Everything else is the default.
+    pub fn before_2026() -> RobotatConfig {
+        let now = RobotatConfig::default();
+        RobotatConfig {
             greeting: false,
+            mocap: MocapConfig {
+                never_tracked: NeverTracked::Zeros,
+                pose_rate_hz: now.mocap.frame_rate_hz,
+                ..now.mocap
+            },
+            faults: RobotatFaults {
+                latency_profile: LatencyProfile::None,
+                ..now.faults
+            },
+            ..now
         }
     }
 }
@@ -65,14 +87,14 @@ pub struct MocapConfig {
     /// How often the server publishes a new pose (Hz): a request is answered from the latest
     /// camera frame at or before the latest publication instant `k / pose_rate_hz` (a fixed
     /// grid from t = 0). The lab's server changes its poses at about 82 Hz (SPEC §3a). At or
-    /// above `frame_rate_hz`, every frame is published. Default 180.
+    /// above `frame_rate_hz`, every frame is published. Default 82 (before 2026: 180).
     pub pose_rate_hz: f64,
     /// Per-frame measurement noise.
     pub noise: MocapNoise,
     /// What an untracked body's reply holds.
     pub untracked: UntrackedMode,
     /// The row of a body that was never tracked (in `freeze` mode) and of an id the scenario
-    /// does not define.
+    /// does not define. Default `identity`, the lab's (before 2026: `zeros`).
     pub never_tracked: NeverTracked,
     /// How tracking is decided.
     pub visibility: VisibilityMode,
@@ -95,10 +117,10 @@ impl Default for MocapConfig {
         MocapConfig {
             cameras: CameraLayout::builtin(),
             frame_rate_hz: 180.0,
-            pose_rate_hz: 180.0,
+            pose_rate_hz: 82.0,
             noise: MocapNoise::default(),
             untracked: UntrackedMode::Freeze,
-            never_tracked: NeverTracked::Zeros,
+            never_tracked: NeverTracked::Identity,
             visibility: VisibilityMode::Cameras,
             dead_zones: Vec::new(),
             agents: Vec::new(),
@@ -164,12 +186,11 @@ pub enum UntrackedMode {
     Silent,
 }
 
-/// The row the server answers for an id it has no pose of.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// The row the server answers for an id it has no pose of (default: [`MocapConfig::default`]'s).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum NeverTracked {
     /// Seven zeros.
-    #[default]
     Zeros,
     /// The identity pose at the origin, `[0,-0,0,1,0,-0,0]`, as the lab's server answers
     /// (SPEC §3a; the reply encoder prints −0 as `0`).
@@ -321,10 +342,11 @@ impl From<MarkerLayout> for MarkerRepr {
 }
 
 /// Faults applied to replies (ARCHITECTURE: faults are data).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotatFaults {
     /// The request latency model ([`LatencyProfile`]); `latency_ms` and `jitter_ms` add to it.
+    /// Default `lab-2026`, the lab's network as measured (before 2026: `none`).
     pub latency_profile: LatencyProfile,
     /// Fixed delay added to every reply (on top of the profile's).
     pub latency_ms: f64,
@@ -349,14 +371,30 @@ pub struct RobotatFaults {
     pub mocap_down: Vec<StallWindow>,
 }
 
+impl Default for RobotatFaults {
+    fn default() -> Self {
+        RobotatFaults {
+            latency_profile: LatencyProfile::Lab2026,
+            latency_ms: 0.0,
+            jitter_ms: 0.0,
+            drop_probability: 0.0,
+            reset_probability: 0.0,
+            stalls: Vec::new(),
+            swap_within_m: 0.0,
+            swap_probability: 0.0,
+            tracking_loss: Vec::new(),
+            mocap_down: Vec::new(),
+        }
+    }
+}
+
 /// The request latency on the lab's network as a model (SPEC §3a; README, "Latency"). The
 /// delay of a reply naming `n` ids is `base_ms + per_id_ms · (n − 1)`, plus a lognormal body of
 /// median `body_median_ms` and log-spread `body_sigma`, plus, with probability `tail_probability`,
-/// a heavy-tail delay log-uniform in `[tail_min_ms, tail_max_ms]`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// a heavy-tail delay log-uniform in `[tail_min_ms, tail_max_ms]`. (Default: [`RobotatFaults::default`]'s.)
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum LatencyProfile {
     /// No modelled latency: only `latency_ms` and `jitter_ms`.
-    #[default]
     #[serde(rename = "none")]
     None,
     /// The lab's network in an ordinary session (one id: min ≈ 1.9 ms, p50 2.6 ms, p95 4.2 ms;

@@ -61,6 +61,10 @@ struct Args {
     /// A client silent this long (ms) is disconnected.
     #[arg(long, default_value_t = RobotatConfig::default().idle_timeout_ms)]
     idle_timeout_ms: u64,
+    /// The server as modelled before the 2026 measurements (`RobotatConfig::before_2026`): no
+    /// greeting, never-tracked rows of zeros, every frame published, no modelled latency.
+    #[arg(long)]
+    before_2026: bool,
 }
 
 fn parse_bind(text: &str) -> Result<SocketAddr, String> {
@@ -146,7 +150,11 @@ fn build(args: &Args) -> Result<(RobotatConfig, ScriptedPoses)> {
         framing: args.framing,
         max_connections: args.max_connections,
         idle_timeout_ms: args.idle_timeout_ms,
-        ..RobotatConfig::default()
+        ..if args.before_2026 {
+            RobotatConfig::before_2026()
+        } else {
+            RobotatConfig::default()
+        }
     };
     if let Some(path) = &args.cameras {
         config.mocap.cameras = CameraLayout::load(path)?;

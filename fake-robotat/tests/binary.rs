@@ -45,6 +45,10 @@ fn serves_static_bodies_and_prints_counters_on_sigterm() {
     stream
         .set_read_timeout(Some(Duration::from_secs(10)))
         .unwrap();
+    // the lab's server greets first (the default since 2026; `--before-2026` does not)
+    let mut greeting = [0u8; 52];
+    stream.read_exact(&mut greeting).unwrap();
+    assert_eq!(&greeting, fake_robotat::GREETING);
     stream
         .write_all(br#"{"dst": 1, "cmd": 1, "pld": [125, 7]}"#)
         .unwrap();

@@ -11,8 +11,10 @@ use fake_robotat::{
 
 const REQUEST_125: &[u8] = br#"{"dst":1,"cmd":1,"pld":125}"#;
 
+/// The server before 2026 (every camera frame published, no modelled latency, no greeting): these
+/// tests pin frame times and fixed latencies; the measured server's are `tests/lab2026.rs`'s.
 fn config(noise: MocapNoise) -> RobotatConfig {
-    let mut config = RobotatConfig::default();
+    let mut config = RobotatConfig::before_2026();
     config.mocap.noise = noise;
     config.mocap.agents.push(AgentConfig {
         id: 125,
@@ -260,7 +262,7 @@ fn latency_jitter_drops_resets_and_stalls_are_applied_and_counted() {
     let mut robotat = faulty(RobotatFaults {
         latency_ms: 20.0,
         jitter_ms: 10.0,
-        ..RobotatFaults::default()
+        ..RobotatConfig::before_2026().faults
     });
     let mut session = robotat.session();
     let mut previous = Duration::ZERO;
@@ -276,7 +278,7 @@ fn latency_jitter_drops_resets_and_stalls_are_applied_and_counted() {
 
     let mut robotat = faulty(RobotatFaults {
         drop_probability: 0.3,
-        ..RobotatFaults::default()
+        ..RobotatConfig::before_2026().faults
     });
     let dropped = (0..1000)
         .filter(|_| {
@@ -295,7 +297,7 @@ fn latency_jitter_drops_resets_and_stalls_are_applied_and_counted() {
 
     let mut robotat = faulty(RobotatFaults {
         reset_probability: 1.0,
-        ..RobotatFaults::default()
+        ..RobotatConfig::before_2026().faults
     });
     let mut session = robotat.session();
     let two = [REQUEST_125, REQUEST_125].concat();
@@ -312,7 +314,7 @@ fn latency_jitter_drops_resets_and_stalls_are_applied_and_counted() {
     }];
     let mut robotat = faulty(RobotatFaults {
         stalls,
-        ..RobotatFaults::default()
+        ..RobotatConfig::before_2026().faults
     });
     assert!(matches!(
         ask(&mut robotat, &mut poses, now, REQUEST_125).as_slice(),

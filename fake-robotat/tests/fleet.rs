@@ -383,6 +383,8 @@ fn a_list_request_is_answered_from_one_frame_for_all_ids() {
     poses.insert(2, Motion::Trajectory(Trajectory::parse_csv(slow).unwrap()));
     let mut config = config_with(vec![agent(1), agent(2)], RobotatFaults::default());
     config.mocap.noise = MocapNoise::OFF;
+    // every camera frame published: the frames below are the cameras' (180 Hz)
+    config.mocap.pose_rate_hz = config.mocap.frame_rate_hz;
     let mut robotat = Robotat::new(config, 3).unwrap();
     let mut session = robotat.session();
     let mut ask = |now: Duration, request: &[u8]| {

@@ -373,8 +373,8 @@ fn the_profile_delays_replies_deterministically_and_explicit_latency_adds_to_it(
     for (a, b) in first.iter().zip(&with_fixed) {
         assert!((b - a - 10.0).abs() < 1e-3, "{a} + 10 ≠ {b}");
     }
-    // no profile, no latency: replies at once (today's behaviour)
-    assert!(delays(RobotatFaults::default(), 3)
+    // no profile, no latency: replies at once (the server before 2026)
+    assert!(delays(RobotatConfig::before_2026().faults, 3)
         .iter()
         .all(|&d| d == 0.0));
 }

@@ -123,7 +123,8 @@ fn over_the_cap_idle_clients_make_room_and_active_ones_are_not_dropped() {
     let _turn = realtime_turn::take();
     let server = Server::start(RobotatConfig {
         max_connections: 4,
-        ..RobotatConfig::default()
+        // no greeting: these clients read their first bytes as a reply
+        ..RobotatConfig::before_2026()
     });
     let idle: Vec<_> = (0..10)
         .map(|_| std::net::TcpStream::connect(server.address).unwrap())
@@ -166,7 +167,8 @@ fn idle_clients_time_out_and_polling_ones_do_not() {
     let _turn = realtime_turn::take();
     let server = Server::start(RobotatConfig {
         idle_timeout_ms: 300,
-        ..RobotatConfig::default()
+        // no greeting: the idle client's first read is its close
+        ..RobotatConfig::before_2026()
     });
     let mut idle = std::net::TcpStream::connect(server.address).unwrap();
     let mut polling = std::net::TcpStream::connect(server.address).unwrap();
@@ -206,9 +208,16 @@ impl Drop for Standalone {
 fn a_good_client_is_served_while_idle_sockets_exhaust_the_descriptors() {
     let _turn = realtime_turn::take();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_fake-robotat"));
-    cmd.args(["--bind", "127.0.0.1:0", "--static", "1=0.5,0.25,0"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    // no greeting: the good client reads its first bytes as a reply
+    cmd.args([
+        "--before-2026",
+        "--bind",
+        "127.0.0.1:0",
+        "--static",
+        "1=0.5,0.25,0",
+    ])
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
     // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
     unsafe {
         cmd.pre_exec(|| {

@@ -60,7 +60,8 @@ async fn replies(stream: &mut TcpStream, n: usize) -> (Vec<Vec<f64>>, bool) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn reads_and_replies_wait_for_the_link_in_order() {
-    let mut config = RobotatConfig::default();
+    // the server before 2026 (no greeting, no modelled latency): the link's delays alone
+    let mut config = RobotatConfig::before_2026();
     config.mocap.agents.push(AgentConfig {
         id: 3,
         ..AgentConfig::default()

@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use fake_robotat::{
-    AgentConfig, CloseReason, Counters, Framing, MocapNoise, Motion, Outcome, PlanarPose, Robotat,
-    RobotatConfig, ScriptedPoses,
+    AgentConfig, CloseReason, Counters, Framing, LatencyProfile, MocapNoise, Motion, Outcome,
+    PlanarPose, Robotat, RobotatConfig, ScriptedPoses,
 };
 use proptest::prelude::*;
 
@@ -15,6 +15,8 @@ fn server(framing: Framing) -> (Robotat, ScriptedPoses) {
         ..RobotatConfig::default()
     };
     config.mocap.noise = MocapNoise::OFF;
+    // replies at their request's instant: the lab's latency (the default) is lab2026.rs's subject
+    config.faults.latency_profile = LatencyProfile::None;
     config.max_request_bytes = 256;
     for id in [1, 2, 125] {
         config.mocap.agents.push(AgentConfig {
@@ -151,7 +153,7 @@ fn body(id: u32) -> [f64; 7] {
         1 => (0.5, -0.25, 30.0),
         2 => (-1.2, 1.0, -135.0),
         125 => (0.0, 0.0, 0.0),
-        _ => return [0.0; 7],
+        _ => return RobotatConfig::default().mocap.never_tracked.row(),
     };
     let half = yaw_deg.to_radians() / 2.0;
     let z = AgentConfig::default().marker_height_m;
@@ -270,7 +272,8 @@ fn unknown_command_and_undefined_ids_keep_the_session() {
             (1, Outcome::Ignored { dst: 1, cmd: 7 })
         ]
     ));
-    // an undefined id is seven zeros in its place; no ids, an empty reply
+    // an undefined id is the never-tracked row (the lab's identity) in its place; no ids, an
+    // empty reply
     let r = t.replies();
     let reads: Vec<usize> = r.iter().map(|(i, _, _)| *i).collect();
     assert_eq!(reads, [2, 3, 4]);

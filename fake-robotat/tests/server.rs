@@ -26,13 +26,16 @@ struct Running {
 }
 
 async fn start(ids: &[u32]) -> Running {
-    start_with(ids, RobotatFaults::default()).await
+    start_with(ids, RobotatConfig::before_2026().faults).await
 }
 
+/// The server before 2026 (no greeting, no modelled latency): these clients read their first
+/// bytes as a reply and time replies to the millisecond; the greeting's and the lab latency's
+/// own tests are `tests/lab2026.rs`.
 async fn start_with(ids: &[u32], faults: RobotatFaults) -> Running {
     let mut config = RobotatConfig {
         faults,
-        ..RobotatConfig::default()
+        ..RobotatConfig::before_2026()
     };
     let mut poses = ScriptedPoses::new();
     for &id in ids {
@@ -259,7 +262,7 @@ async fn latency_delays_replies_and_reset_sends_rst() {
         &[1],
         RobotatFaults {
             latency_ms: 150.0,
-            ..RobotatFaults::default()
+            ..RobotatConfig::before_2026().faults
         },
     )
     .await;
@@ -288,7 +291,7 @@ async fn latency_delays_replies_and_reset_sends_rst() {
         &[1],
         RobotatFaults {
             reset_probability: 1.0,
-            ..RobotatFaults::default()
+            ..RobotatConfig::before_2026().faults
         },
     )
     .await;

@@ -147,11 +147,12 @@ impl Setup {
                 ..AgentConfig::default()
             });
         }
+        let link = link_config(&f.network, &scenario.target, f.control);
         let robotat = RobotatConfig {
             framing: f.mocap.framing,
             greeting: f.mocap.greeting,
             mocap,
-            faults: f.faults.robotat.clone(),
+            faults: robotat_faults(&f.faults, [link.profile]),
             ..RobotatConfig::default()
         };
         robotat
@@ -193,7 +194,7 @@ impl Setup {
             bench: f.bench.clone(),
             verdict_rules: f.verdict_rules(),
             observer: scenario.observer.clone(),
-            link: link_config(&f.network, &scenario.target, f.control),
+            link,
         })
     }
 }
@@ -228,6 +229,28 @@ pub fn link_config(
         dtim_period: network.dtim_period,
         awake_after_packet: Duration::from_secs_f64(network.awake_after_packet_ms / 1000.0),
     }
+}
+
+/// The Robotat's faults for a run whose firmwares reach the server over links of `profiles`: the
+/// scenario's, with the request latency profile decided by the links when the scenario leaves
+/// `faults.robotat.latency_profile` out. The default profile (`lab-2026`) was measured end to end
+/// by a client on the lab's network; a modelled Wi-Fi link (any profile but `ideal`) is that
+/// network's share for an ESP32 station, so behind one the default is `none` and the network's
+/// delay is the link's alone (README, "The Robotat's latency and the Wi-Fi link"). A profile the
+/// scenario names is applied as named, on top of any link.
+pub fn robotat_faults(
+    faults: &scenario::FaultsSection,
+    profiles: impl IntoIterator<Item = crate::model::link::Profile>,
+) -> fake_robotat::RobotatFaults {
+    let mut robotat = faults.robotat.clone();
+    if !faults.robotat_latency_profile_given
+        && profiles
+            .into_iter()
+            .any(|p| p != crate::model::link::Profile::Ideal)
+    {
+        robotat.latency_profile = fake_robotat::LatencyProfile::None;
+    }
+    robotat
 }
 
 /// `route1`…`route3` or a CSV path relative to `dir`.
@@ -398,10 +421,13 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
         }
     }
     let agents: Vec<u32> = robots.iter().map(|r| r.agent).collect();
+    // one server for the platform: behind any robot's modelled Wi-Fi link, the default latency
+    // profile is that link's (`robotat_faults`)
+    let faults = robotat_faults(&f.faults, robots.iter().map(|r| r.setup.link.profile));
     if let Some(first) = robots.first() {
         let platform = RobotatConfig {
             mocap: mocap.clone(),
-            faults: f.faults.robotat.clone(),
+            faults: faults.clone(),
             ..first.setup.robotat.clone()
         };
         platform.validate().map_err(|e| {
@@ -413,7 +439,7 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
     }
     for r in &mut robots {
         r.setup.robotat.mocap = mocap.clone();
-        r.setup.robotat.faults = f.faults.robotat.clone();
+        r.setup.robotat.faults = faults.clone();
         // car-following: the others' rigid bodies, and the Obelisco on the built-in track
         let firmware = &mut r.setup.firmware;
         if firmware.keep_distance_m > 0.0 {

@@ -136,8 +136,8 @@ impl ScenarioFile {
         }
         if let Some(faults) = &entry.faults {
             f.faults = FaultsSection {
-                robotat: f.faults.robotat.clone(),
                 serial: faults.serial.clone(),
+                ..f.faults.clone()
             };
         }
         if let Some(network) = &entry.network {

@@ -235,6 +235,11 @@ impl Default for MocapSection {
 pub struct FaultsSection {
     /// Robotat link: latency, jitter, dropped replies, resets, stalls.
     pub robotat: RobotatFaults,
+    /// Whether the scenario (its file or a `--set`) names `faults.robotat.latency_profile`;
+    /// when it does not, the run's Wi-Fi link decides the profile
+    /// ([`crate::model::setup::robotat_faults`]).
+    #[serde(skip)]
+    pub robotat_latency_profile_given: bool,
     /// Serial link: fake-3pi's byte loss, splitting, …
     pub serial: fake_3pi::SerialFaults,
 }

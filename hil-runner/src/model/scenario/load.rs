@@ -97,9 +97,11 @@ fn deserialize(doc: Spanned<DeTable<'_>>) -> Result<ScenarioFile, SpannedError> 
     let mut table = doc.into_inner();
     let robot = table.remove("robot");
     let mocap = table.remove("mocap");
+    let latency_profile_given = names_key(&table, &["faults", "robotat", "latency_profile"]);
     let mut file =
         ScenarioFile::deserialize(toml::de::Deserializer::from(Spanned::new(span, table)))
             .map_err(spanned)?;
+    file.faults.robotat_latency_profile_given = latency_profile_given;
     if let Some(robot) = robot {
         let (start, rest) = split(robot, "start")?;
         file.robot = RobotSection {
@@ -123,6 +125,21 @@ fn deserialize(doc: Spanned<DeTable<'_>>) -> Result<ScenarioFile, SpannedError> 
         };
     }
     Ok(file)
+}
+
+/// Whether `table` holds the key at dotted `path` (each step but the last a table).
+fn names_key(table: &DeTable<'_>, path: &[&str]) -> bool {
+    let Some((last, steps)) = path.split_last() else {
+        return false;
+    };
+    let mut table = table;
+    for step in steps {
+        match table.get(*step).map(|v| v.get_ref()) {
+            Some(DeValue::Table(inner)) => table = inner,
+            _ => return false,
+        }
+    }
+    table.contains_key(*last)
 }
 
 /// Takes `key` out of the table `section`.
