@@ -282,8 +282,9 @@ fn bad_shard_values_exit_2_with_the_rule() {
 }
 
 /// Search shards with the seed and a share of the budget each, merged, give the single
-/// search's first failure, shrunk to the same minimal plan. Route 3 with seed 5: plan 124
-/// (0-based, shard 2's) is the first to fail. One search of 300 plans runs plans 0..=124; 3 shards of 100
+/// search's first failure, shrunk to the same minimal plan. Route 3 with seed 5: plan 270
+/// (0-based, shard 1's) is the first to fail (on the Robotat as measured in 2026; plan 124 on the
+/// server before it). One search of 300 plans runs plans 0..=270; 3 shards of 100
 /// cover plans 0..300 between them (shard I: I-1, I-1+3, …, I-1+297), so every plan the
 /// single search ran is run by one shard.
 #[test]
@@ -348,7 +349,7 @@ fn search_shards_merge_to_the_single_search() {
         s(&shard_dir(3)),
     ]);
     assert!(
-        text(&o).contains("first failure at plan 124"),
+        text(&o).contains("first failure at plan 270"),
         "{}",
         text(&o)
     );
@@ -368,11 +369,11 @@ fn search_shards_merge_to_the_single_search() {
     ] {
         assert_eq!(m[key], single[key], "{key}");
     }
-    assert_eq!(m["failing_index"], 124);
+    assert_eq!(m["failing_index"], 270);
     assert_eq!(m["shards"], serde_json::json!(["1/3", "2/3", "3/3"]));
     assert_eq!(
         std::fs::read_to_string(merged.join("minimal.toml")).unwrap(),
-        std::fs::read_to_string(shard_dir(2).join("minimal.toml")).unwrap()
+        std::fs::read_to_string(shard_dir(1).join("minimal.toml")).unwrap()
     );
 
     // search.jsonl: the search lines by plan index; up to the failure, the single search's
@@ -398,7 +399,7 @@ fn search_shards_merge_to_the_single_search() {
         .into_iter()
         .filter(|l| l["phase"] == "search")
         .collect();
-    assert_eq!(single_lines.len(), 125);
+    assert_eq!(single_lines.len(), 271);
     for (k, (a, b)) in single_lines.iter().zip(&searched).enumerate() {
         assert_eq!(b["index"], k as u64);
         for key in ["plan", "verdict", "cause"] {
@@ -407,9 +408,9 @@ fn search_shards_merge_to_the_single_search() {
     }
     assert!(all
         .iter()
-        .any(|l| l["phase"] == "minimal" && l["shard"] == "2/3"));
+        .any(|l| l["phase"] == "minimal" && l["shard"] == "1/3"));
     let index = json(&merged.join("runs.json"));
-    assert_eq!(index["runs"][0]["dir"], s(&shard_dir(2).join("failing")));
+    assert_eq!(index["runs"][0]["dir"], s(&shard_dir(1).join("failing")));
     assert_eq!(index["runs"][0]["verdict"], single["verdict"]);
 
     // a shard missing
