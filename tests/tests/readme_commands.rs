@@ -325,6 +325,15 @@ fn every_readme_command_runs_as_written() {
 fn pose_reply(addr: &str) -> std::io::Result<String> {
     let mut s = TcpStream::connect(addr)?;
     s.set_read_timeout(Some(Duration::from_secs(5)))?;
+    // the server greets first, as the lab's does (SPEC §3a); the toolbox flushes it
+    let mut greeting = [0u8; fake_robotat::GREETING.len()];
+    s.read_exact(&mut greeting)?;
+    if &greeting != fake_robotat::GREETING {
+        return Err(std::io::Error::other(format!(
+            "not the greeting: {}",
+            String::from_utf8_lossy(&greeting)
+        )));
+    }
     s.write_all(br#"{"dst":1,"cmd":1,"pld":1}"#)?;
     let mut buf = [0u8; 512];
     let n = s.read(&mut buf)?;

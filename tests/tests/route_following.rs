@@ -164,6 +164,8 @@ fn slow_mocap_replies_are_aligned_by_their_request_time() {
             ControllerKind::Lookahead,
             &[
                 &latency,
+                // the fixed latency alone (no lab profile on top): every reply exactly that late
+                "faults.robotat.latency_profile=\"none\"",
                 &radius,
                 &separation,
                 "robot.wheel_scale_error=[0,0]",

@@ -79,14 +79,17 @@ fn faulted_run_event_log() {
             "drop at {t} s: timeouts {timeouts:?}"
         );
     }
-    // the first request inside the stall (from 3.0 s): the firmware asks once a report is in,
-    // a command's and a report's wire time (6.6 ms) after its 100 ms tick
+    // the first request inside the stall (3–4 s): the firmware asks once a report is in, a
+    // command's and a report's wire time (6.6 ms) after its 100 ms tick — or, when it was
+    // waiting out a dropped reply as the stall began, when that wait ends (1 s after the drop)
     let stalled = at("robotat: stalled");
     assert!(
-        stalled.len() == 1 && (3.0..3.05).contains(&stalled[0]),
-        "{stalled:?}"
+        stalled.len() == 1
+            && ((3.0..3.05).contains(&stalled[0])
+                || (stalled[0] < 4.0 && near(&drops, stalled[0] - 1.0))),
+        "{stalled:?}, drops {drops:?}"
     );
-    assert!(near(&timeouts, 4.0), "{timeouts:?}");
+    assert!(near(&timeouts, stalled[0] + 1.0), "{timeouts:?}");
     assert_eq!(timeouts.len(), drops.len() + 1, "nothing else timed out");
     // the reset is followed by the firmware's reconnect within a second
     let [reset] = at("robotat: connection reset")[..] else {

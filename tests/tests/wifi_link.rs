@@ -160,8 +160,10 @@ fn app_switches_the_link(
     awake_round_trip: (f64, f64),
 ) {
     let app = FirmwareTarget::Idf(root().join("idf-host/tests/apps/wifi_ps"));
-    // 60 requests from 0.5 s; the run ends before the 2 s of silence after them would be a hang
-    let out = scenario("idf-route1", &["duration=7.0"])
+    // 60 requests from 0.5 s; the run ends before the 2 s of silence after them would be a hang.
+    // No greeting: the test app does one recv per request without draining (the greeting would
+    // make it read each reply a request late, and the link's timing is what it measures)
+    let out = scenario("idf-route1", &["duration=7.0", "mocap.greeting=false"])
         .firmware(app)
         .clock(clock)
         .run_full()
