@@ -283,7 +283,7 @@ fn bad_shard_values_exit_2_with_the_rule() {
 
 /// Search shards with the seed and a share of the budget each, merged, give the single
 /// search's first failure, shrunk to the same minimal plan. Route 3 with the published
-/// firmware and seed 25: plan 16 (0-based, shard 2's) is the first to fail (shards 1 and 3
+/// firmware and seed 13: plan 16 (0-based, shard 2's) is the first to fail (shards 1 and 3
 /// find later ones). One search of 300 plans runs plans 0..=16; 3 shards of 100
 /// cover plans 0..300 between them (shard I: I-1, I-1+3, …, I-1+297), so every plan the
 /// single search ran is run by one shard.
@@ -298,7 +298,7 @@ fn search_shards_merge_to_the_single_search() {
         "--budget",
         "300",
         "--seed",
-        "25",
+        "13",
         "--out",
         s(&one),
     ]);
@@ -312,7 +312,7 @@ fn search_shards_merge_to_the_single_search() {
             "--budget",
             "100",
             "--seed",
-            "25",
+            "13",
             "--jobs",
             "2",
             "--shard",
