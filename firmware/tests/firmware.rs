@@ -335,31 +335,42 @@ fn a_dropped_reply_is_asked_for_again_after_the_retry_deadline() {
     );
 }
 
-#[test]
-fn a_retry_answered_at_rest_is_timed_from_the_retry() {
-    // standing still, every outstanding request fits a reply alike and it is taken for the
-    // oldest; timed from there, a drop and its retry would read as one slow round trip and
-    // push the retry deadline to twice that
+/// At rest: a request at 100 ms dropped, its retry at 300 ms answered a millisecond later
+/// with the robot at `(x, 0)`; the times at which requests went out from then to 1 s.
+fn requests_after_a_retry_answered_at_rest(x: f64) -> Vec<u64> {
     let mut odometer = Odometer::default();
     let mut firmware = Firmware::new(FirmwareConfig::default());
     let mut io = MemoryIo::new();
     drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
     io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
     drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
-    // the request at 100 ms is dropped, its retry at 300 ms answered a millisecond later
     assert_eq!(
         drive(&mut firmware, &mut io, &mut odometer, 0.0, 100, 300),
         [100, 300]
     );
-    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    // taken for the request at 100 ms, so the one at 300 ms is awaited still, and asked
-    // for again at the first report past 150 ms and every 200 ms after — not past twice the
-    // 201 ms from the oldest request (802 ms)
+    io.robotat_to_firmware.extend(pose_reply(x, 0.0, 3.2));
+    let asked = drive(&mut firmware, &mut io, &mut odometer, 0.0, 301, 1000);
+    assert_eq!(firmware.state().mocap.replies, 2);
+    asked
+}
+
+#[test]
+fn a_retry_answered_at_rest_is_timed_from_the_retry() {
+    // standing still, both outstanding requests fit the reply alike and it is taken for the
+    // oldest, so the retry is awaited still; timed from the oldest, the drop and its retry
+    // would read as one 201 ms round trip and the retry deadline would be twice that (the
+    // next retry at the first report past 702 ms: 800 ms). Timed from the retry (1 ms), it
+    // is asked for again at the first report past 150 ms and every 200 ms after.
+    // A fresh pose (1 mm from the last, within the 1 cm match margin of both requests):
     assert_eq!(
-        drive(&mut firmware, &mut io, &mut odometer, 0.0, 301, 1000),
+        requests_after_a_retry_answered_at_rest(0.001),
         [500, 700, 900]
     );
-    assert_eq!(firmware.state().mocap.replies, 2);
+    // the very same pose as before (a frozen marker's reply, no pose to tell by): alike
+    assert_eq!(
+        requests_after_a_retry_answered_at_rest(0.0),
+        [500, 700, 900]
+    );
 }
 
 #[test]
