@@ -151,8 +151,12 @@ fn exit_sends_the_replies_in_flight_then_closes() {
         sent.elapsed() >= Duration::from_millis(300),
         "closed before the latency passed"
     );
+    // the server greets first (SPEC §3a), then the reply in flight, then the close
+    let reply = received
+        .strip_prefix(fake_robotat::GREETING.as_slice())
+        .expect("the greeting first");
     let numbers: Vec<f64> =
-        serde_json::from_slice(&received).expect("the reply in flight, then the close");
+        serde_json::from_slice(reply).expect("the reply in flight, then the close");
     assert_eq!(numbers.len(), 7);
     assert!((numbers[0] - 0.5).abs() < 0.001, "{numbers:?}");
 }
