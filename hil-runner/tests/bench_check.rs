@@ -12,7 +12,7 @@ use std::process::{Command, Output};
 use std::time::Duration;
 
 mod common;
-use common::{hil_runner, LOOPBACK_BENCH};
+use common::{hil_runner, BENCH_WITHOUT_SERIAL, LOOPBACK_BENCH};
 
 fn text(o: &Output) -> String {
     format!(
@@ -236,20 +236,7 @@ fn a_silent_esp32_is_a_failure_with_what_to_check() {
 
 #[test]
 fn bench_run_setup_errors_end_with_the_next_step() {
-    let o = hil_runner(
-        &[
-            &[
-                "run",
-                "fixtures/scenarios/route1.toml",
-                "--firmware",
-                "bench",
-                "--set",
-                "bench.serial=/nonexistent/ttyUSB9",
-            ][..],
-            &LOOPBACK_BENCH,
-        ]
-        .concat(),
-    );
+    let o = hil_runner(&BENCH_WITHOUT_SERIAL);
     let out = text(&o);
     assert_eq!(o.status.code(), Some(2), "{out}");
     assert!(out.contains("next: plug the USB–UART adapter in"), "{out}");

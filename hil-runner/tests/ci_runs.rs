@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{hil_runner, root, scratch, LOOPBACK_BENCH};
+use common::{hil_runner, root, scratch, BENCH_WITHOUT_SERIAL};
 
 fn text(o: &Output) -> String {
     format!(
@@ -161,23 +161,18 @@ fn a_crashed_firmware_is_a_junit_error_and_exit_3() {
 fn an_unavailable_bench_is_skipped_in_junit() {
     let out = scratch("ci-bench");
     let junit = out.join("junit.xml");
-    let o = hil_runner(&[
-        "run",
-        "fixtures/scenarios/route1.toml",
-        "--firmware",
-        "bench",
-        "--set",
-        "bench.serial=/nonexistent/ttyUSB9",
-        // loopback for the lab binds: the outcome does not depend on the order of the checks
-        LOOPBACK_BENCH[0],
-        LOOPBACK_BENCH[1],
-        LOOPBACK_BENCH[2],
-        LOOPBACK_BENCH[3],
-        "--junit",
-        junit.to_str().unwrap(),
-        "--out",
-        out.join("run").to_str().unwrap(),
-    ]);
+    let o = hil_runner(
+        &[
+            &BENCH_WITHOUT_SERIAL[..],
+            &[
+                "--junit",
+                junit.to_str().unwrap(),
+                "--out",
+                out.join("run").to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert_valid_junit(&junit);
     let xml = std::fs::read_to_string(&junit).unwrap();

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 mod common;
-use common::{hil_runner, scratch, LOOPBACK_BENCH};
+use common::{hil_runner, scratch, BENCH_WITHOUT_SERIAL};
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -166,19 +166,7 @@ fn map_draws_the_dead_zones() {
 
 #[test]
 fn bench_without_its_serial_device_is_a_clear_setup_error() {
-    let o = hil_runner(&[
-        "run",
-        "fixtures/scenarios/route1.toml",
-        "--firmware",
-        "bench",
-        "--set",
-        "bench.serial=/nonexistent/ttyUSB9",
-        // loopback for the lab binds: the outcome does not depend on the order of the checks
-        LOOPBACK_BENCH[0],
-        LOOPBACK_BENCH[1],
-        LOOPBACK_BENCH[2],
-        LOOPBACK_BENCH[3],
-    ]);
+    let o = hil_runner(&BENCH_WITHOUT_SERIAL);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         text(&o.stderr).contains("/nonexistent/ttyUSB9"),

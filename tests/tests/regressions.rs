@@ -17,6 +17,17 @@ fn regression_files() -> Vec<std::path::PathBuf> {
     files
 }
 
+/// `fixtures/regressions/FILE.toml` run with `overrides`, its outputs under `out`.
+fn run_regression(file: &str, overrides: &[&str], out: &str) -> hil_runner::Summary {
+    let path = root().join(format!("fixtures/regressions/{file}.toml"));
+    let overrides: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
+    hil_runner::Scenario::load_with(&path, &overrides)
+        .unwrap()
+        .out_dir(out_dir(out))
+        .run()
+        .unwrap()
+}
+
 #[test]
 fn every_regression_found_by_search_passes() {
     let files = regression_files();
@@ -40,21 +51,19 @@ fn every_regression_found_by_search_passes() {
 
 #[test]
 fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
-    let path = root().join("fixtures/regressions/late-mocap-heading.toml");
     // with the published Robotat client (one request at a time) and no safety stop: asking
     // again after a late reply changes which replies come when (this run then passes without
     // the gate too), and the safety stop turns the fall into a stop (`stalled`)
-    let overrides = [
-        "firmware.ekf.heading_gate_rad=0".to_string(),
-        "firmware.robotat_retry_ms=0".to_string(),
-        "firmware.stale_pose_stop_m=0".to_string(),
-        "firmware.ekf.heading_drift_rad_per_m=0".to_string(),
-    ];
-    let summary = hil_runner::Scenario::load_with(&path, &overrides)
-        .unwrap()
-        .out_dir(out_dir("regression-no-heading-gate"))
-        .run()
-        .unwrap();
+    let summary = run_regression(
+        "late-mocap-heading",
+        &[
+            "firmware.ekf.heading_gate_rad=0",
+            "firmware.robotat_retry_ms=0",
+            "firmware.stale_pose_stop_m=0",
+            "firmware.ekf.heading_drift_rad_per_m=0",
+        ],
+        "regression-no-heading-gate",
+    );
     assert_eq!(summary.verdict, Verdict::LeftPlatform, "{}", summary.cause);
     assert!(
         summary
@@ -79,16 +88,11 @@ fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
         ("dropped-replies", "firmware.robotat_retry_ms=0"),
         ("stall-after-heading-reset", "firmware.stale_pose_stop_m=0"),
     ] {
-        let path = root().join(format!("fixtures/regressions/{file}.toml"));
-        let overrides = [
-            published.to_string(),
-            "firmware.ekf.heading_drift_rad_per_m=0".to_string(),
-        ];
-        let summary = hil_runner::Scenario::load_with(&path, &overrides)
-            .unwrap()
-            .out_dir(out_dir(&format!("regression-{file}-published")))
-            .run()
-            .unwrap();
+        let summary = run_regression(
+            file,
+            &[published, "firmware.ekf.heading_drift_rad_per_m=0"],
+            &format!("regression-{file}-published"),
+        );
         assert_eq!(
             summary.verdict,
             Verdict::LeftPlatform,
@@ -117,15 +121,11 @@ fn the_heading_gate_fires_and_says_so() {
 
 #[test]
 fn with_the_field_heading_noise_late_replies_weave_again() {
-    let path = root().join("fixtures/regressions/late-replies-heading-drift.toml");
-    let summary = hil_runner::Scenario::load_with(
-        &path,
-        &["firmware.ekf.heading_drift_rad_per_m=0".to_string()],
-    )
-    .unwrap()
-    .out_dir(out_dir("regression-late-replies-field-ekf"))
-    .run()
-    .unwrap();
+    let summary = run_regression(
+        "late-replies-heading-drift",
+        &["firmware.ekf.heading_drift_rad_per_m=0"],
+        "regression-late-replies-field-ekf",
+    );
     assert_eq!(summary.verdict, Verdict::Failed, "{}", summary.cause);
     assert!(
         summary.cause.contains("mean_cross_track_m"),

@@ -41,6 +41,22 @@ pub const LOOPBACK_BENCH: [&str; 4] = [
     "bench.telemetry_bind=127.0.0.1:0",
 ];
 
+/// `hil-runner run` of route 1 on a bench whose serial device does not exist, the lab's
+/// binds on loopback ([`LOOPBACK_BENCH`]): the outcome does not depend on the order of the
+/// checks.
+pub const BENCH_WITHOUT_SERIAL: [&str; 10] = [
+    "run",
+    "fixtures/scenarios/route1.toml",
+    "--firmware",
+    "bench",
+    "--set",
+    "bench.serial=/nonexistent/ttyUSB9",
+    LOOPBACK_BENCH[0],
+    LOOPBACK_BENCH[1],
+    LOOPBACK_BENCH[2],
+    LOOPBACK_BENCH[3],
+];
+
 /// `command`'s output, as [`Command::output`] gives it, with the process (and its process
 /// group) killed if the test panics while it runs.
 pub fn output(command: &mut Command) -> Output {
