@@ -27,9 +27,12 @@ const ESP32_ADDRESS: &str = "192.168.50.100/24";
 /// The two ends of the veth pair.
 const RIG_LINK: &str = "lab-rig";
 const ESP32_LINK: &str = "lab-esp32";
-/// Namespace names start so; the process id follows (a run killed before its clean-up leaves
-/// names that the next run deletes).
+/// Namespace names start so; the process id and the lab's number within the process follow
+/// (a run killed before its clean-up leaves names that the next run deletes).
 const PREFIX: &str = "hil-bench-";
+
+/// Numbers the labs made in this process: two tests of this file never share a name.
+static LABS_MADE: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// How long the rig may take to listen on the lab server's address.
 const LISTEN_WITHIN: Duration = Duration::from_secs(10);
@@ -152,10 +155,10 @@ fn assert_app_reached_the_lab(run: &BenchRun) {
 #[test]
 fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
     let test = "the_bench_run_drives_route1_against_the_example_app_in_network_namespaces";
+    let _turn = realtime_turn::take();
     let Some(mut lab) = lab_or_skip(test) else {
         return;
     };
-    let _turn = realtime_turn::take();
     let started = Instant::now();
     let run = bench_run(
         &mut lab,
@@ -226,10 +229,10 @@ fn the_bench_run_drives_route1_against_the_example_app_in_network_namespaces() {
 #[test]
 fn a_bench_robot_drives_in_a_fleet_beside_a_host_process() {
     let test = "a_bench_robot_drives_in_a_fleet_beside_a_host_process";
+    let _turn = realtime_turn::take();
     let Some(mut lab) = lab_or_skip(test) else {
         return;
     };
-    let _turn = realtime_turn::take();
     let dir = out_dir("bench-netns-fleet-scenario");
     let scenario = dir.join("bench-fleet.toml");
     let routes = root().join("fixtures/routes");
@@ -331,9 +334,10 @@ impl Lab {
     fn create() -> Result<Lab, Unavailable> {
         delete_stale_namespaces();
         let id = std::process::id();
+        let n = LABS_MADE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let mut lab = Lab {
-            rig: format!("{PREFIX}{id}-rig"),
-            esp32: format!("{PREFIX}{id}-esp32"),
+            rig: format!("{PREFIX}{id}-{n}-rig"),
+            esp32: format!("{PREFIX}{id}-{n}-esp32"),
             made: Vec::new(),
             processes: Vec::new(),
         };
