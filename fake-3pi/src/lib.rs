@@ -27,7 +27,7 @@ pub use motion::TruePose;
 pub use odometry::DeadReckoning;
 /// The wire formats of the 32U4's serial link.
 pub use robot_wire::{Decoded, OdometryReport, RejectReason, WheelCommand, WheelCommandDecoder};
-pub use transmit::{FaultCounters, FaultKind, Transmitter};
+pub use transmit::{FaultCounters, FaultKind, Transmitter, TX_BUFFER_BYTES};
 
 /// Received bytes waiting for their time on the wire (wire timing), at most this many.
 pub const MAX_PENDING_INPUT: usize = 4096;
@@ -82,6 +82,12 @@ pub struct Counters {
     pub watchdog_stops: u64,
     /// Received bytes lost because more than [`MAX_PENDING_INPUT`] waited for the wire.
     pub input_overflow_bytes: u64,
+    /// Periodic reports written after their time because the sketch was still held writing
+    /// earlier ones (a delay, a split's gap, or more than [`TX_BUFFER_BYTES`] bytes waiting
+    /// for the wire): each is sampled when written, the next one a period later, so reports
+    /// never queue up behind a line slower than the reports.
+    #[serde(default)]
+    pub late_reports: u64,
     /// Serial faults applied to the output.
     pub faults: FaultCounters,
 }
@@ -211,6 +217,12 @@ impl Fake3pi {
                 }
                 self.decode(t, &bytes);
             } else if self.next_periodic == Some(t) {
+                let writer_free = self.transmitter.writer_free_at();
+                if writer_free > t {
+                    self.next_periodic = Some(writer_free);
+                    self.counters.late_reports += 1;
+                    continue;
+                }
                 if let ReportMode::Periodic { ms } = self.config.report {
                     self.next_periodic = Some(t + Duration::from_millis(ms.max(1)));
                 }

@@ -1,6 +1,8 @@
 //! The 32U4's output side (sans-IO): reports become timed writes, with the scenario's serial
 //! faults applied (byte drops, bit flips, splits with a gap, concatenation, delays) and,
-//! optionally, the line's transfer time at the baud rate. Writes leave in order, as on a UART.
+//! optionally, the line's transfer time at the baud rate. Writes leave in order, as on a UART,
+//! and the writer is held as the 32U4's sketch is in `Serial1.print`: until all but
+//! [`TX_BUFFER_BYTES`] of what it wrote are on the wire ([`Transmitter::writer_free_at`]).
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -10,6 +12,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::config::SerialFaults;
+
+/// The 32U4's serial transmit buffer (the Arduino core's `SERIAL_TX_BUFFER_SIZE` for
+/// `Serial1`): a write returns once its last byte is in the buffer, so the sketch is held
+/// while more than this many bytes wait for the wire.
+pub const TX_BUFFER_BYTES: u32 = 64;
 
 /// A fault applied to the output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,6 +77,8 @@ pub struct Transmitter {
     queue: VecDeque<Write>,
     /// When the last queued write has fully left (writes never overtake each other).
     line_free: Duration,
+    /// When the writer has handed its last byte to the transmit buffer.
+    writer_free: Duration,
     counters: FaultCounters,
 }
 
@@ -83,6 +92,7 @@ impl Transmitter {
             held: None,
             queue: VecDeque::new(),
             line_free: Duration::ZERO,
+            writer_free: Duration::ZERO,
             counters: FaultCounters::default(),
         }
     }
@@ -142,13 +152,24 @@ impl Transmitter {
         }
     }
 
+    /// When the writer is free for the next report: it is held through a delay or a split's
+    /// gap (the sketch itself pauses), and while more than [`TX_BUFFER_BYTES`] bytes of its
+    /// writes wait for the wire. A report due earlier is written (and sampled) then.
+    pub fn writer_free_at(&self) -> Duration {
+        self.writer_free
+    }
+
     /// Queues a write starting at `at`; returns when it will have arrived.
     fn enqueue(&mut self, at: Duration, bytes: Vec<u8>) -> Duration {
         let start = at.max(self.line_free);
-        let done = match self.byte_time {
-            Some(byte_time) => start + byte_time * bytes.len() as u32,
-            None => start,
+        let (done, buffered) = match self.byte_time {
+            Some(byte_time) => {
+                let done = start + byte_time * bytes.len() as u32;
+                (done, done.saturating_sub(byte_time * TX_BUFFER_BYTES))
+            }
+            None => (start, start),
         };
+        self.writer_free = self.writer_free.max(at).max(buffered);
         self.line_free = done;
         self.queue.push_back(Write { at: done, bytes });
         done

@@ -420,3 +420,94 @@ fn fault_rates_follow_their_probabilities() {
     within("delays", f.delays, writes, faults.delay_probability);
     within("splits", f.splits, writes, faults.split_probability);
 }
+
+/// Reports every 12 ms, each split with a 45 ms gap: the line needs 5.7 + 45 ms a report, so
+/// the sketch, held in `Serial1.print` through each gap, writes a report only when it is
+/// free again. Reports arrive late by at most one report's writing, never queued behind each
+/// other: the ones written are the ones that arrived (but for the one on the wire), and each
+/// is sampled when written, so what the last one says is the odometry of moments ago.
+#[test]
+fn a_line_slower_than_the_reports_holds_the_sketch_and_never_queues_reports() {
+    let config = Fake3piConfig {
+        report: ReportMode::Periodic { ms: 12 },
+        wire_timing: true,
+        faults: SerialFaults {
+            split_probability: 1.0,
+            split_gap_ms: 45.0,
+            ..SerialFaults::default()
+        },
+        ..Fake3piConfig::ideal()
+    };
+    let mut robot = Fake3pi::new(config, TruePose::default(), 1);
+    let inputs: Vec<(u64, Vec<u8>)> = (0..20).map(|i| (i * 100, frame(300.0, 300.0))).collect();
+    let t = transcript(&mut robot, &inputs, 2000);
+    let generated = t.counters.reports;
+    let arrived = t.outs().iter().filter(|(_, b)| b.ends_with(b"\n")).count() as u64;
+    assert!(
+        generated - arrived <= 1,
+        "{generated} reports written, {arrived} arrived: reports queued behind the line"
+    );
+    // one report per gap and its two halves' wire time, not one per 12 ms
+    let per_report_ms = 2000.0 / generated as f64;
+    assert!(
+        (45.0..60.0).contains(&per_report_ms),
+        "a report every {per_report_ms:.1} ms"
+    );
+    // every one but the first was due while the sketch was held (and one more is due now)
+    assert!(
+        (generated - 1..=generated).contains(&t.counters.late_reports),
+        "{:?}",
+        t.counters
+    );
+    // the last report's pose is where the robot was at most one report's writing ago (a
+    // gap, two halves on the wire, a period: 70 ms)
+    let last = t
+        .reports()
+        .into_iter()
+        .flatten()
+        .last()
+        .expect("reports parse");
+    let now_x_mm = robot.true_pose().x * 1000.0;
+    let written_ago_mm = now_x_mm - last.x_mm;
+    let speed_mm_per_ms = 300.0 / 60.0 * std::f64::consts::TAU * 16.0 / 1000.0;
+    assert!(
+        (0.0..=speed_mm_per_ms * 70.0).contains(&written_ago_mm),
+        "the last report is {written_ago_mm:.1} mm behind the robot"
+    );
+}
+
+#[test]
+fn a_line_with_room_writes_every_report_on_time() {
+    let config = Fake3piConfig {
+        report: ReportMode::Periodic { ms: 12 },
+        wire_timing: true,
+        ..Fake3piConfig::ideal()
+    };
+    let mut robot = Fake3pi::new(config, TruePose::default(), 1);
+    let t = transcript(&mut robot, &[(0, frame(300.0, 300.0))], 1200);
+    assert_eq!((t.counters.reports, t.counters.late_reports), (100, 0));
+}
+
+/// Reports every 5 ms, each 5.7 ms on the wire at 115200 baud: with no fault at all the line
+/// is the bottleneck, and the 64-byte transmit buffer is what holds the sketch — the reports
+/// leave back to back, never more than a buffer's worth waiting.
+#[test]
+fn the_transmit_buffer_bounds_what_waits_for_the_wire() {
+    let config = Fake3piConfig {
+        report: ReportMode::Periodic { ms: 5 },
+        wire_timing: true,
+        ..Fake3piConfig::ideal()
+    };
+    let mut robot = Fake3pi::new(config, TruePose::default(), 1);
+    let t = transcript(&mut robot, &[(0, frame(300.0, 300.0))], 2000);
+    let generated = t.counters.reports;
+    let arrived = t.outs().iter().filter(|(_, b)| b.ends_with(b"\n")).count() as u64;
+    assert!(
+        generated - arrived <= 2,
+        "{generated} written, {arrived} arrived"
+    );
+    assert!(t.counters.late_reports > 0, "{:?}", t.counters);
+    // the line is busy all the time: 2 s of 5.7 ms reports (the odometry's numbers grow, so
+    // the reports a few bytes longer)
+    assert!((320..=360).contains(&arrived), "{arrived} reports in 2 s");
+}

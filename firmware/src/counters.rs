@@ -24,6 +24,10 @@ pub struct MocapCounters {
     /// Requests with no complete reply within the timeout, or older than the
     /// one a reply answered (the server dropped them).
     pub timeouts: u64,
+    /// Replies found to answer the request the previous reply was taken for
+    /// (that one answered an older request): the matching caught up.
+    #[serde(default)]
+    pub rematched: u64,
     /// Requests sent while an earlier one was still awaiting its reply (past
     /// its retry deadline, `robotat_retry_ms`).
     pub retries: u64,

@@ -58,6 +58,9 @@ pub(crate) const MAX_READS: usize = 64;
 pub(crate) const MAX_OUTSTANDING: usize = 4;
 /// Round trips remembered for the retry deadline.
 const RTT_HISTORY: usize = 8;
+/// Round trips shorter than this count as this when compared by ratio (s): below
+/// the loopback's and the lab's fastest (SPEC §3a: p50 2.6 ms).
+const MIN_RTT_S: f64 = 0.001;
 
 /// What the lab's Robotat server sends on accept (SPEC §3a): 52 bytes, no terminator.
 pub(crate) const ROBOTAT_GREETING: &[u8] = b"Connected to the Robotat server... Type EXIT to stop";
@@ -222,6 +225,37 @@ impl RobotatClient {
         self.retry.max(slowest * 2).min(self.timeout)
     }
 
+    /// Of the outstanding requests marked in `candidates` (oldest first), the
+    /// one a reply arriving at `now` would have the round trip most like the
+    /// recent ones' for (their median, compared by ratio); the oldest of
+    /// equals. `None` before any round trip is known.
+    pub(crate) fn most_typical(&self, now: Duration, candidates: &[bool]) -> Option<usize> {
+        let mut recent = self.rtts;
+        let recent = &mut recent[..self.rtt_len];
+        recent.sort_unstable();
+        let typical = recent.get(recent.len() / 2)?.as_secs_f64().max(MIN_RTT_S);
+        let unlikeness = |anchor: &RequestAnchor| {
+            let rtt = now
+                .saturating_sub(anchor.sent_at)
+                .as_secs_f64()
+                .max(MIN_RTT_S);
+            (rtt / typical).ln().abs()
+        };
+        let mut best: Option<(usize, f64)> = None;
+        for (i, (anchor, _)) in self
+            .outstanding()
+            .zip(candidates)
+            .enumerate()
+            .filter(|(_, (_, &candidate))| candidate)
+        {
+            let u = unlikeness(anchor);
+            if best.is_none() || best.is_some_and(|(_, b)| u < b) {
+                best = Some((i, u));
+            }
+        }
+        best.map(|(i, _)| i)
+    }
+
     /// Connects when a retry is due and reads what has arrived of a reply
     /// while requests are outstanding.
     pub(crate) fn service(
@@ -258,6 +292,33 @@ impl RobotatClient {
         serviced
     }
 
+    /// The request the latest reply was taken for, while the requests are
+    /// pipelined (retries on) and it is younger than the timeout: a later reply
+    /// may turn out to be its own ([`RobotatClient::answered_again`]).
+    pub(crate) fn answered_recently(&self, now: Duration) -> Option<&RequestAnchor> {
+        self.answered
+            .as_ref()
+            .filter(|a| !self.retry.is_zero() && now < a.sent_at + self.timeout)
+    }
+
+    /// The reply from the last [`RobotatClient::service`] answers the request
+    /// the previous one was taken for (that one answered an older request,
+    /// given up as dropped): the outstanding requests stay, the round trip
+    /// counts, and the counter of replies taken for the wrong request goes up.
+    pub(crate) fn answered_again(&mut self, now: Duration, counters: &mut MocapCounters) {
+        let Some(anchor) = self.answered else {
+            return;
+        };
+        counters.rematched += 1;
+        self.record_round_trip(now.saturating_sub(anchor.sent_at));
+    }
+
+    fn record_round_trip(&mut self, rtt: Duration) {
+        self.rtts[self.rtt_next] = rtt;
+        self.rtt_next = (self.rtt_next + 1) % RTT_HISTORY;
+        self.rtt_len = (self.rtt_len + 1).min(RTT_HISTORY);
+    }
+
     /// Says which outstanding request (index into [`RobotatClient::outstanding`])
     /// the reply from the last [`RobotatClient::service`] answers: it and every
     /// older one (dropped by the server) are done with. The round trip that
@@ -282,9 +343,7 @@ impl RobotatClient {
         let timed = self.outstanding[newest_fitting.clamp(index, last)].unwrap_or(anchor);
         counters.timeouts += index as u64;
         self.answered = Some(anchor);
-        self.rtts[self.rtt_next] = now.saturating_sub(timed.sent_at);
-        self.rtt_next = (self.rtt_next + 1) % RTT_HISTORY;
-        self.rtt_len = (self.rtt_len + 1).min(RTT_HISTORY);
+        self.record_round_trip(now.saturating_sub(timed.sent_at));
         self.remove_oldest(index + 1);
     }
 
@@ -403,12 +462,13 @@ impl RobotatClient {
     }
 
     /// The estimate jumped from `before` to `after` (a correction): the
-    /// requests still outstanding are moved with it, so that what the estimate
+    /// requests still outstanding (and the one last answered) are moved with it, so that what the estimate
     /// moves from one of them to its reply stays the odometry's motion alone.
     pub(crate) fn shift_outstanding(&mut self, before: Pose, after: Pose) {
         for anchor in self.outstanding[..self.outstanding_len]
             .iter_mut()
             .flatten()
+            .chain(self.answered.as_mut())
         {
             anchor.estimate = carried(anchor.estimate, before, after);
         }
@@ -438,6 +498,7 @@ impl RobotatClient {
         counters.disconnects += 1;
         self.reply_len = 0;
         self.remove_oldest(MAX_OUTSTANDING);
+        self.answered = None;
         self.schedule_reconnect(now);
     }
 

@@ -35,6 +35,15 @@ const MATCH_MARGIN_M: f64 = 0.01;
 /// reference itself is taken for the corrupted one.
 const MAX_UNANCHORED_REPORTS: u32 = 3;
 
+/// Which request a reply answers ([`Firmware::answered_request`]).
+enum Answer {
+    /// The outstanding request at `index` (the older ones were dropped); its
+    /// round trip is timed from `newest_fitting`.
+    Request { index: usize, newest_fitting: usize },
+    /// The request the previous reply was taken for.
+    Again,
+}
+
 /// A snapshot of the firmware: estimate, goal, last command, link status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FirmwareState {
@@ -438,14 +447,31 @@ impl Firmware {
         }
     }
 
-    /// Which outstanding request a fresh pose answers: the oldest (the server
-    /// answers in order), unless the pose, lined up with a newer request's
-    /// moment, fits the estimate better by more than [`MATCH_MARGIN_M`] — then
-    /// the older ones were dropped (a reply taken for the wrong request is off
-    /// by the motion between the two; at rest they all fit alike). Also the
-    /// newest request it fits within that margin of the best: the reply's
-    /// round trip is timed from there ([`RobotatClient::resolve`]).
-    fn answered_request(&self, pose: Pose) -> (usize, usize) {
+    /// Which request a fresh pose answers: the oldest outstanding one (the
+    /// server answers in order), unless the pose, lined up with a newer
+    /// request's moment, fits the estimate better by more than
+    /// [`MATCH_MARGIN_M`] — then the older ones were dropped (a reply taken for
+    /// the wrong request is off by the motion between the two; at rest they all
+    /// fit alike). When the pose fits several requests within that margin of
+    /// the best, it does not tell them apart (the robot stands, or the estimate
+    /// has drifted as far as the robot drove between them): the one whose round
+    /// trip would be the most like the recent ones is taken
+    /// ([`RobotatClient::most_typical`]). Also the newest request it fits
+    /// within the margin: the reply's round trip is timed from there
+    /// ([`RobotatClient::resolve`]).
+    ///
+    /// With requests pipelined, [`Answer::Again`] when the pose fits the
+    /// request the previous reply was taken for (within the margin) and no
+    /// outstanding one within twice it: the previous reply answered an older
+    /// request, taken for dropped. (Only so clear a fit counts: with the
+    /// estimate itself off, misfits of a few centimetres tell nothing, and
+    /// taken for "again" a reply leaves its own request outstanding.) Unless caught, one such slip lasts as long as replies take
+    /// longer than requests come: every later reply is taken for the request
+    /// after its own, and the estimate is corrected with poses a request period
+    /// old (measured: route 3 with 173 ms reports and 250 ms replies, the
+    /// heading corrected 0.35 rad the wrong way in turns, and the robot weaved
+    /// off the platform).
+    fn answered_request(&self, now: Duration, pose: Pose) -> Answer {
         let estimate = self.ekf.pose();
         let misfit = |anchor: &RequestAnchor| {
             let aligned = align_to_estimate(anchor, pose, estimate);
@@ -466,11 +492,28 @@ impl Firmware {
                 best = (i, m);
             }
         }
-        let newest_fitting = misfits
+        if let Some(previous) = self.robotat.answered_recently(now) {
+            let m = misfit(previous);
+            if m <= MATCH_MARGIN_M && best.1 > 2.0 * MATCH_MARGIN_M {
+                return Answer::Again;
+            }
+        }
+        let mut fitting = [false; MAX_OUTSTANDING];
+        for (fits, &m) in fitting.iter_mut().zip(misfits) {
+            *fits = m <= best.1 + MATCH_MARGIN_M;
+        }
+        let index = self
+            .robotat
+            .most_typical(now, &fitting[..count])
+            .unwrap_or(best.0);
+        let newest_fitting = fitting[..count]
             .iter()
-            .rposition(|&m| m <= best.1 + MATCH_MARGIN_M)
-            .map_or(best.0, |i| i.max(best.0));
-        (best.0, newest_fitting)
+            .rposition(|&fits| fits)
+            .map_or(index, |i| i.max(index));
+        Answer::Request {
+            index,
+            newest_fitting,
+        }
     }
 
     fn handle_reply(&mut self, now: Duration, reply: Result<[f64; 7], PoseReplyError>) {
@@ -494,12 +537,22 @@ impl Firmware {
         let verdict = self.screen.judge(sample);
         // with no pose to tell by, the oldest (the server answers in order),
         // timed from the newest
-        let (index, newest_fitting) = match verdict {
-            MocapVerdict::Fresh(pose) => self.answered_request(pose),
-            _ => (0, usize::MAX),
+        let answer = match verdict {
+            MocapVerdict::Fresh(pose) => self.answered_request(now, pose),
+            _ => Answer::Request {
+                index: 0,
+                newest_fitting: usize::MAX,
+            },
         };
-        self.robotat
-            .resolve(now, index, newest_fitting, &mut self.mocap);
+        match answer {
+            Answer::Request {
+                index,
+                newest_fitting,
+            } => self
+                .robotat
+                .resolve(now, index, newest_fitting, &mut self.mocap),
+            Answer::Again => self.robotat.answered_again(now, &mut self.mocap),
+        }
         match verdict {
             MocapVerdict::Fresh(pose) => {
                 let aligned = match self.robotat.answered() {

@@ -356,17 +356,20 @@ fn requests_after_a_retry_answered_at_rest(x: f64) -> Vec<u64> {
 
 #[test]
 fn a_retry_answered_at_rest_is_timed_from_the_retry() {
-    // standing still, both outstanding requests fit the reply alike and it is taken for the
-    // oldest, so the retry is awaited still; timed from the oldest, the drop and its retry
-    // would read as one 201 ms round trip and the retry deadline would be twice that (the
-    // next retry at the first report past 702 ms: 800 ms). Timed from the retry (1 ms), it
-    // is asked for again at the first report past 150 ms and every 200 ms after.
-    // A fresh pose (1 mm from the last, within the 1 cm match margin of both requests):
+    // standing still, both outstanding requests fit the reply alike. A fresh pose (1 mm
+    // from the last, within the 1 cm match margin of both requests) is taken for the
+    // request whose round trip is the usual one: the retry (1 ms, as the first reply's),
+    // not the first (201 ms); nothing is left outstanding and the next request goes with
+    // the next report and every 200 ms after.
     assert_eq!(
         requests_after_a_retry_answered_at_rest(0.001),
-        [500, 700, 900]
+        [400, 600, 800, 1000]
     );
-    // the very same pose as before (a frozen marker's reply, no pose to tell by): alike
+    // the very same pose as before (a frozen marker's reply, no pose to tell by): taken for
+    // the oldest, so the retry is awaited still; timed from the oldest, the drop and its
+    // retry would read as one 201 ms round trip and the retry deadline would be twice that
+    // (the next retry at the first report past 702 ms: 800 ms). Timed from the retry
+    // (1 ms), it is asked for again at the first report past 450 ms and every 200 ms after.
     assert_eq!(
         requests_after_a_retry_answered_at_rest(0.0),
         [500, 700, 900]
@@ -417,6 +420,107 @@ fn a_late_reply_answers_the_older_request_it_fits() {
     assert_eq!(state.mocap.corrections, 3, "{:?}", state.mocap);
     assert!(
         (state.estimate.x - before.x).abs() < 0.005,
+        "{:?}",
+        state.estimate
+    );
+}
+
+#[test]
+fn a_reply_that_fits_two_requests_alike_is_taken_for_the_one_with_the_usual_round_trip() {
+    // the robot drives 0.05 m per report, but the estimate has drifted: the reply to the
+    // retry (sent at 300 ms, the estimate then at x 0.15) puts the robot at x 0.10, so
+    // lined up with the first request (100 ms, x 0.05) it would be 0.05 m ahead of the
+    // estimate and with the retry 0.05 m behind — the poses do not tell them apart. The
+    // round trips do: the replies so far came within a millisecond, and this one came a
+    // millisecond after the retry, 201 ms after the first request.
+    let (before, after, mocap) = reply_fitting_both_requests_alike();
+    assert_eq!((mocap.corrections, mocap.timeouts), (2, 1), "{mocap:?}");
+    assert!(
+        after < before - 0.01,
+        "taken for the retry: pulled back toward 0.10 (x {before} → {after}); taken for the \
+         first request it would have been pushed on toward 0.20"
+    );
+}
+
+/// Localised at rest, then driving 0.05 m per report with requests at 100 ms and (the
+/// first dropped) 300 ms; a reply putting the robot at x 0.10 arrives a millisecond after
+/// the retry. The estimate's x before and after it, and the counters.
+fn reply_fitting_both_requests_alike() -> (f64, f64, robotat_firmware::MocapCounters) {
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig {
+        stale_pose_stop_m: 0.0,
+        ..FirmwareConfig::default()
+    });
+    let mut io = MemoryIo::new();
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 100, 300),
+        [100, 300]
+    );
+    let before = firmware.state().estimate.x;
+    io.robotat_to_firmware.extend(pose_reply(0.10, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 301, 301);
+    let state = firmware.state();
+    (before, state.estimate.x, state.mocap)
+}
+
+#[test]
+fn a_reply_taken_for_the_request_after_its_own_is_caught_at_the_next_reply() {
+    // at rest, the request at 100 ms is answered late, a millisecond after its retry at
+    // 300 ms: both fit alike and the usual round trip (1 ms) says the retry — a slip, the
+    // reply was the first request's. The robot then drives 0.05 m per report, and the
+    // retry's own reply (the robot at rest, x 0) comes after the next request (400 ms, x
+    // 0.05): taken for that one it would pull the estimate back 0.05 m; it fits the retry
+    // it answers, and the matching catches up.
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig {
+        first_goal: Point { x: 5.0, y: 0.0 },
+        stale_pose_stop_m: 0.0,
+        ..FirmwareConfig::default()
+    });
+    let mut io = MemoryIo::new();
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.0, 100, 300),
+        [100, 300]
+    );
+    // (a millimetre from the last pose: the same pose again would be a frozen marker's)
+    io.robotat_to_firmware.extend(pose_reply(0.001, 0.0, 3.2));
+    assert_eq!(
+        drive(&mut firmware, &mut io, &mut odometer, 0.05, 301, 400),
+        [400],
+        "nothing outstanding after the slip: the next request when one is due"
+    );
+    let before = firmware.state().estimate.x;
+    io.robotat_to_firmware.extend(pose_reply(0.002, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.05, 401, 401);
+    let state = firmware.state();
+    assert_eq!(state.mocap.rematched, 1, "{:?}", state.mocap);
+    assert!(
+        (state.estimate.x - before).abs() < 0.005,
+        "taken for the retry it answers: no jump (x {before} → {})",
+        state.estimate.x
+    );
+    // the request at 400 ms is still awaited, and its reply is taken for it
+    io.robotat_to_firmware.extend(pose_reply(0.05, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.05, 402, 402);
+    let state = firmware.state();
+    assert_eq!(
+        (
+            state.mocap.replies,
+            state.mocap.rematched,
+            state.mocap.corrections
+        ),
+        (4, 1, 4),
+        "{:?}",
+        state.mocap
+    );
+    assert!(
+        (state.estimate.x - before).abs() < 0.005,
         "{:?}",
         state.estimate
     );
