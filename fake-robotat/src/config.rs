@@ -369,6 +369,13 @@ pub struct RobotatFaults {
     /// Windows during which the motion-capture software is not running: the server still
     /// accepts and answers, every row frozen garbage (SPEC §3a: values like 9.083e+223).
     pub mocap_down: Vec<StallWindow>,
+    /// Probability, per tracked body in a reply, that its row comes back tilted by
+    /// `tilt_deg` about a horizontal axis (drawn per row): a pose no robot on the floor has,
+    /// which clients reject past 30° (SPEC §3a: "clients reject poses tilted more than 30°").
+    /// Default 0 (off).
+    pub tilt_probability: f64,
+    /// How far a tilted row leans from the vertical, in degrees, (0, 180]. Default 45.
+    pub tilt_deg: f64,
 }
 
 impl Default for RobotatFaults {
@@ -384,9 +391,14 @@ impl Default for RobotatFaults {
             swap_probability: 0.0,
             tracking_loss: Vec::new(),
             mocap_down: Vec::new(),
+            tilt_probability: 0.0,
+            tilt_deg: DEFAULT_TILT_DEG,
         }
     }
 }
+
+/// [`RobotatFaults::tilt_deg`]'s default: well past the clients' 30° (SPEC §3a).
+pub const DEFAULT_TILT_DEG: f64 = 45.0;
 
 /// The request latency on the lab's network as a model (SPEC §3a; README, "Latency"). The
 /// delay of a reply naming `n` ids is `base_ms + per_id_ms · (n − 1)`, plus a lognormal body of
@@ -492,6 +504,8 @@ pub enum ConfigError {
     FrameRate(f64),
     #[error("pose_rate_hz = {0}: must be in (0, 250]")]
     PoseRate(f64),
+    #[error("tilt_deg = {0}: must be in (0, 180] degrees")]
+    TiltDeg(f64),
     #[error("mocap_down window [{start_s}, {end_s}) is empty or reversed")]
     MocapDown { start_s: f64, end_s: f64 },
     #[error("{name} = {value}: must be a probability in [0, 1]")]
@@ -561,6 +575,7 @@ impl RobotatConfig {
             ("drop_probability", faults.drop_probability),
             ("reset_probability", faults.reset_probability),
             ("swap_probability", faults.swap_probability),
+            ("tilt_probability", faults.tilt_probability),
         ] {
             if !(0.0..=1.0).contains(&value) {
                 return Err(ConfigError::Probability { name, value });
@@ -573,6 +588,9 @@ impl RobotatConfig {
                     end_s: s.end_s,
                 });
             }
+        }
+        if !(faults.tilt_deg > 0.0 && faults.tilt_deg <= 180.0) {
+            return Err(ConfigError::TiltDeg(faults.tilt_deg));
         }
         for w in &faults.mocap_down {
             if !(w.start_s.is_finite() && w.end_s.is_finite() && w.start_s < w.end_s) {

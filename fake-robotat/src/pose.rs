@@ -15,6 +15,25 @@ pub struct PlanarPose {
     pub yaw: f64,
 }
 
+/// A reported row `[x, y, z, qw, qx, qy, qz]` rotated by `tilt_rad` about the horizontal
+/// axis at `axis_rad` from x (in the mocap frame, applied after the body's own rotation): its
+/// position as it was, its z axis leaning `tilt_rad` from the vertical.
+pub(crate) fn tilted(row: [f64; 7], tilt_rad: f64, axis_rad: f64) -> [f64; 7] {
+    let [x, y, z, w2, x2, y2, z2] = row;
+    let (sin, w1) = (tilt_rad / 2.0).sin_cos();
+    let (x1, y1) = (sin * axis_rad.cos(), sin * axis_rad.sin());
+    // the Hamilton product (w1, x1, y1, 0) ⊗ (w2, x2, y2, z2)
+    [
+        x,
+        y,
+        z,
+        w1 * w2 - x1 * x2 - y1 * y2,
+        w1 * x2 + x1 * w2 + y1 * z2,
+        w1 * y2 - x1 * z2 + y1 * w2,
+        w1 * z2 + x1 * y2 - y1 * x2,
+    ]
+}
+
 /// Where the server learns where bodies truly are.
 pub trait PoseSource: Send {
     /// True pose of agent `id` at time `t` (a frame time, never in the future).

@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Framing, NeverTracked, RobotatConfig, RobotatFaults, GREETING};
 use crate::mocap::{mix, Mocap, Observation};
-use crate::pose::{PlanarPose, PoseSource};
+use crate::pose::{tilted, PlanarPose, PoseSource};
 use crate::protocol::{encode_reply, Request, RequestError, RequestParser};
 use crate::visibility::Occlusion;
 
@@ -118,10 +118,17 @@ pub struct Counters {
     /// Rows of frozen garbage answered while the motion-capture software was down.
     #[serde(default)]
     pub garbage: u64,
+    /// Rows of tracked bodies drawn tilted by the tilt fault (a reply then dropped counts too).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tilted: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// Every field in order, as `#[derive(Debug)]` would print them, except that `swaps` is left
-/// out while it is 0, and so is `garbage`: transcripts recorded before these faults stay as
+/// out while it is 0, and so are `garbage` and `tilted`: transcripts recorded before these faults stay as
 /// they were.
 impl std::fmt::Debug for Counters {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -149,6 +156,9 @@ impl std::fmt::Debug for Counters {
         if self.garbage != 0 {
             s.field("garbage", &self.garbage);
         }
+        if self.tilted != 0 {
+            s.field("tilted", &self.tilted);
+        }
         s.finish()
     }
 }
@@ -172,6 +182,9 @@ pub struct Robotat {
     faults: RobotatFaults,
     mocap: Mocap,
     fault_rng: ChaCha8Rng,
+    /// The tilt fault's draws, a stream of their own: drawn only while the fault is on, so
+    /// every other fault's draws are the same with it on or off.
+    tilt_rng: ChaCha8Rng,
     counters: Counters,
     /// The counters of each tag's sessions ([`Robotat::session_tagged`]), beside the totals.
     by_tag: BTreeMap<u32, Counters>,
@@ -182,6 +195,9 @@ pub struct Robotat {
 
 /// Outcomes the journal holds at most before it drops the oldest (nobody is reading it).
 const JOURNAL_MAX: usize = 10_000;
+
+/// The tilt fault's stream, split from the server's seed (1: the mocap, 2: the other faults).
+const TILT_STREAM: u64 = 3;
 
 impl Robotat {
     pub fn new(config: RobotatConfig, seed: u64) -> Result<Robotat, ConfigError> {
@@ -195,6 +211,7 @@ impl Robotat {
             never_tracked: config.mocap.never_tracked,
             mocap: Mocap::new(&config.mocap, mix(seed, 1)).with_faults(&config.faults),
             fault_rng: ChaCha8Rng::seed_from_u64(mix(seed, 2)),
+            tilt_rng: ChaCha8Rng::seed_from_u64(mix(seed, TILT_STREAM)),
             faults: config.faults,
             counters: Counters::default(),
             by_tag: BTreeMap::new(),
@@ -229,6 +246,21 @@ impl Robotat {
     /// The counts of the sessions tagged `tag` (zero if it has none).
     pub fn counters_of(&self, tag: u32) -> Counters {
         self.by_tag.get(&tag).cloned().unwrap_or_default()
+    }
+
+    /// `pose` as the tilt fault leaves it: with probability `tilt_probability`, tilted by
+    /// `tilt_deg` about a horizontal axis of uniform direction (counted); else as it was.
+    fn maybe_tilted(&mut self, tag: u32, pose: [f64; 7]) -> [f64; 7] {
+        if self.faults.tilt_probability == 0.0 {
+            return pose;
+        }
+        let hit = self.tilt_rng.random::<f64>() < self.faults.tilt_probability;
+        let axis = self.tilt_rng.random::<f64>() * std::f64::consts::TAU;
+        if !hit {
+            return pose;
+        }
+        self.count(tag, |c| &mut c.tilted);
+        tilted(pose, self.faults.tilt_deg.to_radians(), axis)
     }
 
     /// Adds one to a counter, in the totals and in `tag`'s.
@@ -381,6 +413,10 @@ impl Robotat {
                     self.count(tag, |c| &mut c.undefined_ids);
                     (false, Some(self.never_tracked.row()))
                 }
+            };
+            let pose = match pose {
+                Some(pose) if tracked => Some(self.maybe_tilted(tag, pose)),
+                other => other,
             };
             match pose {
                 Some(pose) => samples.push(BodySample { id, tracked, pose }),

@@ -175,10 +175,10 @@ fn never_tracked_and_undefined_ids_answer_the_identity_row() {
         Duration::from_secs(1),
         br#"{"dst":1,"cmd":1,"pld":[1,7]}"#,
     );
-    // −0 is printed as 0 by the reply encoder (robot-wire)
+    // the lab's bytes: the reply encoder (robot-wire) prints −0 as `-0`, as the server does
     assert_eq!(
-        reply_bytes(&outcomes),
-        b"[0,0,0,1,0,0,0,0,0,0,1,0,0,0]".to_vec()
+        String::from_utf8(reply_bytes(&outcomes)).unwrap(),
+        "[0,-0,0,1,0,-0,0,0,-0,0,1,0,-0,0]"
     );
     assert_eq!(
         NeverTracked::Identity.row()[1].to_bits(),
@@ -462,4 +462,95 @@ fn bad_pose_rates_and_mocap_down_windows_are_refused() {
     assert_eq!(parsed.mocap.never_tracked, NeverTracked::Identity);
     let wrong = toml::from_str::<RobotatConfig>("[faults]\nlatency_profile = \"lab\"\n");
     assert!(wrong.unwrap_err().to_string().contains("lab-2026"));
+}
+
+/// How far a row's z axis leans from the vertical (degrees).
+fn tilt_deg_of(row: &[f64]) -> f64 {
+    let (qw, qx, qy, qz) = (row[3], row[4], row[5], row[6]);
+    let norm2 = qw * qw + qx * qx + qy * qy + qz * qz;
+    (1.0 - 2.0 * (qx * qx + qy * qy) / norm2)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+/// 200 requests for body 1 (standing at (0.5, 0) facing 1 rad), 20 ms apart, under the
+/// tilt fault: the replies' numbers and the server's counters.
+fn tilt_run(probability: f64, tilt_deg: f64, seed: u64) -> (Vec<Vec<f64>>, u64) {
+    let mut config = config();
+    config.faults.tilt_probability = probability;
+    config.faults.tilt_deg = tilt_deg;
+    let mut robotat = Robotat::new(config, seed).unwrap();
+    let mut poses = ScriptedPoses::new();
+    poses.insert(
+        1,
+        Motion::Static(PlanarPose {
+            x: 0.5,
+            y: 0.0,
+            yaw: 1.0,
+        }),
+    );
+    let mut session = robotat.session();
+    let rows = (1..=200)
+        .map(|i| {
+            let bytes = reply_bytes(&session.receive(
+                &mut robotat,
+                &mut poses,
+                Duration::from_millis(20 * i),
+                REQUEST_1,
+            ));
+            serde_json::from_slice::<Vec<f64>>(&bytes).unwrap()
+        })
+        .collect();
+    (rows, robotat.counters().tilted)
+}
+
+#[test]
+fn the_tilt_fault_leans_tracked_rows_counted_and_drawn_from_the_seed() {
+    // off (the default): the rows are upright, as without the key
+    let (upright, none) = tilt_run(0.0, 45.0, 5);
+    assert_eq!(none, 0);
+    assert!(upright.iter().all(|row| tilt_deg_of(row) < 1e-6));
+    // always: every row leans by exactly tilt_deg, its position and unit length kept
+    let (leaning, all) = tilt_run(1.0, 40.0, 5);
+    assert_eq!(all, 200);
+    for (tilted, plain) in leaning.iter().zip(&upright) {
+        assert!((tilt_deg_of(tilted) - 40.0).abs() < 1e-3, "{tilted:?}");
+        assert_eq!(tilted[..3], plain[..3], "the position is not touched");
+        let norm: f64 = tilted[3..].iter().map(|q| q * q).sum::<f64>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-5, "{tilted:?}");
+    }
+    let axes: std::collections::BTreeSet<String> = leaning
+        .iter()
+        .map(|row| format!("{:?}", &row[3..]))
+        .collect();
+    assert!(
+        axes.len() > 100,
+        "the axis is drawn per row: {}",
+        axes.len()
+    );
+    // at 0.3: about 60 of 200 (binomial sd 6.5), each counted one a row past 30°
+    let (some, counted) = tilt_run(0.3, 45.0, 5);
+    let past_30 = some.iter().filter(|row| tilt_deg_of(row) > 30.0).count() as u64;
+    assert_eq!(past_30, counted);
+    assert!((40..=80).contains(&counted), "{counted} of 200 at p = 0.3");
+    // seeded: the same seed the same rows, another seed others
+    assert_eq!(tilt_run(0.3, 45.0, 5).0, some);
+    assert_ne!(tilt_run(0.3, 45.0, 6).0, some);
+}
+
+#[test]
+fn bad_tilt_settings_are_refused() {
+    let mut config = config();
+    config.faults.tilt_deg = 0.0;
+    assert_eq!(
+        Robotat::new(config.clone(), 0).unwrap_err().to_string(),
+        "tilt_deg = 0: must be in (0, 180] degrees"
+    );
+    config.faults.tilt_deg = 45.0;
+    config.faults.tilt_probability = 1.5;
+    assert!(Robotat::new(config, 0)
+        .unwrap_err()
+        .to_string()
+        .contains("tilt_probability"));
 }

@@ -727,3 +727,63 @@ fn the_motion_of_lost_lines_comes_back_after_a_corrupted_pose() {
         "the lost line's and the next one's motion lost: {published}"
     );
 }
+
+/// fake-robotat's tilt fault (a tracked body's row leaning 45°, SPEC §3a: clients reject
+/// poses tilted more than 30°) reaches the firmware through the server core and is refused:
+/// every tilted row is counted malformed and corrects nothing, every upright one corrects.
+#[test]
+fn tilted_poses_from_the_servers_tilt_fault_are_refused_and_counted() {
+    let mut config = RobotatConfig {
+        greeting: false,
+        ..RobotatConfig::default()
+    };
+    config.mocap.visibility = VisibilityMode::Everywhere;
+    config.mocap.agents.push(AgentConfig {
+        id: 125,
+        ..AgentConfig::default()
+    });
+    config.faults.tilt_probability = 0.4;
+    let mut robotat = Robotat::new(config, 7).expect("valid mocap config");
+    let mut poses = ScriptedPoses::new();
+    poses.insert(
+        125,
+        Motion::Static(PlanarPose {
+            x: 0.5,
+            y: 0.5,
+            yaw: 1.0,
+        }),
+    );
+    let mut session = robotat.session();
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    let mut replies = 0;
+    for t in 0..=6_000 {
+        if t % 100 == 50 {
+            io.serial_to_firmware.extend(odometer.report(0.0));
+        }
+        firmware.poll(ms(t), &mut io);
+        let request = io.take_robotat();
+        if request.is_empty() {
+            continue;
+        }
+        for outcome in session.receive(&mut robotat, &mut poses, ms(t), &request) {
+            if let Outcome::Reply { bytes, .. } = outcome {
+                io.robotat_to_firmware.extend(bytes);
+                replies += 1;
+            }
+        }
+    }
+    let tilted = robotat.counters().tilted;
+    let mocap = firmware.state().mocap;
+    assert!(
+        replies > 40 && tilted > 10,
+        "{replies} replies, {tilted} tilted"
+    );
+    assert_eq!(
+        mocap.malformed, tilted,
+        "each tilted row refused: {mocap:?}"
+    );
+    assert_eq!(mocap.frozen + mocap.untracked, 0, "{mocap:?}");
+    assert_eq!(mocap.corrections, mocap.replies - tilted, "{mocap:?}");
+}

@@ -109,3 +109,57 @@ fn behind_a_wifi_link_the_default_latency_is_the_links_alone() {
         .iter()
         .all(|r| r.setup.robotat.faults.latency_profile == LatencyProfile::None));
 }
+
+/// The lab's robots carry their markers 0.038–0.069 m above the floor (SPEC §3a, "marker
+/// height, tilt"): a fleet robot's `marker_height_m` is its rigid body's on the platform's one
+/// mocap, so the camera model sees each robot's markers at their own height (the edge of a
+/// dead band moves with it), and a robot that says nothing keeps fake-robotat's 0.06 m.
+#[test]
+fn each_fleet_robots_marker_height_reaches_the_camera_model() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("marker-heights");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("heights.toml");
+    std::fs::write(
+        &path,
+        "route = \"route1\"\n\
+         [[robots]]\nname = \"low\"\nmarker_height_m = 0.038\n\
+         [[robots]]\nname = \"high\"\nmarker_height_m = 0.069\n\
+         [[robots]]\nname = \"plain\"\n",
+    )
+    .unwrap();
+    let fleet = Setup::resolve_fleet(&Scenario::load(&path).unwrap()).unwrap();
+    let heights: Vec<(u32, f64)> = fleet[0]
+        .setup
+        .robotat
+        .mocap
+        .agents
+        .iter()
+        .map(|a| (a.id, a.marker_height_m))
+        .collect();
+    assert_eq!(heights, [(1, 0.038), (2, 0.069), (3, 0.06)]);
+    assert!(fleet
+        .iter()
+        .all(|r| r.setup.robotat.mocap == fleet[0].setup.robotat.mocap));
+    // the first y, walking from the platform's middle to its top edge at x = 0, where the
+    // cameras lose the body (the top dead band's edge), for each body alone
+    let robotat = fake_robotat::Robotat::new(fleet[0].setup.robotat.clone(), 1).unwrap();
+    let band_edge = |id: u32| {
+        (0..=240)
+            .map(|i| f64::from(i) * 0.01)
+            .find(|&y| {
+                let pose = fake_robotat::PlanarPose {
+                    x: 0.0,
+                    y,
+                    yaw: 0.0,
+                };
+                robotat.is_tracked(id, pose) == Some(false)
+            })
+            .unwrap_or_else(|| panic!("body {id} is tracked up to y = 2.4 m"))
+    };
+    let (low, high, plain) = (band_edge(1), band_edge(2), band_edge(3));
+    assert!(
+        low != high && plain != low,
+        "the dead band's edge moves with the marker height: {low} m (0.038), {high} m \
+         (0.069), {plain} m (0.06)"
+    );
+}

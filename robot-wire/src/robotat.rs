@@ -444,8 +444,10 @@ pub enum Framing {
 }
 
 /// Writes one reply: 7 numbers per body, in order, in the given framing;
-/// six decimals (µm, 1e-6 of a quaternion unit), trailing zeros trimmed, no
-/// `-0`, a non-finite value as 0.
+/// six decimals (µm, 1e-6 of a quaternion unit), trailing zeros trimmed, a
+/// non-finite value as 0. A negative zero is written `-0`, as the lab's server writes
+/// the never-tracked row `[0,-0,0,1,0,-0,0]` (SPEC §3a); a negative value that rounds to
+/// zero at six decimals is written `0` (its sign is rounded away with its digits).
 pub fn encode_pose_reply(
     framing: Framing,
     poses: &[[f64; 7]],
@@ -473,6 +475,9 @@ type NumberText = FixedText<330>;
 
 fn write_number(out: &mut impl fmt::Write, value: f64) -> fmt::Result {
     let value = if value.is_finite() { value } else { 0.0 };
+    if value == 0.0 && value.is_sign_negative() {
+        return out.write_str("-0");
+    }
     let mut text = NumberText::new();
     write!(text, "{value:.6}")?;
     let text = text.as_str().trim_end_matches('0').trim_end_matches('.');

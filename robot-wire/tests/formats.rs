@@ -103,13 +103,25 @@ fn replies_are_written_in_both_framings() {
     ];
     let mut array = String::new();
     encode_pose_reply(Framing::Array, &poses, &mut array).unwrap();
+    // a negative zero is `-0` (the lab's never-tracked row); -1e-7 rounds to `0`
     assert_eq!(
         array,
-        "[0.5,-0.25,0.04,0.965926,0,0,0.258819,0,0,2,0,1,0,0]"
+        "[0.5,-0.25,0.04,0.965926,0,-0,0.258819,0,0,2,0,1,0,0]"
     );
     let mut object = String::new();
     encode_pose_reply(Framing::Object, &poses[..1], &mut object).unwrap();
-    assert_eq!(object, r#"{"data":[0.5,-0.25,0.04,0.965926,0,0,0.258819]}"#);
+    assert_eq!(
+        object,
+        r#"{"data":[0.5,-0.25,0.04,0.965926,0,-0,0.258819]}"#
+    );
+    // the never-tracked row as SPEC §3a quotes it, byte for byte, and read back
+    let identity = [0.0, -0.0, 0.0, 1.0, 0.0, -0.0, 0.0];
+    let mut row = String::new();
+    encode_pose_reply(Framing::Array, &[identity], &mut row).unwrap();
+    assert_eq!(row, "[0,-0,0,1,0,-0,0]");
+    let (read, used) = parse_first_pose(row.as_bytes()).unwrap();
+    assert_eq!((read, used), (identity, row.len()));
+    assert!(read[1].is_sign_negative() && read[5].is_sign_negative());
     // Large values are written out in full and read back.
     let mut large = String::new();
     encode_pose_reply(Framing::Array, &[[1e30; 7]], &mut large).unwrap();

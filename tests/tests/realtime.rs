@@ -4,11 +4,15 @@
 //! about 2 s, with the trace and summary still written; the host-built
 //! ESP-IDF example app follows route 1 on the real clock too (mean ≤
 //! 0.10 m; the virtual clock is its default), its trace with the same record
-//! types as a virtual-clock run's. Real-time runs
+//! types as a virtual-clock run's. The fragile example app, which assumes one
+//! report per `uart_read_bytes`, never crashes on real-clock route runs without
+//! serial faults (the serial line's wire time keeps one report per read) and
+//! still crashes when reports are split. Real-time runs
 //! take turns so they don't skew each other's timing.
 
-use hil_runner::{exit_code, ClockKind, FirmwareTarget};
-use rig_tests::{out_dir, reference_firmware, scenario};
+use hil_runner::verdict::Verdict;
+use hil_runner::{exit_code, ClockKind, FirmwareTarget, Scenario, Summary};
+use rig_tests::{out_dir, reference_firmware, root, scenario};
 
 #[test]
 fn host_built_reference_firmware_completes_route1() {
@@ -187,4 +191,66 @@ fn remote_control_over_tcp_on_the_real_clock() {
         e.mean > 0.05 && e.mean < 0.4,
         "degraded but following: {e:?}"
     );
+}
+
+/// Clean real-clock runs of the fragile app in [`the_fragile_app_survives_the_real_clock_without_serial_faults`].
+const FRAGILE_CLEAN_RUNS: usize = 6;
+
+/// Each run's length (s of route run, the scenario's `duration`).
+const FRAGILE_RUN_S: f64 = 8.0;
+
+/// One real-clock run of the fragile example app on `fixtures/demos/search-route1.toml` (the
+/// field set-up it is written for), `FRAGILE_RUN_S` long, not judged on completing the route.
+fn fragile_real_clock_run(dir: &str, overrides: &[&str]) -> Summary {
+    let mut all = vec![
+        format!("duration={FRAGILE_RUN_S}"),
+        "assertions.completed=false".to_string(),
+    ];
+    all.extend(overrides.iter().map(|s| s.to_string()));
+    Scenario::load_with(root().join("fixtures/demos/search-route1.toml"), &all)
+        .unwrap()
+        .firmware(FirmwareTarget::Idf(
+            root().join("idf-host/examples/fragile-idf-app"),
+        ))
+        .clock(ClockKind::Real)
+        .out_dir(out_dir(dir))
+        .run()
+        .unwrap()
+}
+
+/// The fragile app reads one `uart_read_bytes` as one whole report and dereferences what
+/// cJSON_Parse returns: a read that holds a part of a report, or two, crashes it. On the rig
+/// before the serial line had its wire time, reports written back to back reached it in one
+/// read, and it crashed on the real clock with no fault injected (6 in 10 route runs). With
+/// the wire time (`robot.wire_timing`, on by default) a read holds one report:
+/// `FRAGILE_CLEAN_RUNS` runs of `FRAGILE_RUN_S` s never crash. Passing bounds the crash
+/// probability of one such run below 0.39 (0.61^6 < 0.05), a crash rate below one per 16 s
+/// of route run, at 95 % confidence (hil-runner/README.md gives the figure measured over
+/// 20 runs). The fault that `hil-runner search` shrinks it to, reports split across two
+/// writes, still crashes it on this clock: the test can fail.
+#[test]
+fn the_fragile_app_survives_the_real_clock_without_serial_faults() {
+    let app = root().join("idf-host/examples/fragile-idf-app");
+    idf_host::build(&app).unwrap_or_else(|e| panic!("{e}"));
+    let _turn = realtime_turn::take();
+    for run in 0..FRAGILE_CLEAN_RUNS {
+        let summary = fragile_real_clock_run(&format!("fragile-real-{run}"), &[]);
+        assert_eq!(summary.clock, "real");
+        let failure = summary.firmware_failure.clone().unwrap_or_default();
+        assert!(
+            summary.verdict != Verdict::Crashed && !failure.contains("SIGSEGV"),
+            "run {run} crashed: {failure}"
+        );
+        assert!(
+            summary.serial.reports > 40,
+            "run {run}: the app read reports for {FRAGILE_RUN_S} s: {summary:?}"
+        );
+    }
+    let split = fragile_real_clock_run(
+        "fragile-real-split",
+        &["faults.serial.split_probability=0.5"],
+    );
+    let failure = split.firmware_failure.clone().unwrap_or_default();
+    assert_eq!(split.verdict, Verdict::Crashed, "{failure}");
+    assert!(failure.contains("SIGSEGV"), "{failure}");
 }

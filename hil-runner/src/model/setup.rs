@@ -400,12 +400,23 @@ pub fn resolve_fleet(scenario: &Scenario, read: ReadText<'_>) -> Result<Vec<Flee
     // one mocap for the platform: every robot's rigid body
     let mut mocap = f.mocap.model.clone();
     if mocap.agents.is_empty() {
+        // each robot's rigid body at the marker height its own view gave it
+        // (`robots[i].marker_height_m`)
+        let default = AgentConfig::default();
         mocap.agents = robots
             .iter()
             .map(|r| AgentConfig {
                 id: r.agent,
                 marker_yaw_offset_rad: r.setup.firmware.marker_offset_rad,
-                ..AgentConfig::default()
+                marker_height_m: r
+                    .setup
+                    .robotat
+                    .mocap
+                    .agents
+                    .iter()
+                    .find(|a| a.id == r.agent)
+                    .map_or(default.marker_height_m, |a| a.marker_height_m),
+                ..default.clone()
             })
             .collect();
     }

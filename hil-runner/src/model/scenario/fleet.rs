@@ -35,6 +35,11 @@ pub struct RobotEntry {
     /// The marker set's yaw offset on this robot (the lab's differ per robot, SPEC §3a);
     /// default: the scenario's `firmware.marker_offset_rad`.
     pub marker_offset_rad: Option<f64>,
+    /// The height of the robot's markers above the floor, m: what the camera model sees them
+    /// at (dead zones, occlusion) and the z the Robotat reports. The lab's robots differ,
+    /// 0.038–0.069 m (SPEC §3a, "marker height, tilt"); default: fake-robotat's 0.06. Only
+    /// while the scenario leaves `[[mocap.agents]]` out (they give each body's height).
+    pub marker_height_m: Option<f64>,
     /// The robot's 32U4 (fake-3pi's keys), replacing `[robot]`.
     pub robot: Option<fake_3pi::Fake3piConfig>,
     /// Its serial faults (`[robots.faults.serial]`), replacing `[faults.serial]`.
@@ -147,6 +152,15 @@ impl ScenarioFile {
         if let Some(offset) = entry.marker_offset_rad {
             f.firmware.marker_offset_rad = offset;
         }
+        if let (Some(height), true) = (entry.marker_height_m, f.mocap.model.agents.is_empty()) {
+            // the robot's own rigid body, as the set-up would make it, at its own height
+            f.mocap.model.agents.push(fake_robotat::AgentConfig {
+                id: f.firmware.agent,
+                marker_yaw_offset_rad: f.firmware.marker_offset_rad,
+                marker_height_m: height,
+                ..fake_robotat::AgentConfig::default()
+            });
+        }
         f
     }
 }
@@ -164,6 +178,9 @@ const ROBOT_KEYS: &[RobotKey] = &[
     ("network.", "network.", |r| r.network.is_some()),
     ("firmware.marker_offset_rad", "marker_offset_rad", |r| {
         r.marker_offset_rad.is_some()
+    }),
+    ("mocap.agents[0].marker_height_m", "marker_height_m", |r| {
+        r.marker_height_m.is_some()
     }),
 ];
 
@@ -273,6 +290,15 @@ pub fn check_robots(f: &ScenarioFile) -> Vec<Problem> {
                 }
             }
         }
+        if r.marker_height_m.is_some() && !f.mocap.model.agents.is_empty() {
+            fail(
+                format!("{key}.marker_height_m"),
+                format!(
+                    "{key}.marker_height_m: the scenario's [[mocap.agents]] define the rigid \
+                     bodies; give the height there (marker_height_m)"
+                ),
+            );
+        }
         for p in check(&f.for_robot(i)) {
             if let Some(own) = own_key(r, &p.key) {
                 let named = format!("{key}.{own}");
@@ -324,6 +350,36 @@ mod tests {
         assert_eq!(b.robot.start.map(|s| s.x), Some(0.5));
         assert_eq!(b.faults.serial.delay_probability, 0.1);
         assert_eq!(a.faults.serial.delay_probability, 0.0);
+    }
+
+    #[test]
+    fn a_robots_marker_height_is_its_bodys_and_checked_under_its_name() {
+        let text = "route = \"route1\"\n[[robots]]\nname = \"low\"\nmarker_height_m = 0.038\n\
+                    [[robots]]\nname = \"plain\"\n";
+        let f = place(text, &[]).unwrap();
+        let low = f.for_robot(0);
+        let [body] = &low.mocap.model.agents[..] else {
+            panic!("one body: {:?}", low.mocap.model.agents)
+        };
+        assert_eq!((body.id, body.marker_height_m), (1, 0.038));
+        assert_eq!(body.marker_yaw_offset_rad, low.firmware.marker_offset_rad);
+        assert!(
+            f.for_robot(1).mocap.model.agents.is_empty(),
+            "the default set-up's"
+        );
+        let err = place(&text.replace("0.038", "4.0"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("robots[0].marker_height_m = 4: must be in [0, 3] m"),
+            "{err}"
+        );
+        let with_agents = format!("{text}[[mocap.agents]]\nid = 1\n[[mocap.agents]]\nid = 2\n");
+        let err = place(&with_agents, &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("robots[0].marker_height_m: the scenario's [[mocap.agents]]"),
+            "{err}"
+        );
     }
 
     #[test]

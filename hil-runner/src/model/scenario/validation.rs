@@ -37,6 +37,8 @@ pub mod limits {
     pub const BEACON_INTERVAL_MS: (f64, f64) = (10.0, 2000.0);
     /// An access point's DTIM period, beacons (APs offer 1–255; 1–10 are in use).
     pub const DTIM_PERIOD: u32 = 255;
+    /// The tilt fault's lean from the vertical, degrees (upside down at most).
+    pub const TILT_DEG: f64 = 180.0;
 }
 
 /// A value outside its range: the dotted key (`mocap.frame_rate_hz`,
@@ -171,6 +173,8 @@ pub fn check(f: &ScenarioFile) -> Vec<Problem> {
     c.millis("faults.robotat.jitter_ms", r.jitter_ms);
     c.probability("faults.robotat.drop_probability", r.drop_probability);
     c.probability("faults.robotat.reset_probability", r.reset_probability);
+    c.probability("faults.robotat.tilt_probability", r.tilt_probability);
+    c.positive("faults.robotat.tilt_deg", r.tilt_deg, limits::TILT_DEG, "°");
     for (i, s) in r.stalls.iter().enumerate() {
         let key = format!("faults.robotat.stalls[{i}]");
         let ok = s.start_s.is_finite()
@@ -577,6 +581,37 @@ mod tests {
             f.network.profile,
             Some(crate::model::link::Profile::Esp32NoSleep)
         );
+    }
+
+    #[test]
+    fn the_tilt_faults_keys_are_checked_at_both_ends() {
+        let route = "route = \"route1\"\n";
+        let f = place(
+            route,
+            &[
+                "faults.robotat.tilt_probability=1",
+                "faults.robotat.tilt_deg=180",
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            (f.faults.robotat.tilt_probability, f.faults.robotat.tilt_deg),
+            (1.0, 180.0)
+        );
+        for (set, message) in [
+            (
+                "faults.robotat.tilt_probability=1.01",
+                "[0, 1] (a probability)",
+            ),
+            ("faults.robotat.tilt_deg=0", "(0, 180]°"),
+            ("faults.robotat.tilt_deg=180.5", "(0, 180]°"),
+        ] {
+            let err = place(route, &[set]).unwrap_err().to_string();
+            assert!(
+                err.starts_with("--set ") && err.contains(message),
+                "{set}: {err}"
+            );
+        }
     }
 
     #[test]
