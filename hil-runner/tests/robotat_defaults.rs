@@ -157,8 +157,9 @@ fn each_fleet_robots_marker_height_reaches_the_camera_model() {
             .unwrap_or_else(|| panic!("body {id} is tracked up to y = 2.4 m"))
     };
     let (low, high, plain) = (band_edge(1), band_edge(2), band_edge(3));
+    // the top cameras lose higher markers sooner (measured: 1.97, 1.93, 1.92 m)
     assert!(
-        low != high && plain != low,
+        high < plain && plain < low,
         "the dead band's edge moves with the marker height: {low} m (0.038), {high} m \
          (0.069), {plain} m (0.06)"
     );

@@ -204,3 +204,54 @@ fn readme_library_example() {
         .unwrap();
     assert!(summary.passed(), "{}", summary.to_json());
 }
+
+/// The times (ms, the app's log stamps) of the example app's console lines that contain `text`.
+fn log_times(log: &str, text: &str) -> Vec<u64> {
+    log.lines()
+        .filter(|l| l.contains(text))
+        .filter_map(|l| l.split_once('(')?.1.split_once(')')?.0.parse().ok())
+        .collect()
+}
+
+/// The example app's console over the first 3 s of idf-route1 with `overrides`.
+fn first_seconds_log(dir: &str, overrides: &[&str]) -> String {
+    let dir = out_dir(dir);
+    let mut all = vec!["duration=3", "assertions.completed=false"];
+    all.extend_from_slice(overrides);
+    scenario("idf-route1", &all)
+        .firmware(example_app())
+        .out_dir(&dir)
+        .run()
+        .unwrap();
+    std::fs::read_to_string(dir.join("firmware.log")).unwrap()
+}
+
+/// Behind modem sleep the server's greeting (sent on accept) crosses the reply link late and
+/// can still be in flight at the example app's first drain. Its first recv then reads the
+/// greeting, one reply is lost as malformed, and the drain before the next request throws the
+/// late reply away, so every later request reads its own reply. The lab's clients have the
+/// same race (the MATLAB toolbox flushes before each request as the app does; SPEC §3a saw
+/// bursts of new connections fail, "possibly the greeting race"), and it costs one pose before
+/// the robot moves, so the app keeps it rather than wait for 52 bytes a server before 2026
+/// never sends. With the scenario's DTIM 1 the greeting is in before the first drain (none
+/// lost, seeds 1–12); with DTIM 3 (replies 102–307 ms late) it is not: exactly one malformed
+/// reply, within 0.5 s of connecting, and none without the greeting.
+#[test]
+fn under_modem_sleep_the_greeting_costs_the_app_at_most_its_first_reply() {
+    const MALFORMED: &str = "robotat: malformed reply";
+    let log = first_seconds_log("idf-greeting-dtim1", &[]);
+    assert_eq!(log_times(&log, MALFORMED), Vec::<u64>::new(), "{log}");
+    let log = first_seconds_log("idf-greeting-dtim3", &["network.dtim_period=3"]);
+    let connected = log_times(&log, "robotat: connected to");
+    let malformed = log_times(&log, MALFORMED);
+    assert_eq!((connected.len(), malformed.len()), (1, 1), "{log}");
+    assert!(
+        malformed[0] - connected[0] < 500,
+        "the greeting's reply is the first: {log}"
+    );
+    let log = first_seconds_log(
+        "idf-greeting-off-dtim3",
+        &["network.dtim_period=3", "mocap.greeting=false"],
+    );
+    assert_eq!(log_times(&log, MALFORMED), Vec::<u64>::new(), "{log}");
+}
