@@ -5,7 +5,7 @@
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::SocketAddr;
 use std::os::unix::process::CommandExt;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -195,15 +195,6 @@ fn idle_clients_time_out_and_polling_ones_do_not() {
 }
 
 /// The standalone server under `ulimit -n 64` with many idle sockets (issue 12's case).
-struct Standalone(Child);
-
-impl Drop for Standalone {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn a_good_client_is_served_while_idle_sockets_exhaust_the_descriptors() {
     let _turn = realtime_turn::take();
@@ -231,15 +222,15 @@ fn a_good_client_is_served_while_idle_sockets_exhaust_the_descriptors() {
             Ok(())
         });
     }
-    let mut child = Standalone(cmd.spawn().expect("starting fake-robotat"));
-    let mut stderr = child.0.stderr.take().unwrap();
+    let mut child = test_support::ChildGuard::spawn(&mut cmd).expect("starting fake-robotat");
+    let mut stderr = child.stderr.take().unwrap();
     let log = std::thread::spawn(move || {
         let mut text = String::new();
         let _ = stderr.read_to_string(&mut text);
         text
     });
     let mut line = String::new();
-    BufReader::new(child.0.stdout.take().unwrap())
+    BufReader::new(child.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
     let address: SocketAddr = line
@@ -258,10 +249,7 @@ fn a_good_client_is_served_while_idle_sockets_exhaust_the_descriptors() {
     let (pose, tries) =
         served_by(address, Duration::from_secs(6)).expect("a good client is served");
     assert_eq!(pose.len(), 7);
-    assert!(
-        child.0.try_wait().unwrap().is_none(),
-        "the server still runs"
-    );
+    assert!(child.try_wait().unwrap().is_none(), "the server still runs");
     // And again, at once (the served client's descriptor is free again): one try, no retries.
     assert!(
         ask(address, Duration::from_secs(2)).is_some(),

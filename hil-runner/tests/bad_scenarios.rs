@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use hil_runner::scenario::limits;
 use hil_runner::{Scenario, ScenarioError};
 
 mod common;
@@ -287,9 +288,8 @@ fn the_issues_cases_exit_2_with_a_place() {
     }
 }
 
-/// The step tried beyond each bound of a README range row (`hil-runner/README.md`, the ranges
-/// table), per key: a README row of one key with a range is tried here, and a row without a
-/// step fails the test below, so the table and the checks cannot drift apart.
+/// The step tried beyond each bound of a documented range (`limits::RANGES`), per key: a
+/// range without a step fails the test below.
 const RANGE_STEPS: &[(&str, f64)] = &[
     ("duration", 0.01),
     ("speed", 0.0001),
@@ -300,17 +300,9 @@ const RANGE_STEPS: &[(&str, f64)] = &[
     ("bench.console_baud", 1.0),
 ];
 
-/// A README range: its bounds and whether each is included.
-#[derive(Debug)]
-struct Range {
-    lo: f64,
-    lo_in: bool,
-    hi: f64,
-    hi_in: bool,
-}
-
-/// The ranges table's rows of one key with a range, `(key, range)`: `| \`speed\` | [0.01, 2.0] m/s … |`.
-fn readme_ranges() -> Vec<(String, Range)> {
+/// The README's ranges table's rows of one key with a numeric range, as the table reads:
+/// `(key, "[0.01, 2.0]", "m/s")` from `| \`speed\` | [0.01, 2.0] m/s (…) |`.
+fn readme_ranges() -> Vec<(String, String, String)> {
     let readme = std::fs::read_to_string(root().join("hil-runner/README.md")).unwrap();
     let table = readme
         .split("| keys | range |")
@@ -327,60 +319,85 @@ fn readme_ranges() -> Vec<(String, Range)> {
         else {
             continue;
         };
-        let Some(open) = range.chars().next().filter(|c| *c == '[' || *c == '(') else {
+        if !range.starts_with(['[', '(']) {
             continue;
-        };
-        let close_at = range.find([']', ')']).unwrap();
-        let (lo, hi) = range[1..close_at].split_once(',').unwrap();
-        let number = |s: &str| s.trim().parse::<f64>().unwrap_or_else(|_| panic!("{line}"));
-        rows.push((
-            key.to_string(),
-            Range {
-                lo: number(lo),
-                lo_in: open == '[',
-                hi: number(hi),
-                hi_in: range[close_at..].starts_with(']'),
-            },
-        ));
+        }
+        let close_at = range.find([']', ')']).unwrap() + 1;
+        let unit = range[close_at..]
+            .split(['(', ';'])
+            .next()
+            .unwrap()
+            .trim()
+            .to_string();
+        rows.push((key.to_string(), range[..close_at].to_string(), unit));
     }
     rows
 }
 
-/// Every row of the README's ranges table with one key, at both sides of both bounds: the
-/// value at (or just inside) a bound is accepted, the one just outside is refused with a
-/// message naming the key and the README's range.
+/// The README's ranges table states exactly the ranges the checks use (`limits::RANGES`):
+/// every row of one key is a range of the table, with the same bounds and unit, and every
+/// range of the table is a row.
+#[test]
+fn the_readme_ranges_table_is_the_checks_table() {
+    let readme = readme_ranges();
+    let number = |s: &str| s.trim().parse::<f64>().unwrap_or_else(|_| panic!("{s}"));
+    for (key, stated, unit) in &readme {
+        let range = limits::RANGES
+            .iter()
+            .find(|r| r.key == key)
+            .unwrap_or_else(|| panic!("README row `{key}` {stated} is not in limits::RANGES"));
+        let (lo, hi) = stated[1..stated.len() - 1].split_once(',').unwrap();
+        assert_eq!(
+            (
+                stated.starts_with('['),
+                number(lo),
+                number(hi),
+                stated.ends_with(']'),
+                unit.as_str()
+            ),
+            (
+                range.lo_in,
+                range.lo,
+                range.hi,
+                range.hi_in,
+                range.unit.trim()
+            ),
+            "README row `{key}` {stated} {unit} against {range:?}"
+        );
+    }
+    for range in limits::RANGES {
+        assert!(
+            readme.iter().any(|(key, ..)| key == range.key),
+            "{range:?} has no row in the README's ranges table"
+        );
+    }
+}
+
+/// Every documented range (`limits::RANGES`, the README's table) at both sides of both
+/// bounds: the value at (or just inside) a bound is accepted, the one just outside is
+/// refused with a message naming the key and the range.
 #[test]
 fn every_readme_range_holds_at_both_sides_of_each_bound() {
     let dir = scratch("ranges");
     let path = dir.join("ranges.toml");
     std::fs::write(&path, "route = \"route1\"\n").unwrap();
-    let rows = readme_ranges();
-    assert!(rows.len() >= RANGE_STEPS.len(), "{rows:?}");
-    for (key, range) in &rows {
+    assert_eq!(limits::RANGES.len(), RANGE_STEPS.len());
+    for range in limits::RANGES {
+        let key = range.key;
         let step = RANGE_STEPS
             .iter()
-            .find(|(k, _)| k == key)
-            .unwrap_or_else(|| panic!("README range row `{key}` has no step in RANGE_STEPS"))
+            .find(|(k, _)| *k == key)
+            .unwrap_or_else(|| panic!("range `{key}` has no step in RANGE_STEPS"))
             .1;
-        let lo_inside = if range.lo_in {
-            range.lo
+        let (lo_inside, lo_outside) = if range.lo_in {
+            (range.lo, range.lo - step)
         } else {
-            range.lo + step
+            (range.lo + step, range.lo)
         };
-        let lo_outside = if range.lo_in {
-            range.lo - step
+        let (hi_inside, hi_outside) = if range.hi_in {
+            (range.hi, range.hi + step)
         } else {
-            range.lo
-        };
-        let hi_inside = if range.hi_in {
-            range.hi
-        } else {
-            range.hi - step
-        };
-        let hi_outside = if range.hi_in {
-            range.hi + step
-        } else {
-            range.hi
+            (range.hi - step, range.hi)
         };
         for v in [lo_inside, hi_inside] {
             let set = format!("{key}={v}");
@@ -397,17 +414,11 @@ fn every_readme_range_holds_at_both_sides_of_each_bound() {
                     message,
                 }) => {
                     assert_eq!(assignment, set);
-                    assert!(message.contains(key.as_str()), "{set}: {message}");
-                    let stated = format!(
-                        "{}{}, {}{}",
-                        if range.lo_in { '[' } else { '(' },
-                        range.lo,
-                        range.hi,
-                        if range.hi_in { ']' } else { ')' },
-                    );
+                    assert!(message.contains(key), "{set}: {message}");
+                    let stated = format!("must be in {}{}", range.stated(), range.unit);
                     assert!(
-                        message.contains(&format!("must be in {stated}")),
-                        "{set}: {message:?} does not state the README's range {stated}"
+                        message.contains(&stated),
+                        "{set}: {message:?} does not state the range {stated:?}"
                     );
                 }
                 Err(other) => panic!("{set}: not placed at its --set: {other}"),

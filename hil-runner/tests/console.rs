@@ -4,6 +4,7 @@
 
 use std::io::Write;
 use std::os::fd::AsRawFd;
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -80,14 +81,37 @@ fn bad_console_tables_name_file_line_and_column() {
 #[test]
 fn process_lines_carry_the_wall_time_they_were_read_at() {
     let _turn = realtime_turn::take();
+    // The script prints "ready" only once the test writes its fifo, after the test has read
+    // "boot": when that write happened is measured, not assumed.
+    let dir = test_support::temp_dir("console-fifo");
+    let fifo = dir.path().join("go");
+    nix::unistd::mkfifo(&fifo, nix::sys::stat::Mode::S_IRWXU).unwrap();
     let start = Instant::now();
     let mut p = FirmwareProcess::spawn_timed(
-        "sh -c 'echo boot; sleep 0.3; echo ready; echo oops >&2'",
+        &format!(
+            "sh -c 'echo boot; read go < {}; echo ready; echo oops >&2'",
+            fifo.display()
+        ),
         &[],
         None,
         LineClock::Wall(start),
     )
     .unwrap();
+    test_support::wait_until(Duration::from_secs(5), || p.console_lines().len() == 1)
+        .expect("boot read");
+    // opening a fifo without blocking succeeds once its reader is there
+    let mut go = None;
+    test_support::wait_until(Duration::from_secs(5), || {
+        go = std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(&fifo)
+            .ok();
+        go.is_some()
+    })
+    .expect("the script opens its fifo");
+    let written = start.elapsed().as_secs_f64();
+    go.unwrap().write_all(b"go\n").unwrap();
     assert!(
         p.wait_exit(Duration::from_secs(5)).is_some(),
         "the script ends"
@@ -99,10 +123,17 @@ fn process_lines_carry_the_wall_time_they_were_read_at() {
     assert_eq!(texts[0], "boot");
     let boot = lines[0].t;
     let ready = lines.iter().find(|l| l.text == "ready").unwrap().t;
-    assert!(boot < 0.25, "boot read at {boot}");
     assert!(
-        (0.28..1.5).contains(&(ready - boot)),
-        "ready {ready} s, boot {boot} s"
+        boot <= written,
+        "boot read at {boot} s, the fifo written at {written} s"
+    );
+    assert!(
+        ready >= written,
+        "ready read at {ready} s, before the fifo was written at {written} s"
+    );
+    assert!(
+        ready - written < 2.0,
+        "ready read at {ready} s, the fifo written at {written} s"
     );
 }
 

@@ -14,9 +14,10 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
+use test_support::ChildGuard;
 
 mod common;
-use common::browser::{browser_available, lines_of, wait_line, Browser, Process};
+use common::browser::{browser_available, lines_of, wait_line, Browser};
 use common::{root, scratch};
 
 /// One browser at a time: two cores, and the real-clock run keeps time.
@@ -89,25 +90,25 @@ fn a_live_real_clock_run_moves_the_robot_and_ends_with_its_verdict() {
     let _turn = realtime_turn::take();
     let browser = Browser::start("live");
     let out = scratch("view-live");
-    let mut child = hil_runner()
-        .args([
-            "run",
-            "fixtures/scenarios/route1.toml",
-            "--clock",
-            "real",
-            "--set",
-            "duration=6",
-            "--view",
-            "127.0.0.1:0",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lines = lines_of(&mut child);
-    let mut run = Process(child);
+    let mut run = ChildGuard::spawn(
+        hil_runner()
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--clock",
+                "real",
+                "--set",
+                "duration=6",
+                "--view",
+                "127.0.0.1:0",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap();
+    let lines = lines_of(&mut run);
     let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
     let url = ready.trim_start_matches("view on ").to_string();
     assert!(
@@ -158,7 +159,7 @@ fn a_live_real_clock_run_moves_the_robot_and_ends_with_its_verdict() {
     let status = {
         let start = Instant::now();
         loop {
-            if let Some(s) = run.0.try_wait().unwrap() {
+            if let Some(s) = run.try_wait().unwrap() {
                 break s;
             }
             assert!(
@@ -195,15 +196,15 @@ fn a_recorded_run_replays_and_seeks() {
         .collect();
     let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
     let browser = Browser::start("replay");
-    let mut child = hil_runner()
-        .args(["view"])
-        .arg(&dir)
-        .args(["--bind", "127.0.0.1:0"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lines = lines_of(&mut child);
-    let mut view = Process(child);
+    let mut view = ChildGuard::spawn(
+        hil_runner()
+            .args(["view"])
+            .arg(&dir)
+            .args(["--bind", "127.0.0.1:0"])
+            .stdout(Stdio::piped()),
+    )
+    .unwrap();
+    let lines = lines_of(&mut view);
     let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
     browser.open(ready.trim_start_matches("view on "));
     let frames = browser.wait_for(
@@ -277,10 +278,10 @@ fn a_recorded_run_replays_and_seeks() {
         Duration::from_secs(5),
     );
     // it stops on SIGTERM, exit 0
-    unsafe { libc::kill(view.0.id() as i32, libc::SIGTERM) };
+    unsafe { libc::kill(view.pid(), libc::SIGTERM) };
     let start = Instant::now();
     let status = loop {
-        if let Some(s) = view.0.try_wait().unwrap() {
+        if let Some(s) = view.try_wait().unwrap() {
             break s;
         }
         assert!(
@@ -375,24 +376,24 @@ fn a_virtual_run_is_paced_for_the_view_and_browsers_that_never_read_or_leave_do_
     use std::io::Write;
     let out = scratch("view-paced");
     let started = Instant::now();
-    let mut child = hil_runner()
-        .args([
-            "run",
-            "fixtures/scenarios/route1.toml",
-            "--view",
-            "127.0.0.1:0",
-            "--view-speed",
-            "4",
-            "-q",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lines = lines_of(&mut child);
-    let mut run = Process(child);
+    let mut run = ChildGuard::spawn(
+        hil_runner()
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--view",
+                "127.0.0.1:0",
+                "--view-speed",
+                "4",
+                "-q",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap();
+    let lines = lines_of(&mut run);
     let addr = view_address(&lines);
     let request = format!("GET /api/events HTTP/1.1\r\nHost: {addr}\r\n\r\n");
     // one that never reads a byte, one that leaves at once, one that leaves half way
@@ -412,7 +413,7 @@ fn a_virtual_run_is_paced_for_the_view_and_browsers_that_never_read_or_leave_do_
     assert!(head.contains("text/event-stream"), "{head}");
     drop(half);
     let status = loop {
-        if let Some(s) = run.0.try_wait().unwrap() {
+        if let Some(s) = run.try_wait().unwrap() {
             break s;
         }
         assert!(
@@ -435,7 +436,7 @@ fn a_virtual_run_is_paced_for_the_view_and_browsers_that_never_read_or_leave_do_
     );
     assert!(wall < sim / 4.0 + 3.0, "not slowed: {sim} s in {wall} s");
     let mut stderr = String::new();
-    std::io::Read::read_to_string(run.0.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    std::io::Read::read_to_string(run.stderr.as_mut().unwrap(), &mut stderr).unwrap();
     assert!(stderr.contains("browser(s) connected"), "{stderr}");
 }
 
@@ -491,26 +492,26 @@ fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
     // remote control on the real clock runs the sockets-and-processes loop (realtime.rs),
     // the one exec: and bench runs go through
     let out = scratch("view-realtime");
-    let mut child = hil_runner()
-        .args([
-            "run",
-            "fixtures/scenarios/remote-route1.toml",
-            "--clock",
-            "real",
-            "--set",
-            "duration=2",
-            "--view",
-            "127.0.0.1:0",
-            "-q",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let lines = lines_of(&mut child);
-    let mut run = Process(child);
+    let mut run = ChildGuard::spawn(
+        hil_runner()
+            .args([
+                "run",
+                "fixtures/scenarios/remote-route1.toml",
+                "--clock",
+                "real",
+                "--set",
+                "duration=2",
+                "--view",
+                "127.0.0.1:0",
+                "-q",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null()),
+    )
+    .unwrap();
+    let lines = lines_of(&mut run);
     let addr = view_address(&lines);
     let mut sse = std::net::TcpStream::connect(&addr).unwrap();
     sse.write_all(format!("GET /api/events HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes())
@@ -551,7 +552,7 @@ fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
         frames.iter().any(|f| f["mocap"] == "tracked"),
         "the mocap state is in the frames"
     );
-    let status = run.0.wait().unwrap();
+    let status = run.wait().unwrap();
     assert!(matches!(status.code(), Some(0 | 1)), "{status:?}");
 }
 
@@ -560,18 +561,18 @@ fn the_real_time_loop_feeds_the_view_at_least_10_frames_a_second() {
 fn replay_in_browser(
     dir: &Path,
     name: &str,
-) -> (std::sync::MutexGuard<'static, ()>, Browser, Process) {
+) -> (std::sync::MutexGuard<'static, ()>, Browser, ChildGuard) {
     let one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
     let browser = Browser::start(name);
-    let mut child = hil_runner()
-        .args(["view"])
-        .arg(dir)
-        .args(["--bind", "127.0.0.1:0"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lines = lines_of(&mut child);
-    let view = Process(child);
+    let mut view = ChildGuard::spawn(
+        hil_runner()
+            .args(["view"])
+            .arg(dir)
+            .args(["--bind", "127.0.0.1:0"])
+            .stdout(Stdio::piped()),
+    )
+    .unwrap();
+    let lines = lines_of(&mut view);
     let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
     browser.open(ready.trim_start_matches("view on "));
     (one, browser, view)

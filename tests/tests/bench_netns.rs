@@ -13,12 +13,13 @@ use std::fs::File;
 use std::io::{Read, Write};
 use std::os::fd::{AsRawFd, OwnedFd};
 use std::path::Path;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use hil_runner::summary::Summary;
 use hil_runner::verdict::Verdict;
 use rig_tests::{binaries, out_dir, root};
+use test_support::ChildGuard;
 
 /// The lab server's and the monitor PC's addresses, on the rig's side of the pair.
 const RIG_ADDRESSES: [&str; 2] = ["192.168.50.200/24", "192.168.50.116/24"];
@@ -322,12 +323,13 @@ struct Unavailable(String);
 
 /// Two network namespaces joined by a veth pair, `rig` with the lab server's and the monitor's
 /// addresses, `esp32` with the ESP32's; loopback up in both. Dropped: the processes started in
-/// them are killed and the namespaces (and the pair with them) deleted.
+/// them are ended with their process groups and reaped ([`ChildGuard`]), then the namespaces
+/// (and the pair with them) deleted.
 struct Lab {
     rig: String,
     esp32: String,
     made: Vec<String>,
-    processes: Vec<Child>,
+    processes: Vec<ChildGuard>,
 }
 
 impl Lab {
@@ -380,7 +382,7 @@ impl Lab {
 
     /// Starts `program` in namespace `ns` from the repository root, its output to `log`;
     /// `configure` adds the arguments and environment. `ip netns exec` execs the program: the
-    /// process is the program itself.
+    /// process is the program itself, the leader of its own process group.
     fn exec(
         &mut self,
         ns: &str,
@@ -398,7 +400,7 @@ impl Lab {
             .stderr(log);
         configure(&mut cmd);
         self.processes
-            .push(cmd.spawn().expect("running ip netns exec"));
+            .push(ChildGuard::spawn(&mut cmd).expect("running ip netns exec"));
         Process(self.processes.len() - 1)
     }
 
@@ -440,10 +442,8 @@ impl Lab {
 
 impl Drop for Lab {
     fn drop(&mut self) {
-        for child in &mut self.processes {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
+        // each guard ends its process's group and reaps it, before the namespaces go
+        self.processes.clear();
         for ns in &self.made {
             if let Err(e) = ip(&["netns", "del", ns]) {
                 eprintln!("bench_netns: {e}");

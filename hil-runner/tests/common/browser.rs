@@ -5,13 +5,13 @@
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
+use test_support::{ChildGuard, TempDir};
 
 use base64::Engine;
 use serde_json::{json, Value};
-
-use super::scratch;
 
 pub const CHROMIUM: &str = "/usr/bin/chromium";
 pub const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
@@ -43,16 +43,6 @@ pub fn free_port() -> u16 {
         .local_addr()
         .unwrap()
         .port()
-}
-
-/// A child killed (by its own pid) when dropped.
-pub struct Process(pub Child);
-
-impl Drop for Process {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }
 
 /// The lines a child prints on stdout, as they come.
@@ -87,24 +77,27 @@ pub fn wait_line(rx: &Receiver<String>, prefix: &str, limit: Duration) -> String
 pub struct Browser {
     base: String,
     session: String,
-    _driver: Process,
-    _profile: PathBuf,
+    /// Dropped after the session is deleted ([`Drop`]), before the profile is removed.
+    _driver: ChildGuard,
+    _profile: TempDir,
 }
 
 impl Browser {
     pub fn start(name: &str) -> Browser {
         let port = free_port();
-        let mut driver = Command::new(CHROMEDRIVER)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("starting chromedriver");
+        // chromedriver and the chromium it starts share its process group: the guard ends
+        // them all, also when a test fails before the session is deleted
+        let mut driver = ChildGuard::spawn(
+            Command::new(CHROMEDRIVER)
+                .arg(format!("--port={port}"))
+                .stdout(Stdio::piped())
+                .stderr(Stdio::null()),
+        )
+        .expect("starting chromedriver");
         let lines = lines_of(&mut driver);
-        let driver = Process(driver);
         wait_line(&lines, "ChromeDriver was started", Duration::from_secs(10));
         let base = format!("http://127.0.0.1:{port}");
-        let profile = scratch(&format!("chromium-profile-{name}"));
+        let profile = test_support::temp_dir(&format!("chromium-profile-{name}"));
         let args = [
             "--headless",
             "--no-sandbox",
@@ -119,7 +112,7 @@ impl Browser {
         ]
         .iter()
         .map(|s| s.to_string())
-        .chain([format!("--user-data-dir={}", profile.display())])
+        .chain([format!("--user-data-dir={}", profile.path().display())])
         .collect::<Vec<_>>();
         let caps = json!({"capabilities": {"alwaysMatch": {
             "browserName": "chrome",

@@ -15,8 +15,6 @@ use super::{Control, ScenarioFile};
 pub mod limits {
     /// Longest run, s (a day).
     pub const DURATION_S: f64 = 86_400.0;
-    /// Route speed, m/s: the 3pi+'s top speed is about 1.5 m/s.
-    pub const SPEED: (f64, f64) = (0.01, 2.0);
     /// Coordinates (robot start, route points, goals, dead zones) lie in
     /// |x| ≤ 3.9 m, |y| ≤ 4.4 m: the 3.8 × 4.8 m platform with 2 m around it.
     pub const BOX_HALF_X: f64 = 3.9;
@@ -31,12 +29,124 @@ pub mod limits {
     pub const ROBOT_SIZE_M: f64 = 1.0;
     /// Assertion limits and completion radius, m.
     pub const DISTANCE_M: f64 = 100.0;
-    /// Mocap frame rate, Hz (PrimeX 41: 250 at most).
-    pub const FRAME_RATE_HZ: f64 = 250.0;
-    /// An access point's beacon interval, ms (802.11 allows 1–65535 TU; APs offer 20–1000 TU).
-    pub const BEACON_INTERVAL_MS: (f64, f64) = (10.0, 2000.0);
     /// An access point's DTIM period, beacons (APs offer 1–255; 1–10 are in use).
     pub const DTIM_PERIOD: u32 = 255;
+
+    /// The documented range of one key (a row of the README's ranges table): its bounds,
+    /// whether each is included, and its unit as the refusal states it (` m/s`).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct ValueRange {
+        pub key: &'static str,
+        pub lo: f64,
+        pub lo_in: bool,
+        pub hi: f64,
+        pub hi_in: bool,
+        pub unit: &'static str,
+    }
+
+    impl ValueRange {
+        /// Whether `v` is finite and inside.
+        pub fn holds(&self, v: f64) -> bool {
+            let above = if self.lo_in {
+                v >= self.lo
+            } else {
+                v > self.lo
+            };
+            let below = if self.hi_in {
+                v <= self.hi
+            } else {
+                v < self.hi
+            };
+            v.is_finite() && above && below
+        }
+
+        /// The range as the refusal and the README write it: `[0.01, 2]`, `(0, 86400]`.
+        pub fn stated(&self) -> String {
+            format!(
+                "{}{}, {}{}",
+                if self.lo_in { '[' } else { '(' },
+                self.lo,
+                self.hi,
+                if self.hi_in { ']' } else { ')' }
+            )
+        }
+    }
+
+    /// `duration`, s: (0, a day].
+    pub const DURATION: ValueRange = ValueRange {
+        key: "duration",
+        lo: 0.0,
+        lo_in: false,
+        hi: DURATION_S,
+        hi_in: true,
+        unit: " s",
+    };
+    /// `speed` (and `feed_speed`), m/s: the 3pi+'s top speed is about 1.5 m/s.
+    pub const SPEED: ValueRange = ValueRange {
+        key: "speed",
+        lo: 0.01,
+        lo_in: true,
+        hi: 2.0,
+        hi_in: true,
+        unit: " m/s",
+    };
+    /// `mocap.frame_rate_hz` (PrimeX 41: 250 at most).
+    pub const FRAME_RATE_HZ: ValueRange = ValueRange {
+        key: "mocap.frame_rate_hz",
+        lo: 0.0,
+        lo_in: false,
+        hi: 250.0,
+        hi_in: true,
+        unit: " Hz",
+    };
+    /// `firmware.stale_pose_stop_m` (0: no safety stop).
+    pub const STALE_POSE_STOP_M: ValueRange = ValueRange {
+        key: "firmware.stale_pose_stop_m",
+        lo: 0.0,
+        lo_in: true,
+        hi: 10.0,
+        hi_in: true,
+        unit: " m",
+    };
+    /// `bench.wait_s`: at most an hour.
+    pub const BENCH_WAIT_S: ValueRange = ValueRange {
+        key: "bench.wait_s",
+        lo: 0.0,
+        lo_in: false,
+        hi: 3600.0,
+        hi_in: true,
+        unit: " s",
+    };
+    /// `network.beacon_interval_ms` (802.11 allows 1–65535 TU; APs offer 20–1000 TU).
+    pub const BEACON_INTERVAL_MS: ValueRange = ValueRange {
+        key: "network.beacon_interval_ms",
+        lo: 10.0,
+        lo_in: true,
+        hi: 2000.0,
+        hi_in: true,
+        unit: " ms",
+    };
+    /// `bench.console_baud`, the bench's USB console (a whole number).
+    pub const CONSOLE_BAUD: ValueRange = ValueRange {
+        key: "bench.console_baud",
+        lo: 300.0,
+        lo_in: true,
+        hi: 4_000_000.0,
+        hi_in: true,
+        unit: "",
+    };
+
+    /// The README's ranges table's rows of one key, as the checks use them: the README
+    /// and the tests read this table (`tests/bad_scenarios.rs`).
+    pub const RANGES: &[ValueRange] = &[
+        DURATION,
+        SPEED,
+        FRAME_RATE_HZ,
+        STALE_POSE_STOP_M,
+        BENCH_WAIT_S,
+        BEACON_INTERVAL_MS,
+        CONSOLE_BAUD,
+    ];
 }
 
 /// A value outside its range: the dotted key (`mocap.frame_rate_hz`,
@@ -88,6 +198,26 @@ impl Checker {
                 format!("{key} = {}: must be in (0, {hi}]{unit}", num(v)),
             );
         }
+    }
+
+    /// `v` in the documented `range`, refused under `key` (the range's own key, or one that
+    /// shares it: `feed_speed`), `shown` as the reader wrote it.
+    fn range(&mut self, key: &str, range: &limits::ValueRange, v: f64, shown: String) {
+        if !range.holds(v) {
+            self.fail(
+                key,
+                format!(
+                    "{key} = {shown}: must be in {}{}",
+                    range.stated(),
+                    range.unit
+                ),
+            );
+        }
+    }
+
+    /// `v` in the documented `range` under its own key.
+    fn in_range(&mut self, range: &limits::ValueRange, v: f64) {
+        self.range(range.key, range, v, num(v));
     }
 
     fn probability(&mut self, key: &str, v: f64) {
@@ -151,11 +281,10 @@ fn outside_box() -> String {
 /// route's points are checked once the route is loaded ([`check_route`]).
 pub fn check(f: &ScenarioFile) -> Vec<Problem> {
     let mut c = Checker::default();
-    c.positive("duration", f.duration, limits::DURATION_S, " s");
-    let (lo, hi) = limits::SPEED;
-    c.within("speed", f.speed, lo, hi, " m/s");
+    c.in_range(&limits::DURATION, f.duration);
+    c.in_range(&limits::SPEED, f.speed);
     if let Some(feed) = f.feed_speed {
-        c.within("feed_speed", feed, lo, hi, " m/s");
+        c.range("feed_speed", &limits::SPEED, feed, num(feed));
     }
     if let Some(s) = f.robot.start {
         c.point("robot.start", s.x, s.y);
@@ -200,16 +329,14 @@ pub fn check(f: &ScenarioFile) -> Vec<Problem> {
     check_pid(&mut c, "remote.pid", &rm.pid);
     check_geometry(&mut c, "remote.geometry", &rm.geometry);
     c.positive("remote.clamp_rpm", rm.clamp_rpm, limits::RPM, " rpm");
-    c.positive("bench.wait_s", f.bench.wait_s, 3600.0, " s");
-    if !(300..=4_000_000).contains(&f.bench.console_baud) {
-        c.fail(
-            "bench.console_baud",
-            format!(
-                "bench.console_baud = {}: must be in [300, 4000000]",
-                f.bench.console_baud
-            ),
-        );
-    }
+    c.in_range(&limits::BENCH_WAIT_S, f.bench.wait_s);
+    let baud = f.bench.console_baud;
+    c.range(
+        limits::CONSOLE_BAUD.key,
+        &limits::CONSOLE_BAUD,
+        baud as f64,
+        baud.to_string(),
+    );
     for (key, message) in crate::model::console::problems(&f.expect, &f.fail_on, limits::DURATION_S)
     {
         c.fail(&key, message);
@@ -263,14 +390,7 @@ pub fn check(f: &ScenarioFile) -> Vec<Problem> {
 /// applies (the onboard firmware's links).
 fn check_network(c: &mut Checker, f: &ScenarioFile) {
     let n = &f.network;
-    let (lo, hi) = limits::BEACON_INTERVAL_MS;
-    c.within(
-        "network.beacon_interval_ms",
-        n.beacon_interval_ms,
-        lo,
-        hi,
-        " ms",
-    );
+    c.in_range(&limits::BEACON_INTERVAL_MS, n.beacon_interval_ms);
     if !(1..=limits::DTIM_PERIOD).contains(&n.dtim_period) {
         c.fail(
             "network.dtim_period",
@@ -370,13 +490,7 @@ fn check_firmware(c: &mut Checker, fw: &FirmwareConfig) {
         );
     }
     c.millis("firmware.robotat_retry_ms", fw.robotat_retry_ms as f64);
-    c.within(
-        "firmware.stale_pose_stop_m",
-        fw.stale_pose_stop_m,
-        0.0,
-        10.0,
-        " m",
-    );
+    c.in_range(&limits::STALE_POSE_STOP_M, fw.stale_pose_stop_m);
     let e = &fw.ekf;
     for (key, v) in [
         ("firmware.ekf.sigma_drho", e.sigma_drho),
@@ -435,12 +549,7 @@ fn check_geometry(c: &mut Checker, section: &str, g: &Geometry) {
 }
 
 fn check_mocap(c: &mut Checker, m: &MocapConfig) {
-    c.positive(
-        "mocap.frame_rate_hz",
-        m.frame_rate_hz,
-        limits::FRAME_RATE_HZ,
-        " Hz",
-    );
+    c.in_range(&limits::FRAME_RATE_HZ, m.frame_rate_hz);
     c.within(
         "mocap.noise.position_sigma_mm",
         m.noise.position_sigma_mm,
