@@ -362,6 +362,24 @@ fn one_agent_reply_stays_well_under_256_bytes_in_both_framings() {
                 bytes.len(),
                 String::from_utf8_lossy(&bytes)
             );
+            // README (Protocol): six decimals with trailing zeros trimmed, no `-0`
+            let text = String::from_utf8_lossy(&bytes);
+            let numbers = text
+                .trim_start_matches("{\"data\":")
+                .trim_start_matches('[')
+                .trim_end_matches('}')
+                .trim_end_matches(']');
+            assert_eq!(numbers.split(',').count(), 7, "7 numbers per id: {text}");
+            for number in numbers.split(',') {
+                let decimals = number.split_once('.').map_or("", |(_, d)| d);
+                assert!(
+                    decimals.len() <= 6 && !decimals.ends_with('0') && number != "-0",
+                    "{framing:?}: {number:?} is not six decimals, trimmed: {text}"
+                );
+                number
+                    .parse::<f64>()
+                    .unwrap_or_else(|_| panic!("{number:?} in {text}"));
+            }
         }
     }
 }

@@ -89,11 +89,22 @@ impl Running {
 
 /// Asks for `id` `rounds` times, one request at a time; returns the slowest reply time.
 async fn well_behaved(address: SocketAddr, id: u32, rounds: usize) -> Duration {
+    well_behaved_from(address, id, rounds, None).await
+}
+
+/// [`well_behaved`], waiting at `first_reply` (when given) once its first reply came: the
+/// troublemakers start while it is mid-way.
+async fn well_behaved_from(
+    address: SocketAddr,
+    id: u32,
+    rounds: usize,
+    first_reply: Option<Arc<tokio::sync::Barrier>>,
+) -> Duration {
     let mut stream = TcpStream::connect(address).await.unwrap();
     let request = format!("{{\"dst\": 1, \"cmd\": 1, \"pld\": {id}}}");
     let mut buf = [0u8; 256];
     let mut slowest = Duration::ZERO;
-    for _ in 0..rounds {
+    for round in 0..rounds {
         let sent = Instant::now();
         stream.write_all(request.as_bytes()).await.unwrap();
         let n = timeout(LIMIT, stream.read(&mut buf))
@@ -104,6 +115,11 @@ async fn well_behaved(address: SocketAddr, id: u32, rounds: usize) -> Duration {
         let pose: Vec<f64> = serde_json::from_slice(&buf[..n]).expect("one whole reply per read");
         assert_eq!(pose.len(), 7);
         assert!((pose[0] - 0.01 * id as f64).abs() < 0.001);
+        if let Some(barrier) = &first_reply {
+            if round == 0 {
+                barrier.wait().await;
+            }
+        }
     }
     stream.write_all(b"EXIT").await.unwrap();
     assert_eq!(
@@ -145,17 +161,33 @@ async fn sixty_four_concurrent_clients() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn garbage_slow_and_silent_clients_do_not_delay_the_others() {
+    // requests per good client: long enough that the troublemakers act while they ask
+    const ROUNDS: usize = 1000;
     let _turn = realtime_turn::take();
     let server = start(&[1, 2, 3, 4]).await;
     let address = server.address;
     // The baseline, measured here on this machine's load: the same four clients alone.
     let mut baseline = Duration::ZERO;
     let alone: Vec<_> = (1..=4)
-        .map(|id| tokio::spawn(well_behaved(address, id, 200)))
+        .map(|id| tokio::spawn(well_behaved(address, id, ROUNDS)))
         .collect();
     for client in alone {
         baseline = baseline.max(timeout(LIMIT, client).await.expect("alone").unwrap());
     }
+    // The same four again, the troublemakers let loose once each has its first reply: they
+    // act while the good clients are mid-way.
+    let first_reply = Arc::new(tokio::sync::Barrier::new(5));
+    let good: Vec<_> = (1..=4)
+        .map(|id| {
+            tokio::spawn(well_behaved_from(
+                address,
+                id,
+                ROUNDS,
+                Some(first_reply.clone()),
+            ))
+        })
+        .collect();
+    first_reply.wait().await;
     let mut troublemakers = Vec::new();
     // Garbage: the server closes the connection.
     for k in 0..4u8 {
@@ -217,9 +249,6 @@ async fn garbage_slow_and_silent_clients_do_not_delay_the_others() {
         }
         v
     };
-    let good: Vec<_> = (1..=4)
-        .map(|id| tokio::spawn(well_behaved(address, id, 200)))
-        .collect();
     for client in good {
         let slowest = timeout(LIMIT, client)
             .await
