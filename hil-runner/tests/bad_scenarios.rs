@@ -355,13 +355,7 @@ fn the_readme_ranges_table_is_the_checks_table() {
                 stated.ends_with(']'),
                 unit.as_str()
             ),
-            (
-                range.lo_in,
-                range.lo,
-                range.hi,
-                range.hi_in,
-                range.unit.trim()
-            ),
+            (range.lo_in, range.lo, range.hi, true, range.unit.trim()),
             "README row `{key}` {stated} {unit} against {range:?}"
         );
     }
@@ -394,11 +388,7 @@ fn every_readme_range_holds_at_both_sides_of_each_bound() {
         } else {
             (range.lo + step, range.lo)
         };
-        let (hi_inside, hi_outside) = if range.hi_in {
-            (range.hi, range.hi + step)
-        } else {
-            (range.hi - step, range.hi)
-        };
+        let (hi_inside, hi_outside) = (range.hi, range.hi + step);
         for v in [lo_inside, hi_inside] {
             let set = format!("{key}={v}");
             if let Err(e) = Scenario::load_with(&path, std::slice::from_ref(&set)) {

@@ -33,14 +33,14 @@ pub mod limits {
     pub const DTIM_PERIOD: u32 = 255;
 
     /// The documented range of one key (a row of the README's ranges table): its bounds,
-    /// whether each is included, and its unit as the refusal states it (` m/s`).
+    /// whether the lower one is included (the upper one always is), and its unit as the
+    /// refusal states it (` m/s`).
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct ValueRange {
         pub key: &'static str,
         pub lo: f64,
         pub lo_in: bool,
         pub hi: f64,
-        pub hi_in: bool,
         pub unit: &'static str,
     }
 
@@ -52,23 +52,13 @@ pub mod limits {
             } else {
                 v > self.lo
             };
-            let below = if self.hi_in {
-                v <= self.hi
-            } else {
-                v < self.hi
-            };
-            v.is_finite() && above && below
+            v.is_finite() && above && v <= self.hi
         }
 
         /// The range as the refusal and the README write it: `[0.01, 2]`, `(0, 86400]`.
         pub fn stated(&self) -> String {
-            format!(
-                "{}{}, {}{}",
-                if self.lo_in { '[' } else { '(' },
-                self.lo,
-                self.hi,
-                if self.hi_in { ']' } else { ')' }
-            )
+            let open = if self.lo_in { '[' } else { '(' };
+            format!("{open}{}, {}]", self.lo, self.hi)
         }
     }
 
@@ -78,7 +68,6 @@ pub mod limits {
         lo: 0.0,
         lo_in: false,
         hi: DURATION_S,
-        hi_in: true,
         unit: " s",
     };
     /// `speed` (and `feed_speed`), m/s: the 3pi+'s top speed is about 1.5 m/s.
@@ -87,7 +76,6 @@ pub mod limits {
         lo: 0.01,
         lo_in: true,
         hi: 2.0,
-        hi_in: true,
         unit: " m/s",
     };
     /// `mocap.frame_rate_hz` (PrimeX 41: 250 at most).
@@ -96,7 +84,6 @@ pub mod limits {
         lo: 0.0,
         lo_in: false,
         hi: 250.0,
-        hi_in: true,
         unit: " Hz",
     };
     /// `firmware.stale_pose_stop_m` (0: no safety stop).
@@ -105,7 +92,6 @@ pub mod limits {
         lo: 0.0,
         lo_in: true,
         hi: 10.0,
-        hi_in: true,
         unit: " m",
     };
     /// `bench.wait_s`: at most an hour.
@@ -114,7 +100,6 @@ pub mod limits {
         lo: 0.0,
         lo_in: false,
         hi: 3600.0,
-        hi_in: true,
         unit: " s",
     };
     /// `network.beacon_interval_ms` (802.11 allows 1–65535 TU; APs offer 20–1000 TU).
@@ -123,7 +108,6 @@ pub mod limits {
         lo: 10.0,
         lo_in: true,
         hi: 2000.0,
-        hi_in: true,
         unit: " ms",
     };
     /// `bench.console_baud`, the bench's USB console (a whole number).
@@ -132,7 +116,6 @@ pub mod limits {
         lo: 300.0,
         lo_in: true,
         hi: 4_000_000.0,
-        hi_in: true,
         unit: "",
     };
 
