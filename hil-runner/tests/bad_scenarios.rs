@@ -405,7 +405,10 @@ fn every_readme_range_holds_at_both_sides_of_each_bound() {
                 }) => {
                     assert_eq!(assignment, set);
                     assert!(message.contains(key), "{set}: {message}");
-                    let stated = format!("must be in {}{}", range.stated(), range.unit);
+                    // the range written out here, not by `stated()`: the check is independent
+                    let open = if range.lo_in { '[' } else { '(' };
+                    let stated =
+                        format!("must be in {open}{}, {}]{}", range.lo, range.hi, range.unit);
                     assert!(
                         message.contains(&stated),
                         "{set}: {message:?} does not state the range {stated:?}"
