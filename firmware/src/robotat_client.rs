@@ -664,6 +664,101 @@ mod tests {
         );
     }
 
+    fn at(ms: u64) -> Duration {
+        Duration::from_millis(ms)
+    }
+
+    fn anchor(sent_ms: u64) -> RequestAnchor {
+        RequestAnchor {
+            sent_at: at(sent_ms),
+            estimate: Pose::default(),
+            lead_s: 0.0,
+            applied: crate::control::Twist::default(),
+        }
+    }
+
+    /// A connected client of `config`, with one request sent and answered per `rtts_ms`
+    /// (one after the other, from 0 ms); the time the last one was answered.
+    fn answered(config: &FirmwareConfig, rtts_ms: &[u64]) -> (RobotatClient, Chunks, u64) {
+        let mut client = RobotatClient::new(config);
+        let mut io = Chunks::default();
+        let mut counters = MocapCounters::default();
+        client.service(at(0), &mut io, &mut counters);
+        assert!(client.connected());
+        let mut now = 0;
+        for &rtt in rtts_ms {
+            client.send_request(anchor(now), &mut io, &mut counters);
+            now += rtt;
+            client.resolve(at(now), 0, 0, &mut counters);
+        }
+        (client, io, now)
+    }
+
+    #[test]
+    fn the_retry_deadline_follows_the_last_eight_round_trips() {
+        let config = FirmwareConfig::default();
+        let slow = [400; RTT_HISTORY];
+        let (client, _, _) = answered(&config, &slow);
+        assert_eq!(client.retry_deadline(), at(800), "twice the slowest");
+        // eight fast ones after: the slow ones are forgotten, the floor is the setting
+        let fast: Vec<u64> = slow.iter().chain(&[10; RTT_HISTORY]).copied().collect();
+        let (client, _, _) = answered(&config, &fast);
+        assert_eq!(client.retry_deadline(), at(150));
+        // seven fast ones: one slow one is still among the last eight
+        let (client, _, _) = answered(&config, &fast[..RTT_HISTORY * 2 - 1]);
+        assert_eq!(client.retry_deadline(), at(800));
+    }
+
+    #[test]
+    fn of_two_requests_the_one_with_the_usual_round_trip_is_taken() {
+        let config = FirmwareConfig::default();
+        let (mut client, mut io, now) = answered(&config, &[10, 10, 10]);
+        assert_eq!(
+            client.most_typical(at(now), &[]),
+            None,
+            "nothing outstanding"
+        );
+        let mut counters = MocapCounters::default();
+        client.send_request(anchor(now), &mut io, &mut counters);
+        client.send_request(anchor(now + 88), &mut io, &mut counters);
+        // 100 ms after the first, 12 ms after the second: the second
+        assert_eq!(client.most_typical(at(now + 100), &[true, true]), Some(1));
+        assert_eq!(client.most_typical(at(now + 100), &[true, false]), Some(0));
+        // 98 ms after the first, 10 ms (the usual) after the second: the second
+        assert_eq!(client.most_typical(at(now + 98), &[true, true]), Some(1));
+        // equally unlike (twice and half the usual 10 ms): the oldest
+        let (mut client, mut io, now) = answered(&config, &[10, 10, 10]);
+        client.send_request(anchor(now), &mut io, &mut counters);
+        client.send_request(anchor(now + 15), &mut io, &mut counters);
+        assert_eq!(client.most_typical(at(now + 20), &[true, true]), Some(0));
+        // before any round trip is known: no opinion
+        let (mut client, mut io, now) = answered(&config, &[]);
+        client.send_request(anchor(now), &mut io, &mut counters);
+        assert_eq!(client.most_typical(at(now + 5), &[true]), None);
+    }
+
+    #[test]
+    fn the_request_last_answered_counts_while_pipelined_and_younger_than_the_timeout() {
+        let config = FirmwareConfig::default();
+        let (client, _, now) = answered(&config, &[10]);
+        assert_eq!(now, 10);
+        let sent = client.answered().expect("answered").sent_at;
+        assert_eq!(sent, at(0));
+        assert!(client.answered_recently(at(999)).is_some());
+        assert!(
+            client.answered_recently(at(1000)).is_none(),
+            "at the timeout"
+        );
+        // the published client has one request at a time: no slip to catch
+        let published = FirmwareConfig {
+            robotat_retry_ms: 0,
+            ..FirmwareConfig::default()
+        };
+        let (client, _, _) = answered(&published, &[10]);
+        assert!(client.answered().is_some());
+        assert!(client.answered_recently(at(20)).is_none());
+    }
+
     /// A Robotat connection whose every read returns the next chunk queued.
     #[derive(Default)]
     struct Chunks {
