@@ -273,6 +273,18 @@ fn drive(
     asked
 }
 
+/// A firmware of `config` that asked at 0 ms and was answered at 1 ms with the robot at rest
+/// at the origin: localised, reports every 100 ms from then on.
+fn localised_at_rest(config: FirmwareConfig) -> (Firmware, MemoryIo, Odometer) {
+    let mut odometer = Odometer::default();
+    let mut firmware = Firmware::new(config);
+    let mut io = MemoryIo::new();
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
+    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
+    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    (firmware, io, odometer)
+}
+
 #[test]
 fn a_dropped_reply_is_asked_for_again_after_the_retry_deadline() {
     let mut odometer = Odometer::default();
@@ -338,12 +350,7 @@ fn a_dropped_reply_is_asked_for_again_after_the_retry_deadline() {
 /// At rest: a request at 100 ms dropped, its retry at 300 ms answered a millisecond later
 /// with the robot at `(x, 0)`; the times at which requests went out from then to 1 s.
 fn requests_after_a_retry_answered_at_rest(x: f64) -> Vec<u64> {
-    let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig::default());
-    let mut io = MemoryIo::new();
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
-    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
+    let (mut firmware, mut io, mut odometer) = localised_at_rest(FirmwareConfig::default());
     assert_eq!(
         drive(&mut firmware, &mut io, &mut odometer, 0.0, 100, 300),
         [100, 300]
@@ -381,15 +388,10 @@ fn a_late_reply_answers_the_older_request_it_fits() {
     // the robot drives 0.05 m per report; the first request's reply comes late, after the
     // retry went out: lined up with the older request it fits the estimate, with the newer
     // one it would be 0.05 m behind
-    let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig {
+    let (mut firmware, mut io, mut odometer) = localised_at_rest(FirmwareConfig {
         stale_pose_stop_m: 0.0,
         ..FirmwareConfig::default()
     });
-    let mut io = MemoryIo::new();
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
-    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
     assert!(firmware.state().localised);
     // estimate x at each report: 0.05 per report from 100 ms on; request at 100 ms (x 0.05),
     // its retry at 300 ms (x 0.15); the late reply is the truth at 100 ms
@@ -446,15 +448,10 @@ fn a_reply_that_fits_two_requests_alike_is_taken_for_the_one_with_the_usual_roun
 /// first dropped) 300 ms; a reply putting the robot at x 0.10 arrives a millisecond after
 /// the retry. The estimate's x before and after it, and the counters.
 fn reply_fitting_both_requests_alike() -> (f64, f64, robotat_firmware::MocapCounters) {
-    let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig {
+    let (mut firmware, mut io, mut odometer) = localised_at_rest(FirmwareConfig {
         stale_pose_stop_m: 0.0,
         ..FirmwareConfig::default()
     });
-    let mut io = MemoryIo::new();
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
-    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
     assert_eq!(
         drive(&mut firmware, &mut io, &mut odometer, 0.05, 100, 300),
         [100, 300]
@@ -474,16 +471,11 @@ fn a_reply_taken_for_the_request_after_its_own_is_caught_at_the_next_reply() {
     // retry's own reply (the robot at rest, x 0) comes after the next request (400 ms, x
     // 0.05): taken for that one it would pull the estimate back 0.05 m; it fits the retry
     // it answers, and the matching catches up.
-    let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig {
+    let (mut firmware, mut io, mut odometer) = localised_at_rest(FirmwareConfig {
         first_goal: Point { x: 5.0, y: 0.0 },
         stale_pose_stop_m: 0.0,
         ..FirmwareConfig::default()
     });
-    let mut io = MemoryIo::new();
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
-    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
     assert_eq!(
         drive(&mut firmware, &mut io, &mut odometer, 0.0, 100, 300),
         [100, 300]
@@ -528,16 +520,11 @@ fn a_reply_taken_for_the_request_after_its_own_is_caught_at_the_next_reply() {
 
 #[test]
 fn a_stale_pose_slows_then_stops_the_robot_and_it_retraces_its_steps() {
-    let mut odometer = Odometer::default();
-    let mut firmware = Firmware::new(FirmwareConfig {
+    let (mut firmware, mut io, mut odometer) = localised_at_rest(FirmwareConfig {
         first_goal: Point { x: 5.0, y: 0.0 },
         stale_pose_stop_m: 0.4,
         ..FirmwareConfig::default()
     });
-    let mut io = MemoryIo::new();
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 0, 0);
-    io.robotat_to_firmware.extend(pose_reply(0.0, 0.0, 3.2));
-    drive(&mut firmware, &mut io, &mut odometer, 0.0, 1, 99);
     io.take_serial();
     // no more replies; the robot reports 0.06 m per 100 ms until it stops (one command per
     // 100 ms block, sent after that block's report)
