@@ -10,31 +10,84 @@ use crate::control::{wrap_angle, Pose, Twist};
 pub(crate) struct RequestAnchor {
     pub sent_at: Duration,
     pub estimate: Pose,
-    /// Request time minus the last report's moment.
-    pub lead_s: f64,
-    /// Body velocity of the command in force then.
-    pub applied: Twist,
+    /// The motion the commands sent stand for from the last report's moment
+    /// (the moment the estimate describes) to the request (δs, δθ), over at
+    /// most [`MAX_ALIGNMENT_S`].
+    pub lead: (f64, f64),
 }
 
 /// Mocap and odometry further apart than this are not aligned further.
 pub(crate) const MAX_ALIGNMENT_S: f64 = 0.25;
 
+/// How many wheel commands [`CommandLog`] keeps: more than
+/// [`MAX_ALIGNMENT_S`] of them at the shortest command period used (25 ms).
+const LOGGED_COMMANDS: usize = 12;
+
+/// The last wheel commands sent, each with its moment, as body velocities:
+/// the motion the robot was told to make between two moments.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct CommandLog {
+    /// Oldest first; `len` of them are set.
+    sent: [(Duration, Twist); LOGGED_COMMANDS],
+    len: usize,
+}
+
+impl CommandLog {
+    pub(crate) fn push(&mut self, at: Duration, twist: Twist) {
+        if self.len == LOGGED_COMMANDS {
+            self.sent.copy_within(1.., 0);
+            self.len -= 1;
+        }
+        self.sent[self.len] = (at, twist);
+        self.len += 1;
+    }
+
+    /// The motion (δs, δθ) the commands stand for over the `span_s` seconds
+    /// before `now`: each command from its moment to the next one's. Before
+    /// the first command sent the robot stood; before the oldest one kept, the
+    /// oldest one is taken.
+    pub(crate) fn motion_before(&self, now: Duration, span_s: f64) -> (f64, f64) {
+        let now_s = now.as_secs_f64();
+        let (mut ds, mut dtheta) = (0.0, 0.0);
+        // the part of the span covered so far, newest command first
+        let mut covered = 0.0;
+        for (i, &(at, Twist { v, omega })) in self.sent[..self.len].iter().enumerate().rev() {
+            let remaining = span_s - covered;
+            if remaining <= 0.0 {
+                break;
+            }
+            let in_force = if i == 0 && self.len == LOGGED_COMMANDS {
+                remaining
+            } else {
+                (now_s - at.as_secs_f64()) - covered
+            };
+            let piece = remaining.min(in_force);
+            ds += v * piece;
+            dtheta += omega * piece;
+            covered += piece;
+        }
+        (ds, dtheta)
+    }
+}
+
 /// The mocap pose `measured` moved to the moment the estimate `now` describes.
 /// The server answers with its latest frame when the request arrives (a slow
 /// reply is late, not newer); the estimate then held odometry up to the last
-/// report, and the robot moved with the last command in between: that gap is
-/// taken back with the command's velocity. Whatever the estimate moved since
+/// report, and the robot moved as commanded in between: that gap is taken
+/// back with the commands' motion, each command for as long as it was in
+/// force (measured: with report lines lost the gap spans commands, and
+/// taking it back with the newest one alone, turning the other way, set the
+/// heading 0.38 rad off at a route-3 corner 0.2 m from the edge). Whatever the estimate moved since
 /// the request (reports that arrived while the reply was on its way) is added
 /// on, as a displacement in the robot's frame. Without this the EKF (trusting
 /// the mocap position to 10⁻⁸ m) reads the gaps as heading errors.
 pub(crate) fn align_to_estimate(anchor: &RequestAnchor, measured: Pose, now: Pose) -> Pose {
-    let Twist { v, omega } = anchor.applied;
-    let lead = anchor.lead_s;
-    let heading = measured.theta - omega * lead / 2.0;
+    let (ds, dtheta) = anchor.lead;
+    let heading = measured.theta - dtheta / 2.0;
     let at_anchor = Pose {
-        x: measured.x - v * lead * heading.cos(),
-        y: measured.y - v * lead * heading.sin(),
-        theta: measured.theta - omega * lead,
+        x: measured.x - ds * heading.cos(),
+        y: measured.y - ds * heading.sin(),
+        theta: measured.theta - dtheta,
     };
     let (sin_a, cos_a) = anchor.estimate.theta.sin_cos();
     let (dx, dy) = (now.x - anchor.estimate.x, now.y - anchor.estimate.y);
@@ -80,8 +133,7 @@ mod tests {
                 y: 2.0,
                 theta: 0.5,
             },
-            lead_s: 0.1,
-            applied: Twist::default(),
+            lead: (0.0, 0.0),
         };
         let measured = Pose {
             x: 1.01,
@@ -103,8 +155,7 @@ mod tests {
         let anchor = RequestAnchor {
             sent_at: Duration::ZERO,
             estimate: Pose::default(),
-            lead_s: 0.0,
-            applied: Twist::default(),
+            lead: (0.0, 0.0),
         };
         let now = Pose {
             x: 0.1,
@@ -121,6 +172,84 @@ mod tests {
             aligned.x.abs() < 1e-12 && (aligned.y - 0.1).abs() < 1e-12,
             "{aligned:?}"
         );
+    }
+
+    fn twist(v: f64, omega: f64) -> Twist {
+        Twist { v, omega }
+    }
+
+    fn secs(s: f64) -> Duration {
+        Duration::from_secs_f64(s)
+    }
+
+    #[test]
+    fn one_command_in_force_stands_for_its_velocity_times_the_span() {
+        let mut log = CommandLog::default();
+        assert_eq!(
+            log.motion_before(secs(1.0), 0.2),
+            (0.0, 0.0),
+            "no command yet: standing"
+        );
+        log.push(secs(1.0), twist(0.5, 1.5));
+        let (ds, dtheta) = log.motion_before(secs(1.3), 0.2);
+        assert_eq!((ds, dtheta), (0.5 * 0.2, 1.5 * 0.2));
+    }
+
+    #[test]
+    fn a_span_across_commands_takes_each_for_as_long_as_it_was_in_force() {
+        // turning left until 9.5 s, right after it: the 0.2 s before 9.6 s are 0.1 s of each
+        let mut log = CommandLog::default();
+        log.push(secs(9.3), twist(0.6, 1.9));
+        log.push(secs(9.5), twist(0.6, -2.0));
+        let (ds, dtheta) = log.motion_before(secs(9.6), 0.2);
+        assert!((ds - 0.12).abs() < 1e-9, "{ds}");
+        assert!((dtheta - (0.19 - 0.2)).abs() < 1e-9, "{dtheta}");
+        // a span reaching before the first command: the robot stood before it
+        let (ds, dtheta) = log.motion_before(secs(9.6), 0.5);
+        assert!((ds - 0.18).abs() < 1e-9 && (dtheta - (0.38 - 0.2)).abs() < 1e-9);
+        // a span of nothing
+        assert_eq!(log.motion_before(secs(9.6), 0.0), (0.0, 0.0));
+    }
+
+    #[test]
+    fn past_the_oldest_command_kept_the_oldest_is_taken() {
+        let mut log = CommandLog::default();
+        for i in 0..LOGGED_COMMANDS + 3 {
+            let omega = if i < 3 { 10.0 } else { 1.0 };
+            log.push(secs(i as f64 * 0.01), twist(0.0, omega));
+        }
+        // the three fast ones fell out; 1 rad/s for all of a second's span
+        let now = secs((LOGGED_COMMANDS + 2) as f64 * 0.01);
+        let (_, dtheta) = log.motion_before(now, 1.0);
+        assert!((dtheta - 1.0).abs() < 1e-9, "{dtheta}");
+    }
+
+    #[test]
+    fn a_gap_across_commands_is_taken_back_with_each() {
+        // The estimate describes the last report's moment, 0.2 s before the request; the robot
+        // turned left at 2 rad/s for 0.1 s and then right at 2 rad/s: it faces as it did then.
+        let mut log = CommandLog::default();
+        log.push(secs(0.9), twist(0.0, 2.0));
+        log.push(secs(1.1), twist(0.0, -2.0));
+        let anchor = RequestAnchor {
+            sent_at: secs(1.2),
+            estimate: Pose::default(),
+            lead: log.motion_before(secs(1.2), 0.2),
+        };
+        let measured = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.3,
+        };
+        let aligned = align_to_estimate(&anchor, measured, anchor.estimate);
+        assert!((aligned.theta - 0.3).abs() < 1e-9, "{aligned:?}");
+        // the newest command alone would have put it 0.4 rad further left
+        let newest_only = RequestAnchor {
+            lead: (0.0, -2.0 * 0.2),
+            ..anchor
+        };
+        let wrong = align_to_estimate(&newest_only, measured, anchor.estimate);
+        assert!((wrong.theta - 0.7).abs() < 1e-9, "{wrong:?}");
     }
 
     #[test]

@@ -74,6 +74,12 @@ pub struct FirmwareConfig {
     /// false: the published form, which takes the bad line's pose as the new
     /// reference and the lost lines' motion is lost.
     pub odometry_catch_up: bool,
+    /// A mocap pose is taken back to the last report's moment (the moment the
+    /// estimate describes) with each command sent in between, for as long as
+    /// it was in force ([`crate::alignment::CommandLog`]). false: the form
+    /// before this fix, the newest command alone for the whole gap (measured:
+    /// with lines lost in a turn that swings, the heading reset 0.38 rad off).
+    pub lead_by_commands: bool,
     /// Car-following ([`crate::following`]): the bumper-to-bumper gap (m)
     /// kept to a robot ahead; the robot slows from this gap and holds from
     /// 0.55 × it. 0: off, the published firmware (its own pose only).
@@ -111,6 +117,7 @@ impl Default for FirmwareConfig {
             odometry_timeout_ms: 300,
             stale_pose_stop_m: 1.0,
             odometry_catch_up: true,
+            lead_by_commands: true,
             keep_distance_m: 0.0,
             neighbours: Vec::new(),
             roundabout: None,

@@ -672,8 +672,7 @@ mod tests {
         RequestAnchor {
             sent_at: at(sent_ms),
             estimate: Pose::default(),
-            lead_s: 0.0,
-            applied: crate::control::Twist::default(),
+            lead: (0.0, 0.0),
         }
     }
 
@@ -803,8 +802,7 @@ mod tests {
         let anchor = RequestAnchor {
             sent_at: now,
             estimate: Pose::default(),
-            lead_s: 0.0,
-            applied: crate::control::Twist::default(),
+            lead: (0.0, 0.0),
         };
         client.send_request(anchor, &mut link, &mut counters);
         assert_eq!(link.sent.len(), 1);

@@ -18,8 +18,13 @@
 //! limit shrinks when the heading is in doubt: the heading doubt is the
 //! largest recent heading innovation (a correction's mocap heading against
 //! the predicted one, decaying by [`DOUBT_DECAY`] per correction), and the
-//! robot stops after at most [`SIDEWAYS_BUDGET_M`] / doubt — about 0.1 m of
-//! sideways error whatever the doubt. Why
+//! heading error grows on with the distance rolled at the EKF's odometry
+//! heading drift k (`ekf.heading_drift_rad_per_m`), so after d metres the
+//! sideways error is up to doubt·d + k·d²/2: the robot stops where that
+//! reaches [`SIDEWAYS_BUDGET_M`] — about 0.1 m of sideways error whatever the
+//! doubt (measured: route 3, a 2.2 s stall begun in an S-bend with the
+//! heading 0.1 rad off and the wheels slipping, 0.3 rad after 0.7 m; stopped
+//! at 1.0 m the robot was at the edge, at the 0.86 m this gives it was not). Why
 //! retrace: a robot that stops in a camera dead band never sees a pose again,
 //! and the wheels undo their own motion far better than odometry can guide a
 //! new one. 0 turns it off (the published firmware drives on odometry for as
@@ -61,6 +66,8 @@ pub fn scaled(twist: Twist, scale: f64) -> Twist {
 #[derive(Debug, Clone)]
 pub struct StalePoseGuard {
     stop_m: f64,
+    /// How fast the odometry's heading error grows with distance (rad/m).
+    drift_rad_per_m: f64,
     dead_reckoned_m: f64,
     sent: [WheelSpeeds; RETRACE_CAPACITY],
     /// Next slot to write, and how many of the ring are filled.
@@ -76,9 +83,10 @@ pub struct StalePoseGuard {
 }
 
 impl StalePoseGuard {
-    pub fn new(stop_m: f64) -> StalePoseGuard {
+    pub fn new(stop_m: f64, drift_rad_per_m: f64) -> StalePoseGuard {
         StalePoseGuard {
             stop_m,
+            drift_rad_per_m,
             dead_reckoned_m: 0.0,
             sent: [WheelSpeeds::default(); RETRACE_CAPACITY],
             next: 0,
@@ -90,10 +98,18 @@ impl StalePoseGuard {
     }
 
     /// How far the robot may drive on odometry alone before it stops: the
-    /// configured limit, or less when the heading is in doubt.
+    /// configured limit, or less when the heading is in doubt — the distance d
+    /// at which doubt·d + drift·d²/2 reaches [`SIDEWAYS_BUDGET_M`].
     pub fn stop_distance_m(&self) -> f64 {
         let doubt = self.heading_doubt_rad.max(f64::MIN_POSITIVE);
-        self.stop_m.min(SIDEWAYS_BUDGET_M / doubt)
+        let k = self.drift_rad_per_m;
+        let sideways_limit = if k > 0.0 {
+            // the positive root, written so it stays exact as k → 0
+            2.0 * SIDEWAYS_BUDGET_M / (doubt + (doubt * doubt + 2.0 * k * SIDEWAYS_BUDGET_M).sqrt())
+        } else {
+            SIDEWAYS_BUDGET_M / doubt
+        };
+        self.stop_m.min(sideways_limit)
     }
 
     /// Distance driven on odometry alone since the last correction (m).
@@ -209,7 +225,7 @@ mod tests {
 
     #[test]
     fn once_stopped_the_commands_are_undone_newest_first() {
-        let mut guard = StalePoseGuard::new(0.2);
+        let mut guard = StalePoseGuard::new(0.2, 0.0);
         assert_eq!(guard.command(w(100.0, 120.0)), w(100.0, 120.0));
         guard.drove(0.05);
         assert_eq!(guard.command(w(110.0, 90.0)), w(110.0, 90.0));
@@ -226,7 +242,7 @@ mod tests {
 
     #[test]
     fn a_frozen_pose_undoes_the_correction_it_made() {
-        let mut guard = StalePoseGuard::new(0.3);
+        let mut guard = StalePoseGuard::new(0.3, 0.0);
         guard.corrected(0.0);
         guard.command(w(100.0, 100.0));
         guard.drove(0.2);
@@ -246,7 +262,7 @@ mod tests {
 
     #[test]
     fn the_retrace_goes_back_past_corrections() {
-        let mut guard = StalePoseGuard::new(0.2);
+        let mut guard = StalePoseGuard::new(0.2, 0.0);
         guard.command(w(100.0, 100.0));
         guard.corrected(0.0);
         guard.command(w(50.0, 60.0));
@@ -268,7 +284,7 @@ mod tests {
 
     #[test]
     fn the_ring_keeps_the_newest_commands() {
-        let mut guard = StalePoseGuard::new(0.1);
+        let mut guard = StalePoseGuard::new(0.1, 0.0);
         for i in 0..(RETRACE_CAPACITY + 5) {
             guard.command(w(i as f64, 0.0));
         }
@@ -288,7 +304,7 @@ mod tests {
 
     #[test]
     fn a_doubtful_heading_stops_the_robot_sooner() {
-        let mut guard = StalePoseGuard::new(1.0);
+        let mut guard = StalePoseGuard::new(1.0, 0.0);
         guard.corrected(0.05);
         assert_eq!(guard.stop_distance_m(), 1.0);
         guard.corrected(0.4);
@@ -305,8 +321,36 @@ mod tests {
     }
 
     #[test]
+    fn the_heading_drift_shortens_the_stop_to_the_same_sideways_error() {
+        let budget = |guard: &StalePoseGuard, doubt: f64| {
+            let d = guard.stop_distance_m();
+            doubt * d + 0.1 * d * d / 2.0
+        };
+        let mut guard = StalePoseGuard::new(1.0, 0.1);
+        // no doubt: the drift alone reaches 0.1 m after 1.41 m, beyond the limit
+        guard.corrected(0.0);
+        assert_eq!(guard.stop_distance_m(), 1.0);
+        // the route-3 stall: 0.076 rad of doubt stops it after 0.845 m, not 1.0
+        guard.corrected(0.076);
+        assert!(
+            (guard.stop_distance_m() - 0.8449).abs() < 1e-3,
+            "{}",
+            guard.stop_distance_m()
+        );
+        assert!((budget(&guard, 0.076) - SIDEWAYS_BUDGET_M).abs() < 1e-12);
+        // more doubt, shorter than the doubt alone gives (0.1 / 0.4 = 0.25 m)
+        guard.corrected(0.4);
+        assert!(guard.stop_distance_m() < 0.25);
+        assert!((budget(&guard, 0.4) - SIDEWAYS_BUDGET_M).abs() < 1e-12);
+        guard.drove(0.24);
+        assert!(!guard.retracing(), "0.24 m of 0.2426");
+        guard.drove(0.003);
+        assert!(guard.retracing());
+    }
+
+    #[test]
     fn off_it_never_interferes() {
-        let mut guard = StalePoseGuard::new(0.0);
+        let mut guard = StalePoseGuard::new(0.0, 0.1);
         guard.drove(100.0);
         assert!(!guard.retracing());
         assert_eq!(guard.speed_scale(), 1.0);

@@ -9,7 +9,9 @@ use robot_wire::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::alignment::{align_to_estimate, motion_between, RequestAnchor, MAX_ALIGNMENT_S};
+use crate::alignment::{
+    align_to_estimate, motion_between, CommandLog, RequestAnchor, MAX_ALIGNMENT_S,
+};
 use crate::config::{ControllerKind, FirmwareConfig};
 use crate::control::{wrap_angle, ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
 use crate::counters::{FollowingCounters, LinkCounters, MocapCounters, SerialCounters};
@@ -98,6 +100,8 @@ pub struct Firmware {
     report_generated_at: Duration,
     /// Body velocity of the last command sent: the motion since that moment.
     applied: Twist,
+    /// The last commands sent, to take a mocap pose back to the last report's moment.
+    commands: CommandLog,
     /// The safety stop near a stale pose.
     guard: StalePoseGuard,
     /// Car-following and the roundabout yield (off by default).
@@ -139,7 +143,11 @@ impl Firmware {
             since_reference: (0.0, 0.0, 0),
             report_generated_at: Duration::ZERO,
             applied: Twist::default(),
-            guard: StalePoseGuard::new(config.stale_pose_stop_m),
+            commands: CommandLog::default(),
+            guard: StalePoseGuard::new(
+                config.stale_pose_stop_m,
+                config.ekf.heading_drift_rad_per_m,
+            ),
             follower: Follower::new(&config),
             last_odometry: None,
             lost_reports: 0,
@@ -402,6 +410,7 @@ impl Firmware {
         }
         .encode();
         self.applied = self.config.geometry.twist(wheels);
+        self.commands.push(now, self.applied);
         match io.serial_write(&bytes) {
             Ok(()) => self.serial.commands_sent += 1,
             Err(_) => self.serial.write_errors += 1,
@@ -436,12 +445,17 @@ impl Firmware {
                 .robotat
                 .request_due(now, self.fresh_report, self.last_report_at)
         {
+            let lead_s = (now.as_secs_f64() - self.report_generated_at.as_secs_f64())
+                .clamp(0.0, MAX_ALIGNMENT_S);
+            let lead = if self.config.lead_by_commands {
+                self.commands.motion_before(now, lead_s)
+            } else {
+                (self.applied.v * lead_s, self.applied.omega * lead_s)
+            };
             let anchor = RequestAnchor {
                 sent_at: now,
                 estimate: self.ekf.pose(),
-                lead_s: (now.as_secs_f64() - self.report_generated_at.as_secs_f64())
-                    .clamp(-MAX_ALIGNMENT_S, MAX_ALIGNMENT_S),
-                applied: self.applied,
+                lead,
             };
             self.robotat.send_request(anchor, io, &mut self.mocap);
         }

@@ -61,6 +61,7 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
             "firmware.robotat_retry_ms=0",
             "firmware.stale_pose_stop_m=0",
             "firmware.ekf.heading_drift_rad_per_m=0",
+            "firmware.lead_by_commands=false",
         ],
         "regression-no-heading-gate",
     );
@@ -90,7 +91,11 @@ fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
     ] {
         let summary = run_regression(
             file,
-            &[published, "firmware.ekf.heading_drift_rad_per_m=0"],
+            &[
+                published,
+                "firmware.ekf.heading_drift_rad_per_m=0",
+                "firmware.lead_by_commands=false",
+            ],
             &format!("regression-{file}-published"),
         );
         assert_eq!(
