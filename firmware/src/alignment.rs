@@ -83,12 +83,7 @@ impl CommandLog {
 /// the mocap position to 10⁻⁸ m) reads the gaps as heading errors.
 pub(crate) fn align_to_estimate(anchor: &RequestAnchor, measured: Pose, now: Pose) -> Pose {
     let (ds, dtheta) = anchor.lead;
-    let heading = measured.theta - dtheta / 2.0;
-    let at_anchor = Pose {
-        x: measured.x - ds * heading.cos(),
-        y: measured.y - ds * heading.sin(),
-        theta: measured.theta - dtheta,
-    };
+    let at_anchor = advanced(measured, (-ds, -dtheta));
     let (sin_a, cos_a) = anchor.estimate.theta.sin_cos();
     let (dx, dy) = (now.x - anchor.estimate.x, now.y - anchor.estimate.y);
     let forward = cos_a * dx + sin_a * dy;
@@ -98,6 +93,16 @@ pub(crate) fn align_to_estimate(anchor: &RequestAnchor, measured: Pose, now: Pos
         x: at_anchor.x + cos_m * forward - sin_m * left,
         y: at_anchor.y + sin_m * forward + cos_m * left,
         theta: wrap_angle(at_anchor.theta + wrap_angle(now.theta - anchor.estimate.theta)),
+    }
+}
+
+/// `pose` moved by `(δs, δθ)` along the mid-step heading (the heading not wrapped).
+pub(crate) fn advanced(pose: Pose, (ds, dtheta): (f64, f64)) -> Pose {
+    let heading = pose.theta + dtheta / 2.0;
+    Pose {
+        x: pose.x + ds * heading.cos(),
+        y: pose.y + ds * heading.sin(),
+        theta: pose.theta + dtheta,
     }
 }
 

@@ -80,6 +80,14 @@ pub struct FirmwareConfig {
     /// before this fix, the newest command alone for the whole gap (measured:
     /// with lines lost in a turn that swings, the heading reset 0.38 rad off).
     pub lead_by_commands: bool,
+    /// At a command tick with no odometry report since the last one (reports
+    /// slower than commands, or lost), the controller runs again on the
+    /// estimate carried from its moment to now with the commands sent since,
+    /// instead of the tick repeating a command computed on an older pose.
+    /// false: the published form, one controller step per report (measured:
+    /// route 3 with reports every 180 ms and replies 200 ms late, the robot
+    /// weaving ±0.8 rad at the left corner and off the edge).
+    pub predict_between_reports: bool,
     /// Car-following ([`crate::following`]): the bumper-to-bumper gap (m)
     /// kept to a robot ahead; the robot slows from this gap and holds from
     /// 0.55 × it. 0: off, the published firmware (its own pose only).
@@ -118,6 +126,7 @@ impl Default for FirmwareConfig {
             stale_pose_stop_m: 1.0,
             odometry_catch_up: true,
             lead_by_commands: true,
+            predict_between_reports: true,
             keep_distance_m: 0.0,
             neighbours: Vec::new(),
             roundabout: None,

@@ -10,7 +10,7 @@ use robot_wire::{
 use serde::{Deserialize, Serialize};
 
 use crate::alignment::{
-    align_to_estimate, motion_between, CommandLog, RequestAnchor, MAX_ALIGNMENT_S,
+    advanced, align_to_estimate, motion_between, CommandLog, RequestAnchor, MAX_ALIGNMENT_S,
 };
 use crate::config::{ControllerKind, FirmwareConfig};
 use crate::control::{wrap_angle, ExpPid, Lookahead, Point, Pose, Twist, WheelSpeeds};
@@ -112,6 +112,8 @@ pub struct Firmware {
     command: Periodic,
     /// An odometry report arrived in this poll.
     fresh_report: bool,
+    /// An odometry report was taken since the last command tick.
+    report_since_tick: bool,
     telemetry: Periodic,
     mocap: MocapCounters,
     serial: SerialCounters,
@@ -156,6 +158,7 @@ impl Firmware {
             robotat: RobotatClient::new(&config),
             command: Periodic::new(ms(config.command_period_ms)),
             fresh_report: false,
+            report_since_tick: false,
             telemetry: Periodic::new(ms(config.telemetry_period_ms)),
             mocap: MocapCounters::default(),
             serial: SerialCounters::default(),
@@ -246,6 +249,7 @@ impl Firmware {
             self.report_generated_at =
                 now.saturating_sub(line_transit(len, self.config.serial_baud));
             self.fresh_report = true;
+            self.report_since_tick = true;
             self.lost_reports = 0;
             if adopt {
                 self.last_odometry = Some(report);
@@ -359,7 +363,11 @@ impl Firmware {
     /// tick). With a configuration that fails [`FirmwareConfig::validate`]
     /// the numbers may not be finite: the wheels then stay stopped.
     fn run_controller(&mut self, now: Duration) {
-        let pose = self.ekf.pose();
+        self.run_controller_at(now, self.ekf.pose());
+    }
+
+    /// The controller on `pose` (the estimate, or the estimate carried to now).
+    fn run_controller_at(&mut self, now: Duration, pose: Pose) {
         let mut twist = match (&mut self.controller, self.localised) {
             (_, false) => Twist::default(),
             (Controller::Pid(pid), true) => pid.step(pose, self.goal),
@@ -399,7 +407,14 @@ impl Firmware {
         if now.saturating_sub(self.last_report_at) >= ms(self.config.odometry_timeout_ms) {
             self.serial.stale_odometry_steps += 1;
             self.run_controller(now);
+        } else if self.config.predict_between_reports && !self.report_since_tick && self.localised {
+            // the estimate describes the last report's moment; carried to now as commanded
+            let age = (now.as_secs_f64() - self.report_generated_at.as_secs_f64()).max(0.0);
+            let mut carried = advanced(self.ekf.pose(), self.commands.motion_before(now, age));
+            carried.theta = wrap_angle(carried.theta);
+            self.run_controller_at(now, carried);
         }
+        self.report_since_tick = false;
         if self.guard.retracing() {
             self.mocap.retrace_steps += 1;
         }

@@ -700,6 +700,64 @@ fn waypoints_replace_the_goal_however_the_packets_fall() {
     );
 }
 
+/// The wheel commands of a firmware localised at rest at the origin, driving toward a goal
+/// 0.35 m ahead with reports every 200 ms (twice the command period), each reporting the
+/// motion the commands sent since the last one stand for; no mocap replies after the first.
+fn commands_between_slow_reports(predict_between_reports: bool) -> Vec<WheelCommand> {
+    let config = FirmwareConfig {
+        first_goal: Point { x: 0.35, y: 0.0 },
+        predict_between_reports,
+        ..FirmwareConfig::default()
+    };
+    let geometry = config.geometry;
+    let (mut firmware, mut io, mut odometer) = localised_at_rest(config);
+    io.take_serial();
+    let mut sent = Vec::new();
+    let mut rolled = 0.0;
+    for t in 100..=1000 {
+        if t % 200 == 0 {
+            io.serial_to_firmware.extend(odometer.report(rolled));
+            rolled = 0.0;
+        }
+        firmware.poll(ms(t), &mut io);
+        io.take_robotat();
+        for command in commands(&io.take_serial()) {
+            let twist = geometry.twist(robotat_firmware::control::WheelSpeeds {
+                left_rpm: command.left_rpm.into(),
+                right_rpm: command.right_rpm.into(),
+            });
+            rolled += twist.v * 0.1;
+            sent.push(command);
+        }
+    }
+    assert_eq!(sent.len(), 10, "commands at 100, 200, …, 1000 ms");
+    sent
+}
+
+#[test]
+fn between_slow_reports_the_controller_acts_on_the_estimate_carried_by_the_commands() {
+    // commands at 200, 400, … ms follow a report; those at 300, 500, … ms have none since
+    let carried = commands_between_slow_reports(true);
+    let repeated = commands_between_slow_reports(false);
+    for i in [1, 3, 5] {
+        assert_eq!(
+            repeated[i + 1],
+            repeated[i],
+            "without: the command after a tick with no report repeats the last one"
+        );
+        // with: the robot is carried on by the command it was sent, nearer the goal, and
+        // the field PID slows as the goal nears
+        assert!(
+            carried[i + 1].left_rpm < carried[i].left_rpm - 1.0,
+            "tick {}: {:?} then {:?}",
+            i + 1,
+            carried[i],
+            carried[i + 1]
+        );
+    }
+    assert!(carried[1].left_rpm > 100.0, "{carried:?}");
+}
+
 #[test]
 fn without_odometry_the_controller_runs_on_the_mocap_estimate() {
     let config = FirmwareConfig {

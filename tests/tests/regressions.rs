@@ -2,7 +2,8 @@
 //! scenarios (`fixtures/regressions/`): each failed (`left_platform`) before
 //! its fix and must pass now; the one the EKF's heading gate fixes still fails
 //! with the gate off, so the gate is what holds it; the route-2 and route-3
-//! ones fail again with the published value of the setting that fixed them.
+//! ones fail again with the published value of the setting that fixed them
+//! (`stall-in-an-s-bend` excepted: no setting brings its 1.0 m stop back alone).
 
 use hil_runner::verdict::Verdict;
 use rig_tests::{out_dir, root};
@@ -62,6 +63,7 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
             "firmware.stale_pose_stop_m=0",
             "firmware.ekf.heading_drift_rad_per_m=0",
             "firmware.lead_by_commands=false",
+            "firmware.predict_between_reports=false",
         ],
         "regression-no-heading-gate",
     );
@@ -95,6 +97,7 @@ fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
                 published,
                 "firmware.ekf.heading_drift_rad_per_m=0",
                 "firmware.lead_by_commands=false",
+                "firmware.predict_between_reports=false",
             ],
             &format!("regression-{file}-published"),
         );
@@ -107,15 +110,35 @@ fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
     }
 }
 
+/// The two slow-report findings on route 3: with one controller step per report (the
+/// published form) the ticks between reports repeat a command computed on an old pose, and
+/// each fails again as it was found.
+#[test]
+fn with_one_controller_step_per_report_the_slow_report_findings_fail_again() {
+    for (file, verdict) in [
+        ("slow-reports-at-the-corner", Verdict::LeftPlatform),
+        ("slow-reports-into-the-dead-band", Verdict::Stalled),
+    ] {
+        let summary = run_regression(
+            file,
+            &["firmware.predict_between_reports=false"],
+            &format!("regression-{file}-one-step-per-report"),
+        );
+        assert_eq!(summary.verdict, verdict, "{file}: {}", summary.cause);
+    }
+}
+
+/// With one controller step per report (the firmware before the ticks between reports were
+/// steered on the carried estimate, which keeps this run's heading within the gate) the gate
+/// fires, the run passes, and firmware.log says so.
 #[test]
 fn the_heading_gate_fires_and_says_so() {
-    let path = root().join("fixtures/regressions/late-mocap-heading.toml");
     let dir = out_dir("regression-heading-gate-log");
-    let summary = hil_runner::Scenario::load(&path)
-        .unwrap()
-        .out_dir(&dir)
-        .run()
-        .unwrap();
+    let summary = run_regression(
+        "late-mocap-heading",
+        &["firmware.predict_between_reports=false"],
+        "regression-heading-gate-log",
+    );
     assert_eq!(summary.verdict, Verdict::Passed, "{}", summary.cause);
     let log = std::fs::read_to_string(dir.join("firmware.log")).unwrap();
     assert!(
