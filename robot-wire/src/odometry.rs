@@ -88,7 +88,10 @@ const MAX_STEP_M: f64 = 1.0;
 const MAX_STEP_RAD: f64 = 2.0 * PI;
 
 /// Reads one report object from the start of `bytes`; drho and dtheta are
-/// required, the pose keys optional (0 when absent), other keys ignored.
+/// required, the pose keys all three or none (a deltas-only report: pose 0),
+/// other keys ignored. A report with part of its pose is a corrupted one — a
+/// flipped bit in a key (`"z"` for `"x"`) — whose missing coordinate would
+/// read as 0 mm, a jump of the 32U4's pose by metres.
 pub fn parse_odometry_report(bytes: &[u8]) -> Result<OdometryReport, ReportError> {
     let keys: [&[u8]; 5] = [b"x", b"y", b"theta", b"drho", b"dtheta"];
     let ([x_mm, y_mm, theta, drho, dtheta], _) = named_numbers(&mut Scanner::new(bytes), keys)
@@ -96,6 +99,10 @@ pub fn parse_odometry_report(bytes: &[u8]) -> Result<OdometryReport, ReportError
     let (Some(drho), Some(dtheta)) = (drho, dtheta) else {
         return Err(ReportError::MissingKey);
     };
+    let pose_keys = [x_mm, y_mm, theta].iter().filter(|k| k.is_some()).count();
+    if pose_keys != 0 && pose_keys != 3 {
+        return Err(ReportError::MissingKey);
+    }
     if math::abs(drho) > MAX_STEP_M || math::abs(dtheta) > MAX_STEP_RAD {
         return Err(ReportError::Implausible);
     }

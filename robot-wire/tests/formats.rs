@@ -198,6 +198,24 @@ fn odometry_lines_parse_and_garbage_is_counted() {
         parse_odometry_report(br#"{"drho":5,"dtheta":0}"#),
         Err(ReportError::Implausible)
     );
+    // the pose all three or none: a flipped bit in a key leaves part of it
+    for corrupted in [
+        &br#"{"z":-254.8,"y":3374.9,"theta":2.6884,"drho":0.04980,"dtheta":0.21664}"#[..],
+        br#"{"x":-254.8,"y":3374.9,"thuta":2.6884,"drho":0.04980,"dtheta":0.21664}"#,
+        br#"{"x":-254.8,"drho":0.04980,"dtheta":0.21664}"#,
+    ] {
+        assert_eq!(
+            parse_odometry_report(corrupted),
+            Err(ReportError::MissingKey),
+            "{}",
+            String::from_utf8_lossy(corrupted)
+        );
+    }
+    let deltas_only = parse_odometry_report(br#"{"drho":0.01,"dtheta":0.02}"#).unwrap();
+    assert_eq!(
+        (deltas_only.x_mm, deltas_only.y_mm, deltas_only.theta),
+        (0.0, 0.0, 0.0)
+    );
     assert_eq!(
         parse_odometry_report(br#"{"drho":"a","dtheta":0}"#),
         Err(ReportError::Malformed)
