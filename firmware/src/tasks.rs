@@ -309,8 +309,17 @@ impl Firmware {
             .saturating_sub(self.reference_at)
             .max(period * (self.lost_reports + 1 + unanchored));
         let catch_up = (span.0 - applied_d, wrap_angle(span.1 - applied_a));
+        // the span is the lost lines' motion and this report's own: the lost part
+        // must be one the robot can have made while they were lost (a dropped '.' in
+        // the 32U4's theta, "-26252", wraps to any angle the whole span allows)
+        let lost_part = (span.0 - deltas.0, wrap_angle(span.1 - deltas.1));
         if plausible(span, since_reference, self.applied)
             && plausible(catch_up, since_reference, self.applied)
+            && plausible(
+                lost_part,
+                since_reference.saturating_sub(period),
+                self.applied,
+            )
         {
             return Some((catch_up, true));
         }
