@@ -33,6 +33,10 @@ const HEADING_MISFIT_M_PER_RAD: f64 = 0.1;
 /// in one request period.
 const MATCH_MARGIN_M: f64 = 0.01;
 
+/// The longest the controller carries the estimate on with the commands sent
+/// ([`FirmwareConfig::predict_between_reports`]): a second of odometry lost.
+const MAX_CARRY_S: f64 = 1.0;
+
 /// Reports in a row whose pose disagrees with the reference before the
 /// reference itself is taken for the corrupted one.
 const MAX_UNANCHORED_REPORTS: u32 = 3;
@@ -375,6 +379,16 @@ impl Firmware {
         self.run_controller_at(now, self.ekf.pose());
     }
 
+    /// The controller on the estimate carried from its moment (the last report's) to `now`
+    /// with the commands sent since, over at most [`MAX_CARRY_S`].
+    fn run_controller_carried(&mut self, now: Duration) {
+        let age =
+            (now.as_secs_f64() - self.report_generated_at.as_secs_f64()).clamp(0.0, MAX_CARRY_S);
+        let mut carried = advanced(self.ekf.pose(), self.commands.motion_before(now, age));
+        carried.theta = wrap_angle(carried.theta);
+        self.run_controller_at(now, carried);
+    }
+
     /// The controller on `pose` (the estimate, or the estimate carried to now).
     fn run_controller_at(&mut self, now: Duration, pose: Pose) {
         let mut twist = match (&mut self.controller, self.localised) {
@@ -413,15 +427,16 @@ impl Firmware {
     /// uart_tx: the last wheel command as CBOR float32 (the controller runs
     /// here on the mocap-corrected estimate when reports have stopped).
     fn command_task(&mut self, now: Duration, io: &mut impl FirmwareIo) {
+        let carry = self.config.predict_between_reports && self.localised;
         if now.saturating_sub(self.last_report_at) >= ms(self.config.odometry_timeout_ms) {
             self.serial.stale_odometry_steps += 1;
-            self.run_controller(now);
-        } else if self.config.predict_between_reports && !self.report_since_tick && self.localised {
-            // the estimate describes the last report's moment; carried to now as commanded
-            let age = (now.as_secs_f64() - self.report_generated_at.as_secs_f64()).max(0.0);
-            let mut carried = advanced(self.ekf.pose(), self.commands.motion_before(now, age));
-            carried.theta = wrap_angle(carried.theta);
-            self.run_controller_at(now, carried);
+            if carry {
+                self.run_controller_carried(now);
+            } else {
+                self.run_controller(now);
+            }
+        } else if carry && !self.report_since_tick {
+            self.run_controller_carried(now);
         }
         self.report_since_tick = false;
         if self.guard.retracing() {
