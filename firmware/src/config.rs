@@ -88,6 +88,11 @@ pub struct FirmwareConfig {
     /// route 3 with reports every 180 ms and replies 200 ms late, the robot
     /// weaving ±0.8 rad at the left corner and off the edge).
     pub predict_between_reports: bool,
+    /// An odometry line whose pose keys are not all three there (nor none) is
+    /// refused as corrupted (robot-wire's `parse_whole_odometry_report`: a
+    /// flipped bit turning `"x"` into `"z"` read as x = 0 mm). false: the
+    /// published form, which reads the keys unchecked (a missing one as 0).
+    pub refuse_partial_pose: bool,
     /// Car-following ([`crate::following`]): the bumper-to-bumper gap (m)
     /// kept to a robot ahead; the robot slows from this gap and holds from
     /// 0.55 × it. 0: off, the published firmware (its own pose only).
@@ -127,6 +132,7 @@ impl Default for FirmwareConfig {
             odometry_catch_up: true,
             lead_by_commands: true,
             predict_between_reports: true,
+            refuse_partial_pose: true,
             keep_distance_m: 0.0,
             neighbours: Vec::new(),
             roundabout: None,

@@ -143,7 +143,7 @@ impl Firmware {
             waypoint_seen: false,
             twist: Twist::default(),
             wheels: WheelSpeeds::default(),
-            odometry: OdometryReader::default(),
+            odometry: OdometryReader::default().requiring_whole_pose(config.refuse_partial_pose),
             last_report_at: Duration::ZERO,
             reference_at: Duration::ZERO,
             since_reference: (0.0, 0.0, 0),

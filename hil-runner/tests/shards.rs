@@ -94,7 +94,19 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names.len(), 8, "{names:?}");
+    // one run a scenario file, however many regressions the directory holds
+    let scenarios = std::fs::read_dir(common::root().join(DIR))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "toml")
+        })
+        .count();
+    assert!(scenarios >= 8, "{scenarios}");
+    assert_eq!(names.len(), scenarios, "{names:?}");
 
     let shard_dir = |i: usize| tmp.join(format!("shard{i}"));
     let mut seen: Vec<String> = Vec::new();
@@ -115,7 +127,7 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
         assert!(!mine.is_empty(), "shard {shard} ran nothing");
         let record = json(&shard_dir(i).join("summary.json"));
         assert_eq!(record["shard"], shard.as_str());
-        assert_eq!(record["scenarios"], 8);
+        assert_eq!(record["scenarios"], scenarios);
         for name in &mine {
             assert!(
                 shard_dir(i).join(name).join("summary.json").is_file(),
@@ -147,7 +159,11 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
         s(&shard_dir(1)),
         s(&shard_dir(2)),
     ]);
-    assert!(text(&o).contains("merged 3 shards: 8 runs"), "{}", text(&o));
+    assert!(
+        text(&o).contains(&format!("merged 3 shards: {scenarios} runs")),
+        "{}",
+        text(&o)
+    );
     assert_valid_junit(&merged.join("junit.xml"));
     let single = testcases(&tmp.join("all.xml"));
     assert!(single.iter().filter(|l| l.contains("<testcase")).count() >= 14);
@@ -164,7 +180,7 @@ fn run_shards_partition_a_directory_and_merge_into_one_run() {
     assert_eq!(head(&merged.join("junit.xml")), head(&tmp.join("all.xml")));
     let index = json(&merged.join("runs.json"));
     let runs = index["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 8);
+    assert_eq!(runs.len(), scenarios);
     assert_eq!(index["shards"], serde_json::json!(["1/3", "2/3", "3/3"]));
     for r in runs {
         let name = r["scenario"].as_str().unwrap();

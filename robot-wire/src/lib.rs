@@ -32,8 +32,8 @@ pub mod wheel;
 
 pub use angle::{wrap_angle, yaw_from_quaternion};
 pub use odometry::{
-    parse_odometry_report, OdometryLine, OdometryReader, OdometryReport, ReportError,
-    MAX_REPORT_BYTES,
+    parse_odometry_report, parse_whole_odometry_report, OdometryLine, OdometryReader,
+    OdometryReport, ReportError, MAX_REPORT_BYTES,
 };
 pub use point::{parse_point, Point, PointError};
 pub use robotat::{

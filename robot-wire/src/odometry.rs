@@ -88,11 +88,20 @@ const MAX_STEP_M: f64 = 1.0;
 const MAX_STEP_RAD: f64 = 2.0 * PI;
 
 /// Reads one report object from the start of `bytes`; drho and dtheta are
-/// required, the pose keys all three or none (a deltas-only report: pose 0),
-/// other keys ignored. A report with part of its pose is a corrupted one — a
-/// flipped bit in a key (`"z"` for `"x"`) — whose missing coordinate would
-/// read as 0 mm, a jump of the 32U4's pose by metres.
+/// required, the pose keys optional (0 when absent), other keys ignored.
 pub fn parse_odometry_report(bytes: &[u8]) -> Result<OdometryReport, ReportError> {
+    parse_report(bytes, false)
+}
+
+/// As [`parse_odometry_report`], but the pose keys all three or none (a
+/// deltas-only report: pose 0). A report with part of its pose is a corrupted
+/// one — a flipped bit in a key (`"z"` for `"x"`) — whose missing coordinate
+/// would read as 0 mm, a jump of the 32U4's pose by metres.
+pub fn parse_whole_odometry_report(bytes: &[u8]) -> Result<OdometryReport, ReportError> {
+    parse_report(bytes, true)
+}
+
+fn parse_report(bytes: &[u8], whole_pose: bool) -> Result<OdometryReport, ReportError> {
     let keys: [&[u8]; 5] = [b"x", b"y", b"theta", b"drho", b"dtheta"];
     let ([x_mm, y_mm, theta, drho, dtheta], _) = named_numbers(&mut Scanner::new(bytes), keys)
         .map_err(|_: JsonError| ReportError::Malformed)?;
@@ -100,7 +109,7 @@ pub fn parse_odometry_report(bytes: &[u8]) -> Result<OdometryReport, ReportError
         return Err(ReportError::MissingKey);
     };
     let pose_keys = [x_mm, y_mm, theta].iter().filter(|k| k.is_some()).count();
-    if pose_keys != 0 && pose_keys != 3 {
+    if whole_pose && pose_keys != 0 && pose_keys != 3 {
         return Err(ReportError::MissingKey);
     }
     if math::abs(drho) > MAX_STEP_M || math::abs(dtheta) > MAX_STEP_RAD {
@@ -126,6 +135,8 @@ pub struct OdometryReader {
     line: [u8; LINE_CAPACITY],
     len: usize,
     overflowed: bool,
+    /// Lines read with [`parse_whole_odometry_report`] rather than [`parse_odometry_report`].
+    whole_pose: bool,
 }
 
 impl Default for OdometryReader {
@@ -134,6 +145,7 @@ impl Default for OdometryReader {
             line: [0; LINE_CAPACITY],
             len: 0,
             overflowed: false,
+            whole_pose: false,
         }
     }
 }
@@ -164,6 +176,12 @@ impl OdometryReader {
         }
     }
 
+    /// The same reader, its lines read with [`parse_whole_odometry_report`] when `on`.
+    pub fn requiring_whole_pose(mut self, on: bool) -> OdometryReader {
+        self.whole_pose = on;
+        self
+    }
+
     /// Forgets a partial line (after a serial error).
     pub fn reset(&mut self) {
         self.len = 0;
@@ -176,7 +194,7 @@ impl OdometryReader {
             return None;
         }
         Some(match line.iter().position(|&b| b == b'{') {
-            Some(start) => parse_odometry_report(&line[start..]),
+            Some(start) => parse_report(&line[start..], self.whole_pose),
             None => Err(ReportError::Malformed),
         })
     }

@@ -10,9 +10,9 @@ use robot_wire::robotat::{
 };
 use robot_wire::{
     decode_telemetry, encode_pose_reply, encode_pose_request, encode_telemetry, encode_waypoint,
-    parse_first_pose, parse_odometry_report, parse_poses, yaw_from_quaternion, Framing,
-    OdometryReader, OdometryReport, Point, PoseReplyError, ReportError, Telemetry, WaypointDecoder,
-    WheelCommand,
+    parse_first_pose, parse_odometry_report, parse_poses, parse_whole_odometry_report,
+    yaw_from_quaternion, Framing, OdometryReader, OdometryReport, Point, PoseReplyError,
+    ReportError, Telemetry, WaypointDecoder, WheelCommand,
 };
 
 #[test]
@@ -198,18 +198,35 @@ fn odometry_lines_parse_and_garbage_is_counted() {
         parse_odometry_report(br#"{"drho":5,"dtheta":0}"#),
         Err(ReportError::Implausible)
     );
-    // the pose all three or none: a flipped bit in a key leaves part of it
+    // whole: the pose all three or none (a flipped bit in a key leaves part of it); the
+    // plain reader takes the missing coordinates as 0, as the field firmware reads them
     for corrupted in [
         &br#"{"z":-254.8,"y":3374.9,"theta":2.6884,"drho":0.04980,"dtheta":0.21664}"#[..],
         br#"{"x":-254.8,"y":3374.9,"thuta":2.6884,"drho":0.04980,"dtheta":0.21664}"#,
         br#"{"x":-254.8,"drho":0.04980,"dtheta":0.21664}"#,
     ] {
         assert_eq!(
-            parse_odometry_report(corrupted),
+            parse_whole_odometry_report(corrupted),
             Err(ReportError::MissingKey),
             "{}",
             String::from_utf8_lossy(corrupted)
         );
+        assert!(parse_odometry_report(corrupted).is_ok());
+        let mut whole = OdometryReader::default().requiring_whole_pose(true);
+        let mut plain = OdometryReader::default();
+        let mut line = corrupted.to_vec();
+        line.push(b'\n');
+        let (mut whole_out, mut plain_out) = (Vec::new(), Vec::new());
+        whole.feed(&line, |r, _| whole_out.push(r));
+        plain.feed(&line, |r, _| plain_out.push(r));
+        assert_eq!(whole_out, vec![Err(ReportError::MissingKey)]);
+        assert!(matches!(plain_out[..], [Ok(_)]), "{plain_out:?}");
+    }
+    for whole in [
+        &br#"{"x":1.0,"y":2.0,"theta":0.5,"drho":0.01,"dtheta":0.02}"#[..],
+        br#"{"drho":0.01,"dtheta":0.02}"#,
+    ] {
+        assert!(parse_whole_odometry_report(whole).is_ok());
     }
     let deltas_only = parse_odometry_report(br#"{"drho":0.01,"dtheta":0.02}"#).unwrap();
     assert_eq!(

@@ -64,6 +64,7 @@ fn without_the_heading_gate_late_mocap_still_throws_the_heading_off() {
             "firmware.ekf.heading_drift_rad_per_m=0",
             "firmware.lead_by_commands=false",
             "firmware.predict_between_reports=false",
+            "firmware.refuse_partial_pose=false",
         ],
         "regression-no-heading-gate",
     );
@@ -98,6 +99,7 @@ fn with_the_published_settings_the_route2_and_route3_findings_fail_again() {
                 "firmware.ekf.heading_drift_rad_per_m=0",
                 "firmware.lead_by_commands=false",
                 "firmware.predict_between_reports=false",
+                "firmware.refuse_partial_pose=false",
             ],
             &format!("regression-{file}-published"),
         );

@@ -47,15 +47,16 @@ fn times_of(events: &[(f64, &str)], what: &str) -> Vec<f64> {
 
 /// The published Robotat client (one request at a time, its reply awaited for 1 s), no
 /// safety stop, no odometry catch-up, the field EKF's heading noise, a mocap pose taken back
-/// with the newest command alone, one controller step per report: the event log is the one
-/// of the firmware before those settings, unchanged.
-const PUBLISHED: [&str; 6] = [
+/// with the newest command alone, one controller step per report, a partial pose read as
+/// zeros: the event log is the one of the firmware before those settings, unchanged.
+const PUBLISHED: [&str; 7] = [
     "firmware.robotat_retry_ms=0",
     "firmware.stale_pose_stop_m=0",
     "firmware.odometry_catch_up=false",
     "firmware.ekf.heading_drift_rad_per_m=0",
     "firmware.lead_by_commands=false",
     "firmware.predict_between_reports=false",
+    "firmware.refuse_partial_pose=false",
 ];
 
 #[test]
