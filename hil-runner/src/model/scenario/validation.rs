@@ -313,6 +313,17 @@ pub fn check(f: &ScenarioFile) -> Vec<Problem> {
     c.period("remote.loop_ms", rm.loop_ms);
     c.millis("remote.pose_read_ms", rm.pose_read_ms as f64);
     c.millis("remote.command_latency_ms", rm.command_latency_ms as f64);
+    if f.control == Control::Remote && rm.pose_read_ms > rm.loop_ms {
+        c.fail(
+            "remote.pose_read_ms",
+            format!(
+                "remote.pose_read_ms = {} ms: must be at most remote.loop_ms = {} ms (each \
+                 request puts the read off by pose_read_ms, so a shorter loop never reads a \
+                 reply and never commands the robot)",
+                rm.pose_read_ms, rm.loop_ms
+            ),
+        );
+    }
     check_pid(&mut c, "remote.pid", &rm.pid);
     check_geometry(&mut c, "remote.geometry", &rm.geometry);
     c.positive("remote.clamp_rpm", rm.clamp_rpm, limits::RPM, " rpm");
@@ -673,6 +684,19 @@ mod tests {
             f.network.profile,
             Some(crate::model::link::Profile::Esp32NoSleep)
         );
+    }
+
+    #[test]
+    fn the_pc_reads_each_reply_before_its_next_request() {
+        let text = "route = \"route1\"\ncontrol = \"remote\"\n";
+        let err = place(text, &["remote.loop_ms=59"]).unwrap_err().to_string();
+        assert!(
+            err.contains("remote.pose_read_ms = 60 ms: must be at most remote.loop_ms = 59 ms"),
+            "{err}"
+        );
+        assert!(place(text, &["remote.loop_ms=60"]).is_ok());
+        // the PC's settings only bind when the PC drives
+        assert!(place("route = \"route1\"\n", &["remote.loop_ms=20"]).is_ok());
     }
 
     #[test]
