@@ -86,6 +86,8 @@ fn fault_soak() {
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     let started = Instant::now();
     let (mut runs, mut signals, mut firmwares, mut faulted) = (0, 0, 0, 0);
+    // runs a signal cut short (by the summary's verdict)
+    let mut interrupted = 0;
     let mut codes = std::collections::BTreeMap::<i32, usize>::new();
     while started.elapsed().as_secs_f64() < seconds && runs < 10_000 {
         runs += 1;
@@ -141,6 +143,7 @@ fn fault_soak() {
         )
         .unwrap();
         let mut forced = false;
+        let mut sent = None;
         if !virtual_run && rng.random_bool(0.4) {
             // A signal at a random instant of the run, once the handlers are in place: the
             // runner installs them before it starts the firmware, so wait for the firmware's
@@ -152,13 +155,17 @@ fn fault_soak() {
             .unwrap_or_else(|e| panic!("run {runs} {args:?}: no firmware started: {e}"));
             std::thread::sleep(after_start);
             let sig = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP][rng.random_range(0..3)];
-            signals += 1;
-            // SAFETY: kill(2) on our own child.
-            unsafe { libc::kill(child.id() as i32, sig) };
-            if rng.random_bool(0.2) {
-                forced = true;
+            let twice = rng.random_bool(0.2);
+            // a runner already reaped is not signalled (its pid may be another's by now)
+            if child.try_wait().is_ok_and(|s| s.is_none()) {
+                child.signal(sig).unwrap();
                 signals += 1;
-                unsafe { libc::kill(child.id() as i32, sig) };
+                sent = Some(sig);
+                if twice {
+                    forced = true;
+                    signals += 1;
+                    child.signal(sig).unwrap();
+                }
             }
         }
         let status = child
@@ -177,8 +184,29 @@ fn fault_soak() {
                 .unwrap_or_else(|e| panic!("run {runs} {args:?} (exit {code}): no summary ({e})"));
             let summary: serde_json::Value = serde_json::from_str(&text)
                 .unwrap_or_else(|e| panic!("run {runs}: summary.json does not parse: {e}"));
-            if code >= 129 {
-                assert_eq!(summary["interrupted"], true, "run {runs}");
+            // cut short by the signal sent, or ended before it came: the exit code, the
+            // summary's flag and its verdict say the same, and name the signal that was sent
+            let cut_short = summary["verdict"] == "interrupted";
+            assert_eq!(
+                summary["interrupted"] == true,
+                cut_short,
+                "run {runs} {args:?} (exit {code}): {text}"
+            );
+            if cut_short {
+                interrupted += 1;
+                let sig = sent.unwrap_or_else(|| panic!("run {runs}: interrupted unsignalled"));
+                assert_eq!(code, 128 + sig, "run {runs} {args:?}: {text}");
+                let name = [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")]
+                    .into_iter()
+                    .find(|(s, _)| *s == sig)
+                    .map_or("SIGHUP", |(_, name)| name);
+                let cause = summary["cause"].as_str().unwrap_or_default();
+                assert!(
+                    cause.starts_with(&format!("interrupted by {name}")),
+                    "run {runs}: {cause}"
+                );
+            } else {
+                assert!(code < 129, "run {runs} {args:?} (exit {code}): {text}");
             }
             assert!(dir.join("trace.jsonl").exists(), "run {runs}: trace.jsonl");
         }
@@ -187,9 +215,15 @@ fn fault_soak() {
         assert!(left.is_empty(), "run {runs} {args:?} left {left:?}");
     }
     assert!(runs >= 5, "only {runs} runs");
+    // a signal comes within 1.35 s of the firmware's start and about half the firmwares run
+    // for their whole 1-3 s: with no run cut short, no signal path was tried
+    assert!(
+        signals == 0 || interrupted > 0,
+        "{signals} signals, no run cut short: exit codes {codes:?}"
+    );
     assert_eq!(open_fds(), fds_before, "descriptors leaked");
     println!(
-        "soak: {runs} runs in {:.0} s ({faulted} with random faults, {firmwares} misbehaving firmwares, {signals} signals); exit codes {codes:?}; panics 0, orphans 0, summaries missing 0",
+        "soak: {runs} runs in {:.0} s ({faulted} with random faults, {firmwares} misbehaving firmwares, {signals} signals, {interrupted} runs cut short); exit codes {codes:?}; panics 0, orphans 0, summaries missing 0",
         started.elapsed().as_secs_f64()
     );
 }
