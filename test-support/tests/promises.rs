@@ -1,7 +1,8 @@
 //! docs/promises.md, the promise index: every README of the workspace has its section, every
 //! row's words are in its README (whitespace aside), and every row names a test that exists (a
 //! function of that name in that file). A new promise without its test, or a promise reworded
-//! in its README and not here, fails here.
+//! in its README and not here, fails here. A row whose test cell starts `hardware only:` is a
+//! promise only the lab's hardware can check: it names why instead of a test.
 
 use std::path::Path;
 
@@ -66,6 +67,12 @@ fn every_promise_names_a_test_that_exists() {
             }
             Some(_) => {}
             None => problems.push(format!("{place}: a row before any `## FILE` section")),
+        }
+        if let Some(why) = cells[3].strip_prefix("hardware only:") {
+            if why.trim().is_empty() {
+                problems.push(format!("{place}: `hardware only:` says not why"));
+            }
+            continue;
         }
         let Some((file, function)) = cells[3]
             .strip_prefix('`')
