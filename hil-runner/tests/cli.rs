@@ -42,6 +42,32 @@ fn a_passing_run_exits_0_and_writes_its_outputs() {
     );
 }
 
+/// The README: `run`'s default output is `runs/<scenario>-<timestamp>` (UTC, `YYYYMMDD-HHMMSS`)
+/// under the directory it runs in.
+#[test]
+fn without_out_a_run_writes_runs_scenario_timestamp() {
+    let cwd = scratch("default-out");
+    let scenario = common::root().join("fixtures/scenarios/route1.toml");
+    let o = common::output(
+        std::process::Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(&cwd)
+            .args(["run", scenario.to_str().unwrap(), "-q"]),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let made: Vec<String> = std::fs::read_dir(cwd.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(made.len(), 1, "{made:?}");
+    let stamp = made[0].strip_prefix("route1-").unwrap_or_else(|| panic!("{made:?}"));
+    let shape: String = stamp
+        .chars()
+        .map(|c| if c.is_ascii_digit() { '9' } else { c })
+        .collect();
+    assert_eq!(shape, "99999999-999999", "{stamp}");
+    assert!(cwd.join("runs").join(&made[0]).join("summary.json").is_file());
+}
+
 #[test]
 fn a_failed_assertion_exits_1() {
     let out = scratch("fail");
