@@ -9,7 +9,8 @@ use robot_wire::robotat::{
     decode_request, Framed, Malformed, Request, RequestError, RequestFramer,
 };
 use robot_wire::{
-    decode_telemetry, encode_pose_reply, encode_pose_request, encode_telemetry, encode_waypoint,
+    decode_telemetry, decode_waypoint, encode_pose_reply, encode_pose_request, encode_telemetry,
+    encode_waypoint,
     parse_first_pose, parse_odometry_report, parse_poses, yaw_from_quaternion, Framing,
     OdometryReader, OdometryReport, Point, PoseReplyError, ReportError, Telemetry, WaypointDecoder,
     WheelCommand,
@@ -292,6 +293,31 @@ fn coalesced_and_split_waypoint_packets_all_count() {
     got.clear();
     decoder.feed(&bad, |p| got.push(p));
     assert_eq!(got, vec![None, None, Some(Point { x: 1.0, y: 2.0 })]);
+}
+
+/// docs/interfaces.md: a waypoint decodes when both coordinates are finite and within 10 m
+/// (`MAX_WAYPOINT_M`) of the origin, its bound included; a hair beyond on either axis is refused.
+#[test]
+fn a_waypoint_within_10_m_is_taken_and_one_beyond_refused() {
+    let record = |x: f32, y: f32| {
+        let mut r = [0u8; 8];
+        r[..4].copy_from_slice(&x.to_le_bytes());
+        r[4..].copy_from_slice(&y.to_le_bytes());
+        r
+    };
+    for (x, y) in [(10.0, -10.0), (-10.0, 10.0), (0.0, 0.0)] {
+        assert_eq!(
+            decode_waypoint(&record(x, y)),
+            Some(Point {
+                x: f64::from(x),
+                y: f64::from(y)
+            }),
+            "({x}, {y})"
+        );
+    }
+    for (x, y) in [(10.001, 0.0), (0.0, -10.001), (f32::INFINITY, 0.0)] {
+        assert_eq!(decode_waypoint(&record(x, y)), None, "({x}, {y})");
+    }
 }
 
 #[test]
