@@ -56,6 +56,14 @@ fn every_promise_names_a_test_that_exists() {
             continue;
         }
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if line.starts_with('|') && cells.len() != 5 {
+            // a row that does not count would pass unseen (a `|` inside a cell splits it)
+            problems.push(format!(
+                "{place}: a row of {} cells, not 3 (a `|` inside a cell?)",
+                cells.len().saturating_sub(2)
+            ));
+            continue;
+        }
         // a table row: | promise | the README's words | test |, not the header or its rule
         if cells.len() != 5 || cells[1] == "promise" || cells[1].starts_with("---") {
             continue;
@@ -96,6 +104,7 @@ fn every_promise_names_a_test_that_exists() {
             problems.push(format!("{file} has no section in docs/promises.md"));
         }
     }
-    assert!(promises >= 40, "only {promises} promises found");
+    // the survey of 24 Dec 2026 found 413 (docs/promises.md says how): fewer is rows lost
+    assert!(promises >= 400, "only {promises} promises found");
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
