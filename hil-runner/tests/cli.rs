@@ -59,13 +59,19 @@ fn without_out_a_run_writes_runs_scenario_timestamp() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(made.len(), 1, "{made:?}");
-    let stamp = made[0].strip_prefix("route1-").unwrap_or_else(|| panic!("{made:?}"));
+    let stamp = made[0]
+        .strip_prefix("route1-")
+        .unwrap_or_else(|| panic!("{made:?}"));
     let shape: String = stamp
         .chars()
         .map(|c| if c.is_ascii_digit() { '9' } else { c })
         .collect();
     assert_eq!(shape, "99999999-999999", "{stamp}");
-    assert!(cwd.join("runs").join(&made[0]).join("summary.json").is_file());
+    assert!(cwd
+        .join("runs")
+        .join(&made[0])
+        .join("summary.json")
+        .is_file());
 }
 
 #[test]

@@ -10,10 +10,9 @@ use robot_wire::robotat::{
 };
 use robot_wire::{
     decode_telemetry, decode_waypoint, encode_pose_reply, encode_pose_request, encode_telemetry,
-    encode_waypoint,
-    parse_first_pose, parse_odometry_report, parse_poses, yaw_from_quaternion, Framing,
-    OdometryReader, OdometryReport, Point, PoseReplyError, ReportError, Telemetry, WaypointDecoder,
-    WheelCommand,
+    encode_waypoint, parse_first_pose, parse_odometry_report, parse_poses, yaw_from_quaternion,
+    Framing, OdometryReader, OdometryReport, Point, PoseReplyError, ReportError, Telemetry,
+    WaypointDecoder, WheelCommand,
 };
 
 #[test]

@@ -273,9 +273,10 @@ impl LineSplitter {
         }
     }
 
-    /// The unterminated last line, if there is one (at the end of the stream).
+    /// The unterminated last line, if there is one (at the end of the stream). A cut line is
+    /// never empty: bytes are cut only once it holds [`MAX_LINE_BYTES`].
     pub fn finish(&mut self) -> Option<String> {
-        (!self.line.is_empty() || self.cut > 0).then(|| self.take())
+        (!self.line.is_empty()).then(|| self.take())
     }
 
     fn take(&mut self) -> String {
@@ -548,5 +549,38 @@ mod tests {
         let mut small = ConsoleLog::default();
         small.push(0.5, "one".into());
         assert_eq!(small.text(), "one\n", "no note when everything fits");
+    }
+
+    /// A line is kept while it and its newline fit: the last byte of the log goes to an empty
+    /// line's newline, and once the log is full to the byte even that does not fit (cargo
+    /// mutants: `+ 1` as `- 1` or `* 1` passed the test above, whose lines are 1 KiB).
+    #[test]
+    fn a_line_is_kept_while_it_and_its_newline_fit_and_refused_one_byte_over() {
+        let mut log = ConsoleLog::default();
+        let fit = CONSOLE_LOG_BYTES / 1024;
+        for i in 0..fit - 1 {
+            log.push(i as f64, "y".repeat(1023));
+        }
+        // 1024 bytes left: 1022 and a newline leave one byte, an empty line's newline
+        log.push(1.0, "z".repeat(1022));
+        log.push(2.0, String::new());
+        assert_eq!(log.lines().len(), fit + 1);
+        assert_eq!(
+            log.text().len(),
+            CONSOLE_LOG_BYTES,
+            "full to the byte, no note"
+        );
+        log.push(3.0, String::new());
+        assert_eq!(
+            log.lines().len(),
+            fit + 1,
+            "an empty line needs its newline's byte"
+        );
+        assert!(
+            log.text()
+                .ends_with("firmware.log is full at 10 MiB; 1 more lines (1 bytes) not kept]\n"),
+            "{}",
+            &log.text()[CONSOLE_LOG_BYTES - 10..]
+        );
     }
 }
