@@ -1,6 +1,6 @@
 //! The standalone binary: its one stdout line, a pose over TCP with the toolboxes' framing,
 //! clear flag errors, counters printed when SIGTERM stops it, the `--bind` forms (`:PORT` is
-//! loopback, the default 127.0.0.1:1883) and EXIT with replies still in flight. Every server
+//! loopback, the default 127.0.0.1:1883), `--before-2026` and EXIT with replies still in flight. Every server
 //! runs under a [`ChildGuard`], so a failed assertion leaves none behind.
 
 use std::io::{BufRead, BufReader, Read, Write};
@@ -93,6 +93,46 @@ fn serves_static_bodies_and_prints_counters_on_sigterm() {
     let mut rest = String::new();
     stdout.read_to_string(&mut rest).unwrap();
     assert_eq!(rest, "", "stdout holds only the listening line");
+}
+
+/// `--before-2026`: no greeting (the first bytes a client reads are its reply) and seven zeros
+/// for an id the server does not define; without it the greeting comes first and the same id
+/// answers the lab's never-tracked row.
+#[test]
+fn before_2026_sends_no_greeting_and_zeros_for_an_undefined_id() {
+    let ask = |args: &[&str]| {
+        let (_child, _stdout, address) = start(args);
+        let mut stream = TcpStream::connect(&address).unwrap();
+        stream
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        stream
+            .write_all(br#"{"dst": 1, "cmd": 1, "pld": [125, 9]}"#)
+            .unwrap();
+        // the reply ends with its closing bracket (the greeting has none)
+        let mut got = Vec::new();
+        let mut buf = [0u8; 4096];
+        while !got.ends_with(b"]") {
+            let n = stream.read(&mut buf).unwrap();
+            assert!(n > 0, "closed after {:?}", String::from_utf8_lossy(&got));
+            got.extend_from_slice(&buf[..n]);
+        }
+        String::from_utf8(got).unwrap()
+    };
+    let old = ask(&[
+        "--bind",
+        "127.0.0.1:0",
+        "--static",
+        "125=0.5,-0.5,90",
+        "--before-2026",
+    ]);
+    assert!(old.starts_with('['), "no greeting before 2026: {old:?}");
+    assert!(old.ends_with(",0,0,0,0,0,0,0]"), "{old}");
+    let new = ask(&["--bind", "127.0.0.1:0", "--static", "125=0.5,-0.5,90"]);
+    let reply = new
+        .strip_prefix(std::str::from_utf8(fake_robotat::GREETING).unwrap())
+        .unwrap_or_else(|| panic!("the greeting first: {new:?}"));
+    assert!(reply.ends_with(",0,-0,0,1,0,-0,0]"), "{reply}");
 }
 
 #[test]
