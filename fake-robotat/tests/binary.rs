@@ -1,7 +1,7 @@
 //! The standalone binary: its one stdout line, a pose over TCP with the toolboxes' framing,
 //! clear flag errors, counters printed when SIGTERM stops it, the `--bind` forms (`:PORT` is
-//! loopback, the default 127.0.0.1:1883), `--before-2026` and EXIT with replies still in flight. Every server
-//! runs under a [`ChildGuard`], so a failed assertion leaves none behind.
+//! loopback, the default 127.0.0.1:1883), `--before-2026` and EXIT with replies still in
+//! flight. Every server runs under a [`ChildGuard`], so a failed assertion leaves none behind.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
