@@ -1,7 +1,8 @@
 //! docs/promises.md, the promise index: every README of the workspace has its section, every
 //! row's words are in its README (whitespace aside), and every row names a test that exists (a
 //! function of that name in that file). A new promise without its test, or a promise reworded
-//! in its README and not here, fails here.
+//! in its README and not here, fails here. A row whose test cell starts `hardware only:` is a
+//! promise only the lab's hardware can check: it names why instead of a test.
 
 use std::path::Path;
 
@@ -55,6 +56,14 @@ fn every_promise_names_a_test_that_exists() {
             continue;
         }
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if line.starts_with('|') && cells.len() != 5 {
+            // a row that does not count would pass unseen (a `|` inside a cell splits it)
+            problems.push(format!(
+                "{place}: a row of {} cells, not 3 (a `|` inside a cell?)",
+                cells.len().saturating_sub(2)
+            ));
+            continue;
+        }
         // a table row: | promise | the README's words | test |, not the header or its rule
         if cells.len() != 5 || cells[1] == "promise" || cells[1].starts_with("---") {
             continue;
@@ -66,6 +75,12 @@ fn every_promise_names_a_test_that_exists() {
             }
             Some(_) => {}
             None => problems.push(format!("{place}: a row before any `## FILE` section")),
+        }
+        if let Some(why) = cells[3].strip_prefix("hardware only:") {
+            if why.trim().is_empty() {
+                problems.push(format!("{place}: `hardware only:` says not why"));
+            }
+            continue;
         }
         let Some((file, function)) = cells[3]
             .strip_prefix('`')
@@ -89,6 +104,7 @@ fn every_promise_names_a_test_that_exists() {
             problems.push(format!("{file} has no section in docs/promises.md"));
         }
     }
-    assert!(promises >= 40, "only {promises} promises found");
+    // the survey of 24 Dec 2026 found 413 (docs/promises.md says how): fewer is rows lost
+    assert!(promises >= 400, "only {promises} promises found");
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
