@@ -464,3 +464,73 @@ fn search_shards_merge_to_the_single_search() {
     assert!(text(&o).contains("with seed 2"), "{}", text(&o));
     assert!(!tmp.join("m3/summary.json").exists());
 }
+
+/// `merge OUT_DIR …` refuses an OUT_DIR holding other files (exit 2, the directory named),
+/// and writes nothing into it.
+#[test]
+fn merge_refuses_an_out_dir_holding_other_files() {
+    let tmp = scratch("shards-merge-occupied");
+    let shard = tmp.join("shard1");
+    run(&[
+        "run",
+        "fixtures/regressions/corrupted-pose.toml",
+        "-q",
+        "--shard",
+        "1/1",
+        "--out",
+        s(&shard),
+    ]);
+    let out = tmp.join("occupied");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let o = hil_runner(&["merge", s(&out), s(&shard)]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("occupied"),
+        "names the directory: {}",
+        text(&o)
+    );
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("notes.txt")]);
+}
+
+/// `search --keep-searching` runs its whole budget and counts every failure (one still
+/// shrunk); without it the search stops at the first; with `--shard` it is refused.
+#[test]
+fn keep_searching_runs_the_whole_budget() {
+    let tmp = scratch("shards-keep-searching");
+    let scenario = "fixtures/demos/search-route3-published.toml";
+    let search = |extra: &[&str], out: &str| {
+        let dir = tmp.join(out);
+        let mut args = vec!["search", scenario, "--seed", "13", "--budget", "40"];
+        args.extend(extra);
+        args.extend(["--out", s(&dir)]);
+        let o = hil_runner(&args);
+        (o, dir)
+    };
+    let (o, first) = search(&[], "first");
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let stopped = json(&first.join("summary.json"));
+    assert_eq!(
+        stopped["search_runs"], 17,
+        "plans 0..=16, the first failure"
+    );
+    let (o, all) = search(&["--keep-searching"], "all");
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let kept = json(&all.join("summary.json"));
+    assert_eq!(kept["search_runs"], 40, "the whole budget");
+    let failures: u64 = kept["failures"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|n| n.as_u64().unwrap())
+        .sum();
+    assert!(failures >= 2, "{kept}");
+    assert_eq!(kept["found"], true, "{kept}");
+    assert!(all.join("minimal.toml").is_file(), "a failure still shrunk");
+    let (o, _) = search(&["--keep-searching", "--shard", "1/2"], "refused");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
