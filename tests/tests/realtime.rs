@@ -172,9 +172,13 @@ fn record_types(path: &std::path::Path) -> std::collections::BTreeSet<String> {
 fn remote_control_over_tcp_on_the_real_clock() {
     let _turn = realtime_turn::take();
     // The PC on real sockets: pose requests to fake-robotat's server, CBOR
-    // wheel speeds to fake-3pi's agent port.
+    // wheel speeds to fake-3pi's agent port. At 0.4 m/s: at the scenario's 0.7 m/s the
+    // PC's 110 ms pose-to-command delay sits 5–10 ms below where the weaving robot gets
+    // lost (virtual clock, seeds 1–10: 10/10 complete at 115 ms, 5/10 at 120), and the
+    // host's scheduling on a loaded machine added that once in a CI run (240 s, never
+    // completed); at 0.4 m/s 10/10 complete up to 125 ms.
     let dir = out_dir("remote-real");
-    let summary = scenario("remote-route1", &[])
+    let summary = scenario("remote-route1", &["speed=0.4", "duration=120"])
         .clock(ClockKind::Real)
         .out_dir(&dir)
         .run()
