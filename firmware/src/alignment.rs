@@ -258,6 +258,21 @@ mod tests {
     }
 
     #[test]
+    fn advanced_moves_along_the_mid_step_heading() {
+        // half a metre while turning a quarter turn: along π/4, facing π/2
+        let start = Pose {
+            x: 1.0,
+            y: 2.0,
+            theta: 0.0,
+        };
+        let moved = advanced(start, (0.5, std::f64::consts::FRAC_PI_2));
+        let along = 0.5 * std::f64::consts::FRAC_1_SQRT_2;
+        assert!((moved.x - (1.0 + along)).abs() < 1e-12, "{moved:?}");
+        assert!((moved.y - (2.0 + along)).abs() < 1e-12, "{moved:?}");
+        assert!((moved.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
     fn backwards_motion_is_negative() {
         let at = |x_mm, theta| OdometryReport {
             x_mm,

@@ -880,6 +880,40 @@ fn the_motion_of_lost_lines_comes_back_after_a_corrupted_pose() {
 /// fake-robotat's tilt fault (a tracked body's row leaning 45°, SPEC §3a: clients reject
 /// poses tilted more than 30°) reaches the firmware through the server core and is refused:
 /// every tilted row is counted malformed and corrects nothing, every upright one corrects.
+/// The estimate after a first report at rest, a lost line and then `line`, a report
+/// 0.2 s after the first (the firmware at rest: no command moves it, so the screens allow
+/// 0.5 m/s and 5 rad/s of slack).
+fn estimate_after_a_lost_line_and(line: &str) -> robotat_firmware::control::Pose {
+    let mut firmware = Firmware::new(FirmwareConfig::default());
+    let mut io = MemoryIo::new();
+    let at_rest = r#"{"x":0.0,"y":0.0,"theta":0.0000,"drho":0.00000,"dtheta":0.00000}"#;
+    for (t, bytes) in [(10, at_rest), (110, "{\"x\":1"), (210, line)] {
+        run(&mut firmware, &mut io, t - 9, t - 1);
+        io.serial_to_firmware.extend(bytes.as_bytes());
+        io.serial_to_firmware.push_back(b'\n');
+        firmware.poll(ms(t), &mut io);
+    }
+    let state = firmware.state();
+    assert_eq!(state.serial.bad_reports, 1, "{:?}", state.serial);
+    state.estimate
+}
+
+#[test]
+fn after_a_lost_line_the_lost_part_of_a_span_must_be_a_motion_the_robot_can_have_made() {
+    // the lost line's share of the span (0.04 m of 0.08) fits its 0.1 s: the catch-up
+    // brings it back
+    let caught_up = estimate_after_a_lost_line_and(
+        r#"{"x":80.0,"y":0.0,"theta":0.0000,"drho":0.04000,"dtheta":0.00000}"#,
+    );
+    assert!((caught_up.x - 0.08).abs() < 1e-9, "{caught_up:?}");
+    // a span of 1 rad fits 0.2 s, but with the report's own −0.5 rad the lost line would
+    // have turned 1.5 rad in 0.1 s (a corrupted theta): only the report's deltas are taken
+    let screened = estimate_after_a_lost_line_and(
+        r#"{"x":0.0,"y":0.0,"theta":1.0000,"drho":0.00000,"dtheta":-0.50000}"#,
+    );
+    assert!((screened.theta + 0.5).abs() < 1e-9, "{screened:?}");
+}
+
 #[test]
 fn tilted_poses_from_the_servers_tilt_fault_are_refused_and_counted() {
     let mut config = RobotatConfig {
