@@ -218,15 +218,22 @@ mod tests {
 
     #[test]
     fn past_the_oldest_command_kept_the_oldest_is_taken() {
+        // 15 commands 10 ms apart: the first three (10 rad/s) fell out; the newest turns at
+        // 2 rad/s, the rest at 1
         let mut log = CommandLog::default();
         for i in 0..LOGGED_COMMANDS + 3 {
-            let omega = if i < 3 { 10.0 } else { 1.0 };
+            let omega = match i {
+                0..=2 => 10.0,
+                i if i == LOGGED_COMMANDS + 2 => 2.0,
+                _ => 1.0,
+            };
             log.push(secs(i as f64 * 0.01), twist(0.0, omega));
         }
-        // the three fast ones fell out; 1 rad/s for all of a second's span
-        let now = secs((LOGGED_COMMANDS + 2) as f64 * 0.01);
+        // a second before 0.15 s: the newest for 10 ms, ten more for 10 ms each, and the
+        // oldest kept (from 0.03 s) for the remaining 0.89 s
+        let now = secs((LOGGED_COMMANDS + 3) as f64 * 0.01);
         let (_, dtheta) = log.motion_before(now, 1.0);
-        assert!((dtheta - 1.0).abs() < 1e-9, "{dtheta}");
+        assert!((dtheta - (0.02 + 0.10 + 0.89)).abs() < 1e-9, "{dtheta}");
     }
 
     #[test]

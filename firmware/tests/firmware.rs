@@ -756,6 +756,29 @@ fn between_slow_reports_the_controller_acts_on_the_estimate_carried_by_the_comma
         );
     }
     assert!(carried[1].left_rpm > 100.0, "{carried:?}");
+    // by how much: the field PID's speed v = vMax(1 − e^(−α d²)) (vMax 0.5 m/s, α 50) tells
+    // the distance d to the goal it was computed at; between a report's tick and the next
+    // the estimate is carried by the command in force since the report, ≈ v · 0.1 s
+    let geometry = FirmwareConfig::default().geometry;
+    let speed = |c: &WheelCommand| {
+        geometry
+            .twist(robotat_firmware::control::WheelSpeeds {
+                left_rpm: c.left_rpm.into(),
+                right_rpm: c.right_rpm.into(),
+            })
+            .v
+    };
+    let to_goal = |v: f64| (-(1.0 - v / 0.5).ln() / 50.0).sqrt();
+    for i in [1, 3] {
+        let (v, v_next) = (speed(&carried[i]), speed(&carried[i + 1]));
+        let moved = to_goal(v) - to_goal(v_next);
+        assert!(
+            (moved - v * 0.1).abs() < 0.01,
+            "tick {}: carried {moved} m, commanded {} m",
+            i + 1,
+            v * 0.1
+        );
+    }
 }
 
 #[test]
