@@ -24,7 +24,7 @@
 //! reaches [`SIDEWAYS_BUDGET_M`] — about 0.1 m of sideways error whatever the
 //! doubt (measured: route 3, a 2.2 s stall begun in an S-bend with the
 //! heading 0.1 rad off and the wheels slipping, 0.3 rad after 0.7 m; stopped
-//! at 1.0 m the robot was at the edge, at the 0.86 m this gives it was not). Why
+//! at 1.0 m the robot was at the edge, at the 0.85 m this gives it was not). Why
 //! retrace: a robot that stops in a camera dead band never sees a pose again,
 //! and the wheels undo their own motion far better than odometry can guide a
 //! new one. 0 turns it off (the published firmware drives on odometry for as

@@ -382,11 +382,15 @@ impl Firmware {
     /// The controller on the estimate carried from its moment (the last report's) to `now`
     /// with the commands sent since, over at most [`MAX_CARRY_S`].
     fn run_controller_carried(&mut self, now: Duration) {
-        let age =
-            (now.as_secs_f64() - self.report_generated_at.as_secs_f64()).clamp(0.0, MAX_CARRY_S);
+        let age = self.estimate_age_s(now).min(MAX_CARRY_S);
         let mut carried = advanced(self.ekf.pose(), self.commands.motion_before(now, age));
         carried.theta = wrap_angle(carried.theta);
         self.run_controller_at(now, carried);
+    }
+
+    /// How long ago the moment the estimate describes (the last report's) was (s, ≥ 0).
+    fn estimate_age_s(&self, now: Duration) -> f64 {
+        (now.as_secs_f64() - self.report_generated_at.as_secs_f64()).max(0.0)
     }
 
     /// The controller on `pose` (the estimate, or the estimate carried to now).
@@ -484,8 +488,7 @@ impl Firmware {
                 .robotat
                 .request_due(now, self.fresh_report, self.last_report_at)
         {
-            let lead_s = (now.as_secs_f64() - self.report_generated_at.as_secs_f64())
-                .clamp(0.0, MAX_ALIGNMENT_S);
+            let lead_s = self.estimate_age_s(now).min(MAX_ALIGNMENT_S);
             let lead = if self.config.lead_by_commands {
                 self.commands.motion_before(now, lead_s)
             } else {
