@@ -306,10 +306,22 @@ fn on_the_default_wire(report: ReportMode) -> (SharedFake3pi, fake_3pi::adapters
 
 /// The pty on the default (timed) wire: a reply never comes before the command's and its own
 /// wire time at 115200 baud (11 + 66-ish bytes · 86.8 µs ≈ 6.6 ms), however fast the host is;
-/// how late after that it comes is the host's scheduling, printed for the README's figure.
+/// how late after that it comes is the host's scheduling, printed for the README's figure —
+/// with the adapter's thread under its normal policy, then under `SCHED_FIFO` where allowed.
 #[test]
 fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
+    replies_take_their_wire_time(None);
+    replies_take_their_wire_time(Some(10));
+}
+
+fn replies_take_their_wire_time(realtime: Option<u8>) {
     let (_core, running, mut uart) = on_the_default_wire(ReportMode::Reply);
+    if let Some(p) = realtime {
+        if let Err(e) = running.set_realtime_priority(p) {
+            eprintln!("SCHED_FIFO {p} refused ({e}): not measured");
+            return;
+        }
+    }
     let byte = Duration::from_secs_f64(10.0 / 115_200.0);
     let mut lateness = Vec::new();
     for _ in 0..20 {
@@ -327,10 +339,61 @@ fn on_the_timed_wire_a_reply_takes_at_least_its_wire_time() {
     }
     lateness.sort();
     eprintln!(
-        "reply after its wire time: median {:?}, max {:?}",
+        "reply after its wire time ({}): median {:?}, max {:?}",
+        realtime.map_or("normal policy".to_string(), |p| format!("SCHED_FIFO {p}")),
         lateness[lateness.len() / 2],
         lateness.last().unwrap()
     );
+    running.join().expect("clean stop");
+}
+
+/// The scheduling policy of this process's thread named `name` (`/proc/self/task/*/sched`'s
+/// `policy`: 0 normal, 1 `SCHED_FIFO`).
+fn policy_of_thread(name: &str) -> Option<u32> {
+    std::fs::read_dir("/proc/self/task")
+        .ok()?
+        .flatten()
+        .find_map(|task| {
+            let comm = std::fs::read_to_string(task.path().join("comm")).ok()?;
+            if comm.trim() != name {
+                return None;
+            }
+            let sched = std::fs::read_to_string(task.path().join("sched")).ok()?;
+            sched
+                .lines()
+                .find(|l| l.starts_with("policy"))?
+                .split(':')
+                .nth(1)?
+                .trim()
+                .parse()
+                .ok()
+        })
+}
+
+/// The adapter's thread can run real-time: priority 0 is not a `SCHED_FIFO` priority and is
+/// refused with the OS's error; with the right to (root, as CI runs), priority 10 puts the
+/// thread under `SCHED_FIFO`, as the kernel reports it; without, the refusal is an error too and
+/// the thread keeps its normal policy.
+#[test]
+fn the_adapter_thread_takes_a_realtime_priority_or_says_why_not() {
+    let (_core, running, _uart) = on_the_default_wire(ReportMode::Reply);
+    // the thread names itself once it runs
+    test_support::wait_until(Duration::from_secs(5), || {
+        policy_of_thread("fake-3pi-pty").is_some()
+    })
+    .expect("the adapter's thread is named fake-3pi-pty");
+    let e = running.set_realtime_priority(0).unwrap_err();
+    assert_eq!(e.raw_os_error(), Some(libc::EINVAL), "{e}");
+    assert_eq!(policy_of_thread("fake-3pi-pty"), Some(0));
+    // SAFETY: geteuid has no preconditions.
+    let root = unsafe { libc::geteuid() } == 0;
+    match running.set_realtime_priority(10) {
+        Ok(()) => assert_eq!(policy_of_thread("fake-3pi-pty"), Some(1)),
+        Err(e) => {
+            assert!(!root, "root is refused SCHED_FIFO: {e}");
+            assert_eq!(policy_of_thread("fake-3pi-pty"), Some(0));
+        }
+    }
     running.join().expect("clean stop");
 }
 

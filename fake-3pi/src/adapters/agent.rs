@@ -14,10 +14,9 @@ use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::os::fd::AsFd;
 use std::time::{Duration, Instant};
 
-use nix::poll::{poll, PollFd, PollFlags};
 use nix::sys::socket::{setsockopt, sockopt};
 
-use super::{poll_ms, spawn, Input, Link, Running, SharedFake3pi};
+use super::{spawn, wait_readable, Input, Link, Running, SharedFake3pi};
 
 /// Faults of the agent port's link; the default has none.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -148,9 +147,8 @@ impl Link for AgentPort {
         self.apply_faults();
         self.accept_new()?;
         let Some((stream, _)) = &mut self.client else {
-            let mut fds = [PollFd::new(self.listener.as_fd(), PollFlags::POLLIN)];
             // Woken by a connection or the timeout; either way the next round accepts.
-            let _ = poll(&mut fds, poll_ms(wait));
+            let _ = wait_readable(self.listener.as_fd(), wait);
             return Ok(Input::Nothing);
         };
         stream.set_read_timeout(Some(wait.max(Duration::from_millis(1))))?;

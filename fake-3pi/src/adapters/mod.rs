@@ -75,6 +75,30 @@ impl Running {
         self.thread.as_ref().map_or(true, JoinHandle::is_finished)
     }
 
+    /// Runs the adapter's thread under the real-time policy `SCHED_FIFO` at `priority` (1–99):
+    /// its waits for the firmware's bytes and for the wire's next deadline end when they are
+    /// due, whatever else the host runs (a normal thread's wake-up can be milliseconds late on
+    /// a loaded machine). Refused without the right to (`CAP_SYS_NICE` or `ulimit -r`): the
+    /// OS error is returned and the thread keeps its normal scheduling.
+    pub fn set_realtime_priority(&self, priority: u8) -> io::Result<()> {
+        use std::os::unix::thread::JoinHandleExt;
+        let Some(thread) = &self.thread else {
+            return Err(io::Error::other("the adapter has ended"));
+        };
+        let param = libc::sched_param {
+            sched_priority: i32::from(priority),
+        };
+        // SAFETY: the handle names a thread that has not been joined (we hold it); param is
+        // a valid sched_param.
+        let rc =
+            unsafe { libc::pthread_setschedparam(thread.as_pthread_t(), libc::SCHED_FIFO, &param) };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(io::Error::from_raw_os_error(rc))
+        }
+    }
+
     /// Output bytes the link could not take (nobody reading, full buffers, no client).
     pub fn lost_output_bytes(&self) -> u64 {
         self.lost.load(Ordering::Relaxed)
@@ -189,7 +213,19 @@ fn exchange(
     Ok(lost)
 }
 
-/// Milliseconds for poll(2), rounded up so a short wait is not a busy loop.
-pub(crate) fn poll_ms(wait: Duration) -> u16 {
-    wait.as_micros().div_ceil(1000).min(u128::from(u16::MAX)) as u16
+/// Waits until `fd` is readable (or has hung up) or `wait` has passed, to the nanosecond
+/// (ppoll(2): a wire deadline is met when due, not rounded up to the next millisecond).
+/// `Ok(false)`: the wait ended with nothing to read (timed out, or a signal came).
+pub(crate) fn wait_readable(fd: std::os::fd::BorrowedFd<'_>, wait: Duration) -> io::Result<bool> {
+    use nix::poll::{ppoll, PollFd, PollFlags};
+    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+    match ppoll(
+        &mut fds,
+        Some(nix::sys::time::TimeSpec::from_duration(wait)),
+        None,
+    ) {
+        Ok(0) | Err(nix::errno::Errno::EINTR) => Ok(false),
+        Ok(_) => Ok(true),
+        Err(e) => Err(io::Error::from(e)),
+    }
 }

@@ -9,10 +9,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use nix::fcntl::{fcntl, FcntlArg, FdFlag, OFlag};
-use nix::poll::{poll, PollFd, PollFlags};
 use nix::sys::termios::{cfmakeraw, tcgetattr, tcsetattr, SetArg};
 
-use super::{poll_ms, spawn, Input, Link, Running, SharedFake3pi};
+use super::{spawn, wait_readable, Input, Link, Running, SharedFake3pi};
 
 /// An open pty pair, not yet running.
 #[derive(Debug)]
@@ -107,13 +106,10 @@ impl Drop for Pty {
 
 impl Link for Pty {
     fn read_wait(&mut self, buf: &mut [u8], wait: Duration) -> io::Result<Input> {
-        let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLIN)];
-        let ready = poll(&mut fds, poll_ms(wait)).map_err(nix_err("poll on the pty"));
-        match ready {
-            Ok(0) => return Ok(Input::Nothing),
-            Ok(_) => {}
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => return Ok(Input::Nothing),
-            Err(e) => return Err(e),
+        let ready = wait_readable(self.master.as_fd(), wait)
+            .map_err(|e| io::Error::new(e.kind(), format!("poll on the pty: {e}")))?;
+        if !ready {
+            return Ok(Input::Nothing);
         }
         match self.master.read(buf) {
             Ok(n) => Ok(Input::Bytes(n)),

@@ -38,6 +38,12 @@ pub(super) struct CompareArgs {
     /// Overrides a scenario key (repeatable), as for `run`; every run takes it.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub(super) set: Vec<String>,
+    /// Real clock: the firmware's process and fake-3pi's serial thread run under SCHED_FIFO
+    /// at priority N (1–99; default 10), so their wake-ups are on time on a busy host; `off`:
+    /// the host's normal scheduling. Refused (no CAP_SYS_NICE, `ulimit -r` too low), the run
+    /// goes on without it and its summary warns.
+    #[arg(long, value_name = "N|off", default_value = "10", value_parser = flags::realtime_priority)]
+    pub(super) realtime_priority: flags::RealtimePriority,
     /// Output directory: compare.json, compare.html, runs/<label>/.
     #[arg(long)]
     pub(super) out: PathBuf,
@@ -190,6 +196,7 @@ fn plan(args: &CompareArgs, loaded: &Scenario) -> Result<Vec<Planned>, String> {
                 .clone()
                 .firmware(target.clone())
                 .command_line(command.clone())
+                .realtime_priority(args.realtime_priority.0)
                 .progress(false);
             if let Some(clock) = clock {
                 scenario = scenario.clock(*clock);

@@ -28,6 +28,13 @@ pub(super) const BUDGET: FlagRange = closed("--budget", 1.0, 10_000_000.0, "");
 pub(super) const TIME_S: FlagRange = above_zero("--time", 86_400.0, " s");
 /// `bench check --wait-s S`: how long to wait for a wheel command.
 pub(super) const WAIT_S: FlagRange = above_zero("--wait-s", 600.0, " s");
+/// `run --realtime-priority N`, `compare --realtime-priority N`: `SCHED_FIFO`'s priorities.
+pub(super) const REALTIME_PRIORITY: FlagRange = closed(
+    "--realtime-priority",
+    1.0,
+    crate::model::host::MAX_REALTIME_PRIORITY as f64,
+    "",
+);
 /// `route --spacing M`: the route's point spacing.
 pub(super) const SPACING_M: FlagRange = closed("--spacing", 0.01, 1.0, " m");
 /// `map --cell M`: the visibility map's cell size.
@@ -109,6 +116,22 @@ pub(super) fn count(range: &'static FlagRange) -> impl Fn(&str) -> Result<usize,
             .map_err(|_| format!("`{s}` is not a whole number; {}", range.describe_counts()))?;
         range.check_count(v).map_err(|_| range.describe_counts())
     }
+}
+
+/// `--realtime-priority N|off`: `None` is `off` (the host's normal scheduling).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct RealtimePriority(pub(super) Option<u8>);
+
+/// Clap's parser for `--realtime-priority N|off`: `off`, else a whole priority in
+/// [`REALTIME_PRIORITY`].
+pub(super) fn realtime_priority(s: &str) -> Result<RealtimePriority, String> {
+    if s.trim() == "off" {
+        return Ok(RealtimePriority(None));
+    }
+    let parse = count(&REALTIME_PRIORITY);
+    parse(s)
+        .map(|p| RealtimePriority(Some(p as u8)))
+        .map_err(|e| format!("{e}, or off"))
 }
 
 /// Clap's parser for `--shard I/N` (`run`, `search`): whole numbers 1 ≤ I ≤ N ≤ 1000.

@@ -52,6 +52,12 @@ pub(super) struct RunArgs {
     /// exec/idf: start the firmware stopped and print how to attach gdb.
     #[arg(long)]
     pub(super) gdb: bool,
+    /// Real clock: the firmware's process and fake-3pi's serial thread run under SCHED_FIFO
+    /// at priority N (1–99; default 10), so their wake-ups are on time on a busy host; `off`:
+    /// the host's normal scheduling. Refused (no CAP_SYS_NICE, `ulimit -r` too low), the run
+    /// goes on without it and its summary warns.
+    #[arg(long, value_name = "N|off", default_value = "10", value_parser = flags::realtime_priority)]
+    pub(super) realtime_priority: flags::RealtimePriority,
     /// More log output on stderr (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
     #[arg(short, long, action = clap::ArgAction::Count)]
     pub(super) verbose: u8,
@@ -178,6 +184,7 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
                         s = s.clock(clock);
                     }
                     s.gdb(args.gdb)
+                        .realtime_priority(args.realtime_priority.0)
                         .progress(!args.quiet && (!several || !stderr_terminal))
                         .out_dir(&out)
                 })

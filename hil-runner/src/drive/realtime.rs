@@ -36,8 +36,10 @@ use crate::io::realtime::watchdog::Watch;
 use crate::io::realtime::wifi::{PowerSaveSocket, RealLink, SharedRealLink};
 use crate::io::realtime::wiring::{FirmwareConfigFile, Settings, Wiring};
 use crate::io::remote_tcp::TcpWires;
+use crate::io::scheduling;
 use crate::io::serial_console::SerialConsole;
 use crate::model::bodies::Bodies;
+use crate::model::host::{HostOptions, HostScheduling};
 use crate::model::record::Record;
 use crate::model::remote::RemotePc;
 use crate::model::scenario::{Control, WorldSection};
@@ -90,7 +92,7 @@ pub struct RealRobot<'a> {
 pub fn run(
     setup: &Setup,
     target: &FirmwareTarget,
-    gdb: bool,
+    host: HostOptions,
     progress: &mut dyn FnMut(&crate::io::progress::Status),
 ) -> Result<Record, RunError> {
     // The executable first: a build may take a while and must not eat run time.
@@ -106,7 +108,7 @@ pub fn run(
         firmware,
         address: None,
     };
-    let mut recorded = run_world(vec![robot], &WorldSection::default(), gdb, progress)?;
+    let mut recorded = run_world(vec![robot], &WorldSection::default(), host, progress)?;
     Ok(recorded.robots.remove(0))
 }
 
@@ -116,7 +118,7 @@ pub fn run(
 pub fn run_world(
     robots: Vec<RealRobot<'_>>,
     world: &WorldSection,
-    gdb: bool,
+    host: HostOptions,
     progress: &mut dyn FnMut(&crate::io::progress::Status),
 ) -> Result<WorldRecord, RunError> {
     let first = robots.first().expect("a world has a robot").setup;
@@ -156,7 +158,7 @@ pub fn run_world(
             start,
             tag,
         };
-        wired.push(Wired::start(r, shared, gdb)?);
+        wired.push(Wired::start(r, shared, host)?);
     }
     let names = robots
         .iter()
@@ -220,15 +222,18 @@ struct Wired {
     waypoints: Option<SocketAddr>,
     child: Option<FirmwareProcess>,
     bench_console: Option<SerialConsole>,
+    /// Whether its firmware process and serial thread run real-time.
+    scheduling: HostScheduling,
     /// Removed when the run is over.
     _config_file: Option<FirmwareConfigFile>,
 }
 
 impl Wired {
     /// Opens the robot's wires and starts its firmware process.
-    fn start(r: &RealRobot<'_>, shared: Shared<'_>, gdb: bool) -> Result<Wired, RunError> {
+    fn start(r: &RealRobot<'_>, shared: Shared<'_>, host: HostOptions) -> Result<Wired, RunError> {
         let setup = r.setup;
         let bench = matches!(r.firmware, RealFirmware::Bench);
+        let gdb = host.gdb;
         let mut wired = Wired {
             bench,
             gdb,
@@ -240,17 +245,29 @@ impl Wired {
             waypoints: None,
             child: None,
             bench_console: None,
+            scheduling: HostScheduling::normal(),
             _config_file: None,
         };
         if matches!(r.firmware, RealFirmware::Parked) {
             return Ok(wired);
         }
+        // the first part refused the priority, if any: the probe, the serial thread, the process
+        let mut refusal = host
+            .realtime_priority
+            .and_then(|p| scheduling::allowed(p).err())
+            .map(|e| e.to_string());
+        let realtime = host.realtime_priority.filter(|_| refusal.is_none());
         let setup_err = |what: &str| {
             let what = what.to_string();
             move |e: std::io::Error| RunError::Setup(format!("{what}: {e}"))
         };
         let serial =
             crate::io::realtime::servers::open_robot(setup, bench, shared.core, shared.start)?;
+        if let Some(p) = realtime {
+            if let Err(e) = serial.set_realtime_priority(p) {
+                refusal.get_or_insert(format!("fake-3pi's serial thread: {e}"));
+            }
+        }
         let robotat_bind = match bench {
             true => setup.bench.robotat_bind.as_str(),
             false => "127.0.0.1:0",
@@ -335,7 +352,7 @@ impl Wired {
         let clock = LineClock::Wall(shared.start);
         let child = match &r.firmware {
             // the app is the process itself (its pid is what gdb and /proc are pointed at)
-            RealFirmware::Idf(exe) => Some(FirmwareProcess::spawn_timed(
+            RealFirmware::Idf(exe) => Some(FirmwareProcess::spawn_scheduled(
                 &format!(
                     "exec {}",
                     crate::io::realtime::wiring::shell_quote(&exe.display().to_string())
@@ -348,15 +365,23 @@ impl Wired {
                 .concat(),
                 None,
                 clock,
+                realtime,
             )?),
-            RealFirmware::Exec(cmd) => Some(FirmwareProcess::spawn_timed(
+            RealFirmware::Exec(cmd) => Some(FirmwareProcess::spawn_scheduled(
                 &crate::io::realtime::wiring::substitute(cmd, &wiring),
                 &wiring.env(),
                 None,
                 clock,
+                realtime,
             )?),
             RealFirmware::Bench | RealFirmware::Pc | RealFirmware::Parked => None,
         };
+        if let (Some(_), Some(c)) = (realtime, &child) {
+            if !scheduling::is_realtime(c.pid()) {
+                refusal.get_or_insert("the firmware's process kept its normal scheduling".into());
+            }
+        }
+        wired.scheduling = scheduling::outcome(host.realtime_priority, refusal);
         // The bench ESP32's USB console, read beside the run.
         let bench_console = match (&setup.bench.console, bench) {
             (Some(path), true) => Some(
@@ -511,6 +536,7 @@ impl Wired {
         record.console = console;
         record.console_lines = console_lines;
         record.command_times = command_times;
+        record.host_scheduling = Some(self.scheduling);
         record
     }
 }

@@ -54,7 +54,7 @@ impl Scenario {
         let mut tick = |status: &crate::io::progress::Status| bar.update(status);
         let record = match (&self.target, self.effective_clock()) {
             (FirmwareTarget::Reference, ClockKind::Real) if setup.control == Control::Remote => {
-                crate::drive::realtime::run(&setup, &self.target, self.gdb, &mut tick)?
+                crate::drive::realtime::run(&setup, &self.target, self.host_options(), &mut tick)?
             }
             (FirmwareTarget::Reference, clock) => {
                 crate::drive::sim::run(&setup, OnboardFirmware::Reference, clock, &mut tick)?
@@ -65,7 +65,9 @@ impl Scenario {
                 let app = OnboardFirmware::Idf { exe, gdb: self.gdb };
                 crate::drive::sim::run(&setup, app, ClockKind::Virtual, &mut tick)?
             }
-            (target, _) => crate::drive::realtime::run(&setup, target, self.gdb, &mut tick)?,
+            (target, _) => {
+                crate::drive::realtime::run(&setup, target, self.host_options(), &mut tick)?
+            }
         };
         bar.finish();
         let wall_s = wall.elapsed().as_secs_f64();
@@ -147,7 +149,7 @@ impl Scenario {
                 crate::drive::realtime::run_world(
                     real_robots,
                     &self.file.world,
-                    self.gdb,
+                    self.host_options(),
                     &mut tick,
                 )?
             }

@@ -4,7 +4,7 @@
 //! ESP32's USB console ([`serial_console`]), both read by one bounded line reader
 //! ([`line_reader`]), the remote PC over TCP ([`remote_tcp`]), the
 //! real clock's servers, links, poses, wiring and watchdog ([`realtime`]), the bench checks
-//! ([`bench`]) and progress on the terminal ([`progress`]). It imports the model and the
+//! ([`bench`]), real-time scheduling of the real clock's firmware and serial thread ([`scheduling`]) and progress on the terminal ([`progress`]). It imports the model and the
 //! errors below it, never the output layer beside it.
 
 pub mod bench;
@@ -16,6 +16,7 @@ pub mod process;
 pub mod progress;
 pub mod realtime;
 pub mod remote_tcp;
+pub mod scheduling;
 pub mod serial_console;
 pub mod signals;
 pub mod tagged;

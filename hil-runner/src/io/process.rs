@@ -104,6 +104,19 @@ impl FirmwareProcess {
         control: Option<OwnedFd>,
         clock: LineClock,
     ) -> Result<FirmwareProcess, RunError> {
+        FirmwareProcess::spawn_scheduled(command, env, control, clock, None)
+    }
+
+    /// [`spawn_timed`](Self::spawn_timed), the process asked to run under `SCHED_FIFO` at
+    /// `realtime_priority` when given (whether it does, [`crate::io::scheduling::is_realtime`]
+    /// says).
+    pub fn spawn_scheduled(
+        command: &str,
+        env: &[(String, String)],
+        control: Option<OwnedFd>,
+        clock: LineClock,
+        realtime_priority: Option<u8>,
+    ) -> Result<FirmwareProcess, RunError> {
         let mut cgroup = FirmwareCgroup::create();
         if cgroup.is_none() {
             set_subreaper();
@@ -115,7 +128,10 @@ impl FirmwareProcess {
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
         let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
-        let started = match start(command, env, &tag, control_raw, cgroup.as_ref()) {
+        let start = |cgroup: Option<&FirmwareCgroup>| {
+            start(command, env, &tag, control_raw, cgroup, realtime_priority)
+        };
+        let started = match start(cgroup.as_ref()) {
             // a cgroup the child could not enter: without it, as where there are none
             Err(e) if cgroup.is_some() => {
                 tracing::warn!("a cgroup for `{command}`: {e}; tracking its processes by tag");
@@ -123,7 +139,7 @@ impl FirmwareProcess {
                     c.remove(Duration::ZERO, || {});
                 }
                 set_subreaper();
-                start(command, env, &tag, control_raw, None)
+                start(None)
             }
             other => other,
         };
@@ -399,6 +415,7 @@ fn start(
     tag: &str,
     control_raw: Option<i32>,
     cgroup: Option<&FirmwareCgroup>,
+    realtime_priority: Option<u8>,
 ) -> std::io::Result<Child> {
     // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
     // and the status is CMD's (a command killed by a signal comes back as the shell's
@@ -416,7 +433,7 @@ fn start(
     let procs = cgroup.map(|c| c.procs());
     let runner = std::process::id() as libc::pid_t;
     // SAFETY: only async-signal-safe calls (open, write, close, prctl, getppid, dup2,
-    // fcntl) between fork and exec, on memory allocated before the fork. The firmware dies
+    // fcntl, sched_setscheduler) between fork and exec, on memory allocated before the fork. The firmware dies
     // with the runner (a killed or crashed runner leaves no orphan driving a pty nobody
     // reads); a runner that died before the death signal was set is seen by the parent pid.
     unsafe {
@@ -429,6 +446,9 @@ fn start(
             }
             if libc::getppid() != runner {
                 libc::_exit(137);
+            }
+            if let Some(priority) = realtime_priority {
+                crate::io::scheduling::set_process_in_child(priority);
             }
             // dup2 clears close-on-exec on the copy; the original closes at exec.
             if let Some(fd) = control_raw {

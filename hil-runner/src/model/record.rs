@@ -43,6 +43,8 @@ pub struct Record {
     pub console: Option<String>,
     /// The console's lines with the run time each was seen ([`crate::model::console`]), when it has one.
     pub console_lines: Option<Vec<crate::model::console::ConsoleLine>>,
+    /// On the real clock: whether its firmware and serial thread ran real-time.
+    pub host_scheduling: Option<crate::model::host::HostScheduling>,
 }
 
 impl Record {
@@ -73,6 +75,7 @@ impl Record {
             command_times: Vec::new(),
             console: None,
             console_lines: None,
+            host_scheduling: None,
         }
     }
 }
@@ -307,6 +310,7 @@ pub fn summarise(
         crate::model::feeder::rate_warning(&setup.route, setup.feed_speed, setup.duration)
             .into_iter()
             .chain(command_gaps.and_then(|g| g.warning()))
+            .chain(record.host_scheduling.as_ref().and_then(|h| h.warning()))
             .chain(record.feed_lead.warning(setup.feed_speed, achieved_speed))
             .chain(warnings::near_limits(&assertions, passed))
             .chain(warnings::lane_departures(
@@ -345,6 +349,7 @@ pub fn summarise(
         feed_speed_m_s: setup.feed_speed,
         achieved_speed_m_s: achieved_speed,
         command_gaps_s: command_gaps,
+        host_scheduling: record.host_scheduling.clone(),
         mocap,
         serial: record.serial,
         assertions,

@@ -78,6 +78,10 @@ pub struct Summary {
     /// host's scheduling moved the firmware's period (on the chip they are tick-exact).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command_gaps_s: Option<CommandGaps>,
+    /// On the real clock: whether the firmware's process and fake-3pi's serial thread ran
+    /// under a real-time policy ([`crate::model::host`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host_scheduling: Option<crate::model::host::HostScheduling>,
     pub mocap: MocapCounts,
     pub serial: SerialCounts,
     pub assertions: Vec<AssertionResult>,

@@ -22,6 +22,8 @@ pub struct Scenario {
     pub(crate) out: Option<PathBuf>,
     pub(crate) progress: bool,
     pub(crate) gdb: bool,
+    /// Real clock: the `SCHED_FIFO` priority of the firmware's process and serial thread.
+    pub(crate) realtime_priority: Option<u8>,
     /// Where each key was written, for errors found at resolve time.
     pub(crate) locations: KeyLocations,
     /// The command line that ran it, for the summary.
@@ -67,6 +69,7 @@ impl Scenario {
             out: None,
             progress: false,
             gdb: false,
+            realtime_priority: Some(crate::model::host::DEFAULT_REALTIME_PRIORITY),
             locations,
             command: None,
             overrides: overrides.to_vec(),
@@ -105,6 +108,16 @@ impl Scenario {
         self
     }
 
+    /// Real clock: the firmware's process (every thread of it) and fake-3pi's serial thread
+    /// under `SCHED_FIFO` at this priority, so their wake-ups are on time on a busy host;
+    /// `None`: the host's normal scheduling. Default
+    /// [`crate::model::host::DEFAULT_REALTIME_PRIORITY`]; refused (no `CAP_SYS_NICE`, `ulimit
+    /// -r` too low), the run goes on without it and its summary warns.
+    pub fn realtime_priority(mut self, priority: Option<u8>) -> Scenario {
+        self.realtime_priority = priority;
+        self
+    }
+
     /// Shows every step of the run, as it ends, to `observer` (the live view).
     pub fn observe(mut self, observer: StepObserver) -> Scenario {
         self.observer = Some(observer);
@@ -119,6 +132,14 @@ impl Scenario {
     /// Whether the firmware process is to wait for a debugger.
     pub fn wants_gdb(&self) -> bool {
         self.gdb
+    }
+
+    /// What a real-clock run does to the host's side: gdb, real-time priority.
+    pub(crate) fn host_options(&self) -> crate::model::host::HostOptions {
+        crate::model::host::HostOptions {
+            gdb: self.gdb,
+            realtime_priority: self.realtime_priority,
+        }
     }
 
     /// The clock this run will actually keep.
