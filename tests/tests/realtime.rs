@@ -242,18 +242,18 @@ fn the_fragile_app_crashes_on_the_real_clock_when_reports_are_split() {
     );
 }
 
-/// Without serial faults the fragile app should never crash: with the serial line's wire time
-/// (on by default) a report reaches it within the tick of its command and its read ends at the
-/// next command's tick, before the next report. On this host it does not hold: 3 of 26
-/// real-clock runs of 8 s crashed (SIGSEGV in `uart_rx`; hil-runner/README.md, "Host
-/// scheduling"): when the host delays a command and its report by a few milliseconds, the
-/// report's last byte lands past the tick, the read's 10-tick wait then outlasts the next
-/// report's start, and the read glues reports until its 199-byte buffer ends inside one.
-/// Ignored until the rig closes that gap; run by hand (`--ignored`) to measure it. Passing
-/// bounds the crash probability of one such run below 0.39 (0.61^6 < 0.05) at 95 %
-/// confidence, which the measured rate (≈ 0.12) does not reach.
+/// Without serial faults the fragile app never crashes: with the serial line's wire time (on
+/// by default) a report reaches it within the tick of its command and its read ends at the
+/// next command's tick, before the next report — 2–3 ms of margin in the tick, as on the chip.
+/// On a busy host a normal thread's wake-up can be a few milliseconds late, enough to push a
+/// report's last byte into the next tick; the read's 10-tick wait then outlasts the next
+/// report's start and glues reports until its 199-byte buffer ends inside one (3 of 26 runs
+/// crashed so, hil-runner/README.md "Host scheduling"). The rig now runs the app and fake-3pi's
+/// serial thread under `SCHED_FIFO` (`--realtime-priority`, default 10) and paces the wire to
+/// the nanosecond: the report's phase in its tick stays under 7.5 ms under load. Passing
+/// bounds the crash probability of one such run below 0.39 (0.61^6 < 0.05) at 95 % confidence;
+/// the measured rate with the fix is 0 of 40 runs.
 #[test]
-#[ignore = "fails about 1 run in 9 on this host: the read's tick-boundary race (hil-runner/README.md, \"Host scheduling\")"]
 fn the_fragile_app_survives_the_real_clock_without_serial_faults() {
     let _turn = realtime_turn::take();
     for run in 0..FRAGILE_CLEAN_RUNS {

@@ -42,7 +42,7 @@ pub(super) struct CompareArgs {
     /// at priority N (1–99; default 10), so their wake-ups are on time on a busy host; `off`:
     /// the host's normal scheduling. Refused (no CAP_SYS_NICE, `ulimit -r` too low), the run
     /// goes on without it and its summary warns.
-    #[arg(long, value_name = "N|off", default_value = "10", value_parser = flags::realtime_priority)]
+    #[arg(long, value_name = "N|off", default_value = crate::model::host::DEFAULT_REALTIME_PRIORITY_FLAG, allow_hyphen_values = true, value_parser = flags::realtime_priority)]
     pub(super) realtime_priority: flags::RealtimePriority,
     /// Output directory: compare.json, compare.html, runs/<label>/.
     #[arg(long)]

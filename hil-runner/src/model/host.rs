@@ -10,6 +10,9 @@ use serde::{Deserialize, Serialize};
 /// of the host, below the kernel's own real-time threads (threaded interrupts run at 50).
 pub const DEFAULT_REALTIME_PRIORITY: u8 = 10;
 
+/// [`DEFAULT_REALTIME_PRIORITY`] as the command line's default value.
+pub const DEFAULT_REALTIME_PRIORITY_FLAG: &str = "10";
+
 /// The highest priority `--realtime-priority` takes (`SCHED_FIFO`'s range is 1–99).
 pub const MAX_REALTIME_PRIORITY: u8 = 99;
 
@@ -64,6 +67,14 @@ impl HostScheduling {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_flags_default_is_the_default_priority() {
+        assert_eq!(
+            DEFAULT_REALTIME_PRIORITY_FLAG.parse::<u8>(),
+            Ok(DEFAULT_REALTIME_PRIORITY)
+        );
+    }
 
     #[test]
     fn only_a_refusal_warns_and_names_the_priority_the_reason_and_the_way_out() {
