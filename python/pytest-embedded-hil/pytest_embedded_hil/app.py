@@ -1,0 +1,81 @@
+"""The app of the `hil` service: an ESP-IDF app directory built for the host by
+`hil-runner idf build DIR` (which prints the executable's path), and where `hil-runner` is."""
+
+import os
+import shutil
+import subprocess
+
+from pytest_embedded.app import App
+
+#: The only target the host layer builds for (idf-host is an ESP32).
+HOST_TARGET = 'esp32'
+
+#: The environment variable naming the hil-runner binary (the `--hil-runner` option wins).
+HIL_RUNNER_ENV = 'HIL_RUNNER'
+
+
+class HilBuildError(Exception):
+    """`hil-runner idf build` failed: its message (CMake's or the compiler's, with file:line)."""
+
+
+def find_hil_runner(option: str | None = None) -> str:
+    """The hil-runner binary: `option` (`--hil-runner PATH`), else `$HIL_RUNNER`, else `hil-runner`
+    on PATH; a clear error when none is there."""
+    for candidate, source in ((option, '--hil-runner'), (os.environ.get(HIL_RUNNER_ENV), f'${HIL_RUNNER_ENV}')):
+        if candidate:
+            if not (os.path.isfile(candidate) and os.access(candidate, os.X_OK)):
+                raise FileNotFoundError(f'{source} {candidate}: not an executable file')
+            return candidate
+    found = shutil.which('hil-runner')
+    if found is None:
+        raise FileNotFoundError(
+            'hil-runner not found: give --hil-runner PATH or set HIL_RUNNER '
+            '(cargo build -p hil-runner builds it into target/debug/hil-runner)'
+        )
+    return found
+
+
+class HilApp(App):
+    """An ESP-IDF app built for the host.
+
+    Attributes:
+        app_path (str): the app's directory (`--app-path`, default the test file's directory)
+        executable (str): the built host executable (`hil-runner idf build`'s answer)
+        elf_file (str): the same path, under the name ESP-IDF's apps use for the ELF
+        target (str): always `esp32`
+        set_config (list[str]): the `CONFIG_X=VALUE` given to the build (`--hil-set-config`)
+        build_log (str): what the build printed on stderr (warnings of a successful build)
+    """
+
+    def __init__(
+        self,
+        app_path: str | None = None,
+        build_dir: str | None = None,
+        hil_runner: str | None = None,
+        set_config: list[str] | None = None,
+        target: str | None = None,
+        **kwargs,
+    ) -> None:
+        super().__init__(app_path=app_path, build_dir=build_dir, **kwargs)
+        if target not in (None, HOST_TARGET):
+            raise ValueError(f'target {target!r}: the hil service builds for {HOST_TARGET} only (the host layer)')
+        self.target = HOST_TARGET
+        self.set_config = list(set_config or [])
+        self.hil_runner = find_hil_runner(hil_runner)
+        self.executable, self.build_log = self._build()
+        self.elf_file = self.executable
+
+    def _build(self) -> tuple[str, str]:
+        command = [self.hil_runner, 'idf', 'build', self.app_path]
+        for setting in self.set_config:
+            command += ['--set-config', setting]
+        done = subprocess.run(command, capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False)
+        if done.returncode != 0:
+            raise HilBuildError(
+                f'building {self.app_path} for the host failed ({" ".join(command)}, exit {done.returncode}):\n'
+                f'{done.stderr.rstrip()}'
+            )
+        lines = done.stdout.strip().splitlines()
+        if not lines or not os.path.isfile(lines[-1]):
+            raise HilBuildError(f'{" ".join(command)} printed no executable: {done.stdout!r}')
+        return lines[-1], done.stderr

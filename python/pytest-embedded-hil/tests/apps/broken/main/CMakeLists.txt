@@ -1,0 +1,1 @@
+idf_component_register(SRCS "broken.c" INCLUDE_DIRS ".")

@@ -1,0 +1,1 @@
+idf_component_register(SRCS "hello.c" INCLUDE_DIRS ".")

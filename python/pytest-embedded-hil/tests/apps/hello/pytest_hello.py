@@ -1,0 +1,25 @@
+# Espressif-style tests of the hello app: the greeting, the real clock, a console round trip.
+import time
+
+from pytest_embedded import Dut
+
+
+def test_hello_world(dut: Dut) -> None:
+    dut.expect_exact('Hello world!')
+    dut.expect(r'I \(\d+\) hello: uptime 1 s')
+
+
+def test_uptime_lines_come_a_second_apart_on_the_real_clock(dut: Dut) -> None:
+    dut.expect_exact('uptime 1 s')
+    first = time.monotonic()
+    dut.expect_exact('uptime 2 s')
+    gap = time.monotonic() - first
+    assert 0.8 < gap < 1.5, f'uptime lines {gap:.3f} s apart'
+
+
+def test_console_round_trip(dut: Dut) -> None:
+    dut.expect_exact('Hello world!')
+    dut.write('robotat rig')
+    found = dut.expect(r'got (\d+) bytes, reversed: ([^\r\n]+)')
+    assert found.group(1) == b'11'
+    assert found.group(2) == b'gir tatobor'
