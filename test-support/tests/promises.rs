@@ -1,6 +1,6 @@
 //! docs/promises.md, the promise index: every README of the workspace has its section, every
 //! row's words are in its README (whitespace aside), and every row names a test that exists (a
-//! function of that name in that file). A new promise without its test, or a promise reworded
+//! function of that name in that file: a Rust `fn`, or a pytest `def` in a `.py` file). A new promise without its test, or a promise reworded
 //! in its README and not here, fails here. A row whose test cell starts `hardware only:` is a
 //! promise only the lab's hardware can check: it names why instead of a test.
 
@@ -34,6 +34,16 @@ fn readmes(root: &Path) -> Vec<String> {
         }
     }
     found
+}
+
+/// How a test function is declared in `file`: Rust's `fn`, or Python's `def` for the pytest
+/// suite of python/pytest-embedded-hil (which tests/tests/pytest_embedded.rs runs under CI).
+fn test_keyword(file: &str) -> &'static str {
+    if file.ends_with(".py") {
+        "def"
+    } else {
+        "fn"
+    }
 }
 
 #[test]
@@ -94,7 +104,7 @@ fn every_promise_names_a_test_that_exists() {
             continue;
         };
         match std::fs::read_to_string(root.join(file)) {
-            Ok(text) if text.contains(&format!("fn {function}(")) => {}
+            Ok(text) if text.contains(&format!("{} {function}(", test_keyword(file))) => {}
             Ok(_) => problems.push(format!("{place}: {file} has no fn {function}")),
             Err(e) => problems.push(format!("{place}: {file}: {e}")),
         }

@@ -52,19 +52,23 @@ fn the_packages_pytest_suite_passes_against_the_hil_runner_built_here() {
     )
     .expect("starting pytest");
     let start = Instant::now();
-    let status = pytest.wait_timeout(SUITE_TIMEOUT).expect("waiting for pytest");
+    let status = pytest
+        .wait_timeout(SUITE_TIMEOUT)
+        .expect("waiting for pytest");
     let output = format!(
         "{}{}",
         std::fs::read_to_string(&stdout).unwrap_or_default(),
         std::fs::read_to_string(&stderr).unwrap_or_default()
     );
-    let status = status.unwrap_or_else(|| {
-        panic!("pytest still running after {SUITE_TIMEOUT:?}:\n{output}")
-    });
+    let status =
+        status.unwrap_or_else(|| panic!("pytest still running after {SUITE_TIMEOUT:?}:\n{output}"));
     assert!(status.success(), "pytest failed ({status}):\n{output}");
     assert!(
         output.contains(" passed") && !output.contains("skipped") && !output.contains("deselected"),
         "every test of the suite must run and pass:\n{output}"
     );
-    eprintln!("pytest suite: {:.1} s\n{output}", start.elapsed().as_secs_f64());
+    eprintln!(
+        "pytest suite: {:.1} s\n{output}",
+        start.elapsed().as_secs_f64()
+    );
 }

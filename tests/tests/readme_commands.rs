@@ -1,10 +1,10 @@
 //! Every command in the READMEs runs as written (issue 13, part 1).
 //!
-//! The shell blocks of `README.md`, `hil-runner/README.md` and
-//! `idf-host/README.md` (fenced ```` ``` ````/```` ```sh ```` blocks and
+//! The shell blocks of `README.md`, `hil-runner/README.md`,
+//! `idf-host/README.md` and `python/pytest-embedded-hil/README.md` (fenced ```` ``` ````/```` ```sh ```` blocks and
 //! 4-space indented blocks) are read, continuation lines joined, and every
 //! line that starts a command (`cargo`, `hil-runner`, `scripts/…`, `ip`,
-//! `VAR=value …`) is either run here or named in [`NOT_RUN`] with the reason
+//! `python3`, `VAR=value …`) is either run here or named in [`NOT_RUN`] with the reason
 //! (bench hardware, placeholders, the test suite itself). Diagrams and
 //! synopses are ```` ```text ```` blocks and are not read. Both ways are
 //! checked: a command the READMEs gain is run (or the test fails until it
@@ -31,7 +31,12 @@ use rig_tests::{binaries, out_dir, root};
 use test_support::ChildGuard;
 
 /// The READMEs whose commands must run.
-const READMES: &[&str] = &["README.md", "hil-runner/README.md", "idf-host/README.md"];
+const READMES: &[&str] = &[
+    "README.md",
+    "hil-runner/README.md",
+    "idf-host/README.md",
+    "python/pytest-embedded-hil/README.md",
+];
 
 /// Commands shown in the READMEs that this test does not run, by a part of
 /// their text, with the reason.
@@ -58,6 +63,10 @@ const NOT_RUN: &[(&str, &str)] = &[
         "DIR is a placeholder for an app with that Kconfig option",
     ),
     ("target/idf-host/<hash>/app", "placeholder path of a built app"),
+    (
+        "pytest python/pytest-embedded-hil/tests -q",
+        "the package's whole suite, which tests/tests/pytest_embedded.rs runs",
+    ),
     (
         "hil-runner merge runs/",
         "merges the --out directories of the shard commands before it, which this test sends to fresh directories of their own; hil-runner/tests/shards.rs merges run and search shards",
@@ -140,7 +149,7 @@ fn is_command(line: &str) -> bool {
             && k.chars()
                 .all(|c| c.is_ascii_uppercase() || c == '_' || c.is_ascii_digit())
     });
-    matches!(first, "cargo" | "hil-runner" | "ip" | "gdb")
+    matches!(first, "cargo" | "hil-runner" | "ip" | "gdb" | "python3")
         || first.starts_with("scripts/")
         || env_assignment
 }
@@ -184,11 +193,17 @@ fn translate(text: &str, bin: &Path, out: &Path) -> String {
 
 /// Runs `cmd` under `sh -c` from the repository root; its exit code and output. On a
 /// timeout (or a panic) `sh` and everything it started are killed, as a process group.
-fn run(cmd: &str) -> (Option<i32>, String) {
+fn run(cmd: &str, bin: &Path) -> (Option<i32>, String) {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let path = std::env::join_paths(
+        std::iter::once(bin.to_path_buf()).chain(std::env::split_paths(&path)),
+    )
+    .expect("PATH entries without `:`");
     let mut child = ChildGuard::spawn(
         Command::new("sh")
             .args(["-c", cmd])
             .current_dir(root())
+            .env("PATH", path)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped()),
@@ -290,7 +305,7 @@ fn every_readme_command_runs_as_written() {
         } else {
             let _turn = realtime_turn::take();
             let started = Instant::now();
-            let (code, output) = run(&cmd);
+            let (code, output) = run(&cmd, bin);
             // a command the README says fails ends with `# exit N`
             let expected = f
                 .text

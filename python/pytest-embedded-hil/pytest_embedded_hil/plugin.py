@@ -118,13 +118,27 @@ def _each_dut(value):
     return list(value) if isinstance(value, tuple) else [value]
 
 
-def _use_hil_classes(options, services: list[str], settings: HilSettings, target) -> None:
+def _refuse_services_it_replaces(services: list[str]) -> None:
     others = sorted(set(services) - COMBINABLE)
     if others:
         raise pytest.UsageError(
             f'the hil service runs the app itself: it cannot be combined with {", ".join(others)} '
             f'(use --embedded-services hil or idf,hil)'
         )
+
+
+def _option_services(config: pytest.Config) -> list[str]:
+    return [s.strip() for s in (config.getoption('embedded_services') or '').split(',') if s.strip()]
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    services = _option_services(config)
+    if SERVICE in services:
+        _refuse_services_it_replaces(services)
+
+
+def _use_hil_classes(options, services: list[str], settings: HilSettings, target) -> None:
+    _refuse_services_it_replaces(services)
     app_kwargs = options.kwargs['app']
     options.classes['app'] = HilApp
     options.kwargs['app'] = {
@@ -165,7 +179,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     """With the hil service and `--target T`, tests parametrized for another target are
     deselected, as ESP-IDF's own conftest does (`idf_parametrize('target', ['supported_targets'])`
     makes one test per chip)."""
-    services = [s.strip() for s in (config.getoption('embedded_services') or '').split(',')]
+    services = _option_services(config)
     target = config.getoption('target', None)
     if SERVICE not in services or not target:
         return

@@ -6,6 +6,8 @@ import os
 import re
 from pathlib import Path
 
+import pytest
+
 APPS = Path(__file__).parent / 'apps'
 
 
@@ -77,8 +79,8 @@ def test_services_the_hil_service_replaces_are_refused(pytester) -> None:
         '--app-path',
         str(APPS / 'hello'),
     )
-    result.assert_outcomes(errors=1)
-    result.stdout.fnmatch_lines(['*the hil service runs the app itself: it cannot be combined with serial*'])
+    assert result.ret == pytest.ExitCode.USAGE_ERROR
+    result.stderr.fnmatch_lines(['*the hil service runs the app itself: it cannot be combined with serial*'])
 
 
 def test_a_missing_hil_runner_is_named(pytester) -> None:
