@@ -1,7 +1,9 @@
 """The `dut` of the `hil` service: pytest-embedded's `Dut` (pexpect on the console's output)
-whose `write` types on the app's console, and whose `expect`/`expect_exact` fail soon after the
-app has ended (a crash, an exit) with how it ended, instead of waiting out their timeout."""
+whose `write` types on the app's console, and whose `expect`/`expect_exact` fail as soon as the
+app's end has come through (a crash, an exit) with how it ended, instead of waiting out their
+timeout."""
 
+import os
 import time
 import typing as t
 
@@ -9,17 +11,16 @@ import pexpect
 from pytest_embedded.dut import Dut
 from pytest_embedded.utils import to_list
 
-from .serial import HilSerial
+from .serial import ENDED_MARK, HilSerial
 
 #: pexpect's own default timeout, which pytest-embedded keeps.
 DEFAULT_TIMEOUT_S = 30.0
 
-#: How long an `expect` goes on reading after the app ended: its last output has to pass
-#: pytest-embedded's queue and log file before the buffer is complete.
-DRAIN_S = 1.0
-
 #: The slices an `expect` is cut into while it watches the app.
 SLICE_S = 0.25
+
+#: How much of the log's end is searched for the end mark (the mark is the last line written).
+END_MARK_TAIL = 256
 
 
 class HilAppEnded(pexpect.EOF):
@@ -58,6 +59,7 @@ class HilDut(Dut):
             return method(pattern, **kwargs)
         timeout = kwargs.pop('timeout', DEFAULT_TIMEOUT_S)
         deadline = time.monotonic() + (DEFAULT_TIMEOUT_S if timeout is None else timeout)
+        end_logged = False
         while True:
             left = deadline - time.monotonic()
             try:
@@ -65,8 +67,17 @@ class HilDut(Dut):
             except pexpect.TIMEOUT as timed_out:
                 if left <= SLICE_S:
                     raise
-                ended_at = self.serial.ended_at
-                if ended_at is not None and time.monotonic() - ended_at >= DRAIN_S:
+                if end_logged:
+                    # A whole slice read the log to its end, the mark and all before it: no match.
                     raise HilAppEnded(
                         f'the app {self.serial.exit_description} before {pattern!r} was seen\n{timed_out}'
                     ) from None
+                end_logged = self.serial.exit_description is not None and self._end_mark_logged()
+
+    def _end_mark_logged(self) -> bool:
+        """Whether the app's end mark, its last output, has reached the log file pexpect reads
+        (through pytest-embedded's queue and listener, however late)."""
+        with open(self.logfile, 'rb') as log:
+            size = log.seek(0, os.SEEK_END)
+            log.seek(max(0, size - END_MARK_TAIL))
+            return ENDED_MARK in log.read()

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import pytest
 from pytest_embedded import utils as embedded_utils
 
-from .app import HilApp, find_hil_runner
+from .app import HOST_TARGET, HilApp, find_hil_runner
 from .dut import HilDut
 from .rig import Rig
 from .serial import HilSerial
@@ -135,6 +135,19 @@ def pytest_configure(config: pytest.Config) -> None:
     services = _option_services(config)
     if SERVICE in services:
         _refuse_services_it_replaces(services)
+        _know_the_host_target()
+
+
+def _know_the_host_target() -> None:
+    """`idf_parametrize('target', ['supported_targets'])` expands to the chips of the ESP-IDF
+    checkout in `$IDF_PATH` (esp-bool-parser reads them there); without one the list is empty and
+    the test has no case at all. The host build is an esp32: that is then the list."""
+    try:
+        from pytest_embedded_idf.utils import supported_targets
+    except ImportError:
+        return
+    if not supported_targets.get():
+        supported_targets.set([HOST_TARGET])
 
 
 def _use_hil_classes(options, services: list[str], settings: HilSettings, target) -> None:

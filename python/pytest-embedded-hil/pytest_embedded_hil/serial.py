@@ -9,13 +9,16 @@ import pty
 import signal
 import subprocess
 import threading
-import time
 import tty
 
 import pexpect.fdpexpect
 from pytest_embedded.utils import to_bytes
 
 from .app import HilApp
+
+#: How the console's last line begins when the app ended by itself: `[hil] the app killed by
+#: signal 11 (SIGSEGV)`, `[hil] the app exited with status 1`.
+ENDED_MARK = b'[hil] the app '
 
 #: How long the app has to end after SIGTERM (it stops at once: exit 0) before SIGKILL.
 TERM_GRACE_S = 3.0
@@ -48,7 +51,6 @@ class HilSerial:
             `send(b'…')` is what the app's `uart_read_bytes` gets, `expect(…)` reads what it wrote
         exit_description (str | None): how the app ended by itself (`killed by signal 11 (SIGSEGV)`),
             None while it runs or when the teardown ended it
-        ended_at (float | None): `time.monotonic()` when its console closed by itself
     """
 
     def __init__(
@@ -63,7 +65,6 @@ class HilSerial:
         self._q = msg_queue
         self._closing = False
         self.exit_description: str | None = None
-        self.ended_at: float | None = None
         self.uarts: dict[int, pexpect.fdpexpect.fdspawn] = {}
         self._uart_slaves: list[int] = []
 
@@ -113,8 +114,7 @@ class HilSerial:
         returncode = self.proc.wait()
         if not self._closing:
             self.exit_description = describe_exit(returncode)
-            self._q.put(f'\n[hil] the app {self.exit_description}\n'.encode())
-            self.ended_at = time.monotonic()
+            self._q.put(b'\n' + ENDED_MARK + self.exit_description.encode() + b'\n')
 
     def write(self, data) -> None:
         """Types `data` on the console (a str gets a trailing newline, as pytest-embedded's

@@ -50,13 +50,15 @@ def test_no_app_process_outlives_a_failing_test(pytester, tmp_path) -> None:
     assert not Path(f'/proc/{pid}').exists(), f'the app (pid {pid}) is still there after its test failed'
 
 
-def test_target_selects_the_esp32_case_of_an_idf_parametrized_file(pytester) -> None:
+def test_target_selects_the_esp32_case_of_an_idf_parametrized_file(pytester, monkeypatch) -> None:
+    # Without an ESP-IDF checkout (IDF_PATH) 'supported_targets' is the host's esp32 alone.
+    monkeypatch.delenv('IDF_PATH', raising=False)
     result = run_inner(
         pytester,
         'import pytest\n'
         'from pytest_embedded_idf.utils import idf_parametrize\n'
         '@pytest.mark.generic\n'
-        "@idf_parametrize('target', ['esp32', 'esp32s3', 'linux'], indirect=['target'])\n"
+        "@idf_parametrize('target', ['supported_targets', 'esp32s3', 'linux'], indirect=['target'])\n"
         'def test_hello(dut):\n'
         "    assert dut.app.target == 'esp32'\n"
         "    dut.expect_exact('Hello world!')\n",

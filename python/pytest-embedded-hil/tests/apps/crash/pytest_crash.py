@@ -1,5 +1,5 @@
 # An app that crashes: the panic line on the console, and an expect that cannot be met any more
-# fails within seconds (not at its timeout) saying how the app ended.
+# fails as soon as the app's end has come through (not at its timeout) saying how the app ended.
 import time
 
 import pytest
@@ -12,6 +12,6 @@ def test_a_crash_is_reported(dut: Dut) -> None:
     dut.expect(r'Guru Meditation Error: host signal 11 \(SEGV\) in task "crasher"')
     start = time.monotonic()
     with pytest.raises(HilAppEnded, match=r'killed by signal 11 \(SIGSEGV\)'):
-        dut.expect_exact('never printed', timeout=20)
-    assert time.monotonic() - start < 5
+        dut.expect_exact('never printed', timeout=30)
+    assert time.monotonic() - start < 10
     assert dut.serial.exit_description == 'killed by signal 11 (SIGSEGV)'
