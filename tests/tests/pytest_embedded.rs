@@ -15,8 +15,8 @@ fn python() -> String {
     std::env::var("HIL_PYTHON").unwrap_or_else(|_| "python3".into())
 }
 
-/// The whole suite's bound: measured at 25–35 s with warm builds, about a minute from an
-/// empty idf-host cache.
+/// The whole suite's bound: it took 15–25 s with the apps' builds cached and 48 s from an empty
+/// idf-host cache (24 Dec 2026, load average 7 on two cores).
 const SUITE_TIMEOUT: Duration = Duration::from_secs(300);
 
 #[test]

@@ -82,6 +82,8 @@ def hil_net_map(request: pytest.FixtureRequest) -> str | None:
 
 @dataclass
 class HilSettings:
+    """What the build and the run take from the options (or the parametrized fixtures)."""
+
     hil_runner: str | None
     set_config: list[str]
     uarts: list[int]

@@ -59,7 +59,6 @@ class HilSerial:
         msg_queue,
         uarts: list[int] | None = None,
         net_map: str | None = None,
-        **kwargs,
     ) -> None:
         self.app = app
         self._q = msg_queue
