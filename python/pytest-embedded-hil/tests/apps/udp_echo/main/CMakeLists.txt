@@ -1,0 +1,1 @@
+idf_component_register(SRCS "udp_echo.c" INCLUDE_DIRS ".")
