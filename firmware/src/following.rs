@@ -25,10 +25,12 @@
 //!   circulation) and not yet a robot diameter past it.
 //! - **neighbours**: a row that is not finite, off the platform, not a unit
 //!   quaternion (0.5..1.5, the own row's screening) or the never-tracked zero
-//!   pose (x = y = z = 0) leaves the neighbour unknown (not an obstacle); a
-//!   neighbour not refreshed for [`NEIGHBOUR_STALE_MS`] is dropped. A row
-//!   identical to the previous one is kept (a robot standing still in a
-//!   noiseless mocap; stopping for a frozen ghost is the safe side).
+//!   pose (x = y = z = 0) is unknown: a neighbour never seen stays unknown (not
+//!   an obstacle), one seen before keeps its last pose (the motion capture
+//!   losing a robot does not move it: a taxi whose car ahead went untracked
+//!   drove into it); a neighbour with no usable row for [`NEIGHBOUR_STALE_MS`]
+//!   is dropped. A row identical to the previous one is kept (a robot standing
+//!   still in a noiseless mocap; stopping for a frozen ghost is the safe side).
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_3};
 use std::fmt;
@@ -54,8 +56,11 @@ pub const CORRIDOR_HALF_WIDTH_M: f64 = ROBOT_DIAMETER_M;
 pub const MIN_CORRIDOR_RADIUS_M: f64 = 0.15;
 /// Most other robots one firmware follows (20 robots on one platform).
 pub const MAX_NEIGHBOURS: usize = 19;
-/// A neighbour's pose older than this is dropped (five request periods).
-pub const NEIGHBOUR_STALE_MS: u64 = 500;
+/// A neighbour's pose older than this is dropped: longer than the motion
+/// capture's losses the rig's search draws (up to 3 s), so a robot ahead that
+/// went untracked stays an obstacle through them; a robot unseen this long may
+/// have left the platform.
+pub const NEIGHBOUR_STALE_MS: u64 = 5000;
 /// The robot holds from a gap of this share of `keep_distance_m` (the law
 /// would allow a tenth of the speed: a crawl that only creeps up on the stop).
 pub const HOLD_AT: f64 = 0.55;
@@ -169,22 +174,22 @@ impl Neighbours {
     }
 
     /// Takes the rows of one reply (one per neighbour, in order): a usable row
-    /// replaces the neighbour's pose, an unknown one forgets it.
+    /// replaces the neighbour's pose, an unknown one leaves the last pose (and
+    /// its age) as it was.
     pub fn update(&mut self, now: Duration, rows: &[[f64; 7]], counters: &mut FollowingCounters) {
         for (i, row) in rows.iter().take(self.len).enumerate() {
-            self.poses[i] = match neighbour_position(*row) {
-                Some((x, y, body_yaw_rad)) => Some(NeighbourPose {
-                    agent: self.agents[i],
-                    x,
-                    y,
-                    body_yaw_rad,
-                    received_at: now,
-                }),
-                None => {
-                    counters.unknown_rows += 1;
-                    None
+            match neighbour_position(*row) {
+                Some((x, y, body_yaw_rad)) => {
+                    self.poses[i] = Some(NeighbourPose {
+                        agent: self.agents[i],
+                        x,
+                        y,
+                        body_yaw_rad,
+                        received_at: now,
+                    })
                 }
-            };
+                None => counters.unknown_rows += 1,
+            }
         }
     }
 

@@ -316,22 +316,64 @@ fn off_means_no_slowdown_whoever_is_ahead() {
 }
 
 #[test]
-fn a_neighbour_not_heard_of_for_half_a_second_is_dropped() {
+fn a_neighbour_not_heard_of_for_five_seconds_is_dropped() {
     let config = following(0.2, &[3]);
     let mut follower = Follower::new(&config);
     follower.take_rows(ms(100), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0]]);
     assert_eq!(
-        follower.speed_scale(ms(600), AT_ORIGIN, STRAIGHT),
+        follower.speed_scale(ms(5100), AT_ORIGIN, STRAIGHT),
         0.0,
-        "0.5 s old"
+        "5 s old"
     );
     assert_eq!(
-        follower.speed_scale(ms(601), AT_ORIGIN, STRAIGHT),
+        follower.speed_scale(ms(5101), AT_ORIGIN, STRAIGHT),
         1.0,
         "older"
     );
     assert_eq!(follower.hold(), None);
     assert_eq!(follower.counters().stale_dropped, 1);
+}
+
+/// The car ahead goes untracked (the server's zeros before 2026, or garbage): the taxi
+/// behind keeps holding for it at its last pose until its row comes back or the pose is
+/// 5 s old — a row the mocap cannot give does not move the robot. A neighbour never seen
+/// stays no obstacle.
+#[test]
+fn a_neighbour_seen_then_untracked_stays_an_obstacle_at_its_last_pose() {
+    const ZEROS: [f64; 7] = [0.0, -0.0, 0.0, 1.0, 0.0, -0.0, 0.0];
+    let config = following(0.2, &[3, 4]);
+    let mut follower = Follower::new(&config);
+    follower.take_rows(ms(100), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0], ZEROS]);
+    assert_eq!(follower.speed_scale(ms(100), AT_ORIGIN, STRAIGHT), 0.0);
+    for t in [200, 1000, 3000, 5100] {
+        follower.take_rows(ms(t), &[ZEROS, ZEROS]);
+        assert_eq!(
+            follower.speed_scale(ms(t), AT_ORIGIN, STRAIGHT),
+            0.0,
+            "at {t} ms the untracked car is still ahead"
+        );
+    }
+    assert_eq!(follower.counters().unknown_rows, 9);
+    follower.take_rows(ms(5101), &[ZEROS, ZEROS]);
+    assert_eq!(
+        follower.speed_scale(ms(5101), AT_ORIGIN, STRAIGHT),
+        1.0,
+        "forgotten"
+    );
+    assert_eq!(follower.counters().stale_dropped, 1);
+    // back in view, elsewhere: its new row counts at once
+    follower.take_rows(ms(5200), &[[0.2, 0.5, 0.06, 1.0, 0.0, 0.0, 0.0], ZEROS]);
+    assert_eq!(
+        follower.speed_scale(ms(5200), AT_ORIGIN, STRAIGHT),
+        1.0,
+        "beside, not ahead"
+    );
+    follower.take_rows(ms(5300), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0], ZEROS]);
+    assert_eq!(
+        follower.speed_scale(ms(5300), AT_ORIGIN, STRAIGHT),
+        0.0,
+        "ahead again"
+    );
 }
 
 #[test]
