@@ -73,6 +73,6 @@ pub struct FollowingCounters {
     /// Neighbour rows that were not a robot on the platform (the never-tracked
     /// zero pose, off the platform, not finite, not a unit quaternion).
     pub unknown_rows: u64,
-    /// Neighbour poses dropped as stale (not refreshed for 0.5 s).
+    /// Neighbour poses dropped as stale (no usable row for [`crate::following::NEIGHBOUR_STALE_MS`]).
     pub stale_dropped: u64,
 }
