@@ -104,6 +104,13 @@ pub struct FirmwareConfig {
     /// A counter-clockwise roundabout to yield at before entering (with
     /// `keep_distance_m` > 0). None: no yield.
     pub roundabout: Option<Roundabout>,
+    /// Car-following: a neighbour seen before keeps its last pose through
+    /// unknown rows (an untracked marker's zeros) until it is
+    /// [`crate::following::NEIGHBOUR_STALE_MS`] old. false: the form before
+    /// this fix, forgotten at its first unknown row and dropped after
+    /// [`crate::following::NEIGHBOUR_STALE_BEFORE_MS`] (measured: a taxi
+    /// holding behind a car whose marker was lost drove into it).
+    pub keep_unseen_neighbours: bool,
 }
 
 impl Default for FirmwareConfig {
@@ -136,6 +143,7 @@ impl Default for FirmwareConfig {
             keep_distance_m: 0.0,
             neighbours: Vec::new(),
             roundabout: None,
+            keep_unseen_neighbours: true,
         }
     }
 }

@@ -28,8 +28,8 @@
 //!   pose (x = y = z = 0) is unknown: a neighbour never seen stays unknown (not
 //!   an obstacle), one seen before keeps its last pose (the motion capture
 //!   losing a robot does not move it: a taxi whose car ahead went untracked
-//!   drove into it); a neighbour with no usable row for [`NEIGHBOUR_STALE_MS`]
-//!   is dropped. A row identical to the previous one is kept (a robot standing
+//!   drove into it; `keep_unseen_neighbours = false` is the form before); a
+//!   neighbour with no usable row for [`NEIGHBOUR_STALE_MS`] is dropped. A row identical to the previous one is kept (a robot standing
 //!   still in a noiseless mocap; stopping for a frozen ghost is the safe side).
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_3};
@@ -61,6 +61,10 @@ pub const MAX_NEIGHBOURS: usize = 19;
 /// went untracked stays an obstacle through them; a robot unseen this long may
 /// have left the platform.
 pub const NEIGHBOUR_STALE_MS: u64 = 5000;
+/// With `keep_unseen_neighbours = false` (the form before): a neighbour's pose
+/// older than this is dropped (five request periods), and an unknown row
+/// forgets it at once.
+pub const NEIGHBOUR_STALE_BEFORE_MS: u64 = 500;
 /// The robot holds from a gap of this share of `keep_distance_m` (the law
 /// would allow a tenth of the speed: a crawl that only creeps up on the stop).
 pub const HOLD_AT: f64 = 0.55;
@@ -152,12 +156,15 @@ pub struct Neighbours {
     agents: [u32; MAX_NEIGHBOURS],
     poses: [Option<NeighbourPose>; MAX_NEIGHBOURS],
     len: usize,
+    /// An unknown row leaves the last pose (`keep_unseen_neighbours`).
+    keep_unseen: bool,
 }
 
 impl Neighbours {
     /// For the agent ids in order (at most [`MAX_NEIGHBOURS`]; more are ignored,
-    /// and validation refuses them).
-    pub fn new(agents: &[u32]) -> Neighbours {
+    /// and validation refuses them); `keep_unseen`: an unknown row leaves the
+    /// last pose (else it forgets it, the form before).
+    pub fn new(agents: &[u32], keep_unseen: bool) -> Neighbours {
         let len = agents.len().min(MAX_NEIGHBOURS);
         let mut table = [0; MAX_NEIGHBOURS];
         table[..len].copy_from_slice(&agents[..len]);
@@ -165,6 +172,7 @@ impl Neighbours {
             agents: table,
             poses: [None; MAX_NEIGHBOURS],
             len,
+            keep_unseen,
         }
     }
 
@@ -175,7 +183,7 @@ impl Neighbours {
 
     /// Takes the rows of one reply (one per neighbour, in order): a usable row
     /// replaces the neighbour's pose, an unknown one leaves the last pose (and
-    /// its age) as it was.
+    /// its age) as it was — or, without `keep_unseen`, forgets it.
     pub fn update(&mut self, now: Duration, rows: &[[f64; 7]], counters: &mut FollowingCounters) {
         for (i, row) in rows.iter().take(self.len).enumerate() {
             match neighbour_position(*row) {
@@ -188,14 +196,23 @@ impl Neighbours {
                         received_at: now,
                     })
                 }
-                None => counters.unknown_rows += 1,
+                None => {
+                    counters.unknown_rows += 1;
+                    if !self.keep_unseen {
+                        self.poses[i] = None;
+                    }
+                }
             }
         }
     }
 
-    /// Forgets poses older than [`NEIGHBOUR_STALE_MS`].
+    /// Forgets poses older than [`NEIGHBOUR_STALE_MS`] ([`NEIGHBOUR_STALE_BEFORE_MS`]
+    /// without `keep_unseen`).
     pub fn drop_stale(&mut self, now: Duration, counters: &mut FollowingCounters) {
-        let stale = Duration::from_millis(NEIGHBOUR_STALE_MS);
+        let stale = Duration::from_millis(match self.keep_unseen {
+            true => NEIGHBOUR_STALE_MS,
+            false => NEIGHBOUR_STALE_BEFORE_MS,
+        });
         for slot in &mut self.poses[..self.len] {
             if slot.is_some_and(|p| now.saturating_sub(p.received_at) > stale) {
                 *slot = None;
@@ -345,7 +362,10 @@ impl Follower {
         Follower {
             keep_distance_m: config.keep_distance_m,
             roundabout: config.roundabout,
-            neighbours: Neighbours::new(if on { &config.neighbours } else { &[] }),
+            neighbours: Neighbours::new(
+                if on { &config.neighbours } else { &[] },
+                config.keep_unseen_neighbours,
+            ),
             hold: None,
             counters: FollowingCounters::default(),
         }

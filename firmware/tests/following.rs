@@ -334,6 +334,38 @@ fn a_neighbour_not_heard_of_for_five_seconds_is_dropped() {
     assert_eq!(follower.counters().stale_dropped, 1);
 }
 
+/// `keep_unseen_neighbours = false`, the form before: the first unknown row forgets the car
+/// ahead (the taxi drives on), and a pose is dropped after 0.5 s.
+#[test]
+fn without_keep_unseen_neighbours_an_unknown_row_forgets_at_once() {
+    const ZEROS: [f64; 7] = [0.0, -0.0, 0.0, 1.0, 0.0, -0.0, 0.0];
+    let config = FirmwareConfig {
+        keep_unseen_neighbours: false,
+        ..following(0.2, &[3])
+    };
+    let mut follower = Follower::new(&config);
+    follower.take_rows(ms(100), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0]]);
+    assert_eq!(follower.speed_scale(ms(100), AT_ORIGIN, STRAIGHT), 0.0);
+    follower.take_rows(ms(200), &[ZEROS]);
+    assert_eq!(
+        follower.speed_scale(ms(200), AT_ORIGIN, STRAIGHT),
+        1.0,
+        "forgotten"
+    );
+    follower.take_rows(ms(300), &[[0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0]]);
+    assert_eq!(
+        follower.speed_scale(ms(800), AT_ORIGIN, STRAIGHT),
+        0.0,
+        "0.5 s old"
+    );
+    assert_eq!(
+        follower.speed_scale(ms(801), AT_ORIGIN, STRAIGHT),
+        1.0,
+        "older"
+    );
+    assert_eq!(follower.counters().stale_dropped, 1);
+}
+
 /// The car ahead goes untracked (the server's zeros before 2026, or garbage): the taxi
 /// behind keeps holding for it at its last pose until its row comes back or the pose is
 /// 5 s old — a row the mocap cannot give does not move the robot. A neighbour never seen
@@ -561,6 +593,9 @@ fn the_toml_keys_and_their_defaults() {
             entry_margin_m: 0.15
         })
     );
+    assert!(config.keep_unseen_neighbours, "on by default");
+    let config: FirmwareConfig = toml::from_str("keep_unseen_neighbours = false").unwrap();
+    assert!(!config.keep_unseen_neighbours);
     assert!(toml::from_str::<FirmwareConfig>("[roundabout]\nradius = 1.0").is_err());
     // written out (as the rig does for the host binary) and read back, off and on
     let on = FirmwareConfig {

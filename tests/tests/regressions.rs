@@ -3,7 +3,8 @@
 //! its fix and must pass now; the one the EKF's heading gate fixes still fails
 //! with the gate off, so the gate is what holds it; the route-2 and route-3
 //! ones fail again with the published value of the setting that fixed them
-//! (`stall-in-an-s-bend` excepted: no setting brings its 1.0 m stop back alone).
+//! (`stall-in-an-s-bend` excepted: no setting brings its 1.0 m stop back alone), and the
+//! fleet's with the car-following of before (`keep_unseen_neighbours = false`).
 
 use hil_runner::verdict::Verdict;
 use rig_tests::{out_dir, root};
@@ -159,6 +160,24 @@ fn with_the_field_heading_noise_late_replies_weave_again() {
     assert_eq!(summary.verdict, Verdict::Failed, "{}", summary.cause);
     assert!(
         summary.cause.contains("mean_cross_track_m"),
+        "{}",
+        summary.cause
+    );
+}
+
+/// The taxi behind a car whose marker the server of before 2026 answers with zeros: with the
+/// car-following of before (`keep_unseen_neighbours = false`: the car forgotten at its first
+/// unknown row) it drives into the car again, as the fleet search found it.
+#[test]
+fn forgetting_an_untracked_neighbour_collides_again() {
+    let summary = run_regression(
+        "convoy-car-untracked",
+        &["firmware.keep_unseen_neighbours=false"],
+        "regression-convoy-car-untracked-forgetting",
+    );
+    assert_eq!(summary.verdict, Verdict::Collided, "{}", summary.cause);
+    assert!(
+        summary.cause.contains("car and taxi collided"),
         "{}",
         summary.cause
     );
