@@ -6,13 +6,12 @@
 
 use std::io::Write;
 use std::net::{TcpListener, UdpSocket};
-use std::os::fd::AsRawFd;
 use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
 
 mod common;
-use common::{hil_runner, BENCH_WITHOUT_SERIAL, LOOPBACK_BENCH};
+use common::{adapter, hil_runner, BENCH_WITHOUT_SERIAL, LOOPBACK_BENCH};
 
 fn text(o: &Output) -> String {
     format!(
@@ -20,22 +19,6 @@ fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     )
-}
-
-/// A pty pair in raw mode: the master end stays with the test (the ESP32's side), the slave's
-/// path is the "USB–UART adapter".
-fn adapter() -> (std::fs::File, String) {
-    let pair = nix::pty::openpty(None, None).unwrap();
-    let mut t = nix::sys::termios::tcgetattr(&pair.slave).unwrap();
-    nix::sys::termios::cfmakeraw(&mut t);
-    nix::sys::termios::tcsetattr(&pair.slave, nix::sys::termios::SetArg::TCSANOW, &t).unwrap();
-    let path = std::fs::read_link(format!("/proc/self/fd/{}", pair.slave.as_raw_fd()))
-        .unwrap()
-        .display()
-        .to_string();
-    // the slave stays open in this process too, so the pty lives while the runner opens it
-    std::mem::forget(pair.slave);
-    (std::fs::File::from(pair.master), path)
 }
 
 /// `bench check` with loopback for the two lab binds, so that only the step under test fails.
@@ -259,4 +242,98 @@ fn bench_run_setup_errors_end_with_the_next_step() {
             && out.contains("sudo ip addr add 192.0.2.200/24"),
         "{out}"
     );
+}
+
+/// The packets sent on each interface, from `/proc/net/dev` as a shell in the namespace printed
+/// it (`lo`, `lab-rig`, …: the transmit packets column).
+fn sent_packets(dev: &str) -> Vec<(String, u64)> {
+    dev.lines()
+        .filter_map(|line| {
+            let (name, counters) = line.split_once(':')?;
+            let tx_packets = counters.split_whitespace().nth(9)?.parse().ok()?;
+            Some((name.trim().to_string(), tx_packets))
+        })
+        .collect()
+}
+
+/// The README: "Checking an address only binds a socket to it: no packet is sent." `bench check`
+/// with its defaults — the lab's addresses, 192.168.50.200 and .116 — in a network namespace of
+/// its own (`unshare -n`, gone with its last process) where those two are on one end of a veth
+/// pair (the bench's Wi-Fi, nothing on its far end) and loopback is up, IPv6 off so the kernel
+/// sends nothing by itself: every step passes, and not one packet went out on any interface
+/// (a packet to the lab's subnet needs an ARP request on the pair first; one on loopback
+/// counts on `lo`). Without the privileges to make a namespace the test says so and skips.
+#[test]
+fn checking_the_lab_addresses_sends_no_packet() {
+    const SCRIPT: &str = "set -e
+        echo 1 > /proc/sys/net/ipv6/conf/all/disable_ipv6
+        echo 1 > /proc/sys/net/ipv6/conf/default/disable_ipv6
+        ip link set lo up
+        ip link add lab-rig type veth peer name lab-esp32
+        ip addr add 192.168.50.200/24 dev lab-rig
+        ip addr add 192.168.50.116/24 dev lab-rig
+        ip link set lab-rig up
+        ip link set lab-esp32 up
+        cat /proc/net/dev
+        echo ===
+        set +e
+        \"$0\" bench check --set bench.serial=\"$1\" --wait-s 5
+        echo \"=== exit $?\"
+        cat /proc/net/dev";
+    let probe = common::output(Command::new("unshare").args(["-n", "true"]));
+    if !probe.status.success() {
+        test_support::skipped(
+            "checking_the_lab_addresses_sends_no_packet",
+            &format!(
+                "cannot make a network namespace (`unshare -n`: {}); it needs root",
+                String::from_utf8_lossy(&probe.stderr).trim()
+            ),
+        );
+        return;
+    }
+    let (mut esp32, path) = adapter();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let sender = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let command = fake_3pi::WheelCommand {
+                left_rpm: 60.0,
+                right_rpm: 60.0,
+            }
+            .encode();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let _ = esp32.write_all(&command);
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        })
+    };
+    let o = common::output(
+        Command::new("unshare")
+            .args(["-n", "sh", "-c", SCRIPT])
+            .arg(env!("CARGO_BIN_EXE_hil-runner"))
+            .arg(&path),
+    );
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    sender.join().unwrap();
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let parts: Vec<&str> = stdout.split("===").collect();
+    assert_eq!(parts.len(), 3, "{out}");
+    let (before, check, after) = (parts[0], parts[1], parts[2]);
+    assert!(
+        after.trim_start().starts_with("exit 0") && check.contains("all 6 steps passed"),
+        "{out}"
+    );
+    assert!(
+        check.contains("ok    bench.robotat_bind address 192.168.50.200")
+            && check.contains("ok    bench.telemetry_bind port 8888/udp: free"),
+        "{out}"
+    );
+    let (before, after) = (sent_packets(before), sent_packets(after));
+    assert!(
+        before.iter().any(|(name, _)| name == "lab-rig") && before.len() == after.len(),
+        "{out}"
+    );
+    assert_eq!(before, after, "packets sent during the check:\n{out}");
 }

@@ -440,6 +440,53 @@ fn a_virtual_run_is_paced_for_the_view_and_browsers_that_never_read_or_leave_do_
     assert!(stderr.contains("browser(s) connected"), "{stderr}");
 }
 
+/// The README: `--view` without an address serves at `127.0.0.1:8700`, on loopback. The one test
+/// that takes the fixed port (the others pick a free one): where something else holds 8700 it
+/// fails saying so, since the default cannot be checked there, and never passes unchecked.
+#[test]
+fn view_without_an_address_serves_on_loopback_port_8700() {
+    let _turn = realtime_turn::take();
+    if let Err(e) = std::net::TcpListener::bind("127.0.0.1:8700") {
+        panic!(
+            "port 8700 is taken on this machine ({e}; `ss -ltnp 'sport = :8700'` names who has \
+             it): the default of `--view` cannot be checked here"
+        );
+    }
+    let out = scratch("view-default");
+    let mut run = ChildGuard::spawn(
+        hil_runner()
+            .args(["run", "fixtures/scenarios/route1.toml", "--view", "-q"])
+            .arg("--out")
+            .arg(&out)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap();
+    let lines = lines_of(&mut run);
+    let ready = wait_line(&lines, "view on http://", Duration::from_secs(20));
+    assert_eq!(ready, "view on http://127.0.0.1:8700/");
+    let page = ureq::get("http://127.0.0.1:8700/")
+        .timeout(Duration::from_secs(10))
+        .call()
+        .expect("the view's page at 127.0.0.1:8700")
+        .into_string()
+        .unwrap();
+    assert!(page.starts_with("<!DOCTYPE html>"), "{page}");
+    // bound to 127.0.0.1 itself, not to every address: another loopback address is refused
+    let elsewhere = "127.0.0.2:8700".parse().unwrap();
+    assert!(
+        std::net::TcpStream::connect_timeout(&elsewhere, Duration::from_secs(2)).is_err(),
+        "the view answers on 127.0.0.2:8700 too: bound beyond 127.0.0.1"
+    );
+    run.signal(libc::SIGINT).unwrap();
+    let status = run.wait_timeout(Duration::from_secs(10)).unwrap();
+    assert_eq!(
+        status.and_then(|s| s.code()),
+        Some(130),
+        "the run was still on"
+    );
+}
+
 #[test]
 fn view_usage_errors_exit_2_with_a_message() {
     let dir = scratch("view-usage");

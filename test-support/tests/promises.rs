@@ -2,7 +2,8 @@
 //! row's words are in its README (whitespace aside), and every row names a test that exists (a
 //! function of that name in that file). A new promise without its test, or a promise reworded
 //! in its README and not here, fails here. A row whose test cell starts `hardware only:` is a
-//! promise only the lab's hardware can check: it names why instead of a test.
+//! promise only the lab's hardware can check, `outside repository:` one about code that is not
+//! in this repository (measured by hand): it names why instead of a test.
 
 use std::path::Path;
 
@@ -76,9 +77,12 @@ fn every_promise_names_a_test_that_exists() {
             Some(_) => {}
             None => problems.push(format!("{place}: a row before any `## FILE` section")),
         }
-        if let Some(why) = cells[3].strip_prefix("hardware only:") {
+        let untestable = ["hardware only:", "outside repository:"]
+            .into_iter()
+            .find_map(|mark| Some((mark, cells[3].strip_prefix(mark)?)));
+        if let Some((mark, why)) = untestable {
             if why.trim().is_empty() {
-                problems.push(format!("{place}: `hardware only:` says not why"));
+                problems.push(format!("{place}: `{mark}` says not why"));
             }
             continue;
         }

@@ -1,6 +1,7 @@
 //! Shared by hil-runner's CLI tests: the repository root, a fresh scratch directory, and
 //! running the built `hil-runner` binary from the root (under a [`ChildGuard`], so a failed
-//! assertion leaves no runner behind); [`browser`]: headless Chromium.
+//! assertion leaves no runner behind); a pty standing in for the bench's USB–UART adapter;
+//! [`browser`]: headless Chromium.
 #![allow(dead_code)]
 
 pub mod browser;
@@ -30,6 +31,25 @@ pub fn hil_runner(args: &[&str]) -> Output {
             .current_dir(root())
             .args(args),
     )
+}
+
+/// A pty pair in raw mode: the master end stays with the test (the ESP32's side), the slave's
+/// path is the "USB–UART adapter".
+pub fn adapter() -> (std::fs::File, String) {
+    let pair = nix::pty::openpty(None, None).unwrap();
+    let mut t = nix::sys::termios::tcgetattr(&pair.slave).unwrap();
+    nix::sys::termios::cfmakeraw(&mut t);
+    nix::sys::termios::tcsetattr(&pair.slave, nix::sys::termios::SetArg::TCSANOW, &t).unwrap();
+    let path = std::fs::read_link(format!(
+        "/proc/self/fd/{}",
+        std::os::fd::AsRawFd::as_raw_fd(&pair.slave)
+    ))
+    .unwrap()
+    .display()
+    .to_string();
+    // the slave stays open in this process too, so the pty lives while the runner opens it
+    std::mem::forget(pair.slave);
+    (std::fs::File::from(pair.master), path)
 }
 
 /// Loopback for the bench's two listening addresses (the lab's 192.168.50.x are the defaults):
