@@ -110,9 +110,9 @@ fn pty_round_trip_as_the_firmware_would() {
 
 #[test]
 fn pty_symlink_is_made_and_removed() {
-    let dir = std::env::temp_dir().join(format!("fake-3pi-link-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let link = dir.join("ttyFAKE3PI");
+    // removed when the test ends, however it ends
+    let dir = test_support::temp_dir("fake-3pi-link-");
+    let link = dir.path().join("ttyFAKE3PI");
     let pty = Pty::open(Some(&link)).expect("pty with link");
     assert_eq!(pty.path(), link);
     assert_eq!(std::fs::read_link(&link).unwrap(), pty.slave_path());
@@ -133,7 +133,6 @@ fn pty_symlink_is_made_and_removed() {
     std::fs::write(&link, b"keep").unwrap();
     let err = Pty::open(Some(&link)).expect_err("must refuse a regular file");
     assert!(err.to_string().contains("not a symlink"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -229,9 +229,9 @@ fn the_host_links_carry_the_field_bytes() {
 /// path: the firmware reopens it and carries on.
 #[test]
 fn the_serial_device_is_reopened_after_it_goes_away() {
-    let dir = std::env::temp_dir().join(format!("robotat-firmware-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let link = dir.join("uart");
+    // removed when the test ends, however it ends
+    let dir = test_support::temp_dir("robotat-firmware-test-");
+    let link = dir.path().join("uart");
     let open_pty = || {
         let pty = openpty(None, None).expect("openpty");
         let slave = nix::unistd::ttyname(&pty.slave).expect("pty slave name");
@@ -287,7 +287,6 @@ fn the_serial_device_is_reopened_after_it_goes_away() {
     assert!(command_arrives(&mut master), "commands on the second pty");
     stop.store(true, Ordering::Relaxed);
     let (state, log) = firmware_thread.join().expect("firmware thread");
-    let _ = std::fs::remove_dir_all(&dir);
     let opened = log.iter().filter(|m| m.contains("open (")).count();
     assert!(opened >= 2, "reopened: {log:#?}");
     assert!(state.serial.commands_sent >= 2, "{state:?}");
