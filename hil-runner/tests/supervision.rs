@@ -60,13 +60,14 @@ fn run_with_text(
 }
 
 /// A path to `device` (`/dev/zero`) whose name holds [`marker`]`(base)`, so the `cat` that
-/// reads it carries the marker in its command line.
-fn device_alias(device: &str, base: u32) -> String {
+/// reads it carries the marker in its command line; in a temp dir removed with the guard,
+/// however the test ends (before, a failed assertion left the link behind, one per test run).
+fn device_alias(device: &str, base: u32) -> (test_support::TempDir, String) {
     let name = Path::new(device).file_name().unwrap().to_string_lossy();
-    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}", marker(base)));
-    let _ = std::fs::remove_file(&path);
+    let dir = test_support::temp_dir("device-alias-");
+    let path = dir.path().join(format!("{name}-{}", marker(base)));
     std::os::unix::fs::symlink(device, &path).unwrap();
-    path.display().to_string()
+    (dir, path.display().to_string())
 }
 
 fn failure(summary: &serde_json::Value) -> String {
@@ -164,7 +165,7 @@ fn a_firmware_that_floods_its_output_keeps_memory_and_summary_bounded() {
     let _turn = realtime_turn::take();
     // Never a wheel command while it floods (`cat` keeps it up after the 50 MB): the run
     // ends as never started at the 10 s grace, exit 3 (a 12 s run, so the grace ends first).
-    let (zero, flood) = (
+    let ((_zero_dir, zero), flood) = (
         device_alias("/dev/zero", 1004),
         format!("flood-{}", marker(1004)),
     );
@@ -209,7 +210,6 @@ fn a_firmware_that_floods_its_output_keeps_memory_and_summary_bounded() {
         "{:?}",
         processes_with(&zero)
     );
-    let _ = std::fs::remove_file(&zero);
 }
 
 /// Waits up to `limit` for a process whose command line holds `marker`.
@@ -329,7 +329,7 @@ fn a_second_ctrl_c_exits_at_once_leaving_nothing() {
 #[test]
 fn random_bytes_on_the_serial_line_are_a_hang_not_a_live_firmware() {
     let _turn = realtime_turn::take();
-    let urandom = device_alias("/dev/urandom", 1009);
+    let (_urandom_dir, urandom) = device_alias("/dev/urandom", 1009);
     let (o, took, summary) = run(
         "urandom",
         &format!("exec:sh -c 'cat {urandom} > {{serial}}'"),
@@ -349,7 +349,6 @@ fn random_bytes_on_the_serial_line_are_a_hang_not_a_live_firmware() {
         "{:?}",
         processes_with(&urandom)
     );
-    let _ = std::fs::remove_file(&urandom);
 }
 
 #[test]

@@ -6,12 +6,14 @@ mod common;
 use std::fs;
 use std::path::PathBuf;
 
-/// A scratch app directory under the target dir, fresh for each call.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("idf-host-test-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+use test_support::TempDir;
+
+/// A scratch app directory in the temp dir, fresh for each call, removed when the test ends
+/// however it ends.
+fn scratch(name: &str) -> (TempDir, PathBuf) {
+    let dir = test_support::temp_dir(&format!("idf-host-test-{name}-"));
+    let path = dir.path().to_path_buf();
+    (dir, path)
 }
 
 const HELLO: &str = "#include <stdio.h>\n#include \"greeting.h\"\nvoid app_main(void) { printf(\"%s\\n\", GREETING); }\n";
@@ -19,7 +21,7 @@ const HELLO: &str = "#include <stdio.h>\n#include \"greeting.h\"\nvoid app_main(
 #[test]
 fn builds_are_cached_by_content_and_errors_are_clear() {
     // PlatformIO layout: src/ + include/, a define from platformio.ini.
-    let app = scratch("pio");
+    let (_app_dir, app) = scratch("pio");
     fs::create_dir_all(app.join("src")).unwrap();
     fs::create_dir_all(app.join("include")).unwrap();
     fs::write(app.join("src/main.c"), HELLO).unwrap();
@@ -57,7 +59,7 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
     assert_eq!(String::from_utf8_lossy(&out.stdout), "bye lab\n");
 
     // ESP-IDF layout: main/ with a Kconfig value from sdkconfig, a component with its header.
-    let idf = scratch("idf");
+    let (_idf_dir, idf) = scratch("idf");
     fs::create_dir_all(idf.join("main")).unwrap();
     fs::create_dir_all(idf.join("components/agent/include")).unwrap();
     fs::write(
@@ -95,7 +97,7 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
     );
 
     // No sources.
-    let empty = scratch("empty");
+    let (_empty_dir, empty) = scratch("empty");
     let err = idf_host::build(&empty).unwrap_err();
     assert!(matches!(err, idf_host::IdfError::NoSources { .. }), "{err}");
     assert!(
@@ -117,8 +119,4 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
             .starts_with("no C compiler: `/nonexistent/cc` could not be run"),
         "{err}"
     );
-
-    for dir in [app, idf, empty] {
-        let _ = fs::remove_dir_all(dir);
-    }
 }

@@ -9,13 +9,14 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use idf_host::{build_with, BuildOptions, IdfError};
+use test_support::TempDir;
 
-/// A fresh copy of a test app in the temp dir.
-fn copy_app(name: &str, tag: &str) -> PathBuf {
-    let dst = std::env::temp_dir().join(format!("idf-host-config-{}-{tag}", std::process::id()));
-    let _ = fs::remove_dir_all(&dst);
+/// A fresh copy of a test app in the temp dir, removed when the test ends however it ends.
+fn copy_app(name: &str, tag: &str) -> (TempDir, PathBuf) {
+    let dir = test_support::temp_dir(&format!("idf-host-config-{tag}-"));
+    let dst = dir.path().to_path_buf();
     copy_dir(&common::app_dir(name), &dst);
-    dst
+    (dir, dst)
 }
 
 fn copy_dir(src: &Path, dst: &Path) {
@@ -51,7 +52,7 @@ const IDF_DEFAULTS: &str =
 
 #[test]
 fn kconfig_defaults_then_sdkconfig_defaults_then_sdkconfig_then_options() {
-    let app = copy_app("kconfig", "layers");
+    let (_dir, app) = copy_app("kconfig", "layers");
     let exe = build_with(&app, &BuildOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(
         run(&exe),
@@ -111,12 +112,11 @@ fn kconfig_defaults_then_sdkconfig_defaults_then_sdkconfig_then_options() {
     // the generated header is part of the cache key: same options, same executable
     assert_eq!(build_with(&app, &options).unwrap(), exe);
     assert_ne!(build_with(&app, &BuildOptions::default()).unwrap(), exe);
-    let _ = fs::remove_dir_all(app);
 }
 
 #[test]
 fn bad_values_and_bad_kconfig_are_clear_errors() {
-    let app = copy_app("kconfig", "errors");
+    let (_dir, app) = copy_app("kconfig", "errors");
     let cases = [
         (
             ("CONFIG_ROBOT_TELEMETRY", "maybe"),
@@ -166,7 +166,6 @@ fn bad_values_and_bad_kconfig_are_clear_errors() {
         !msg.contains(&*app.join("main").to_string_lossy()),
         "paths relative to the app: {msg}"
     );
-    let _ = fs::remove_dir_all(app);
 }
 
 #[test]

@@ -12,6 +12,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use idf_host::{build, build_with, BuildOptions, IdfError};
+use test_support::TempDir;
 
 fn run(exe: &Path) -> String {
     let out = std::process::Command::new(exe).output().unwrap();
@@ -19,13 +20,14 @@ fn run(exe: &Path) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-/// A scratch app with main/app.c, fresh for each call.
-fn scratch(tag: &str) -> PathBuf {
-    let app = std::env::temp_dir().join(format!("idf-host-project-{}-{tag}", std::process::id()));
-    let _ = fs::remove_dir_all(&app);
+/// A scratch app with main/app.c in the temp dir, fresh for each call, removed when the test
+/// ends however it ends.
+fn scratch(tag: &str) -> (TempDir, PathBuf) {
+    let dir = test_support::temp_dir(&format!("idf-host-project-{tag}-"));
+    let app = dir.path().to_path_buf();
     fs::create_dir_all(app.join("main")).unwrap();
     fs::write(app.join("main/app.c"), "void app_main(void) {}\n").unwrap();
-    app
+    (dir, app)
 }
 
 #[test]
@@ -104,8 +106,8 @@ fn a_platformio_project_builds_its_src_lib_and_include() {
 #[test]
 fn a_platformio_glob_main_component_builds() {
     // PlatformIO's espidf template: src/CMakeLists.txt globbing the sources
-    let app = std::env::temp_dir().join(format!("idf-host-project-{}-glob", std::process::id()));
-    let _ = fs::remove_dir_all(&app);
+    let dir = test_support::temp_dir("idf-host-project-glob-");
+    let app = dir.path().to_path_buf();
     fs::create_dir_all(app.join("src")).unwrap();
     fs::write(
         app.join("CMakeLists.txt"),
@@ -129,12 +131,11 @@ fn a_platformio_glob_main_component_builds() {
     .unwrap();
     let exe = build(&app).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(run(&exe), "42\n");
-    let _ = fs::remove_dir_all(app);
 }
 
 #[test]
 fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
-    let app = scratch("errors");
+    let (_dir, app) = scratch("errors");
     // CMake's own message, with file:line
     fs::write(
         app.join("main/CMakeLists.txt"),
@@ -234,14 +235,12 @@ fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
         err.to_string(),
         "main/idf_component.yml: `idf: >=6.0`: the host layer is ESP-IDF 5.2.0"
     );
-    let _ = fs::remove_dir_all(app);
 }
 
 #[test]
 fn a_component_outside_the_app_is_part_of_the_cache() {
-    let root =
-        std::env::temp_dir().join(format!("idf-host-project-{}-outside", std::process::id()));
-    let _ = fs::remove_dir_all(&root);
+    let dir = test_support::temp_dir("idf-host-project-outside-");
+    let root = dir.path().to_path_buf();
     let app = root.join("app");
     fs::create_dir_all(app.join("main")).unwrap();
     fs::create_dir_all(root.join("shared/value")).unwrap();
@@ -288,12 +287,11 @@ fn a_component_outside_the_app_is_part_of_the_cache() {
     .unwrap();
     let changed = build(&app).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(run(&changed), "2\n");
-    let _ = fs::remove_dir_all(root);
 }
 
 #[test]
 fn whole_archive_links_every_object_and_an_unreferenced_one_stays_out() {
-    let app = scratch("whole");
+    let (_dir, app) = scratch("whole");
     fs::write(
         app.join("main/app.c"),
         "#include <stdio.h>\nvoid app_main(void) { printf(\"main\\n\"); }\n",
@@ -321,5 +319,4 @@ fn whole_archive_links_every_object_and_an_unreferenced_one_stays_out() {
     }
     let exe = build(&app).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(run(&exe), "hook linked\nmain\n");
-    let _ = fs::remove_dir_all(app);
 }

@@ -64,7 +64,7 @@ const NOT_RUN: &[(&str, &str)] = &[
     ),
     (
         "--view",
-        "serves the browser view on the fixed port 8700 while it runs; hil-runner/tests/view.rs runs it on a free port in headless Chromium",
+        "serves the browser view on the fixed port 8700 while it runs; hil-runner/tests/view.rs runs it on a free port in headless Chromium, and on 8700 itself in view_without_an_address_serves_on_loopback_port_8700",
     ),
     (
         "-- view runs/",
