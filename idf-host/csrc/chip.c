@@ -16,7 +16,7 @@ void esp_chip_info(esp_chip_info_t *out_info) {
     out_info->cores = 2;
 }
 
-const char *esp_get_idf_version(void) { return "v5.2-hil"; }
+const char *esp_get_idf_version(void) { return "v" CONFIG_HIL_IDF_VERSION "-hil"; }
 
 /* ---- flash ---- */
 

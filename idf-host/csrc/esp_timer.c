@@ -4,7 +4,10 @@
  * timer's next alarm is its last alarm + period (drift-free; with skip_unhandled_events, more than
  * one period late: now + period); periods below 50 µs are raised to 50 (the ESP32's minimum);
  * start of an armed timer, stop/restart of an unarmed one and delete of an armed one are
- * ESP_ERR_INVALID_STATE. Only the task dispatch method exists (ESP-IDF's default).
+ * ESP_ERR_INVALID_STATE. Only the task dispatch method exists (ESP-IDF's default). The absolute
+ * starts of ESP-IDF 6.1 (esp_timer_start_once_at, _start_periodic_at, _restart_at) are linked as
+ * hil_esp_timer_*_at, the symbols esp_timer.h gives those names from 6.1 on: an app of an older
+ * version that calls them fails to link, as on that ESP-IDF.
  *
  * The task waits for the first alarm on the clock the app runs on; on the virtual clock that wait
  * is an exact deadline in µs, not a tick boundary, which the scheduler's idle exchange hands to the
@@ -14,6 +17,10 @@
 #include <stdlib.h>
 #include "hil_kernel.h"
 #include "esp_timer.h"
+
+esp_err_t hil_esp_timer_start_once_at(esp_timer_handle_t t, uint64_t alarm_us);
+esp_err_t hil_esp_timer_start_periodic_at(esp_timer_handle_t t, uint64_t period_us, uint64_t first_alarm_us);
+esp_err_t hil_esp_timer_restart_at(esp_timer_handle_t t, uint64_t period_us, uint64_t first_alarm_us);
 
 #ifndef CONFIG_ESP_TIMER_TASK_STACK_SIZE
 #define CONFIG_ESP_TIMER_TASK_STACK_SIZE 3584
@@ -102,39 +109,64 @@ esp_err_t esp_timer_create(const esp_timer_create_args_t *args, esp_timer_handle
     return ESP_OK;
 }
 
-static esp_err_t start(esp_timer_handle_t t, uint64_t first_us, uint64_t period_us) {
+/* Arms `t` at `alarm` (µs since start-up) with `period_us` (0: one-shot): ESP-IDF's timer_init. */
+static esp_err_t start(esp_timer_handle_t t, uint64_t alarm, uint64_t period_us) {
     if (!t) return ESP_ERR_INVALID_ARG;
     hil_lock();
     esp_err_t err = ESP_ERR_INVALID_STATE;
     if (t->alarm == 0) {
         t->period = period_us;
-        insert_locked(t, now_us() + first_us, true);
+        insert_locked(t, alarm, true);
         err = ESP_OK;
     }
     hil_unlock();
     return err;
 }
 
-esp_err_t esp_timer_start_once(esp_timer_handle_t t, uint64_t timeout_us) { return start(t, timeout_us, 0); }
+/* An absolute alarm more than the minimum period in the past is refused (ESP-IDF 6.1's *_at). */
+static bool in_the_past(uint64_t alarm) { return alarm + MIN_PERIOD_US < now_us(); }
+
+esp_err_t esp_timer_start_once(esp_timer_handle_t t, uint64_t timeout_us) {
+    return start(t, now_us() + timeout_us, 0);
+}
+
+esp_err_t hil_esp_timer_start_once_at(esp_timer_handle_t t, uint64_t alarm_us) {
+    if (in_the_past(alarm_us)) return ESP_ERR_INVALID_ARG;
+    return start(t, alarm_us, 0);
+}
 
 esp_err_t esp_timer_start_periodic(esp_timer_handle_t t, uint64_t period_us) {
     if (period_us < MIN_PERIOD_US) period_us = MIN_PERIOD_US;
-    return start(t, period_us, period_us);
+    return start(t, now_us() + period_us, period_us);
 }
 
-esp_err_t esp_timer_restart(esp_timer_handle_t t, uint64_t timeout_us) {
+esp_err_t hil_esp_timer_start_periodic_at(esp_timer_handle_t t, uint64_t period_us, uint64_t first_alarm_us) {
+    if (in_the_past(first_alarm_us)) return ESP_ERR_INVALID_ARG;
+    if (period_us < MIN_PERIOD_US) period_us = MIN_PERIOD_US;
+    return start(t, first_alarm_us, period_us);
+}
+
+/* ESP-IDF's timer_restart: a periodic timer takes `timeout_us` as its new period, a one-shot stays
+ * one-shot; the next alarm is `first_alarm_us`, or (0) the timeout from now. */
+static esp_err_t restart(esp_timer_handle_t t, uint64_t timeout_us, uint64_t first_alarm_us) {
     if (!t) return ESP_ERR_INVALID_ARG;
     hil_lock();
     esp_err_t err = ESP_ERR_INVALID_STATE;
     if (t->alarm != 0) {
         unlink_locked(t);
-        /* a periodic timer takes the timeout as its new period; a one-shot stays one-shot */
         if (t->period != 0) t->period = timeout_us < MIN_PERIOD_US ? MIN_PERIOD_US : timeout_us;
-        insert_locked(t, now_us() + (t->period ? t->period : timeout_us), true);
+        insert_locked(t, first_alarm_us ? first_alarm_us : now_us() + (t->period ? t->period : timeout_us), true);
         err = ESP_OK;
     }
     hil_unlock();
     return err;
+}
+
+esp_err_t esp_timer_restart(esp_timer_handle_t t, uint64_t timeout_us) { return restart(t, timeout_us, 0); }
+
+esp_err_t hil_esp_timer_restart_at(esp_timer_handle_t t, uint64_t period_us, uint64_t first_alarm_us) {
+    if (in_the_past(first_alarm_us)) return ESP_ERR_INVALID_ARG;
+    return restart(t, period_us, first_alarm_us);
 }
 
 esp_err_t esp_timer_stop(esp_timer_handle_t t) {

@@ -194,12 +194,20 @@ esp_err_t uart_get_baudrate(uart_port_t n, uint32_t *baudrate) {
     return ESP_OK;
 }
 
-esp_err_t uart_set_pin(uart_port_t n, int tx, int rx, int rts, int cts) {
+/* Pins are not routed on the host. 5.x's function (parenthesised: 6.x's header makes the name a
+ * macro) and 6.x's seven-argument one. */
+esp_err_t(uart_set_pin)(uart_port_t n, int tx, int rx, int rts, int cts) {
     (void)tx;
     (void)rx;
     (void)rts;
     (void)cts;
     return valid(n) ? ESP_OK : ESP_ERR_INVALID_ARG;
+}
+
+esp_err_t _uart_set_pin6(uart_port_t n, int tx, int rx, int rts, int cts, int dtr, int dsr) {
+    (void)dtr;
+    (void)dsr;
+    return (uart_set_pin)(n, tx, rx, rts, cts);
 }
 
 esp_err_t uart_set_mode(uart_port_t n, uart_mode_t mode) {

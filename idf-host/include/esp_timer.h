@@ -1,11 +1,12 @@
 /* esp_timer.h for the host build: esp_timer_get_time (microseconds since start-up) and esp_timer's
  * one-shot and periodic timers, called back from the "esp_timer" task (priority 22) as ESP-IDF
- * 5.2's components/esp_timer does, on the clock the app runs on (real or virtual). */
+ * 5.2's components/esp_timer does (6.1's absolute starts when CONFIG_HIL_IDF_VERSION is 6.1), on the clock the app runs on (real or virtual). */
 #pragma once
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include "esp_err.h"
+#include "esp_idf_version.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -38,6 +39,15 @@ esp_err_t esp_timer_create(const esp_timer_create_args_t *create_args, esp_timer
 esp_err_t esp_timer_start_once(esp_timer_handle_t timer, uint64_t timeout_us);
 esp_err_t esp_timer_start_periodic(esp_timer_handle_t timer, uint64_t period);
 esp_err_t esp_timer_restart(esp_timer_handle_t timer, uint64_t timeout_us);
+#if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(6, 1, 0)
+/* ESP-IDF 6.1: absolute alarms (µs of esp_timer_get_time); one more than 50 µs in the past is
+ * ESP_ERR_INVALID_ARG. Linked as hil_esp_timer_*_at, so an older version's app cannot call them. */
+esp_err_t esp_timer_start_once_at(esp_timer_handle_t timer, uint64_t alarm_us) __asm__("hil_esp_timer_start_once_at");
+esp_err_t esp_timer_start_periodic_at(esp_timer_handle_t timer, uint64_t period_us, uint64_t first_alarm_us)
+    __asm__("hil_esp_timer_start_periodic_at");
+esp_err_t esp_timer_restart_at(esp_timer_handle_t timer, uint64_t period_us, uint64_t first_alarm_us)
+    __asm__("hil_esp_timer_restart_at");
+#endif
 esp_err_t esp_timer_stop(esp_timer_handle_t timer);
 esp_err_t esp_timer_delete(esp_timer_handle_t timer);
 bool esp_timer_is_active(esp_timer_handle_t timer);

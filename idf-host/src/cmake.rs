@@ -9,6 +9,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use crate::version::IdfVersion;
 use crate::{io_error, runtime, IdfError};
 
 /// One component of the build, as CMake found it.
@@ -48,6 +49,7 @@ pub struct Project {
     idf_path: PathBuf,
     cc: String,
     defines: Vec<String>,
+    version: IdfVersion,
 }
 
 impl Project {
@@ -58,6 +60,7 @@ impl Project {
         idf_path: &Path,
         cc: &str,
         defines: &[String],
+        version: &IdfVersion,
     ) -> Result<Project, IdfError> {
         let app_dir = std::path::absolute(app_dir).unwrap_or_else(|_| app_dir.to_path_buf());
         let source = if app_dir.join("CMakeLists.txt").is_file() {
@@ -93,6 +96,7 @@ impl Project {
             idf_path: idf_path.to_path_buf(),
             cc: cc.to_string(),
             defines: defines.to_vec(),
+            version: *version,
         })
     }
 
@@ -111,6 +115,13 @@ impl Project {
             .arg(list_define("HIL_LIBS", runtime::LIBS))
             .arg(list_define("HIL_LINK_OPTIONS", &[runtime::wrap_flags()]))
             .arg(format!("-DHIL_CJSON_INCLUDE={}", runtime::CJSON_INCLUDE))
+            .arg(format!("-DHIL_IDF_VER={}", self.version.idf_ver()))
+            .arg(format!("-DHIL_IDF_VERSION_MAJOR={}", self.version.major))
+            .arg(format!("-DHIL_IDF_VERSION_MINOR={}", self.version.minor))
+            .arg(format!(
+                "-DHIL_IDF_VERSION_PATCH={}",
+                self.version.patch.unwrap_or(0)
+            ))
             .arg(list_define(
                 "HIL_DEPENDENCY_DIRS",
                 &deps

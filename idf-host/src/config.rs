@@ -12,6 +12,7 @@ use std::process::Command;
 
 use crate::app::Tree;
 use crate::cmake::Components;
+use crate::version::IdfVersion;
 use crate::{cache, io_error, runtime, IdfError};
 
 /// The generated configuration: the directory holding `sdkconfig.h`, `sdkconfig.cmake` and the
@@ -32,6 +33,7 @@ pub fn generate(
     tree: &Tree,
     components: &Components,
     runtime_root: &Path,
+    version: &IdfVersion,
     overrides: &[(String, String)],
 ) -> Result<Generated, IdfError> {
     let python = std::env::var("HIL_PYTHON").unwrap_or_else(|_| "python3".to_string());
@@ -68,6 +70,7 @@ pub fn generate(
         inputs.push((format!("--set {k}"), v.as_bytes().to_vec()));
     }
     inputs.push(("examples".into(), vec![u8::from(uses_examples_common)]));
+    inputs.push(("idf".into(), version.to_string().into_bytes()));
     let key = cache::key(&python, &[], &runtime_files, &inputs);
     let dir = cache::root().join("config").join(&key);
     let header_path = dir.join("sdkconfig.h");
@@ -82,6 +85,13 @@ pub fn generate(
     let mut cmd = Command::new(&python);
     cmd.env("IDF_PATH", runtime_root.join("idf"))
         .env("IDF_TARGET", "esp32")
+        .env("HIL_IDF_VERSION", version.to_string())
+        .env("HIL_IDF_VERSION_MAJOR", version.major.to_string())
+        .env("HIL_IDF_VERSION_MINOR", version.minor.to_string())
+        .env(
+            "HIL_IDF_VERSION_PATCH",
+            version.patch.unwrap_or(0).to_string(),
+        )
         .arg(runtime_root.join(SCRIPT))
         .arg("--app")
         .arg(app_dir)

@@ -17,6 +17,7 @@ mod exit;
 mod manifest;
 mod runtime;
 pub mod vclock;
+mod version;
 
 use std::fs;
 use std::io;
@@ -120,6 +121,7 @@ pub fn build(app_dir: &Path) -> Result<PathBuf, IdfError> {
 /// [`build`] with options: configuration values applied after the app's own.
 pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, IdfError> {
     let tree = app::Tree::scan(app_dir)?;
+    let version = version::resolve(app_dir, &tree, options)?;
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
     // what the build is given beyond the files: the runtime's flags, the app's defines, options
     let mut inputs: Vec<String> = runtime::CFLAGS.iter().map(|f| f.to_string()).collect();
@@ -127,6 +129,7 @@ pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, Idf
     inputs.push(runtime::wrap_flags());
     inputs.extend(tree.defines.iter().cloned());
     inputs.extend(options.config.iter().map(|(k, v)| format!("--set {k}={v}")));
+    inputs.push(format!("idf {version}"));
     let key = cache::key(&cc, &inputs, runtime::FILES, &tree.files);
     let entry = cache::root().join(&key);
     let exe = entry.join("app");
@@ -149,12 +152,13 @@ pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, Idf
         .join("work")
         .join(format!("{key}.{}.{n}", std::process::id()));
     let _ = fs::remove_dir_all(&work);
-    let result =
-        build_in(app_dir, &tree, &work, &idf_path, &cc, options).and_then(|(built, outside)| {
+    let result = build_in(app_dir, &tree, &version, &work, &idf_path, &cc, options).and_then(
+        |(built, outside)| {
             fs::create_dir_all(&entry).map_err(io_error(&entry))?;
             cache::record_outside(&entry, &outside)?;
             fs::rename(&built, &exe).map_err(io_error(&exe))
-        });
+        },
+    );
     let _ = fs::remove_dir_all(&work);
     result.map(|()| exe)
 }
@@ -165,24 +169,32 @@ pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, Idf
 fn build_in(
     app_dir: &Path,
     tree: &app::Tree,
+    version: &version::IdfVersion,
     work: &Path,
     idf_path: &Path,
     cc: &str,
     options: &BuildOptions,
 ) -> Result<(PathBuf, Vec<PathBuf>), IdfError> {
     let app_abs = std::path::absolute(app_dir).unwrap_or_else(|_| app_dir.to_path_buf());
-    let project = cmake::Project::new(&app_abs, work, idf_path, cc, &tree.defines)?;
+    let project = cmake::Project::new(&app_abs, work, idf_path, cc, &tree.defines, version)?;
     let mut deps: Vec<PathBuf> = Vec::new();
     let components = loop {
         let components = project.configure(cmake::Stage::Discover, &deps)?;
-        let found = manifest::dependencies(&app_abs, &components.dirs(), idf_path)?;
+        let found = manifest::dependencies(&app_abs, &components.dirs(), idf_path, version)?;
         if found.iter().all(|d| deps.contains(d)) {
             break components;
         }
         deps = found;
     };
     let runtime_root = idf_path.parent().unwrap_or(idf_path);
-    let generated = config::generate(app_dir, tree, &components, runtime_root, &options.config)?;
+    let generated = config::generate(
+        app_dir,
+        tree,
+        &components,
+        runtime_root,
+        version,
+        &options.config,
+    )?;
     project.configure(
         cmake::Stage::Generate {
             sdkconfig_dir: &generated.dir,

@@ -3,8 +3,8 @@
 //! registry. Local ones (`path:`, `override_path:`; `${IDF_PATH}` is the host's tree, whose
 //! `examples/common_components/` holds `protocol_examples_common` and `env_caps`) become
 //! components of the build, transitively; `rules:` (`if: "target in [esp32, …]"`,
-//! `if: "idf_version >=5.0"`) are evaluated for an esp32 on ESP-IDF 5.2; `idf:` is a version
-//! constraint checked against 5.2; registry and git dependencies cannot be fetched and are an
+//! `if: "idf_version >=5.0"`) are evaluated for an esp32 on the ESP-IDF version of the build
+//! (`version.rs`); `idf:` is a version constraint checked against it; registry and git dependencies cannot be fetched and are an
 //! error naming the dependency and how to use a local copy.
 
 use std::fs;
@@ -12,20 +12,19 @@ use std::path::{Path, PathBuf};
 
 use yaml_rust2::{Yaml, YamlLoader};
 
+use crate::version::{satisfies, IdfVersion};
 use crate::{io_error, IdfError};
-
-/// The ESP-IDF version the host layer implements, for `idf:` and `idf_version` rules.
-const IDF_VERSION: semver::Version = semver::Version::new(5, 2, 0);
 
 /// The manifest's file name in a component directory.
 pub const MANIFEST: &str = "idf_component.yml";
 
 /// The directories of the local dependencies of `components` (and of those dependencies'
-/// own), in the order first named; `idf_path` stands for `${IDF_PATH}`.
+/// own), in the order first named; `idf_path` stands for `${IDF_PATH}`, `version` is the build's.
 pub fn dependencies(
     app_dir: &Path,
     components: &[PathBuf],
     idf_path: &Path,
+    version: &IdfVersion,
 ) -> Result<Vec<PathBuf>, IdfError> {
     let mut found: Vec<PathBuf> = Vec::new();
     let mut queue: Vec<PathBuf> = components.to_vec();
@@ -46,7 +45,7 @@ pub fn dependencies(
             path: shown.clone(),
             message,
         };
-        for dep in local_dependencies(&text, &dir, idf_path).map_err(error)? {
+        for dep in local_dependencies(&text, &dir, idf_path, version).map_err(error)? {
             if !found.contains(&dep) {
                 found.push(dep.clone());
                 queue.push(dep);
@@ -57,7 +56,12 @@ pub fn dependencies(
 }
 
 /// The local dependency directories one manifest (in `dir`) names, or why it cannot be used.
-fn local_dependencies(text: &str, dir: &Path, idf_path: &Path) -> Result<Vec<PathBuf>, String> {
+fn local_dependencies(
+    text: &str,
+    dir: &Path,
+    idf_path: &Path,
+    version: &IdfVersion,
+) -> Result<Vec<PathBuf>, String> {
     let docs = YamlLoader::load_from_str(text).map_err(|e| {
         format!(
             "line {}: {}",
@@ -79,18 +83,19 @@ fn local_dependencies(text: &str, dir: &Path, idf_path: &Path) -> Result<Vec<Pat
             .as_str()
             .ok_or_else(|| "a dependency name is not a string".to_string())?;
         if name == "idf" {
-            let version = match spec {
+            let wanted = match spec {
                 Yaml::Hash(_) => spec["version"].as_str().unwrap_or("*"),
                 _ => spec.as_str().unwrap_or("*"),
             };
-            if !version_matches(version)? {
+            if !satisfies(version, wanted)? {
                 return Err(format!(
-                    "`idf: {version}`: the host layer is ESP-IDF {IDF_VERSION}"
+                    "`idf: {wanted}`: the build follows ESP-IDF {version} ({})",
+                    crate::version::OPTION
                 ));
             }
             continue;
         }
-        if !rules_hold(name, spec)? {
+        if !rules_hold(name, spec, version)? {
             continue;
         }
         let local = ["override_path", "path"]
@@ -130,7 +135,7 @@ fn local_dependencies(text: &str, dir: &Path, idf_path: &Path) -> Result<Vec<Pat
 
 /// Whether every `rules:` entry of a dependency holds (`if:` conditions on `target` and
 /// `idf_version`).
-fn rules_hold(name: &str, spec: &Yaml) -> Result<bool, String> {
+fn rules_hold(name: &str, spec: &Yaml, version: &IdfVersion) -> Result<bool, String> {
     let Some(rules) = spec["rules"].as_vec() else {
         return Ok(true);
     };
@@ -138,7 +143,9 @@ fn rules_hold(name: &str, spec: &Yaml) -> Result<bool, String> {
         let Some(cond) = rule["if"].as_str() else {
             return Err(format!("dependency `{name}`: a rule without `if:`"));
         };
-        if !condition(cond).map_err(|e| format!("dependency `{name}`: rule `{cond}`: {e}"))? {
+        if !condition(cond, version)
+            .map_err(|e| format!("dependency `{name}`: rule `{cond}`: {e}"))?
+        {
             return Ok(false);
         }
     }
@@ -146,10 +153,10 @@ fn rules_hold(name: &str, spec: &Yaml) -> Result<bool, String> {
 }
 
 /// `target in [a, b]`, `target not in […]`, `target == x`, `target != x`, `idf_version <spec>`.
-fn condition(cond: &str) -> Result<bool, String> {
+fn condition(cond: &str, version: &IdfVersion) -> Result<bool, String> {
     let cond = cond.trim();
     if let Some(rest) = cond.strip_prefix("idf_version") {
-        return version_matches(rest.trim());
+        return satisfies(version, rest.trim());
     }
     let Some(rest) = cond.strip_prefix("target") else {
         return Err("only `target` and `idf_version` conditions are understood".into());
@@ -178,20 +185,15 @@ fn condition(cond: &str) -> Result<bool, String> {
     Ok(targets.iter().any(|t| t == "esp32") != negated)
 }
 
-/// Whether ESP-IDF 5.2 satisfies a version constraint (`>=4.1`, `^5`, `~5.1`, `>=5.0,<6`, `*`).
-fn version_matches(spec: &str) -> Result<bool, String> {
-    let spec = spec.trim().replace("==", "=");
-    let req = semver::VersionReq::parse(&spec)
-        .map_err(|e| format!("`{spec}` is not a version constraint ({e})"))?;
-    Ok(req.matches(&IDF_VERSION))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn rules_are_evaluated_for_an_esp32_on_idf_5_2() {
+    fn rules_are_evaluated_for_an_esp32_on_the_builds_version() {
+        let v5_2 = IdfVersion::default_version();
+        let condition = |c: &str| condition(c, &v5_2);
+        let version_matches = |s: &str| satisfies(&v5_2, s);
         assert_eq!(condition("target in [esp32, esp32s3]"), Ok(true));
         assert_eq!(condition("target in [\"esp32c3\"]"), Ok(false));
         assert_eq!(condition("target not in [esp32c3, esp32h2]"), Ok(true));
@@ -201,5 +203,7 @@ mod tests {
         assert!(condition("$CONFIG{FOO} == 1").is_err());
         assert_eq!(version_matches(">=4.1,<6"), Ok(true));
         assert_eq!(version_matches("^5.3"), Ok(false));
+        let v6_1 = IdfVersion::parse("6.1").unwrap();
+        assert_eq!(super::condition("idf_version >=6.0", &v6_1), Ok(true));
     }
 }

@@ -223,16 +223,32 @@ fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
     .unwrap();
     build(&app).unwrap_or_else(|e| panic!("{e}"));
 
-    // an idf: constraint ESP-IDF 5.2 does not meet
+    // an idf: constraint no version the host layer follows meets
     fs::write(
         app.join("main/idf_component.yml"),
-        "dependencies:\n  idf: \">=6.0\"\n",
+        "dependencies:\n  idf: \">=7.0\"\n",
     )
     .unwrap();
     let err = build(&app).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "main/idf_component.yml: `idf: >=6.0`: the host layer is ESP-IDF 5.2.0"
+        "main/idf_component.yml: `idf: >=7.0`: no ESP-IDF version the host layer follows satisfies it (5.0, 5.1, 5.2, 5.3, 5.4, 5.5, 6.0, 6.1)"
+    );
+    // main's constraint picks the version; a component's is checked against it
+    fs::write(
+        app.join("main/idf_component.yml"),
+        "dependencies:\n  idf: \">=6.0\"\n",
+    )
+    .unwrap();
+    fs::write(
+        app.join("components/led_strip/idf_component.yml"),
+        "dependencies:\n  idf: \"<6\"\n",
+    )
+    .unwrap();
+    let err = build(&app).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "components/led_strip/idf_component.yml: `idf: <6`: the build follows ESP-IDF 6.0 (CONFIG_HIL_IDF_VERSION)"
     );
     let _ = fs::remove_dir_all(app);
 }
@@ -322,4 +338,89 @@ fn whole_archive_links_every_object_and_an_unreferenced_one_stays_out() {
     let exe = build(&app).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(run(&exe), "hook linked\nmain\n");
     let _ = fs::remove_dir_all(app);
+}
+
+/// CONFIG_HIL_IDF_VERSION: 5.2 by default; a --set-config value, sdkconfig.defaults, main's
+/// `idf:` constraint or platformio.ini's exact platform version select another; the version
+/// macros, esp_get_idf_version() and CMake's IDF_VER follow it; 6.1's calls link only from 6.1 on.
+#[test]
+fn the_idf_version_is_chosen_by_config_manifest_or_platformio() {
+    let app = scratch("version");
+    fs::write(
+        app.join("main/app.c"),
+        "#include <stdio.h>\n#include \"esp_idf_version.h\"\nvoid app_main(void) {\n\
+         printf(\"%s %d.%d.%d\\n\", esp_get_idf_version(), ESP_IDF_VERSION_MAJOR,\n\
+         ESP_IDF_VERSION_MINOR, ESP_IDF_VERSION_PATCH);\n}\n",
+    )
+    .unwrap();
+    let with = |value: &str| BuildOptions {
+        config: vec![("CONFIG_HIL_IDF_VERSION".into(), value.into())],
+    };
+    let first_line = |exe: &Path| run(exe).lines().next().unwrap_or_default().to_string();
+    assert_eq!(first_line(&build(&app).unwrap()), "v5.2-hil 5.2.0");
+    let v5_4 = build_with(&app, &with("5.4")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(first_line(&v5_4), "v5.4-hil 5.4.0");
+    let err = build_with(&app, &with("4.4")).unwrap_err();
+    assert!(matches!(err, IdfError::Config { .. }), "{err}");
+    assert!(
+        err.to_string().ends_with(
+            "--set-config CONFIG_HIL_IDF_VERSION=4.4: ESP-IDF 4.4 is not a version the host layer \
+             follows (5.0, 5.1, 5.2, 5.3, 5.4, 5.5, 6.0, 6.1)"
+        ),
+        "{err}"
+    );
+    fs::write(
+        app.join("sdkconfig.defaults"),
+        "CONFIG_HIL_IDF_VERSION=\"6.0\"\n",
+    )
+    .unwrap();
+    assert_eq!(first_line(&build(&app).unwrap()), "v6.0-hil 6.0.0");
+    // an option set wins over the manifest
+    fs::write(
+        app.join("main/idf_component.yml"),
+        "dependencies:\n  idf: \">=5.0\"\n",
+    )
+    .unwrap();
+    assert_eq!(first_line(&build(&app).unwrap()), "v6.0-hil 6.0.0");
+    fs::remove_file(app.join("sdkconfig.defaults")).unwrap();
+    assert_eq!(first_line(&build(&app).unwrap()), "v5.2-hil 5.2.0");
+    fs::write(
+        app.join("main/idf_component.yml"),
+        "dependencies:\n  idf: \"<5.2\"\n",
+    )
+    .unwrap();
+    assert_eq!(first_line(&build(&app).unwrap()), "v5.1-hil 5.1.0");
+    fs::remove_file(app.join("main/idf_component.yml")).unwrap();
+
+    // ESP-IDF 6.1's esp_timer_start_once_at is not there for a 5.2 app (a link error, as there)
+    fs::write(
+        app.join("main/app.c"),
+        "#include \"esp_timer.h\"\nvoid app_main(void) { esp_timer_start_once_at(NULL, 0); }\n",
+    )
+    .unwrap();
+    let err = build(&app).unwrap_err();
+    assert!(matches!(err, IdfError::Compile { .. }), "{err}");
+    assert!(
+        err.to_string()
+            .contains("undefined reference to `esp_timer_start_once_at'"),
+        "{err}"
+    );
+    build_with(&app, &with("6.1")).unwrap_or_else(|e| panic!("{e}"));
+    let _ = fs::remove_dir_all(&app);
+
+    // PlatformIO: platform-espressif32 6.6.0 ships ESP-IDF 5.2.1
+    let pio = scratch("version-pio");
+    fs::rename(pio.join("main"), pio.join("src")).unwrap();
+    fs::write(
+        pio.join("src/app.c"),
+        "#include <stdio.h>\n#include \"esp_idf_version.h\"\nvoid app_main(void) { printf(\"%s\\n\", esp_get_idf_version()); }\n",
+    )
+    .unwrap();
+    fs::write(
+        pio.join("platformio.ini"),
+        "[env:esp32dev]\nplatform = espressif32@6.6.0\nboard = esp32dev\nframework = espidf\n",
+    )
+    .unwrap();
+    assert_eq!(first_line(&build(&pio).unwrap()), "v5.2.1-hil");
+    let _ = fs::remove_dir_all(&pio);
 }

@@ -178,3 +178,95 @@ fn timers_run_on_the_real_clock() {
     let last_late: u64 = words[7].parse().unwrap();
     assert!(last_late <= slack, "drift: {steady}");
 }
+
+/// ESP-IDF 6.1's absolute starts (tests/apps/idf6, whose main/idf_component.yml says `idf: >=6.1`):
+/// on the virtual clock each alarm comes at its µs, and the version the manifest selected is the
+/// one the headers, `esp_get_idf_version` and CMake's `IDF_VER` say.
+#[test]
+fn idf_6_1_absolute_esp_timer_starts_fire_at_their_instants_on_the_virtual_clock() {
+    let (mut lines, instants) = run_virtual("idf6");
+    // ESP_RETURN_ON_FALSE's log names the function and its line in driver/uart.h
+    let refused = lines.remove(2);
+    assert!(
+        refused.starts_with("E (0) uart: __uart_set_pin_invalid_args__(")
+            && refused.ends_with(
+                "): Invalid number of arguments to uart_set_pin(). Expected 5 or 7 arguments."
+            ),
+        "{refused}"
+    );
+    let expected = [
+        "ESP_IDF_VERSION 6.1.0, at least 6.1: 1, esp_get_idf_version v6.1-hil, IDF_VER v6.1-hil (6.1)",
+        "uart_set_pin: 5 args ESP_OK, 7 args ESP_OK",
+        "uart_set_pin: 6 args ESP_FAIL",
+        "100000 t0 100000",
+        // ESP-IDF refuses an alarm more than the minimum period (50 µs) in the past
+        "100000 once_at 51 us ago 258",
+        // 50 µs ago is accepted and due at once: the esp_timer task (22) outranks app_main (1)
+        "100000 late fired 0",
+        "100000 once_at 50 us ago 0",
+        "100000 once_at t0+2345 0",
+        "100000 once_at again 259",
+        "100000 periodic_at 1000 from t0+5000 0",
+        "100000 restart_at unarmed 259",
+        "100000 restart_at in the past 258",
+        "100000 restart_at 2000 from t0+10000 0",
+        "102345 once_at fired 0",
+        "105000 periodic_at call 1",
+        "106000 periodic_at call 2",
+        "107000 periodic_at call 3",
+        "110000 restarted_at call 1",
+        "112000 restarted_at call 2",
+        "200000 done 0",
+    ];
+    assert_eq!(lines, expected);
+    for us in [102_345u64, 105_000, 110_000, 112_000] {
+        assert!(
+            instants.contains(&Duration::from_micros(us)),
+            "no stop at {us} us: {instants:?}"
+        );
+    }
+}
+
+/// The same app on the real clock: every absolute alarm at or after its instant (from the `t0` the
+/// app read), at most `common::LATE_TICKS` ticks late.
+#[test]
+fn idf_6_1_absolute_esp_timer_starts_run_on_the_real_clock() {
+    let _turn = realtime_turn::take();
+    let exe = common::build("idf6");
+    let mut app = common::spawn(&exe, &[]);
+    app.expect_line(" done 0", Duration::from_secs(20));
+    let stamped: Vec<(u64, String)> = app
+        .seen
+        .iter()
+        .filter_map(|l| {
+            let (time, text) = l.split_once(' ')?;
+            Some((time.parse().ok()?, text.to_string()))
+        })
+        .collect();
+    let at = |text: &str| -> u64 {
+        stamped
+            .iter()
+            .find(|(_, l)| l == text)
+            .unwrap_or_else(|| panic!("no line {text:?}: {:#?}", app.seen))
+            .0
+    };
+    let t0: u64 = stamped
+        .iter()
+        .find_map(|(_, l)| l.strip_prefix("t0 ")?.parse().ok())
+        .unwrap();
+    let slack = u64::from(common::LATE_TICKS) * 10_000;
+    for (line, due) in [
+        ("once_at fired 0", t0 + 2345),
+        ("periodic_at call 1", t0 + 5000),
+        ("periodic_at call 3", t0 + 7000),
+        ("restarted_at call 1", t0 + 10_000),
+        ("restarted_at call 2", t0 + 12_000),
+    ] {
+        let call = at(line);
+        assert!(
+            (due..=due + slack).contains(&call),
+            "{line} at {call}, due {due}"
+        );
+    }
+    assert_eq!(at("once_at again 259"), at("once_at t0+2345 0"));
+}

@@ -7,6 +7,8 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "esp_err.h"
+#include "esp_idf_version.h"
+#include "esp_log.h"
 #include "freertos/FreeRTOS.h"
 #include "freertos/queue.h"
 
@@ -75,7 +77,29 @@ bool uart_is_driver_installed(uart_port_t uart_num);
 esp_err_t uart_param_config(uart_port_t uart_num, const uart_config_t *uart_config);
 esp_err_t uart_set_baudrate(uart_port_t uart_num, uint32_t baudrate);
 esp_err_t uart_get_baudrate(uart_port_t uart_num, uint32_t *baudrate);
+#if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(6, 0, 0)
+/* ESP-IDF 6.0: uart_set_pin takes 5 arguments or 7 (with DTR and DSR), chosen by their count as
+ * ESP-IDF's macro does; any other count fails with ESP_FAIL. */
+esp_err_t _uart_set_pin6(uart_port_t uart_num, int tx_io_num, int rx_io_num, int rts_io_num, int cts_io_num,
+                         int dtr_io_num, int dsr_io_num);
+static inline esp_err_t _uart_set_pin4(uart_port_t uart_num, int tx_io_num, int rx_io_num, int rts_io_num,
+                                       int cts_io_num) {
+    return _uart_set_pin6(uart_num, tx_io_num, rx_io_num, rts_io_num, cts_io_num, -1, -1);
+}
+static inline esp_err_t __uart_set_pin_invalid_args__(int dummy, ...) {
+    (void)dummy;
+    ESP_LOGE("uart", "%s(%d): Invalid number of arguments to uart_set_pin(). Expected 5 or 7 arguments.",
+             __FUNCTION__, __LINE__);
+    return ESP_FAIL;
+}
+#define _GET_UART_SET_PIN_FUNC_NAME(_1, _2, _3, _4, _5, _6, _7, _FUNC_NAME, ...) _FUNC_NAME
+#define uart_set_pin(...)                                                                                  \
+    _GET_UART_SET_PIN_FUNC_NAME(__VA_ARGS__, _uart_set_pin6, __uart_set_pin_invalid_args__, _uart_set_pin4, \
+                                __uart_set_pin_invalid_args__, __uart_set_pin_invalid_args__,               \
+                                __uart_set_pin_invalid_args__)(__VA_ARGS__)
+#else
 esp_err_t uart_set_pin(uart_port_t uart_num, int tx_io_num, int rx_io_num, int rts_io_num, int cts_io_num);
+#endif
 esp_err_t uart_set_mode(uart_port_t uart_num, uart_mode_t mode);
 int uart_write_bytes(uart_port_t uart_num, const void *src, size_t size);
 int uart_tx_chars(uart_port_t uart_num, const char *buffer, uint32_t len);
