@@ -1,10 +1,12 @@
 /* Chip, flash and MAC identity of the host build: an ESP32-D0WD with CONFIG_HIL_FLASH_CHIP_SIZE_MB
  * of flash and the base MAC CONFIG_HIL_BASE_MAC. */
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
 #include "esp_chip_info.h"
 #include "esp_flash.h"
 #include "esp_idf_version.h"
+#include "esp_log.h"
 #include "esp_mac.h"
 #include "spi_flash_mmap.h"
 
@@ -65,10 +67,32 @@ uint32_t spi_flash_get_chip_size(void) {
     return size;
 }
 
-/* ---- MAC ---- */
+/* ---- MAC ----
+ * ESP-IDF 5.x's mac_addr.c: a table of the ESP32's interfaces (station, soft-AP, Bluetooth,
+ * Ethernet) and the base, factory and custom eFuse MACs. esp_iface_mac_addr_set fills an entry;
+ * esp_read_mac returns a set entry, else derives it from the base (factory unless set: station =
+ * base, soft-AP +1, Bluetooth +2, Ethernet +3) and keeps it, so a later base does not change it. */
 
-static uint8_t base_mac[6];
-static int base_mac_set;
+static const char *MAC_TAG = "system_api";
+
+struct mac_entry {
+    esp_mac_type_t type;
+    bool set;
+    uint8_t mac[6];
+};
+
+static struct mac_entry mac_table[] = {
+    {ESP_MAC_WIFI_STA, false, {0}}, {ESP_MAC_WIFI_SOFTAP, false, {0}},   {ESP_MAC_BT, false, {0}},
+    {ESP_MAC_ETH, false, {0}},      {ESP_MAC_BASE, false, {0}},          {ESP_MAC_EFUSE_FACTORY, false, {0}},
+    {ESP_MAC_EFUSE_CUSTOM, false, {0}},
+};
+
+static struct mac_entry *mac_entry_of(esp_mac_type_t type) {
+    for (size_t i = 0; i < sizeof mac_table / sizeof mac_table[0]; i++)
+        if (mac_table[i].type == type) return &mac_table[i];
+    ESP_LOGE(MAC_TAG, "%d mac type is incorrect (not found)", type);
+    return NULL;
+}
 
 esp_err_t esp_efuse_mac_get_default(uint8_t *mac) {
     unsigned b[6];
@@ -79,21 +103,35 @@ esp_err_t esp_efuse_mac_get_default(uint8_t *mac) {
     return ESP_OK;
 }
 
-esp_err_t esp_base_mac_addr_set(const uint8_t *mac) {
-    if (!mac || (mac[0] & 1)) return ESP_ERR_INVALID_ARG; /* a base MAC must be unicast */
-    memcpy(base_mac, mac, 6);
-    base_mac_set = 1;
+esp_err_t esp_iface_mac_addr_set(const uint8_t *mac, esp_mac_type_t type) {
+    if (!mac) {
+        ESP_LOGE(MAC_TAG, "mac address param is NULL");
+        return ESP_ERR_INVALID_ARG;
+    }
+    struct mac_entry *e = mac_entry_of(type);
+    if (!e) return ESP_ERR_NOT_SUPPORTED;
+    if (type == ESP_MAC_EFUSE_FACTORY || type == ESP_MAC_EFUSE_CUSTOM) {
+        ESP_LOGE(MAC_TAG, "EFUSE MAC can not be set using this API");
+        return ESP_ERR_INVALID_ARG;
+    }
+    if (type == ESP_MAC_BASE && (mac[0] & 0x01)) {
+        ESP_LOGE(MAC_TAG, "Base MAC must be a unicast MAC");
+        return ESP_ERR_INVALID_ARG;
+    }
+    memcpy(e->mac, mac, 6);
+    e->set = true;
     return ESP_OK;
 }
 
-esp_err_t esp_base_mac_addr_get(uint8_t *mac) {
-    if (!mac) return ESP_ERR_INVALID_ARG;
-    if (base_mac_set) {
-        memcpy(mac, base_mac, 6);
-        return ESP_OK;
-    }
-    return esp_efuse_mac_get_default(mac);
+esp_err_t esp_base_mac_addr_set(const uint8_t *mac) { return esp_iface_mac_addr_set(mac, ESP_MAC_BASE); }
+
+size_t esp_mac_addr_len_get(esp_mac_type_t type) {
+    for (size_t i = 0; i < sizeof mac_table / sizeof mac_table[0]; i++)
+        if (mac_table[i].type == type) return 6;
+    return 0;
 }
+
+esp_err_t esp_base_mac_addr_get(uint8_t *mac) { return esp_read_mac(mac, ESP_MAC_BASE); }
 
 esp_err_t esp_derive_local_mac(uint8_t *local_mac, const uint8_t *universal_mac) {
     if (!local_mac || !universal_mac) return ESP_ERR_INVALID_ARG;
@@ -107,19 +145,26 @@ esp_err_t esp_derive_local_mac(uint8_t *local_mac, const uint8_t *universal_mac)
 }
 
 esp_err_t esp_read_mac(uint8_t *mac, esp_mac_type_t type) {
-    if (!mac) return ESP_ERR_INVALID_ARG;
-    uint8_t base[6];
-    esp_err_t err = type == ESP_MAC_EFUSE_FACTORY ? esp_efuse_mac_get_default(base) : esp_base_mac_addr_get(base);
-    if (err != ESP_OK) return err;
-    memcpy(mac, base, 6);
-    switch (type) {
-    case ESP_MAC_WIFI_STA:
-    case ESP_MAC_BASE:
-    case ESP_MAC_EFUSE_FACTORY: break;
-    case ESP_MAC_WIFI_SOFTAP: mac[5] = (uint8_t)(mac[5] + 1); break;
-    case ESP_MAC_BT: mac[5] = (uint8_t)(mac[5] + 2); break;
-    case ESP_MAC_ETH: mac[5] = (uint8_t)(mac[5] + 3); break;
-    default: return ESP_ERR_NOT_SUPPORTED;
+    if (!mac) {
+        ESP_LOGE(MAC_TAG, "mac address param is NULL");
+        return ESP_ERR_INVALID_ARG;
     }
+    struct mac_entry *e = mac_entry_of(type);
+    if (!e) return ESP_ERR_NOT_SUPPORTED;
+    if (!e->set) {
+        uint8_t base[6];
+        if (type == ESP_MAC_EFUSE_CUSTOM) return ESP_ERR_NOT_SUPPORTED; /* no custom MAC burned */
+        if (type == ESP_MAC_BASE || type == ESP_MAC_EFUSE_FACTORY) {
+            esp_err_t err = esp_efuse_mac_get_default(e->mac);
+            if (err != ESP_OK) return err;
+        } else {
+            esp_err_t err = esp_read_mac(base, ESP_MAC_BASE);
+            if (err != ESP_OK) return err;
+            memcpy(e->mac, base, 6);
+            e->mac[5] = (uint8_t)(base[5] + (type == ESP_MAC_WIFI_SOFTAP ? 1 : type == ESP_MAC_BT ? 2 : type == ESP_MAC_ETH ? 3 : 0));
+        }
+        e->set = true;
+    }
+    memcpy(mac, e->mac, 6);
     return ESP_OK;
 }

@@ -58,3 +58,8 @@ bool hil_net_init(void);
 /* Real clock: one byte in a datagram to the rig's loopback address in environment variable `var`,
  * if set. */
 void hil_net_tell_rig(const char *var, uint8_t byte);
+
+/* ---- the task watchdog (task_wdt.c) ---- */
+
+/* Start-up: initialises the watchdog as CONFIG_ESP_TASK_WDT_INIT says (before app_main). */
+void hil_task_wdt_startup(void);

@@ -1,7 +1,7 @@
 /* The process entry point of a host-built app, above every layer of the runtime: start-up, the
  * crash report, SIGTERM and SIGINT handling; the drivers' registrations with the port, the virtual
  * clock's channel when the rig gives one, the scheduler, then app_main in the "main" task
- * (priority 1) like ESP-IDF. */
+ * (priority 1) like ESP-IDF, logging "main_task: Returned from app_main()" when it returns (5.1+). */
 #define _GNU_SOURCE
 #include <pthread.h>
 #include <signal.h>
@@ -10,6 +10,8 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include "esp_idf_version.h"
+#include "esp_log.h"
 #include "hil_drivers.h"
 #include "hil_vlink.h"
 #include "vnet.h"
@@ -116,6 +118,11 @@ int main(void) {
     if (control >= 0) hil_vlink_init(control);
     hil_sched_init();
     if (!hil_net_init()) return 2;
+    hil_task_wdt_startup();
     app_main();
+#if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(5, 1, 0)
+    /* ESP-IDF 5.1+'s main_task (components/freertos/app_startup.c) */
+    ESP_LOGI("main_task", "Returned from app_main()");
+#endif
     hil_main_task_done();
 }

@@ -5,7 +5,8 @@
  * UARTs 1 and 2 are wires to the rig on the virtual clock (HIL_VCLOCK_FD): writes are messages to
  * it. On the real clock UART_NUM_n is the device in env HIL_UART_<n> (HIL_SERIAL also names UART 2;
  * UART 0 without a path is the console, stdin/stdout) in raw mode at the configured baud; writes go
- * straight out to it. */
+ * straight out to it. A UART without a device is an unconnected line: the driver installs, reads
+ * time out with no data, writes go nowhere. */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <fcntl.h>
@@ -76,8 +77,13 @@ static esp_err_t ensure_open(uart_port_t n) {
             u->wfd = STDOUT_FILENO;
             return ESP_OK;
         }
-        hil_log('E', "uart", "UART%d has no device: set %s to a device path (e.g. the fake-3pi pty)", n, var);
-        return ESP_ERR_NOT_FOUND;
+        /* on the chip a UART always exists: without a device it is a line nobody drives */
+        if (!u->unconnected)
+            hil_log('W', "uart",
+                    "UART%d has no device (%s is unset): an unconnected line, reads time out, writes go nowhere", n,
+                    var);
+        u->unconnected = true;
+        return ESP_OK;
     }
     int fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
@@ -210,6 +216,17 @@ esp_err_t _uart_set_pin6(uart_port_t n, int tx, int rx, int rts, int cts, int dt
     return (uart_set_pin)(n, tx, rx, rts, cts);
 }
 
+/* The ESP32's UART_LOOPBACK: TX wired to RX inside the chip; the bytes do not go out on the wire
+ * (the rig or the device) while it is on. */
+esp_err_t uart_set_loop_back(uart_port_t n, bool loop_back_en) {
+    if (!valid(n)) {
+        hil_log('E', "uart", "%s(%d): uart_num error", __func__, __LINE__);
+        return ESP_ERR_INVALID_ARG;
+    }
+    hil_uarts[n].loop_back = loop_back_en;
+    return ESP_OK;
+}
+
 esp_err_t uart_set_mode(uart_port_t n, uart_mode_t mode) {
     (void)mode;
     return valid(n) ? ESP_OK : ESP_ERR_INVALID_ARG;
@@ -253,6 +270,10 @@ int uart_read_bytes(uart_port_t n, void *buf, uint32_t length, TickType_t ticks)
 
 /* The bytes out on the wire: a message to the rig, or the device. */
 static void tx_out(uart_port_t n, const uint8_t *p, size_t size) {
+    if (hil_uarts[n].loop_back) {
+        hil_uart_rx_loop_back(n, p, size);
+        return;
+    }
     if (on_rig(n)) {
         uint8_t port = (uint8_t)n;
         hil_lock();

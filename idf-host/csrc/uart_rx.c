@@ -265,6 +265,13 @@ void hil_uart_rx_reset(struct uart *u) {
 }
 
 /* Virtual clock: the rig's UART_RX, one burst (u8 port, the bytes) at `at_ns`. */
+void hil_uart_rx_loop_back(int port, const uint8_t *bytes, size_t len) {
+    hil_lock();
+    rx_arrive(port, &hil_uarts[port], bytes, len, hil_now_ns());
+    hil_wake_locked(&hil_uart_isr_yield);
+    hil_unlock();
+}
+
 static void deliver_rx(uint8_t type, const uint8_t *payload, size_t len, uint64_t at_ns) {
     (void)type;
     int port = payload[0];

@@ -10,7 +10,9 @@
 #define UART_TOUT_THRESH 10
 
 struct uart {
-    int rfd, wfd; /* -1 until opened */
+    int rfd, wfd; /* -1 until opened, and on an unconnected line */
+    bool unconnected; /* no device: a quiet line (reads time out, writes go nowhere) */
+    bool loop_back;   /* uart_set_loop_back: TX wired to the port's own RX */
     bool installed;
     uart_config_t config;
     bool configured;
@@ -64,5 +66,7 @@ bool hil_uart_rx_release(int port, struct uart *u);
 void hil_uart_rx_reset(struct uart *u);
 /* The ISR's notification of select(), through the VFS's callback. */
 void hil_uart_select_notify(int port, struct uart *u, uart_select_notif_t notif);
+/* uart_set_loop_back: bytes written arrive at the port's own RX now, as one burst. */
+void hil_uart_rx_loop_back(int port, const uint8_t *bytes, size_t len);
 /* Real clock: starts the port's RX line thread (from uart_driver_install on). */
 void hil_uart_start_line(uart_port_t n);

@@ -39,6 +39,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/port.c", include_str!("../csrc/port.c")),
     ("csrc/queue.c", include_str!("../csrc/queue.c")),
     ("csrc/select.c", include_str!("../csrc/select.c")),
+    ("csrc/task_wdt.c", include_str!("../csrc/task_wdt.c")),
     ("csrc/tasks.c", include_str!("../csrc/tasks.c")),
     ("csrc/timers.c", include_str!("../csrc/timers.c")),
     ("csrc/uart.c", include_str!("../csrc/uart.c")),
@@ -120,8 +121,16 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../include/esp_system.h"),
     ),
     (
+        "include/esp_task_wdt.h",
+        include_str!("../include/esp_task_wdt.h"),
+    ),
+    (
         "include/esp_timer.h",
         include_str!("../include/esp_timer.h"),
+    ),
+    (
+        "include/esp_types.h",
+        include_str!("../include/esp_types.h"),
     ),
     ("include/esp_vfs.h", include_str!("../include/esp_vfs.h")),
     (
@@ -171,6 +180,7 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../include/lwip/sockets.h"),
     ),
     ("include/lwip/sys.h", include_str!("../include/lwip/sys.h")),
+    ("include/netdb.h", include_str!("../include/netdb.h")),
     (
         "include/nvs_flash.h",
         include_str!("../include/nvs_flash.h"),
@@ -182,6 +192,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/spi_flash_mmap.h",
         include_str!("../include/spi_flash_mmap.h"),
+    ),
+    (
+        "include/sys/socket.h",
+        include_str!("../include/sys/socket.h"),
     ),
     ("kconfig/Kconfig", include_str!("../kconfig/Kconfig")),
     (
@@ -211,6 +225,7 @@ pub const SOURCES: &[&str] = &[
     "csrc/port.c",
     "csrc/queue.c",
     "csrc/select.c",
+    "csrc/task_wdt.c",
     "csrc/tasks.c",
     "csrc/timers.c",
     "csrc/uart.c",

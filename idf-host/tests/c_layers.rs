@@ -46,6 +46,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "vnet_rx.c",
             "wifi.c",
             "esp_timer.c",
+            "task_wdt.c",
             "esp.c",
             "chip.c",
             "cbor_encoder.c",

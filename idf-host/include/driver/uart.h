@@ -101,6 +101,8 @@ static inline esp_err_t __uart_set_pin_invalid_args__(int dummy, ...) {
 esp_err_t uart_set_pin(uart_port_t uart_num, int tx_io_num, int rx_io_num, int rts_io_num, int cts_io_num);
 #endif
 esp_err_t uart_set_mode(uart_port_t uart_num, uart_mode_t mode);
+/* TX wired to the port's own RX (the bytes do not go out on the wire while it is on). */
+esp_err_t uart_set_loop_back(uart_port_t uart_num, bool loop_back_en);
 int uart_write_bytes(uart_port_t uart_num, const void *src, size_t size);
 int uart_tx_chars(uart_port_t uart_num, const char *buffer, uint32_t len);
 int uart_read_bytes(uart_port_t uart_num, void *buf, uint32_t length, TickType_t ticks_to_wait);
