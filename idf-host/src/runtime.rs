@@ -19,6 +19,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/clock.c", include_str!("../csrc/clock.c")),
     ("csrc/esp.c", include_str!("../csrc/esp.c")),
     ("csrc/esp_timer.c", include_str!("../csrc/esp_timer.c")),
+    ("csrc/event_loop.c", include_str!("../csrc/event_loop.c")),
     (
         "csrc/event_groups.c",
         include_str!("../csrc/event_groups.c"),
@@ -97,6 +98,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/esp_event.h",
         include_str!("../include/esp_event.h"),
+    ),
+    (
+        "include/esp_event_base.h",
+        include_str!("../include/esp_event_base.h"),
     ),
     (
         "include/esp_flash.h",
@@ -216,6 +221,7 @@ pub const SOURCES: &[&str] = &[
     "csrc/clock.c",
     "csrc/esp.c",
     "csrc/esp_timer.c",
+    "csrc/event_loop.c",
     "csrc/event_groups.c",
     "csrc/examples_common.c",
     "csrc/log.c",

@@ -33,11 +33,16 @@ fn chipinfo(config: &[(&str, &str)]) -> Vec<String> {
     let out = Command::new(exe).output().unwrap();
     assert!(out.status.success(), "{out:?}");
     // lines as printed, trailing spaces kept (ESP_LOG_BUFFER_HEX ends each byte with one)
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .split('\n')
-        .map(untimed)
-        .collect()
+    common::app_lines(
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .split('\n')
+            .map(str::to_string)
+            .collect(),
+    )
+    .iter()
+    .map(|l| untimed(l))
+    .collect()
 }
 
 #[test]

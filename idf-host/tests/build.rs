@@ -35,7 +35,10 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
     .unwrap();
     let first = idf_host::build(&app).unwrap_or_else(|e| panic!("{e}"));
     let out = std::process::Command::new(&first).output().unwrap();
-    assert_eq!(String::from_utf8_lossy(&out.stdout), "hello lab\n");
+    assert_eq!(
+        common::app_output(&String::from_utf8_lossy(&out.stdout)),
+        "hello lab\n"
+    );
     let modified = fs::metadata(&first).unwrap().modified().unwrap();
     let again = idf_host::build(&app).unwrap();
     assert_eq!(again, first, "same sources, same cache entry");
@@ -54,7 +57,10 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
     let changed = idf_host::build(&app).unwrap();
     assert_ne!(changed, first);
     let out = std::process::Command::new(&changed).output().unwrap();
-    assert_eq!(String::from_utf8_lossy(&out.stdout), "bye lab\n");
+    assert_eq!(
+        common::app_output(&String::from_utf8_lossy(&out.stdout)),
+        "bye lab\n"
+    );
 
     // ESP-IDF layout: main/ with a Kconfig value from sdkconfig, a component with its header.
     let idf = scratch("idf");
@@ -78,7 +84,10 @@ fn builds_are_cached_by_content_and_errors_are_clear() {
     fs::write(idf.join("sdkconfig"), "CONFIG_AGENT_ID=125\n").unwrap();
     let exe = idf_host::build(&idf).unwrap_or_else(|e| panic!("{e}"));
     let out = std::process::Command::new(&exe).output().unwrap();
-    assert_eq!(String::from_utf8_lossy(&out.stdout), "125\n");
+    assert_eq!(
+        common::app_output(&String::from_utf8_lossy(&out.stdout)),
+        "125\n"
+    );
 
     // A compile error comes back with the compiler's own message.
     fs::write(

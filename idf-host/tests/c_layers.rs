@@ -47,6 +47,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "wifi.c",
             "esp_timer.c",
             "task_wdt.c",
+            "event_loop.c",
             "esp.c",
             "chip.c",
             "cbor_encoder.c",

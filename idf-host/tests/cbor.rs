@@ -40,11 +40,13 @@ fn run(input: &str) -> Vec<String> {
         .unwrap();
     let out = child.wait_with_output().expect("run");
     assert!(out.status.success(), "{:?}", out.status);
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(str::to_string)
-        .collect()
+    common::app_lines(
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(str::to_string)
+            .collect(),
+    )
 }
 
 fn line<'a>(lines: &'a [String], name: &str) -> &'a str {

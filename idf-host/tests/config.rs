@@ -31,10 +31,11 @@ fn copy_dir(src: &Path, dst: &Path) {
     }
 }
 
+/// The app's output without the runtime's main_task line (checked by `common::app_output`).
 fn run(exe: &Path) -> String {
     let out = std::process::Command::new(exe).output().unwrap();
     assert!(out.status.success(), "{out:?}");
-    String::from_utf8(out.stdout).unwrap()
+    common::app_output(&String::from_utf8(out.stdout).unwrap())
 }
 
 fn set(pairs: &[(&str, &str)]) -> BuildOptions {

@@ -13,10 +13,11 @@ use std::path::{Path, PathBuf};
 
 use idf_host::{build, build_with, BuildOptions, IdfError};
 
+/// The app's output without the runtime's main_task line (checked by `common::app_output`).
 fn run(exe: &Path) -> String {
     let out = std::process::Command::new(exe).output().unwrap();
     assert!(out.status.success(), "{out:?}");
-    String::from_utf8(out.stdout).unwrap()
+    common::app_output(&String::from_utf8(out.stdout).unwrap())
 }
 
 /// A scratch app with main/app.c, fresh for each call.

@@ -23,10 +23,12 @@ fn run_virtual(app: &str) -> Vec<String> {
     }
     drop(link);
     let out = child.wait_with_output().unwrap();
-    let lines: Vec<String> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(str::to_string)
-        .collect();
+    let lines: Vec<String> = common::app_lines(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(str::to_string)
+            .collect(),
+    );
     assert!(out.status.success(), "{:?}: {lines:#?}", out.status);
     lines
 }

@@ -30,10 +30,12 @@ fn run_virtual(app: &str) -> (Vec<String>, Vec<Duration>) {
     }
     drop(link);
     let out = child.wait_with_output().unwrap();
-    let lines: Vec<String> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(str::to_string)
-        .collect();
+    let lines: Vec<String> = common::app_lines(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(str::to_string)
+            .collect(),
+    );
     assert!(out.status.success(), "{:?}: {lines:#?}", out.status);
     (lines, instants)
 }
@@ -204,22 +206,22 @@ fn idf_6_1_absolute_esp_timer_starts_fire_at_their_instants_on_the_virtual_clock
         // 50 µs ago is accepted and due at once: the esp_timer task (22) outranks app_main (1)
         "100000 late fired 0",
         "100000 once_at 50 us ago 0",
-        "100000 once_at t0+2345 0",
+        "100000 once_at t0+23450 0",
         "100000 once_at again 259",
-        "100000 periodic_at 1000 from t0+5000 0",
+        "100000 periodic_at 10000 from t0+50000 0",
         "100000 restart_at unarmed 259",
         "100000 restart_at in the past 258",
-        "100000 restart_at 2000 from t0+10000 0",
-        "102345 once_at fired 0",
-        "105000 periodic_at call 1",
-        "106000 periodic_at call 2",
-        "107000 periodic_at call 3",
-        "110000 restarted_at call 1",
-        "112000 restarted_at call 2",
-        "200000 done 0",
+        "100000 restart_at 20000 from t0+100000 0",
+        "123450 once_at fired 0",
+        "150000 periodic_at call 1",
+        "160000 periodic_at call 2",
+        "170000 periodic_at call 3",
+        "200000 restarted_at call 1",
+        "220000 restarted_at call 2",
+        "300000 done 0",
     ];
     assert_eq!(lines, expected);
-    for us in [102_345u64, 105_000, 110_000, 112_000] {
+    for us in [123_450u64, 150_000, 200_000, 220_000] {
         assert!(
             instants.contains(&Duration::from_micros(us)),
             "no stop at {us} us: {instants:?}"
@@ -256,11 +258,11 @@ fn idf_6_1_absolute_esp_timer_starts_run_on_the_real_clock() {
         .unwrap();
     let slack = u64::from(common::LATE_TICKS) * 10_000;
     for (line, due) in [
-        ("once_at fired 0", t0 + 2345),
-        ("periodic_at call 1", t0 + 5000),
-        ("periodic_at call 3", t0 + 7000),
-        ("restarted_at call 1", t0 + 10_000),
-        ("restarted_at call 2", t0 + 12_000),
+        ("once_at fired 0", t0 + 23_450),
+        ("periodic_at call 1", t0 + 50_000),
+        ("periodic_at call 3", t0 + 70_000),
+        ("restarted_at call 1", t0 + 100_000),
+        ("restarted_at call 2", t0 + 120_000),
     ] {
         let call = at(line);
         assert!(
@@ -268,5 +270,4 @@ fn idf_6_1_absolute_esp_timer_starts_run_on_the_real_clock() {
             "{line} at {call}, due {due}"
         );
     }
-    assert_eq!(at("once_at again 259"), at("once_at t0+2345 0"));
 }

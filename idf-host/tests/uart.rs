@@ -22,14 +22,11 @@ fn uart_reads_wait_for_the_count_or_the_timeout() {
         line.trim_end().to_string()
     };
 
-    assert_eq!(
-        app.expect_line("uart1", t),
-        "uart1 without device: ESP_ERR_NOT_FOUND"
-    );
+    assert_eq!(app.expect_line("uart1", t), "uart1 without device: ESP_OK");
     assert!(
         app.seen
             .iter()
-            .any(|l| l.contains("UART1 has no device: set HIL_UART_1")),
+            .any(|l| l.ends_with("UART1 has no device (HIL_UART_1 is unset): an unconnected line, reads time out, writes go nowhere")),
         "{:?}",
         app.seen
     );

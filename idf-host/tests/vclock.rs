@@ -49,6 +49,8 @@ fn one_core_on_the_rigs_clock() {
         // tick 20: the byte and the tick at one instant: the higher-priority reader runs first
         "20 reader got X",
         "20 ticker",
+        // app_main returned at 250 ms (tick 25): ESP-IDF 5.1+'s main_task line
+        "I (250) main_task: Returned from app_main()",
         // exact timeouts: 7 ticks with nothing; "abc" arriving mid-tick 39 restarts the 7 ticks
         // (ESP-IDF's timeout is per chunk), so the read ends at tick 46
         "37 read 0 bytes in 7 ticks",

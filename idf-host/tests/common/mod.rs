@@ -215,3 +215,29 @@ pub fn pty() -> Pty {
         path,
     }
 }
+
+/// Whether `line` is the runtime's `I (ms) main_task: Returned from app_main()` (ESP-IDF 5.1+
+/// logs it when app_main returns).
+pub fn is_main_task_line(line: &str) -> bool {
+    line.strip_prefix("I (")
+        .and_then(|rest| rest.split_once(") "))
+        .is_some_and(|(ms, text)| {
+            ms.bytes().all(|b| b.is_ascii_digit()) && text == "main_task: Returned from app_main()"
+        })
+}
+
+/// The app's own lines: `lines` less the main_task line, which must be there exactly once.
+pub fn app_lines(lines: Vec<String>) -> Vec<String> {
+    let count = lines.iter().filter(|l| is_main_task_line(l)).count();
+    assert_eq!(count, 1, "one main_task line: {lines:#?}");
+    lines
+        .into_iter()
+        .filter(|l| !is_main_task_line(l))
+        .collect()
+}
+
+/// The app's own output: `stdout` less the main_task line, which must be there exactly once.
+pub fn app_output(stdout: &str) -> String {
+    let lines = app_lines(stdout.lines().map(str::to_string).collect());
+    lines.iter().map(|l| format!("{l}\n")).collect()
+}

@@ -53,15 +53,15 @@ void app_main(void) {
     esp_timer_handle_t once = make(once_cb, "once_at fired"), late = make(once_cb, "late fired");
     say("once_at 51 us ago", esp_timer_start_once_at(late, t0 - 51));
     say("once_at 50 us ago", esp_timer_start_once_at(late, t0 - 50));
-    say("once_at t0+2345", esp_timer_start_once_at(once, t0 + 2345));
-    say("once_at again", esp_timer_start_once_at(once, t0 + 3000));
+    say("once_at t0+23450", esp_timer_start_once_at(once, t0 + 23450));
+    say("once_at again", esp_timer_start_once_at(once, t0 + 30000));
     periodic = make(periodic_cb, NULL);
-    say("periodic_at 1000 from t0+5000", esp_timer_start_periodic_at(periodic, 1000, t0 + 5000));
+    say("periodic_at 10000 from t0+50000", esp_timer_start_periodic_at(periodic, 10000, t0 + 50000));
     restarted = make(restarted_cb, NULL);
-    say("restart_at unarmed", esp_timer_restart_at(restarted, 2000, t0 + 10000));
+    say("restart_at unarmed", esp_timer_restart_at(restarted, 20000, t0 + 100000));
     ESP_ERROR_CHECK(esp_timer_start_periodic(restarted, 100000));
-    say("restart_at in the past", esp_timer_restart_at(restarted, 2000, t0 - 100));
-    say("restart_at 2000 from t0+10000", esp_timer_restart_at(restarted, 2000, t0 + 10000));
-    vTaskDelay(10);
+    say("restart_at in the past", esp_timer_restart_at(restarted, 20000, t0 - 100));
+    say("restart_at 20000 from t0+100000", esp_timer_restart_at(restarted, 20000, t0 + 100000));
+    vTaskDelay(20);
     say("done", 0);
 }
