@@ -1,6 +1,9 @@
 /* FreeRTOS's queues (queue.h) and, as FreeRTOS builds them on queues, its semaphores and mutexes
- * (semphr.h): a ring of items under the scheduler's lock; a full queue blocks senders, an empty one
- * receivers, each until the other side makes room or brings an item (or the timeout). */
+ * (semphr.h) and queue sets: a ring of items under the scheduler's lock; a full queue blocks
+ * senders, an empty one receivers, each until the other side makes room or brings an item (or the
+ * timeout). A queue set is a queue of member handles: as FreeRTOS 10.5.1's
+ * prvNotifyQueueSetContainer, each item a member receives (a semaphore's give) posts the member's
+ * handle to its set, but an overwrite of a queue that already held an item does not. */
 #include <stdlib.h>
 #include <string.h>
 #include "hil_kernel.h"
@@ -13,6 +16,7 @@ struct QueueDefinition {
     int kind; /* -1: queue; else HIL_SEM_* */
     TaskHandle_t holder;
     UBaseType_t recursion;
+    struct QueueDefinition *set; /* the queue set it is a member of, or NULL */
     /* waiters block on &q->count (data or tokens) or &q->head (space) */
 };
 
@@ -44,6 +48,7 @@ void vQueueDelete(QueueHandle_t q) {
 }
 
 static void queue_put(QueueHandle_t q, const void *item, BaseType_t position) {
+    UBaseType_t previous = q->count;
     if (position == queueOVERWRITE && q->count == q->length) q->count = 0;
     if (q->item_size > 0) {
         UBaseType_t slot;
@@ -57,6 +62,9 @@ static void queue_put(QueueHandle_t q, const void *item, BaseType_t position) {
     }
     q->count++;
     hil_ready_waiters_locked(&q->count);
+    /* a full set: FreeRTOS asserts (the set must be as long as its members together) */
+    if (q->set && !(position == queueOVERWRITE && previous != 0) && q->set->count < q->set->length)
+        queue_put(q->set, &q, queueSEND_TO_BACK);
 }
 
 BaseType_t xQueueGenericSend(QueueHandle_t q, const void *item, TickType_t ticks, BaseType_t position) {
@@ -189,3 +197,30 @@ TaskHandle_t hil_semaphore_holder(QueueHandle_t q) {
     return h;
 }
 
+
+/* ---- queue sets ---- */
+
+QueueSetHandle_t xQueueCreateSet(UBaseType_t length) { return xQueueCreate(length, sizeof(QueueHandle_t)); }
+
+/* A member must be empty and in no other set. */
+BaseType_t xQueueAddToSet(QueueSetMemberHandle_t member, QueueSetHandle_t set) {
+    hil_lock();
+    BaseType_t ok = member->set == NULL && member->count == 0 ? pdPASS : pdFAIL;
+    if (ok) member->set = set;
+    hil_unlock();
+    return ok;
+}
+
+BaseType_t xQueueRemoveFromSet(QueueSetMemberHandle_t member, QueueSetHandle_t set) {
+    hil_lock();
+    BaseType_t ok = member->set == set && member->count == 0 ? pdPASS : pdFAIL;
+    if (ok) member->set = NULL;
+    hil_unlock();
+    return ok;
+}
+
+QueueSetMemberHandle_t xQueueSelectFromSet(QueueSetHandle_t set, TickType_t ticks) {
+    QueueSetMemberHandle_t member = NULL;
+    xQueueReceive(set, &member, ticks);
+    return member;
+}

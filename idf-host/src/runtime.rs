@@ -19,11 +19,11 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/clock.c", include_str!("../csrc/clock.c")),
     ("csrc/esp.c", include_str!("../csrc/esp.c")),
     ("csrc/esp_timer.c", include_str!("../csrc/esp_timer.c")),
-    ("csrc/event_loop.c", include_str!("../csrc/event_loop.c")),
     (
         "csrc/event_groups.c",
         include_str!("../csrc/event_groups.c"),
     ),
+    ("csrc/event_loop.c", include_str!("../csrc/event_loop.c")),
     (
         "csrc/examples_common.c",
         include_str!("../csrc/examples_common.c"),
@@ -221,8 +221,8 @@ pub const SOURCES: &[&str] = &[
     "csrc/clock.c",
     "csrc/esp.c",
     "csrc/esp_timer.c",
-    "csrc/event_loop.c",
     "csrc/event_groups.c",
+    "csrc/event_loop.c",
     "csrc/examples_common.c",
     "csrc/log.c",
     "csrc/log_buffer.c",

@@ -10,6 +10,7 @@ extern "C" {
 typedef struct QueueDefinition *QueueHandle_t;
 typedef QueueHandle_t xQueueHandle;
 typedef QueueHandle_t QueueSetHandle_t;
+typedef QueueHandle_t QueueSetMemberHandle_t;
 
 #define queueSEND_TO_BACK ((BaseType_t)0)
 #define queueSEND_TO_FRONT ((BaseType_t)1)
@@ -23,6 +24,16 @@ BaseType_t xQueuePeek(QueueHandle_t queue, void *buffer, TickType_t ticks);
 UBaseType_t uxQueueMessagesWaiting(QueueHandle_t queue);
 UBaseType_t uxQueueSpacesAvailable(QueueHandle_t queue);
 BaseType_t xQueueReset(QueueHandle_t queue);
+
+/* Queue sets (configUSE_QUEUE_SETS, on in ESP-IDF): a set of `length` member handles; every item
+ * a member queue or semaphore receives puts its handle in the set. */
+QueueSetHandle_t xQueueCreateSet(UBaseType_t length);
+BaseType_t xQueueAddToSet(QueueSetMemberHandle_t member, QueueSetHandle_t set);
+BaseType_t xQueueRemoveFromSet(QueueSetMemberHandle_t member, QueueSetHandle_t set);
+/* The next member holding an item (take it with xQueueReceive / xSemaphoreTake), or NULL at the
+ * timeout. */
+QueueSetMemberHandle_t xQueueSelectFromSet(QueueSetHandle_t set, TickType_t ticks);
+#define xQueueSelectFromSetFromISR(set) xQueueSelectFromSet((set), 0)
 
 #define xQueueSend(q, item, ticks) xQueueGenericSend((q), (item), (ticks), queueSEND_TO_BACK)
 #define xQueueSendToBack(q, item, ticks) xQueueGenericSend((q), (item), (ticks), queueSEND_TO_BACK)
