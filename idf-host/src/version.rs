@@ -34,9 +34,12 @@ pub const FAMILIES: &[(u64, u64)] = &[
 /// The family used when the app declares none (the host layer's behaviour before versions).
 const DEFAULT: (u64, u64) = (5, 2);
 
+/// A platform-espressif32 release's major.minor and the ESP-IDF major.minor.patch it ships.
+type PlatformRelease = ((u64, u64), (u64, u64, u64));
+
 /// platform-espressif32 releases (their `platform.json`'s `framework-espidf`, read at each tag of
-/// github.com/platformio/platform-espressif32): (platform major.minor, ESP-IDF major.minor.patch).
-const PLATFORMIO: &[((u64, u64), (u64, u64, u64))] = &[
+/// github.com/platformio/platform-espressif32).
+const PLATFORMIO: &[PlatformRelease] = &[
     ((6, 0), (5, 0, 0)),
     ((6, 1), (5, 0, 1)),
     ((6, 2), (5, 0, 1)),
