@@ -361,6 +361,10 @@ fn the_idf_version_is_chosen_by_config_manifest_or_platformio() {
     assert_eq!(first_line(&build(&app).unwrap()), "v5.2-hil 5.2.0");
     let v5_4 = build_with(&app, &with("5.4")).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(first_line(&v5_4), "v5.4-hil 5.4.0");
+    // ESP-IDF 5.0 logs nothing when app_main returns (5.1 added the main_task line)
+    let v5_0 = build_with(&app, &with("5.0")).unwrap_or_else(|e| panic!("{e}"));
+    let out = std::process::Command::new(&v5_0).output().unwrap();
+    assert_eq!(String::from_utf8_lossy(&out.stdout), "v5.0-hil 5.0.0\n");
     let err = build_with(&app, &with("4.4")).unwrap_err();
     assert!(matches!(err, IdfError::Config { .. }), "{err}");
     assert!(
