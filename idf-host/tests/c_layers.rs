@@ -46,6 +46,8 @@ const LAYERS: &[(&str, &[&str])] = &[
             "vnet_rx.c",
             "wifi.c",
             "esp_timer.c",
+            "task_wdt.c",
+            "event_loop.c",
             "esp.c",
             "chip.c",
             "cbor_encoder.c",
