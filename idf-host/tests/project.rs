@@ -343,7 +343,7 @@ fn whole_archive_links_every_object_and_an_unreferenced_one_stays_out() {
 /// macros, esp_get_idf_version() and CMake's IDF_VER follow it; 6.1's calls link only from 6.1 on.
 #[test]
 fn the_idf_version_is_chosen_by_config_manifest_or_platformio() {
-    let app = scratch("version");
+    let (_dir, app) = scratch("version");
     fs::write(
         app.join("main/app.c"),
         "#include <stdio.h>\n#include \"esp_idf_version.h\"\nvoid app_main(void) {\n\
@@ -411,7 +411,7 @@ fn the_idf_version_is_chosen_by_config_manifest_or_platformio() {
     let _ = fs::remove_dir_all(&app);
 
     // PlatformIO: platform-espressif32 6.6.0 ships ESP-IDF 5.2.1
-    let pio = scratch("version-pio");
+    let (_pio_dir, pio) = scratch("version-pio");
     fs::rename(pio.join("main"), pio.join("src")).unwrap();
     fs::write(
         pio.join("src/app.c"),
