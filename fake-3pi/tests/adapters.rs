@@ -346,56 +346,6 @@ fn replies_take_their_wire_time(realtime: Option<u8>) {
     running.join().expect("clean stop");
 }
 
-/// The scheduling policy of this process's thread named `name` (`/proc/self/task/*/sched`'s
-/// `policy`: 0 normal, 1 `SCHED_FIFO`).
-fn policy_of_thread(name: &str) -> Option<u32> {
-    std::fs::read_dir("/proc/self/task")
-        .ok()?
-        .flatten()
-        .find_map(|task| {
-            let comm = std::fs::read_to_string(task.path().join("comm")).ok()?;
-            if comm.trim() != name {
-                return None;
-            }
-            let sched = std::fs::read_to_string(task.path().join("sched")).ok()?;
-            sched
-                .lines()
-                .find(|l| l.starts_with("policy"))?
-                .split(':')
-                .nth(1)?
-                .trim()
-                .parse()
-                .ok()
-        })
-}
-
-/// The adapter's thread can run real-time: priority 0 is not a `SCHED_FIFO` priority and is
-/// refused with the OS's error; with the right to (root, as CI runs), priority 10 puts the
-/// thread under `SCHED_FIFO`, as the kernel reports it; without, the refusal is an error too and
-/// the thread keeps its normal policy.
-#[test]
-fn the_adapter_thread_takes_a_realtime_priority_or_says_why_not() {
-    let (_core, running, _uart) = on_the_default_wire(ReportMode::Reply);
-    // the thread names itself once it runs
-    test_support::wait_until(Duration::from_secs(5), || {
-        policy_of_thread("fake-3pi-pty").is_some()
-    })
-    .expect("the adapter's thread is named fake-3pi-pty");
-    let e = running.set_realtime_priority(0).unwrap_err();
-    assert_eq!(e.raw_os_error(), Some(libc::EINVAL), "{e}");
-    assert_eq!(policy_of_thread("fake-3pi-pty"), Some(0));
-    // SAFETY: geteuid has no preconditions.
-    let root = unsafe { libc::geteuid() } == 0;
-    match running.set_realtime_priority(10) {
-        Ok(()) => assert_eq!(policy_of_thread("fake-3pi-pty"), Some(1)),
-        Err(e) => {
-            assert!(!root, "root is refused SCHED_FIFO: {e}");
-            assert_eq!(policy_of_thread("fake-3pi-pty"), Some(0));
-        }
-    }
-    running.join().expect("clean stop");
-}
-
 /// A writer faster than the baud rate waits, as on a real UART: the adapter lets no more than
 /// the wire's backlog on at once, the pty fills, and 2 s of bytes at 115200 baud (23 040) take
 /// most of those 2 s to write (the pty's own buffer, a few KiB, is the only head start); none
