@@ -56,12 +56,8 @@ pub fn dependencies(
 }
 
 /// The local dependency directories one manifest (in `dir`) names, or why it cannot be used.
-fn local_dependencies(
-    text: &str,
-    dir: &Path,
-    idf_path: &Path,
-    version: &IdfVersion,
-) -> Result<Vec<PathBuf>, String> {
+/// A manifest's first YAML document (`None` for an empty file); the error names the line.
+pub(crate) fn load(text: &str) -> Result<Option<Yaml>, String> {
     let docs = YamlLoader::load_from_str(text).map_err(|e| {
         format!(
             "line {}: {}",
@@ -69,9 +65,19 @@ fn local_dependencies(
             e.to_string().split(" at ").next().unwrap_or_default()
         )
     })?;
-    let Some(doc) = docs.first() else {
+    Ok(docs.into_iter().next())
+}
+
+fn local_dependencies(
+    text: &str,
+    dir: &Path,
+    idf_path: &Path,
+    version: &IdfVersion,
+) -> Result<Vec<PathBuf>, String> {
+    let Some(doc) = load(text)? else {
         return Ok(Vec::new());
     };
+    let doc = &doc;
     let deps = match &doc["dependencies"] {
         Yaml::BadValue | Yaml::Null => return Ok(Vec::new()),
         Yaml::Hash(h) => h,

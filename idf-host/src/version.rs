@@ -11,7 +11,7 @@
 use std::fmt;
 use std::path::Path;
 
-use yaml_rust2::{Yaml, YamlLoader};
+use yaml_rust2::Yaml;
 
 use crate::app::Tree;
 use crate::{BuildOptions, IdfError};
@@ -198,14 +198,7 @@ pub fn resolve(
 
 /// The `idf:` version constraint of a manifest's `dependencies:`, if any.
 pub fn idf_constraint(text: &str) -> Result<Option<String>, String> {
-    let docs = YamlLoader::load_from_str(text).map_err(|e| {
-        format!(
-            "line {}: {}",
-            e.marker().line(),
-            e.to_string().split(" at ").next().unwrap_or_default()
-        )
-    })?;
-    let Some(doc) = docs.first() else {
+    let Some(doc) = crate::manifest::load(text)? else {
         return Ok(None);
     };
     let spec = &doc["dependencies"]["idf"];
