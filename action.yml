@@ -90,7 +90,7 @@ runs:
         exit "$code"
     - name: Upload the run directories
       if: always()
-      uses: actions/upload-artifact@v4
+      uses: actions/upload-artifact@v6
       with:
         name: ${{ inputs.artifact || steps.run.outputs.artifact || 'hil-runs' }}
         path: |

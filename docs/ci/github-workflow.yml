@@ -13,7 +13,7 @@ jobs:
       matrix:
         shard: ["1/3", "2/3", "3/3"]
     steps:
-      - uses: actions/checkout@v4
+      - uses: actions/checkout@v5
       # the rig: replace robotat-lab/hil-rig with where the rig's repository lives
       - uses: robotat-lab/hil-rig@main
         with:
@@ -27,19 +27,19 @@ jobs:
     if: always()
     runs-on: ubuntu-24.04
     steps:
-      - uses: actions/checkout@v4
+      - uses: actions/checkout@v5
         with:
           repository: robotat-lab/hil-rig
           path: rig
       - name: Build hil-runner
         run: cargo build --release -p hil-runner --manifest-path rig/Cargo.toml
-      - uses: actions/download-artifact@v4
+      - uses: actions/download-artifact@v7
         with:
           pattern: hil-runs-*
           path: shards
       - name: Merge the shards
         run: rig/target/release/hil-runner merge merged shards/*/hil-runs
-      - uses: actions/upload-artifact@v4
+      - uses: actions/upload-artifact@v6
         if: always()
         with:
           name: hil-merged

@@ -243,6 +243,12 @@ fn lock<T: ?Sized>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
         .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
+/// Why a connection was ended from outside.
+enum Ended {
+    Shutdown,
+    Evicted,
+}
+
 /// What the connection does next, in order.
 enum Action {
     Write { at: Duration, bytes: Vec<u8> },
@@ -287,6 +293,22 @@ impl Client {
         let mut incoming: VecDeque<(Passage, Vec<u8>)> = VecDeque::new();
         let mut reading = true;
         let mut idle_since = Instant::now();
+        // Futures kept across turns of the loop, so a request costs no new waiter and no new
+        // timer: the end of the connection by shutdown or eviction, and the idle deadline,
+        // re-armed only when it passes while the client was active since.
+        let slot = self.slot.clone();
+        let ended = async {
+            tokio::select! {
+                _ = stop.changed() => Ended::Shutdown,
+                _ = slot.evict.notified() => Ended::Evicted,
+            }
+        };
+        tokio::pin!(ended);
+        let idle = tokio::time::sleep_until((idle_since + self.idle_timeout).into());
+        tokio::pin!(idle);
+        // The wake-up for the next due reply or read, armed only while one is waiting.
+        let due = tokio::time::sleep_until(self.start.into());
+        tokio::pin!(due);
         'connection: loop {
             // Reads that reached the server by now are handled, in order.
             while let Some((passage, _)) = incoming.front() {
@@ -306,8 +328,9 @@ impl Client {
                 break;
             }
             // Everything already due goes out now, in order, one write per reply.
+            let mut now = None;
             while let Some(due) = pending.front().map(|action| self.due(action)) {
-                if due > Instant::now() {
+                if due > *now.get_or_insert_with(Instant::now) {
                     break;
                 }
                 let action = pending.pop_front().expect("front exists");
@@ -325,23 +348,35 @@ impl Client {
             .into_iter()
             .flatten()
             .min();
+            if let Some(at) = next_due {
+                if due.deadline() != at.into() {
+                    due.as_mut().reset(at.into());
+                }
+            }
             let quiet = reading && pending.is_empty() && incoming.is_empty();
             tokio::select! {
-                _ = stop.changed() => {
-                    debug!(%peer, "closed by shutdown");
+                ended = &mut ended => {
+                    match ended {
+                        Ended::Shutdown => debug!(%peer, "closed by shutdown"),
+                        Ended::Evicted => {
+                            info!(%peer, "idle; closed to make room for a new client");
+                            lock(&self.core).record_evicted(self.session.tag());
+                        }
+                    }
                     break;
                 }
-                _ = self.slot.evict.notified() => {
-                    info!(%peer, "idle; closed to make room for a new client");
-                    lock(&self.core).record_evicted(self.session.tag());
-                    break;
-                }
-                _ = tokio::time::sleep_until((idle_since + self.idle_timeout).into()), if quiet => {
+                _ = &mut idle, if quiet => {
+                    let deadline = idle_since + self.idle_timeout;
+                    if deadline > Instant::now() {
+                        // active since the timer was armed: wait for the rest
+                        idle.as_mut().reset(deadline.into());
+                        continue;
+                    }
                     info!(%peer, timeout_ms = self.idle_timeout.as_millis() as u64, "idle too long; closing");
                     lock(&self.core).record_timed_out(self.session.tag());
                     break;
                 }
-                _ = tokio::time::sleep_until(next_due.unwrap_or(self.start).into()), if next_due.is_some() => {}
+                _ = &mut due, if next_due.is_some() => {}
                 read = self.stream.read(&mut buf), if reading => match read {
                     Ok(0) => {
                         debug!(%peer, "client closed its side");
@@ -415,7 +450,20 @@ impl Client {
         let peer = self.peer;
         match action {
             Action::Write { bytes, .. } => {
-                match tokio::time::timeout(WRITE_TIMEOUT, self.stream.write_all(&bytes)).await {
+                // Most replies fit the socket at once: written without a timer.
+                let written = match self.stream.try_write(&bytes) {
+                    Ok(n) => n,
+                    Err(e) if e.kind() == io::ErrorKind::WouldBlock => 0,
+                    Err(e) => {
+                        debug!(%peer, error = %e, "write failed");
+                        return false;
+                    }
+                };
+                let rest = &bytes[written..];
+                if rest.is_empty() {
+                    return true;
+                }
+                match tokio::time::timeout(WRITE_TIMEOUT, self.stream.write_all(rest)).await {
                     Ok(Ok(())) => true,
                     Ok(Err(e)) => {
                         debug!(%peer, error = %e, "write failed");
