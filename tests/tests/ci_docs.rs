@@ -74,7 +74,7 @@ fn action_yml_is_a_composite_action_with_the_documented_inputs() {
     );
     let upload = steps
         .iter()
-        .find(|s| s["uses"].as_str() == Some("actions/upload-artifact@v4"))
+        .find(|s| s["uses"].as_str() == Some("actions/upload-artifact@v6"))
         .expect("an upload step");
     assert_eq!(upload["if"].as_str(), Some("always()"));
     let paths = upload["with"]["path"].as_str().unwrap();
