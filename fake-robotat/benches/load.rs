@@ -12,7 +12,9 @@
 //!   again. Target: the good clients' p99 ≤ 2× the floor's.
 //!
 //! `cargo bench -p fake-robotat --bench load` (`BENCH_SECONDS`, default 3, per side and
-//! round; `BENCH_ROUNDS`, default 3; `BENCH_LOADS`, `64`, `1000` or both, the default).
+//! round; `BENCH_ROUNDS`, default 3; `BENCH_LOADS`, `64`, `1000` or both, the default;
+//! `BENCH_SERVER_THREADS=1` serves fake-robotat on a current-thread runtime of its own
+//! instead of the two workers the `fake-robotat` binary has).
 
 use std::collections::HashMap;
 use std::io::{ErrorKind, Read, Write};
@@ -105,20 +107,35 @@ fn start_robotat(rt: &Runtime) -> SocketAddr {
     }
     let core = Arc::new(Mutex::new(Robotat::new(config, 1).expect("valid config")));
     let source: Arc<Mutex<dyn PoseSource>> = Arc::new(Mutex::new(poses));
-    rt.block_on(async {
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
-            .await
-            .expect("bind");
-        let address = listener.local_addr().expect("address");
-        tokio::spawn(server::serve(
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    listener.set_nonblocking(true).expect("nonblocking");
+    let address = listener.local_addr().expect("address");
+    let serve = move || async move {
+        let listener = tokio::net::TcpListener::from_std(listener).expect("listener");
+        let _ = server::serve(
             listener,
             core,
             source,
             Instant::now(),
             std::future::pending(),
-        ));
-        address
-    })
+        )
+        .await;
+    };
+    if std::env::var("BENCH_SERVER_THREADS").as_deref() == Ok("1") {
+        std::thread::Builder::new()
+            .name("robotat".into())
+            .spawn(move || {
+                tokio::runtime::Builder::new_current_thread()
+                    .enable_all()
+                    .build()
+                    .expect("runtime")
+                    .block_on(serve())
+            })
+            .expect("server thread");
+    } else {
+        rt.spawn(async move { serve().await });
+    }
+    address
 }
 
 /// The floor: a plain level-triggered epoll loop on one thread.

@@ -475,60 +475,74 @@ impl Session {
         now: Duration,
         bytes: &[u8],
     ) -> Vec<Outcome> {
-        let mut outcomes = Vec::new();
+        self.feed(bytes);
+        std::iter::from_fn(|| self.next_outcome(server, source, now)).collect()
+    }
+
+    /// Takes bytes received, to be answered by [`Session::next_outcome`] one request at a
+    /// time (an adapter that serves many clients answers each a few requests per turn, so
+    /// one that pipelines cannot hold up the others). Ignored once the session is over.
+    pub fn feed(&mut self, bytes: &[u8]) {
+        if !self.closed {
+            self.parser.feed(bytes);
+        }
+    }
+
+    /// What the adapter must do for the next complete request fed, received at `now`;
+    /// `None` when no complete request is left or the session is over.
+    pub fn next_outcome(
+        &mut self,
+        server: &mut Robotat,
+        source: &mut dyn PoseSource,
+        now: Duration,
+    ) -> Option<Outcome> {
         if self.closed {
-            return outcomes;
+            return None;
         }
-        self.parser.feed(bytes);
-        while let Some(next) = self.parser.next_request() {
-            let outcome = match next {
-                Ok(Request::Pose(ids)) => server.answer(
-                    source,
-                    now,
-                    ids.as_slice().to_vec(),
-                    self.last_send_at,
-                    self.tag,
-                ),
-                Ok(Request::Exit) => {
-                    server.count(self.tag, |c| &mut c.exits);
-                    Outcome::Close {
-                        reason: CloseReason::Exit,
-                    }
+        let outcome = match self.parser.next_request()? {
+            Ok(Request::Pose(ids)) => server.answer(
+                source,
+                now,
+                ids.as_slice().to_vec(),
+                self.last_send_at,
+                self.tag,
+            ),
+            Ok(Request::Exit) => {
+                server.count(self.tag, |c| &mut c.exits);
+                Outcome::Close {
+                    reason: CloseReason::Exit,
                 }
-                Err(RequestError::UnknownCommand { dst, cmd }) => {
-                    server.count(self.tag, |c| &mut c.unknown_commands);
-                    Outcome::Ignored { dst, cmd }
-                }
-                Err(RequestError::Malformed(why)) => {
-                    server.count(self.tag, |c| &mut c.malformed);
-                    Outcome::Close {
-                        reason: CloseReason::Malformed(why.to_string()),
-                    }
-                }
-                Err(RequestError::Oversized { bytes }) => {
-                    server.count(self.tag, |c| &mut c.oversized);
-                    Outcome::Close {
-                        reason: CloseReason::Oversized { bytes },
-                    }
-                }
-            };
-            if let Outcome::Reply { send_at, .. } = &outcome {
-                self.last_send_at = *send_at;
             }
-            let ends = matches!(outcome, Outcome::Close { .. } | Outcome::Reset);
-            if let Some(journal) = server.journal.as_mut() {
-                if journal.len() == JOURNAL_MAX {
-                    journal.remove(0);
+            Err(RequestError::UnknownCommand { dst, cmd }) => {
+                server.count(self.tag, |c| &mut c.unknown_commands);
+                Outcome::Ignored { dst, cmd }
+            }
+            Err(RequestError::Malformed(why)) => {
+                server.count(self.tag, |c| &mut c.malformed);
+                Outcome::Close {
+                    reason: CloseReason::Malformed(why.to_string()),
                 }
-                journal.push((self.tag, now, outcome.clone()));
             }
-            outcomes.push(outcome);
-            if ends {
-                self.closed = true;
-                break;
+            Err(RequestError::Oversized { bytes }) => {
+                server.count(self.tag, |c| &mut c.oversized);
+                Outcome::Close {
+                    reason: CloseReason::Oversized { bytes },
+                }
             }
+        };
+        if let Outcome::Reply { send_at, .. } = &outcome {
+            self.last_send_at = *send_at;
         }
-        outcomes
+        if let Some(journal) = server.journal.as_mut() {
+            if journal.len() == JOURNAL_MAX {
+                journal.remove(0);
+            }
+            journal.push((self.tag, now, outcome.clone()));
+        }
+        if matches!(outcome, Outcome::Close { .. } | Outcome::Reset) {
+            self.closed = true;
+        }
+        Some(outcome)
     }
 
     /// Whether the session has ended (closed or reset).

@@ -42,6 +42,10 @@ pub const READ_CHUNK: usize = 4096;
 /// Replies waiting for their `send_at` (latency faults) on one connection before the client is
 /// dropped: a client pipelining faster than the latency lets replies drain.
 pub const MAX_PENDING_REPLIES: usize = 1024;
+/// Requests of one client answered in a turn before the other clients get theirs: a client
+/// that pipelines many requests in one read (or never reads its replies) holds the server no
+/// longer than one that asks and waits.
+pub const ANSWERS_PER_TURN: usize = 4;
 /// Reads on their way across the link on one connection before the client is dropped.
 pub const MAX_READS_IN_FLIGHT: usize = 1024;
 /// Longest a single reply write may take before the client is dropped.
@@ -190,7 +194,7 @@ pub async fn serve_tagged(
                     let session = lock(&core).session_tagged(tag);
                     info!(%peer, "client connected");
                     let slot = Arc::new(Slot::new(now_ms()));
-                    let client = Client { stream, peer, session, core: core.clone(), source: source.clone(), link: link.clone(), start, slot: slot.clone(), idle_timeout };
+                    let client = Client { stream, peer, session, core: core.clone(), source: source.clone(), link: link.clone(), start, slot: slot.clone(), idle_timeout, outcomes: Vec::new() };
                     let task = connections.spawn(client.run(stop_rx.clone()));
                     slots.by_task.insert(task.id(), slot);
                 }
@@ -266,6 +270,8 @@ struct Client {
     start: Instant,
     slot: Arc<Slot>,
     idle_timeout: Duration,
+    /// The outcomes of one turn's requests (kept: no allocation per request).
+    outcomes: Vec<Outcome>,
 }
 
 impl Client {
@@ -292,6 +298,8 @@ impl Client {
         // Reads on their way across the link, each with its passage.
         let mut incoming: VecDeque<(Passage, Vec<u8>)> = VecDeque::new();
         let mut reading = true;
+        // The passage of the bytes fed to the session whose requests are not all answered.
+        let mut backlog: Option<Passage> = None;
         let mut idle_since = Instant::now();
         // Futures kept across turns of the loop, so a request costs no new waiter and no new
         // timer: the end of the connection by shutdown or eviction, and the idle deadline,
@@ -310,16 +318,26 @@ impl Client {
         let due = tokio::time::sleep_until(self.start.into());
         tokio::pin!(due);
         'connection: loop {
-            // Reads that reached the server by now are handled, in order.
-            while let Some((passage, _)) = incoming.front() {
-                if self.start + passage.arrival > Instant::now() {
-                    break;
+            // Requests read and not yet answered come first, a few a turn; then the reads that
+            // reached the server by now, in order.
+            loop {
+                if let Some(passage) = backlog {
+                    if self.answer(passage, &mut pending) {
+                        break;
+                    }
+                    backlog = None;
+                    if self.session.is_closed() {
+                        reading = false;
+                        incoming.clear();
+                    }
                 }
-                let (passage, bytes) = incoming.pop_front().expect("front exists");
-                self.receive(passage, &bytes, &mut pending);
-                if self.session.is_closed() {
-                    reading = false;
-                    incoming.clear();
+                match incoming.front() {
+                    Some((passage, _)) if self.start + passage.arrival <= Instant::now() => {
+                        let (passage, bytes) = incoming.pop_front().expect("front exists");
+                        self.session.feed(&bytes);
+                        backlog = Some(passage);
+                    }
+                    _ => break,
                 }
             }
             if pending.len() > MAX_PENDING_REPLIES {
@@ -338,8 +356,19 @@ impl Client {
                     break 'connection;
                 }
             }
-            if !reading && pending.is_empty() && incoming.is_empty() {
+            if !reading && pending.is_empty() && incoming.is_empty() && backlog.is_none() {
                 break;
+            }
+            if backlog.is_some() {
+                // More requests of this client wait: the other clients' turn first.
+                tokio::select! {
+                    biased;
+                    ended = &mut ended => {
+                        self.ended(ended);
+                        break;
+                    }
+                    _ = tokio::task::yield_now() => continue,
+                }
             }
             let next_due = [
                 pending.front().map(|action| self.due(action)),
@@ -356,13 +385,7 @@ impl Client {
             let quiet = reading && pending.is_empty() && incoming.is_empty();
             tokio::select! {
                 ended = &mut ended => {
-                    match ended {
-                        Ended::Shutdown => debug!(%peer, "closed by shutdown"),
-                        Ended::Evicted => {
-                            info!(%peer, "idle; closed to make room for a new client");
-                            lock(&self.core).record_evicted(self.session.tag());
-                        }
-                    }
+                    self.ended(ended);
                     break;
                 }
                 _ = &mut idle, if quiet => {
@@ -390,10 +413,8 @@ impl Client {
                         let passage = Passage { read_at, arrival };
                         if arrival == read_at && incoming.is_empty() {
                             // nothing on the way: handled at once, without a copy
-                            self.receive(passage, &buf[..n], &mut pending);
-                            if self.session.is_closed() {
-                                reading = false;
-                            }
+                            self.session.feed(&buf[..n]);
+                            backlog = Some(passage);
                         } else if incoming.len() < MAX_READS_IN_FLIGHT {
                             incoming.push_back((passage, buf[..n].to_vec()));
                         } else {
@@ -412,18 +433,30 @@ impl Client {
         info!(%peer, "client disconnected");
     }
 
-    /// Hands the bytes of one read, arrived as `passage` says, to the session, and queues
-    /// what it answers: each reply to be written when the link says it reaches the client.
-    fn receive(&mut self, passage: Passage, bytes: &[u8], pending: &mut VecDeque<Action>) {
+    /// Answers up to [`ANSWERS_PER_TURN`] of the requests fed, arrived as `passage` says, and
+    /// queues what the session answers: each reply to be written when the link says it
+    /// reaches the client. True when the turn's share ran out (requests may be left).
+    fn answer(&mut self, passage: Passage, pending: &mut VecDeque<Action>) -> bool {
         let peer = self.peer;
         let mut core = lock(&self.core);
-        let outcomes = {
+        let mut spent = true;
+        {
             let mut source = lock(&self.source);
-            self.session
-                .receive(&mut core, &mut *source, passage.arrival, bytes)
-        };
+            for _ in 0..ANSWERS_PER_TURN {
+                match self
+                    .session
+                    .next_outcome(&mut core, &mut *source, passage.arrival)
+                {
+                    Some(outcome) => self.outcomes.push(outcome),
+                    None => {
+                        spent = false;
+                        break;
+                    }
+                }
+            }
+        }
         let mut link = lock(&self.link);
-        for outcome in outcomes {
+        for outcome in self.outcomes.drain(..) {
             match outcome {
                 Outcome::Reply { send_at, bytes, .. } => {
                     let send_at = send_at.max(passage.arrival);
@@ -433,6 +466,19 @@ impl Client {
                 Outcome::Reset => pending.push_back(Action::Reset),
                 Outcome::Close { reason } => pending.push_back(Action::Close(reason)),
                 other => debug!(%peer, outcome = ?other, "no reply"),
+            }
+        }
+        spent && !self.session.is_closed()
+    }
+
+    /// Logs and counts a connection ended from outside.
+    fn ended(&self, ended: Ended) {
+        let peer = self.peer;
+        match ended {
+            Ended::Shutdown => debug!(%peer, "closed by shutdown"),
+            Ended::Evicted => {
+                info!(%peer, "idle; closed to make room for a new client");
+                lock(&self.core).record_evicted(self.session.tag());
             }
         }
     }

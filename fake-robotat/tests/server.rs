@@ -349,3 +349,38 @@ async fn latency_delays_replies_and_reset_sends_rst() {
     );
     assert_eq!(server.shut_down().await.resets, 1);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pipelined_requests_are_all_answered_in_order_a_few_a_turn() {
+    // Many more than one turn's share in one write, then EXIT: every request answered, in
+    // order (each asks for the next of three bodies), then the connection closed.
+    const REQUESTS: usize = 25 * fake_robotat::server::ANSWERS_PER_TURN + 3;
+    let server = start(&[1, 2, 3]).await;
+    let mut stream = TcpStream::connect(server.address).await.unwrap();
+    let mut requests = String::new();
+    for k in 0..REQUESTS {
+        requests.push_str(&format!("{{\"dst\":1,\"cmd\":1,\"pld\":{}}}", 1 + k % 3));
+    }
+    requests.push_str("EXIT");
+    stream.write_all(requests.as_bytes()).await.unwrap();
+    let mut replies = Vec::new();
+    timeout(LIMIT, stream.read_to_end(&mut replies))
+        .await
+        .expect("the server answers and closes")
+        .unwrap();
+    let text = String::from_utf8(replies).unwrap();
+    let xs: Vec<f64> = text
+        .split_inclusive(']')
+        .map(|reply| serde_json::from_str::<Vec<f64>>(reply).expect("a whole reply")[0])
+        .collect();
+    assert_eq!(xs.len(), REQUESTS, "{text}");
+    for (k, x) in xs.iter().enumerate() {
+        assert!(
+            (x - 0.01 * (1 + k % 3) as f64).abs() < 0.001,
+            "reply {k}: x {x}"
+        );
+    }
+    let counters = server.shut_down().await;
+    assert_eq!(counters.replies, REQUESTS as u64);
+    assert_eq!(counters.exits, 1);
+}
