@@ -479,9 +479,40 @@ fn write_number(out: &mut impl fmt::Write, value: f64) -> fmt::Result {
         return out.write_str("-0");
     }
     let mut text = NumberText::new();
-    write!(text, "{value:.6}")?;
+    match micro_units(value) {
+        Some(micro) => write_micro_units(&mut text, micro)?,
+        None => write!(text, "{value:.6}")?,
+    }
     let text = text.as_str().trim_end_matches('0').trim_end_matches('.');
     out.write_str(if text == "-0" { "0" } else { text })
+}
+
+/// `value` in millionths, rounded as `{:.6}` rounds it, when that is certain without the exact
+/// decimal expansion: `|value| < 1e6` (so the product `value · 1e6`, below 2^40, is off the
+/// exact one by at most half its ulp, 2^-14) and the product not within 1e-3 of a half, the
+/// only place where the two could round apart. `None` otherwise (the formatter decides).
+fn micro_units(value: f64) -> Option<i64> {
+    if value.abs() >= 1e6 {
+        return None;
+    }
+    let scaled = value * 1e6;
+    let fraction = (scaled - scaled.trunc()).abs();
+    if (fraction - 0.5).abs() < 1e-3 {
+        return None;
+    }
+    Some(scaled.round() as i64)
+}
+
+/// Writes `micro` millionths as `{:.6}` would: sign, integer part, point, six digits.
+fn write_micro_units(out: &mut impl fmt::Write, micro: i64) -> fmt::Result {
+    let sign = if micro < 0 { "-" } else { "" };
+    let magnitude = micro.unsigned_abs();
+    write!(
+        out,
+        "{sign}{}.{:06}",
+        magnitude / 1_000_000,
+        magnitude % 1_000_000
+    )
 }
 
 /// Why a reply could not be read.

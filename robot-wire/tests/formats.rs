@@ -574,3 +574,80 @@ fn the_framer_cuts_requests_and_exit_out_of_a_stream() {
     write!(text, "{:?}", RequestFramer::new(1).next(b"EX")).unwrap();
     assert_eq!(text, "Incomplete { skip: 0 }");
 }
+
+mod number_text {
+    //! The reply's numbers through the fast integer path are the formatter's digits.
+    use proptest::prelude::*;
+    use robot_wire::robotat::encode_pose_reply;
+    use robot_wire::Framing;
+
+    /// The reply as the formatter alone writes it (the rule of `encode_pose_reply`).
+    fn formatted(value: f64) -> String {
+        let value = if value.is_finite() { value } else { 0.0 };
+        if value == 0.0 && value.is_sign_negative() {
+            return "-0".to_string();
+        }
+        let text = format!("{value:.6}");
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        if text == "-0" { "0" } else { text }.to_string()
+    }
+
+    fn encoded(value: f64) -> String {
+        let mut out = String::new();
+        encode_pose_reply(Framing::Array, &[[value; 7]], &mut out).unwrap();
+        let first = out.trim_start_matches('[').split(',').next().unwrap();
+        first.trim_end_matches(']').to_string()
+    }
+
+    #[test]
+    fn halves_edges_and_large_values_match_the_formatter() {
+        for value in [
+            0.0,
+            -0.0,
+            0.5e-6,
+            -0.5e-6,
+            1.5e-6,
+            2.5e-6,
+            0.1234565,
+            0.1234575,
+            -0.1234565,
+            1.0000005,
+            999_999.999_999_5,
+            1e6,
+            -1e6,
+            1e6 + 0.25,
+            123_456_789.123_456_7,
+            1e300,
+            -1e-7,
+            -4e-7,
+            4e-7,
+            0.9999995,
+            -0.9999995,
+            0.000_001,
+            f64::MAX,
+            f64::MIN,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            assert_eq!(encoded(value), formatted(value), "{value:e}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn any_pose_number_matches_the_formatter(value in -3.0e6f64..3.0e6) {
+            prop_assert_eq!(encoded(value), formatted(value));
+        }
+
+        #[test]
+        fn large_numbers_match_the_formatter(value in -1.0e13f64..1.0e13) {
+            prop_assert_eq!(encoded(value), formatted(value));
+        }
+
+        #[test]
+        fn values_on_the_micro_grid_and_its_halves_match(micro in -2_000_000_000i64..2_000_000_000, half in 0..3u8) {
+            let value = (micro as f64 + f64::from(half) * 0.5) / 1e6;
+            prop_assert_eq!(encoded(value), formatted(value));
+        }
+    }
+}
