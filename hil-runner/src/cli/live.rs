@@ -38,9 +38,10 @@ pub(super) fn start_live_view(
     let pace = (clock == ClockKind::Virtual).then_some(speed);
     let observer =
         crate::out::view::live_observer(feed.clone(), setup.route.clone(), setup.agent, pace);
+    let scene = serde_json::to_string(&scene).map_err(|e| format!("view scene: {e}"))?;
     let server = crate::out::view::server::ViewServer::start(
         bind,
-        &scene,
+        scene,
         crate::out::view::server::Source::Live(feed.clone()),
     )?;
     say(format!("view on {}", server.url()));
@@ -49,8 +50,9 @@ pub(super) fn start_live_view(
 }
 
 impl LiveView {
-    /// Shows the run's end to every browser (up to 2 s for them to read it), then stops.
-    pub(super) fn finish(self, job: &Job, ended: Option<&Ended>) {
+    /// Shows the run's end to every browser (up to 2 s for them to read it), then stops; with
+    /// `keep`, serves the finished run until a signal first.
+    pub(super) fn finish(self, job: &Job, ended: Option<&Ended>, keep: bool) {
         use std::sync::atomic::Ordering;
         let end = match ended {
             Some(Ended::Ran(summary)) => {
@@ -74,8 +76,25 @@ impl LiveView {
                 report: None,
             },
         };
-        self.feed.finish(&end);
+        // served from now on: the page links it once the run is over
+        let report = end.report.as_ref().and_then(|path| {
+            crate::io::input::read_input(
+                std::path::Path::new(path),
+                crate::model::setup::InputKind::Report,
+            )
+            .ok()
+        });
+        self.feed.finish(&end, report);
         self.feed.wait_delivered(std::time::Duration::from_secs(2));
+        if keep && crate::io::signals::interrupted().is_none() {
+            say(format!(
+                "view: the run is over; {} serves it until Ctrl-C",
+                self.server.url()
+            ));
+            while crate::io::signals::interrupted().is_none() {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+            }
+        }
         let _ = writeln!(
             std::io::stderr(),
             "view: {} frames, {} browser(s) connected, {} frames dropped for slow browsers",

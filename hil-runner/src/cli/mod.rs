@@ -82,10 +82,13 @@ enum Command {
         cell: f64,
     },
     /// Serves the view of a recorded run (trace.jsonl, summary.json) with play, pause,
-    /// speed and seek; prints `view on http://IP:PORT/` and serves until Ctrl-C.
+    /// speed and seek; of several, overlaid on one map; of a directory of runs, an index to
+    /// pick them from. Prints `view on http://IP:PORT/` and serves until Ctrl-C.
     View {
-        /// A run's output directory.
-        dir: PathBuf,
+        /// A run's output directory; several to overlay them; or a directory holding run
+        /// directories, for their index.
+        #[arg(required = true, value_name = "RUN_DIR")]
+        dirs: Vec<PathBuf>,
         /// IP:PORT to listen on (port 0: a free one).
         #[arg(long, default_value = DEFAULT_VIEW)]
         bind: String,
@@ -155,7 +158,7 @@ pub fn main() -> i32 {
             csv,
         } => route(from, to, spacing, csv),
         Command::Map { out, markers, cell } => map(out, markers, cell),
-        Command::View { dir, bind } => view_recorded(dir, bind),
+        Command::View { dirs, bind } => view_recorded(dirs, bind),
         Command::Idf {
             command: IdfCommand::Build { dir, set_config },
         } => idf_build(dir, set_config),

@@ -71,6 +71,10 @@ pub(super) struct RunArgs {
     /// With --view, a virtual-clock run goes X times as fast as the wall clock (default 1).
     #[arg(long, value_name = "X", default_value_t = 1.0, requires = "view", value_parser = flags::number(&flags::VIEW_SPEED))]
     pub(super) view_speed: f64,
+    /// With --view, the view goes on serving the finished run after it (its replay and
+    /// report.html; a reload shows it) until Ctrl-C; the exit code stays the run's.
+    #[arg(long, requires = "view")]
+    pub(super) view_keep: bool,
     /// Runs only shard I of N (1 ≤ I ≤ N ≤ 1000): the runs at positions I-1, I-1+N, … of the
     /// sorted scenario paths (with --seeds: each path's seeds in turn); writes DIR/summary.json
     /// and DIR/junit.xml for `merge`.
@@ -243,7 +247,11 @@ pub(super) fn run(args: RunArgs) -> Result<i32, String> {
     crate::io::signals::install();
     let ended = run_jobs(&jobs, args.jobs, args.quiet, args.check_determinism);
     if let Some(live) = live {
-        live.finish(&jobs[0], ended.first().and_then(Option::as_ref));
+        live.finish(
+            &jobs[0],
+            ended.first().and_then(Option::as_ref),
+            args.view_keep,
+        );
     }
     if args.junit.is_some() || args.shard.is_some() {
         let runs: Vec<crate::out::junit::JunitRun<'_>> = jobs

@@ -38,6 +38,8 @@ pub enum InputKind {
     Summary,
     /// A recorded run's `report.html`.
     Report,
+    /// A recorded run's `events.json` (its timeline).
+    Events,
 }
 
 impl InputKind {
@@ -51,6 +53,7 @@ impl InputKind {
             InputKind::Trace => 1024 * MIB,
             InputKind::Summary => 16 * MIB,
             InputKind::Report => 256 * MIB,
+            InputKind::Events => 64 * MIB,
         }
     }
 
@@ -63,6 +66,7 @@ impl InputKind {
             InputKind::Trace => "trace",
             InputKind::Summary => "summary",
             InputKind::Report => "report",
+            InputKind::Events => "events",
         }
     }
 }

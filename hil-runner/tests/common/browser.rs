@@ -73,6 +73,24 @@ pub fn wait_line(rx: &Receiver<String>, prefix: &str, limit: Duration) -> String
     panic!("no `{prefix}` line within {limit:?}; got {seen:#?}");
 }
 
+/// `hil-runner view ARGS… --bind 127.0.0.1:0` started from the repository root: the process
+/// (ended with the guard) and the page's URL from its ready line.
+pub fn serve_view<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> (ChildGuard, String) {
+    let mut view = ChildGuard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(super::root())
+            .arg("view")
+            .args(args)
+            .args(["--bind", "127.0.0.1:0"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    )
+    .expect("starting hil-runner view");
+    let lines = lines_of(&mut view);
+    let ready = wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(30));
+    (view, ready.trim_start_matches("view on ").to_string())
+}
+
 /// A headless Chromium session over WebDriver.
 pub struct Browser {
     base: String,
@@ -193,6 +211,41 @@ impl Browser {
             );
             std::thread::sleep(Duration::from_millis(50));
         }
+    }
+
+    /// Sets the window to `width` × `height` CSS pixels (headless: the page's viewport).
+    pub fn set_size(&self, width: u32, height: u32) {
+        self.post("window/rect", json!({ "width": width, "height": height }));
+    }
+
+    /// Types `keys` as a person would (WebDriver key actions, to the focused element; the
+    /// page's body when nothing is focused). `\u{E00C}`-style codes are WebDriver's special keys.
+    pub fn keys(&self, keys: &str) {
+        let mut actions = Vec::new();
+        for c in keys.chars() {
+            actions.push(json!({ "type": "keyDown", "value": c.to_string() }));
+            actions.push(json!({ "type": "keyUp", "value": c.to_string() }));
+        }
+        self.post(
+            "actions",
+            json!({ "actions": [{ "type": "key", "id": "keyboard", "actions": actions }] }),
+        );
+    }
+
+    /// Clicks the first element `css` selects, as a person would (WebDriver element click:
+    /// scrolled into view, hit-tested).
+    pub fn click(&self, css: &str) {
+        let found = self.post(
+            "element",
+            json!({ "using": "css selector", "value": css }),
+        );
+        let id = found
+            .as_object()
+            .and_then(|o| o.values().next())
+            .and_then(Value::as_str)
+            .unwrap_or_else(|| panic!("no element `{css}`: {found}"))
+            .to_string();
+        self.post(&format!("element/{id}/click"), json!({}));
     }
 
     pub fn screenshot(&self, name: &str) -> PathBuf {

@@ -17,7 +17,9 @@
 //!
 //! The page (`assets/`) is plain HTML, JS and CSS built into the binary.
 
+pub mod events;
 pub mod replay;
+pub mod runs;
 pub mod server;
 
 use std::collections::VecDeque;
@@ -32,6 +34,7 @@ use crate::model::summary::Summary;
 use crate::model::trace::StepObserver;
 use crate::model::trace::{HiddenSight, MocapRecord, TraceStep, UntrackedSent};
 use crate::model::verdict::CONVERGED_M;
+pub use events::ViewEvent;
 
 /// Run time between two frames.
 pub const FRAME_PERIOD: f64 = 0.05;
@@ -77,7 +80,7 @@ pub struct ViewFrame {
     pub cross_track_m: Option<f64>,
     /// Events since the previous frame.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub events: Vec<String>,
+    pub events: Vec<ViewEvent>,
     /// Events left out of this frame (a flood).
     #[serde(skip_serializing_if = "is_zero")]
     pub events_dropped: usize,
@@ -85,7 +88,7 @@ pub struct ViewFrame {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub hidden: Vec<HiddenSight>,
     /// With several robots: the robot drawn above (the first in the trace) and the others
-    /// where they were last seen. Every robot's events are in `events`, each after its name.
+    /// where they were last seen. Every robot's events are in `events`, each with its name.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robot: Option<String>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -121,7 +124,7 @@ pub struct FrameBuilder {
     estimate: Option<[f64; 3]>,
     converged: bool,
     waypoints: Vec<[f32; 2]>,
-    events: Vec<String>,
+    events: Vec<ViewEvent>,
     events_dropped: usize,
     hidden: Vec<HiddenSight>,
     /// Several robots: the one the frames follow (the first seen) and the others.
@@ -258,14 +261,12 @@ impl FrameBuilder {
         self.note_events(step);
     }
 
-    /// The step's events, each after its robot's name when there are several.
+    /// The step's events in words, each with its robot's name when there are several.
     fn note_events(&mut self, step: &TraceStep) {
         for e in &step.events {
             if self.events.len() < MAX_EVENTS_PER_FRAME {
-                self.events.push(match &step.robot {
-                    Some(name) => format!("{name}: {e}"),
-                    None => e.clone(),
-                });
+                self.events
+                    .push(ViewEvent::of_trace(step.t, e, step.robot.as_deref()));
             } else {
                 self.events_dropped += 1;
             }
@@ -309,6 +310,8 @@ pub struct Scene {
     pub mode: &'static str,
     /// Route points fed in all (for "12/63 waypoints").
     pub route_points: usize,
+    /// The planned route (x, y), for its direction arrows.
+    pub route: Vec<[f64; 2]>,
     /// The `max_cross_track_m` limit, if asserted (drawn on the error plot).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_cross_track_m: Option<f64>,
@@ -339,6 +342,7 @@ impl Scene {
             frame,
             mode,
             route_points: route.points.len(),
+            route: route.points.iter().map(|p| [p.x, p.y]).collect(),
             max_cross_track_m,
             cameras: camera_positions(&fake_robotat::CameraLayout::builtin()),
         }
@@ -409,6 +413,8 @@ pub enum Message {
 struct FeedState {
     history: VecDeque<Arc<str>>,
     end: Option<Arc<str>>,
+    /// The run's report.html, once it is written.
+    report: Option<Arc<str>>,
 }
 
 /// A live run's frames: pushed by the run, read by the browsers.
@@ -431,6 +437,7 @@ impl LiveFeed {
             state: Mutex::new(FeedState {
                 history: VecDeque::new(),
                 end: None,
+                report: None,
             }),
             sender,
             dropped: AtomicU64::new(0),
@@ -460,14 +467,15 @@ impl LiveFeed {
         let _ = self.sender.send(Message::Frame(json));
     }
 
-    /// The run is over.
-    pub fn finish(&self, end: &RunEnd) {
+    /// The run is over; `report` is its report.html, served from now on.
+    pub fn finish(&self, end: &RunEnd, report: Option<String>) {
         let Ok(json) = serde_json::to_string(end) else {
             return;
         };
         let json: Arc<str> = json.into();
         let mut state = self.lock();
         state.end = Some(json.clone());
+        state.report = report.map(Into::into);
         let _ = self.sender.send(Message::End(json));
     }
 
@@ -487,6 +495,11 @@ impl LiveFeed {
             state.end.clone(),
             receiver,
         )
+    }
+
+    /// The run's report.html, once the run is over and wrote one.
+    pub fn report(&self) -> Option<Arc<str>> {
+        self.lock().report.clone()
     }
 
     /// Waits up to `limit` for every browser to have read the end (each stream closes
@@ -569,7 +582,7 @@ mod tests {
         let f = b.push(&step(0.05)).expect("due at 50 ms");
         assert_eq!(f.waypoints, vec![[1.0, 2.0]]);
         assert_eq!(f.fed, 1);
-        assert_eq!(f.events, vec!["hello".to_string()]);
+        assert_eq!(f.events, vec![ViewEvent::of_trace(0.01, "hello", None)]);
         assert_eq!(f.mocap, Some(MocapState::Frozen));
         assert!(f.cross_track_m.is_some());
         let f = b.push(&step(0.2)).unwrap();

@@ -1,5 +1,6 @@
 //! A recorded run read back for `hil-runner view RUN_DIR`: `summary.json`
-//! and `trace.jsonl` folded into the page's frames, and the scene. The
+//! and `trace.jsonl` folded into the page's frames, the run's events (its `events.json`
+//! when there is one, else the trace's event strings in words), and the scene. The
 //! scene is exact for the shipped scenarios (re-resolved by name with the
 //! run's overrides: track, route, dead zones for its marker count); for any
 //! other it is the built-in track with the route as it was fed.
@@ -8,7 +9,8 @@ use std::path::{Path, PathBuf};
 
 use track::{Point, Route, Track};
 
-use super::{FrameBuilder, RunEnd, Scene, ViewFrame};
+use super::events::parse_events_json;
+use super::{FrameBuilder, RunEnd, Scene, ViewEvent, ViewFrame};
 use crate::model::setup::{InputKind, ReadText};
 use crate::model::summary::Summary;
 use crate::model::trace::TraceStep;
@@ -20,13 +22,29 @@ pub struct Recording {
     pub report: Option<String>,
     pub summary: Summary,
     pub scene: Scene,
+    /// The frames, without their events: those are in `events`, the whole run's.
     pub frames: Vec<ViewFrame>,
+    pub events: Vec<ViewEvent>,
+    /// Events left out (a flood beyond [`MAX_EVENTS`], or beyond a frame's share).
+    pub events_dropped: usize,
     pub end: RunEnd,
 }
 
+/// Events a recording lists at most.
+pub const MAX_EVENTS: usize = 10_000;
+
+/// What the server hands out for one recorded run: the scene and the recording as JSON, and
+/// its report.html.
+pub struct Served {
+    pub scene: String,
+    pub recording: String,
+    pub report: Option<String>,
+}
+
 impl Recording {
-    /// Reads `dir`'s summary.json, trace.jsonl and report.html through `read` (the input
-    /// layer's bounded reader); errors name the file (and line).
+    /// Reads `dir`'s summary.json, trace.jsonl, events.json (when there is one) and
+    /// report.html through `read` (the input layer's bounded reader); errors name the file
+    /// (and line).
     pub fn load(dir: &Path, read: ReadText<'_>) -> Result<Recording, String> {
         let read_file = |name: &str, kind: InputKind| {
             let p = dir.join(name);
@@ -67,7 +85,27 @@ impl Recording {
             .robots
             .iter()
             .filter_map(|r| Some((r.robot.clone()?, r.agent?)));
-        let frames = frames(&trace, FrameBuilder::new(route, agent).with_agents(agents));
+        let mut frames = frames(&trace, FrameBuilder::new(route, agent).with_agents(agents));
+        let mut events_dropped = 0;
+        let mut events = Vec::new();
+        for f in &mut frames {
+            events.append(&mut f.events);
+            events_dropped += std::mem::take(&mut f.events_dropped);
+        }
+        let events_path = dir.join("events.json");
+        match read(&events_path, InputKind::Events) {
+            Ok(text) => {
+                events = parse_events_json(&text)
+                    .map_err(|e| format!("{}: {e}", events_path.display()))?;
+                events_dropped = 0;
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(format!("{}: {e}", events_path.display())),
+        }
+        if events.len() > MAX_EVENTS {
+            events_dropped += events.len() - MAX_EVENTS;
+            events.truncate(MAX_EVENTS);
+        }
         let report_path = dir.join("report.html");
         let report = read(&report_path, InputKind::Report).ok();
         let end = RunEnd::of_summary(
@@ -80,13 +118,31 @@ impl Recording {
             summary,
             scene,
             frames,
+            events,
+            events_dropped,
             end,
         })
     }
 
-    /// `{"frames": […], "end": {…}}`, as `/api/recording` serves it.
+    /// `{"frames": […], "events": […], "events_dropped": N, "end": {…}}`, as
+    /// `/api/recording` serves it.
     pub fn to_json(&self) -> String {
-        serde_json::json!({ "frames": self.frames, "end": self.end }).to_string()
+        serde_json::json!({
+            "frames": self.frames,
+            "events": self.events,
+            "events_dropped": self.events_dropped,
+            "end": self.end,
+        })
+        .to_string()
+    }
+
+    /// The scene, the recording and the report, ready to serve.
+    pub fn served(&self) -> Result<Served, String> {
+        Ok(Served {
+            scene: serde_json::to_string(&self.scene).map_err(|e| format!("view scene: {e}"))?,
+            recording: self.to_json(),
+            report: self.report.clone(),
+        })
     }
 }
 

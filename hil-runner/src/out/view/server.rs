@@ -2,17 +2,17 @@
 //! run loops (sync, either clock) are never held up by it. It serves the page
 //! (built into the binary), the scene (`/api/scene`), a live run's frames as
 //! server-sent events (`/api/events`: `history`, then `frame`s, `lag` when a
-//! browser fell behind, `end`), and a recorded run whole
-//! (`/api/recording`) for the page's own player.
+//! browser fell behind, `end`) and its report.html once it ended, a recorded run whole
+//! (`/api/recording`) for the page's own player, and several recorded runs: their index
+//! (`/api/runs`) and each run's scene, recording and report (`/api/runs/ID/…`).
 
-use axum::body::Bytes;
 use std::convert::Infallible;
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::extract::State;
+use axum::extract::{Path, State};
 use axum::http::{header, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
@@ -20,7 +20,9 @@ use axum::routing::get;
 use axum::Router;
 use tokio::sync::broadcast::error::RecvError;
 
-use super::{LiveFeed, Message, Scene};
+use super::replay::Served;
+use super::runs::Catalogue;
+use super::{LiveFeed, Message};
 
 const INDEX_HTML: &str = include_str!("assets/index.html");
 const VIEW_JS: &str = include_str!("assets/view.js");
@@ -30,12 +32,10 @@ const VIEW_CSS: &str = include_str!("assets/view.css");
 pub enum Source {
     /// A run going on now.
     Live(Arc<LiveFeed>),
-    /// A recorded run: `{"frames": […], "end": {…}}` and its report.html, read once and
-    /// shared by every request (a clone of `Bytes` copies nothing).
-    Replay {
-        recording: Bytes,
-        report: Option<Bytes>,
-    },
+    /// A recorded run, read once and shared by every request.
+    Replay(Arc<Served>),
+    /// Several recorded runs (`/api/scene` is then `{"mode": "runs", …}`).
+    Runs(Arc<Catalogue>),
 }
 
 struct App {
@@ -51,9 +51,9 @@ pub struct ViewServer {
 }
 
 impl ViewServer {
-    /// Binds `bind` (`IP:PORT`; port 0 picks a free one) and serves `scene` and `source`.
-    /// Errors name the address.
-    pub fn start(bind: &str, scene: &Scene, source: Source) -> Result<ViewServer, String> {
+    /// Binds `bind` (`IP:PORT`; port 0 picks a free one) and serves `source`, its scene
+    /// `scene` (JSON). Errors name the address.
+    pub fn start(bind: &str, scene: String, source: Source) -> Result<ViewServer, String> {
         let addr = bind
             .to_socket_addrs()
             .map_err(|e| format!("view address `{bind}`: {e} (expected IP:PORT)"))?
@@ -67,9 +67,7 @@ impl ViewServer {
         let addr = listener
             .local_addr()
             .map_err(|e| format!("view address {addr}: {e}"))?;
-        let scene: Arc<str> = serde_json::to_string(scene)
-            .map_err(|e| format!("view scene: {e}"))?
-            .into();
+        let scene: Arc<str> = scene.into();
         let app = Arc::new(App { scene, source });
         let router = Router::new()
             .route("/", get(index))
@@ -79,6 +77,10 @@ impl ViewServer {
             .route("/api/events", get(events))
             .route("/api/recording", get(recording))
             .route("/report.html", get(report))
+            .route("/api/runs", get(runs))
+            .route("/api/runs/{id}/scene", get(run_scene))
+            .route("/api/runs/{id}/recording", get(run_recording))
+            .route("/api/runs/{id}/report.html", get(run_report))
             .with_state(app);
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
@@ -163,22 +165,73 @@ async fn scene_json(State(app): State<Arc<App>>) -> Response {
 
 async fn recording(State(app): State<Arc<App>>) -> Response {
     match &app.source {
-        Source::Replay { recording, .. } => with_type("application/json", recording.clone()),
+        Source::Replay(served) => with_type("application/json", served.recording.clone()),
         Source::Live(_) => (StatusCode::NOT_FOUND, "a live run: /api/events").into_response(),
+        Source::Runs(_) => (StatusCode::NOT_FOUND, "several runs: /api/runs").into_response(),
     }
 }
 
 async fn report(State(app): State<Arc<App>>) -> Response {
-    let Source::Replay { report, .. } = &app.source else {
-        return (
-            StatusCode::NOT_FOUND,
-            "report.html is written when the run ends",
-        )
-            .into_response();
-    };
-    match report {
+    match &app.source {
+        Source::Replay(served) => report_of(served),
+        Source::Live(feed) => match feed.report() {
+            Some(html) => with_type("text/html; charset=utf-8", html.to_string()),
+            None => (
+                StatusCode::NOT_FOUND,
+                "report.html is written when the run ends",
+            )
+                .into_response(),
+        },
+        Source::Runs(_) => (StatusCode::NOT_FOUND, "several runs: /api/runs/ID/report.html")
+            .into_response(),
+    }
+}
+
+fn report_of(served: &Served) -> Response {
+    match &served.report {
         Some(html) => with_type("text/html; charset=utf-8", html.clone()),
         None => (StatusCode::NOT_FOUND, "this run has no report.html").into_response(),
+    }
+}
+
+async fn runs(State(app): State<Arc<App>>) -> Response {
+    match &app.source {
+        Source::Runs(catalogue) => with_type("application/json", catalogue.to_json()),
+        _ => (StatusCode::NOT_FOUND, "one run: /api/recording").into_response(),
+    }
+}
+
+/// Run `id` of the catalogue, loaded on its first request (off the server's thread).
+async fn run_of(app: &App, id: usize) -> Result<Arc<Served>, Response> {
+    let Source::Runs(catalogue) = &app.source else {
+        return Err((StatusCode::NOT_FOUND, "one run: /api/recording").into_response());
+    };
+    let catalogue = catalogue.clone();
+    match tokio::task::spawn_blocking(move || catalogue.get(id)).await {
+        Ok(Ok(served)) => Ok(served),
+        Ok(Err(e)) => Err((StatusCode::NOT_FOUND, e).into_response()),
+        Err(e) => Err((StatusCode::INTERNAL_SERVER_ERROR, e.to_string()).into_response()),
+    }
+}
+
+async fn run_scene(State(app): State<Arc<App>>, Path(id): Path<usize>) -> Response {
+    match run_of(&app, id).await {
+        Ok(served) => with_type("application/json", served.scene.clone()),
+        Err(r) => r,
+    }
+}
+
+async fn run_recording(State(app): State<Arc<App>>, Path(id): Path<usize>) -> Response {
+    match run_of(&app, id).await {
+        Ok(served) => with_type("application/json", served.recording.clone()),
+        Err(r) => r,
+    }
+}
+
+async fn run_report(State(app): State<Arc<App>>, Path(id): Path<usize>) -> Response {
+    match run_of(&app, id).await {
+        Ok(served) => report_of(&served),
+        Err(r) => r,
     }
 }
 
@@ -284,7 +337,8 @@ mod tests {
             "live",
             None,
         );
-        let server = ViewServer::start("127.0.0.1:0", &scene, Source::Live(feed.clone())).unwrap();
+        let scene = serde_json::to_string(&scene).unwrap();
+        let server = ViewServer::start("127.0.0.1:0", scene, Source::Live(feed.clone())).unwrap();
         let mut client = std::net::TcpStream::connect(server.addr()).unwrap();
         client
             .write_all(b"GET /api/events HTTP/1.1\r\nHost: test\r\n\r\n")
@@ -303,7 +357,7 @@ mod tests {
             fed: 0,
             mocap: None,
             cross_track_m: None,
-            events: vec!["x".repeat(1000)],
+            events: vec![crate::out::view::ViewEvent::of_trace(0.0, &"x".repeat(1000), None)],
             events_dropped: 0,
             hidden: Vec::new(),
             robot: None,
@@ -331,7 +385,7 @@ mod tests {
             passed: true,
             warnings: Vec::new(),
             report: None,
-        });
+        }, None);
         // now it reads: it is told how many frames it lost, then gets the end
         client
             .set_read_timeout(Some(Duration::from_secs(10)))

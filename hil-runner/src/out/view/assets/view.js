@@ -1,19 +1,32 @@
-// The hil-runner view: draws a run over the map, live (server-sent events)
-// or recorded (the whole run fetched, played here with play, pause, speed and seek).
+// The hil-runner view: draws a run over the map, live (server-sent events) or recorded (the
+// whole run fetched, played here with play, pause, speed and seek); several recorded runs
+// overlaid, or their index to pick from. The map zooms, pans and follows the robot; the
+// address's hash keeps the view (zoom, centre, follow, replay time, runs shown).
 'use strict';
 (function () {
   const NS = 'http://www.w3.org/2000/svg';
   const MAX_EVENTS_SHOWN = 1000;
   const MAX_PLOT_POINTS = 1500;
+  const MAX_ZOOM = 40;
+  // Okabe and Ito's colour-blind-safe palette, each with a line style of its own
+  const C = { truth: '#0072b2', estimate: '#e69f00', route: '#cc79a7', fed: '#009e73', limit: '#d55e00' };
+  const RUN_STYLES = [
+    { colour: '#0072b2', dash: '' }, { colour: '#d55e00', dash: '9 4' }, { colour: '#009e73', dash: '2 3' },
+    { colour: '#cc79a7', dash: '10 3 2 3' }, { colour: '#56b4e9', dash: '5 5' }, { colour: '#e69f00', dash: '1 5' },
+    { colour: '#000000', dash: '14 4' },
+  ];
+  const ROBOT_COLOURS = ['#0072b2', '#009e73', '#cc79a7', '#e69f00', '#56b4e9', '#d55e00', '#000000'];
   const $ = (id) => document.getElementById(id);
   const st = {
     scene: null, frames: [], shown: -1, end: null, dropped: 0,
     truePts: [], estPts: [], xte: [], mocap: null, estimate: null, hidden: [],
     playing: true, speed: 1, playT: 0, lastTick: 0,
+    recorded: false, // a replay: play, pause, seek (also a live run once it ended)
+    staticEvents: false, // the whole run's events listed at once (a recording)
+    events: [], runs: [], reportHref: 'report.html', tmax: 0,
   };
-  let overlay, trueTrail, estTrail, robot, estMarker, wpGroup, othersGroup, sightsGroup;
-  // the other robots of a world: Okabe and Ito's colour-blind-safe palette, as route.svg
-  const ROBOT_COLOURS = ['#0072b2', '#009e73', '#cc79a7', '#e69f00', '#56b4e9', '#d55e00', '#000000'];
+  const view = { base: null, zoom: 1, cx: 0, cy: 0, follow: false };
+  let svg, overlay, trueTrail, estTrail, robot, estMarker, wpGroup, othersGroup, sightsGroup, runsGroup;
   const others = new Map();
 
   function el(name, attrs) {
@@ -21,31 +34,371 @@
     for (const k in attrs) e.setAttribute(k, attrs[k]);
     return e;
   }
+  function html(name, attrs, text) {
+    const e = document.createElement(name);
+    for (const k in attrs || {}) e.setAttribute(k, attrs[k]);
+    if (text != null) e.textContent = text;
+    return e;
+  }
   function status(text) { $('status').textContent = text; }
+  async function getJson(url) {
+    const r = await fetch(url);
+    if (!r.ok) throw new Error(url + ': ' + (await r.text()));
+    return r.json();
+  }
+
+  // ---- the hash: z=ZOOM&c=X,Y (metres)&f=1&t=SECONDS&runs=0,1 ----
+  function readHash() {
+    const h = {};
+    for (const part of location.hash.replace(/^#/, '').split('&')) {
+      const [k, v] = part.split('=');
+      if (k) h[k] = decodeURIComponent(v || '');
+    }
+    return h;
+  }
+  let hashTimer = null;
+  function writeHash() {
+    if (hashTimer) return;
+    hashTimer = setTimeout(() => {
+      hashTimer = null;
+      const parts = [];
+      if (st.runs.length) parts.push('runs=' + st.runs.map((r) => r.id).join(','));
+      if (view.base) {
+        const [mx, my] = toMetres(view.cx, view.cy);
+        parts.push('z=' + view.zoom.toFixed(2), 'c=' + mx.toFixed(3) + ',' + my.toFixed(3));
+      }
+      if (view.follow) parts.push('f=1');
+      if (st.recorded) parts.push('t=' + st.playT.toFixed(2));
+      history.replaceState(null, '', '#' + parts.join('&'));
+    }, 200);
+  }
 
   async function main() {
-    const scene = await (await fetch('api/scene')).json();
+    const scene = await getJson('api/scene');
+    if (scene.mode === 'runs') return runsPage(scene);
+    st.runs = [];
+    await start(scene);
+    if (scene.mode === 'replay') {
+      const rec = await getJson('api/recording');
+      replay(rec);
+    } else live();
+  }
+
+  // ---- several runs: the index, or an overlay ----
+  async function runsPage(scene) {
+    const index = await getJson('api/runs');
+    $('title').textContent = index.title;
+    document.title = index.title + ' · hil-runner view';
+    const picked = (readHash().runs || '').split(',').filter((s) => s !== '').map(Number)
+      .filter((id) => index.runs[id]);
+    const ids = picked.length ? picked : (index.mode === 'overlay' ? index.runs.map((r) => r.id) : []);
+    window.addEventListener('hashchange', () => {
+      const now = (readHash().runs || '');
+      if (now !== ids.join(',')) location.reload();
+    });
+    if (!ids.length) return showIndex(index);
+    if (index.mode === 'index') { $('all-runs').hidden = false; $('all-runs').href = '#'; }
+    st.runs = ids.map((id, k) => ({ id, row: index.runs[id], style: RUN_STYLES[k % RUN_STYLES.length] }));
+    const first = st.runs[0].id;
+    const sceneOfFirst = await getJson(`api/runs/${first}/scene`);
+    st.reportHref = `api/runs/${first}/report.html`;
+    await start(sceneOfFirst);
+    $('title').textContent = st.runs.length > 1 ? index.title + ': ' + st.runs.map((r) => r.row.name).join(' · ') : sceneOfFirst.title;
+    const recs = await Promise.all(st.runs.map((r) => getJson(`api/runs/${r.id}/recording`)));
+    st.runs.forEach((r, k) => { r.frames = recs[k].frames; r.end = recs[k].end; });
+    addRunPaths();
+    replay(recs[0]);
+  }
+  function showIndex(index) {
+    $('page').hidden = true;
+    $('index').hidden = false;
+    status(index.runs.length + ' runs');
+    const body = $('runs').tBodies[0];
+    const rows = index.runs.map((r) => {
+      const tr = html('tr', { 'data-id': r.id });
+      const pick = html('input', { type: 'checkbox', 'aria-label': 'pick ' + r.name });
+      pick.addEventListener('change', countPicked);
+      const td = html('td');
+      td.append(pick);
+      const open = html('a', { href: '#runs=' + r.id }, r.name);
+      const name = html('td');
+      name.append(open);
+      tr.append(td, name,
+        html('td', { class: r.passed ? 'passed' : 'failed' }, r.verdict),
+        html('td', {}, r.scenario), html('td', {}, r.firmware), html('td', {}, r.clock), html('td', {}, r.date),
+        html('td', {}, r.duration_s.toFixed(1)), html('td', {}, r.max_cross_track_m.toFixed(3)),
+        html('td', {}, r.mean_cross_track_m.toFixed(3)), html('td', {}, String(r.lane_departures)),
+        html('td', {}, String(r.warnings)));
+      tr.run = r;
+      return tr;
+    });
+    body.replaceChildren(...rows);
+    for (const th of $('runs').querySelectorAll('th[data-key]')) {
+      th.addEventListener('click', () => {
+        const key = th.dataset.key;
+        const asc = th.getAttribute('aria-sort') !== 'ascending';
+        for (const o of $('runs').querySelectorAll('th')) o.removeAttribute('aria-sort');
+        th.setAttribute('aria-sort', asc ? 'ascending' : 'descending');
+        const sorted = [...body.rows].sort((a, b) => {
+          const x = a.run[key], y = b.run[key];
+          const c = th.dataset.type === 'number' ? x - y : String(x).localeCompare(String(y));
+          return asc ? c : -c;
+        });
+        body.replaceChildren(...sorted);
+      });
+    }
+    $('overlay').addEventListener('click', () => {
+      const ids = [...body.rows].filter((tr) => tr.cells[0].firstChild.checked).map((tr) => tr.dataset.id);
+      location.hash = 'runs=' + ids.join(',');
+    });
+    function countPicked() {
+      const n = [...body.rows].filter((tr) => tr.cells[0].firstChild.checked).length;
+      $('overlay').disabled = n < 2;
+      $('overlay').textContent = n < 2 ? 'overlay the runs picked (two or more)' : `overlay the ${n} runs picked`;
+    }
+    countPicked();
+  }
+
+  // ---- the scene: the map, the overlay, the legend, zoom and pan ----
+  async function start(scene) {
     st.scene = scene;
     $('title').textContent = scene.title;
     document.title = scene.title + ' · hil-runner view';
     $('map').innerHTML = scene.svg;
-    const svg = $('map').querySelector('svg');
+    svg = $('map').querySelector('svg');
+    const legendItems = takeMapLegend();
     const f = scene.frame;
     overlay = el('g', { id: 'overlay', transform: `matrix(${f.scale} 0 0 ${-f.scale} ${f.x0} ${f.y0})` });
-    wpGroup = el('g', { id: 'waypoints', fill: '#1f4fd1' });
-    trueTrail = el('polyline', { id: 'true-trail', fill: 'none', stroke: '#d6261b', 'stroke-width': 2, 'vector-effect': 'non-scaling-stroke', points: '' });
-    estTrail = el('polyline', { id: 'estimate-trail', fill: 'none', stroke: '#e68a00', 'stroke-width': 1.5, 'stroke-dasharray': '5 3', 'vector-effect': 'non-scaling-stroke', points: '' });
-    estMarker = el('circle', { id: 'estimate', r: 0.025, fill: '#e68a00', stroke: 'white', 'stroke-width': 1, 'vector-effect': 'non-scaling-stroke', visibility: 'hidden' });
+    const routeArrows = el('g', { id: 'route-arrows', fill: C.route });
+    for (const a of routeArrowsAlong(scene.route || [], 0.3)) {
+      routeArrows.appendChild(el('polygon', { points: '0.035,0 -0.02,0.022 -0.008,0 -0.02,-0.022', transform: `translate(${a[0].toFixed(3)} ${a[1].toFixed(3)}) rotate(${a[2].toFixed(1)})` }));
+    }
+    wpGroup = el('g', { id: 'waypoints', fill: C.fed });
+    runsGroup = el('g', { id: 'runs-paths' });
+    trueTrail = el('polyline', { id: 'true-trail', class: 'run-path', fill: 'none', stroke: C.truth, 'stroke-width': 2.5, 'vector-effect': 'non-scaling-stroke', points: '' });
+    estTrail = el('polyline', { id: 'estimate-trail', fill: 'none', stroke: C.estimate, 'stroke-width': 2, 'stroke-dasharray': '7 4', 'vector-effect': 'non-scaling-stroke', points: '' });
+    // the estimate: an arrow along its heading, orange with a dark outline
+    estMarker = el('g', { id: 'estimate', visibility: 'hidden' });
+    estMarker.appendChild(el('polygon', { points: '0.075,0 -0.035,0.04 -0.012,0 -0.035,-0.04', fill: C.estimate, stroke: '#222', 'stroke-width': 1, 'vector-effect': 'non-scaling-stroke' }));
     robot = el('g', { id: 'robot', visibility: 'hidden' });
     robot.appendChild(el('circle', { r: 0.0485, fill: '#111', 'fill-opacity': 0.85, stroke: 'white', 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke' }));
-    robot.appendChild(el('polygon', { points: '0.045,0 0.005,0.025 0.005,-0.025', fill: '#ffd000' }));
+    robot.appendChild(el('polygon', { class: 'heading', points: '0.1,0 0.01,0.035 0.025,0 0.01,-0.035', fill: '#ffd000', stroke: '#111', 'stroke-width': 1, 'vector-effect': 'non-scaling-stroke' }));
     othersGroup = el('g', { id: 'others' });
     // lines of sight to a robot's markers that another robot hides: to the camera, dashed
-    sightsGroup = el('g', { id: 'hidden-sights', stroke: '#d6261b', 'stroke-width': 1.5, 'stroke-dasharray': '3 3' });
-    overlay.append(wpGroup, sightsGroup, othersGroup, trueTrail, estTrail, estMarker, robot);
+    sightsGroup = el('g', { id: 'hidden-sights', stroke: '#d55e00', 'stroke-width': 1.5, 'stroke-dasharray': '3 3' });
+    overlay.append(routeArrows, wpGroup, sightsGroup, othersGroup, runsGroup, trueTrail, estTrail, estMarker, robot);
     svg.appendChild(overlay);
-    if (scene.max_cross_track_m != null) $('xte-limit').setAttribute('visibility', 'visible');
-    if (scene.mode === 'replay') { $('verdict').textContent = 'replaying…'; await replay(); } else live();
+    buildLegend(legendItems);
+    setUpMap();
+  }
+  // the map's own legend leaves the drawing (cropped off) for the page's one legend
+  function takeMapLegend() {
+    const items = [];
+    const g = svg.querySelector('g.legend');
+    const vb = svg.viewBox.baseVal;
+    let width = vb.width;
+    if (g) {
+      const m = /translate\(([-\d.]+)/.exec(g.getAttribute('transform') || '');
+      if (m) width = Number(m[1]);
+      for (const item of g.children) {
+        if (item.tagName !== 'g') continue;
+        const label = item.querySelector('text');
+        if (!label || /route/.test(label.textContent)) continue;
+        const icon = [...item.children].filter((c) => c.tagName !== 'text').map((c) => c.outerHTML).join('');
+        items.push({ icon, label: label.textContent });
+      }
+      g.remove();
+    }
+    for (const t of svg.querySelectorAll('text.title')) t.remove();
+    svg.removeAttribute('width');
+    svg.removeAttribute('height');
+    view.base = { x: 0, y: 0, w: width, h: vb.height };
+    return items;
+  }
+  function swatch(inner) {
+    const s = el('svg', { width: 30, height: 16, viewBox: '0 -8 30 16', 'aria-hidden': 'true' });
+    s.innerHTML = inner;
+    return s;
+  }
+  function legendLine(colour, dash, width) {
+    return `<line x1="1" y1="0" x2="29" y2="0" stroke="${colour}" stroke-width="${width || 2.5}"${dash ? ` stroke-dasharray="${dash}"` : ''}/>`;
+  }
+  function buildLegend(mapItems) {
+    const items = [];
+    if (st.runs.length > 1) {
+      for (const r of st.runs) items.push([legendLine(r.style.colour, r.style.dash), `${r.row.name}: ${r.row.verdict} (true path)`, 'run']);
+    } else items.push([legendLine(C.truth, ''), 'true path', 'truth']);
+    items.push([legendLine(C.estimate, '7 4', 2), "firmware's estimate", 'estimate']);
+    items.push([legendLine(C.route, '1 4', 3) + `<polygon points="20,0 12,-5 14,0 12,5" fill="${C.route}"/>`, 'planned route and its direction', 'route']);
+    items.push([`<circle cx="15" cy="0" r="4" fill="${C.fed}" stroke="white"/>`, 'waypoints fed', 'fed']);
+    items.push(['<circle cx="12" cy="0" r="6" fill="#111"/><polygon points="27,0 13,-5 15,0 13,5" fill="#ffd000" stroke="#111"/>', 'robot and its heading', 'robot']);
+    items.push([`<polygon points="24,0 6,-6 10,0 6,6" fill="${C.estimate}" stroke="#222"/>`, "estimate's heading", 'estimate-heading']);
+    const list = $('legend');
+    list.replaceChildren();
+    for (const [icon, label, key] of items.concat(mapItems.map((m) => [`<g transform="translate(4 0)">${m.icon}</g>`, m.label, 'map']))) {
+      const li = html('li', { 'data-key': key });
+      li.append(swatch(icon), document.createTextNode(label));
+      list.appendChild(li);
+    }
+    // the route dotted, in the legend's colour
+    for (const p of svg.querySelectorAll('polyline')) {
+      if (p.getAttribute('stroke') === '#1f4fd1') {
+        p.setAttribute('stroke', C.route);
+        p.setAttribute('stroke-dasharray', '1 6');
+        p.setAttribute('stroke-linecap', 'round');
+        p.setAttribute('stroke-width', '3');
+        p.classList.add('planned-route');
+      }
+    }
+  }
+  // chevrons every `every` metres along the route: [x, y, degrees]
+  function routeArrowsAlong(pts, every) {
+    const out = [];
+    let next = every / 2;
+    let along = 0;
+    for (let k = 1; k < pts.length; k++) {
+      const [x0, y0] = pts[k - 1], [x1, y1] = pts[k];
+      const len = Math.hypot(x1 - x0, y1 - y0);
+      while (len > 0 && next <= along + len) {
+        const u = (next - along) / len;
+        out.push([x0 + u * (x1 - x0), y0 + u * (y1 - y0), Math.atan2(y1 - y0, x1 - x0) * 180 / Math.PI]);
+        next += every;
+      }
+      along += len;
+    }
+    return out;
+  }
+  function toPx(x, y) { const f = st.scene.frame; return [f.x0 + f.scale * x, f.y0 - f.scale * y]; }
+  function toMetres(px, py) { const f = st.scene.frame; return [(px - f.x0) / f.scale, (f.y0 - py) / f.scale]; }
+  function resetView() {
+    view.zoom = 1;
+    view.cx = view.base.x + view.base.w / 2;
+    view.cy = view.base.y + view.base.h / 2;
+  }
+  function applyView() {
+    const b = view.base;
+    view.zoom = Math.min(MAX_ZOOM, Math.max(1, view.zoom));
+    const w = b.w / view.zoom, h = b.h / view.zoom;
+    view.cx = Math.min(b.x + b.w - w / 2, Math.max(b.x + w / 2, view.cx));
+    view.cy = Math.min(b.y + b.h - h / 2, Math.max(b.y + h / 2, view.cy));
+    svg.setAttribute('viewBox', `${(view.cx - w / 2).toFixed(2)} ${(view.cy - h / 2).toFixed(2)} ${w.toFixed(2)} ${h.toFixed(2)}`);
+    svg.dataset.zoom = view.zoom.toFixed(3);
+    $('follow').setAttribute('aria-pressed', String(view.follow));
+    writeHash();
+  }
+  // zoom by `factor` keeping the map point under (px, py) (map units) where it is
+  function zoomAt(factor, px, py) {
+    const z = Math.min(MAX_ZOOM, Math.max(1, view.zoom * factor));
+    const k = view.zoom / z;
+    if (px != null && !view.follow) {
+      view.cx = px + (view.cx - px) * k;
+      view.cy = py + (view.cy - py) * k;
+    }
+    view.zoom = z;
+    applyView();
+  }
+  function mapPoint(clientX, clientY) {
+    const m = svg.getScreenCTM();
+    if (!m) return [view.cx, view.cy];
+    const p = new DOMPoint(clientX, clientY).matrixTransform(m.inverse());
+    return [p.x, p.y];
+  }
+  function pan(dx, dy) {
+    view.follow = false;
+    view.cx += dx;
+    view.cy += dy;
+    applyView();
+  }
+  function followRobot() {
+    if (!view.follow || st.shown < 0) return;
+    const f = st.frames[st.shown];
+    [view.cx, view.cy] = toPx(f.pose[0], f.pose[1]);
+    applyView();
+  }
+  function setUpMap() {
+    resetView();
+    const h = readHash();
+    if (h.z) view.zoom = Number(h.z) || 1;
+    if (h.c) {
+      const [x, y] = h.c.split(',').map(Number);
+      if (Number.isFinite(x) && Number.isFinite(y)) [view.cx, view.cy] = toPx(x, y);
+    }
+    view.follow = h.f === '1';
+    applyView();
+    svg.addEventListener('wheel', (e) => {
+      e.preventDefault();
+      const [px, py] = mapPoint(e.clientX, e.clientY);
+      zoomAt(Math.exp(-e.deltaY * 0.0015), px, py);
+    }, { passive: false });
+    // one pointer drags, two pinch
+    const down = new Map();
+    let pinch = null;
+    svg.addEventListener('pointerdown', (e) => {
+      svg.setPointerCapture(e.pointerId);
+      down.set(e.pointerId, [e.clientX, e.clientY]);
+      svg.classList.add('dragging');
+      if (down.size === 2) {
+        const [a, b] = [...down.values()];
+        pinch = { d: Math.hypot(a[0] - b[0], a[1] - b[1]), zoom: view.zoom };
+      }
+    });
+    svg.addEventListener('pointermove', (e) => {
+      const last = down.get(e.pointerId);
+      if (!last) return;
+      const now = [e.clientX, e.clientY];
+      if (down.size === 1) {
+        const [ax, ay] = mapPoint(last[0], last[1]);
+        const [bx, by] = mapPoint(now[0], now[1]);
+        pan(ax - bx, ay - by);
+      }
+      down.set(e.pointerId, now);
+      if (down.size === 2 && pinch) {
+        const [a, b] = [...down.values()];
+        const d = Math.hypot(a[0] - b[0], a[1] - b[1]);
+        const [px, py] = mapPoint((a[0] + b[0]) / 2, (a[1] + b[1]) / 2);
+        zoomAt(pinch.zoom * d / Math.max(1, pinch.d) / view.zoom, px, py);
+      }
+    });
+    const up = (e) => {
+      down.delete(e.pointerId);
+      if (down.size < 2) pinch = null;
+      if (!down.size) svg.classList.remove('dragging');
+    };
+    svg.addEventListener('pointerup', up);
+    svg.addEventListener('pointercancel', up);
+    $('zoom-in').addEventListener('click', () => zoomAt(1.5));
+    $('zoom-out').addEventListener('click', () => zoomAt(1 / 1.5));
+    $('zoom-reset').addEventListener('click', () => { view.follow = false; resetView(); applyView(); });
+    $('follow').addEventListener('click', toggleFollow);
+    document.addEventListener('keydown', onKey);
+  }
+  function toggleFollow() {
+    view.follow = !view.follow;
+    if (view.follow && view.zoom < 3) view.zoom = 3;
+    applyView();
+    followRobot();
+  }
+  function onKey(e) {
+    if (e.ctrlKey || e.metaKey || e.altKey) return;
+    const tag = e.target && e.target.tagName;
+    const field = tag === 'INPUT' || tag === 'SELECT' || tag === 'TEXTAREA';
+    const w = view.base.w / view.zoom, h = view.base.h / view.zoom;
+    switch (e.key) {
+      case '+': case '=': zoomAt(1.5); break;
+      case '-': case '_': zoomAt(1 / 1.5); break;
+      case '0': view.follow = false; resetView(); applyView(); break;
+      case 'f': case 'F': toggleFollow(); break;
+      case 'ArrowLeft': if (field) return; pan(-w * 0.1, 0); break;
+      case 'ArrowRight': if (field) return; pan(w * 0.1, 0); break;
+      case 'ArrowUp': if (field) return; pan(0, -h * 0.1); break;
+      case 'ArrowDown': if (field) return; pan(0, h * 0.1); break;
+      case ' ':
+        if (field || tag === 'BUTTON' || !st.recorded) return;
+        togglePlay();
+        break;
+      default: return;
+    }
+    e.preventDefault();
   }
 
   // ---- live: server-sent events ----
@@ -61,8 +414,11 @@
     es.addEventListener('end', (e) => {
       es.close();
       render(st.frames.length - 1);
-      showEnd(JSON.parse(e.data));
-      status('run over');
+      const end = JSON.parse(e.data);
+      status('run over: replay it here');
+      // the finished run, played here like a recording
+      setUpPlayer(end, false);
+      showEnd(end);
     });
     es.onerror = () => { if (!st.end) status('connection lost; retrying…'); };
   }
@@ -74,22 +430,42 @@
   }
 
   // ---- replay: the whole recording, played here ----
-  async function replay() {
-    const rec = await (await fetch('api/recording')).json();
+  function replay(rec) {
     st.frames = rec.frames;
+    st.events = rec.events || [];
+    st.staticEvents = true;
+    $('verdict').textContent = 'replaying…';
+    listAllEvents(st.events, rec.events_dropped || 0);
+    status('recorded run: ' + st.frames.length + ' frames');
+    setUpPlayer(rec.end, true);
+    const t = Number(readHash().t);
+    if (Number.isFinite(t) && readHash().t != null) {
+      st.playing = false;
+      $('play').textContent = 'play';
+      seekTime(t);
+    } else show(0);
+  }
+  function setUpPlayer(end, playing) {
+    st.recorded = true;
+    st.end = end;
+    document.body.classList.add('replay');
+    st.playing = playing;
+    st.tmax = Math.max(st.frames.length ? st.frames[st.frames.length - 1].t : 0,
+      ...st.runs.map((r) => (r.frames && r.frames.length ? r.frames[r.frames.length - 1].t : 0)));
+    st.playT = st.frames.length && !playing ? st.frames[st.shown >= 0 ? st.shown : 0].t : 0;
     const seek = $('seek');
     $('controls').hidden = false;
+    $('play').textContent = st.playing ? 'pause' : 'play';
     seek.max = Math.max(0, st.frames.length - 1);
-    status('recorded run: ' + st.frames.length + ' frames');
-    $('play').addEventListener('click', () => {
-      if (!st.playing && st.shown >= st.frames.length - 1) st.playT = 0;
-      st.playing = !st.playing;
-      $('play').textContent = st.playing ? 'pause' : 'play';
-    });
+    seek.value = st.shown >= 0 ? st.shown : 0;
+    $('seek-mid').textContent = (st.tmax / 2).toFixed(1) + ' s';
+    $('seek-end').textContent = st.tmax.toFixed(1) + ' s';
+    drawSeekTicks();
+    $('play').addEventListener('click', togglePlay);
     $('speed').addEventListener('change', () => { st.speed = Number($('speed').value) || 1; });
     seek.addEventListener('input', () => {
       const i = Number(seek.value);
-      if (st.frames[i]) { st.playT = st.frames[i].t; show(i, rec.end); }
+      if (st.frames[i]) { st.playT = st.frames[i].t; show(i); }
     });
     st.lastTick = performance.now();
     setInterval(() => {
@@ -98,28 +474,74 @@
       st.lastTick = now;
       if (!st.playing || st.frames.length === 0) return;
       st.playT += dt * st.speed;
-      let i = indexAt(st.playT);
+      let i = indexAt(st.frames, st.playT);
       if (i >= st.frames.length - 1) {
         i = st.frames.length - 1;
         st.playing = false;
         $('play').textContent = 'play';
       }
       seek.value = i;
-      show(i, rec.end);
+      show(i);
     }, 50);
-    show(0, rec.end);
   }
-  function show(i, end) {
+  function togglePlay() {
+    if (!st.playing && st.shown >= st.frames.length - 1) st.playT = 0;
+    st.playing = !st.playing;
+    st.lastTick = performance.now();
+    $('play').textContent = st.playing ? 'pause' : 'play';
+  }
+  // the replay to run time t (paused where it was paused)
+  function seekTime(t) {
+    if (!st.recorded || !st.frames.length) return;
+    st.playT = Math.max(0, Math.min(t, st.tmax));
+    const i = indexAt(st.frames, st.playT);
+    $('seek').value = i;
+    show(i);
+  }
+  function show(i) {
     render(i);
-    if (i >= st.frames.length - 1) showEnd(end); else hideEnd();
+    if (i >= st.frames.length - 1) showEnd(st.end); else hideEnd();
   }
-  function indexAt(t) {
-    let lo = 0, hi = st.frames.length - 1;
+  function indexAt(frames, t) {
+    let lo = 0, hi = frames.length - 1;
     while (lo < hi) {
       const mid = (lo + hi + 1) >> 1;
-      if (st.frames[mid].t <= t) lo = mid; else hi = mid - 1;
+      if (frames[mid].t <= t) lo = mid; else hi = mid - 1;
     }
     return lo;
+  }
+
+  // ---- events ----
+  function eventItem(e) {
+    const li = html('li', { tabindex: '0', 'data-t': String(e.t), 'data-kind': e.kind });
+    li.append(html('span', { class: 't' }, e.t.toFixed(3) + ' s '), html('span', { class: 'kind' }, e.kind.replace(/_/g, ' ')),
+      (e.robot ? e.robot + ': ' : '') + e.text);
+    const go = () => seekTime(e.t);
+    li.addEventListener('click', go);
+    li.addEventListener('keydown', (k) => { if (k.key === 'Enter') { k.preventDefault(); go(); } });
+    return li;
+  }
+  function listAllEvents(events, dropped) {
+    const items = events.map(eventItem);
+    if (dropped) items.push(html('li', {}, '… ' + dropped + ' more events (see trace.jsonl)'));
+    $('events').replaceChildren(...items);
+  }
+  function drawSeekTicks() {
+    const ticks = $('seek-ticks');
+    ticks.replaceChildren();
+    if (!(st.tmax > 0)) return;
+    const events = st.staticEvents ? st.events : st.frames.flatMap((f) => f.events || []);
+    for (const e of events.slice(0, 500)) {
+      const i = html('i', { title: e.t.toFixed(2) + ' s: ' + e.text, 'data-t': String(e.t) });
+      i.style.left = (100 * e.t / st.tmax).toFixed(2) + '%';
+      i.addEventListener('click', () => seekTime(e.t));
+      ticks.appendChild(i);
+    }
+  }
+  function markPastEvents() {
+    if (!st.staticEvents) return;
+    const t = st.frames[st.shown].t;
+    for (const li of $('events').children) li.classList.toggle('future', Number(li.dataset.t) > t + 1e-9);
   }
 
   // ---- drawing ----
@@ -129,7 +551,7 @@
     sightsGroup.replaceChildren();
     othersGroup.replaceChildren();
     others.clear();
-    $('events').replaceChildren();
+    if (!st.staticEvents) $('events').replaceChildren();
     st.shown = -1;
   }
   // another robot: its body in its colour, its name and its trail
@@ -140,7 +562,7 @@
     const trail = el('polyline', { class: 'other-trail', fill: 'none', stroke: colour, 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke', points: '' });
     const body = el('g', { class: 'other-robot', 'data-name': name });
     body.appendChild(el('circle', { r: 0.0485, fill: colour, 'fill-opacity': 0.85, stroke: 'white', 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke' }));
-    body.appendChild(el('polygon', { points: '0.045,0 0.005,0.025 0.005,-0.025', fill: 'white' }));
+    body.appendChild(el('polygon', { points: '0.09,0 0.005,0.03 0.02,0 0.005,-0.03', fill: 'white', stroke: colour, 'stroke-width': 1, 'vector-effect': 'non-scaling-stroke' }));
     const label = el('text', { class: 'robot-name', 'font-size': 0.06, fill: colour, transform: 'scale(1 -1)', x: 0.06, y: -0.06 });
     label.textContent = name;
     const at = el('g', {});
@@ -170,18 +592,14 @@
     if (f.waypoints) for (const w of f.waypoints) wpGroup.appendChild(el('circle', { cx: w[0], cy: w[1], r: 0.018, stroke: 'white', 'stroke-width': 0.5, 'vector-effect': 'non-scaling-stroke' }));
     if (f.mocap) st.mocap = f.mocap;
     if (f.cross_track_m != null) st.xte.push([f.t, f.cross_track_m]);
+    if (st.staticEvents) return;
     const list = $('events');
-    const add = (text) => {
-      const li = document.createElement('li');
-      const t = document.createElement('span');
-      t.className = 't';
-      t.textContent = f.t.toFixed(3) + ' ';
-      li.append(t, text);
-      list.appendChild(li);
-    };
-    if (f.events) for (const e of f.events) add(e);
-    if (f.events_dropped) add('… ' + f.events_dropped + ' more events (see trace.jsonl)');
+    if (f.events) for (const e of f.events) list.appendChild(eventItem(e));
+    if (f.events_dropped) list.appendChild(html('li', {}, '… ' + f.events_dropped + ' more events (see trace.jsonl)'));
     while (list.childElementCount > MAX_EVENTS_SHOWN) list.firstElementChild.remove();
+  }
+  function pose(g, p) {
+    g.setAttribute('transform', `translate(${p[0].toFixed(4)} ${p[1].toFixed(4)}) rotate(${(p[2] * 180 / Math.PI).toFixed(2)})`);
   }
   function render(i) {
     if (i < 0 || !st.frames[i]) return;
@@ -190,8 +608,8 @@
     for (let k = st.shown + 1; k <= i; k++) apply(st.frames[k]);
     st.shown = i;
     const f = st.frames[i];
-    const [x, y, th] = f.pose;
-    robot.setAttribute('transform', `translate(${x.toFixed(4)} ${y.toFixed(4)}) rotate(${(th * 180 / Math.PI).toFixed(2)})`);
+    const [x, y] = f.pose;
+    pose(robot, f.pose);
     robot.dataset.x = x.toFixed(4);
     robot.dataset.y = y.toFixed(4);
     robot.dataset.t = f.t.toFixed(3);
@@ -215,8 +633,7 @@
     if (f.robot) robot.dataset.name = f.robot;
     estTrail.setAttribute('points', st.estPts.join(' '));
     if (st.estimate) {
-      estMarker.setAttribute('cx', st.estimate[0]);
-      estMarker.setAttribute('cy', st.estimate[1]);
+      pose(estMarker, st.estimate);
       estMarker.setAttribute('visibility', 'visible');
       const err = Math.hypot(st.estimate[0] - x, st.estimate[1] - y);
       $('estimate-error').textContent = err.toFixed(3) + ' m off';
@@ -224,55 +641,126 @@
       estMarker.setAttribute('visibility', 'hidden');
       $('estimate-error').textContent = '–';
     }
-    $('time').textContent = f.t.toFixed(2) + ' s';
+    const t = st.recorded ? st.playT : f.t;
+    $('time').textContent = f.t.toFixed(2) + ' s' + (st.recorded ? ' of ' + st.tmax.toFixed(1) + ' s' : '');
+    $('time').dataset.t = String(t);
     $('fed').textContent = f.fed + ' / ' + st.scene.route_points;
     const m = $('mocap-state');
     m.dataset.state = st.mocap || '';
     m.textContent = st.mocap || '–';
     $('xte').textContent = f.cross_track_m != null ? f.cross_track_m.toFixed(3) + ' m' : '–';
-    plot();
-    if (grew) { const list = $('events'); list.scrollTop = list.scrollHeight; }
+    drawRuns(f.t);
+    plot(f.t);
+    markPastEvents();
+    followRobot();
+    if (st.recorded) writeHash();
+    if (grew && !st.staticEvents) { const list = $('events'); list.scrollTop = list.scrollHeight; }
   }
   // each hidden line of sight, from the robot to the camera it is hidden from
   function drawSights(f) {
     const cams = st.scene.cameras || [];
     const lines = [];
-    const add = (name, pose, hidden) => {
+    const add = (name, p, hidden) => {
       for (const h of hidden) {
         const c = cams[h.camera];
         if (!c) continue;
-        lines.push(el('line', { class: 'hidden-sight', 'data-robot': name, 'data-by': h.by, x1: pose[0], y1: pose[1], x2: c[0], y2: c[1], 'vector-effect': 'non-scaling-stroke' }));
+        lines.push(el('line', { class: 'hidden-sight', 'data-robot': name, 'data-by': h.by, x1: p[0], y1: p[1], x2: c[0], y2: c[1], 'vector-effect': 'non-scaling-stroke' }));
       }
     };
     add(f.robot || '', f.pose, st.hidden);
     for (const [name, o] of others) add(name, o.pose, o.hidden);
     sightsGroup.replaceChildren(...lines);
   }
-  function plot() {
-    const pts = st.xte;
+
+  // ---- several runs overlaid: the others' paths and robots at the same run time ----
+  function addRunPaths() {
+    trueTrail.dataset.run = String(st.runs[0].id);
+    const s0 = st.runs[0].style;
+    trueTrail.setAttribute('stroke', s0.colour);
+    if (s0.dash) trueTrail.setAttribute('stroke-dasharray', s0.dash);
+    for (const r of st.runs) {
+      r.xte = r.frames.filter((f) => f.cross_track_m != null).map((f) => [f.t, f.cross_track_m]);
+    }
+    for (const r of st.runs.slice(1)) {
+      r.path = el('polyline', { class: 'run-path', 'data-run': String(r.id), fill: 'none', stroke: r.style.colour, 'stroke-width': 2.5, 'stroke-dasharray': r.style.dash, 'vector-effect': 'non-scaling-stroke', points: '' });
+      r.marker = el('g', { class: 'run-robot', 'data-run': String(r.id) });
+      r.marker.appendChild(el('polygon', { points: '0.08,0 -0.04,0.045 -0.015,0 -0.04,-0.045', fill: r.style.colour, stroke: 'white', 'stroke-width': 1.5, 'vector-effect': 'non-scaling-stroke' }));
+      runsGroup.append(r.path, r.marker);
+    }
+  }
+  function drawRuns(t) {
+    for (const r of st.runs.slice(1)) {
+      if (!r.frames.length) continue;
+      const i = indexAt(r.frames, t);
+      const pts = [];
+      for (let k = 0; k <= i; k++) pts.push(r.frames[k].pose[0].toFixed(3) + ',' + r.frames[k].pose[1].toFixed(3));
+      r.path.setAttribute('points', pts.join(' '));
+      pose(r.marker, r.frames[i].pose);
+    }
+  }
+
+  // ---- the cross-track plot: ticks, the max limit as a labelled line, a playhead ----
+  function niceStep(span, count) {
+    const raw = span / count;
+    const p = Math.pow(10, Math.floor(Math.log10(raw)));
+    for (const m of [1, 2, 2.5, 5, 10]) if (raw <= m * p) return m * p;
+    return 10 * p;
+  }
+  function plot(t) {
+    const box = $('xte-plot');
+    const W = Math.max(200, box.clientWidth || 400), H = Math.max(120, box.clientHeight || 170);
+    box.setAttribute('viewBox', `0 0 ${W} ${H}`);
+    const L = 46, R = 10, T = 10, B = 24;
+    const series = st.runs.length > 1 ? st.runs.map((r) => ({ pts: r.xte, style: r.style })) : [{ pts: st.recorded ? fullXte() : st.xte, style: { colour: C.truth, dash: '' } }];
     const limit = st.scene.max_cross_track_m;
     let ymax = 0.05;
-    for (const p of pts) ymax = Math.max(ymax, p[1] * 1.1);
-    if (limit != null) ymax = Math.max(ymax, limit * 1.2);
-    const tmax = Math.max(1, pts.length ? pts[pts.length - 1][0] : 1);
-    const step = Math.max(1, Math.ceil(pts.length / MAX_PLOT_POINTS));
-    const out = [];
-    for (let k = 0; k < pts.length; k += step) {
-      out.push((pts[k][0] / tmax * 400).toFixed(1) + ',' + (130 - pts[k][1] / ymax * 125).toFixed(1));
+    for (const s of series) for (const p of s.pts) ymax = Math.max(ymax, p[1] * 1.1);
+    if (limit != null) ymax = Math.max(ymax, limit * 1.25);
+    const tmax = st.recorded ? Math.max(1, st.tmax) : Math.max(1, st.xte.length ? st.xte[st.xte.length - 1][0] : 1);
+    const X = (s) => L + (W - L - R) * s / tmax, Y = (v) => T + (H - T - B) * (1 - v / ymax);
+    const parts = [`<rect x="${L}" y="${T}" width="${W - L - R}" height="${H - T - B}" fill="white" stroke="#bbb"/>`];
+    const ys = niceStep(ymax, 4);
+    for (let v = 0; v <= ymax + 1e-9; v += ys) {
+      parts.push(`<line x1="${L - 4}" x2="${W - R}" y1="${Y(v).toFixed(1)}" y2="${Y(v).toFixed(1)}" stroke="#eee"/>`,
+        `<text class="ytick" x="${L - 6}" y="${(Y(v) + 4).toFixed(1)}" text-anchor="end">${v.toFixed(ys < 0.01 ? 3 : 2)}</text>`);
     }
-    $('xte-line').setAttribute('points', out.join(' '));
+    const xs = niceStep(tmax, Math.max(2, Math.floor((W - L - R) / 70)));
+    for (let s = 0; s <= tmax + 1e-9; s += xs) {
+      parts.push(`<line x1="${X(s).toFixed(1)}" x2="${X(s).toFixed(1)}" y1="${H - B}" y2="${H - B + 4}" stroke="#666"/>`,
+        `<text class="xtick" x="${X(s).toFixed(1)}" y="${H - B + 16}" text-anchor="middle">${+s.toFixed(2)}</text>`);
+    }
     if (limit != null) {
-      const y = (130 - limit / ymax * 125).toFixed(1);
-      $('xte-limit').setAttribute('y1', y);
-      $('xte-limit').setAttribute('y2', y);
+      parts.push(`<line id="xte-limit" x1="${L}" x2="${W - R}" y1="${Y(limit).toFixed(1)}" y2="${Y(limit).toFixed(1)}" stroke="${C.limit}" stroke-width="1.5" stroke-dasharray="6 4"/>`,
+        `<text id="xte-limit-label" x="${W - R - 4}" y="${(Y(limit) - 4).toFixed(1)}" text-anchor="end" style="fill:${C.limit}">max limit ${limit.toFixed(3)} m</text>`);
     }
-    $('xte-max').textContent = ymax.toFixed(3) + ' m';
-    $('xte-tmax').textContent = tmax.toFixed(1) + ' s';
+    series.forEach((s, k) => {
+      const step = Math.max(1, Math.ceil(s.pts.length / MAX_PLOT_POINTS));
+      const all = [], played = [];
+      for (let j = 0; j < s.pts.length; j += step) {
+        const xy = X(s.pts[j][0]).toFixed(1) + ',' + Y(s.pts[j][1]).toFixed(1);
+        all.push(xy);
+        if (s.pts[j][0] <= t + 1e-9) played.push(xy);
+      }
+      const dash = s.style.dash ? ` stroke-dasharray="${s.style.dash}"` : '';
+      if (st.recorded) parts.push(`<polyline class="xte-whole" points="${all.join(' ')}" fill="none" stroke="${s.style.colour}" stroke-opacity="0.3" stroke-width="1.5"${dash}/>`);
+      parts.push(`<polyline ${k === 0 ? 'id="xte-line" ' : ''}class="xte-series" points="${played.join(' ')}" fill="none" stroke="${s.style.colour}" stroke-width="1.8"${dash}/>`);
+    });
+    if (st.recorded) parts.push(`<line id="xte-playhead" x1="${X(t).toFixed(1)}" x2="${X(t).toFixed(1)}" y1="${T}" y2="${H - B}" stroke="#222" stroke-width="1.5"/>`);
+    box.innerHTML = parts.join('');
+    box.dataset.tmax = tmax.toFixed(3);
   }
+  let fullXteCache = null;
+  function fullXte() {
+    if (!fullXteCache || fullXteCache.n !== st.frames.length) {
+      fullXteCache = { n: st.frames.length, pts: st.frames.filter((f) => f.cross_track_m != null).map((f) => [f.t, f.cross_track_m]) };
+    }
+    return fullXteCache.pts;
+  }
+
   function showEnd(end) {
     if (!end) return;
-    st.end = end;
     const v = $('verdict');
+    if (v.dataset.verdict === end.verdict) return;
     v.className = 'verdict ' + (end.passed ? 'ok' : 'bad');
     v.dataset.verdict = end.verdict;
     v.replaceChildren();
@@ -280,16 +768,10 @@
     b.textContent = end.verdict.toUpperCase();
     v.append(b, ` at t = ${end.at_s.toFixed(1)} s — ${end.cause}`);
     const w = $('warnings');
-    w.replaceChildren(...(end.warnings || []).map((text) => {
-      const li = document.createElement('li');
-      li.textContent = text;
-      return li;
-    }));
+    w.replaceChildren(...(end.warnings || []).map((text) => html('li', {}, text)));
     w.hidden = w.children.length === 0;
-    if (st.scene.mode === 'replay' && end.report) {
-      const a = document.createElement('a');
-      a.href = 'report.html';
-      a.textContent = ' report';
+    if (end.report) {
+      const a = html('a', { id: 'report-link', href: st.reportHref }, 'report');
       v.append(' ', a);
     }
   }
@@ -303,5 +785,5 @@
     $('warnings').hidden = true;
   }
 
-  main().catch((e) => status('error: ' + e));
+  main().catch((e) => status('error: ' + e.message));
 })();
