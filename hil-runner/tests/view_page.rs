@@ -364,7 +364,7 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     if !browser_available() {
         return;
     }
-    // a copy of the run with its timeline beside it
+    // a copy of the run (12 s) with its timeline beside it
     let dir = scratch("view-page-events");
     for f in ["summary.json", "trace.jsonl", "report.html"] {
         std::fs::copy(route1().join(f), dir.join(f)).unwrap();
@@ -372,8 +372,8 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     std::fs::write(
         dir.join("events.json"),
         r#"[{"t": 0.0, "kind": "firmware_started", "text": "the firmware started"},
-            {"t": 12.345, "kind": "lane_departure", "text": "left its lane at the roundabout"},
-            {"t": 20.5, "kind": "fault_injected", "text": "a bit flipped on the serial line", "robot": "3pi"}]"#,
+            {"t": 6.345, "kind": "lane_departure", "text": "left its lane at the roundabout"},
+            {"t": 9.5, "kind": "fault_injected", "text": "a bit flipped on the serial line", "robot": "3pi"}]"#,
     )
     .unwrap();
     let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
@@ -401,10 +401,10 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     // a click on the event: the replay goes to its time
     browser.click("#events li[data-kind=lane_departure]");
     let t = num(&browser.js("return document.getElementById('time').dataset.t;"));
-    assert!((t - 12.345).abs() < 1e-9, "the replay's time: {t}");
+    assert!((t - 6.345).abs() < 1e-9, "the replay's time: {t}");
     let shown = num(&browser.js("return document.getElementById('robot').dataset.t;"));
     assert!(
-        shown <= 12.345 + 1e-9 && shown > 12.345 - 0.06,
+        shown <= 6.345 + 1e-9 && shown > 6.345 - 0.06,
         "the frame shown: {shown}"
     );
     let future = browser.js(
@@ -416,7 +416,7 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     browser.keys(" ");
     browser.wait_for(
         "playing after Space",
-        "return Number(document.getElementById('robot').dataset.t) > 12.6;",
+        "return Number(document.getElementById('robot').dataset.t) > 6.6;",
         Duration::from_secs(5),
     );
     browser.keys(" ");

@@ -147,14 +147,14 @@
         body.replaceChildren(...sorted);
       });
     }
-    $('overlay').addEventListener('click', () => {
+    $('overlay-runs').addEventListener('click', () => {
       const ids = [...body.rows].filter((tr) => tr.cells[0].firstChild.checked).map((tr) => tr.dataset.id);
       location.hash = 'runs=' + ids.join(',');
     });
     function countPicked() {
       const n = [...body.rows].filter((tr) => tr.cells[0].firstChild.checked).length;
-      $('overlay').disabled = n < 2;
-      $('overlay').textContent = n < 2 ? 'overlay the runs picked (two or more)' : `overlay the ${n} runs picked`;
+      $('overlay-runs').disabled = n < 2;
+      $('overlay-runs').textContent = n < 2 ? 'overlay the runs picked (two or more)' : `overlay the ${n} runs picked`;
     }
     countPicked();
   }
@@ -540,7 +540,7 @@
   }
   function markPastEvents() {
     if (!st.staticEvents) return;
-    const t = st.frames[st.shown].t;
+    const t = st.playT;
     for (const li of $('events').children) li.classList.toggle('future', Number(li.dataset.t) > t + 1e-9);
   }
 
