@@ -471,3 +471,92 @@ fn without_events_json_the_trace_events_are_listed_in_words() {
     }
     no_console_errors(&browser);
 }
+
+#[test]
+fn a_live_run_links_its_report_when_it_ends_and_a_reload_replays_it() {
+    if !browser_available() {
+        return;
+    }
+    let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
+    let browser = Browser::start("view-live-end");
+    let _turn = realtime_turn::take();
+    let out = scratch("view-page-live-end");
+    let mut run = test_support::ChildGuard::spawn(
+        std::process::Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .current_dir(common::root())
+            .args([
+                "run",
+                "fixtures/scenarios/route1.toml",
+                "--view",
+                "127.0.0.1:0",
+                "--view-speed",
+                "8",
+                "--view-keep",
+                "-q",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped()),
+    )
+    .unwrap();
+    let lines = common::browser::lines_of(&mut run);
+    let ready = common::browser::wait_line(
+        &lines,
+        "view on http://127.0.0.1:",
+        Duration::from_secs(20),
+    );
+    let url = ready.trim_start_matches("view on ").to_string();
+    browser.open(&url);
+    let verdict = browser.wait_for(
+        "the verdict",
+        "return document.getElementById('verdict').dataset.verdict;",
+        Duration::from_secs(30),
+    );
+    let kept = common::browser::wait_line(
+        &lines,
+        "view: the run is over;",
+        Duration::from_secs(10),
+    );
+    assert!(kept.ends_with("serves it until Ctrl-C"), "{kept}");
+    assert_eq!(verdict, summary(&out)["verdict"]);
+    // the report, linked and served from the run's directory
+    let href = browser.js("const a = document.getElementById('report-link'); return a && a.href;");
+    let href = href.as_str().expect("a report link").to_string();
+    assert_eq!(href, format!("{url}report.html"));
+    let report = ureq::get(&href)
+        .timeout(Duration::from_secs(10))
+        .call()
+        .expect("report.html served")
+        .into_string()
+        .unwrap();
+    assert_eq!(
+        report,
+        std::fs::read_to_string(out.join("report.html")).unwrap()
+    );
+    // the finished run plays back here: seek bar, and an event seeks it
+    let frames = wait_recording(&browser);
+    assert!(frames > 100, "{frames}");
+    let first = browser.js("const li = document.querySelector('#events li'); return li && Number(li.dataset.t);");
+    browser.click("#events li");
+    let t = num(&browser.js("return document.getElementById('time').dataset.t;"));
+    assert!((t - num(&first)).abs() < 1e-9, "{t} against {first}");
+    // a reload after the run shows the run
+    browser.js("location.reload();");
+    let again = wait_recording(&browser);
+    assert_eq!(again, frames, "the whole run again");
+    browser.wait_for(
+        "the verdict after a reload",
+        "return document.getElementById('verdict').dataset.verdict || document.getElementById('seek').value < document.getElementById('seek').max;",
+        Duration::from_secs(10),
+    );
+    browser.screenshot("live-ended.png");
+    no_console_errors(&browser);
+    run.signal(libc::SIGINT).unwrap();
+    let status = run.wait_timeout(Duration::from_secs(10)).unwrap();
+    assert_eq!(
+        status.and_then(|s| s.code()),
+        Some(0),
+        "the run's exit code, not the signal's"
+    );
+}

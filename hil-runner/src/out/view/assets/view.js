@@ -241,7 +241,7 @@
       list.appendChild(li);
     }
     // the route dotted, in the legend's colour
-    for (const p of svg.querySelectorAll('polyline')) {
+    for (const p of svg.querySelectorAll('path, polyline')) {
       if (p.getAttribute('stroke') === '#1f4fd1') {
         p.setAttribute('stroke', C.route);
         p.setAttribute('stroke-dasharray', '1 6');
