@@ -228,11 +228,12 @@
     if (st.runs.length > 1) {
       for (const r of st.runs) items.push([legendLine(r.style.colour, r.style.dash), `${r.row.name}: ${r.row.verdict} (true path)`, 'run']);
     } else items.push([legendLine(C.truth, ''), 'true path', 'truth']);
-    items.push([legendLine(C.estimate, '7 4', 2), "firmware's estimate", 'estimate']);
+    const overlaid = st.runs.length > 1;
+    if (!overlaid) items.push([legendLine(C.estimate, '7 4', 2), "firmware's estimate", 'estimate']);
     items.push([legendLine(C.route, '1 4', 3) + `<polygon points="20,0 12,-5 14,0 12,5" fill="${C.route}"/>`, 'planned route and its direction', 'route']);
     items.push([`<circle cx="15" cy="0" r="4" fill="${C.fed}" stroke="white"/>`, 'waypoints fed', 'fed']);
     items.push(['<circle cx="12" cy="0" r="6" fill="#111"/><polygon points="27,0 13,-5 15,0 13,5" fill="#ffd000" stroke="#111"/>', 'robot and its heading', 'robot']);
-    items.push([`<polygon points="24,0 6,-6 10,0 6,6" fill="${C.estimate}" stroke="#222"/>`, "estimate's heading", 'estimate-heading']);
+    if (!overlaid) items.push([`<polygon points="24,0 6,-6 10,0 6,6" fill="${C.estimate}" stroke="#222"/>`, "estimate's heading", 'estimate-heading']);
     const list = $('legend');
     list.replaceChildren();
     for (const [icon, label, key] of items.concat(mapItems.map((m) => [`<g transform="translate(4 0)">${m.icon}</g>`, m.label, 'map']))) {
@@ -675,6 +676,8 @@
   // ---- several runs overlaid: the others' paths and robots at the same run time ----
   function addRunPaths() {
     trueTrail.dataset.run = String(st.runs[0].id);
+    // several runs: their true paths only (one run's estimate among them would mislead)
+    if (st.runs.length > 1) { estTrail.style.display = 'none'; estMarker.style.display = 'none'; }
     const s0 = st.runs[0].style;
     trueTrail.setAttribute('stroke', s0.colour);
     if (s0.dash) trueTrail.setAttribute('stroke-dasharray', s0.dash);
