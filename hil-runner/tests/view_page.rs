@@ -138,11 +138,9 @@ fn the_page_fits_a_desktop_a_small_window_and_a_phone() {
              return out;",
         );
         assert_eq!(small, Value::Array(vec![]), "{name}: text under 12 px");
-        let legends = browser.js(
-            "return [document.querySelectorAll('.legend').length, \
+        let legends = browser.js("return [document.querySelectorAll('.legend').length, \
                      document.querySelectorAll('#map svg g.legend').length, \
-                     document.querySelectorAll('#legend li').length];",
-        );
+                     document.querySelectorAll('#legend li').length];");
         assert_eq!(legends[0], 1, "{name}: one legend: {legends}");
         assert_eq!(legends[1], 0, "{name}: none inside the map: {legends}");
         assert!(num(&legends[2]) >= 6.0, "{name}: {legends}");
@@ -203,11 +201,10 @@ fn zoom_pan_and_follow_change_the_map_and_the_hash_restores_them() {
     );
     // `f` follows the robot: the view's centre is the robot's place on the map
     browser.keys("f");
-    let frame = browser.js(
-        "const r = document.getElementById('robot'); \
-         return [Number(r.dataset.x), Number(r.dataset.y)];",
-    );
-    let following = browser.js("return document.getElementById('follow').getAttribute('aria-pressed');");
+    let frame = browser.js("const r = document.getElementById('robot'); \
+         return [Number(r.dataset.x), Number(r.dataset.y)];");
+    let following =
+        browser.js("return document.getElementById('follow').getAttribute('aria-pressed');");
     assert_eq!(following, "true", "follow is on");
     let vb = view_box(&browser);
     let (cx, cy) = (vb[0] + vb[2] / 2.0, vb[1] + vb[3] / 2.0);
@@ -256,7 +253,10 @@ fn zoom_pan_and_follow_change_the_map_and_the_hash_restores_them() {
     // `0` shows the whole map again
     browser.keys("0");
     let back = view_box(&browser);
-    assert!((back[2] - whole[2]).abs() < 0.5, "{whole:?} against {back:?}");
+    assert!(
+        (back[2] - whole[2]).abs() < 0.5,
+        "{whole:?} against {back:?}"
+    );
     browser.screenshot("view-zoomed.png");
     no_console_errors(&browser);
 }
@@ -290,11 +290,9 @@ fn the_robot_and_the_estimate_show_their_heading_and_the_plot_the_whole_run() {
     };
     seek_to(frames / 3);
     let plot_at = || {
-        browser.js(
-            "const p = document.getElementById('xte-plot'); \
+        browser.js("const p = document.getElementById('xte-plot'); \
              return [Number(p.dataset.tmax), \
-                     Number(document.getElementById('xte-playhead').getAttribute('x1'))];",
-        )
+                     Number(document.getElementById('xte-playhead').getAttribute('x1'))];")
     };
     let third = plot_at();
     // the robot and the estimate: arrows turned to their heading
@@ -319,10 +317,7 @@ fn the_robot_and_the_estimate_show_their_heading_and_the_plot_the_whole_run() {
          return [t.getAttribute('points').split(' ').length, e.getAttribute('points').split(' ').length, \
                  t.getAttribute('stroke-dasharray'), e.getAttribute('stroke-dasharray')];",
     );
-    assert!(
-        num(&trails[0]) > 10.0 && num(&trails[1]) > 10.0,
-        "{trails}"
-    );
+    assert!(num(&trails[0]) > 10.0 && num(&trails[1]) > 10.0, "{trails}");
     assert_eq!(trails[2], Value::Null, "the true path solid: {trails}");
     assert!(trails[3].is_string(), "the estimate dashed: {trails}");
     // the plot: ticks on both axes, the max limit as a labelled line
@@ -387,7 +382,11 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
            [li.dataset.t, li.dataset.kind, li.textContent]);",
     );
     let listed = listed.as_array().unwrap();
-    assert_eq!(listed.len(), 3, "events.json replaces the trace's: {listed:?}");
+    assert_eq!(
+        listed.len(),
+        3,
+        "events.json replaces the trace's: {listed:?}"
+    );
     assert_eq!(listed[1][1], "lane_departure");
     assert!(
         listed[2][2]
@@ -453,8 +452,9 @@ fn without_events_json_the_trace_events_are_listed_in_words() {
     );
     let texts: Vec<String> = serde_json::from_value(texts).unwrap();
     assert!(
-        texts.iter().any(|t| t.starts_with("rig ")
-            && t.ends_with("robotat: firmware connected")),
+        texts
+            .iter()
+            .any(|t| t.starts_with("rig ") && t.ends_with("robotat: firmware connected")),
         "{texts:#?}"
     );
     if trace.contains("Fault {") {
@@ -501,11 +501,8 @@ fn a_live_run_links_its_report_when_it_ends_and_a_reload_replays_it() {
     )
     .unwrap();
     let lines = common::browser::lines_of(&mut run);
-    let ready = common::browser::wait_line(
-        &lines,
-        "view on http://127.0.0.1:",
-        Duration::from_secs(20),
-    );
+    let ready =
+        common::browser::wait_line(&lines, "view on http://127.0.0.1:", Duration::from_secs(20));
     let url = ready.trim_start_matches("view on ").to_string();
     browser.open(&url);
     let verdict = browser.wait_for(
@@ -513,11 +510,8 @@ fn a_live_run_links_its_report_when_it_ends_and_a_reload_replays_it() {
         "return document.getElementById('verdict').dataset.verdict;",
         Duration::from_secs(30),
     );
-    let kept = common::browser::wait_line(
-        &lines,
-        "view: the run is over;",
-        Duration::from_secs(10),
-    );
+    let kept =
+        common::browser::wait_line(&lines, "view: the run is over;", Duration::from_secs(10));
     assert!(kept.ends_with("serves it until Ctrl-C"), "{kept}");
     assert_eq!(verdict, summary(&out)["verdict"]);
     // the report, linked and served from the run's directory
@@ -537,7 +531,8 @@ fn a_live_run_links_its_report_when_it_ends_and_a_reload_replays_it() {
     // the finished run plays back here: seek bar, and an event seeks it
     let frames = wait_recording(&browser);
     assert!(frames > 100, "{frames}");
-    let first = browser.js("const li = document.querySelector('#events li'); return li && Number(li.dataset.t);");
+    let first = browser
+        .js("const li = document.querySelector('#events li'); return li && Number(li.dataset.t);");
     browser.click("#events li");
     let t = num(&browser.js("return document.getElementById('time').dataset.t;"));
     assert!((t - num(&first)).abs() < 1e-9, "{t} against {first}");

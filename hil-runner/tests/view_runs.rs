@@ -25,8 +25,14 @@ fn runs() -> &'static Path {
     DIR.get_or_init(|| {
         let dir = scratch("view-runs").join("runs");
         for (name, args) in [
-            ("route1-seed1", ["fixtures/scenarios/route1.toml", "--seed", "1"]),
-            ("route1-seed2", ["fixtures/scenarios/route1.toml", "--seed", "2"]),
+            (
+                "route1-seed1",
+                ["fixtures/scenarios/route1.toml", "--seed", "1"],
+            ),
+            (
+                "route1-seed2",
+                ["fixtures/scenarios/route1.toml", "--seed", "2"],
+            ),
             ("route2", ["fixtures/scenarios/route2.toml", "--seed", "1"]),
         ] {
             let out = dir.join(name);
@@ -53,8 +59,10 @@ fn num(v: &Value) -> f64 {
 
 /// The index's rows as the page shows them: each row's cells' text.
 fn rows(b: &Browser) -> Vec<Vec<String>> {
-    let v = b.js("return [...document.querySelectorAll('#runs tbody tr')].map((tr) => \
-                  [...tr.cells].map((td) => td.textContent));");
+    let v = b.js(
+        "return [...document.querySelectorAll('#runs tbody tr')].map((tr) => \
+                  [...tr.cells].map((td) => td.textContent));",
+    );
     serde_json::from_value(v).unwrap()
 }
 
@@ -69,11 +77,15 @@ fn overlaid(b: &Browser, n: usize) -> Vec<(String, usize, String, String)> {
         ),
         Duration::from_secs(20),
     );
-    b.js("document.getElementById('play').click(); const s = document.getElementById('seek'); \
-          s.value = s.max; s.dispatchEvent(new Event('input'));");
-    let v = b.js("return [...document.querySelectorAll('#map .run-path')].map((p) => \
+    b.js(
+        "document.getElementById('play').click(); const s = document.getElementById('seek'); \
+          s.value = s.max; s.dispatchEvent(new Event('input'));",
+    );
+    let v = b.js(
+        "return [...document.querySelectorAll('#map .run-path')].map((p) => \
                   [p.dataset.run, p.getAttribute('points').split(' ').length, \
-                   p.getAttribute('stroke'), p.getAttribute('stroke-dasharray') || '']);");
+                   p.getAttribute('stroke'), p.getAttribute('stroke-dasharray') || '']);",
+    );
     v.as_array()
         .unwrap()
         .iter()
@@ -131,15 +143,17 @@ fn the_index_lists_the_runs_sorts_them_and_overlays_the_ones_picked() {
         );
     }
     // sorted by a column, both ways
-    let durations = |rows: &[Vec<String>]| -> Vec<f64> {
-        rows.iter().map(|r| r[7].parse().unwrap()).collect()
-    };
+    let durations =
+        |rows: &[Vec<String>]| -> Vec<f64> { rows.iter().map(|r| r[7].parse().unwrap()).collect() };
     browser.click("#runs th[data-key=duration_s]");
     let up = durations(&rows(&browser));
     assert!(up.windows(2).all(|w| w[0] <= w[1]), "ascending: {up:?}");
     browser.click("#runs th[data-key=duration_s]");
     let down = durations(&rows(&browser));
-    assert!(down.windows(2).all(|w| w[0] >= w[1]), "descending: {down:?}");
+    assert!(
+        down.windows(2).all(|w| w[0] >= w[1]),
+        "descending: {down:?}"
+    );
     assert_eq!(
         browser.js("return document.querySelector('#runs th[data-key=duration_s]').getAttribute('aria-sort');"),
         "descending"

@@ -235,10 +235,7 @@ impl Browser {
     /// Clicks the first element `css` selects, as a person would (WebDriver element click:
     /// scrolled into view, hit-tested).
     pub fn click(&self, css: &str) {
-        let found = self.post(
-            "element",
-            json!({ "using": "css selector", "value": css }),
-        );
+        let found = self.post("element", json!({ "using": "css selector", "value": css }));
         let id = found
             .as_object()
             .and_then(|o| o.values().next())

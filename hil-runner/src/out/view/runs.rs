@@ -101,8 +101,7 @@ impl Catalogue {
 
     /// `{"mode", "title", "runs": [row…]}`, as `/api/runs` serves it.
     pub fn to_json(&self) -> String {
-        serde_json::json!({ "mode": self.mode, "title": self.title, "runs": self.rows })
-            .to_string()
+        serde_json::json!({ "mode": self.mode, "title": self.title, "runs": self.rows }).to_string()
     }
 
     /// Run `id` ready to serve: loaded on first request, then kept.

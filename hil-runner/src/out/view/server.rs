@@ -182,7 +182,10 @@ async fn report(State(app): State<Arc<App>>) -> Response {
             )
                 .into_response(),
         },
-        Source::Runs(_) => (StatusCode::NOT_FOUND, "several runs: /api/runs/ID/report.html")
+        Source::Runs(_) => (
+            StatusCode::NOT_FOUND,
+            "several runs: /api/runs/ID/report.html",
+        )
             .into_response(),
     }
 }
@@ -323,7 +326,7 @@ mod tests {
     use std::time::Instant;
 
     use super::*;
-    use crate::out::view::{RunEnd, ViewFrame};
+    use crate::out::view::{RunEnd, Scene, ViewFrame};
 
     #[test]
     fn a_browser_that_stops_reading_never_holds_the_run_and_is_told_what_it_lost() {
@@ -357,7 +360,11 @@ mod tests {
             fed: 0,
             mocap: None,
             cross_track_m: None,
-            events: vec![crate::out::view::ViewEvent::of_trace(0.0, &"x".repeat(1000), None)],
+            events: vec![crate::out::view::ViewEvent::of_trace(
+                0.0,
+                &"x".repeat(1000),
+                None,
+            )],
             events_dropped: 0,
             hidden: Vec::new(),
             robot: None,
@@ -378,14 +385,17 @@ mod tests {
         done.recv_timeout(Duration::from_secs(120))
             .expect("every push returned while the browser read nothing");
         pusher.join().unwrap();
-        feed.finish(&RunEnd {
-            verdict: "passed".into(),
-            at_s: 1.0,
-            cause: "test".into(),
-            passed: true,
-            warnings: Vec::new(),
-            report: None,
-        }, None);
+        feed.finish(
+            &RunEnd {
+                verdict: "passed".into(),
+                at_s: 1.0,
+                cause: "test".into(),
+                passed: true,
+                warnings: Vec::new(),
+                report: None,
+            },
+            None,
+        );
         // now it reads: it is told how many frames it lost, then gets the end
         client
             .set_read_timeout(Some(Duration::from_secs(10)))
