@@ -466,7 +466,8 @@
     $('speed').addEventListener('change', () => { st.speed = Number($('speed').value) || 1; });
     seek.addEventListener('input', () => {
       const i = Number(seek.value);
-      if (st.frames[i]) { st.playT = st.frames[i].t; show(i); }
+      // the bar's end is the end of the longest run shown
+      if (st.frames[i]) { st.playT = i >= st.frames.length - 1 ? st.tmax : st.frames[i].t; show(i); }
     });
     st.lastTick = performance.now();
     setInterval(() => {
@@ -474,19 +475,20 @@
       const dt = (now - st.lastTick) / 1000;
       st.lastTick = now;
       if (!st.playing || st.frames.length === 0) return;
+      // on to the end of the longest run shown
       st.playT += dt * st.speed;
-      let i = indexAt(st.frames, st.playT);
-      if (i >= st.frames.length - 1) {
-        i = st.frames.length - 1;
+      if (st.playT >= st.tmax) {
+        st.playT = st.tmax;
         st.playing = false;
         $('play').textContent = 'play';
       }
+      const i = indexAt(st.frames, st.playT);
       seek.value = i;
       show(i);
     }, 50);
   }
   function togglePlay() {
-    if (!st.playing && st.shown >= st.frames.length - 1) st.playT = 0;
+    if (!st.playing && st.playT >= st.tmax - 1e-9) st.playT = 0;
     st.playing = !st.playing;
     st.lastTick = performance.now();
     $('play').textContent = st.playing ? 'pause' : 'play';
@@ -650,8 +652,8 @@
     m.dataset.state = st.mocap || '';
     m.textContent = st.mocap || '–';
     $('xte').textContent = f.cross_track_m != null ? f.cross_track_m.toFixed(3) + ' m' : '–';
-    drawRuns(f.t);
-    plot(f.t);
+    drawRuns(t);
+    plot(t);
     markPastEvents();
     followRobot();
     if (st.recorded) writeHash();
