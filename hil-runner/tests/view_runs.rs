@@ -205,6 +205,13 @@ fn view_of_two_run_directories_overlays_them() {
     let paths = overlaid(&browser, 2);
     assert_distinct_paths(&paths);
     // each robot where its own run has it at the same run time
+    let legend = browser.js("return document.getElementById('legend').textContent;");
+    for name in ["route1-seed1: ", "route2: "] {
+        assert!(
+            legend.as_str().unwrap().contains(name),
+            "each run by its directory's name: {legend}"
+        );
+    }
     let markers = browser.js("return document.querySelectorAll('#map .run-robot').length;");
     assert_eq!(markers, 1, "the second run's robot beside the first's");
     let series = browser.js("return document.querySelectorAll('#xte-plot .xte-series').length;");

@@ -46,11 +46,30 @@ fn one_run(dir: &Path) -> Result<(String, Source, String), String> {
     ))
 }
 
-/// `view A B…`: every run named, overlaid.
+/// `view A B…`: every run named, overlaid; each called by its directory's own name (its
+/// whole path where two share a name).
 fn overlay_of(dirs: &[PathBuf]) -> Result<(String, Source, String), String> {
+    let short = |dir: &PathBuf| {
+        dir.file_name().map_or_else(
+            || dir.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        )
+    };
+    let names: Vec<String> = dirs.iter().map(short).collect();
     let found = dirs
         .iter()
-        .map(|dir| found_run(dir, dir.display().to_string()))
+        .zip(&names)
+        .map(|(dir, name)| {
+            let shared = names.iter().filter(|n| *n == name).count() > 1;
+            found_run(
+                dir,
+                if shared {
+                    dir.display().to_string()
+                } else {
+                    name.clone()
+                },
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let title = format!("{} runs side by side", found.len());
     serve_catalogue("overlay", title, found)
