@@ -13,9 +13,13 @@
 //!   bounded broadcast; a browser that reads slowly or not at all loses frames
 //!   (counted), never slows the run.
 //! - [`server`]: the HTTP server (axum on its own tokio runtime, server-sent
-//!   events); [`replay`]: a run directory read back.
+//!   events); [`replay`]: a run directory read back; [`runs`]: several run directories
+//!   (overlaid, or their index); [`events`]: the events as the page lists them
+//!   ([`ViewEvent`]: time, kind, plain words, robot).
 //!
-//! The page (`assets/`) is plain HTML, JS and CSS built into the binary.
+//! The page (`assets/`) is plain HTML, JS and CSS built into the binary: the map first
+//! (zoom, pan, follow; the view kept in the address's hash), the side panel beside or
+//! below it.
 
 pub mod events;
 pub mod replay;
