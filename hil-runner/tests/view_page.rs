@@ -70,6 +70,33 @@ fn view_box(b: &Browser) -> [f64; 4] {
     [n[0], n[1], n[2], n[3]]
 }
 
+/// The scale bar's pixels a metre, checked against the map: a metre on the platform, measured
+/// on screen between two points the overlay places.
+fn scale_bar(b: &Browser) -> f64 {
+    let v = b.js(
+        "const bar = document.getElementById('scale-bar'); \
+         const line = document.getElementById('scale-line').getBoundingClientRect().width; \
+         const m = document.getElementById('overlay').getScreenCTM(); \
+         const a = new DOMPoint(0, 0).matrixTransform(m), c = new DOMPoint(1, 0).matrixTransform(m); \
+         return [Number(bar.dataset.metres), line, Math.hypot(c.x - a.x, c.y - a.y), \
+                 document.getElementById('scale-label').textContent];",
+    );
+    let (metres, line, measured) = (num(&v[0]), num(&v[1]), num(&v[2]));
+    assert!(metres > 0.0, "{v}");
+    let label = v[3].as_str().unwrap();
+    let said = if let Some(cm) = label.strip_suffix(" cm") {
+        cm.parse::<f64>().unwrap() / 100.0
+    } else {
+        label.strip_suffix(" m").unwrap().parse::<f64>().unwrap()
+    };
+    assert!((said - metres).abs() < 1e-9, "{v}");
+    assert!(
+        (line / metres - measured).abs() < measured * 0.02 + 0.5,
+        "the bar's {line} px for {metres} m against {measured} px a metre on the map"
+    );
+    measured
+}
+
 fn no_console_errors(b: &Browser) {
     let errors = b.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:#?}");
@@ -162,8 +189,14 @@ fn zoom_pan_and_follow_change_the_map_and_the_hash_restores_them() {
     wait_recording(&browser);
     browser.click("#play"); // pause
     let whole = view_box(&browser);
+    let scale_before = scale_bar(&browser);
     browser.keys("++");
     let zoomed = view_box(&browser);
+    let scale_after = scale_bar(&browser);
+    assert!(
+        (scale_after / scale_before - 2.25).abs() < 0.05,
+        "the scale bar follows the zoom: {scale_before} → {scale_after} px a metre"
+    );
     assert!(
         (zoomed[2] - whole[2] / 2.25).abs() < 1.0 && (zoomed[3] - whole[3] / 2.25).abs() < 1.0,
         "two `+` zoom 1.5² times: {whole:?} → {zoomed:?}"

@@ -284,8 +284,23 @@
     view.cy = Math.min(b.y + b.h - h / 2, Math.max(b.y + h / 2, view.cy));
     svg.setAttribute('viewBox', `${(view.cx - w / 2).toFixed(2)} ${(view.cy - h / 2).toFixed(2)} ${w.toFixed(2)} ${h.toFixed(2)}`);
     svg.dataset.zoom = view.zoom.toFixed(3);
+    drawScaleBar();
     $('follow').setAttribute('aria-pressed', String(view.follow));
     writeHash();
+  }
+  // a bar of a round number of metres, about a sixth of the map's width on screen
+  function drawScaleBar() {
+    const shown = svg.getBoundingClientRect().width;
+    const vb = svg.viewBox.baseVal;
+    if (!shown || !vb.width) return;
+    // the drawing keeps its aspect: the smaller of the two fits decides the screen scale
+    const pxPerUnit = Math.min(shown / vb.width, svg.getBoundingClientRect().height / vb.height);
+    const pxPerMetre = pxPerUnit * st.scene.frame.scale;
+    const metres = niceStep(shown / 6 / pxPerMetre, 1);
+    $('scale-line').style.width = (metres * pxPerMetre).toFixed(1) + 'px';
+    $('scale-label').textContent = (metres < 1 ? Math.round(metres * 100) + ' cm' : metres + ' m');
+    $('scale-bar').dataset.metres = String(metres);
+    $('scale-bar').dataset.pxPerMetre = pxPerMetre.toFixed(3);
   }
   // zoom by `factor` keeping the map point under (px, py) (map units) where it is
   function zoomAt(factor, px, py) {
@@ -371,6 +386,7 @@
     $('zoom-out').addEventListener('click', () => zoomAt(1 / 1.5));
     $('zoom-reset').addEventListener('click', () => { view.follow = false; resetView(); applyView(); });
     $('follow').addEventListener('click', toggleFollow);
+    window.addEventListener('resize', drawScaleBar);
     document.addEventListener('keydown', onKey);
   }
   function toggleFollow() {
