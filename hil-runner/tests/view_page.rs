@@ -430,6 +430,8 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     );
     let ticks = browser.js("return document.querySelectorAll('#seek-ticks i').length;");
     assert_eq!(ticks, 3, "an event tick on the seek bar each");
+    let marks = browser.js("return document.querySelectorAll('#xte-plot .event-mark').length;");
+    assert_eq!(marks, 3, "and on the cross-track plot");
     // a click on the event: the replay goes to its time
     browser.click("#events li[data-kind=lane_departure]");
     let t = num(&browser.js("return document.getElementById('time').dataset.t;"));

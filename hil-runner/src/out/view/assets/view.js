@@ -6,6 +6,8 @@
 (function () {
   const NS = 'http://www.w3.org/2000/svg';
   const MAX_EVENTS_SHOWN = 1000;
+  // a live run's events kept for its replay after the end (a recording lists 10 000 at most)
+  const MAX_EVENTS_KEPT = 10000;
   const MAX_PLOT_POINTS = 1500;
   const MAX_ZOOM = 40;
   // Okabe and Ito's colour-blind-safe palette, each with a line style of its own
@@ -433,7 +435,9 @@
       render(st.frames.length - 1);
       const end = JSON.parse(e.data);
       status('run over: replay it here');
-      // the finished run, played here like a recording
+      // the finished run, played here like a recording: its events listed whole
+      st.staticEvents = true;
+      listAllEvents(st.events, st.frames.reduce((n, f) => n + (f.events_dropped || 0), 0));
       setUpPlayer(end, false);
       showEnd(end);
     });
@@ -549,8 +553,7 @@
     const ticks = $('seek-ticks');
     ticks.replaceChildren();
     if (!(st.tmax > 0)) return;
-    const events = st.staticEvents ? st.events : st.frames.flatMap((f) => f.events || []);
-    for (const e of events.slice(0, 500)) {
+    for (const e of st.events.slice(0, 500)) {
       const i = html('i', { title: e.t.toFixed(2) + ' s: ' + e.text, 'data-t': String(e.t) });
       i.style.left = (100 * e.t / st.tmax).toFixed(2) + '%';
       i.addEventListener('click', () => seekTime(e.t));
@@ -570,7 +573,7 @@
     sightsGroup.replaceChildren();
     othersGroup.replaceChildren();
     others.clear();
-    if (!st.staticEvents) $('events').replaceChildren();
+    if (!st.staticEvents) { $('events').replaceChildren(); st.events = []; }
     st.shown = -1;
   }
   // another robot: its body in its colour, its name and its trail
@@ -613,7 +616,10 @@
     if (f.cross_track_m != null) st.xte.push([f.t, f.cross_track_m]);
     if (st.staticEvents) return;
     const list = $('events');
-    if (f.events) for (const e of f.events) list.appendChild(eventItem(e));
+    if (f.events) for (const e of f.events) {
+      if (st.events.length < MAX_EVENTS_KEPT) st.events.push(e);
+      list.appendChild(eventItem(e));
+    }
     if (f.events_dropped) list.appendChild(html('li', {}, '… ' + f.events_dropped + ' more events (see trace.jsonl)'));
     while (list.childElementCount > MAX_EVENTS_SHOWN) list.firstElementChild.remove();
   }
@@ -766,9 +772,17 @@
       if (st.recorded) parts.push(`<polyline class="xte-whole" points="${all.join(' ')}" fill="none" stroke="${s.style.colour}" stroke-opacity="0.3" stroke-width="1.5"${dash}/>`);
       parts.push(`<polyline ${k === 0 ? 'id="xte-line" ' : ''}class="xte-series" points="${played.join(' ')}" fill="none" stroke="${s.style.colour}" stroke-width="1.8"${dash}/>`);
     });
+    // each event, a tick at the top of the plot at its time
+    for (const e of st.events.slice(0, 500)) {
+      if (e.t > tmax) continue;
+      parts.push(`<line class="event-mark" x1="${X(e.t).toFixed(1)}" x2="${X(e.t).toFixed(1)}" y1="${T}" y2="${T + 8}" stroke="#555" stroke-width="1.5"><title>${e.t.toFixed(2)} s: ${escapeXml(e.text)}</title></line>`);
+    }
     if (st.recorded) parts.push(`<line id="xte-playhead" x1="${X(t).toFixed(1)}" x2="${X(t).toFixed(1)}" y1="${T}" y2="${H - B}" stroke="#222" stroke-width="1.5"/>`);
     box.innerHTML = parts.join('');
     box.dataset.tmax = tmax.toFixed(3);
+  }
+  function escapeXml(text) {
+    return String(text).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' })[c]);
   }
   let fullXteCache = null;
   function fullXte() {
