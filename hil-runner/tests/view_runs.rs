@@ -239,3 +239,24 @@ fn view_of_several_runs_names_a_directory_that_is_not_one() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_malformed_events_json_is_refused_naming_it() {
+    let dir = scratch("view-runs-bad-events");
+    for f in ["summary.json", "trace.jsonl"] {
+        std::fs::copy(runs().join("route2").join(f), dir.join(f)).unwrap();
+    }
+    std::fs::write(
+        dir.join("events.json"),
+        r#"[{"t": 1.0, "text": "no kind"}]"#,
+    )
+    .unwrap();
+    let o = hil_runner(&["view", dir.to_str().unwrap(), "--bind", "127.0.0.1:0"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}", dir.join("events.json").display()))
+            && stderr.contains("missing field `kind`"),
+        "{stderr}"
+    );
+}
