@@ -233,7 +233,12 @@ impl<'a> MapSvg<'a> {
     pub fn shade_cells(mut self, cells: &[(f64, f64, f64)], label: &str) -> MapSvg<'a> {
         self.items.push(Item::Cells(cells.to_vec()));
         self.legend.push((
-            "<rect x=\"0\" y=\"-8\" width=\"22\" height=\"14\" fill=\"#b0124f\" fill-opacity=\"0.28\"/>".into(),
+            // as the zones look over a road (left) and over a green area (right)
+            format!(
+                "<rect x=\"0\" y=\"-8\" width=\"11\" height=\"14\" fill=\"{ASPHALT}\"/>\
+                 <rect x=\"11\" y=\"-8\" width=\"11\" height=\"14\" fill=\"{GRASS}\"/>\
+                 <rect x=\"0\" y=\"-8\" width=\"22\" height=\"14\" fill=\"#b0124f\" fill-opacity=\"0.28\"/>"
+            ),
             label.into(),
         ));
         self

@@ -12,7 +12,7 @@
 //!   [`link`] (every delay between a controller and the rig), [`feeder`] (the route
 //!   feeder), [`remote`] (the remote PC's sans-IO core and its in-process wires);
 //! - what a run records and concludes: [`trace`], [`step_events`], [`recorder`],
-//!   [`verdict`], [`warnings`], [`failure`] (how a firmware failed), [`liveness`] (the hang rule), [`host`] (the host's scheduling on the real clock), [`summary`], [`record`], [`console`] (console lines, their limits and the
+//!   [`verdict`], [`timeline`] (every event in words), [`warnings`], [`failure`] (how a firmware failed), [`liveness`] (the hang rule), [`host`] (the host's scheduling on the real clock), [`summary`], [`record`], [`console`] (console lines, their limits and the
 //!   expectations checked against them);
 //! - what a search draws from: [`search_space`]; how a run or a search is split: [`shard`];
 //!   runs of one scenario on several firmwares and clocks compared: [`compare`].
@@ -39,6 +39,7 @@ pub mod shard;
 pub mod step_events;
 pub mod summary;
 pub mod target;
+pub mod timeline;
 pub mod trace;
 pub mod verdict;
 pub mod warnings;

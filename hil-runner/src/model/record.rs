@@ -36,6 +36,9 @@ pub struct Record {
     pub divergences: Vec<Divergence>,
     /// How far the feed ran ahead of the robot.
     pub feed_lead: FeedLead,
+    /// Every event of the run in words, in time order ([`crate::model::timeline`]); the
+    /// finished run's own ([`RunOutput::events`]) come with the summary.
+    pub events: Vec<crate::model::timeline::RunEvent>,
     /// When the 32U4 took each wheel command (s), on the real clock: its own clock, the
     /// command's last byte off the wire, not the loop's tick the trace records it at.
     pub command_times: Vec<f64>,
@@ -72,6 +75,7 @@ impl Record {
             tracking_changes: recorded.tracking_changes,
             divergences: recorded.divergences,
             feed_lead: recorded.feed_lead,
+            events: recorded.events,
             command_times: Vec::new(),
             console: None,
             console_lines: None,
@@ -194,6 +198,79 @@ fn fleet_warnings(summaries: &[Summary]) -> Vec<String> {
 }
 
 impl RunOutput {
+    /// Every robot's name and record, in the scenario's order.
+    pub fn robot_records(&self) -> Vec<(&str, &crate::model::record::Record)> {
+        let decided = self.summary.robot.as_deref().unwrap_or("");
+        let mut all: Vec<(&str, &crate::model::record::Record)> = vec![(decided, &self.record)];
+        all.extend(self.others.iter().map(|o| (o.name.as_str(), &o.record)));
+        let order = |name: &str| {
+            self.summary
+                .robots
+                .iter()
+                .position(|s| s.robot.as_deref() == Some(name))
+        };
+        all.sort_by_key(|(name, _)| order(name));
+        all
+    }
+
+    /// Every robot's events in words with the finished run's (the firmware's start and
+    /// failure, the expectations, the end and the verdict), in time order: `events.json`.
+    /// With several robots each event names its robot, and the world's contacts and the
+    /// run's own verdict close the list.
+    pub fn events(&self) -> Vec<crate::model::timeline::RunEvent> {
+        use crate::model::timeline::{end_events, EventKind, RunEvent};
+        let fleet = !self.others.is_empty();
+        let mut all = Vec::new();
+        for (name, record) in self.robot_records() {
+            let robot = fleet.then(|| name.to_string());
+            let own = self
+                .summary
+                .robots
+                .iter()
+                .find(|s| fleet && s.robot.as_deref() == Some(name))
+                .unwrap_or(&self.summary);
+            // the firmware's start first, the run's end last
+            let mut end = end_events(own, record.failure.as_ref().map(|f| f.kind));
+            let start = end.remove(0);
+            let events = std::iter::once(start)
+                .chain(record.events.iter().cloned())
+                .chain(end);
+            all.extend(events.map(|e| RunEvent {
+                // to the microsecond: the trace's times without their float noise
+                t: (e.t * 1e6).round() / 1e6,
+                robot: robot.clone(),
+                ..e
+            }));
+        }
+        if let Some(world) = self.summary.world.as_ref().filter(|_| fleet) {
+            for c in &world.contacts {
+                all.push(RunEvent {
+                    t: c.t,
+                    kind: EventKind::Note,
+                    text: format!(
+                        "{} and {} touched at ({:.2}, {:.2})",
+                        c.robots[0], c.robots[1], c.x, c.y
+                    ),
+                    robot: None,
+                });
+            }
+            let s = &self.summary;
+            all.push(RunEvent {
+                t: s.duration_s,
+                kind: EventKind::Verdict,
+                text: format!(
+                    "the run's verdict {}: {}",
+                    crate::model::verdict::verdict_name(s.verdict),
+                    s.cause
+                ),
+                robot: None,
+            });
+        }
+        // stable: a robot's own order stays within an instant
+        all.sort_by(|a, b| a.t.total_cmp(&b.t));
+        all
+    }
+
     /// The run's events, one line each: `t event`.
     pub fn event_log(&self) -> Vec<String> {
         self.record

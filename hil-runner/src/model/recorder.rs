@@ -12,6 +12,7 @@ use track::Point;
 
 use crate::model::feeder::RouteFeeder;
 use crate::model::setup::Setup;
+use crate::model::timeline::{LostWhy, RunEvent, SampleState, Timeline};
 use crate::model::trace::{MocapRecord, StepObserver, TraceStep, UntrackedSent};
 use crate::model::verdict::{Divergence, Judge, VerdictReport};
 use crate::model::warnings::FeedLead;
@@ -34,9 +35,10 @@ pub struct GoalSample {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimateSample {
     pub t: f64,
-    /// The estimated position.
+    /// The estimated pose.
     pub x: f64,
     pub y: f64,
+    pub theta: f64,
     pub position_error_m: f64,
     pub heading_error_rad: f64,
     /// How long before `t` the truth was nearest the estimate (s).
@@ -83,6 +85,8 @@ pub struct Recorded {
     pub divergences: Vec<Divergence>,
     /// How far the feed ran ahead of the robot ([`Judge::feed_lead`]).
     pub feed_lead: FeedLead,
+    /// Every event in words, in time order ([`Timeline`]).
+    pub events: Vec<RunEvent>,
 }
 
 /// Records a run step by step.
@@ -102,6 +106,7 @@ pub struct Recorder {
     /// The true poses of the last [`ESTIMATE_LAG_WINDOW_S`], oldest first.
     recent: std::collections::VecDeque<(f64, TruePose)>,
     observer: Option<StepObserver>,
+    timeline: Timeline,
 }
 
 impl Recorder {
@@ -122,6 +127,7 @@ impl Recorder {
             last_t: 0.0,
             recent: std::collections::VecDeque::new(),
             observer: setup.observer.clone(),
+            timeline: Timeline::new(None, crate::model::setup::dead_cells(setup)),
         }
     }
 
@@ -170,11 +176,13 @@ impl Recorder {
             self.recent.pop_front();
         }
         self.recent.push_back((ts, pose));
+        self.timeline.observe(&step);
         for record in &step.mocap {
-            self.mocap(ts, record, pose);
+            self.mocap(ts, record, pose, &step.hidden);
         }
         if let Some(tel) = step.telemetry {
             self.telemetry(ts, (tel.x, tel.y, tel.theta_k), pose);
+            self.timeline.divergences(self.judge.divergences());
         }
         let sampled = match self.next_sample {
             Some(at) => at <= t,
@@ -189,6 +197,15 @@ impl Recorder {
                     .judge
                     .sample(ts, (pose.x, pose.y), error, feeder.sent());
             }
+            self.timeline.sample(SampleState {
+                t: ts,
+                x: pose.x,
+                y: pose.y,
+                cross_track_m: error,
+                out_of_lane: self.metrics.out_of_lane(),
+                off_route: self.judge.off_route(),
+                completed: self.metrics.completed(),
+            });
         }
         if let Some(observer) = &self.observer {
             observer.see(&step);
@@ -210,18 +227,32 @@ impl Recorder {
         if let Some(observer) = &self.observer {
             observer.see(&step);
         }
+        self.timeline.observe(&step);
         self.trace.push(step);
     }
 
-    fn mocap(&mut self, t: f64, record: &MocapRecord, pose: TruePose) {
+    fn mocap(
+        &mut self,
+        t: f64,
+        record: &MocapRecord,
+        pose: TruePose,
+        hidden: &[crate::model::trace::HiddenSight],
+    ) {
+        let mut why = LostWhy::NoReply;
         let tracked = match record {
             MocapRecord::Reply { bodies, .. } => {
                 let Some(body) = bodies.iter().find(|b| b.id == self.agent) else {
                     return;
                 };
                 match body.untracked_sent {
-                    Some(UntrackedSent::Zeros) => self.tracking.untracked_zeros += 1,
-                    Some(UntrackedSent::Frozen) => self.tracking.untracked_frozen += 1,
+                    Some(UntrackedSent::Zeros) => {
+                        self.tracking.untracked_zeros += 1;
+                        why = LostWhy::Zeros;
+                    }
+                    Some(UntrackedSent::Frozen) => {
+                        self.tracking.untracked_frozen += 1;
+                        why = LostWhy::Frozen;
+                    }
                     None => {}
                 }
                 body.tracked
@@ -238,12 +269,20 @@ impl Recorder {
                 self.untracked_since = Some(t);
                 self.tracking.first_untracked_s.get_or_insert(t);
                 self.change(t, pose, false);
+                if !hidden.is_empty() {
+                    let mut by: Vec<String> = hidden.iter().map(|h| h.by.clone()).collect();
+                    by.dedup();
+                    why = LostWhy::Occluded(by);
+                }
+                self.timeline
+                    .tracking(t, (pose.x, pose.y), false, Some(why));
             }
             (true, Some(since)) => {
                 self.tracking.longest_untracked_s =
                     self.tracking.longest_untracked_s.max(t - since);
                 self.untracked_since = None;
                 self.change(t, pose, true);
+                self.timeline.tracking(t, (pose.x, pose.y), true, None);
             }
             _ => {}
         }
@@ -272,6 +311,7 @@ impl Recorder {
             t,
             x: estimate.0,
             y: estimate.1,
+            theta: estimate.2,
             position_error_m: off(&pose),
             heading_error_rad: wrap_angle(estimate.2 - pose.theta).abs(),
             lag_s: t - at,
@@ -299,6 +339,7 @@ impl Recorder {
             tracking_changes: self.changes,
             divergences: self.judge.divergences().to_vec(),
             feed_lead: self.judge.feed_lead(),
+            events: self.timeline.finish(),
         }
     }
 }

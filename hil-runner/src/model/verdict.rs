@@ -236,18 +236,9 @@ pub struct Judge {
 
 impl Judge {
     pub fn new(rules: VerdictRules, route: &[(f64, f64)]) -> Judge {
-        let mut arc = Vec::with_capacity(route.len());
-        let mut s = 0.0;
-        for (i, p) in route.iter().enumerate() {
-            if i > 0 {
-                let q = route[i - 1];
-                s += (p.0 - q.0).hypot(p.1 - q.1);
-            }
-            arc.push(s);
-        }
         Judge {
             rules,
-            arc,
+            arc: arc_lengths(route),
             points: route.to_vec(),
             progress_m: 0.0,
             progress_at: 0.0,
@@ -317,6 +308,11 @@ impl Judge {
             }
             None => {}
         }
+    }
+
+    /// The robot is off the route by more than the lost rule's distance.
+    pub fn off_route(&self) -> bool {
+        self.off_since.is_some()
     }
 
     /// The estimate's position has once been within [`CONVERGED_M`] of the truth.
@@ -431,30 +427,50 @@ impl Judge {
         }
     }
 
-    /// Arc length of the robot's projection on the route, searched near its last progress so a
-    /// route that comes back close to itself does not make it jump.
+    /// Arc length of the robot's projection on the route ([`progress_along`]).
     fn progress(&self, x: f64, y: f64) -> f64 {
-        let mut best = (f64::INFINITY, self.progress_m);
-        for i in 1..self.points.len() {
-            let (s0, s1) = (self.arc[i - 1], self.arc[i]);
-            if s1 < self.progress_m - 0.5 || s0 > self.progress_m + 1.5 {
-                continue;
-            }
-            let (a, b) = (self.points[i - 1], self.points[i]);
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let len2 = dx * dx + dy * dy;
-            let u = if len2 > 0.0 {
-                (((x - a.0) * dx + (y - a.1) * dy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = (a.0 + u * dx - x).hypot(a.1 + u * dy - y);
-            if d < best.0 {
-                best = (d, s0 + u * (s1 - s0));
-            }
-        }
-        best.1
+        progress_along(&self.points, &self.arc, self.progress_m, x, y)
     }
+}
+
+/// The cumulative arc length at each point of `route`.
+pub fn arc_lengths(route: &[(f64, f64)]) -> Vec<f64> {
+    let mut arc = Vec::with_capacity(route.len());
+    let mut s = 0.0;
+    for (i, p) in route.iter().enumerate() {
+        if i > 0 {
+            let q = route[i - 1];
+            s += (p.0 - q.0).hypot(p.1 - q.1);
+        }
+        arc.push(s);
+    }
+    arc
+}
+
+/// Arc length of `(x, y)`'s projection on the route (`points`, their arc lengths `arc`),
+/// searched near the progress `last` so a route that comes back close to itself does not make
+/// it jump.
+pub fn progress_along(points: &[(f64, f64)], arc: &[f64], last: f64, x: f64, y: f64) -> f64 {
+    let mut best = (f64::INFINITY, last);
+    for i in 1..points.len() {
+        let (s0, s1) = (arc[i - 1], arc[i]);
+        if s1 < last - 0.5 || s0 > last + 1.5 {
+            continue;
+        }
+        let (a, b) = (points[i - 1], points[i]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len2 = dx * dx + dy * dy;
+        let u = if len2 > 0.0 {
+            (((x - a.0) * dx + (y - a.1) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = (a.0 + u * dx - x).hypot(a.1 + u * dy - y);
+        if d < best.0 {
+            best = (d, s0 + u * (s1 - s0));
+        }
+    }
+    best.1
 }
 
 /// Where on the platform a dead zone is: the mocap's dead bands lie along the top and bottom edges.

@@ -184,6 +184,11 @@ impl Metrics {
         self.completed_at.is_some()
     }
 
+    /// The last sample was outside its lane.
+    pub fn out_of_lane(&self) -> bool {
+        self.out_of_lane
+    }
+
     pub fn lane_departures(&self) -> u64 {
         self.lane_departures
     }

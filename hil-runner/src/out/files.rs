@@ -1,5 +1,6 @@
-//! A finished run's files in its output directory: trace.jsonl, summary.json, firmware.log,
-//! route.svg, errors.svg and report.html; and the checks made before any run that its output
+//! A finished run's files in its output directory: trace.jsonl, summary.json, events.json
+//! (every event in words, [`crate::model::timeline`]), firmware.log, route.svg, errors.svg and
+//! report.html; and the checks made before any run that its output
 //! directory and its other output files can take them.
 
 use std::path::Path;
@@ -12,7 +13,7 @@ use crate::model::verdict::verdict_name;
 use crate::out::plots;
 
 impl RunOutput {
-    /// Writes trace.jsonl, summary.json, route.svg, errors.svg and report.html into `dir`
+    /// Writes trace.jsonl, summary.json, events.json, route.svg, errors.svg and report.html into `dir`
     /// (and firmware.log when the firmware has a console).
     pub fn write(&self, dir: &Path) -> Result<(), RunError> {
         let io = |path: &Path| {
@@ -31,15 +32,43 @@ impl RunOutput {
         trace::write_jsonl(&mut w, steps.iter().copied()).map_err(io(&p))?;
         let p = dir.join("summary.json");
         std::fs::write(&p, self.summary.to_json() + "\n").map_err(io(&p))?;
+        let events = self.events();
+        let p = dir.join("events.json");
+        std::fs::write(&p, crate::model::timeline::to_json(&events)).map_err(io(&p))?;
+        // the reference firmware prints nothing: its log is its own events
+        let console = |name: &str, record: &crate::model::record::Record| -> Option<String> {
+            let fleet = !self.others.is_empty();
+            let firmware = self
+                .summary
+                .robots
+                .iter()
+                .find(|s| fleet && s.robot.as_deref() == Some(name))
+                .map_or(self.summary.firmware.as_str(), |s| s.firmware.as_str());
+            record
+                .console
+                .clone()
+                .filter(|c| !c.is_empty())
+                .or_else(|| {
+                    (firmware == "reference").then(|| {
+                        let own: Vec<_> = events
+                            .iter()
+                            .filter(|e| !fleet || e.robot.as_deref() == Some(name))
+                            .cloned()
+                            .collect();
+                        crate::model::timeline::firmware_log(&own)
+                    })
+                })
+        };
+        let decided_console = console(self.summary.robot.as_deref().unwrap_or(""), &self.record);
         if self.others.is_empty() {
-            if let Some(console) = &self.record.console {
+            if let Some(console) = &decided_console {
                 let p = dir.join("firmware.log");
                 std::fs::write(&p, console).map_err(io(&p))?;
             }
         } else {
             // one firmware.log per robot: robots/<name>/firmware.log
             for (name, record) in self.robot_records() {
-                let Some(console) = &record.console else {
+                let Some(console) = console(name, record) else {
                     continue;
                 };
                 let d = dir.join("robots").join(name);
@@ -60,10 +89,23 @@ impl RunOutput {
             s.cross_track_error_m.max,
             s.cross_track_error_m.mean
         );
+        // the plots' robot: the one that decided the verdict
+        let decided = self.summary.robot.as_deref();
+        let own_events: Vec<crate::model::timeline::RunEvent> = events
+            .iter()
+            .filter(|e| e.robot.is_none() || e.robot.as_deref() == decided)
+            .cloned()
+            .collect();
         let path = self.record.metrics.path();
         let p = dir.join("route.svg");
         let dead = dead_cells(&self.setup);
-        let svg = plots::route_svg(&plots::RoutePlot {
+        let poses: Vec<(f64, f64, f64)> = self
+            .record
+            .trace
+            .iter()
+            .map(|s| (s.pose[0], s.pose[1], s.pose[2]))
+            .collect();
+        let (svg, frame) = plots::route_svg(&plots::RoutePlot {
             track: &self.setup.track,
             title: format!("{title}\n{}", s.cause),
             planned: &self.setup.route.points,
@@ -88,44 +130,62 @@ impl RunOutput {
                 .flat_map(|w| &w.contacts)
                 .map(|c| track::Point { x: c.x, y: c.y })
                 .collect(),
+            poses: &poses,
         });
         std::fs::write(&p, &svg).map_err(io(&p))?;
         let route_svg = svg;
         #[cfg(feature = "plots")]
-        let errors_svg = {
+        let errors = {
             let p = dir.join("errors.svg");
-            let a = &self.summary.assertions;
-            let limits = a
+            let limit = |name: &str| {
+                s.assertions
+                    .iter()
+                    .find(|a| a.name == name)
+                    .map(|a| a.limit)
+            };
+            let decided_summary = s
+                .robots
                 .iter()
-                .filter(|a| a.name == "max_cross_track_m" || a.name == "mean_cross_track_m")
-                .map(|a| (a.name.clone(), a.limit))
-                .collect();
-            let svg = plots::errors_svg(&plots::ErrorsPlot {
-                title,
+                .find(|r| r.robot.as_deref() == decided)
+                .unwrap_or(s);
+            let plot = plots::errors_svg(&plots::ErrorsPlot {
+                title: format!(
+                    "{} · {} — {}",
+                    s.scenario,
+                    decided.map_or(s.firmware.clone(), |r| format!("robot {r}")),
+                    verdict_name(s.verdict)
+                ),
                 path,
-                goals: &self.record.goals,
+                route: &self.setup.route.points,
                 estimate: &self.record.estimate,
-                limits,
+                max_limit: limit("max_cross_track_m"),
+                mean_limit: limit("mean_cross_track_m"),
+                mean: decided_summary.cross_track_error_m.mean,
+                events: &own_events,
+                end_s: self.record.duration.as_secs_f64(),
             })
             .map_err(|e| RunError::Output {
                 path: p.clone(),
                 source: std::io::Error::other(e),
             })?;
-            std::fs::write(&p, &svg).map_err(io(&p))?;
-            svg
+            std::fs::write(&p, &plot.svg).map_err(io(&p))?;
+            plot
         };
         #[cfg(not(feature = "plots"))]
-        let errors_svg = {
-            let _ = (title, path);
-            String::new()
+        let errors = plots::ErrorsSvg {
+            svg: String::new(),
+            panels: Vec::new(),
         };
         let p = dir.join("report.html");
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
-            trace: &steps,
-            console: self.record.console.as_deref(),
+            events: &events,
+            console: decided_console.as_deref(),
             route_svg: &route_svg,
-            errors_svg: &errors_svg,
+            route_frame: frame,
+            path,
+            errors_svg: &errors.svg,
+            errors_panels: &errors.panels,
         });
         std::fs::write(&p, html).map_err(io(&p))?;
         Ok(())
@@ -133,21 +193,6 @@ impl RunOutput {
 }
 
 impl RunOutput {
-    /// Every robot's name and record, in the scenario's order.
-    pub fn robot_records(&self) -> Vec<(&str, &crate::model::record::Record)> {
-        let decided = self.summary.robot.as_deref().unwrap_or("");
-        let mut all: Vec<(&str, &crate::model::record::Record)> = vec![(decided, &self.record)];
-        all.extend(self.others.iter().map(|o| (o.name.as_str(), &o.record)));
-        let order = |name: &str| {
-            self.summary
-                .robots
-                .iter()
-                .position(|s| s.robot.as_deref() == Some(name))
-        };
-        all.sort_by_key(|(name, _)| order(name));
-        all
-    }
-
     /// Every robot's steps in one trace, in time order (robots in the scenario's order
     /// within an instant).
     fn fleet_trace(&self) -> Vec<&trace::TraceStep> {
@@ -166,6 +211,7 @@ impl RunOutput {
 pub const RUN_FILES: &[&str] = &[
     "trace.jsonl",
     "summary.json",
+    "events.json",
     "firmware.log",
     "route.svg",
     "errors.svg",

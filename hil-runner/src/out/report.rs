@@ -87,12 +87,23 @@ pub fn assertion_line(a: &AssertionResult) -> String {
     line
 }
 
-/// `  verdict: lost at t = 4.0 s — off the route by more than 0.50 m from …`.
+/// `  verdict: lost — off the route by more than 0.50 m from t = 4.0 s …` (the time said once:
+/// ` at t = 4.0 s` before the dash when the cause does not say it).
 pub fn verdict_line(summary: &Summary) -> String {
     format!(
-        "  verdict: {} at t = {:.1} s — {}",
+        "  verdict: {}{} — {}",
         crate::model::verdict::verdict_name(summary.verdict),
-        summary.verdict_at_s,
+        verdict_at(summary),
         summary.cause
     )
+}
+
+/// ` at t = 4.0 s`, the verdict's time, unless its cause already says it.
+pub fn verdict_at(summary: &Summary) -> String {
+    let at = format!("t = {:.1} s", summary.verdict_at_s);
+    if summary.cause.contains(&at) {
+        String::new()
+    } else {
+        format!(" at {at}")
+    }
 }

@@ -22,6 +22,7 @@ fn sample(estimate: (f64, f64, f64), truth: (f64, f64, f64)) -> EstimateSample {
         t: 0.0,
         x: estimate.0,
         y: estimate.1,
+        theta: estimate.2,
         position_error_m: position,
         heading_error_rad: heading,
         lag_s: 0.0,
