@@ -47,13 +47,18 @@ fn the_faulted_run_lists_its_stall_and_faults_in_words_at_their_times() {
     let dir = scratch("report-faulted");
     let (summary, events) = run("fixtures/scenarios/faulted-route1.toml", &[], &dir);
     let stall = of_kind(&events, "mocap_stall_started");
-    assert_eq!(stall.len(), 1, "one stall, from 3.0 to 4.0 s: {stall:?}");
+    // the stall window is 3.0–4.0 s; the firmware, reconnecting after the reset at 2.7 s,
+    // asks first at 3.3 s, and its first request answered after the window is at 4.4 s
+    assert_eq!(stall.len(), 1, "one stall: {stall:?}");
     let t = stall[0]["t"].as_f64().unwrap();
-    assert!((3.0..3.1).contains(&t), "the stall starts at 3.0 s: {t}");
+    assert!(
+        (3.0..4.0).contains(&t),
+        "the stall starts in its window: {t}"
+    );
     let ended = of_kind(&events, "mocap_stall_ended")[0]["t"]
         .as_f64()
         .unwrap();
-    assert!((4.0..4.2).contains(&ended), "and ends at 4.0 s: {ended}");
+    assert!((4.0..4.6).contains(&ended), "and ends after it: {ended}");
     let faults = of_kind(&events, "fault_injected");
     assert!(!faults.is_empty(), "faults listed");
     for f in &faults {
@@ -68,14 +73,15 @@ fn the_faulted_run_lists_its_stall_and_faults_in_words_at_their_times() {
     agrees_with_the_summary(&summary, &events);
     // the reference firmware's log is its own events
     let log = std::fs::read_to_string(dir.join("firmware.log")).unwrap();
+    let first = log.lines().next().unwrap_or_default();
     assert!(
-        log.lines()
-            .next()
-            .unwrap_or_default()
-            .contains("the firmware reference started"),
+        first.ends_with(
+            "firmware: reference firmware started (in the rig's process: its own events follow)"
+        ),
         "{log}"
     );
-    assert!(log.contains("connected to the mocap"), "{log}");
+    assert!(log.contains("firmware: connected to the Robotat"), "{log}");
+    assert!(log.contains("firmware: pose reply timed out"), "{log}");
 }
 
 /// The timeline says what the summary and the verdict say: as many lane departures and
@@ -272,7 +278,8 @@ fn the_report_marks_a_clicked_event_and_reads_at_every_size() {
 #[test]
 fn a_lane_departure_is_listed_and_agrees_with_the_summary() {
     let dir = scratch("report-departures");
-    let (summary, events) = run("fixtures/scenarios/route1.toml", &["speed=1.4"], &dir);
+    // the estimate faces backwards: the robot leaves its lane, then the route (lost)
+    let (summary, events) = run("fixtures/demos/wrong-marker-offset.toml", &[], &dir);
     let departures = summary["lane_departures"].as_u64().unwrap();
     assert!(departures > 0, "this run leaves its lane: {summary}");
     let first = of_kind(&events, "lane_departure_entered")[0];
@@ -284,6 +291,23 @@ fn a_lane_departure_is_listed_and_agrees_with_the_summary() {
         "{first}"
     );
     agrees_with_the_summary(&summary, &events);
+    assert_eq!(summary["verdict"], "lost");
+    let off = of_kind(&events, "off_route_entered")[0]["t"]
+        .as_f64()
+        .unwrap();
+    let at = summary["verdict_at_s"].as_f64().unwrap();
+    assert!(
+        (off - at).abs() < 1e-6,
+        "off the route when the verdict says: {off} against {at}"
+    );
+    let diverged = of_kind(&events, "divergence_started")[0]["t"]
+        .as_f64()
+        .unwrap();
+    let start = summary["divergences"][0]["start_s"].as_f64().unwrap();
+    assert!(
+        (diverged - start).abs() < 1e-6,
+        "{diverged} against {start}"
+    );
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(html.contains("data-kind=\"lane_departure_entered\""));
 }

@@ -463,20 +463,28 @@ impl<'a> Robot<'a> {
     }
 }
 
-/// The reference firmware's own events as console lines, timed by their step.
+/// The reference firmware's own events as console lines, timed by their step: its start, its
+/// connections to the Robotat and what it counted.
 fn firmware_lines(trace: &[TraceStep]) -> Vec<crate::model::console::ConsoleLine> {
-    trace
-        .iter()
-        .flat_map(|s| {
-            s.events
-                .iter()
-                .filter(|e| e.starts_with("firmware: "))
-                .map(move |e| crate::model::console::ConsoleLine {
-                    t: s.t,
-                    text: e.clone(),
-                })
+    let start = crate::model::console::ConsoleLine {
+        t: 0.0,
+        text: "firmware: reference firmware started (in the rig's process: its own events follow)"
+            .into(),
+    };
+    let own = trace.iter().flat_map(|s| {
+        s.events.iter().filter_map(move |e| {
+            let text = match e.as_str() {
+                "robotat: firmware connected" => "firmware: connected to the Robotat".into(),
+                "robotat: firmware disconnected" => {
+                    "firmware: disconnected from the Robotat".into()
+                }
+                e if e.starts_with("firmware: ") => e.to_string(),
+                _ => return None,
+            };
+            Some(crate::model::console::ConsoleLine { t: s.t, text })
         })
-        .collect()
+    });
+    std::iter::once(start).chain(own).collect()
 }
 
 /// The reference firmware's console lines as its log, one line each with its run time.

@@ -496,29 +496,6 @@ pub fn spans(events: &[RunEvent], start: EventKind, end: EventKind, until: f64) 
     out
 }
 
-/// The reference firmware's log (it runs in the rig's process and prints nothing): its own
-/// events — started, connected, what it counted, ended — one line each, `[   1.234 s] text`.
-pub fn firmware_log(events: &[RunEvent]) -> String {
-    use EventKind::*;
-    let mut log = String::new();
-    for e in events.iter().filter(|e| {
-        matches!(
-            e.kind,
-            FirmwareStarted
-                | FirmwareConnected
-                | FirmwareDisconnected
-                | FirmwareReport
-                | FirmwareCrashed
-                | FirmwareExited
-                | FirmwareHung
-                | RunEnded
-        )
-    }) {
-        log.push_str(&format!("[{:8.3} s] {}\n", e.t, e.text));
-    }
-    log
-}
-
 /// Every event as `events.json` holds them: a JSON array, one event a line.
 pub fn to_json(events: &[RunEvent]) -> String {
     let mut s = String::from("[\n");

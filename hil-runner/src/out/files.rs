@@ -35,40 +35,15 @@ impl RunOutput {
         let events = self.events();
         let p = dir.join("events.json");
         std::fs::write(&p, crate::model::timeline::to_json(&events)).map_err(io(&p))?;
-        // the reference firmware prints nothing: its log is its own events
-        let console = |name: &str, record: &crate::model::record::Record| -> Option<String> {
-            let fleet = !self.others.is_empty();
-            let firmware = self
-                .summary
-                .robots
-                .iter()
-                .find(|s| fleet && s.robot.as_deref() == Some(name))
-                .map_or(self.summary.firmware.as_str(), |s| s.firmware.as_str());
-            record
-                .console
-                .clone()
-                .filter(|c| !c.is_empty())
-                .or_else(|| {
-                    (firmware == "reference").then(|| {
-                        let own: Vec<_> = events
-                            .iter()
-                            .filter(|e| !fleet || e.robot.as_deref() == Some(name))
-                            .cloned()
-                            .collect();
-                        crate::model::timeline::firmware_log(&own)
-                    })
-                })
-        };
-        let decided_console = console(self.summary.robot.as_deref().unwrap_or(""), &self.record);
         if self.others.is_empty() {
-            if let Some(console) = &decided_console {
+            if let Some(console) = &self.record.console {
                 let p = dir.join("firmware.log");
                 std::fs::write(&p, console).map_err(io(&p))?;
             }
         } else {
             // one firmware.log per robot: robots/<name>/firmware.log
             for (name, record) in self.robot_records() {
-                let Some(console) = console(name, record) else {
+                let Some(console) = &record.console else {
                     continue;
                 };
                 let d = dir.join("robots").join(name);
@@ -180,7 +155,7 @@ impl RunOutput {
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
             events: &events,
-            console: decided_console.as_deref(),
+            console: self.record.console.as_deref(),
             route_svg: &route_svg,
             route_frame: frame,
             path,

@@ -397,13 +397,17 @@ pub struct ErrorsSvg {
 
 /// Width of `errors.svg` and of its legend column, pixels.
 #[cfg(feature = "plots")]
-const ERRORS_WIDTH: u32 = 960;
+const ERRORS_WIDTH: u32 = 1000;
 #[cfg(feature = "plots")]
-const LEGEND_WIDTH: u32 = 250;
-/// Tick labels and legend text, pixels (report.html never shows the plot below 80 % of its
-/// width: never under 12 px).
+const LEGEND_WIDTH: u32 = 280;
+/// Tick labels and legend text as asked of plotters, which writes them at 1/1.24 of it:
+/// 18 is 14.5 px in the SVG ([`ERRORS_SMALLEST_TEXT_PX`]).
 #[cfg(feature = "plots")]
-const TICK_PX: u32 = 15;
+const TICK_PX: u32 = 18;
+/// The smallest text of `errors.svg`, pixels: report.html never shows it smaller than 12.
+pub const ERRORS_SMALLEST_TEXT_PX: f64 = 14.5;
+/// The smallest text of `route.svg` (its legend and axes), pixels.
+pub const ROUTE_SMALLEST_TEXT_PX: f64 = 13.0;
 
 /// One line of a panel: its legend, colour, style and points.
 #[cfg(feature = "plots")]
@@ -606,7 +610,7 @@ pub fn errors_svg(plot: &ErrorsPlot) -> Result<ErrorsSvg, String> {
         let root = SVGBackend::with_string(&mut svg, (ERRORS_WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let root = root
-            .titled(&plot.title, ("sans-serif", 17))
+            .titled(&plot.title, ("sans-serif", 21))
             .map_err(|e| e.to_string())?;
         let areas = root.split_evenly((panels.len(), 1));
         for (area, panel) in areas.iter().zip(panels) {

@@ -41,6 +41,26 @@ pub struct RunReport<'a> {
     pub errors_panels: &'a [PanelFrame],
 }
 
+/// Text in the page is never under this, CSS pixels.
+const SMALLEST_TEXT_PX: f64 = 12.5;
+
+/// An SVG drawing in the page: inline, never shown narrower than keeps its smallest text
+/// (`smallest_px` at its own size) at [`SMALLEST_TEXT_PX`]; its box scrolls sideways instead.
+fn plot_svg(svg: &str, smallest_px: f64) -> String {
+    let svg = inline_svg(svg);
+    let width = svg
+        .split_once("width=\"")
+        .and_then(|(_, rest)| rest.split('"').next())
+        .and_then(|w| w.parse::<f64>().ok());
+    match (width, svg.strip_prefix("<svg ")) {
+        (Some(w), Some(rest)) => format!(
+            "<svg style=\"min-width:{:.0}px\" {rest}",
+            (w * SMALLEST_TEXT_PX / smallest_px).ceil()
+        ),
+        _ => svg.to_string(),
+    }
+}
+
 /// An SVG document as an inline element: without its XML declaration.
 pub fn inline_svg(svg: &str) -> &str {
     let s = svg.trim_start();
@@ -209,9 +229,9 @@ pub fn report_html(r: &RunReport) -> String {
         f.y0,
         f.scale,
         marked_path(r.path),
-        inline_svg(r.route_svg),
+        plot_svg(r.route_svg, crate::out::plots::ROUTE_SMALLEST_TEXT_PX),
         escape_xml(&serde_json::to_string(r.errors_panels).unwrap_or_default()),
-        inline_svg(r.errors_svg)
+        plot_svg(r.errors_svg, crate::out::plots::ERRORS_SMALLEST_TEXT_PX)
     );
     let tail = log_tail(s, r.console);
     h.push_str("<section><h2>Firmware log (tail)</h2>");
@@ -342,8 +362,7 @@ h1{margin:0;font-size:1.6em;overflow-wrap:anywhere}h2{border-bottom:1px solid #c
 .verdict .name{font-weight:bold;text-transform:uppercase}\
 section{overflow-x:auto}table{border-collapse:collapse}td,th{border:1px solid #ddd;padding:.25em .6em;text-align:left}\
 tr.bad td{background:#fbe0de}tr.ok td:last-child{color:#00734f}\
-.plot{overflow-x:auto;-webkit-overflow-scrolling:touch}.plot svg{display:block;width:100%;height:auto;min-width:820px}\
-.plot.map svg{min-width:940px}\
+.plot{overflow-x:auto;-webkit-overflow-scrolling:touch}.plot svg{display:block;width:100%;height:auto}\
 .events{max-height:26em;overflow:auto;font-size:.95em;background:#f7f7f7;padding:.5em .5em .5em 2.8em;margin:.4em 0}\
 .events li{padding:.15em 0}.events li.marked{background:#fff3c4}.events a{text-decoration:none}\
 .events .t{font-family:monospace;color:#0b5394;white-space:nowrap}.events .robot{font-weight:bold}\
