@@ -75,14 +75,17 @@ fn a_wrong_marker_offset_ends_lost_naming_the_heading() {
     );
     let errors = svg_texts(&dir.join("errors.svg"));
     for label in [
-        "distance to the route",
-        "position (m)",
-        "heading (rad)",
-        "true x",
-        "fed goal x",
+        "cross-track error (m)",
+        "run time (s)",
+        "distance along the route (m)",
+        "estimate position error (m)",
+        "estimate heading error (°)",
+        "run's mean",
     ] {
         assert!(has(&errors, label), "errors.svg lacks {label:?}");
     }
+    // the path against a goal fed seconds ahead told the wrong story: the map shows the path
+    assert!(!has(&errors, "fed goal"), "errors.svg: {errors:?}");
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     assert!(text.contains("\"verdict\": \"lost\""), "{text}");
 }
