@@ -636,7 +636,8 @@ pub fn errors_svg(plot: &ErrorsPlot) -> Result<ErrorsSvg, String> {
                 .y_desc(panel.y_label)
                 .label_style(("sans-serif", TICK_PX))
                 .axis_desc_style(("sans-serif", TICK_PX + 1))
-                .light_line_style(RGBColor(235, 235, 235))
+                .max_light_lines(0)
+                .bold_line_style(RGBColor(225, 225, 225))
                 .draw()
                 .map_err(|e| e.to_string())?;
             let mut legend_rows: Vec<(String, RGBColor, Option<LineStyle>)> = panel
