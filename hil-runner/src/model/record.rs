@@ -236,8 +236,6 @@ impl RunOutput {
                 .chain(record.events.iter().cloned())
                 .chain(end);
             all.extend(events.map(|e| RunEvent {
-                // to the microsecond: the trace's times without their float noise
-                t: (e.t * 1e6).round() / 1e6,
                 robot: robot.clone(),
                 ..e
             }));
@@ -266,7 +264,11 @@ impl RunOutput {
                 robot: None,
             });
         }
-        // stable: a robot's own order stays within an instant
+        for e in &mut all {
+            // to the microsecond: the trace's times without their float noise
+            e.t = (e.t * 1e6).round() / 1e6;
+        }
+        // stable: a robot's own order stays within an instant, the run's verdict last
         all.sort_by(|a, b| a.t.total_cmp(&b.t));
         all
     }

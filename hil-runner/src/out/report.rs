@@ -107,3 +107,26 @@ pub fn verdict_at(summary: &Summary) -> String {
         format!(" at {at}")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_verdicts_time_is_said_once() {
+        let mut s: Summary =
+            serde_json::from_str(include_str!("../../tests/data/summary.json")).unwrap();
+        s.verdict = crate::model::verdict::Verdict::Lost;
+        s.verdict_at_s = 4.0;
+        s.cause = "off the route by more than 0.50 m from t = 4.0 s and not back within 5 s".into();
+        assert_eq!(
+            verdict_line(&s),
+            "  verdict: lost — off the route by more than 0.50 m from t = 4.0 s and not back within 5 s"
+        );
+        s.cause = "assertion completed failed".into();
+        assert_eq!(
+            verdict_line(&s),
+            "  verdict: lost at t = 4.0 s — assertion completed failed"
+        );
+    }
+}

@@ -410,4 +410,14 @@ mod tests {
         );
         assert_eq!(inline_svg("<svg/>"), "<svg/>");
     }
+
+    #[test]
+    fn a_plot_is_never_narrower_than_keeps_its_smallest_text_at_12_5_px() {
+        let svg = "<?xml version=\"1.0\"?>\n<svg width=\"1000\" height=\"50\"></svg>";
+        assert_eq!(
+            plot_svg(svg, 25.0),
+            "<svg style=\"min-width:500px\" width=\"1000\" height=\"50\"></svg>"
+        );
+        assert_eq!(plot_svg("<svg/>", 13.0), "<svg/>", "no width: as it is");
+    }
 }
