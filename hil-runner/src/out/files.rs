@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::error::RunError;
 use crate::model::record::RunOutput;
+use crate::model::timeline::RunEvent;
 use crate::model::setup::dead_cells;
 use crate::model::trace;
 use crate::model::verdict::verdict_name;
@@ -14,13 +15,33 @@ use crate::out::plots;
 
 impl RunOutput {
     /// Writes trace.jsonl, summary.json, events.json, route.svg, errors.svg and report.html into `dir`
-    /// (and firmware.log when the firmware has a console).
+    /// (and firmware.log when the firmware has a console): the data on a thread of its own
+    /// while the figures are drawn.
     pub fn write(&self, dir: &Path) -> Result<(), RunError> {
+        std::fs::create_dir_all(dir).map_err(|source| RunError::Output {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let events = self.events();
+        std::thread::scope(|scope| {
+            let data = scope.spawn(|| self.write_data(dir, &events));
+            let figures = self.write_figures(dir, &events);
+            let data = data.join().unwrap_or_else(|_| {
+                Err(RunError::Output {
+                    path: dir.join("trace.jsonl"),
+                    source: std::io::Error::other("writing the run's data failed"),
+                })
+            });
+            data.and(figures)
+        })
+    }
+
+    /// trace.jsonl, summary.json, events.json and the firmware logs.
+    fn write_data(&self, dir: &Path, events: &[RunEvent]) -> Result<(), RunError> {
         let io = |path: &Path| {
             let path = path.to_path_buf();
             move |source| RunError::Output { path, source }
         };
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
         // every robot's steps in time order (one robot: its trace as it is)
         let steps: Vec<&trace::TraceStep> = if self.others.is_empty() {
             self.record.trace.iter().collect()
@@ -32,9 +53,8 @@ impl RunOutput {
         trace::write_jsonl(&mut w, steps.iter().copied()).map_err(io(&p))?;
         let p = dir.join("summary.json");
         std::fs::write(&p, self.summary.to_json() + "\n").map_err(io(&p))?;
-        let events = self.events();
         let p = dir.join("events.json");
-        std::fs::write(&p, crate::model::timeline::to_json(&events)).map_err(io(&p))?;
+        std::fs::write(&p, crate::model::timeline::to_json(events)).map_err(io(&p))?;
         if self.others.is_empty() {
             if let Some(console) = &self.record.console {
                 let p = dir.join("firmware.log");
@@ -52,6 +72,15 @@ impl RunOutput {
                 std::fs::write(&p, console).map_err(io(&p))?;
             }
         }
+        Ok(())
+    }
+
+    /// route.svg, errors.svg and report.html.
+    fn write_figures(&self, dir: &Path, events: &[RunEvent]) -> Result<(), RunError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| RunError::Output { path, source }
+        };
         let s = &self.summary;
         let title = format!(
             "{} · {} · seed {} · {} · {} — {} · cross-track max {:.3} m, mean {:.3} m",
@@ -66,7 +95,7 @@ impl RunOutput {
         );
         // the plots' robot: the one that decided the verdict
         let decided = self.summary.robot.as_deref();
-        let own_events: Vec<crate::model::timeline::RunEvent> = events
+        let own_events: Vec<RunEvent> = events
             .iter()
             .filter(|e| e.robot.is_none() || e.robot.as_deref() == decided)
             .cloned()
@@ -154,7 +183,7 @@ impl RunOutput {
         let p = dir.join("report.html");
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
-            events: &events,
+            events,
             console: self.record.console.as_deref(),
             route_svg: &route_svg,
             route_frame: frame,
