@@ -7,8 +7,8 @@ use std::path::Path;
 
 use crate::error::RunError;
 use crate::model::record::RunOutput;
-use crate::model::timeline::RunEvent;
 use crate::model::setup::dead_cells;
+use crate::model::timeline::RunEvent;
 use crate::model::trace;
 use crate::model::verdict::verdict_name;
 use crate::out::plots;
@@ -101,85 +101,54 @@ impl RunOutput {
             .cloned()
             .collect();
         let path = self.record.metrics.path();
-        let p = dir.join("route.svg");
-        let dead = dead_cells(&self.setup);
-        let poses: Vec<(f64, f64, f64)> = self
-            .record
-            .trace
-            .iter()
-            .map(|s| (s.pose[0], s.pose[1], s.pose[2]))
-            .collect();
-        let (svg, frame) = plots::route_svg(&plots::RoutePlot {
-            track: &self.setup.track,
-            title: format!("{title}\n{}", s.cause),
-            planned: &self.setup.route.points,
-            path,
-            estimate: &self.record.estimate,
-            tracking: &self.record.tracking_changes,
-            dead_cells: &dead,
-            robot: self.summary.robot.as_deref(),
-            others: self
-                .others
+        // errors.svg on a thread of its own while route.svg is drawn
+        let (route_svg, frame, errors) = std::thread::scope(|scope| {
+            let errors = scope.spawn(|| self.write_errors(dir, &own_events));
+            let p = dir.join("route.svg");
+            let dead = dead_cells(&self.setup);
+            let poses: Vec<(f64, f64, f64)> = self
+                .record
+                .trace
                 .iter()
-                .map(|o| plots::OtherPath {
-                    name: &o.name,
-                    path: o.record.metrics.path(),
-                    estimate: &o.record.estimate,
-                })
-                .collect(),
-            contacts: self
-                .summary
-                .world
-                .iter()
-                .flat_map(|w| &w.contacts)
-                .map(|c| track::Point { x: c.x, y: c.y })
-                .collect(),
-            poses: &poses,
-        });
-        std::fs::write(&p, &svg).map_err(io(&p))?;
-        let route_svg = svg;
-        #[cfg(feature = "plots")]
-        let errors = {
-            let p = dir.join("errors.svg");
-            let limit = |name: &str| {
-                s.assertions
-                    .iter()
-                    .find(|a| a.name == name)
-                    .map(|a| a.limit)
-            };
-            let decided_summary = s
-                .robots
-                .iter()
-                .find(|r| r.robot.as_deref() == decided)
-                .unwrap_or(s);
-            let plot = plots::errors_svg(&plots::ErrorsPlot {
-                title: format!(
-                    "{} · {} — {}",
-                    s.scenario,
-                    decided.map_or(s.firmware.clone(), |r| format!("robot {r}")),
-                    verdict_name(s.verdict)
-                ),
+                .map(|s| (s.pose[0], s.pose[1], s.pose[2]))
+                .collect();
+            let (svg, frame) = plots::route_svg(&plots::RoutePlot {
+                track: &self.setup.track,
+                title: format!("{title}\n{}", s.cause),
+                planned: &self.setup.route.points,
                 path,
-                route: &self.setup.route.points,
                 estimate: &self.record.estimate,
-                max_limit: limit("max_cross_track_m"),
-                mean_limit: limit("mean_cross_track_m"),
-                mean: decided_summary.cross_track_error_m.mean,
-                events: &own_events,
-                end_s: self.record.duration.as_secs_f64(),
-            })
-            .map_err(|e| RunError::Output {
-                path: p.clone(),
-                source: std::io::Error::other(e),
+                tracking: &self.record.tracking_changes,
+                dead_cells: &dead,
+                robot: self.summary.robot.as_deref(),
+                others: self
+                    .others
+                    .iter()
+                    .map(|o| plots::OtherPath {
+                        name: &o.name,
+                        path: o.record.metrics.path(),
+                        estimate: &o.record.estimate,
+                    })
+                    .collect(),
+                contacts: self
+                    .summary
+                    .world
+                    .iter()
+                    .flat_map(|w| &w.contacts)
+                    .map(|c| track::Point { x: c.x, y: c.y })
+                    .collect(),
+                poses: &poses,
+            });
+            std::fs::write(&p, &svg).map_err(io(&p))?;
+            let route_svg = svg;
+            let errors = errors.join().unwrap_or_else(|_| {
+                Err(RunError::Output {
+                    path: dir.join("errors.svg"),
+                    source: std::io::Error::other("drawing errors.svg failed"),
+                })
             })?;
-            std::fs::write(&p, &plot.svg).map_err(io(&p))?;
-            plot
-        };
-        #[cfg(not(feature = "plots"))]
-        let errors = plots::ErrorsSvg {
-            svg: String::new(),
-            panels: Vec::new(),
-        };
+            Ok::<_, RunError>((route_svg, frame, errors))
+        })?;
         let p = dir.join("report.html");
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
@@ -193,6 +162,65 @@ impl RunOutput {
         });
         std::fs::write(&p, html).map_err(io(&p))?;
         Ok(())
+    }
+
+    /// errors.svg, of the robot that decided the verdict (`own_events` its events).
+    #[cfg(feature = "plots")]
+    fn write_errors(
+        &self,
+        dir: &Path,
+        own_events: &[RunEvent],
+    ) -> Result<plots::ErrorsSvg, RunError> {
+        let s = &self.summary;
+        let decided = s.robot.as_deref();
+        let path = self.record.metrics.path();
+        let p = dir.join("errors.svg");
+        let limit = |name: &str| {
+            s.assertions
+                .iter()
+                .find(|a| a.name == name)
+                .map(|a| a.limit)
+        };
+        let decided_summary = s
+            .robots
+            .iter()
+            .find(|r| r.robot.as_deref() == decided)
+            .unwrap_or(s);
+        let plot = plots::errors_svg(&plots::ErrorsPlot {
+            title: format!(
+                "{} · {} — {}",
+                s.scenario,
+                decided.map_or(s.firmware.clone(), |r| format!("robot {r}")),
+                verdict_name(s.verdict)
+            ),
+            path,
+            route: &self.setup.route.points,
+            estimate: &self.record.estimate,
+            max_limit: limit("max_cross_track_m"),
+            mean_limit: limit("mean_cross_track_m"),
+            mean: decided_summary.cross_track_error_m.mean,
+            events: own_events,
+            end_s: self.record.duration.as_secs_f64(),
+        })
+        .map_err(|e| RunError::Output {
+            path: p.clone(),
+            source: std::io::Error::other(e),
+        })?;
+        std::fs::write(&p, &plot.svg).map_err(|source| RunError::Output { path: p, source })?;
+        Ok(plot)
+    }
+
+    /// Without plotters: no errors.svg.
+    #[cfg(not(feature = "plots"))]
+    fn write_errors(
+        &self,
+        _dir: &Path,
+        _own_events: &[RunEvent],
+    ) -> Result<plots::ErrorsSvg, RunError> {
+        Ok(plots::ErrorsSvg {
+            svg: String::new(),
+            panels: Vec::new(),
+        })
     }
 }
 
