@@ -426,7 +426,7 @@ impl<'a> RobotLoop<'a> {
     }
 }
 
-/// The next waypoint if due, recorded in the step and the goal series.
+/// The next waypoint if due, recorded in the step.
 fn feed(
     feeder: &mut RouteFeeder,
     recorder: &mut Recorder,
@@ -434,6 +434,6 @@ fn feed(
     step: &mut TraceStep,
 ) -> Option<[u8; 8]> {
     let bytes = feeder.poll(now)?;
-    recorder.fed(now, bytes, step);
+    recorder.fed(bytes, step);
     Some(bytes)
 }

@@ -348,7 +348,7 @@ impl<'a> Robot<'a> {
         };
         let fed = self.feeder.poll(t).filter(|_| self.driver.is_some());
         if let Some(bytes) = fed {
-            self.recorder.fed(t, bytes, &mut record);
+            self.recorder.fed(bytes, &mut record);
             match &mut self.driver {
                 Some(Driver::Onboard(_) | Driver::Idf(_)) => plant.waypoint_from_feeder(bytes),
                 Some(Driver::Remote(pc, _)) => pc.waypoint(bytes),

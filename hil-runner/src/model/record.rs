@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use crate::model::failure::FirmwareFailure;
-use crate::model::recorder::{EstimateSample, GoalSample, Recorded, Tracking, TrackingChange};
+use crate::model::recorder::{EstimateSample, Recorded, Tracking, TrackingChange};
 use crate::model::scenario::Scenario;
 use crate::model::setup::{network_name, Setup};
 use crate::model::summary::{self, AssertionResult, MocapCounts, SerialCounts, Summary};
@@ -19,7 +19,6 @@ pub struct Record {
     /// Run time at the end (simulated or elapsed).
     pub duration: Duration,
     pub trace: Vec<TraceStep>,
-    pub goals: Vec<GoalSample>,
     pub waypoints_sent: usize,
     pub mocap: MocapCounts,
     pub serial: SerialCounts,
@@ -63,7 +62,6 @@ impl Record {
         Record {
             duration,
             trace: recorded.trace,
-            goals: recorded.goals,
             waypoints_sent,
             mocap,
             serial,

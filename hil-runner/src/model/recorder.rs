@@ -22,14 +22,6 @@ use crate::model::world::Metrics;
 /// the pose at its last odometry report, up to a control period old.
 pub const ESTIMATE_LAG_WINDOW_S: f64 = 0.25;
 
-/// A goal the firmware was given, and when.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalSample {
-    pub t: f64,
-    pub x: f64,
-    pub y: f64,
-}
-
 /// The firmware's estimate against the truth at one telemetry report: at the same instant,
 /// and at the instant of the last [`ESTIMATE_LAG_WINDOW_S`] it matches best (its age).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,7 +66,6 @@ pub struct Tracking {
 /// What the recorder kept of a run.
 pub struct Recorded {
     pub trace: Vec<TraceStep>,
-    pub goals: Vec<GoalSample>,
     pub metrics: Metrics,
     /// The verdict that ended the run early, if one did.
     pub stopped: Option<VerdictReport>,
@@ -93,7 +84,6 @@ pub struct Recorded {
 pub struct Recorder {
     agent: u32,
     trace: Vec<TraceStep>,
-    goals: Vec<GoalSample>,
     metrics: Metrics,
     next_sample: Option<Duration>,
     judge: Judge,
@@ -115,7 +105,6 @@ impl Recorder {
         Recorder {
             agent: setup.agent,
             trace: Vec::new(),
-            goals: Vec::new(),
             metrics: Metrics::new(setup.route.clone(), setup.completion_radius_m),
             next_sample: None,
             judge: Judge::new(setup.verdict_rules, &route),
@@ -141,18 +130,13 @@ impl Recorder {
         self.metrics.path().last().copied()
     }
 
-    /// A waypoint fed at `t`: recorded in `step` and the goal series (a record the firmware
-    /// would refuse, off any platform, is no goal).
-    pub fn fed(&mut self, t: Duration, bytes: [u8; 8], step: &mut TraceStep) {
+    /// A waypoint fed: recorded in `step` (a record the firmware would refuse, off any
+    /// platform, is no goal).
+    pub fn fed(&mut self, bytes: [u8; 8], step: &mut TraceStep) {
         let Some(p) = robot_wire::decode_waypoint(&bytes) else {
             return;
         };
         step.waypoint = Some([p.x as f32, p.y as f32]);
-        self.goals.push(GoalSample {
-            t: t.as_secs_f64(),
-            x: p.x,
-            y: p.y,
-        });
     }
 
     /// Ends a step at `t` with the true `pose`: records what the links carried, samples the
@@ -331,7 +315,6 @@ impl Recorder {
         }
         Recorded {
             trace: self.trace,
-            goals: self.goals,
             metrics: self.metrics,
             stopped: self.stopped,
             estimate: self.estimate,
