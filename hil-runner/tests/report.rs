@@ -311,3 +311,35 @@ fn a_lane_departure_is_listed_and_agrees_with_the_summary() {
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(html.contains("data-kind=\"lane_departure_entered\""));
 }
+
+#[test]
+fn a_fleets_events_name_their_robots_and_end_with_the_runs_verdict() {
+    let dir = scratch("report-fleet");
+    let (summary, events) = run("fixtures/scenarios/reforma-convoy.toml", &[], &dir);
+    let robots: Vec<&str> = summary["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["robot"].as_str().unwrap())
+        .collect();
+    assert!(robots.len() > 1, "{summary}");
+    for robot in &robots {
+        let own: Vec<&Value> = events.iter().filter(|e| e["robot"] == *robot).collect();
+        assert_eq!(own[0]["kind"], "firmware_started", "{robot}: {own:?}");
+        assert_eq!(
+            own.iter().filter(|e| e["kind"] == "verdict").count(),
+            1,
+            "{robot}'s own verdict"
+        );
+    }
+    let last = events.last().unwrap();
+    assert_eq!(last["kind"], "verdict");
+    assert!(last.get("robot").is_none(), "the run's own: {last}");
+    assert!(
+        last["text"]
+            .as_str()
+            .unwrap()
+            .contains(summary["verdict"].as_str().unwrap()),
+        "{last}"
+    );
+}
