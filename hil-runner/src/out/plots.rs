@@ -1,8 +1,12 @@
-//! The run's figures, drawn to show what happened and why: `errors.svg` (x, y against the fed
-//! goal, the cross-track error with the assertion limits, and the firmware's estimate error
-//! over time) and `route.svg` (the track with the mocap dead zones, the planned route, the true
-//! and the estimated path, start and end, lane departures, the largest error, where tracking was
-//! lost and regained, and a title with the verdict).
+//! The run's figures, drawn to show what happened and why: `errors.svg` (the cross-track error
+//! against run time and against the distance along the route, with the max limit as a line and
+//! the run's mean beside the mean limit; the firmware's estimate errors in metres and degrees on
+//! axes of their own; the run's stalls, tracking losses, dead-zone passages and lane departures
+//! shaded, its faults ticked) and `route.svg` (the track with the mocap dead zones, the planned
+//! route with its direction, the true and the estimated path with heading arrows, start and end,
+//! lane departures, the largest error, where tracking was lost and regained, metre axes, a
+//! scale bar and a title with the verdict). One colour-blind safe palette (Okabe and Ito's),
+//! with line styles as well as hues.
 //!
 //! `errors.svg` is drawn with plotters, behind the default feature `plots`; without it a run
 //! writes `route.svg` only. Every line is drawn with at most [`MAX_DRAWN`] points
