@@ -12,6 +12,7 @@ use track::Point;
 
 use crate::model::feeder::RouteFeeder;
 use crate::model::setup::Setup;
+use crate::model::timeline::{LostWhy, RunEvent, SampleState, Timeline};
 use crate::model::trace::{MocapRecord, StepObserver, TraceStep, UntrackedSent};
 use crate::model::verdict::{Divergence, Judge, VerdictReport};
 use crate::model::warnings::FeedLead;
@@ -21,22 +22,15 @@ use crate::model::world::Metrics;
 /// the pose at its last odometry report, up to a control period old.
 pub const ESTIMATE_LAG_WINDOW_S: f64 = 0.25;
 
-/// A goal the firmware was given, and when.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalSample {
-    pub t: f64,
-    pub x: f64,
-    pub y: f64,
-}
-
 /// The firmware's estimate against the truth at one telemetry report: at the same instant,
 /// and at the instant of the last [`ESTIMATE_LAG_WINDOW_S`] it matches best (its age).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimateSample {
     pub t: f64,
-    /// The estimated position.
+    /// The estimated pose.
     pub x: f64,
     pub y: f64,
+    pub theta: f64,
     pub position_error_m: f64,
     pub heading_error_rad: f64,
     /// How long before `t` the truth was nearest the estimate (s).
@@ -72,7 +66,6 @@ pub struct Tracking {
 /// What the recorder kept of a run.
 pub struct Recorded {
     pub trace: Vec<TraceStep>,
-    pub goals: Vec<GoalSample>,
     pub metrics: Metrics,
     /// The verdict that ended the run early, if one did.
     pub stopped: Option<VerdictReport>,
@@ -83,13 +76,14 @@ pub struct Recorded {
     pub divergences: Vec<Divergence>,
     /// How far the feed ran ahead of the robot ([`Judge::feed_lead`]).
     pub feed_lead: FeedLead,
+    /// Every event in words, in time order ([`Timeline`]).
+    pub events: Vec<RunEvent>,
 }
 
 /// Records a run step by step.
 pub struct Recorder {
     agent: u32,
     trace: Vec<TraceStep>,
-    goals: Vec<GoalSample>,
     metrics: Metrics,
     next_sample: Option<Duration>,
     judge: Judge,
@@ -102,6 +96,7 @@ pub struct Recorder {
     /// The true poses of the last [`ESTIMATE_LAG_WINDOW_S`], oldest first.
     recent: std::collections::VecDeque<(f64, TruePose)>,
     observer: Option<StepObserver>,
+    timeline: Timeline,
 }
 
 impl Recorder {
@@ -110,7 +105,6 @@ impl Recorder {
         Recorder {
             agent: setup.agent,
             trace: Vec::new(),
-            goals: Vec::new(),
             metrics: Metrics::new(setup.route.clone(), setup.completion_radius_m),
             next_sample: None,
             judge: Judge::new(setup.verdict_rules, &route),
@@ -122,6 +116,7 @@ impl Recorder {
             last_t: 0.0,
             recent: std::collections::VecDeque::new(),
             observer: setup.observer.clone(),
+            timeline: Timeline::new(None, crate::model::setup::dead_cells(setup)),
         }
     }
 
@@ -135,18 +130,13 @@ impl Recorder {
         self.metrics.path().last().copied()
     }
 
-    /// A waypoint fed at `t`: recorded in `step` and the goal series (a record the firmware
-    /// would refuse, off any platform, is no goal).
-    pub fn fed(&mut self, t: Duration, bytes: [u8; 8], step: &mut TraceStep) {
+    /// A waypoint fed: recorded in `step` (a record the firmware would refuse, off any
+    /// platform, is no goal).
+    pub fn fed(&mut self, bytes: [u8; 8], step: &mut TraceStep) {
         let Some(p) = robot_wire::decode_waypoint(&bytes) else {
             return;
         };
         step.waypoint = Some([p.x as f32, p.y as f32]);
-        self.goals.push(GoalSample {
-            t: t.as_secs_f64(),
-            x: p.x,
-            y: p.y,
-        });
     }
 
     /// Ends a step at `t` with the true `pose`: records what the links carried, samples the
@@ -170,11 +160,13 @@ impl Recorder {
             self.recent.pop_front();
         }
         self.recent.push_back((ts, pose));
+        self.timeline.observe(&step);
         for record in &step.mocap {
-            self.mocap(ts, record, pose);
+            self.mocap(ts, record, pose, &step.hidden);
         }
         if let Some(tel) = step.telemetry {
             self.telemetry(ts, (tel.x, tel.y, tel.theta_k), pose);
+            self.timeline.divergences(self.judge.divergences());
         }
         let sampled = match self.next_sample {
             Some(at) => at <= t,
@@ -189,6 +181,15 @@ impl Recorder {
                     .judge
                     .sample(ts, (pose.x, pose.y), error, feeder.sent());
             }
+            self.timeline.sample(SampleState {
+                t: ts,
+                x: pose.x,
+                y: pose.y,
+                cross_track_m: error,
+                out_of_lane: self.metrics.out_of_lane(),
+                off_route: self.judge.off_route(),
+                completed: self.metrics.completed(),
+            });
         }
         if let Some(observer) = &self.observer {
             observer.see(&step);
@@ -210,18 +211,32 @@ impl Recorder {
         if let Some(observer) = &self.observer {
             observer.see(&step);
         }
+        self.timeline.observe(&step);
         self.trace.push(step);
     }
 
-    fn mocap(&mut self, t: f64, record: &MocapRecord, pose: TruePose) {
+    fn mocap(
+        &mut self,
+        t: f64,
+        record: &MocapRecord,
+        pose: TruePose,
+        hidden: &[crate::model::trace::HiddenSight],
+    ) {
+        let mut why = LostWhy::NoReply;
         let tracked = match record {
             MocapRecord::Reply { bodies, .. } => {
                 let Some(body) = bodies.iter().find(|b| b.id == self.agent) else {
                     return;
                 };
                 match body.untracked_sent {
-                    Some(UntrackedSent::Zeros) => self.tracking.untracked_zeros += 1,
-                    Some(UntrackedSent::Frozen) => self.tracking.untracked_frozen += 1,
+                    Some(UntrackedSent::Zeros) => {
+                        self.tracking.untracked_zeros += 1;
+                        why = LostWhy::Zeros;
+                    }
+                    Some(UntrackedSent::Frozen) => {
+                        self.tracking.untracked_frozen += 1;
+                        why = LostWhy::Frozen;
+                    }
                     None => {}
                 }
                 body.tracked
@@ -238,12 +253,20 @@ impl Recorder {
                 self.untracked_since = Some(t);
                 self.tracking.first_untracked_s.get_or_insert(t);
                 self.change(t, pose, false);
+                if !hidden.is_empty() {
+                    let mut by: Vec<String> = hidden.iter().map(|h| h.by.clone()).collect();
+                    by.dedup();
+                    why = LostWhy::Occluded(by);
+                }
+                self.timeline
+                    .tracking(t, (pose.x, pose.y), false, Some(why));
             }
             (true, Some(since)) => {
                 self.tracking.longest_untracked_s =
                     self.tracking.longest_untracked_s.max(t - since);
                 self.untracked_since = None;
                 self.change(t, pose, true);
+                self.timeline.tracking(t, (pose.x, pose.y), true, None);
             }
             _ => {}
         }
@@ -272,6 +295,7 @@ impl Recorder {
             t,
             x: estimate.0,
             y: estimate.1,
+            theta: estimate.2,
             position_error_m: off(&pose),
             heading_error_rad: wrap_angle(estimate.2 - pose.theta).abs(),
             lag_s: t - at,
@@ -291,7 +315,6 @@ impl Recorder {
         }
         Recorded {
             trace: self.trace,
-            goals: self.goals,
             metrics: self.metrics,
             stopped: self.stopped,
             estimate: self.estimate,
@@ -299,6 +322,7 @@ impl Recorder {
             tracking_changes: self.changes,
             divergences: self.judge.divergences().to_vec(),
             feed_lead: self.judge.feed_lead(),
+            events: self.timeline.finish(),
         }
     }
 }

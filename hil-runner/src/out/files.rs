@@ -1,5 +1,6 @@
-//! A finished run's files in its output directory: trace.jsonl, summary.json, firmware.log,
-//! route.svg, errors.svg and report.html; and the checks made before any run that its output
+//! A finished run's files in its output directory: trace.jsonl, summary.json, events.json
+//! (every event in words, [`crate::model::timeline`]), firmware.log, route.svg, errors.svg and
+//! report.html; and the checks made before any run that its output
 //! directory and its other output files can take them.
 
 use std::path::Path;
@@ -7,19 +8,40 @@ use std::path::Path;
 use crate::error::RunError;
 use crate::model::record::RunOutput;
 use crate::model::setup::dead_cells;
+use crate::model::timeline::RunEvent;
 use crate::model::trace;
 use crate::model::verdict::verdict_name;
 use crate::out::plots;
 
 impl RunOutput {
-    /// Writes trace.jsonl, summary.json, route.svg, errors.svg and report.html into `dir`
-    /// (and firmware.log when the firmware has a console).
+    /// Writes trace.jsonl, summary.json, events.json, route.svg, errors.svg and report.html into `dir`
+    /// (and firmware.log when the firmware has a console): the data on a thread of its own
+    /// while the figures are drawn.
     pub fn write(&self, dir: &Path) -> Result<(), RunError> {
+        std::fs::create_dir_all(dir).map_err(|source| RunError::Output {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let events = self.events();
+        std::thread::scope(|scope| {
+            let data = scope.spawn(|| self.write_data(dir, &events));
+            let figures = self.write_figures(dir, &events);
+            let data = data.join().unwrap_or_else(|_| {
+                Err(RunError::Output {
+                    path: dir.join("trace.jsonl"),
+                    source: std::io::Error::other("writing the run's data failed"),
+                })
+            });
+            data.and(figures)
+        })
+    }
+
+    /// trace.jsonl, summary.json, events.json and the firmware logs.
+    fn write_data(&self, dir: &Path, events: &[RunEvent]) -> Result<(), RunError> {
         let io = |path: &Path| {
             let path = path.to_path_buf();
             move |source| RunError::Output { path, source }
         };
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
         // every robot's steps in time order (one robot: its trace as it is)
         let steps: Vec<&trace::TraceStep> = if self.others.is_empty() {
             self.record.trace.iter().collect()
@@ -31,6 +53,8 @@ impl RunOutput {
         trace::write_jsonl(&mut w, steps.iter().copied()).map_err(io(&p))?;
         let p = dir.join("summary.json");
         std::fs::write(&p, self.summary.to_json() + "\n").map_err(io(&p))?;
+        let p = dir.join("events.json");
+        std::fs::write(&p, crate::model::timeline::to_json(events)).map_err(io(&p))?;
         if self.others.is_empty() {
             if let Some(console) = &self.record.console {
                 let p = dir.join("firmware.log");
@@ -48,6 +72,15 @@ impl RunOutput {
                 std::fs::write(&p, console).map_err(io(&p))?;
             }
         }
+        Ok(())
+    }
+
+    /// route.svg, errors.svg and report.html.
+    fn write_figures(&self, dir: &Path, events: &[RunEvent]) -> Result<(), RunError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| RunError::Output { path, source }
+        };
         let s = &self.summary;
         let title = format!(
             "{} · {} · seed {} · {} · {} — {} · cross-track max {:.3} m, mean {:.3} m",
@@ -60,94 +93,138 @@ impl RunOutput {
             s.cross_track_error_m.max,
             s.cross_track_error_m.mean
         );
+        // the plots' robot: the one that decided the verdict
+        let decided = self.summary.robot.as_deref();
+        let own_events: Vec<RunEvent> = events
+            .iter()
+            .filter(|e| e.robot.is_none() || e.robot.as_deref() == decided)
+            .cloned()
+            .collect();
         let path = self.record.metrics.path();
-        let p = dir.join("route.svg");
-        let dead = dead_cells(&self.setup);
-        let svg = plots::route_svg(&plots::RoutePlot {
-            track: &self.setup.track,
-            title: format!("{title}\n{}", s.cause),
-            planned: &self.setup.route.points,
-            path,
-            estimate: &self.record.estimate,
-            tracking: &self.record.tracking_changes,
-            dead_cells: &dead,
-            robot: self.summary.robot.as_deref(),
-            others: self
-                .others
+        // errors.svg on a thread of its own while route.svg is drawn
+        let (route_svg, frame, errors) = std::thread::scope(|scope| {
+            let errors = scope.spawn(|| self.write_errors(dir, &own_events));
+            let p = dir.join("route.svg");
+            let dead = dead_cells(&self.setup);
+            let poses: Vec<(f64, f64, f64)> = self
+                .record
+                .trace
                 .iter()
-                .map(|o| plots::OtherPath {
-                    name: &o.name,
-                    path: o.record.metrics.path(),
-                    estimate: &o.record.estimate,
-                })
-                .collect(),
-            contacts: self
-                .summary
-                .world
-                .iter()
-                .flat_map(|w| &w.contacts)
-                .map(|c| track::Point { x: c.x, y: c.y })
-                .collect(),
-        });
-        std::fs::write(&p, &svg).map_err(io(&p))?;
-        let route_svg = svg;
-        #[cfg(feature = "plots")]
-        let errors_svg = {
-            let p = dir.join("errors.svg");
-            let a = &self.summary.assertions;
-            let limits = a
-                .iter()
-                .filter(|a| a.name == "max_cross_track_m" || a.name == "mean_cross_track_m")
-                .map(|a| (a.name.clone(), a.limit))
+                .map(|s| (s.pose[0], s.pose[1], s.pose[2]))
                 .collect();
-            let svg = plots::errors_svg(&plots::ErrorsPlot {
-                title,
+            let (svg, frame) = plots::route_svg(&plots::RoutePlot {
+                track: &self.setup.track,
+                title: format!("{title}\n{}", s.cause),
+                planned: &self.setup.route.points,
                 path,
-                goals: &self.record.goals,
                 estimate: &self.record.estimate,
-                limits,
-            })
-            .map_err(|e| RunError::Output {
-                path: p.clone(),
-                source: std::io::Error::other(e),
-            })?;
+                tracking: &self.record.tracking_changes,
+                dead_cells: &dead,
+                robot: self.summary.robot.as_deref(),
+                others: self
+                    .others
+                    .iter()
+                    .map(|o| plots::OtherPath {
+                        name: &o.name,
+                        path: o.record.metrics.path(),
+                        estimate: &o.record.estimate,
+                    })
+                    .collect(),
+                contacts: self
+                    .summary
+                    .world
+                    .iter()
+                    .flat_map(|w| &w.contacts)
+                    .map(|c| track::Point { x: c.x, y: c.y })
+                    .collect(),
+                poses: &poses,
+            });
             std::fs::write(&p, &svg).map_err(io(&p))?;
-            svg
-        };
-        #[cfg(not(feature = "plots"))]
-        let errors_svg = {
-            let _ = (title, path);
-            String::new()
-        };
+            let route_svg = svg;
+            let errors = errors.join().unwrap_or_else(|_| {
+                Err(RunError::Output {
+                    path: dir.join("errors.svg"),
+                    source: std::io::Error::other("drawing errors.svg failed"),
+                })
+            })?;
+            Ok::<_, RunError>((route_svg, frame, errors))
+        })?;
         let p = dir.join("report.html");
         let html = crate::out::report_html::report_html(&crate::out::report_html::RunReport {
             summary: &self.summary,
-            trace: &steps,
+            events,
             console: self.record.console.as_deref(),
             route_svg: &route_svg,
-            errors_svg: &errors_svg,
+            route_frame: frame,
+            path,
+            errors_svg: &errors.svg,
+            errors_panels: &errors.panels,
         });
         std::fs::write(&p, html).map_err(io(&p))?;
         Ok(())
     }
+
+    /// errors.svg, of the robot that decided the verdict (`own_events` its events).
+    #[cfg(feature = "plots")]
+    fn write_errors(
+        &self,
+        dir: &Path,
+        own_events: &[RunEvent],
+    ) -> Result<plots::ErrorsSvg, RunError> {
+        let s = &self.summary;
+        let decided = s.robot.as_deref();
+        let path = self.record.metrics.path();
+        let p = dir.join("errors.svg");
+        let limit = |name: &str| {
+            s.assertions
+                .iter()
+                .find(|a| a.name == name)
+                .map(|a| a.limit)
+        };
+        let decided_summary = s
+            .robots
+            .iter()
+            .find(|r| r.robot.as_deref() == decided)
+            .unwrap_or(s);
+        let plot = plots::errors_svg(&plots::ErrorsPlot {
+            title: format!(
+                "{} · {} — {}",
+                s.scenario,
+                decided.map_or(s.firmware.clone(), |r| format!("robot {r}")),
+                verdict_name(s.verdict)
+            ),
+            path,
+            route: &self.setup.route.points,
+            estimate: &self.record.estimate,
+            max_limit: limit("max_cross_track_m"),
+            mean_limit: limit("mean_cross_track_m"),
+            mean: decided_summary.cross_track_error_m.mean,
+            events: own_events,
+            end_s: self.record.duration.as_secs_f64(),
+        })
+        .map_err(|e| RunError::Output {
+            path: p.clone(),
+            source: std::io::Error::other(e),
+        })?;
+        std::fs::write(&p, &plot.svg).map_err(|source| RunError::Output { path: p, source })?;
+        Ok(plot)
+    }
+
+    /// Without plotters: no errors.svg.
+    #[cfg(not(feature = "plots"))]
+    fn write_errors(
+        &self,
+        _dir: &Path,
+        _own_events: &[RunEvent],
+    ) -> Result<plots::ErrorsSvg, RunError> {
+        Ok(plots::ErrorsSvg {
+            svg: String::new(),
+            panels: Vec::new(),
+        })
+    }
 }
 
 impl RunOutput {
-    /// Every robot's name and record, in the scenario's order.
-    pub fn robot_records(&self) -> Vec<(&str, &crate::model::record::Record)> {
-        let decided = self.summary.robot.as_deref().unwrap_or("");
-        let mut all: Vec<(&str, &crate::model::record::Record)> = vec![(decided, &self.record)];
-        all.extend(self.others.iter().map(|o| (o.name.as_str(), &o.record)));
-        let order = |name: &str| {
-            self.summary
-                .robots
-                .iter()
-                .position(|s| s.robot.as_deref() == Some(name))
-        };
-        all.sort_by_key(|(name, _)| order(name));
-        all
-    }
-
     /// Every robot's steps in one trace, in time order (robots in the scenario's order
     /// within an instant).
     fn fleet_trace(&self) -> Vec<&trace::TraceStep> {
@@ -166,6 +243,7 @@ impl RunOutput {
 pub const RUN_FILES: &[&str] = &[
     "trace.jsonl",
     "summary.json",
+    "events.json",
     "firmware.log",
     "route.svg",
     "errors.svg",
