@@ -343,3 +343,63 @@ fn a_fleets_events_name_their_robots_and_end_with_the_runs_verdict() {
         "{last}"
     );
 }
+
+#[test]
+fn a_live_observer_is_handed_each_timeline_event_as_it_happens() {
+    use hil_runner::model::observer::StepObserver;
+    use hil_runner::model::timeline::{EventKind, RunEvent};
+    use hil_runner::Scenario;
+    // (step time, event) as the observer was handed them
+    let seen: std::sync::Arc<Mutex<Vec<(f64, RunEvent)>>> = Default::default();
+    let observer = {
+        let seen = seen.clone();
+        StepObserver::new(move |step, events| {
+            let mut seen = seen.lock().unwrap();
+            seen.extend(events.iter().map(|e| (step.t, e.clone())));
+        })
+    };
+    let scenario = Scenario::load(root().join("fixtures/scenarios/faulted-route1.toml"))
+        .unwrap()
+        .progress(false)
+        .observe(observer);
+    let output = scenario.run_full().unwrap();
+    let seen = std::mem::take(&mut *seen.lock().unwrap());
+    // what only the finished run knows is not handed over live
+    let known_at_the_end = [
+        EventKind::FirmwareStarted,
+        EventKind::RunEnded,
+        EventKind::Verdict,
+        EventKind::ExpectationMet,
+        EventKind::ExpectationFailed,
+        EventKind::FirmwareCrashed,
+        EventKind::FirmwareExited,
+        EventKind::FirmwareHung,
+    ];
+    let timeline: Vec<RunEvent> = output
+        .events()
+        .into_iter()
+        .filter(|e| !known_at_the_end.contains(&e.kind))
+        .collect();
+    assert!(
+        seen.iter().any(|(_, e)| e.kind == EventKind::FaultInjected),
+        "the faults live: {seen:#?}"
+    );
+    assert!(
+        seen.iter().any(|(_, e)| e.kind == EventKind::MocapStallStarted),
+        "the stall live: {seen:#?}"
+    );
+    let mut live: Vec<RunEvent> = seen.iter().map(|(_, e)| e.clone()).collect();
+    live.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let round = |e: &RunEvent| (format!("{:.6}", e.t), e.kind, e.text.clone());
+    assert_eq!(
+        live.iter().map(round).collect::<Vec<_>>(),
+        timeline.iter().map(round).collect::<Vec<_>>(),
+        "the live events are the timeline's"
+    );
+    for (at, e) in &seen {
+        assert!(
+            e.t <= at + 1e-9,
+            "handed over at {at} s, not before its own time: {e:?}"
+        );
+    }
+}

@@ -477,6 +477,8 @@ fn without_events_json_the_trace_events_are_listed_in_words() {
     ]);
     assert!(matches!(o.status.code(), Some(0 | 1)), "{o:?}");
     let trace = std::fs::read_to_string(dir.join("trace.jsonl")).unwrap();
+    // a recording from before the timeline: no events.json
+    std::fs::remove_file(dir.join("events.json")).expect("the run wrote events.json");
     let _one = BROWSER.lock().unwrap_or_else(|p| p.into_inner());
     let browser = Browser::start("view-trace-events");
     let (_view, url) = serve_view(&[&dir]);
@@ -487,16 +489,15 @@ fn without_events_json_the_trace_events_are_listed_in_words() {
     );
     let texts: Vec<String> = serde_json::from_value(texts).unwrap();
     assert!(
-        texts
-            .iter()
-            .any(|t| t.starts_with("rig ") && t.ends_with("robotat: firmware connected")),
+        texts.iter().any(|t| t.starts_with("firmware_connected ")
+            && t.ends_with("the firmware connected to the mocap")),
         "{texts:#?}"
     );
     if trace.contains("Fault {") {
         assert!(
             texts
                 .iter()
-                .any(|t| t.contains("3pi: serial fault injected: ")),
+                .any(|t| t.starts_with("fault_injected ") && t.contains("3pi: ")),
             "the device's faults in words: {texts:#?}"
         );
         assert!(

@@ -2,7 +2,7 @@
 //! processes, threads, files or timestamps from the OS: time comes in as a `Duration` of run
 //! time, bytes come in and go out as values, randomness from the scenario's seed. What reads a
 //! file takes the text from its caller (the input layer, `crate::io::input`); what needs an
-//! upper layer takes a callback ([`trace::StepObserver`]).
+//! upper layer takes a callback ([`observer::StepObserver`]).
 //!
 //! - the scenario and the run's inputs: [`scenario`] (the TOML format, parsing, validation,
 //!   the library API's [`scenario::Scenario`]), [`target`] (firmware target, clock),
@@ -27,6 +27,7 @@ pub mod fleet_plan;
 pub mod host;
 pub mod link;
 pub mod liveness;
+pub mod observer;
 pub mod plant;
 pub mod record;
 pub mod recorder;

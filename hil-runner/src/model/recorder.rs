@@ -11,9 +11,10 @@ use serde::{Deserialize, Serialize};
 use track::Point;
 
 use crate::model::feeder::RouteFeeder;
+use crate::model::observer::StepObserver;
 use crate::model::setup::Setup;
 use crate::model::timeline::{LostWhy, RunEvent, SampleState, Timeline};
-use crate::model::trace::{MocapRecord, StepObserver, TraceStep, UntrackedSent};
+use crate::model::trace::{MocapRecord, TraceStep, UntrackedSent};
 use crate::model::verdict::{Divergence, Judge, VerdictReport};
 use crate::model::warnings::FeedLead;
 use crate::model::world::Metrics;
@@ -97,6 +98,8 @@ pub struct Recorder {
     recent: std::collections::VecDeque<(f64, TruePose)>,
     observer: Option<StepObserver>,
     timeline: Timeline,
+    /// The timeline's events of the step being ended, for the observer.
+    fresh: Vec<RunEvent>,
 }
 
 impl Recorder {
@@ -117,6 +120,7 @@ impl Recorder {
             recent: std::collections::VecDeque::new(),
             observer: setup.observer.clone(),
             timeline: Timeline::new(None, crate::model::setup::dead_cells(setup)),
+            fresh: Vec::new(),
         }
     }
 
@@ -160,13 +164,14 @@ impl Recorder {
             self.recent.pop_front();
         }
         self.recent.push_back((ts, pose));
-        self.timeline.observe(&step);
+        self.fresh = self.timeline.observe(&step);
         for record in &step.mocap {
             self.mocap(ts, record, pose, &step.hidden);
         }
         if let Some(tel) = step.telemetry {
             self.telemetry(ts, (tel.x, tel.y, tel.theta_k), pose);
-            self.timeline.divergences(self.judge.divergences());
+            let diverged = self.timeline.divergences(self.judge.divergences());
+            self.fresh.extend(diverged);
         }
         let sampled = match self.next_sample {
             Some(at) => at <= t,
@@ -181,7 +186,7 @@ impl Recorder {
                     .judge
                     .sample(ts, (pose.x, pose.y), error, feeder.sent());
             }
-            self.timeline.sample(SampleState {
+            let judged = self.timeline.sample(SampleState {
                 t: ts,
                 x: pose.x,
                 y: pose.y,
@@ -190,9 +195,10 @@ impl Recorder {
                 off_route: self.judge.off_route(),
                 completed: self.metrics.completed(),
             });
+            self.fresh.extend(judged);
         }
         if let Some(observer) = &self.observer {
-            observer.see(&step);
+            observer.see(&step, &self.fresh);
         }
         if sampled || !step.is_idle() {
             self.trace.push(step);
@@ -208,10 +214,10 @@ impl Recorder {
             events: vec![event],
             ..TraceStep::default()
         };
+        let events = self.timeline.observe(&step);
         if let Some(observer) = &self.observer {
-            observer.see(&step);
+            observer.see(&step, &events);
         }
-        self.timeline.observe(&step);
         self.trace.push(step);
     }
 
@@ -258,15 +264,18 @@ impl Recorder {
                     by.dedup();
                     why = LostWhy::Occluded(by);
                 }
-                self.timeline
+                let lost = self
+                    .timeline
                     .tracking(t, (pose.x, pose.y), false, Some(why));
+                self.fresh.extend(lost);
             }
             (true, Some(since)) => {
                 self.tracking.longest_untracked_s =
                     self.tracking.longest_untracked_s.max(t - since);
                 self.untracked_since = None;
                 self.change(t, pose, true);
-                self.timeline.tracking(t, (pose.x, pose.y), true, None);
+                let regained = self.timeline.tracking(t, (pose.x, pose.y), true, None);
+                self.fresh.extend(regained);
             }
             _ => {}
         }

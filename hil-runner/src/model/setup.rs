@@ -95,7 +95,7 @@ pub struct Setup {
     pub bench: scenario::BenchSection,
     pub verdict_rules: scenario::VerdictRules,
     /// Sees every step as it ends (the live view); `None` for plain runs.
-    pub observer: Option<crate::model::trace::StepObserver>,
+    pub observer: Option<crate::model::observer::StepObserver>,
     /// The Wi-Fi link between the firmware and the rig (virtual clock).
     pub link: crate::model::link::LinkConfig,
 }

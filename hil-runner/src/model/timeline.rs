@@ -51,7 +51,9 @@ pub enum EventKind {
     RouteCompleted,
     RunEnded,
     Verdict,
-    /// Anything else the trace recorded, in its own words.
+    /// Anything else the trace recorded, in its own words (and, read back, a kind this
+    /// build does not know).
+    #[serde(other)]
     Note,
 }
 
@@ -325,6 +327,19 @@ impl Timeline {
         self.events.sort_by(|a, b| a.t.total_cmp(&b.t));
         self.events
     }
+}
+
+/// A trace event string of run time `t` (of `robot`, with several) as an event in words;
+/// `None` for what another event already says ([`in_words`]). How a recording without its
+/// `events.json` is read back.
+pub fn trace_event(t: f64, raw: &str, robot: Option<&str>) -> Option<RunEvent> {
+    let (kind, text) = in_words(raw)?;
+    Some(RunEvent {
+        t,
+        kind,
+        text,
+        robot: robot.map(str::to_string),
+    })
 }
 
 /// A trace event in words, with its kind; `None` for what another event already says (the

@@ -169,31 +169,3 @@ pub fn read_jsonl(text: &str) -> Result<Vec<TraceStep>, String> {
         .map(|(i, l)| serde_json::from_str(l).map_err(|e| format!("line {}: {e}", i + 1)))
         .collect()
 }
-
-/// Sees every step of a run as it ends (kept in the trace or not) and every event added:
-/// the live view's feed. Called on the run loop's thread; it must be quick, or pace on
-/// purpose (the view paces virtual-clock runs to the wall clock).
-#[derive(Clone)]
-pub struct StepObserver(std::sync::Arc<std::sync::Mutex<SeeStep>>);
-
-/// What a [`StepObserver`] calls.
-type SeeStep = dyn FnMut(&TraceStep) + Send;
-
-impl StepObserver {
-    pub fn new(f: impl FnMut(&TraceStep) + Send + 'static) -> StepObserver {
-        StepObserver(std::sync::Arc::new(std::sync::Mutex::new(f)))
-    }
-
-    /// Shows `step` to the observer.
-    pub fn see(&self, step: &TraceStep) {
-        if let Ok(mut f) = self.0.lock() {
-            f(step);
-        }
-    }
-}
-
-impl std::fmt::Debug for StepObserver {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("StepObserver")
-    }
-}

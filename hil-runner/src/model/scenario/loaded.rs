@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use super::{KeyLocations, ScenarioFile};
+use crate::model::observer::StepObserver;
 use crate::model::target::{ClockKind, FirmwareTarget};
-use crate::model::trace::StepObserver;
 
 /// A loaded scenario and how to run it: the library API.
 #[derive(Clone, Debug)]

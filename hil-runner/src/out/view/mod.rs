@@ -8,7 +8,7 @@
 //! - [`Scene`]: what does not move: the track as `hil-runner map` draws it,
 //!   the mocap dead zones for the run's marker count and the planned route
 //!   (an SVG, with the [`MapFrame`] that places metres on it).
-//! - [`LiveFeed`]: the run's side (a [`crate::model::trace::StepObserver`]) and the
+//! - [`LiveFeed`]: the run's side (a [`crate::model::observer::StepObserver`]) and the
 //!   browsers' side of a live run: a bounded history for late joiners and a
 //!   bounded broadcast; a browser that reads slowly or not at all loses frames
 //!   (counted), never slows the run.
@@ -34,8 +34,9 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use track::{MapFrame, MapSvg, PathStyle, Point, Route, Track};
 
+use crate::model::observer::StepObserver;
 use crate::model::summary::Summary;
-use crate::model::trace::StepObserver;
+use crate::model::timeline::trace_event;
 use crate::model::trace::{HiddenSight, MocapRecord, TraceStep, UntrackedSent};
 use crate::model::verdict::CONVERGED_M;
 pub use events::ViewEvent;
@@ -204,7 +205,8 @@ impl FrameBuilder {
     }
 
     /// Takes a step in; a frame when one is due.
-    pub fn push(&mut self, step: &TraceStep) -> Option<ViewFrame> {
+    pub fn push(&mut self, step: &TraceStep, events: &[ViewEvent]) -> Option<ViewFrame> {
+        self.note_events(step, events);
         if let Some(name) = &step.robot {
             if self.lead.get_or_insert_with(|| name.clone()) != name {
                 self.absorb_other(name, step);
@@ -218,6 +220,16 @@ impl FrameBuilder {
         // on a grid of run time, so steps every 20 ms still give a frame every 50 ms on average
         self.next_at = ((step.t + 1e-9) / FRAME_PERIOD).floor() * FRAME_PERIOD + FRAME_PERIOD;
         Some(self.frame(step))
+    }
+
+    /// [`FrameBuilder::push`] for a recorded step: its trace's event strings in words.
+    pub fn push_recorded(&mut self, step: &TraceStep) -> Option<ViewFrame> {
+        let events: Vec<ViewEvent> = step
+            .events
+            .iter()
+            .filter_map(|e| trace_event(step.t, e, step.robot.as_deref()))
+            .collect();
+        self.push(step, &events)
     }
 
     /// The frame of the last step, whether due or not (the run's end).
@@ -244,7 +256,6 @@ impl FrameBuilder {
             self.waypoints.push(w);
             self.fed += 1;
         }
-        self.note_events(step);
     }
 
     /// Another robot's step: where it is, its estimate, its mocap answer, its events.
@@ -262,15 +273,17 @@ impl FrameBuilder {
         if let Some(estimate) = converged_estimate(step, &mut other.converged) {
             other.shown.estimate = Some(estimate);
         }
-        self.note_events(step);
     }
 
-    /// The step's events in words, each with its robot's name when there are several.
-    fn note_events(&mut self, step: &TraceStep) {
-        for e in &step.events {
+    /// A step's events, each with its robot's name when there are several.
+    fn note_events(&mut self, step: &TraceStep, events: &[ViewEvent]) {
+        for e in events {
             if self.events.len() < MAX_EVENTS_PER_FRAME {
-                self.events
-                    .push(ViewEvent::of_trace(step.t, e, step.robot.as_deref()));
+                let mut e = e.clone();
+                if e.robot.is_none() {
+                    e.robot.clone_from(&step.robot);
+                }
+                self.events.push(e);
             } else {
                 self.events_dropped += 1;
             }
@@ -526,7 +539,7 @@ pub fn live_observer(
 ) -> StepObserver {
     let mut builder = FrameBuilder::new(route, Some(agent));
     let mut started: Option<Instant> = None;
-    StepObserver::new(move |step: &TraceStep| {
+    StepObserver::new(move |step: &TraceStep, events: &[ViewEvent]| {
         if let Some(speed) = pace {
             let start = *started.get_or_insert_with(Instant::now);
             let due = Duration::from_secs_f64((step.t / speed).max(0.0));
@@ -535,7 +548,7 @@ pub fn live_observer(
                 std::thread::sleep(wait.min(Duration::from_secs(1)));
             }
         }
-        if let Some(frame) = builder.push(step) {
+        if let Some(frame) = builder.push(step, events) {
             feed.push(&frame);
         }
     })
@@ -558,7 +571,7 @@ mod tests {
     fn steps_every_20_ms_give_20_frames_a_second() {
         let mut b = FrameBuilder::new(Route::builtin(1).unwrap(), None);
         let frames = (0..500)
-            .filter(|i| b.push(&step(*i as f64 * 0.02)).is_some())
+            .filter(|i| b.push_recorded(&step(*i as f64 * 0.02)).is_some())
             .count();
         assert_eq!(frames, 200, "10 s of run time");
     }
@@ -567,7 +580,10 @@ mod tests {
     fn frames_come_every_50_ms_and_carry_what_happened_between() {
         let route = Route::builtin(1).unwrap();
         let mut b = FrameBuilder::new(route, Some(7));
-        assert!(b.push(&step(0.0)).is_some(), "the first step is a frame");
+        assert!(
+            b.push_recorded(&step(0.0)).is_some(),
+            "the first step is a frame"
+        );
         let mut s = step(0.01);
         s.waypoint = Some([1.0, 2.0]);
         s.events.push("hello".into());
@@ -582,14 +598,17 @@ mod tests {
             request_link_s: None,
             reply_link_s: None,
         });
-        assert!(b.push(&s).is_none());
-        let f = b.push(&step(0.05)).expect("due at 50 ms");
+        assert!(b.push_recorded(&s).is_none());
+        let f = b.push_recorded(&step(0.05)).expect("due at 50 ms");
         assert_eq!(f.waypoints, vec![[1.0, 2.0]]);
         assert_eq!(f.fed, 1);
-        assert_eq!(f.events, vec![ViewEvent::of_trace(0.01, "hello", None)]);
+        assert_eq!(
+            f.events,
+            vec![trace_event(0.01, "hello", None).expect("a note")]
+        );
         assert_eq!(f.mocap, Some(MocapState::Frozen));
         assert!(f.cross_track_m.is_some());
-        let f = b.push(&step(0.2)).unwrap();
+        let f = b.push_recorded(&step(0.2)).unwrap();
         assert!(f.waypoints.is_empty() && f.events.is_empty());
         assert_eq!(f.fed, 1);
     }

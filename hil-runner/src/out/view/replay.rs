@@ -169,7 +169,10 @@ fn fed_route(trace: &[TraceStep]) -> Route {
 
 /// The page's frames of a recorded trace (the last step always ends one).
 pub fn frames(trace: &[TraceStep], mut builder: FrameBuilder) -> Vec<ViewFrame> {
-    let mut frames: Vec<ViewFrame> = trace.iter().filter_map(|s| builder.push(s)).collect();
+    let mut frames: Vec<ViewFrame> = trace
+        .iter()
+        .filter_map(|s| builder.push_recorded(s))
+        .collect();
     if let Some(last) = trace.last() {
         if frames.last().map_or(true, |f| f.t < last.t) {
             frames.push(builder.flush(last));

@@ -360,11 +360,9 @@ mod tests {
             fed: 0,
             mocap: None,
             cross_track_m: None,
-            events: vec![crate::out::view::ViewEvent::of_trace(
-                0.0,
-                &"x".repeat(1000),
-                None,
-            )],
+            events: vec![
+                crate::model::timeline::trace_event(0.0, &"x".repeat(1000), None).expect("a note"),
+            ],
             events_dropped: 0,
             hidden: Vec::new(),
             robot: None,
