@@ -385,7 +385,8 @@ fn a_live_observer_is_handed_each_timeline_event_as_it_happens() {
         "the faults live: {seen:#?}"
     );
     assert!(
-        seen.iter().any(|(_, e)| e.kind == EventKind::MocapStallStarted),
+        seen.iter()
+            .any(|(_, e)| e.kind == EventKind::MocapStallStarted),
         "the stall live: {seen:#?}"
     );
     let mut live: Vec<RunEvent> = seen.iter().map(|(_, e)| e.clone()).collect();
