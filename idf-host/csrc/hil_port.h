@@ -85,8 +85,10 @@ void hil_isr_exit_locked(void);
  * descriptor is ready. Called with the lock held. */
 void hil_port_set_irq_pending(bool (*pending)(void));
 
-/* Scheduler start-up for the process's main thread, which becomes the "main" task. */
-void hil_sched_init(void);
+/* Scheduler start-up for the process's main thread, which becomes the "main" task; with
+ * `tasks_share_one_thread` (the virtual clock only) every task runs on that thread, each a
+ * coroutine with its own stack, else each on a thread of its own. */
+void hil_sched_init(bool tasks_share_one_thread);
 /* app_main returned: the main task ends; the process lives while other tasks do. Never returns. */
 void hil_main_task_done(void) __attribute__((noreturn));
 /* Name of the task running on this thread, or "?" (async-signal-safe). */

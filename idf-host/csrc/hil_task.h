@@ -4,6 +4,7 @@
  * port's operations on it. Everything here is under the scheduler's lock. */
 #pragma once
 #include <pthread.h>
+#include <ucontext.h>
 #include "hil_port.h"
 #include "freertos/event_groups.h"
 #include "freertos/task.h"
@@ -18,6 +19,8 @@ struct tskTaskControlBlock {
     enum task_state state;
     uint64_t ready_seq; /* FIFO among ready tasks of equal priority */
     pthread_cond_t wake;
+    ucontext_t ctx; /* one thread (the virtual clock): its context while it is switched out */
+    void *stack;    /* one thread: its coroutine's stack */
     const void *waiting_on; /* object a BLOCKED task waits on (NULL: a delay) */
     uint64_t deadline_ns;   /* when a BLOCKED task times out (run time), if has_deadline */
     uint64_t block_seq;     /* order of blocking: FIFO among equal timeouts */

@@ -1,6 +1,7 @@
 /* The process entry point of a host-built app, above every layer of the runtime: start-up, the
  * crash report, SIGTERM and SIGINT handling; the drivers' registrations with the port, the virtual
- * clock's channel when the rig gives one, the scheduler, then app_main in the "main" task
+ * clock's channel when the rig gives one, the scheduler (the tasks on one thread on the virtual clock,
+ * a thread each on the real clock or under a debugger), then app_main in the "main" task
  * (priority 1) like ESP-IDF, logging "main_task: Returned from app_main()" when it returns (5.1+). */
 #define _GNU_SOURCE
 #include <pthread.h>
@@ -75,10 +76,11 @@ static void *stop_watcher(void *arg) {
 }
 
 /* HIL_GDB_WAIT=1: hold start-up until a debugger is attached (TracerPid in /proc/self/status,
- * polled every 20 ms; an interactive gdb stays attached, so the app then runs under it). */
-static void wait_for_debugger(void) {
+ * polled every 20 ms; an interactive gdb stays attached, so the app then runs under it). Returns
+ * whether it was asked to. */
+static bool wait_for_debugger(void) {
     const char *wait = getenv("HIL_GDB_WAIT");
-    if (!wait || !*wait || strcmp(wait, "0") == 0) return;
+    if (!wait || !*wait || strcmp(wait, "0") == 0) return false;
     fprintf(stderr, "hil: pid %d waits for gdb: gdb -p %d\n", (int)getpid(), (int)getpid());
     for (;;) {
         FILE *status = fopen("/proc/self/status", "r");
@@ -87,7 +89,7 @@ static void wait_for_debugger(void) {
         while (status && fgets(line, sizeof line, status))
             if (sscanf(line, "TracerPid: %d", &tracer) == 1) break;
         if (status) fclose(status);
-        if (tracer != 0) return;
+        if (tracer != 0) return true;
         struct timespec pause = {.tv_sec = 0, .tv_nsec = 20 * 1000000L};
         nanosleep(&pause, NULL);
     }
@@ -102,7 +104,7 @@ int main(void) {
     if (control > 3) close_range(3, (unsigned)control - 1, 0);
     closefrom(control >= 3 ? control + 1 : 3);
     setvbuf(stdout, NULL, _IOLBF, 0);
-    wait_for_debugger();
+    bool debugged = wait_for_debugger();
     install_crash_handlers();
     sigemptyset(&stop_signals);
     sigaddset(&stop_signals, SIGTERM);
@@ -116,7 +118,9 @@ int main(void) {
     hil_uart_init();
     hil_vnet_init();
     if (control >= 0) hil_vlink_init(control);
-    hil_sched_init();
+    /* on the virtual clock the tasks share the main thread, unless a debugger is to see each task
+     * as a thread of its own */
+    hil_sched_init(control >= 0 && !debugged);
     if (!hil_net_init()) return 2;
     hil_task_wdt_startup();
     app_main();

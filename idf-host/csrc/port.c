@@ -9,13 +9,21 @@
  * while any task is ready, and when every task is blocked the scheduler hands the rig the earliest
  * timeout through the idle exchange the virtual link registered, lets it deliver what happens next
  * (UART bytes, socket data) and move the clock, then readies everything due at the new instant at
- * once, so the highest-priority task runs first. */
+ * once, so the highest-priority task runs first.
+ *
+ * On the virtual clock the tasks can share one thread (hil_sched_init's one_thread): each is a
+ * coroutine with its own stack, and handing the token over is a switch of contexts in the process
+ * instead of a wake-up of another thread through the kernel, the way the chip switches tasks. The
+ * choices are the same (dispatch decides either way); the one thread carries the running task's
+ * name, so the rig still names a task that never blocks. */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
 #include "hil_task.h"
 
 bool hil_virtual;
@@ -31,6 +39,7 @@ static uint64_t start_ns;
 static uint64_t virtual_now_ns; /* the rig's clock; moves only while no task runs */
 static bool in_idle;            /* the virtual clock's idle exchange is under way */
 __thread struct tskTaskControlBlock *hil_self;
+static bool one_thread;         /* virtual clock: the tasks are coroutines on the main thread */
 
 /* The registrations of the layers above. */
 static const struct hil_virtual_link *virtual_link;
@@ -193,6 +202,66 @@ void hil_task_ready_locked(struct tskTaskControlBlock *t) {
     if (settled_ready) pthread_cond_broadcast(&settled);
 }
 
+/* ---- one thread: the tasks as coroutines (all with `lock` held, by the one thread) ---- */
+
+#define TASK_STACK_BYTES (1024 * 1024)
+
+static struct tskTaskControlBlock *thread_named; /* whose name the thread carries */
+static struct tskTaskControlBlock *stack_to_free; /* a task that ended on its own stack */
+
+/* Frees the stack of the task that ended last, now that the thread runs on another one. */
+static void free_ended_stack(void) {
+    if (!stack_to_free) return;
+    munmap(stack_to_free->stack, TASK_STACK_BYTES);
+    stack_to_free->stack = NULL;
+    stack_to_free = NULL;
+}
+
+/* Leaves task `from` (NULL: it ended, never to come back) for the holder of the token; returns
+ * when a dispatch hands the token back to `from` and some task switches to it. */
+static void switch_to_running(struct tskTaskControlBlock *from) {
+    struct tskTaskControlBlock *to = hil_running;
+    if (!to) {
+        hil_log('E', "hil", "no task to switch to: the scheduler lost the CPU token");
+        abort();
+    }
+    hil_self = to;
+    if (thread_named != to) {
+        prctl(PR_SET_NAME, to->name);
+        thread_named = to;
+    }
+    if (!from) setcontext(&to->ctx);
+    int saved_errno = errno; /* errno is the thread's: each task keeps its own across a switch */
+    swapcontext(&from->ctx, &to->ctx);
+    errno = saved_errno;
+    free_ended_stack();
+}
+
+static void coroutine_entry(void) {
+    struct tskTaskControlBlock *t = hil_self; /* set by the switch that started it */
+    free_ended_stack();
+    if (t->deleted) hil_task_exit_locked(t);
+    pthread_mutex_unlock(&lock);
+    t->code(t->param);
+    hil_log('E', "FreeRTOS", "FreeRTOS Task \"%s\" should not return, Aborting now!", t->name);
+    abort();
+}
+
+/* A stack and a context for `t`, started by the first switch to it; false when out of memory. */
+static bool make_coroutine(struct tskTaskControlBlock *t) {
+    void *stack = mmap(NULL, TASK_STACK_BYTES, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_STACK | MAP_NORESERVE,
+                       -1, 0);
+    if (stack == MAP_FAILED) return false;
+    mprotect(stack, 4096, PROT_NONE); /* a guard page: an overflow faults instead of corrupting */
+    t->stack = stack;
+    getcontext(&t->ctx);
+    t->ctx.uc_stack.ss_sp = stack;
+    t->ctx.uc_stack.ss_size = TASK_STACK_BYTES;
+    t->ctx.uc_link = NULL;
+    makecontext(&t->ctx, coroutine_entry, 0);
+    return true;
+}
+
 static void release_token(struct tskTaskControlBlock *t) {
     if (hil_running == t) {
         t->run_ns += hil_now_ns() - t->run_since;
@@ -206,6 +275,10 @@ static void release_token(struct tskTaskControlBlock *t) {
 static void wait_for_token(struct tskTaskControlBlock *t) {
     dispatch();
     while (hil_running != t) {
+        if (one_thread) {
+            switch_to_running(t);
+            continue;
+        }
         if (hil_virtual) {
             pthread_cond_wait(&t->wake, &lock);
             continue;
@@ -295,7 +368,7 @@ bool hil_wait_locked(const void *object, uint64_t deadline_ns) {
     t->deadline_ns = deadline_ns;
     t->block_seq = ++block_counter;
     release_token(t);
-    while (t->state == TASK_BLOCKED) {
+    while (!one_thread && t->state == TASK_BLOCKED) {
         /* on the virtual clock, timeouts expire in virtual_idle(), never on the host's clock */
         int rc = finite && !hil_virtual ? pthread_cond_timedwait(&t->wake, &lock, &deadline)
                                         : pthread_cond_wait(&t->wake, &lock);
@@ -328,6 +401,15 @@ void hil_task_exit_locked(struct tskTaskControlBlock *t) {
     hil_live_tasks--;
     if (hil_live_tasks == 0) pthread_cond_broadcast(&all_done);
     release_token(t);
+    if (one_thread) {
+        if (hil_live_tasks == 0) {
+            pthread_mutex_unlock(&lock);
+            fflush(stdout);
+            exit(0);
+        }
+        stack_to_free = t->code ? t : NULL; /* the main task runs on the process's own stack */
+        switch_to_running(NULL);
+    }
     if (t->code == NULL) { /* the main task: its thread keeps the process alive */
         while (hil_live_tasks > 0) pthread_cond_wait(&all_done, &lock);
         pthread_mutex_unlock(&lock);
@@ -398,7 +480,8 @@ static struct tskTaskControlBlock *new_task(const char *name, UBaseType_t priori
     return t;
 }
 
-void hil_sched_init(void) {
+void hil_sched_init(bool tasks_share_one_thread) {
+    one_thread = tasks_share_one_thread;
     start_ns = mono_ns();
     pthread_mutex_lock(&lock);
     hil_self = new_task("main", 1);
@@ -434,6 +517,12 @@ struct tskTaskControlBlock *hil_task_create_locked(const char *name, UBaseType_t
     t->code = code;
     t->param = param;
     hil_task_ready_locked(t);
+    if (one_thread) {
+        if (make_coroutine(t)) return t;
+        t->state = TASK_DEAD;
+        hil_live_tasks--;
+        return NULL;
+    }
     pthread_attr_t attr;
     pthread_attr_init(&attr);
     pthread_attr_setdetachstate(&attr, PTHREAD_CREATE_DETACHED);

@@ -45,6 +45,8 @@ const FEEDER: SocketAddrV4 = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 116),
 const ROBOT_UART: u8 = 2;
 /// Wall time a task may keep the CPU before it counts as never blocking.
 pub const BUSY_LIMIT: Duration = Duration::from_secs(2);
+/// Wall time a stopped app gets to close its channel and exit before it is signalled.
+const STOP_LIMIT: Duration = Duration::from_millis(200);
 /// Turns at one instant before the app counts as spinning on the rig.
 const MAX_TURNS_AT_ONE_INSTANT: usize = 1000;
 /// Socket ids the rig gives the connections it makes (the app counts its own from 1).
@@ -385,7 +387,11 @@ impl IdfApp {
     /// itself badly, its last output lines, its console and the console's timed lines.
     pub fn finish(mut self) -> (Option<FirmwareFailure>, String, String, Vec<ConsoleLine>) {
         self.process.settle_output();
-        let _ = self.link.send(&[RigMessage::Stop]);
+        // a stopped app exits at once: once its channel closes its process is gone or going,
+        // and `stop` has nothing left to signal (no grace period to sit out)
+        if self.link.send(&[RigMessage::Stop]).is_ok() && self.link.wait_closed(STOP_LIMIT) {
+            self.process.wait_exit(STOP_LIMIT);
+        }
         let exited = self.process.stop();
         let failure = exited
             .filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))

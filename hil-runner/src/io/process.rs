@@ -203,6 +203,8 @@ impl FirmwareProcess {
     /// Waits up to `limit` for the process to end by itself.
     pub fn wait_exit(&mut self, limit: std::time::Duration) -> Option<std::process::ExitStatus> {
         let deadline = std::time::Instant::now() + limit;
+        // a process on its way out ends within microseconds: look again soon, then every 2 ms
+        let mut pause = Duration::from_micros(50);
         loop {
             if let Some(status) = self.exited() {
                 return Some(status);
@@ -210,7 +212,8 @@ impl FirmwareProcess {
             if std::time::Instant::now() >= deadline {
                 return None;
             }
-            std::thread::sleep(std::time::Duration::from_millis(2));
+            std::thread::sleep(pause);
+            pause = (pause * 2).min(Duration::from_millis(2));
         }
     }
 

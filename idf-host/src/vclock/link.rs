@@ -97,6 +97,20 @@ impl ControlLink {
         }
     }
 
+    /// Waits at most `limit` of wall time for the app to close its channel (as it does when it
+    /// exits), dropping what it still says; whether it closed.
+    pub fn wait_closed(&mut self, limit: Duration) -> bool {
+        let deadline = Instant::now() + limit;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.recv(Some(left)) {
+                Err(LinkError::Closed) => return true,
+                Ok(_) if !left.is_zero() => {}
+                _ => return false,
+            }
+        }
+    }
+
     /// Everything the app says until it is idle, exits, or keeps the CPU past `limit` (wall
     /// time; `None`: no limit).
     pub fn until_idle(&mut self, limit: Option<Duration>) -> Result<Turn, LinkError> {
