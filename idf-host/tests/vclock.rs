@@ -1,6 +1,7 @@
 //! The virtual clock, with the test playing the rig on the app's control channel: scheduling of
 //! one core (priority order at one instant, FIFO and round robin among equals, preemption by a
-//! UART byte), exact timeouts, sockets, clocks, determinism, and a task that never blocks.
+//! UART byte), exact timeouts, sockets, clocks, determinism, a task that never blocks, and the
+//! tasks on one thread, each with its own errno.
 
 mod common;
 
@@ -114,6 +115,21 @@ fn a_task_that_never_blocks_is_named() {
     rig.child.kill().unwrap();
     let status = rig.child.wait().unwrap();
     assert_eq!(status.signal(), Some(libc::SIGKILL));
+}
+
+#[test]
+fn the_tasks_share_one_thread_and_each_keeps_its_errno() {
+    let (lines, _) = ScriptedRig::start("one_thread", Vec::new()).run_to_exit();
+    let expected = [
+        // by their delays (1 + errno % 3 ticks), equals in the order they blocked
+        "1 30 keeps errno 30",
+        "2 10 keeps errno 10",
+        "2 40 keeps errno 40",
+        "3 20 keeps errno 20",
+        // the main thread, which runs every task, and the signal watcher: none per task
+        "10 threads 2",
+    ];
+    assert_eq!(common::app_lines(lines), expected);
 }
 
 #[test]

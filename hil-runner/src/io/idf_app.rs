@@ -94,13 +94,9 @@ impl IdfApp {
             env.push(("HIL_GDB_WAIT".into(), "1".into()));
         }
         // the app is the process itself: its pid is what /proc is peeked at and gdb attaches to
-        let command = format!(
-            "exec '{}'",
-            exe.display().to_string().replace('\'', r"'\''")
-        );
         let turn_at = Arc::new(AtomicU64::new(0));
         let clock = LineClock::Turn(turn_at.clone());
-        let process = FirmwareProcess::spawn_timed(&command, &env, Some(app_end), clock)?;
+        let process = FirmwareProcess::spawn_program(exe, &env, Some(app_end), clock)?;
         if gdb {
             eprintln!(
                 "hil-runner: firmware pid {}; {}; the busy-task limit is off",

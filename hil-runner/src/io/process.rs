@@ -12,6 +12,7 @@
 //! read at ([`LineClock`]), for console expectations ([`crate::model::console`]).
 
 use std::os::fd::{AsRawFd, OwnedFd};
+use std::path::Path;
 use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -117,6 +118,34 @@ impl FirmwareProcess {
         clock: LineClock,
         realtime_priority: Option<u8>,
     ) -> Result<FirmwareProcess, RunError> {
+        FirmwareProcess::launch(
+            Launch::Shell(command),
+            env,
+            control,
+            clock,
+            realtime_priority,
+        )
+    }
+
+    /// [`spawn_timed`](Self::spawn_timed) for a program run as the process itself, with no
+    /// shell in between (one exec fewer per run; its pid is the program's).
+    pub fn spawn_program(
+        program: &Path,
+        env: &[(String, String)],
+        control: Option<OwnedFd>,
+        clock: LineClock,
+    ) -> Result<FirmwareProcess, RunError> {
+        FirmwareProcess::launch(Launch::Program(program), env, control, clock, None)
+    }
+
+    fn launch(
+        launch: Launch<'_>,
+        env: &[(String, String)],
+        control: Option<OwnedFd>,
+        clock: LineClock,
+        realtime_priority: Option<u8>,
+    ) -> Result<FirmwareProcess, RunError> {
+        let command = launch.to_string();
         let mut cgroup = FirmwareCgroup::create();
         if cgroup.is_none() {
             set_subreaper();
@@ -129,7 +158,7 @@ impl FirmwareProcess {
         );
         let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
         let start = |cgroup: Option<&FirmwareCgroup>| {
-            start(command, env, &tag, control_raw, cgroup, realtime_priority)
+            start(&launch, env, &tag, control_raw, cgroup, realtime_priority)
         };
         let started = match start(cgroup.as_ref()) {
             // a cgroup the child could not enter: without it, as where there are none
@@ -410,10 +439,27 @@ impl Drop for FirmwareProcess {
     }
 }
 
-/// Starts `sh -c COMMAND` in its own process group, in `cgroup` when given (the child
+/// What a firmware process runs.
+enum Launch<'a> {
+    /// `sh -c COMMAND`.
+    Shell(&'a str),
+    /// The program itself.
+    Program(&'a Path),
+}
+
+impl std::fmt::Display for Launch<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Launch::Shell(command) => f.write_str(command),
+            Launch::Program(program) => write!(f, "{}", program.display()),
+        }
+    }
+}
+
+/// Starts `launch` in its own process group, in `cgroup` when given (the child
 /// moves itself in before exec, so all it starts is inside), killed when the runner dies.
 fn start(
-    command: &str,
+    launch: &Launch<'_>,
     env: &[(String, String)],
     tag: &str,
     control_raw: Option<i32>,
@@ -422,12 +468,17 @@ fn start(
 ) -> std::io::Result<Child> {
     // `sh -c CMD`, as documented: assignments, `cd … &&`, `;` lists work as in a terminal
     // and the status is CMD's (a command killed by a signal comes back as the shell's
-    // status 128 + N, said as the signal: `describe_exit`); a caller that needs the program
-    // itself as the process (an ESP-IDF app: its pid) passes `exec PROGRAM`
-    let mut cmd = Command::new("/bin/sh");
-    cmd.arg("-c")
-        .arg(command)
-        .envs(env.iter().map(|(k, v)| (k, v)))
+    // status 128 + N, said as the signal: `describe_exit`); a program that is to be the
+    // process itself (an ESP-IDF app: its pid) runs with no shell
+    let mut cmd = match launch {
+        Launch::Shell(command) => {
+            let mut cmd = Command::new("/bin/sh");
+            cmd.arg("-c").arg(command);
+            cmd
+        }
+        Launch::Program(program) => Command::new(program),
+    };
+    cmd.envs(env.iter().map(|(k, v)| (k, v)))
         .env(TAG_ENV, tag)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
