@@ -12,8 +12,8 @@
 //! read at ([`LineClock`]), for console expectations ([`crate::model::console`]).
 
 use std::os::fd::{AsRawFd, OwnedFd};
-use std::path::Path;
 use std::os::unix::process::CommandExt;
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};

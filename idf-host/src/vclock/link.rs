@@ -30,6 +30,8 @@ pub struct ControlLink {
     stream: UnixStream,
     reader: FrameReader,
     out: Vec<u8>,
+    /// The socket's read timeout as last set (`None`: none set yet).
+    read_timeout: Option<Option<Duration>>,
 }
 
 impl ControlLink {
@@ -42,6 +44,7 @@ impl ControlLink {
                 stream: rig,
                 reader: FrameReader::default(),
                 out: Vec::new(),
+                read_timeout: None,
             },
             app.into(),
         ))
@@ -68,15 +71,17 @@ impl ControlLink {
             if let Some((kind, payload)) = self.reader.next_frame()? {
                 return Ok(AppMessage::decode(kind, &payload)?);
             }
-            let wait = match deadline {
-                Some(d) => Some(
-                    d.checked_duration_since(Instant::now())
-                        .filter(|w| !w.is_zero())
-                        .ok_or(LinkError::TimedOut(limit.unwrap_or_default()))?,
-                ),
-                None => None,
-            };
-            self.stream.set_read_timeout(wait)?;
+            if let Some(d) = deadline {
+                if d <= Instant::now() {
+                    return Err(LinkError::TimedOut(limit.unwrap_or_default()));
+                }
+            }
+            // each read waits at most the whole limit, so the timeout is set once, not before
+            // every read (a message that comes in pieces may take up to twice the limit)
+            if self.read_timeout != Some(limit) {
+                self.stream.set_read_timeout(limit)?;
+                self.read_timeout = Some(limit);
+            }
             match self.stream.read(&mut buf) {
                 Ok(0) => return Err(LinkError::Closed),
                 Ok(n) => self.reader.push(&buf[..n]),
