@@ -249,8 +249,8 @@ static void coroutine_entry(void) {
 
 /* A stack and a context for `t`, started by the first switch to it; false when out of memory. */
 static bool make_coroutine(struct tskTaskControlBlock *t) {
-    void *stack = mmap(NULL, TASK_STACK_BYTES, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_STACK | MAP_NORESERVE,
-                       -1, 0);
+    int flags = MAP_PRIVATE | MAP_ANONYMOUS | MAP_STACK | MAP_NORESERVE;
+    void *stack = mmap(NULL, TASK_STACK_BYTES, PROT_READ | PROT_WRITE, flags, -1, 0);
     if (stack == MAP_FAILED) return false;
     mprotect(stack, 4096, PROT_NONE); /* a guard page: an overflow faults instead of corrupting */
     t->stack = stack;
