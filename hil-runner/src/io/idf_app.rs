@@ -29,6 +29,7 @@ use robotat_firmware::memory::MemoryIo;
 use robotat_firmware::RobotatLink;
 
 use crate::error::RunError;
+use crate::io::affinity::{self, LoopPin};
 use crate::io::process::{FirmwareProcess, LineClock};
 use crate::model::console::ConsoleLine;
 use crate::model::failure::{FailureKind, FirmwareFailure};
@@ -54,6 +55,8 @@ const RIG_SOCKETS: u32 = 0x8000_0000;
 
 /// A host-built ESP-IDF app on the virtual clock.
 pub struct IdfApp {
+    /// The loop's thread on one CPU while the app runs.
+    _cpu: LoopPin,
     process: FirmwareProcess,
     link: ControlLink,
     /// The app's earliest timeout, or none (it waits for the rig).
@@ -96,6 +99,8 @@ impl IdfApp {
         // the app is the process itself: its pid is what /proc is peeked at and gdb attaches to
         let turn_at = Arc::new(AtomicU64::new(0));
         let clock = LineClock::Turn(turn_at.clone());
+        // the loop's thread and the app take turns: one CPU for both (the app inherits it)
+        let cpu = affinity::pin_loop_thread();
         let process = FirmwareProcess::spawn_program(exe, &env, Some(app_end), clock)?;
         if gdb {
             eprintln!(
@@ -105,6 +110,7 @@ impl IdfApp {
             );
         }
         Ok(IdfApp {
+            _cpu: cpu,
             process,
             link,
             next_timeout: None,
