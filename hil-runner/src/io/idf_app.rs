@@ -29,6 +29,7 @@ use robotat_firmware::memory::MemoryIo;
 use robotat_firmware::RobotatLink;
 
 use crate::error::RunError;
+use crate::io::affinity::{self, LoopPin};
 use crate::io::process::{FirmwareProcess, LineClock};
 use crate::model::console::ConsoleLine;
 use crate::model::failure::{FailureKind, FirmwareFailure};
@@ -45,6 +46,8 @@ const FEEDER: SocketAddrV4 = SocketAddrV4::new(Ipv4Addr::new(192, 168, 50, 116),
 const ROBOT_UART: u8 = 2;
 /// Wall time a task may keep the CPU before it counts as never blocking.
 pub const BUSY_LIMIT: Duration = Duration::from_secs(2);
+/// Wall time a stopped app gets to close its channel and exit before it is signalled.
+const STOP_LIMIT: Duration = Duration::from_millis(200);
 /// Turns at one instant before the app counts as spinning on the rig.
 const MAX_TURNS_AT_ONE_INSTANT: usize = 1000;
 /// Socket ids the rig gives the connections it makes (the app counts its own from 1).
@@ -52,6 +55,8 @@ const RIG_SOCKETS: u32 = 0x8000_0000;
 
 /// A host-built ESP-IDF app on the virtual clock.
 pub struct IdfApp {
+    /// The loop's thread on one CPU while the app runs.
+    _cpu: LoopPin,
     process: FirmwareProcess,
     link: ControlLink,
     /// The app's earliest timeout, or none (it waits for the rig).
@@ -92,13 +97,11 @@ impl IdfApp {
             env.push(("HIL_GDB_WAIT".into(), "1".into()));
         }
         // the app is the process itself: its pid is what /proc is peeked at and gdb attaches to
-        let command = format!(
-            "exec '{}'",
-            exe.display().to_string().replace('\'', r"'\''")
-        );
         let turn_at = Arc::new(AtomicU64::new(0));
         let clock = LineClock::Turn(turn_at.clone());
-        let process = FirmwareProcess::spawn_timed(&command, &env, Some(app_end), clock)?;
+        // the loop's thread and the app take turns: one CPU for both (the app inherits it)
+        let cpu = affinity::pin_loop_thread();
+        let process = FirmwareProcess::spawn_program(exe, &env, Some(app_end), clock)?;
         if gdb {
             eprintln!(
                 "hil-runner: firmware pid {}; {}; the busy-task limit is off",
@@ -107,6 +110,7 @@ impl IdfApp {
             );
         }
         Ok(IdfApp {
+            _cpu: cpu,
             process,
             link,
             next_timeout: None,
@@ -385,7 +389,11 @@ impl IdfApp {
     /// itself badly, its last output lines, its console and the console's timed lines.
     pub fn finish(mut self) -> (Option<FirmwareFailure>, String, String, Vec<ConsoleLine>) {
         self.process.settle_output();
-        let _ = self.link.send(&[RigMessage::Stop]);
+        // a stopped app exits at once: once its channel closes its process is gone or going,
+        // and `stop` has nothing left to signal (no grace period to sit out)
+        if self.link.send(&[RigMessage::Stop]).is_ok() && self.link.wait_closed(STOP_LIMIT) {
+            self.process.wait_exit(STOP_LIMIT);
+        }
         let exited = self.process.stop();
         let failure = exited
             .filter(|s| !s.success() && s.signal() != Some(libc::SIGKILL))
