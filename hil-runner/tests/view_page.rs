@@ -400,7 +400,7 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     std::fs::write(
         dir.join("events.json"),
         r#"[{"t": 0.0, "kind": "firmware_started", "text": "the firmware started"},
-            {"t": 6.345, "kind": "lane_departure", "text": "left its lane at the roundabout"},
+            {"t": 6.345, "kind": "lane_departure_entered", "text": "left its lane at the roundabout"},
             {"t": 9.5, "kind": "fault_injected", "text": "a bit flipped on the serial line", "robot": "3pi"}]"#,
     )
     .unwrap();
@@ -420,7 +420,7 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
         3,
         "events.json replaces the trace's: {listed:?}"
     );
-    assert_eq!(listed[1][1], "lane_departure");
+    assert_eq!(listed[1][1], "lane_departure_entered");
     assert!(
         listed[2][2]
             .as_str()
