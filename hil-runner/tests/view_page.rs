@@ -433,7 +433,7 @@ fn events_json_lists_the_events_and_a_click_seeks_the_replay_to_its_time() {
     let marks = browser.js("return document.querySelectorAll('#xte-plot .event-mark').length;");
     assert_eq!(marks, 3, "and on the cross-track plot");
     // a click on the event: the replay goes to its time
-    browser.click("#events li[data-kind=lane_departure]");
+    browser.click("#events li[data-kind=lane_departure_entered]");
     let t = num(&browser.js("return document.getElementById('time').dataset.t;"));
     assert!((t - 6.345).abs() < 1e-9, "the replay's time: {t}");
     let shown = num(&browser.js("return document.getElementById('robot').dataset.t;"));
