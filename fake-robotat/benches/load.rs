@@ -13,8 +13,9 @@
 //!
 //! `cargo bench -p fake-robotat --bench load` (`BENCH_SECONDS`, default 3, per side and
 //! round; `BENCH_ROUNDS`, default 3; `BENCH_LOADS`, `64`, `1000` or both, the default;
-//! `BENCH_SERVER_THREADS=1` serves fake-robotat on a current-thread runtime of its own
-//! instead of the two workers the `fake-robotat` binary has).
+//! fake-robotat is served on a current-thread runtime of its own, as the `fake-robotat` binary
+//! and the rig's real-clock runs serve it; `BENCH_SERVER_THREADS=2` serves it on two workers
+//! instead).
 
 use std::collections::HashMap;
 use std::io::{ErrorKind, Read, Write};
@@ -121,7 +122,7 @@ fn start_robotat(rt: &Runtime) -> SocketAddr {
         )
         .await;
     };
-    if std::env::var("BENCH_SERVER_THREADS").as_deref() == Ok("1") {
+    if std::env::var("BENCH_SERVER_THREADS").as_deref() != Ok("2") {
         std::thread::Builder::new()
             .name("robotat".into())
             .spawn(move || {

@@ -201,7 +201,10 @@ async fn stop_signal() {
     }
 }
 
-#[tokio::main]
+/// One thread serves every client, as the rig's own real-clock runs serve them: under 1000
+/// connections with 100 hostile its good clients' p99 is 0.46× the epoll floor's, against
+/// 2.5× on two workers (README, "Tests, fuzzing, benchmark").
+#[tokio::main(flavor = "current_thread")]
 async fn main() -> ExitCode {
     match run().await {
         Ok(()) => ExitCode::SUCCESS,
