@@ -378,9 +378,7 @@ impl Client {
             .flatten()
             .min();
             if let Some(at) = next_due {
-                if due.deadline() != at.into() {
-                    due.as_mut().reset(at.into());
-                }
+                due.as_mut().reset(at.into());
             }
             let quiet = reading && pending.is_empty() && incoming.is_empty();
             tokio::select! {

@@ -554,3 +554,25 @@ fn bad_tilt_settings_are_refused() {
         .to_string()
         .contains("tilt_probability"));
 }
+
+#[test]
+fn the_tilt_fault_leaves_untracked_rows_upright() {
+    // an id no body has: the never-tracked row, which the tilt fault must not lean
+    let mut config = config();
+    config.faults.tilt_probability = 1.0;
+    config.faults.tilt_deg = 40.0;
+    let mut robotat = Robotat::new(config, 5).unwrap();
+    let mut poses = ScriptedPoses::new();
+    let mut session = robotat.session();
+    for i in 1..=20 {
+        let bytes = reply_bytes(&session.receive(
+            &mut robotat,
+            &mut poses,
+            Duration::from_millis(20 * i),
+            br#"{"dst":1,"cmd":1,"pld":9}"#,
+        ));
+        let row: Vec<f64> = serde_json::from_slice(&bytes).unwrap();
+        assert!(tilt_deg_of(&row) < 1e-6, "untracked, upright: {row:?}");
+    }
+    assert_eq!(robotat.counters().tilted, 0);
+}
