@@ -494,15 +494,9 @@ impl Client {
         let peer = self.peer;
         match action {
             Action::Write { bytes, .. } => {
-                // Most replies fit the socket at once: written without a timer.
-                let written = match self.stream.try_write(&bytes) {
-                    Ok(n) => n,
-                    Err(e) if e.kind() == io::ErrorKind::WouldBlock => 0,
-                    Err(e) => {
-                        debug!(%peer, error = %e, "write failed");
-                        return false;
-                    }
-                };
+                // Most replies fit the socket at once: written without a timer. What does not
+                // (the socket full, or an error, which the write below meets again) waits for it.
+                let written = self.stream.try_write(&bytes).unwrap_or(0);
                 let rest = &bytes[written..];
                 if rest.is_empty() {
                     return true;
