@@ -35,22 +35,33 @@ pub struct PathStyle {
     pub dashed: bool,
 }
 
+/// The rig's one colour scheme for paths, colour-blind safe (Okabe–Ito) and told apart by line
+/// style as well: the report's map, the live view and `compare` draw with these.
 impl PathStyle {
-    /// A planned route: dashed blue.
+    /// A planned route: dashed dark grey.
     pub fn planned() -> PathStyle {
         PathStyle {
-            colour: "#1f4fd1".into(),
+            colour: "#555555".into(),
             width_px: 2.5,
             dashed: true,
         }
     }
 
-    /// An executed path: solid red.
+    /// An executed (true) path: solid blue.
     pub fn executed() -> PathStyle {
         PathStyle {
-            colour: "#d6261b".into(),
-            width_px: 2.0,
+            colour: "#0072b2".into(),
+            width_px: 3.0,
             dashed: false,
+        }
+    }
+
+    /// A firmware's estimated path: dashed orange.
+    pub fn estimated() -> PathStyle {
+        PathStyle {
+            colour: "#e69f00".into(),
+            width_px: 2.0,
+            dashed: true,
         }
     }
 }

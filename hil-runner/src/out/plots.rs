@@ -104,13 +104,13 @@ pub fn route_svg(plot: &RoutePlot) -> (String, track::MapFrame) {
         .shade_cells(plot.dead_cells, "mocap dead zone")
         .polyline(
             &planned,
-            planned_style(),
+            PathStyle::planned(),
             "planned route (arrows: its direction)",
         )
-        .polyline(&executed, true_style(), &true_path)
+        .polyline(&executed, PathStyle::executed(), &true_path)
         .polyline(
             &estimated,
-            estimate_style(),
+            PathStyle::estimated(),
             if estimated.is_empty() {
                 ""
             } else {
@@ -171,13 +171,13 @@ pub fn route_svg(plot: &RoutePlot) -> (String, track::MapFrame) {
         .windows(2)
         .map(|w| (w[0].x, w[0].y, (w[1].y - w[0].y).atan2(w[1].x - w[0].x)))
         .collect();
-    for (poses, colour, spacing_m) in [
-        (&route_poses, "#555555", 0.5),
-        (&true_poses, "#0072b2", ARROW_SPACING_M),
-        (&estimate_poses, "#d55e00", ARROW_SPACING_M),
+    for (poses, style, spacing_m) in [
+        (&route_poses, PathStyle::planned(), 0.5),
+        (&true_poses, PathStyle::executed(), ARROW_SPACING_M),
+        (&estimate_poses, PathStyle::estimated(), ARROW_SPACING_M),
     ] {
         for (x, y, theta) in every(poses, spacing_m) {
-            extra.push_str(&arrow(px(x, y), theta, colour));
+            extra.push_str(&arrow(px(x, y), theta, &style.colour));
         }
     }
     extra.push_str(&metre_axes(&plot.track.platform, px));
@@ -191,38 +191,11 @@ pub fn route_svg(plot: &RoutePlot) -> (String, track::MapFrame) {
 /// Heading arrows along the true and the estimated path, this far apart (m).
 const ARROW_SPACING_M: f64 = 0.4;
 
-/// The planned route: dashed dark grey.
-fn planned_style() -> PathStyle {
-    PathStyle {
-        colour: "#555555".into(),
-        width_px: 2.5,
-        dashed: true,
-    }
-}
-
-/// The true path: solid blue (Okabe–Ito).
-fn true_style() -> PathStyle {
-    PathStyle {
-        colour: "#0072b2".into(),
-        width_px: 3.0,
-        dashed: false,
-    }
-}
-
-/// The firmware's estimate: dashed vermilion (Okabe–Ito).
-fn estimate_style() -> PathStyle {
-    PathStyle {
-        colour: "#d55e00".into(),
-        width_px: 2.0,
-        dashed: true,
-    }
-}
-
+/// The heading arrows' legend row: a thin line in the true path's colour.
 fn arrow_legend_style() -> PathStyle {
     PathStyle {
-        colour: "#0072b2".into(),
         width_px: 1.5,
-        dashed: false,
+        ..PathStyle::executed()
     }
 }
 

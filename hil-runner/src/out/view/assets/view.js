@@ -11,7 +11,8 @@
   const MAX_PLOT_POINTS = 1500;
   const MAX_ZOOM = 40;
   // Okabe and Ito's colour-blind-safe palette, each with a line style of its own
-  const C = { truth: '#0072b2', estimate: '#e69f00', route: '#cc79a7', fed: '#009e73', limit: '#d55e00' };
+  // the scheme of track::PathStyle (planned, executed, estimated) and the limit's colour
+  const C = { truth: '#0072b2', estimate: '#e69f00', route: '#555555', fed: '#009e73', limit: '#d55e00' };
   const RUN_STYLES = [
     { colour: '#0072b2', dash: '' }, { colour: '#d55e00', dash: '9 4' }, { colour: '#009e73', dash: '2 3' },
     { colour: '#cc79a7', dash: '10 3 2 3' }, { colour: '#56b4e9', dash: '5 5' }, { colour: '#e69f00', dash: '1 5' },
@@ -243,10 +244,9 @@
       li.append(swatch(icon), document.createTextNode(label));
       list.appendChild(li);
     }
-    // the route dotted, in the legend's colour
+    // the route (drawn in C.route by the map) dotted, as the legend shows it
     for (const p of svg.querySelectorAll('path, polyline')) {
-      if (p.getAttribute('stroke') === '#1f4fd1') {
-        p.setAttribute('stroke', C.route);
+      if (p.getAttribute('stroke') === C.route) {
         p.setAttribute('stroke-dasharray', '1 6');
         p.setAttribute('stroke-linecap', 'round');
         p.setAttribute('stroke-width', '3');
