@@ -104,6 +104,17 @@ uint32_t esp_random(void) {
     return (uint32_t)(state >> 16);
 }
 
+void esp_fill_random(void *buf, size_t len) {
+    uint8_t *p = buf;
+    while (len > 0) {
+        uint32_t word = esp_random();
+        size_t n = len < 4 ? len : 4;
+        memcpy(p, &word, n);
+        p += n;
+        len -= n;
+    }
+}
+
 /* ---- NVS ---- */
 
 esp_err_t nvs_flash_init(void) { return ESP_OK; }

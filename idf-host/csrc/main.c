@@ -1,7 +1,9 @@
 /* The process entry point of a host-built app, above every layer of the runtime: start-up, the
- * crash report, SIGTERM and SIGINT handling; the drivers' registrations with the port, the virtual
- * clock's channel when the rig gives one, the scheduler (the tasks on one thread on the virtual clock,
- * a thread each on the real clock or under a debugger), then app_main in the "main" task
+ * crash report, SIGTERM and SIGINT handling; the drivers' registrations with the port, then, when
+ * the rig asks for a fork server (HIL_FORK_SERVER_FD), serving forks, each child going on from
+ * there as a run of its own (fork_server.c); the virtual clock's channel when the rig gives one,
+ * the scheduler (the tasks on one thread on the virtual clock, a thread each on the real clock or
+ * under a debugger), then app_main in the "main" task
  * (priority 1) like ESP-IDF, logging "main_task: Returned from app_main()" when it returns (5.1+). */
 #define _GNU_SOURCE
 #include <pthread.h>
@@ -14,6 +16,7 @@
 #include "esp_idf_version.h"
 #include "esp_log.h"
 #include "hil_drivers.h"
+#include "hil_fork_server.h"
 #include "hil_vlink.h"
 #include "vnet.h"
 
@@ -96,6 +99,13 @@ static bool wait_for_debugger(void) {
 }
 
 int main(void) {
+    /* what does not depend on the run: done once by a fork server */
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    install_crash_handlers();
+    hil_uart_init();
+    hil_vnet_init();
+    int server = hil_fork_server_fd_from_env();
+    if (server >= 0) hil_fork_serve(server); /* returns in each run's child */
     parent = getppid();
     /* Start like the chip, with nothing open but the console (and the rig's control channel on the
      * virtual clock): descriptors a launcher leaked (its pty master, sockets) would otherwise keep
@@ -103,9 +113,7 @@ int main(void) {
     int control = hil_vlink_fd_from_env();
     if (control > 3) close_range(3, (unsigned)control - 1, 0);
     closefrom(control >= 3 ? control + 1 : 3);
-    setvbuf(stdout, NULL, _IOLBF, 0);
     bool debugged = wait_for_debugger();
-    install_crash_handlers();
     sigemptyset(&stop_signals);
     sigaddset(&stop_signals, SIGTERM);
     sigaddset(&stop_signals, SIGINT);
@@ -115,8 +123,6 @@ int main(void) {
         fprintf(stderr, "hil: cannot start the signal thread\n");
         return 2;
     }
-    hil_uart_init();
-    hil_vnet_init();
     if (control >= 0) hil_vlink_init(control);
     /* on the virtual clock the tasks share the main thread, unless a debugger is to see each task
      * as a thread of its own */

@@ -6,6 +6,7 @@
 #include "esp_chip_info.h"
 #include "esp_idf_version.h"
 #include "esp_mac.h"
+#include "esp_random.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -30,7 +31,6 @@ void esp_restart(void) __attribute__((noreturn));
 uint32_t esp_get_free_heap_size(void);
 uint32_t esp_get_minimum_free_heap_size(void);
 esp_reset_reason_t esp_reset_reason(void);
-uint32_t esp_random(void);
 
 #ifdef __cplusplus
 }

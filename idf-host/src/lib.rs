@@ -14,6 +14,7 @@ mod cache;
 mod cmake;
 mod config;
 mod exit;
+pub mod fork_server;
 mod manifest;
 mod runtime;
 pub mod vclock;

@@ -28,7 +28,12 @@ pub const FILES: &[(&str, &str)] = &[
         "csrc/examples_common.c",
         include_str!("../csrc/examples_common.c"),
     ),
+    ("csrc/fork_server.c", include_str!("../csrc/fork_server.c")),
     ("csrc/hil_drivers.h", include_str!("../csrc/hil_drivers.h")),
+    (
+        "csrc/hil_fork_server.h",
+        include_str!("../csrc/hil_fork_server.h"),
+    ),
     ("csrc/hil_kernel.h", include_str!("../csrc/hil_kernel.h")),
     ("csrc/hil_port.h", include_str!("../csrc/hil_port.h")),
     ("csrc/hil_task.h", include_str!("../csrc/hil_task.h")),
@@ -116,6 +121,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/esp_netif.h",
         include_str!("../include/esp_netif.h"),
+    ),
+    (
+        "include/esp_random.h",
+        include_str!("../include/esp_random.h"),
     ),
     (
         "include/esp_spi_flash.h",
@@ -224,6 +233,7 @@ pub const SOURCES: &[&str] = &[
     "csrc/event_groups.c",
     "csrc/event_loop.c",
     "csrc/examples_common.c",
+    "csrc/fork_server.c",
     "csrc/log.c",
     "csrc/log_buffer.c",
     "csrc/main.c",

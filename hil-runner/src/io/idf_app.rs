@@ -101,7 +101,11 @@ impl IdfApp {
         let clock = LineClock::Turn(turn_at.clone());
         // the loop's thread and the app take turns: one CPU for both (the app inherits it)
         let cpu = affinity::pin_loop_thread();
-        let process = FirmwareProcess::spawn_program(exe, &env, Some(app_end), clock)?;
+        // a run forked from the app's fork server costs no exec; under gdb, a process of its own
+        let process = match gdb {
+            true => FirmwareProcess::spawn_program(exe, &env, Some(app_end), clock)?,
+            false => FirmwareProcess::fork_program(exe, &env, Some(app_end), clock)?,
+        };
         if gdb {
             eprintln!(
                 "hil-runner: firmware pid {}; {}; the busy-task limit is off",

@@ -11,7 +11,8 @@
 //! more there was, whatever the firmware prints. Every kept line carries the run time it was
 //! read at ([`LineClock`]), for console expectations ([`crate::model::console`]).
 
-use std::os::fd::{AsRawFd, OwnedFd};
+use std::ffi::OsStr;
+use std::os::fd::{AsFd, AsRawFd, OwnedFd};
 use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -24,6 +25,7 @@ use nix::unistd::Pid;
 
 use crate::error::RunError;
 use crate::io::cgroup::{self, FirmwareCgroup};
+use crate::io::fork_server::{self, ForkedChild};
 use crate::io::line_reader::{ByteSource, LineReader, Read};
 use crate::io::tagged::{proc_stat, set_subreaper, tagged_descendants, TAG_ENV};
 use crate::model::console::{ConsoleLine, ConsoleLog};
@@ -69,7 +71,7 @@ pub fn kill_all_now() {
 
 /// The firmware under test as a child process, with its last output lines.
 pub struct FirmwareProcess {
-    child: Child,
+    child: ChildProcess,
     tag: String,
     /// Its cgroup, where the machine allows one; else descendants are found by their tag.
     cgroup: Option<FirmwareCgroup>,
@@ -138,6 +140,17 @@ impl FirmwareProcess {
         FirmwareProcess::launch(Launch::Program(program), env, control, clock, None)
     }
 
+    /// [`spawn_program`](Self::spawn_program) for a host-built ESP-IDF app, forked from its
+    /// fork server ([`crate::io::fork_server`]) where it has one.
+    pub fn fork_program(
+        program: &Path,
+        env: &[(String, String)],
+        control: Option<OwnedFd>,
+        clock: LineClock,
+    ) -> Result<FirmwareProcess, RunError> {
+        FirmwareProcess::launch(Launch::Forked(program), env, control, clock, None)
+    }
+
     fn launch(
         launch: Launch<'_>,
         env: &[(String, String)],
@@ -156,24 +169,63 @@ impl FirmwareProcess {
             std::process::id(),
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
-        let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
-        let start = |cgroup: Option<&FirmwareCgroup>| {
-            start(&launch, env, &tag, control_raw, cgroup, realtime_priority)
-        };
-        let started = match start(cgroup.as_ref()) {
-            // a cgroup the child could not enter: without it, as where there are none
-            Err(e) if cgroup.is_some() => {
-                tracing::warn!("a cgroup for `{command}`: {e}; tracking its processes by tag");
-                if let Some(c) = cgroup.take() {
-                    c.remove(Duration::ZERO, || {});
-                }
-                set_subreaper();
-                start(None)
+        let forked = match (&launch, &control) {
+            (Launch::Forked(program), Some(control)) => {
+                let env: Vec<(&OsStr, &OsStr)> = env
+                    .iter()
+                    .map(|(k, v)| (OsStr::new(k), OsStr::new(v)))
+                    .chain([(OsStr::new(TAG_ENV), OsStr::new(&tag))])
+                    .collect();
+                let procs = cgroup.as_ref().map(|c| c.procs());
+                fork_server::fork_run(program, &env, control.as_fd(), procs.as_deref())
             }
-            other => other,
+            _ => None,
         };
-        let mut child =
-            started.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+        let (child, pipes) = match forked {
+            Some(run) => {
+                let run =
+                    run.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+                if let Some(e) = run.cgroup_error {
+                    // a cgroup the child could not enter: without it, as where there are none
+                    tracing::warn!("a cgroup for `{command}`: {e}; tracking its processes by tag");
+                    if let Some(c) = cgroup.take() {
+                        c.remove(Duration::ZERO, || {});
+                    }
+                    set_subreaper();
+                }
+                (
+                    ChildProcess::Forked(run.child),
+                    [Some(run.stdout), Some(run.stderr)],
+                )
+            }
+            None => {
+                let control_raw = control.as_ref().map(|fd| fd.as_raw_fd());
+                let start = |cgroup: Option<&FirmwareCgroup>| {
+                    start(&launch, env, &tag, control_raw, cgroup, realtime_priority)
+                };
+                let started = match start(cgroup.as_ref()) {
+                    // a cgroup the child could not enter: without it, as where there are none
+                    Err(e) if cgroup.is_some() => {
+                        tracing::warn!(
+                            "a cgroup for `{command}`: {e}; tracking its processes by tag"
+                        );
+                        if let Some(c) = cgroup.take() {
+                            c.remove(Duration::ZERO, || {});
+                        }
+                        set_subreaper();
+                        start(None)
+                    }
+                    other => other,
+                };
+                let mut child =
+                    started.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+                let pipes = [
+                    child.stdout.take().map(OwnedFd::from),
+                    child.stderr.take().map(OwnedFd::from),
+                ];
+                (ChildProcess::Spawned(child), pipes)
+            }
+        };
         drop(control);
         if let Ok(mut running) = RUNNING.lock() {
             running.push((
@@ -187,10 +239,6 @@ impl FirmwareProcess {
         let stop_readers = Arc::new(AtomicBool::new(false));
         let mut readers = Vec::new();
         let mut watched = Vec::new();
-        let pipes: [Option<OwnedFd>; 2] = [
-            child.stdout.take().map(OwnedFd::from),
-            child.stderr.take().map(OwnedFd::from),
-        ];
         for pipe in pipes.into_iter().flatten() {
             let reader = LineReader {
                 printed: printed.clone(),
@@ -224,13 +272,20 @@ impl FirmwareProcess {
     /// The exit status if the process has ended.
     pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
         if self.ended.is_none() {
-            self.ended = self.child.try_wait().ok().flatten();
+            self.ended = self.child.wait_timeout(Duration::ZERO);
         }
         self.ended
     }
 
     /// Waits up to `limit` for the process to end by itself.
     pub fn wait_exit(&mut self, limit: std::time::Duration) -> Option<std::process::ExitStatus> {
+        if let ChildProcess::Forked(_) = self.child {
+            // its status pipe says when
+            if self.ended.is_none() {
+                self.ended = self.child.wait_timeout(limit);
+            }
+            return self.ended;
+        }
         let deadline = std::time::Instant::now() + limit;
         // a process on its way out ends within microseconds: look again soon, then every 2 ms
         let mut pause = Duration::from_micros(50);
@@ -299,7 +354,7 @@ impl FirmwareProcess {
             }
         }
         if self.ended.is_none() {
-            self.ended = self.child.wait().ok();
+            self.ended = self.child.wait();
         }
         self.reap();
         if let Some(cgroup) = self.cgroup.take() {
@@ -408,7 +463,7 @@ impl FirmwareProcess {
     }
 
     /// Reaps the descendants seen that ended as the runner's children (not
-    /// the main child: `std::process::Child` reaps it).
+    /// the main child: [`ChildProcess`] reaps it).
     fn reap(&mut self) {
         let main = self.child.id() as i32;
         let me = std::process::id() as i32;
@@ -445,13 +500,49 @@ enum Launch<'a> {
     Shell(&'a str),
     /// The program itself.
     Program(&'a Path),
+    /// A host-built app, forked from its fork server where it has one, else as `Program`.
+    Forked(&'a Path),
 }
 
 impl std::fmt::Display for Launch<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Launch::Shell(command) => f.write_str(command),
-            Launch::Program(program) => write!(f, "{}", program.display()),
+            Launch::Program(program) | Launch::Forked(program) => {
+                write!(f, "{}", program.display())
+            }
+        }
+    }
+}
+
+/// The firmware's process: started by the runner, or forked by its app's fork server.
+enum ChildProcess {
+    Spawned(Child),
+    Forked(ForkedChild),
+}
+
+impl ChildProcess {
+    fn id(&self) -> u32 {
+        match self {
+            ChildProcess::Spawned(child) => child.id(),
+            ChildProcess::Forked(child) => child.id(),
+        }
+    }
+
+    /// Its exit status, waiting at most `limit` (a started child: only whether it has ended).
+    fn wait_timeout(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
+        match self {
+            ChildProcess::Spawned(child) => child.try_wait().ok().flatten(),
+            ChildProcess::Forked(child) => child.wait_timeout(limit).ok().flatten(),
+        }
+    }
+
+    /// Its exit status once it has ended (`None`: it cannot be known).
+    fn wait(&mut self) -> Option<std::process::ExitStatus> {
+        match self {
+            ChildProcess::Spawned(child) => child.wait().ok(),
+            // killed by then: its server reaps it at once
+            ChildProcess::Forked(child) => child.wait_timeout(STOP_GRACE).ok().flatten(),
         }
     }
 }
@@ -476,7 +567,7 @@ fn start(
             cmd.arg("-c").arg(command);
             cmd
         }
-        Launch::Program(program) => Command::new(program),
+        Launch::Program(program) | Launch::Forked(program) => Command::new(program),
     };
     cmd.envs(env.iter().map(|(k, v)| (k, v)))
         .env(TAG_ENV, tag)

@@ -186,20 +186,25 @@ pub enum TurnEnd {
 
 /// Makes `cmd` run its app on the virtual clock, with `app_end` as its control channel.
 pub fn attach(cmd: &mut std::process::Command, app_end: OwnedFd) {
+    cmd.env(CONTROL_FD_ENV, CHILD_FD.to_string());
+    pass_fd(cmd, app_end, CHILD_FD);
+}
+
+/// Gives `cmd`'s process `fd` as its descriptor `number` (open across the exec).
+pub(crate) fn pass_fd(cmd: &mut std::process::Command, fd: OwnedFd, number: i32) {
     use std::os::fd::AsRawFd;
     use std::os::unix::process::CommandExt;
-    cmd.env(CONTROL_FD_ENV, CHILD_FD.to_string());
-    let fd = app_end.as_raw_fd();
-    // SAFETY: dup2 and fcntl are async-signal-safe; `app_end` outlives the spawn (moved in).
+    let raw = fd.as_raw_fd();
+    // SAFETY: dup2 and fcntl are async-signal-safe; `fd` outlives the spawn (moved in).
     unsafe {
         cmd.pre_exec(move || {
-            let _keep = &app_end;
-            if fd == CHILD_FD {
-                let flags = libc::fcntl(fd, libc::F_GETFD);
-                if flags == -1 || libc::fcntl(fd, libc::F_SETFD, flags & !libc::FD_CLOEXEC) == -1 {
+            let _keep = &fd;
+            if raw == number {
+                let flags = libc::fcntl(raw, libc::F_GETFD);
+                if flags == -1 || libc::fcntl(raw, libc::F_SETFD, flags & !libc::FD_CLOEXEC) == -1 {
                     return Err(io::Error::last_os_error());
                 }
-            } else if libc::dup2(fd, CHILD_FD) == -1 {
+            } else if libc::dup2(raw, number) == -1 {
                 return Err(io::Error::last_os_error());
             }
             Ok(())
