@@ -4,7 +4,7 @@
  * rig) for fork requests. Each request carries one run's descriptors and settings; the server
  * forks, and the child takes them over and goes on with main's start-up exactly as a process the
  * rig had started itself would: its own process group, its cgroup (entered before it runs a line
- * of the app), its CPUs, working directory and environment, the console on the run's pipes and
+ * of the app; the reply waits for it), its CPUs, working directory and environment, the console on the run's pipes and
  * the control channel as descriptor 3. The server reaps its children and writes each one's wait
  * status into the status pipe its request gave; when the rig closes the socket it kills the
  * children left and exits. It writes nothing on its own console: what it has to say goes in its
@@ -169,17 +169,29 @@ static bool parse(const uint8_t *msg, size_t len, struct request *r, const char 
     return true;
 }
 
-/* In the child: takes the run's descriptors and settings over; returns to main's start-up. */
-static void become_run(const sigset_t *mask, struct request *r, int go) {
+/* Enters the cgroup whose cgroup.procs is `procs` (the writer itself, as a fresh process's
+ * launcher does before exec: far cheaper than moving another process); 0 or the errno. */
+static int enter_cgroup(const char *procs) {
+    int fd = __real_open(procs, O_WRONLY | O_CLOEXEC);
+    if (fd < 0) return errno;
+    int err = __real_write(fd, "0", 1) == 1 ? 0 : errno;
+    __real_close(fd);
+    return err;
+}
+
+/* In the child: takes the run's descriptors and settings over; returns to main's start-up.
+ * `entered`: where it says whether it entered the run's cgroup (-1: none asked). */
+static void become_run(const sigset_t *mask, struct request *r, int entered) {
     pid_t server_pid = getppid();
     /* a child outlives neither the server nor, through it, the rig */
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != server_pid) _exit(137);
     setpgid(0, 0);
-    if (go >= 0) {
-        /* the server moves this process into the run's cgroup first */
-        char byte;
-        while (__real_read(go, &byte, 1) < 0 && errno == EINTR) {
+    if (entered >= 0) {
+        /* before a line of the app runs: everything it starts is in the run's cgroup */
+        uint8_t word[4];
+        put_u32(word, (uint32_t)enter_cgroup(r->cgroup_procs));
+        while (__real_write(entered, word, 4) < 0 && errno == EINTR) {
         }
     }
     if (r->cpus_len > 0) sched_setaffinity(0, r->cpus_len, (const cpu_set_t *)r->cpus);
@@ -233,17 +245,6 @@ static void reap(void) {
     }
 }
 
-/* Enters `pid` into the cgroup whose cgroup.procs is `procs`; 0 or the errno. */
-static int enter_cgroup(const char *procs, pid_t pid) {
-    int fd = __real_open(procs, O_WRONLY | O_CLOEXEC);
-    if (fd < 0) return errno;
-    char text[16];
-    int n = snprintf(text, sizeof text, "%d", (int)pid);
-    int err = __real_write(fd, text, (size_t)n) == n ? 0 : errno;
-    __real_close(fd);
-    return err;
-}
-
 /* One request: forks its run. True in the child, set up as the run's process. */
 static bool serve_request(int server, const sigset_t *mask, const uint8_t *msg, ssize_t len, struct msghdr *hdr) {
     struct request r;
@@ -264,26 +265,38 @@ static bool serve_request(int server, const sigset_t *mask, const uint8_t *msg, 
     if (hdr->msg_flags & (MSG_TRUNC | MSG_CTRUNC)) why = "a request larger than the server takes";
     else if (received != REQUEST_FDS) why = "a request without its four descriptors";
     else if (parse(msg, (size_t)len, &r, &why)) why = NULL;
-    int go[2] = {-1, -1};
-    if (!why && r.cgroup_procs && pipe2(go, O_CLOEXEC) != 0) why = "no pipe for the cgroup's hand-over";
+    int entered[2] = {-1, -1};
+    if (!why && r.cgroup_procs && pipe2(entered, O_CLOEXEC) != 0) why = "no pipe for the cgroup's answer";
     pid_t pid = why ? -1 : fork();
     if (pid == 0) {
-        if (go[1] >= 0) __real_close(go[1]);
-        become_run(mask, &r, go[0]);
+        if (entered[0] >= 0) __real_close(entered[0]);
+        become_run(mask, &r, entered[1]);
         return true;
     }
     int fork_errno = errno;
     int cgroup_errno = 0;
     if (pid > 0) {
         if (r.cgroup_procs) {
-            cgroup_errno = enter_cgroup(r.cgroup_procs, pid);
-            __real_write(go[1], "g", 1);
+            /* the reply waits for the child's word, as a launcher waits for its child's exec */
+            __real_close(entered[1]);
+            entered[1] = -1;
+            uint8_t word[4];
+            size_t got = 0;
+            while (got < 4) {
+                ssize_t n = __real_read(entered[0], word + got, 4 - got);
+                if (n < 0 && errno == EINTR) continue;
+                if (n <= 0) break;
+                got += (size_t)n;
+            }
+            cgroup_errno = got == 4 ? (int)((uint32_t)word[0] | (uint32_t)word[1] << 8 | (uint32_t)word[2] << 16 |
+                                            (uint32_t)word[3] << 24)
+                                    : ECHILD;
         }
         remember(pid, r.fds[3]);
         r.fds[3] = -1;
     }
     for (int i = 0; i < 2; i++)
-        if (go[i] >= 0) __real_close(go[i]);
+        if (entered[i] >= 0) __real_close(entered[i]);
     for (int i = 0; i < REQUEST_FDS; i++)
         if (r.fds[i] >= 0) __real_close(r.fds[i]);
     if (pid > 0) {

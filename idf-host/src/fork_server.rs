@@ -354,3 +354,120 @@ fn unread(fd: RawFd) -> usize {
         0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::os::fd::AsFd;
+
+    use super::*;
+
+    fn u32_at(bytes: &[u8], at: usize) -> u32 {
+        u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap())
+    }
+
+    #[test]
+    fn a_request_is_its_fields_each_with_its_length_then_the_environment() {
+        let env = [
+            (OsStr::new("A"), OsStr::new("1")),
+            (OsStr::new("PATH"), OsStr::new("/bin")),
+        ];
+        let request = ForkRequest {
+            cpus: &[1, 0],
+            cwd: OsStr::new("/w"),
+            cgroup_procs: Some(OsStr::new("/cg/cgroup.procs")),
+            env: &env,
+        };
+        let bytes = encode_request(&request);
+        let mut at = 0;
+        let field = |at: &mut usize| {
+            let n = u32_at(&bytes, *at) as usize;
+            let f = bytes[*at + 4..*at + 4 + n].to_vec();
+            *at += 4 + n;
+            f
+        };
+        assert_eq!(field(&mut at), [1, 0]);
+        assert_eq!(field(&mut at), b"/w");
+        assert_eq!(field(&mut at), b"/cg/cgroup.procs");
+        assert_eq!(u32_at(&bytes, at), 2, "two entries");
+        at += 4;
+        assert_eq!(field(&mut at), b"A=1");
+        assert_eq!(field(&mut at), b"PATH=/bin");
+        assert_eq!(at, bytes.len(), "nothing after the environment");
+    }
+
+    #[test]
+    fn no_cgroup_and_no_cpus_are_empty_fields() {
+        let request = ForkRequest {
+            cpus: &[],
+            cwd: OsStr::new(""),
+            cgroup_procs: None,
+            env: &[],
+        };
+        assert_eq!(encode_request(&request), [0u8; 16]);
+    }
+
+    #[test]
+    fn a_reply_is_a_child_or_a_refusal_in_words() {
+        let reply = |pid: i32, cgroup: i32, words: &str| {
+            let mut b = pid.to_le_bytes().to_vec();
+            b.extend_from_slice(&cgroup.to_le_bytes());
+            b.extend_from_slice(words.as_bytes());
+            decode_reply(&b).unwrap()
+        };
+        assert_eq!(
+            reply(4242, 0, ""),
+            Reply::Forked {
+                pid: 4242,
+                cgroup_errno: None
+            }
+        );
+        assert_eq!(
+            reply(1, 13, "the run's cgroup could not be entered"),
+            Reply::Forked {
+                pid: 1,
+                cgroup_errno: Some(13)
+            }
+        );
+        assert_eq!(
+            reply(-11, 0, "fork: Resource temporarily unavailable"),
+            Reply::Refused {
+                errno: 11,
+                words: "fork: Resource temporarily unavailable".into()
+            }
+        );
+        assert_eq!(
+            reply(0, 0, "x"),
+            Reply::Refused {
+                errno: 0,
+                words: "x".into()
+            },
+            "pid 0 is no child"
+        );
+        assert!(matches!(
+            decode_reply(&[1, 0, 0, 0, 0, 0, 0]),
+            Err(ForkError::Protocol(_))
+        ));
+    }
+
+    #[test]
+    fn a_status_is_the_wait_status_the_server_reaped() {
+        let exited_3 = decode_status((3i32 << 8).to_le_bytes());
+        assert_eq!(exited_3.code(), Some(3));
+        let segv = decode_status(11i32.to_le_bytes());
+        assert_eq!(segv.signal(), Some(11));
+    }
+
+    #[test]
+    fn a_status_pipe_gives_the_status_or_says_it_closed_without_one() {
+        use std::io::Write;
+        let (r, w) = nix::unistd::pipe().unwrap();
+        assert!(read_status(r.as_fd(), Duration::ZERO).unwrap().is_none());
+        let mut w = std::fs::File::from(w);
+        w.write_all(&(7i32 << 8).to_le_bytes()).unwrap();
+        let status = read_status(r.as_fd(), Duration::from_secs(5)).unwrap();
+        assert_eq!(status.and_then(|s| s.code()), Some(7));
+        drop(w);
+        let closed = read_status(r.as_fd(), Duration::from_secs(5)).unwrap_err();
+        assert_eq!(closed.kind(), io::ErrorKind::UnexpectedEof);
+    }
+}

@@ -57,6 +57,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("select", &["select.c"]),
     ("vlink", &["hil_vlink.h", "vlink.c"]),
+    ("fork server", &["hil_fork_server.h", "fork_server.c"]),
     ("start-up", &["main.c"]),
 ];
 

@@ -51,8 +51,14 @@ impl Build {
     }
 }
 
+/// A running server and the CPU mask it was last given.
+struct Server {
+    server: ForkServer,
+    cpus: Vec<u8>,
+}
+
 /// The servers of this process: per build, a running server or none (not usable).
-static SERVERS: Mutex<Vec<(Build, Option<ForkServer>)>> = Mutex::new(Vec::new());
+static SERVERS: Mutex<Vec<(Build, Option<Server>)>> = Mutex::new(Vec::new());
 
 /// A run forked from its app's server: the child and the read ends of its console.
 pub struct ForkedRun {
@@ -119,7 +125,10 @@ pub fn fork_run(
                         exe.display(),
                         server.pid()
                     );
-                    Some(server)
+                    Some(Server {
+                        server,
+                        cpus: Vec::new(),
+                    })
                 }
                 Err(e) => {
                     tracing::info!(
@@ -134,7 +143,13 @@ pub fn fork_run(
         }
     };
     let server = servers[at].1.as_mut()?;
-    let result = fork(server, env, control, cgroup_procs);
+    // the server forks on the run's CPU: woken where its run's loop waits for it, and the child
+    // starts there (a server left on another CPU, busy with other work, answers a time slice late)
+    let cpus = own_cpus();
+    if server.cpus != cpus && set_cpus(server.server.pid(), &cpus) {
+        server.cpus = cpus.clone();
+    }
+    let result = fork(&mut server.server, env, control, &cpus, cgroup_procs);
     if let Err(e) = &result {
         // a server that failed a request is not trusted with the next: a new one then
         tracing::info!("{}: fork server: {e}; starting it again", exe.display());
@@ -148,6 +163,7 @@ fn fork(
     server: &mut ForkServer,
     env: &[(&OsStr, &OsStr)],
     control: BorrowedFd<'_>,
+    cpus: &[u8],
     cgroup_procs: Option<&CStr>,
 ) -> Result<ForkedRun, fork_server::ForkError> {
     let (stdout, stdout_w) = pipe()?;
@@ -163,7 +179,7 @@ fn fork(
         .collect();
     let cwd = std::env::current_dir().unwrap_or_default();
     let request = ForkRequest {
-        cpus: &own_cpus(),
+        cpus,
         cwd: cwd.as_os_str(),
         cgroup_procs: cgroup_procs.map(|p| OsStr::from_bytes(p.to_bytes())),
         env: &whole,
@@ -208,10 +224,16 @@ fn own_cpus() -> Vec<u8> {
         .to_vec()
 }
 
-/// The pids of this process's running fork servers (for tests and `kill_all_now`).
-pub fn server_pids() -> Vec<u32> {
-    SERVERS
-        .lock()
-        .map(|s| s.iter().filter_map(|(_, s)| s.as_ref().map(|s| s.pid())).collect())
-        .unwrap_or_default()
+/// Gives process `pid` the CPU mask `cpus` (a `cpu_set_t`'s bytes); whether it took it.
+fn set_cpus(pid: u32, cpus: &[u8]) -> bool {
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    let size = std::mem::size_of::<libc::cpu_set_t>();
+    if cpus.len() != size {
+        return false;
+    }
+    // SAFETY: `set` is plain data of exactly `size` bytes, and so is `cpus`.
+    unsafe {
+        std::ptr::copy_nonoverlapping(cpus.as_ptr(), (&mut set as *mut libc::cpu_set_t).cast(), size);
+        libc::sched_setaffinity(pid as libc::pid_t, size, &set) == 0
+    }
 }
