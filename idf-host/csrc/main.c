@@ -4,7 +4,8 @@
  * there as a run of its own (fork_server.c); the virtual clock's channel when the rig gives one,
  * the scheduler (the tasks on one thread on the virtual clock, a thread each on the real clock or
  * under a debugger), then app_main in the "main" task
- * (priority 1) like ESP-IDF, logging "main_task: Returned from app_main()" when it returns (5.1+). */
+ * (priority 1) like ESP-IDF, logging "main_task: Started on CPU0" and "Calling app_main()" before
+ * it and "Returned from app_main()" when it returns (5.1+). */
 #define _GNU_SOURCE
 #include <pthread.h>
 #include <signal.h>
@@ -128,10 +129,17 @@ int main(void) {
      * as a thread of its own */
     hil_sched_init(control >= 0 && !debugged);
     if (!hil_net_init()) return 2;
+#if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(5, 1, 0)
+    /* ESP-IDF 5.1+'s main_task (components/freertos/app_startup.c), whose lines pytest files
+     * wait for */
+    ESP_LOGI("main_task", "Started on CPU0");
+#endif
     hil_task_wdt_startup();
+#if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(5, 1, 0)
+    ESP_LOGI("main_task", "Calling app_main()");
+#endif
     app_main();
 #if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(5, 1, 0)
-    /* ESP-IDF 5.1+'s main_task (components/freertos/app_startup.c) */
     ESP_LOGI("main_task", "Returned from app_main()");
 #endif
     hil_main_task_done();

@@ -154,9 +154,12 @@ pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, Idf
         .join(format!("{key}.{}.{n}", std::process::id()));
     let _ = fs::remove_dir_all(&work);
     let result = build_in(app_dir, &tree, &version, &work, &idf_path, &cc, options).and_then(
-        |(built, outside)| {
+        |(built, outside, sdkconfig)| {
             fs::create_dir_all(&entry).map_err(io_error(&entry))?;
             cache::record_outside(&entry, &outside)?;
+            // the configuration it was built with, beside it (the pytest service's `app.sdkconfig`)
+            let beside = entry.join("sdkconfig");
+            fs::copy(&sdkconfig, &beside).map_err(io_error(&beside))?;
             fs::rename(&built, &exe).map_err(io_error(&exe))
         },
     );
@@ -165,8 +168,8 @@ pub fn build_with(app_dir: &Path, options: &BuildOptions) -> Result<PathBuf, Idf
 }
 
 /// Configures (discover: components and their manifests' dependencies until none is new;
-/// Kconfig; generate) and builds the app in `work`: the executable and the component
-/// directories outside the app and the host tree.
+/// Kconfig; generate) and builds the app in `work`: the executable, the component
+/// directories outside the app and the host tree, and the `sdkconfig` it was built with.
 fn build_in(
     app_dir: &Path,
     tree: &app::Tree,
@@ -175,7 +178,7 @@ fn build_in(
     idf_path: &Path,
     cc: &str,
     options: &BuildOptions,
-) -> Result<(PathBuf, Vec<PathBuf>), IdfError> {
+) -> Result<(PathBuf, Vec<PathBuf>, PathBuf), IdfError> {
     let app_abs = std::path::absolute(app_dir).unwrap_or_else(|_| app_dir.to_path_buf());
     let project = cmake::Project::new(&app_abs, work, idf_path, cc, &tree.defines, version)?;
     let mut deps: Vec<PathBuf> = Vec::new();
@@ -208,5 +211,5 @@ fn build_in(
         .into_iter()
         .filter(|d| !d.starts_with(&app_abs) && !d.starts_with(runtime_root))
         .collect();
-    Ok((built, outside))
+    Ok((built, outside, generated.dir.join("sdkconfig")))
 }

@@ -45,6 +45,9 @@ class HilApp(App):
         target (str): always `esp32`
         set_config (list[str]): the `CONFIG_X=VALUE` given to the build (`--hil-set-config`)
         build_log (str): what the build printed on stderr (warnings of a successful build)
+        sdkconfig (dict): the configuration it was built with, as pytest-embedded-idf's
+            `IdfApp.sdkconfig` gives it: names without `CONFIG_`, `y`/unset options True/False,
+            numbers int, strings unquoted
     """
 
     def __init__(
@@ -64,6 +67,7 @@ class HilApp(App):
         self.hil_runner = find_hil_runner(hil_runner)
         self.executable, self.build_log = self._build()
         self.elf_file = self.executable
+        self.sdkconfig = read_sdkconfig(os.path.join(os.path.dirname(self.executable), 'sdkconfig'))
 
     def _build(self) -> tuple[str, str]:
         command = [self.hil_runner, 'idf', 'build', self.app_path]
@@ -79,3 +83,32 @@ class HilApp(App):
         if not lines or not os.path.isfile(lines[-1]):
             raise HilBuildError(f'{" ".join(command)} printed no executable: {done.stdout!r}')
         return lines[-1], done.stderr
+
+
+def read_sdkconfig(path: str) -> dict:
+    """An `sdkconfig` file as a dict (`CONFIG_X=y` → `{'X': True}`, `# CONFIG_X is not set` →
+    `False`, `0x10`/`16` → 16, `"text"` → `'text'`); a build without one gives {}."""
+    values: dict = {}
+    try:
+        with open(path, encoding='utf-8') as f:
+            lines = f.read().splitlines()
+    except FileNotFoundError:
+        return values
+    for line in lines:
+        line = line.strip()
+        if line.startswith('# CONFIG_') and line.endswith(' is not set'):
+            values[line[len('# CONFIG_') : -len(' is not set')]] = False
+            continue
+        if not line.startswith('CONFIG_') or '=' not in line:
+            continue
+        name, value = line[len('CONFIG_') :].split('=', 1)
+        if value == 'y':
+            values[name] = True
+        elif len(value) >= 2 and value[0] == value[-1] == '"':
+            values[name] = value[1:-1].replace('\\"', '"').replace('\\\\', '\\')
+        else:
+            try:
+                values[name] = int(value, 0)
+            except ValueError:
+                values[name] = value
+    return values

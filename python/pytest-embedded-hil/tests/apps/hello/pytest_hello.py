@@ -23,3 +23,13 @@ def test_console_round_trip(dut: Dut) -> None:
     found = dut.expect(r'got (\d+) bytes, reversed: ([^\r\n]+)')
     assert found.group(1) == b'11'
     assert found.group(2) == b'gir tatobor'
+
+
+def test_the_apps_sdkconfig_is_the_one_it_was_built_with(dut: Dut) -> None:
+    # as pytest-embedded-idf's `dut.app.sdkconfig`: names without CONFIG_, typed values
+    config = dut.app.sdkconfig
+    assert config['IDF_TARGET'] == 'esp32'
+    assert config['FREERTOS_HZ'] == 100
+    assert config['ESP_TASK_WDT_INIT'] is True
+    assert config['ESPTOOLPY_FLASHSIZE_16MB'] is False
+    dut.expect_exact('Hello world!')
