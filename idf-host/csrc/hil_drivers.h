@@ -63,3 +63,10 @@ void hil_net_tell_rig(const char *var, uint8_t byte);
 
 /* Start-up: initialises the watchdog as CONFIG_ESP_TASK_WDT_INIT says (before app_main). */
 void hil_task_wdt_startup(void);
+
+/* ---- LED strips (leds.c; called by the host tree's espressif/led_strip component) ---- */
+
+/* A strip on `gpio` shows `pixels` colours from now on: `colors` holds each pixel's red, green,
+ * blue (and white when `components` is 4), each value `bytes_per_color` bytes big-endian. Logged
+ * ("I (ms) led_strip: GPIO8: #ff0000, #000000") and, on the virtual clock, told to the rig. */
+void hil_led_strip_show(int gpio, unsigned components, unsigned bytes_per_color, const uint8_t *colors, size_t pixels);

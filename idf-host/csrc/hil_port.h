@@ -108,6 +108,7 @@ enum {
     HIL_MSG_UDP_SEND = 0x24,
     HIL_MSG_UDP_BIND = 0x25,
     HIL_MSG_WIFI_PS = 0x30, /* u8 wifi_ps_type_t: esp_wifi_set_ps's mode */
+    HIL_MSG_LED_STRIP = 0x31, /* u8 gpio, u8 components (3, 4), u8 bytes per colour (1, 2), the colours */
     HIL_MSG_RESUME = 0x81,
     HIL_MSG_STOP = 0x82,
     HIL_MSG_UART_RX = 0x90,

@@ -1,6 +1,8 @@
 /* WiFi, netif and the default event loop. There is no radio: esp_wifi_start posts STA_START and
  * esp_wifi_connect posts STA_CONNECTED then IP_EVENT_STA_GOT_IP (with the interface address), all
- * delivered in order by the event-loop task so apps waiting on event-group bits proceed. */
+ * delivered in order by the event-loop task so apps waiting on event-group bits proceed. A
+ * soft-AP starts (AP_START, with the chip's "wifi:mode : softAP (MAC)" line and esp_netif's DHCP
+ * server line) and stops (AP_STOP); no station ever joins it. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <net/if.h>
@@ -9,6 +11,8 @@
 #include <string.h>
 #include "hil_drivers.h"
 #include "esp_event.h"
+#include "esp_log.h"
+#include "esp_mac.h"
 #include "esp_netif.h"
 #include "esp_wifi.h"
 #include "freertos/queue.h"
@@ -40,6 +44,7 @@ struct event {
 static struct handler handlers[MAX_HANDLERS];
 static QueueHandle_t event_queue;
 static void dispatch_event(struct event *ev);
+static void ap_netif_start(void);
 
 static void event_task(void *arg) {
     (void)arg;
@@ -56,6 +61,9 @@ static void dispatch_event(struct event *ev) {
         ip_event_got_ip_t *got_ip = (ip_event_got_ip_t *)ev->data;
         esp_netif_get_ip_info(got_ip->esp_netif, &got_ip->ip_info);
     }
+    /* ESP-IDF's default handler (registered by esp_netif_create_default_wifi_ap, so before the
+     * app's) starts the AP's interface and its DHCP server */
+    if (ev->base == WIFI_EVENT && ev->id == WIFI_EVENT_AP_START) ap_netif_start();
     for (int i = 0; i < MAX_HANDLERS; i++) {
         struct handler *h = &handlers[i];
         if (!h->in_use) continue;
@@ -141,6 +149,13 @@ esp_netif_t *esp_netif_create_default_wifi_sta(void) {
     sta_netif.ip_info.netmask.addr = ESP_IP4TOADDR(255, 255, 255, 0);
     sta_netif.ip_info.gw.addr = ESP_IP4TOADDR(192, 168, 50, 1);
     return &sta_netif;
+}
+
+/* esp_netif_lwip.c's esp_netif_start_api for the AP: its DHCP server starts, with this line. */
+static void ap_netif_start(void) {
+    if (!ap_created) return;
+    esp_netif_ip_info_t *ip = &ap_netif.ip_info;
+    ESP_LOGI("esp_netif_lwip", "DHCP server started on interface %s with IP: " IPSTR, ap_netif.if_key, IP2STR(&ip->ip));
 }
 
 esp_netif_t *esp_netif_create_default_wifi_ap(void) {
@@ -250,12 +265,27 @@ esp_err_t esp_wifi_get_mode(wifi_mode_t *mode) {
     return ESP_OK;
 }
 
+/* What the chip refuses of a soft-AP's configuration: a channel past 13 (0 picks one; the default
+ * country is CN, 1–13) and, but for an open AP, a password shorter than 8 characters. */
+static esp_err_t check_ap_config(const wifi_ap_config_t *ap) {
+    if (ap->channel > 13) return ESP_ERR_INVALID_ARG;
+    if (ap->authmode != WIFI_AUTH_OPEN && strnlen((const char *)ap->password, sizeof ap->password) < 8)
+        return ESP_ERR_WIFI_PASSWORD;
+    return ESP_OK;
+}
+
 esp_err_t esp_wifi_set_config(wifi_interface_t interface, wifi_config_t *conf) {
     if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
     if (!conf) return ESP_ERR_INVALID_ARG;
-    if (interface == WIFI_IF_STA) sta_config = *conf;
-    else if (interface == WIFI_IF_AP) ap_config = *conf;
-    else return ESP_ERR_WIFI_IF;
+    if (interface == WIFI_IF_STA) {
+        sta_config = *conf;
+    } else if (interface == WIFI_IF_AP) {
+        esp_err_t err = check_ap_config(&conf->ap);
+        if (err != ESP_OK) return err;
+        ap_config = *conf;
+    } else {
+        return ESP_ERR_WIFI_IF;
+    }
     return ESP_OK;
 }
 
@@ -300,14 +330,30 @@ esp_err_t esp_wifi_get_ps(wifi_ps_type_t *type) {
 }
 
 static bool sta_mode(void) { return wifi_mode == WIFI_MODE_STA || wifi_mode == WIFI_MODE_APSTA; }
+static bool ap_mode(void) { return wifi_mode == WIFI_MODE_AP || wifi_mode == WIFI_MODE_APSTA; }
+
+/* The Wi-Fi library's line at a start with a soft-AP: "wifi:mode : softAP (MAC)", or "wifi:mode :
+ * sta (MAC) + softAP (MAC)" with a station too (the library's own format: no space after the
+ * tag). A station alone logs nothing here, as before. */
+static void log_ap_mode(void) {
+    uint8_t sta_mac[6], ap_mac[6];
+    esp_read_mac(sta_mac, ESP_MAC_WIFI_STA);
+    esp_read_mac(ap_mac, ESP_MAC_WIFI_SOFTAP);
+    unsigned ms = (unsigned)esp_log_timestamp();
+    if (wifi_mode == WIFI_MODE_APSTA)
+        esp_log_write(ESP_LOG_INFO, "wifi", "I (%u) wifi:mode : sta (" MACSTR ") + softAP (" MACSTR ")\n", ms,
+                      MAC2STR(sta_mac), MAC2STR(ap_mac));
+    else
+        esp_log_write(ESP_LOG_INFO, "wifi", "I (%u) wifi:mode : softAP (" MACSTR ")\n", ms, MAC2STR(ap_mac));
+}
 
 esp_err_t esp_wifi_start(void) {
     if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
     if (wifi_started) return ESP_OK;
     wifi_started = true;
+    if (ap_mode()) log_ap_mode();
     if (sta_mode()) esp_event_post(WIFI_EVENT, WIFI_EVENT_STA_START, NULL, 0, portMAX_DELAY);
-    if (wifi_mode == WIFI_MODE_AP || wifi_mode == WIFI_MODE_APSTA)
-        esp_event_post(WIFI_EVENT, WIFI_EVENT_AP_START, NULL, 0, portMAX_DELAY);
+    if (ap_mode()) esp_event_post(WIFI_EVENT, WIFI_EVENT_AP_START, NULL, 0, portMAX_DELAY);
     return ESP_OK;
 }
 
@@ -317,7 +363,30 @@ esp_err_t esp_wifi_stop(void) {
     if (wifi_connected) esp_wifi_disconnect();
     wifi_started = false;
     if (sta_mode()) esp_event_post(WIFI_EVENT, WIFI_EVENT_STA_STOP, NULL, 0, portMAX_DELAY);
+    if (ap_mode()) esp_event_post(WIFI_EVENT, WIFI_EVENT_AP_STOP, NULL, 0, portMAX_DELAY);
     return ESP_OK;
+}
+
+/* No station ever joins the host's soft-AP. */
+esp_err_t esp_wifi_ap_get_sta_list(wifi_sta_list_t *sta) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!sta) return ESP_ERR_INVALID_ARG;
+    if (!ap_mode()) return ESP_ERR_WIFI_MODE;
+    memset(sta, 0, sizeof *sta);
+    return ESP_OK;
+}
+
+esp_err_t esp_wifi_ap_get_sta_aid(const uint8_t mac[6], uint16_t *aid) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!mac || !aid) return ESP_ERR_INVALID_ARG;
+    if (!ap_mode()) return ESP_ERR_WIFI_MODE;
+    return ESP_ERR_NOT_FOUND;
+}
+
+esp_err_t esp_wifi_deauth_sta(uint16_t aid) {
+    if (!wifi_inited) return ESP_ERR_WIFI_NOT_INIT;
+    if (!ap_mode()) return ESP_ERR_WIFI_MODE;
+    return aid == 0 ? ESP_OK : ESP_ERR_NOT_FOUND;
 }
 
 esp_err_t esp_wifi_connect(void) {

@@ -1,5 +1,6 @@
 /* esp_wifi.h for the host build: WiFi station calls succeed and deliver STA_START, STA_CONNECTED
- * and IP_EVENT_STA_GOT_IP, in that order, through the default event loop. */
+ * and IP_EVENT_STA_GOT_IP, in that order, through the default event loop; a soft-AP starts
+ * (AP_START, its log lines) and stops (AP_STOP), and no station ever joins it. */
 #pragma once
 #include <stdbool.h>
 #include <stdint.h>
@@ -98,6 +99,13 @@ typedef struct {
     uint8_t failure_retry_cnt;
     uint8_t sae_h2e_identifier[32];
 } wifi_sta_config_t;
+/* BSS max idle (ESP-IDF master's esp_wifi_types_generic.h) */
+#define WIFI_AP_DEFAULT_MAX_IDLE_PERIOD 292
+typedef struct {
+    uint16_t period;
+    bool protected_keep_alive;
+} wifi_bss_max_idle_config_t;
+/* Soft-AP configuration: ESP-IDF master's fields, in its order */
 typedef struct {
     uint8_t ssid[32];
     uint8_t password[64];
@@ -107,10 +115,18 @@ typedef struct {
     uint8_t ssid_hidden;
     uint8_t max_connection;
     uint16_t beacon_interval;
+    uint8_t csa_count;
+    uint8_t dtim_period;
     wifi_cipher_type_t pairwise_cipher;
     bool ftm_responder;
     wifi_pmf_config_t pmf_cfg;
     wifi_sae_pwe_method_t sae_pwe_h2e;
+    uint8_t transition_disable : 1;
+    uint8_t sae_ext : 1;
+    uint8_t wpa3_compatible_mode : 1;
+    uint8_t reserved : 5;
+    wifi_bss_max_idle_config_t bss_max_idle_cfg;
+    uint16_t gtk_rekey_interval;
 } wifi_ap_config_t;
 typedef union {
     wifi_ap_config_t ap;
@@ -171,6 +187,43 @@ typedef struct {
     wifi_auth_mode_t authmode;
 } wifi_ap_record_t;
 
+/* A station connected to the soft-AP (ESP-IDF master's esp_wifi_types_generic.h) */
+typedef struct {
+    uint8_t mac[6];
+    uint8_t aid;
+    bool is_mesh_child;
+} wifi_event_ap_staconnected_t;
+typedef struct {
+    uint8_t mac[6];
+    uint8_t aid;
+    bool is_mesh_child;
+    uint16_t reason;
+} wifi_event_ap_stadisconnected_t;
+typedef struct {
+    int rssi;
+    uint8_t mac[6];
+} wifi_event_ap_probe_req_rx_t;
+
+/* The stations associated with the soft-AP: none ever on the host */
+#define ESP_WIFI_MAX_CONN_NUM (15)
+typedef struct {
+    uint8_t mac[6];
+    int8_t rssi;
+    uint32_t phy_11b : 1;
+    uint32_t phy_11g : 1;
+    uint32_t phy_11n : 1;
+    uint32_t phy_lr : 1;
+    uint32_t phy_11a : 1;
+    uint32_t phy_11ac : 1;
+    uint32_t phy_11ax : 1;
+    uint32_t is_mesh_child : 1;
+    uint32_t reserved : 24;
+} wifi_sta_info_t;
+typedef struct wifi_sta_list_t {
+    wifi_sta_info_t sta[ESP_WIFI_MAX_CONN_NUM];
+    int num;
+} wifi_sta_list_t;
+
 ESP_EVENT_DECLARE_BASE(WIFI_EVENT);
 
 esp_err_t esp_wifi_init(const wifi_init_config_t *config);
@@ -187,6 +240,9 @@ esp_err_t esp_wifi_stop(void);
 esp_err_t esp_wifi_connect(void);
 esp_err_t esp_wifi_disconnect(void);
 esp_err_t esp_wifi_sta_get_ap_info(wifi_ap_record_t *ap_info);
+esp_err_t esp_wifi_ap_get_sta_list(wifi_sta_list_t *sta);
+esp_err_t esp_wifi_ap_get_sta_aid(const uint8_t mac[6], uint16_t *aid);
+esp_err_t esp_wifi_deauth_sta(uint16_t aid);
 
 #ifdef __cplusplus
 }

@@ -4,8 +4,10 @@
 //! `examples/common_components/` holds `protocol_examples_common` and `env_caps`) become
 //! components of the build, transitively; `rules:` (`if: "target in [esp32, …]"`,
 //! `if: "idf_version >=5.0"`) are evaluated for an esp32 on the ESP-IDF version of the build
-//! (`version.rs`); `idf:` is a version constraint checked against it; registry and git dependencies cannot be fetched and are an
-//! error naming the dependency and how to use a local copy.
+//! (`version.rs`); `idf:` is a version constraint checked against it; a registry dependency on a
+//! component the host tree provides (`espressif/led_strip`, [`HOSTED`]) resolves to the host's
+//! copy when its version constraint allows; other registry and git dependencies cannot be fetched
+//! and are an error naming the dependency and how to use a local copy.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -17,6 +19,32 @@ use crate::{io_error, IdfError};
 
 /// The manifest's file name in a component directory.
 pub const MANIFEST: &str = "idf_component.yml";
+
+/// Registry components the host tree provides (`idf/registry/`): (name, directory under the
+/// host `IDF_PATH`, the releases whose API it follows). A registry dependency on one of them
+/// whose version constraint one of the releases meets resolves to the host's copy.
+const HOSTED: &[(&str, &str, &[&str])] = &[(
+    "espressif/led_strip",
+    "registry/espressif/led_strip",
+    &[
+        "2.0.0", "2.1.0", "2.2.0", "2.3.0", "2.4.0", "2.5.0", "2.5.2", "2.5.3", "2.5.4", "2.5.5",
+        "3.0.0", "3.0.1", "3.0.3",
+    ],
+)];
+
+/// The host's copy of registry component `name` (`led_strip` is `espressif/led_strip`, as the
+/// IDF Component Manager reads a name without a namespace).
+fn hosted(name: &str) -> Option<(&'static str, &'static [&'static str])> {
+    let full = if name.contains('/') {
+        name.to_string()
+    } else {
+        format!("espressif/{name}")
+    };
+    HOSTED
+        .iter()
+        .find(|(n, _, _)| *n == full)
+        .map(|(_, path, versions)| (*path, *versions))
+}
 
 /// The directories of the local dependencies of `components` (and of those dependencies'
 /// own), in the order first named; `idf_path` stands for `${IDF_PATH}`, `version` is the build's.
@@ -120,6 +148,28 @@ fn local_dependencies(
                 }
                 out.push(std::path::absolute(&target).unwrap_or(target));
             }
+            None if spec["git"].as_str().is_none() && hosted(name).is_some() => {
+                let (path, versions) = hosted(name).expect("a hosted component");
+                let wanted = match spec {
+                    Yaml::Hash(_) => spec["version"].as_str().unwrap_or("*"),
+                    _ => spec.as_str().unwrap_or("*"),
+                };
+                let mut met = false;
+                for v in versions {
+                    let v = semver::Version::parse(v).expect("a hosted version");
+                    met |= semver::VersionReq::parse(&wanted.trim().replace("==", "="))
+                        .map_err(|e| format!("dependency `{name}`: `{wanted}` is not a version constraint ({e})"))?
+                        .matches(&v);
+                }
+                if !met {
+                    return Err(format!(
+                        "dependency `{name}: {wanted}`: the host tree's copy follows {} ({}), none of which satisfies it",
+                        versions.join(", "),
+                        idf_path.join(path).display()
+                    ));
+                }
+                out.push(idf_path.join(path));
+            }
             None => {
                 let what = if spec["git"].as_str().is_some() {
                     "a git repository"
@@ -131,7 +181,8 @@ fn local_dependencies(
                     "dependency `{name}` comes from {what}, which the host build cannot fetch: \
                      download a copy (e.g. into components/{short}) and point at it with \
                      `override_path: \"../components/{short}\"` (relative to this manifest's \
-                     directory), or drop the dependency"
+                     directory), or drop the dependency (the host tree provides {})",
+                    HOSTED.iter().map(|(n, _, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
                 ));
             }
         }

@@ -33,6 +33,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/hil_port.h", include_str!("../csrc/hil_port.h")),
     ("csrc/hil_task.h", include_str!("../csrc/hil_task.h")),
     ("csrc/hil_vlink.h", include_str!("../csrc/hil_vlink.h")),
+    ("csrc/leds.c", include_str!("../csrc/leds.c")),
     ("csrc/log.c", include_str!("../csrc/log.c")),
     ("csrc/log_buffer.c", include_str!("../csrc/log_buffer.c")),
     ("csrc/main.c", include_str!("../csrc/main.c")),
@@ -62,6 +63,30 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../idf/examples/common_components/protocol_examples_common/CMakeLists.txt"),
     ),
     (
+        "idf/registry/espressif/led_strip/CMakeLists.txt",
+        include_str!("../idf/registry/espressif/led_strip/CMakeLists.txt"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip_rmt.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip_rmt.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip_spi.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip_spi.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip_types.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip_types.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/src/led_strip_host.c",
+        include_str!("../idf/registry/espressif/led_strip/src/led_strip_host.c"),
+    ),
+    (
         "idf/tools/cmake/build.cmake",
         include_str!("../idf/tools/cmake/build.cmake"),
     ),
@@ -77,6 +102,14 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/driver/gpio.h",
         include_str!("../include/driver/gpio.h"),
+    ),
+    (
+        "include/driver/rmt_types.h",
+        include_str!("../include/driver/rmt_types.h"),
+    ),
+    (
+        "include/driver/spi_master.h",
+        include_str!("../include/driver/spi_master.h"),
     ),
     (
         "include/driver/uart.h",
@@ -224,6 +257,7 @@ pub const SOURCES: &[&str] = &[
     "csrc/event_groups.c",
     "csrc/event_loop.c",
     "csrc/examples_common.c",
+    "csrc/leds.c",
     "csrc/log.c",
     "csrc/log_buffer.c",
     "csrc/main.c",

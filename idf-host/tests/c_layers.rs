@@ -53,6 +53,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "cbor_encoder.c",
             "cbor_parser.c",
             "examples_common.c",
+            "leds.c",
         ],
     ),
     ("select", &["select.c"]),

@@ -187,7 +187,8 @@ fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
     let text = build(&app).unwrap_err().to_string();
     assert!(text.contains("missing.c"), "{text}");
 
-    // a registry dependency cannot be fetched: the error says how to use a local copy
+    // a registry dependency the host tree has no copy of cannot be fetched: the error says how
+    // to use a local copy (led_strip's host copy: tests/led_strip.rs)
     fs::write(
         app.join("main/CMakeLists.txt"),
         "idf_component_register(SRCS \"app.c\" PRIV_REQUIRES led_strip)\n",
@@ -195,18 +196,18 @@ fn cmake_errors_unknown_requirements_and_registry_dependencies_are_named() {
     .unwrap();
     fs::write(
         app.join("main/idf_component.yml"),
-        "dependencies:\n  espressif/led_strip: \"^2.4.1\"\n",
+        "dependencies:\n  espressif/esp_hosted: \"~2\"\n",
     )
     .unwrap();
     let err = build(&app).unwrap_err();
     assert!(matches!(err, IdfError::Manifest { .. }), "{err}");
     assert!(
         err.to_string().starts_with(
-            "main/idf_component.yml: dependency `espressif/led_strip` comes from the ESP Component Registry, which the host build cannot fetch"
+            "main/idf_component.yml: dependency `espressif/esp_hosted` comes from the ESP Component Registry, which the host build cannot fetch"
         ) && err.to_string().contains("override_path"),
         "{err}"
     );
-    // ... and with override_path to a local copy it builds
+    // ... and led_strip with override_path to a local copy builds the local copy
     fs::create_dir_all(app.join("components/led_strip")).unwrap();
     fs::write(
         app.join("components/led_strip/CMakeLists.txt"),

@@ -10,6 +10,9 @@
 //! monitor, and a listener on the waypoint port (5005) gets the route feeder's connection.
 //! Anything else is refused, as on a lab network where nothing answers there.
 //!
+//! The colours of the app's LED strips (`espressif/led_strip`'s refreshes) are events of the
+//! trace: `firmware: LED strip GPIO8: #ff0000, #000000`.
+//!
 //! The app's `esp_wifi_set_ps(mode)` reaches the rig too ([`IdfApp::take_power_save`]): the
 //! run loop switches the Wi-Fi link's model ([`crate::model::link`]) to the mode the app chose.
 //! The app's console (stdout, stderr) is read by [`FirmwareProcess`]'s threads; each line is
@@ -366,6 +369,11 @@ impl IdfApp {
                 bytes.len()
             )),
             AppMessage::WifiPowerSave { mode } => self.power_save = Some(mode),
+            AppMessage::LedStrip(strip) => self.events.push(format!(
+                "firmware: LED strip GPIO{}: {}",
+                strip.gpio,
+                strip.hex_colors().join(", ")
+            )),
             AppMessage::UdpBind { .. } | AppMessage::Hello { .. } | AppMessage::Idle { .. } => {}
         }
     }

@@ -18,6 +18,7 @@ mod kind {
     pub const UDP_SEND: u8 = 0x24;
     pub const UDP_BIND: u8 = 0x25;
     pub const WIFI_PS: u8 = 0x30;
+    pub const LED_STRIP: u8 = 0x31;
     pub const RESUME: u8 = 0x81;
     pub const STOP: u8 = 0x82;
     pub const UART_RX: u8 = 0x90;
@@ -75,6 +76,39 @@ pub enum AppMessage {
     WifiPowerSave {
         mode: WifiPs,
     },
+    /// A `led_strip_refresh` (or `led_strip_clear`): the colours the strip shows from now on.
+    LedStrip(LedStrip),
+}
+
+/// The colours of one LED strip (the host's `espressif/led_strip`) at a refresh.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LedStrip {
+    /// The strip's data pin (`strip_gpio_num`).
+    pub gpio: u8,
+    /// Colour components of a pixel: 3 (red, green, blue) or 4 (and white).
+    pub components: u8,
+    /// Bytes of one component: 1, or 2 for 16-bit strips (WS2816).
+    pub bytes_per_color: u8,
+    /// Each pixel's components in that order (red, green, blue, white), each big-endian.
+    pub colors: Vec<u8>,
+}
+
+impl LedStrip {
+    /// Each pixel as `#rrggbb` (`#rrggbbww` with white; four hex digits a component for 16-bit
+    /// strips), first pixel first.
+    pub fn hex_colors(&self) -> Vec<String> {
+        let pixel = usize::from(self.components) * usize::from(self.bytes_per_color);
+        self.colors
+            .chunks(pixel.max(1))
+            .map(|p| {
+                let mut hex = String::from("#");
+                for b in p {
+                    hex.push_str(&format!("{b:02x}"));
+                }
+                hex
+            })
+            .collect()
+    }
 }
 
 /// ESP-IDF's `wifi_ps_type_t`, as `esp_wifi_set_ps` takes it.
@@ -252,6 +286,22 @@ impl AppMessage {
                 f.done()?;
                 Some(AppMessage::WifiPowerSave { mode })
             })(),
+            kind::LED_STRIP => (|| {
+                let gpio = f.u8()?;
+                let components = f.u8()?;
+                let bytes_per_color = f.u8()?;
+                let colors = f.rest();
+                let pixel = usize::from(components) * usize::from(bytes_per_color);
+                let valid = matches!(components, 3 | 4)
+                    && matches!(bytes_per_color, 1 | 2)
+                    && colors.len() % pixel == 0;
+                valid.then_some(AppMessage::LedStrip(LedStrip {
+                    gpio,
+                    components,
+                    bytes_per_color,
+                    colors,
+                }))
+            })(),
             other => return Err(ProtocolError(format!("unknown message type 0x{other:02x}"))),
         };
         msg.ok_or_else(|| malformed(&format!("0x{kind:02x}")))
@@ -308,6 +358,11 @@ impl AppMessage {
             AppMessage::WifiPowerSave { mode } => {
                 p.push(mode.code());
                 kind::WIFI_PS
+            }
+            AppMessage::LedStrip(strip) => {
+                p.extend([strip.gpio, strip.components, strip.bytes_per_color]);
+                p.extend(&strip.colors);
+                kind::LED_STRIP
             }
         };
         frame(out, kind, &p);

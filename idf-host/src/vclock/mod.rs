@@ -15,7 +15,7 @@ pub mod codec;
 pub mod link;
 mod running;
 
-pub use codec::{AppMessage, FrameReader, ProtocolError, RigMessage, WifiPs};
+pub use codec::{AppMessage, FrameReader, LedStrip, ProtocolError, RigMessage, WifiPs};
 pub use link::{attach, ControlLink, LinkError, Turn, TurnEnd};
 pub use running::running_task;
 

@@ -67,6 +67,18 @@ fn every_message_round_trips() {
         AppMessage::WifiPowerSave {
             mode: WifiPs::MaxModem,
         },
+        AppMessage::LedStrip(LedStrip {
+            gpio: 8,
+            components: 3,
+            bytes_per_color: 1,
+            colors: vec![0xff, 0, 0, 0, 0, 0],
+        }),
+        AppMessage::LedStrip(LedStrip {
+            gpio: 33,
+            components: 4,
+            bytes_per_color: 2,
+            colors: vec![0; 8],
+        }),
     ] {
         round_trip_app(m);
     }
@@ -122,6 +134,31 @@ fn bad_frames_are_errors_not_panics() {
     assert!(AppMessage::decode(kind::WIFI_PS, &[]).is_err());
     assert!(AppMessage::decode(kind::WIFI_PS, &[0, 0]).is_err());
     assert!(RigMessage::decode(kind::RESUME, &[]).is_err());
+    // a LED strip of 5 components, of 3-byte colours, or with half a pixel
+    assert!(AppMessage::decode(kind::LED_STRIP, &[8, 5, 1, 0, 0, 0, 0, 0]).is_err());
+    assert!(AppMessage::decode(kind::LED_STRIP, &[8, 3, 3, 0, 0, 0]).is_err());
+    assert!(AppMessage::decode(kind::LED_STRIP, &[8, 3, 1, 0xff, 0]).is_err());
+    assert!(AppMessage::decode(kind::LED_STRIP, &[8, 3]).is_err());
+}
+
+#[test]
+fn led_strip_colours_read_as_hex_per_pixel() {
+    let frame = |components, bytes_per_color, colors: &[u8]| {
+        let mut p = vec![8, components, bytes_per_color];
+        p.extend(colors);
+        match AppMessage::decode(kind::LED_STRIP, &p).unwrap() {
+            AppMessage::LedStrip(strip) => strip.hex_colors(),
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!(
+        frame(3, 1, &[0xff, 0, 0, 0x10, 0x20, 0x30]),
+        ["#ff0000", "#102030"]
+    );
+    assert_eq!(frame(4, 1, &[1, 2, 3, 4]), ["#01020304"]);
+    assert_eq!(frame(3, 2, &[0xab, 0xcd, 0, 1, 0, 0]), ["#abcd00010000"]);
+    // a strip of no pixels (max_leds 0) says so
+    assert_eq!(frame(3, 1, &[]), Vec::<String>::new());
 }
 
 #[test]
