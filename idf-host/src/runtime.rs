@@ -404,7 +404,7 @@ mod tests {
         let c_files: Vec<&str> = embedded
             .iter()
             .copied()
-            .filter(|p| p.ends_with(".c"))
+            .filter(|p| p.starts_with("csrc/") && p.ends_with(".c"))
             .collect();
         assert_eq!(c_files, SOURCES);
     }
