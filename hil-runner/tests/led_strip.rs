@@ -45,8 +45,14 @@ fn an_apps_led_strip_colours_are_trace_events_at_their_instants() {
     assert_eq!(
         leds,
         [
-            at(0.0, &["firmware: LED strip GPIO8: #000000, #000000, #000000"]),
-            at(0.1, &["firmware: LED strip GPIO8: #ff0000, #00ff00, #102030"]),
+            at(
+                0.0,
+                &["firmware: LED strip GPIO8: #000000, #000000, #000000"]
+            ),
+            at(
+                0.1,
+                &["firmware: LED strip GPIO8: #ff0000, #00ff00, #102030"]
+            ),
             at(
                 0.25,
                 &[
@@ -55,7 +61,10 @@ fn an_apps_led_strip_colours_are_trace_events_at_their_instants() {
                     "firmware: LED strip GPIO21: #00000000ffff",
                 ]
             ),
-            at(0.35, &["firmware: LED strip GPIO8: #000000, #000000, #000000"]),
+            at(
+                0.35,
+                &["firmware: LED strip GPIO8: #000000, #000000, #000000"]
+            ),
         ]
     );
 }

@@ -117,10 +117,7 @@ fn local_dependencies(
             .as_str()
             .ok_or_else(|| "a dependency name is not a string".to_string())?;
         if name == "idf" {
-            let wanted = match spec {
-                Yaml::Hash(_) => spec["version"].as_str().unwrap_or("*"),
-                _ => spec.as_str().unwrap_or("*"),
-            };
+            let wanted = version_constraint(spec);
             if !satisfies(version, wanted)? {
                 return Err(format!(
                     "`idf: {wanted}`: the build follows ESP-IDF {version} ({})",
@@ -148,46 +145,56 @@ fn local_dependencies(
                 }
                 out.push(std::path::absolute(&target).unwrap_or(target));
             }
-            None if spec["git"].as_str().is_none() && hosted(name).is_some() => {
-                let (path, versions) = hosted(name).expect("a hosted component");
-                let wanted = match spec {
-                    Yaml::Hash(_) => spec["version"].as_str().unwrap_or("*"),
-                    _ => spec.as_str().unwrap_or("*"),
-                };
-                let mut met = false;
-                for v in versions {
-                    let v = semver::Version::parse(v).expect("a hosted version");
-                    met |= semver::VersionReq::parse(&wanted.trim().replace("==", "="))
-                        .map_err(|e| format!("dependency `{name}`: `{wanted}` is not a version constraint ({e})"))?
-                        .matches(&v);
-                }
-                if !met {
-                    return Err(format!(
-                        "dependency `{name}: {wanted}`: the host tree's copy follows {} ({}), none of which satisfies it",
-                        versions.join(", "),
-                        idf_path.join(path).display()
-                    ));
-                }
-                out.push(idf_path.join(path));
-            }
-            None => {
-                let what = if spec["git"].as_str().is_some() {
-                    "a git repository"
-                } else {
-                    "the ESP Component Registry"
-                };
-                let short = name.rsplit('/').next().unwrap_or(name);
-                return Err(format!(
-                    "dependency `{name}` comes from {what}, which the host build cannot fetch: \
-                     download a copy (e.g. into components/{short}) and point at it with \
-                     `override_path: \"../components/{short}\"` (relative to this manifest's \
-                     directory), or drop the dependency (the host tree provides {})",
-                    HOSTED.iter().map(|(n, _, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
-                ));
-            }
+            None => out.push(registry_dependency(name, spec, idf_path)?),
         }
     }
     Ok(out)
+}
+
+/// A dependency's version constraint: the string itself, or its `version:` (`*` without one).
+fn version_constraint(spec: &Yaml) -> &str {
+    match spec {
+        Yaml::Hash(_) => spec["version"].as_str().unwrap_or("*"),
+        _ => spec.as_str().unwrap_or("*"),
+    }
+}
+
+/// The directory of a dependency from the registry (or git): the host tree's copy when it has
+/// one ([`HOSTED`]) and a release it follows meets the constraint, else why it cannot be used.
+fn registry_dependency(name: &str, spec: &Yaml, idf_path: &Path) -> Result<PathBuf, String> {
+    let git = spec["git"].as_str().is_some();
+    if let (false, Some((path, versions))) = (git, hosted(name)) {
+        let wanted = version_constraint(spec);
+        let req = semver::VersionReq::parse(&wanted.trim().replace("==", "=")).map_err(|e| {
+            format!("dependency `{name}`: `{wanted}` is not a version constraint ({e})")
+        })?;
+        let met = versions
+            .iter()
+            .any(|v| req.matches(&semver::Version::parse(v).expect("a hosted release")));
+        if !met {
+            return Err(format!(
+                "dependency `{name}: {wanted}`: the host tree's copy follows {} ({}), none of \
+                 which satisfies it",
+                versions.join(", "),
+                idf_path.join(path).display()
+            ));
+        }
+        return Ok(idf_path.join(path));
+    }
+    let what = if git {
+        "a git repository"
+    } else {
+        "the ESP Component Registry"
+    };
+    let short = name.rsplit('/').next().unwrap_or(name);
+    let provided: Vec<String> = HOSTED.iter().map(|(n, _, _)| format!("`{n}`")).collect();
+    Err(format!(
+        "dependency `{name}` comes from {what}, which the host build cannot fetch: download a \
+         copy (e.g. into components/{short}) and point at it with `override_path: \
+         \"../components/{short}\"` (relative to this manifest's directory), or drop the \
+         dependency (the host tree provides {})",
+        provided.join(", ")
+    ))
 }
 
 /// Whether every `rules:` entry of a dependency holds (`if:` conditions on `target` and

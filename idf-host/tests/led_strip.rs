@@ -80,7 +80,10 @@ fn led_strip_refreshes_are_logged_and_told_to_the_rig_on_the_virtual_clock() {
         shown,
         [
             (ms(0), strip(8, 3, 1, &[0; 9])),
-            (ms(100), strip(8, 3, 1, &[255, 0, 0, 0, 255, 0, 0x10, 0x20, 0x30])),
+            (
+                ms(100),
+                strip(8, 3, 1, &[255, 0, 0, 0, 255, 0, 0x10, 0x20, 0x30])
+            ),
             (ms(250), strip(18, 4, 1, &[1, 2, 3, 4, 5, 6, 7, 0])),
             (ms(250), strip(19, 4, 1, &[9, 8, 7, 6])),
             (ms(250), strip(21, 3, 2, &[0, 0, 0, 0, 0xff, 0xff])),
