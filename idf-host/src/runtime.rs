@@ -38,6 +38,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/hil_port.h", include_str!("../csrc/hil_port.h")),
     ("csrc/hil_task.h", include_str!("../csrc/hil_task.h")),
     ("csrc/hil_vlink.h", include_str!("../csrc/hil_vlink.h")),
+    ("csrc/leds.c", include_str!("../csrc/leds.c")),
     ("csrc/log.c", include_str!("../csrc/log.c")),
     ("csrc/log_buffer.c", include_str!("../csrc/log_buffer.c")),
     ("csrc/main.c", include_str!("../csrc/main.c")),
@@ -67,6 +68,30 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../idf/examples/common_components/protocol_examples_common/CMakeLists.txt"),
     ),
     (
+        "idf/registry/espressif/led_strip/CMakeLists.txt",
+        include_str!("../idf/registry/espressif/led_strip/CMakeLists.txt"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip_rmt.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip_rmt.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip_spi.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip_spi.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/include/led_strip_types.h",
+        include_str!("../idf/registry/espressif/led_strip/include/led_strip_types.h"),
+    ),
+    (
+        "idf/registry/espressif/led_strip/src/led_strip_host.c",
+        include_str!("../idf/registry/espressif/led_strip/src/led_strip_host.c"),
+    ),
+    (
         "idf/tools/cmake/build.cmake",
         include_str!("../idf/tools/cmake/build.cmake"),
     ),
@@ -82,6 +107,14 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/driver/gpio.h",
         include_str!("../include/driver/gpio.h"),
+    ),
+    (
+        "include/driver/rmt_types.h",
+        include_str!("../include/driver/rmt_types.h"),
+    ),
+    (
+        "include/driver/spi_master.h",
+        include_str!("../include/driver/spi_master.h"),
     ),
     (
         "include/driver/uart.h",
@@ -234,6 +267,7 @@ pub const SOURCES: &[&str] = &[
     "csrc/event_loop.c",
     "csrc/examples_common.c",
     "csrc/fork_server.c",
+    "csrc/leds.c",
     "csrc/log.c",
     "csrc/log_buffer.c",
     "csrc/main.c",
@@ -380,7 +414,7 @@ mod tests {
         let c_files: Vec<&str> = embedded
             .iter()
             .copied()
-            .filter(|p| p.ends_with(".c"))
+            .filter(|p| p.starts_with("csrc/") && p.ends_with(".c"))
             .collect();
         assert_eq!(c_files, SOURCES);
     }
