@@ -10,6 +10,9 @@ from pytest_embedded.app import App
 #: The only target the host layer builds for (idf-host is an ESP32).
 HOST_TARGET = 'esp32'
 
+#: ESP-IDF's CI configuration when a test names none (its conftest's `DEFAULT_SDKCONFIG`).
+DEFAULT_CONFIG = 'default'
+
 #: The environment variable naming the hil-runner binary (the `--hil-runner` option wins).
 HIL_RUNNER_ENV = 'HIL_RUNNER'
 
@@ -43,7 +46,9 @@ class HilApp(App):
         executable (str): the built host executable (`hil-runner idf build`'s answer)
         elf_file (str): the same path, under the name ESP-IDF's apps use for the ELF
         target (str): always `esp32`
-        set_config (list[str]): the `CONFIG_X=VALUE` given to the build (`--hil-set-config`)
+        set_config (list[str]): the `CONFIG_X=VALUE` given to the build: the CI configuration's
+            (`sdkconfig.ci.NAME` of the `config` fixture), then `--hil-set-config`'s
+        config (str): that CI configuration's name (`default`: `sdkconfig.ci`, if the app has one)
         build_log (str): what the build printed on stderr (warnings of a successful build)
         sdkconfig (dict): the configuration it was built with, as pytest-embedded-idf's
             `IdfApp.sdkconfig` gives it: names without `CONFIG_`, `y`/unset options True/False,
@@ -56,6 +61,7 @@ class HilApp(App):
         build_dir: str | None = None,
         hil_runner: str | None = None,
         set_config: list[str] | None = None,
+        ci_config: str | None = None,
         target: str | None = None,
         **kwargs,
     ) -> None:
@@ -63,7 +69,8 @@ class HilApp(App):
         if target not in (None, HOST_TARGET):
             raise ValueError(f'target {target!r}: the hil service builds for {HOST_TARGET} only (the host layer)')
         self.target = HOST_TARGET
-        self.set_config = list(set_config or [])
+        self.config = ci_config or DEFAULT_CONFIG
+        self.set_config = ci_settings(self.app_path, self.config) + list(set_config or [])
         self.hil_runner = find_hil_runner(hil_runner)
         self.executable, self.build_log = self._build()
         self.elf_file = self.executable
@@ -83,6 +90,26 @@ class HilApp(App):
         if not lines or not os.path.isfile(lines[-1]):
             raise HilBuildError(f'{" ".join(command)} printed no executable: {done.stdout!r}')
         return lines[-1], done.stderr
+
+
+def ci_settings(app_path: str, name: str) -> list[str]:
+    """The `CONFIG_X=VALUE` lines of the app's CI configuration `name` (`sdkconfig.ci.NAME`,
+    `sdkconfig.ci` for `default`; `# CONFIG_X is not set` as `CONFIG_X=n`): none for a
+    `default` the app does not have, an error for another missing one."""
+    file = os.path.join(app_path, 'sdkconfig.ci' if name == DEFAULT_CONFIG else f'sdkconfig.ci.{name}')
+    if not os.path.isfile(file):
+        if name == DEFAULT_CONFIG:
+            return []
+        raise HilBuildError(f'the test asks for the CI configuration {name!r}, but {file} does not exist')
+    settings = []
+    with open(file, encoding='utf-8') as f:
+        for line in f.read().splitlines():
+            line = line.strip()
+            if line.startswith('# CONFIG_') and line.endswith(' is not set'):
+                settings.append(line[2 : -len(' is not set')] + '=n')
+            elif line.startswith('CONFIG_') and '=' in line:
+                settings.append(line)
+    return settings
 
 
 def read_sdkconfig(path: str) -> dict:

@@ -33,11 +33,16 @@ class HilDut(Dut):
 
     Attributes:
         serial (HilSerial): the app's process, its console and its UARTs (`dut.serial.uart(1)`)
+        target (str): the app's target, `esp32` (pytest-embedded-idf's `IdfDut.target`)
     """
 
     def __init__(self, serial: HilSerial, **kwargs) -> None:
         self.serial = serial
         super().__init__(**kwargs)
+
+    @property
+    def target(self) -> str:
+        return self.app.target
 
     def write(self, data: t.AnyStr) -> None:
         self.serial.write(data)

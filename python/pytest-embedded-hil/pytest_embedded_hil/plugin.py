@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import pytest
 from pytest_embedded import utils as embedded_utils
 
-from .app import HOST_TARGET, HilApp, find_hil_runner
+from .app import DEFAULT_CONFIG, HOST_TARGET, HilApp, find_hil_runner
 from .dut import HilDut
 from .rig import Rig
 from .serial import HilSerial
@@ -80,6 +80,15 @@ def hil_net_map(request: pytest.FixtureRequest) -> str | None:
     return _param_or_option(request, 'hil_net_map')
 
 
+@pytest.fixture
+def config(request: pytest.FixtureRequest) -> str:
+    """ESP-IDF's own conftest fixture: the CI configuration the app is built with, `default`
+    unless parametrized (`@pytest.mark.parametrize('config', ['rtc'], indirect=True)`); the
+    build takes the app's `sdkconfig.ci.NAME` (`sdkconfig.ci` for `default`), as ESP-IDF's CI
+    builds its examples."""
+    return getattr(request, 'param', None) or DEFAULT_CONFIG
+
+
 @dataclass
 class HilSettings:
     """What the build and the run take from the options (or the parametrized fixtures)."""
@@ -88,12 +97,13 @@ class HilSettings:
     set_config: list[str]
     uarts: list[int]
     net_map: str | None
+    ci_config: str
 
 
 @pytest.fixture(autouse=True)
-def _hil_settings(request, hil_set_config, hil_uarts, hil_net_map) -> HilSettings:
-    # Autouse, so the three fixtures above are in every test's closure and can be parametrized.
-    return HilSettings(request.config.getoption('hil_runner'), hil_set_config, hil_uarts, hil_net_map)
+def _hil_settings(request, hil_set_config, hil_uarts, hil_net_map, config) -> HilSettings:
+    # Autouse, so the fixtures above are in every test's closure and can be parametrized.
+    return HilSettings(request.config.getoption('hil_runner'), hil_set_config, hil_uarts, hil_net_map, config)
 
 
 @pytest.fixture
@@ -161,6 +171,7 @@ def _use_hil_classes(options, services: list[str], settings: HilSettings, target
         'build_dir': app_kwargs.get('build_dir'),
         'hil_runner': settings.hil_runner,
         'set_config': settings.set_config,
+        'ci_config': settings.ci_config,
         'target': target,
     }
     options.classes['serial'] = HilSerial

@@ -1,7 +1,8 @@
 # The service seen from outside: pytest runs of their own (pytester, in a subprocess each) for
 # what a test cannot check about itself: a build error is a pytest error with the compiler's
 # message, no app process outlives a failing test, --target picks the esp32 case of an
-# Espressif-style parametrized file, and the service refuses services it replaces.
+# Espressif-style parametrized file, and the service refuses services it replaces; and, read directly, how CI configurations and
+# sdkconfig files are read.
 import os
 import re
 from pathlib import Path
@@ -98,3 +99,27 @@ def test_a_missing_hil_runner_is_named(pytester) -> None:
     )
     result.assert_outcomes(errors=1)
     result.stdout.fnmatch_lines(['*--hil-runner *no-such-runner: not an executable file*'])
+
+
+def test_ci_configurations_and_sdkconfig_files_read_as_esp_idf_writes_them(tmp_path) -> None:
+    from pytest_embedded_hil.app import HilBuildError, ci_settings, read_sdkconfig
+
+    (tmp_path / 'sdkconfig.ci').write_text('# default\nCONFIG_A=y\n')
+    (tmp_path / 'sdkconfig.ci.off').write_text('# CONFIG_A is not set\nCONFIG_N=0x10\n')
+    assert ci_settings(str(tmp_path), 'default') == ['CONFIG_A=y']
+    assert ci_settings(str(tmp_path), 'off') == ['CONFIG_A=n', 'CONFIG_N=0x10']
+    with pytest.raises(HilBuildError, match=r"CI configuration 'rtc'.*sdkconfig\.ci\.rtc"):
+        ci_settings(str(tmp_path), 'rtc')
+    assert ci_settings(str(tmp_path / 'none'), 'default') == []
+    (tmp_path / 'sdkconfig').write_text(
+        'CONFIG_A=y\n# CONFIG_B is not set\nCONFIG_N=0x10\nCONFIG_M=-3\nCONFIG_S="a \\"q\\" \\\\ b"\nCONFIG_T=text\n'
+    )
+    assert read_sdkconfig(str(tmp_path / 'sdkconfig')) == {
+        'A': True,
+        'B': False,
+        'N': 16,
+        'M': -3,
+        'S': 'a "q" \\ b',
+        'T': 'text',
+    }
+    assert read_sdkconfig(str(tmp_path / 'missing')) == {}

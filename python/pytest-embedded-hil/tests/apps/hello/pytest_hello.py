@@ -1,6 +1,7 @@
 # Espressif-style tests of the hello app: the greeting, the real clock, a console round trip.
 import time
 
+import pytest
 from pytest_embedded import Dut
 
 
@@ -32,4 +33,16 @@ def test_the_apps_sdkconfig_is_the_one_it_was_built_with(dut: Dut) -> None:
     assert config['FREERTOS_HZ'] == 100
     assert config['ESP_TASK_WDT_INIT'] is True
     assert config['ESPTOOLPY_FLASHSIZE_16MB'] is False
+    assert config['ESP_TASK_WDT_TIMEOUT_S'] == 5
+    assert dut.app.config == 'default'
+    dut.expect_exact('Hello world!')
+    assert dut.target == 'esp32'
+
+
+@pytest.mark.parametrize('config', ['wdt7'], indirect=True)
+def test_a_ci_configuration_builds_from_its_sdkconfig_ci_file(dut: Dut) -> None:
+    # ESP-IDF's `config` fixture: the app built with sdkconfig.ci.wdt7
+    assert dut.app.config == 'wdt7'
+    assert dut.app.sdkconfig['ESP_TASK_WDT_TIMEOUT_S'] == 7
+    assert dut.app.sdkconfig['ESP_TASK_WDT_PANIC'] is True
     dut.expect_exact('Hello world!')
