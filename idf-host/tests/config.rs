@@ -32,7 +32,7 @@ fn copy_dir(src: &Path, dst: &Path) {
     }
 }
 
-/// The app's output without the runtime's main_task line (checked by `common::app_output`).
+/// The app's output without the runtime's main_task lines (checked by `common::app_output`).
 fn run(exe: &Path) -> String {
     let out = std::process::Command::new(exe).output().unwrap();
     assert!(out.status.success(), "{out:?}");

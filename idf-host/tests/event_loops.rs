@@ -7,6 +7,8 @@ mod common;
 use std::time::Duration;
 
 const EXPECTED: &[&str] = &[
+    "I (0) main_task: Started on CPU0",
+    "I (0) main_task: Calling app_main()",
     "0 create with a task: ESP_OK",
     "0 create without: ESP_OK",
     "E (0) event: event_loop_args was NULL",

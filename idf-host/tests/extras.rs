@@ -29,6 +29,8 @@ fn untimed(line: &str) -> String {
 /// What both clocks print; `uart1` is the unconnected line's own log (real clock only).
 fn expected(uart1: Option<&str>) -> Vec<String> {
     let mut lines: Vec<String> = [
+        "I (T) main_task: Started on CPU0",
+        "I (T) main_task: Calling app_main()",
         "esp_types: 7 1 4",
         "fcntl: nonblocking before 0, F_SETFL 0, after 1",
         "recv on a nonblocking socket: -1, EAGAIN",

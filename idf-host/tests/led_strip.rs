@@ -13,6 +13,8 @@ use idf_host::{build, IdfError};
 
 /// The app's stdout on the virtual clock, to the millisecond.
 const EXPECTED: &[&str] = &[
+    "I (0) main_task: Started on CPU0",
+    "I (0) main_task: Calling app_main()",
     "rmt: ESP_OK",
     "I (0) led_strip: GPIO8: #000000, #000000, #000000",
     "clear: ESP_OK",

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use idf_host::{build, build_with, BuildOptions, IdfError};
 use test_support::TempDir;
 
-/// The app's output without the runtime's main_task line (checked by `common::app_output`).
+/// The app's output without the runtime's main_task lines (checked by `common::app_output`).
 fn run(exe: &Path) -> String {
     let out = std::process::Command::new(exe).output().unwrap();
     assert!(out.status.success(), "{out:?}");
@@ -355,11 +355,15 @@ fn the_idf_version_is_chosen_by_config_manifest_or_platformio() {
     let with = |value: &str| BuildOptions {
         config: vec![("CONFIG_HIL_IDF_VERSION".into(), value.into())],
     };
-    let first_line = |exe: &Path| run(exe).lines().next().unwrap_or_default().to_string();
+    let first_line = |exe: &Path| {
+        let out = run(exe);
+        let first = out.lines().find(|l| !common::is_main_task_line(l));
+        first.unwrap_or_default().to_string()
+    };
     assert_eq!(first_line(&build(&app).unwrap()), "v5.2-hil 5.2.0");
     let v5_4 = build_with(&app, &with("5.4")).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(first_line(&v5_4), "v5.4-hil 5.4.0");
-    // ESP-IDF 5.0 logs nothing when app_main returns (5.1 added the main_task line)
+    // ESP-IDF 5.0 logs nothing around app_main (5.1 added the main_task lines)
     let v5_0 = build_with(&app, &with("5.0")).unwrap_or_else(|e| panic!("{e}"));
     let out = std::process::Command::new(&v5_0).output().unwrap();
     assert_eq!(String::from_utf8_lossy(&out.stdout), "v5.0-hil 5.0.0\n");

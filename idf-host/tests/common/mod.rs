@@ -216,27 +216,40 @@ pub fn pty() -> Pty {
     }
 }
 
-/// Whether `line` is the runtime's `I (ms) main_task: Returned from app_main()` (ESP-IDF 5.1+
-/// logs it when app_main returns).
-pub fn is_main_task_line(line: &str) -> bool {
-    line.strip_prefix("I (")
-        .and_then(|rest| rest.split_once(") "))
-        .is_some_and(|(ms, text)| {
-            ms.bytes().all(|b| b.is_ascii_digit()) && text == "main_task: Returned from app_main()"
-        })
+/// The runtime's main_task lines (ESP-IDF 5.1+'s `components/freertos/app_startup.c`): two
+/// before app_main, one when it returns.
+pub const MAIN_TASK_LINES: [&str; 3] = [
+    "main_task: Started on CPU0",
+    "main_task: Calling app_main()",
+    "main_task: Returned from app_main()",
+];
+
+/// Which of [`MAIN_TASK_LINES`] `line` is (`I (ms) main_task: …`), if any.
+pub fn main_task_line(line: &str) -> Option<usize> {
+    let (ms, text) = line.strip_prefix("I (")?.split_once(") ")?;
+    if !ms.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    MAIN_TASK_LINES.iter().position(|l| *l == text)
 }
 
-/// The app's own lines: `lines` less the main_task line, which must be there exactly once.
+/// Whether `line` is one of the runtime's main_task lines.
+pub fn is_main_task_line(line: &str) -> bool {
+    main_task_line(line).is_some()
+}
+
+/// The app's own lines: `lines` less the main_task lines, which must be there once each, in
+/// order (the app returned from app_main).
 pub fn app_lines(lines: Vec<String>) -> Vec<String> {
-    let count = lines.iter().filter(|l| is_main_task_line(l)).count();
-    assert_eq!(count, 1, "one main_task line: {lines:#?}");
+    let found: Vec<usize> = lines.iter().filter_map(|l| main_task_line(l)).collect();
+    assert_eq!(found, [0, 1, 2], "main_task's three lines once each: {lines:#?}");
     lines
         .into_iter()
         .filter(|l| !is_main_task_line(l))
         .collect()
 }
 
-/// The app's own output: `stdout` less the main_task line, which must be there exactly once.
+/// The app's own output: `stdout` less the main_task lines ([`app_lines`]).
 pub fn app_output(stdout: &str) -> String {
     let lines = app_lines(stdout.lines().map(str::to_string).collect());
     lines.iter().map(|l| format!("{l}\n")).collect()
