@@ -12,7 +12,15 @@
  * The task waits for the first alarm on the clock the app runs on; on the virtual clock that wait
  * is an exact deadline in µs, not a tick boundary, which the scheduler's idle exchange hands to the
  * rig like any other timeout. The list lives under the scheduler's lock. The task is made by the
- * first esp_timer_create (ESP-IDF makes it at start-up), so apps without timers have no extra task. */
+ * first esp_timer_create (ESP-IDF makes it at start-up), so apps without timers have no extra task.
+ *
+ * With CONFIG_ESP_TIMER_PROFILING, as ESP-IDF's WITH_PROFILING: every timer is in the armed list or
+ * in the list of unarmed ones (newest first), each counts the times it was armed (start_once,
+ * start_periodic: a restart is no arming), triggered and skipped (skip_unhandled_events; reset by a
+ * periodic start) and the time its callbacks ran (from the instant the task took the timer to the
+ * callback's return; on the virtual clock only waits inside a callback count), and esp_timer_dump
+ * prints ESP-IDF's columns for both lists. A deleted timer is gone at once (ESP-IDF frees it in the
+ * task, where a dump in between still lists it). */
 #include <stdio.h>
 #include <stdlib.h>
 #include "hil_kernel.h"
@@ -37,16 +45,27 @@ struct esp_timer {
     void *arg;
     const char *name;
     bool skip_unhandled_events;
-    struct esp_timer *next;
+    struct esp_timer *next; /* in `armed`, or with profiling in `unarmed` */
+#if CONFIG_ESP_TIMER_PROFILING
+    size_t times_triggered;
+    size_t times_armed;
+    size_t times_skipped;
+    uint64_t total_callback_run_time;
+    bool deleted; /* by its own callback: freed when the callback returns */
+#endif
 };
 
 static struct esp_timer *armed; /* by alarm, equal alarms in arming order */
+#if CONFIG_ESP_TIMER_PROFILING
+static struct esp_timer *unarmed; /* newest first (ESP-IDF's timer_insert_inactive) */
+static struct esp_timer *calling; /* whose callback runs */
+#endif
 static TaskHandle_t timer_task;
 
 static uint64_t now_us(void) { return hil_now_ns() / 1000ull; }
 
-static void unlink_locked(struct esp_timer *t) {
-    for (struct esp_timer **p = &armed; *p; p = &(*p)->next) {
+static void unlink_from(struct esp_timer **list, struct esp_timer *t) {
+    for (struct esp_timer **p = list; *p; p = &(*p)->next) {
         if (*p == t) {
             *p = t->next;
             return;
@@ -54,8 +73,23 @@ static void unlink_locked(struct esp_timer *t) {
     }
 }
 
+static void unlink_locked(struct esp_timer *t) { unlink_from(&armed, t); }
+
+/* `t`, just disarmed, goes to the unarmed list (with profiling). */
+static void disarmed_locked(struct esp_timer *t) {
+#if CONFIG_ESP_TIMER_PROFILING
+    t->next = unarmed;
+    unarmed = t;
+#else
+    (void)t;
+#endif
+}
+
 /* Arms `t` at `alarm`; wakes the task when the first alarm changed. */
 static void insert_locked(struct esp_timer *t, uint64_t alarm, bool wake) {
+#if CONFIG_ESP_TIMER_PROFILING
+    if (t->alarm == 0) unlink_from(&unarmed, t);
+#endif
     t->alarm = alarm ? alarm : 1;
     struct esp_timer **p = &armed;
     while (*p && (*p)->alarm <= t->alarm) p = &(*p)->next;
@@ -77,15 +111,29 @@ static void timer_task_main(void *arg) {
         armed = t->next;
         if (t->period > 0) {
             uint64_t skipped = (now - t->alarm) / t->period;
-            insert_locked(t, t->skip_unhandled_events && skipped > 1 ? now + t->period : t->alarm + t->period, false);
+            bool skip = t->skip_unhandled_events && skipped > 1;
+#if CONFIG_ESP_TIMER_PROFILING
+            if (skip) t->times_skipped += skipped;
+#endif
+            insert_locked(t, skip ? now + t->period : t->alarm + t->period, false);
         } else {
             t->alarm = 0;
+            disarmed_locked(t);
         }
         esp_timer_cb_t callback = t->callback;
         void *cb_arg = t->arg;
+#if CONFIG_ESP_TIMER_PROFILING
+        calling = t;
+#endif
         hil_unlock();
         callback(cb_arg);
         hil_lock();
+#if CONFIG_ESP_TIMER_PROFILING
+        calling = NULL;
+        t->times_triggered++;
+        t->total_callback_run_time += now_us() - now;
+        if (t->deleted) free(t);
+#endif
     }
 }
 
@@ -105,6 +153,9 @@ esp_err_t esp_timer_create(const esp_timer_create_args_t *args, esp_timer_handle
     t->arg = args->arg;
     t->name = args->name;
     t->skip_unhandled_events = args->skip_unhandled_events;
+    hil_lock();
+    disarmed_locked(t);
+    hil_unlock();
     *out = t;
     return ESP_OK;
 }
@@ -116,6 +167,10 @@ static esp_err_t start(esp_timer_handle_t t, uint64_t alarm, uint64_t period_us)
     esp_err_t err = ESP_ERR_INVALID_STATE;
     if (t->alarm == 0) {
         t->period = period_us;
+#if CONFIG_ESP_TIMER_PROFILING
+        t->times_armed++;
+        if (period_us) t->times_skipped = 0;
+#endif
         insert_locked(t, alarm, true);
         err = ESP_OK;
     }
@@ -177,6 +232,7 @@ esp_err_t esp_timer_stop(esp_timer_handle_t t) {
         unlink_locked(t);
         t->alarm = 0;
         t->period = 0;
+        disarmed_locked(t);
         err = ESP_OK;
     }
     hil_unlock();
@@ -186,9 +242,19 @@ esp_err_t esp_timer_stop(esp_timer_handle_t t) {
 esp_err_t esp_timer_delete(esp_timer_handle_t t) {
     if (!t) return ESP_ERR_INVALID_ARG;
     hil_lock();
-    bool is_armed = t->alarm != 0;
+    if (t->alarm != 0) {
+        hil_unlock();
+        return ESP_ERR_INVALID_STATE;
+    }
+#if CONFIG_ESP_TIMER_PROFILING
+    unlink_from(&unarmed, t);
+    if (t == calling) {
+        t->deleted = true;
+        hil_unlock();
+        return ESP_OK;
+    }
+#endif
     hil_unlock();
-    if (is_armed) return ESP_ERR_INVALID_STATE;
     free(t);
     return ESP_OK;
 }
@@ -226,6 +292,31 @@ int64_t esp_timer_get_next_alarm(void) {
 
 int64_t esp_timer_get_next_alarm_for_wake_up(void) { return esp_timer_get_next_alarm(); }
 
+#if CONFIG_ESP_TIMER_PROFILING
+/* One line of ESP-IDF's print_timer_info with profiling. */
+static void print_timer_info(FILE *stream, const struct esp_timer *t) {
+    if (t->name)
+        fprintf(stream, "%-20.20s  ", t->name);
+    else
+        fprintf(stream, "timer@%-10p  ", (void *)t);
+    fprintf(stream, "%-10lld  %-12lld  %-12d  %-12d  %-12d  %-12lld\n", (long long)t->period, (long long)t->alarm,
+            (int)t->times_armed, (int)t->times_triggered, (int)t->times_skipped, (long long)t->total_callback_run_time);
+}
+
+/* ESP-IDF's esp_timer_dump with profiling: the armed timers by alarm, then the unarmed ones. */
+esp_err_t esp_timer_dump(FILE *stream) {
+    hil_lock();
+    if (stream) {
+        fprintf(stream, "Timer stats:\n");
+        fprintf(stream, "%-20s  %-10s  %-12s  %-12s  %-12s  %-12s  %-12s\n", "Name", "Period", "Alarm", "Times_armed",
+                "Times_trigg", "Times_skip", "Cb_exec_time");
+        for (struct esp_timer *t = armed; t; t = t->next) print_timer_info(stream, t);
+        for (struct esp_timer *t = unarmed; t; t = t->next) print_timer_info(stream, t);
+    }
+    hil_unlock();
+    return ESP_OK;
+}
+#else
 esp_err_t esp_timer_dump(FILE *stream) {
     hil_lock();
     fprintf(stream, "Timer stats:\nName                  Period      Alarm\n");
@@ -235,3 +326,4 @@ esp_err_t esp_timer_dump(FILE *stream) {
     hil_unlock();
     return ESP_OK;
 }
+#endif

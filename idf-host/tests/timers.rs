@@ -1,10 +1,13 @@
 //! FreeRTOS software timers and esp_timer timers (tests/apps/timers): exact firing times on the
 //! virtual clock, with the test as the rig moving the clock to each timeout the app names; and a
 //! smoke test of the same app on the real clock: never early, late by at most
-//! `common::LATE_TICKS` on a loaded host.
+//! `common::LATE_TICKS` on a loaded host. The profiling dump of esp_timer
+//! (tests/apps/timer_profiling, `CONFIG_ESP_TIMER_PROFILING`): exact counts on the virtual clock,
+//! the calls' counts on the real clock, and the plain dump without the option.
 
 mod common;
 
+use std::path::Path;
 use std::time::Duration;
 
 use idf_host::vclock::TurnEnd;
@@ -14,7 +17,12 @@ const WALL_LIMIT: Option<Duration> = Some(Duration::from_secs(10));
 /// Runs `app` on the virtual clock, delivering nothing, moving the clock to every timeout the app
 /// names until it names none; returns its stdout lines and the instants the clock stopped at.
 fn run_virtual(app: &str) -> (Vec<String>, Vec<Duration>) {
-    let (mut link, child) = common::rig::spawn_virtual(app);
+    run_virtual_exe(&common::build(app))
+}
+
+/// [`run_virtual`] of a built executable.
+fn run_virtual_exe(exe: &Path) -> (Vec<String>, Vec<Duration>) {
+    let (mut link, child) = common::rig::spawn_virtual_exe(exe);
     let mut instants = Vec::new();
     let mut turn = link.until_idle(WALL_LIMIT).unwrap();
     for _ in 0..100_000 {
@@ -269,5 +277,127 @@ fn idf_6_1_absolute_esp_timer_starts_run_on_the_real_clock() {
             (due..=due + slack).contains(&call),
             "{line} at {call}, due {due}"
         );
+    }
+}
+
+/// The profiling dump's lines (tests/apps/timer_profiling): ESP-IDF's header, then one line per
+/// timer, armed ones by alarm, then the unarmed ones newest first.
+const PROFILING_HEADER: [&str; 2] = [
+    "Timer stats:",
+    "Name                  Period      Alarm         Times_armed   Times_trigg   Times_skip    Cb_exec_time",
+];
+
+#[test]
+fn the_profiling_dump_counts_exactly_on_the_virtual_clock() {
+    let (lines, _) = run_virtual("timer_profiling");
+    let row = |name: &str, period: u64, alarm: u64, counts: [u64; 4]| {
+        let [armed, triggered, skipped, run] = counts;
+        format!(
+            "{name:<20}  {period:<10}  {alarm:<12}  {armed:<12}  {triggered:<12}  {skipped:<12}  {run:<12}"
+        )
+    };
+    let mut expected: Vec<String> = vec!["dump at 20000".into()];
+    expected.extend(PROFILING_HEADER.map(String::from));
+    expected.extend([
+        // slow's callback (1000) held the task until tick 1 (10000): the skipper, 3000 late by
+        // two periods, skipped 2 and went on from 13000; the periodic timer caught up (7000, 14000)
+        row("periodic", 7000, 21000, [1, 2, 0, 0]),
+        row("skipper", 3000, 22000, [1, 4, 2, 0]),
+        row("slow", 0, 0, [1, 1, 0, 9000]),
+        row("never", 0, 0, [0, 0, 0, 0]),
+    ]);
+    expected.push("dump at 30000".into());
+    expected.extend(PROFILING_HEADER.map(String::from));
+    expected.extend([
+        // stopped and started again at 20000 (armed twice, skips reset); the skipper restarted
+        // with 5000 (a restart is no arming): 25000, 30000 (before app_main at that instant);
+        // "never" deleted
+        row("periodic", 7000, 34000, [2, 3, 0, 0]),
+        row("skipper", 5000, 35000, [1, 6, 2, 0]),
+        row("slow", 0, 0, [1, 1, 0, 9000]),
+    ]);
+    expected.push("done".into());
+    let trimmed: Vec<String> = lines.iter().map(|l| l.trim_end().to_string()).collect();
+    let expected: Vec<String> = expected.iter().map(|l| l.trim_end().to_string()).collect();
+    assert_eq!(trimmed, expected);
+}
+
+#[test]
+fn without_profiling_the_dump_lists_the_armed_timers_only() {
+    let options = idf_host::BuildOptions {
+        config: vec![("CONFIG_ESP_TIMER_PROFILING".into(), "n".into())],
+    };
+    let exe = idf_host::build_with(&common::app_dir("timer_profiling"), &options)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (lines, _) = run_virtual_exe(&exe);
+    let trimmed: Vec<String> = lines.iter().map(|l| l.trim_end().to_string()).collect();
+    assert_eq!(
+        trimmed,
+        [
+            "dump at 20000",
+            "Timer stats:",
+            "Name                  Period      Alarm",
+            "periodic              7000        21000",
+            "skipper               3000        22000",
+            "dump at 30000",
+            "Timer stats:",
+            "Name                  Period      Alarm",
+            "periodic              7000        34000",
+            "skipper               5000        35000",
+            "done",
+        ]
+    );
+}
+
+/// The real clock: the same counts of arming and of the one-shot, the armed timers (in alarm order,
+/// which the host's lateness decides) before the unarmed ones newest first, the slow callback's run
+/// time its wait for the next tick; the periodic timers' trigger counts depend on the host's
+/// lateness and are only checked to have moved.
+#[test]
+fn the_profiling_dump_counts_on_the_real_clock() {
+    let _turn = realtime_turn::take();
+    let exe = common::build("timer_profiling");
+    let mut app = common::spawn(&exe, &[]);
+    app.expect_line("done", Duration::from_secs(20));
+    let mut dumps: Vec<Vec<Vec<String>>> = Vec::new();
+    for line in &app.seen {
+        if line.starts_with("dump at ") {
+            dumps.push(Vec::new());
+        } else if ["periodic ", "skipper ", "slow ", "never "]
+            .iter()
+            .any(|n| line.starts_with(n))
+        {
+            let row = line.split_whitespace().map(String::from).collect();
+            dumps.last_mut().expect("a row after a dump line").push(row);
+        }
+    }
+    let names = |dump: &[Vec<String>]| -> Vec<String> { dump.iter().map(|r| r[0].clone()).collect() };
+    assert_eq!(dumps.len(), 2, "{:#?}", app.seen);
+    let (first, second) = (&dumps[0], &dumps[1]);
+    let mut armed = names(&first[..2]);
+    armed.sort();
+    assert_eq!(armed, ["periodic", "skipper"], "{:#?}", app.seen);
+    assert_eq!(names(&first[2..]), ["slow", "never"]);
+    let mut armed = names(&second[..2]);
+    armed.sort();
+    assert_eq!(armed, ["periodic", "skipper"], "{:#?}", app.seen);
+    assert_eq!(names(&second[2..]), ["slow"]);
+    let row = |dump: &[Vec<String>], name: &str| -> Vec<u64> {
+        let r = dump.iter().find(|r| r[0] == name).unwrap();
+        r[1..].iter().map(|n| n.parse().unwrap()).collect()
+    };
+    // columns after the name: period, alarm, armed, triggered, skipped, callback time
+    assert_eq!(row(first, "periodic")[2], 1);
+    assert_eq!(row(second, "periodic")[2], 2);
+    assert_eq!(row(first, "skipper")[2], 1);
+    assert_eq!(row(second, "skipper")[..3], [5000, row(second, "skipper")[1], 1]);
+    assert_eq!(row(first, "never"), [0, 0, 0, 0, 0, 0]);
+    let slow = row(first, "slow");
+    assert_eq!(slow[..5], [0, 0, 1, 1, 0], "{slow:?}");
+    assert!(slow[5] >= 1000, "slow's callback waited for the next tick: {slow:?}");
+    assert!(row(first, "periodic")[3] >= 1 && row(first, "skipper")[3] >= 1);
+    assert!(row(second, "periodic")[3] > row(first, "periodic")[3]);
+    for header in PROFILING_HEADER {
+        assert!(app.seen.iter().any(|l| l.trim_end() == header), "{header:?}");
     }
 }

@@ -28,7 +28,11 @@ pub struct ScriptedRig {
 /// Builds `app` and starts it on the virtual clock: the rig's end of the channel, and the app with
 /// its stdout piped, killed with its process group when the guard is dropped.
 pub fn spawn_virtual(app: &str) -> (ControlLink, ChildGuard) {
-    let exe = super::build(app);
+    spawn_virtual_exe(&super::build(app))
+}
+
+/// Starts the built `exe` on the virtual clock, as [`spawn_virtual`].
+pub fn spawn_virtual_exe(exe: &std::path::Path) -> (ControlLink, ChildGuard) {
     let (link, app_end) = ControlLink::pair().unwrap();
     let mut cmd = Command::new(exe);
     cmd.stdout(Stdio::piped())
