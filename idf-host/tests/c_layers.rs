@@ -1,7 +1,8 @@
 //! The C runtime's layers (README.md, "Layers"): every `#include "…"` among the files of `csrc/`
 //! names a file of the includer's own layer or of a lower one, so nothing in the runtime calls up.
 //! A quoted include that is no file of `csrc/` must be one of `include/`, the ESP-IDF API the app
-//! sees (declarations only, which every layer may use), or the app's generated `sdkconfig.h`;
+//! sees (declarations only, which every layer may use), of `vendor/` (the third-party libraries
+//! ESP-IDF ships: argtable3, linenoise), or the app's generated `sdkconfig.h`;
 //! every file of `csrc/` has its layer in [`LAYERS`]. The check itself is shown to fail, naming file and line, on a fixture tree with one
 //! upward include (`tests/fixtures/c_layers_upward/`).
 
@@ -53,6 +54,8 @@ const LAYERS: &[(&str, &[&str])] = &[
             "cbor_encoder.c",
             "cbor_parser.c",
             "examples_common.c",
+            "console.c",
+            "gpio_matrix.c",
         ],
     ),
     ("select", &["select.c"]),
@@ -110,10 +113,11 @@ fn violations(root: &Path) -> Vec<String> {
                     )),
                 }
             } else if !root.join("include").join(included).is_file()
+                && !root.join("vendor").join(included).is_file()
                 && !GENERATED.contains(&included)
             {
                 found.push(format!(
-                    "{at}: includes \"{included}\", neither a file of csrc/ nor of include/"
+                    "{at}: includes \"{included}\", neither a file of csrc/ nor of include/ or vendor/"
                 ));
             }
         }

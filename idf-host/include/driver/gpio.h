@@ -2,6 +2,7 @@
 #pragma once
 #include <stdint.h>
 #include "esp_err.h"
+#include "esp_rom_gpio.h" /* as ESP-IDF 5.x's driver/gpio.h */
 
 #ifdef __cplusplus
 extern "C" {
@@ -48,7 +49,6 @@ esp_err_t gpio_set_direction(gpio_num_t gpio, gpio_mode_t mode);
 esp_err_t gpio_set_level(gpio_num_t gpio, uint32_t level);
 int gpio_get_level(gpio_num_t gpio);
 esp_err_t gpio_set_pull_mode(gpio_num_t gpio, gpio_pull_mode_t pull);
-#define esp_rom_gpio_pad_select_gpio(gpio) ((void)(gpio))
 #define gpio_pad_select_gpio(gpio) ((void)(gpio))
 
 #ifdef __cplusplus

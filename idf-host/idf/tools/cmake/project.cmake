@@ -118,7 +118,8 @@ function(__hil_project project_name)
 
     # the runtime's flags and headers first, for the runtime and the app alike
     string(REPLACE ";" " " flags "${HIL_C_FLAGS}")
-    include_directories("${HIL_RUNTIME_DIR}/include" "${HIL_RUNTIME_DIR}/csrc" ${HIL_CJSON_INCLUDE})
+    include_directories("${HIL_RUNTIME_DIR}/include" "${HIL_RUNTIME_DIR}/csrc" "${HIL_RUNTIME_DIR}/vendor"
+        ${HIL_CJSON_INCLUDE})
     if(HIL_SDKCONFIG_DIR)
         include_directories(BEFORE "${HIL_SDKCONFIG_DIR}")
         string(APPEND flags " -include ${HIL_SDKCONFIG_DIR}/sdkconfig.h")
