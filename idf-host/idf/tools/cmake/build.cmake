@@ -62,5 +62,7 @@ idf_build_set_property(IDF_VERSION_PATCH ${IDF_VERSION_PATCH})
 idf_build_set_property(MINIMAL_BUILD OFF)
 idf_build_set_property(COMPILE_OPTIONS "")
 idf_build_set_property(C_COMPILE_OPTIONS "")
-idf_build_set_property(COMPILE_DEFINITIONS "")
+# ESP-IDF's default definitions (build.cmake's __build_set_default_build_specifications): with
+# _GNU_SOURCE the C library declares its GNU extensions (strcasestr, asprintf, …), as newlib does
+idf_build_set_property(COMPILE_DEFINITIONS "_GNU_SOURCE")
 idf_build_set_property(__COMPONENT_TARGETS "")
