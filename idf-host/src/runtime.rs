@@ -11,16 +11,25 @@ use crate::{cache, IdfError};
 
 /// Every runtime file, by path relative to the crate: (path, contents).
 pub const FILES: &[(&str, &str)] = &[
-    ("csrc/cbor_encoder.c", include_str!("../csrc/cbor_encoder.c")),
+    (
+        "csrc/cbor_encoder.c",
+        include_str!("../csrc/cbor_encoder.c"),
+    ),
     ("csrc/cbor_parser.c", include_str!("../csrc/cbor_parser.c")),
     ("csrc/chip.c", include_str!("../csrc/chip.c")),
     ("csrc/clock.c", include_str!("../csrc/clock.c")),
     ("csrc/console.c", include_str!("../csrc/console.c")),
     ("csrc/esp.c", include_str!("../csrc/esp.c")),
     ("csrc/esp_timer.c", include_str!("../csrc/esp_timer.c")),
-    ("csrc/event_groups.c", include_str!("../csrc/event_groups.c")),
+    (
+        "csrc/event_groups.c",
+        include_str!("../csrc/event_groups.c"),
+    ),
     ("csrc/event_loop.c", include_str!("../csrc/event_loop.c")),
-    ("csrc/examples_common.c", include_str!("../csrc/examples_common.c")),
+    (
+        "csrc/examples_common.c",
+        include_str!("../csrc/examples_common.c"),
+    ),
     ("csrc/gpio_matrix.c", include_str!("../csrc/gpio_matrix.c")),
     ("csrc/hil_drivers.h", include_str!("../csrc/hil_drivers.h")),
     ("csrc/hil_kernel.h", include_str!("../csrc/hil_kernel.h")),
@@ -47,79 +56,268 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/vnet_rx.c", include_str!("../csrc/vnet_rx.c")),
     ("csrc/vnet_sock.h", include_str!("../csrc/vnet_sock.h")),
     ("csrc/wifi.c", include_str!("../csrc/wifi.c")),
-    ("idf/examples/common_components/env_caps/esp32/Kconfig.env_caps", include_str!("../idf/examples/common_components/env_caps/esp32/Kconfig.env_caps")),
-    ("idf/examples/common_components/protocol_examples_common/CMakeLists.txt", include_str!("../idf/examples/common_components/protocol_examples_common/CMakeLists.txt")),
-    ("idf/tools/cmake/build.cmake", include_str!("../idf/tools/cmake/build.cmake")),
-    ("idf/tools/cmake/component.cmake", include_str!("../idf/tools/cmake/component.cmake")),
-    ("idf/tools/cmake/project.cmake", include_str!("../idf/tools/cmake/project.cmake")),
+    (
+        "idf/examples/common_components/env_caps/esp32/Kconfig.env_caps",
+        include_str!("../idf/examples/common_components/env_caps/esp32/Kconfig.env_caps"),
+    ),
+    (
+        "idf/examples/common_components/protocol_examples_common/CMakeLists.txt",
+        include_str!("../idf/examples/common_components/protocol_examples_common/CMakeLists.txt"),
+    ),
+    (
+        "idf/tools/cmake/build.cmake",
+        include_str!("../idf/tools/cmake/build.cmake"),
+    ),
+    (
+        "idf/tools/cmake/component.cmake",
+        include_str!("../idf/tools/cmake/component.cmake"),
+    ),
+    (
+        "idf/tools/cmake/project.cmake",
+        include_str!("../idf/tools/cmake/project.cmake"),
+    ),
     ("include/cbor.h", include_str!("../include/cbor.h")),
-    ("include/driver/gpio.h", include_str!("../include/driver/gpio.h")),
-    ("include/driver/uart.h", include_str!("../include/driver/uart.h")),
-    ("include/driver/uart_select.h", include_str!("../include/driver/uart_select.h")),
-    ("include/driver/uart_vfs.h", include_str!("../include/driver/uart_vfs.h")),
-    ("include/esp_chip_info.h", include_str!("../include/esp_chip_info.h")),
-    ("include/esp_console.h", include_str!("../include/esp_console.h")),
+    (
+        "include/driver/gpio.h",
+        include_str!("../include/driver/gpio.h"),
+    ),
+    (
+        "include/driver/uart.h",
+        include_str!("../include/driver/uart.h"),
+    ),
+    (
+        "include/driver/uart_select.h",
+        include_str!("../include/driver/uart_select.h"),
+    ),
+    (
+        "include/driver/uart_vfs.h",
+        include_str!("../include/driver/uart_vfs.h"),
+    ),
+    (
+        "include/esp_chip_info.h",
+        include_str!("../include/esp_chip_info.h"),
+    ),
+    (
+        "include/esp_console.h",
+        include_str!("../include/esp_console.h"),
+    ),
     ("include/esp_err.h", include_str!("../include/esp_err.h")),
-    ("include/esp_event.h", include_str!("../include/esp_event.h")),
-    ("include/esp_event_base.h", include_str!("../include/esp_event_base.h")),
-    ("include/esp_flash.h", include_str!("../include/esp_flash.h")),
-    ("include/esp_idf_version.h", include_str!("../include/esp_idf_version.h")),
+    (
+        "include/esp_event.h",
+        include_str!("../include/esp_event.h"),
+    ),
+    (
+        "include/esp_event_base.h",
+        include_str!("../include/esp_event_base.h"),
+    ),
+    (
+        "include/esp_flash.h",
+        include_str!("../include/esp_flash.h"),
+    ),
+    (
+        "include/esp_idf_version.h",
+        include_str!("../include/esp_idf_version.h"),
+    ),
     ("include/esp_log.h", include_str!("../include/esp_log.h")),
     ("include/esp_mac.h", include_str!("../include/esp_mac.h")),
-    ("include/esp_netif.h", include_str!("../include/esp_netif.h")),
-    ("include/esp_rom_gpio.h", include_str!("../include/esp_rom_gpio.h")),
-    ("include/esp_spi_flash.h", include_str!("../include/esp_spi_flash.h")),
-    ("include/esp_system.h", include_str!("../include/esp_system.h")),
-    ("include/esp_task_wdt.h", include_str!("../include/esp_task_wdt.h")),
-    ("include/esp_timer.h", include_str!("../include/esp_timer.h")),
-    ("include/esp_types.h", include_str!("../include/esp_types.h")),
+    (
+        "include/esp_netif.h",
+        include_str!("../include/esp_netif.h"),
+    ),
+    (
+        "include/esp_rom_gpio.h",
+        include_str!("../include/esp_rom_gpio.h"),
+    ),
+    (
+        "include/esp_spi_flash.h",
+        include_str!("../include/esp_spi_flash.h"),
+    ),
+    (
+        "include/esp_system.h",
+        include_str!("../include/esp_system.h"),
+    ),
+    (
+        "include/esp_task_wdt.h",
+        include_str!("../include/esp_task_wdt.h"),
+    ),
+    (
+        "include/esp_timer.h",
+        include_str!("../include/esp_timer.h"),
+    ),
+    (
+        "include/esp_types.h",
+        include_str!("../include/esp_types.h"),
+    ),
     ("include/esp_vfs.h", include_str!("../include/esp_vfs.h")),
-    ("include/esp_vfs_common.h", include_str!("../include/esp_vfs_common.h")),
-    ("include/esp_vfs_dev.h", include_str!("../include/esp_vfs_dev.h")),
+    (
+        "include/esp_vfs_common.h",
+        include_str!("../include/esp_vfs_common.h"),
+    ),
+    (
+        "include/esp_vfs_dev.h",
+        include_str!("../include/esp_vfs_dev.h"),
+    ),
     ("include/esp_wifi.h", include_str!("../include/esp_wifi.h")),
-    ("include/freertos/FreeRTOS.h", include_str!("../include/freertos/FreeRTOS.h")),
-    ("include/freertos/event_groups.h", include_str!("../include/freertos/event_groups.h")),
-    ("include/freertos/queue.h", include_str!("../include/freertos/queue.h")),
-    ("include/freertos/semphr.h", include_str!("../include/freertos/semphr.h")),
-    ("include/freertos/task.h", include_str!("../include/freertos/task.h")),
-    ("include/freertos/timers.h", include_str!("../include/freertos/timers.h")),
-    ("include/hal/gpio_hal.h", include_str!("../include/hal/gpio_hal.h")),
-    ("include/hal/uart_periph.h", include_str!("../include/hal/uart_periph.h")),
+    (
+        "include/freertos/FreeRTOS.h",
+        include_str!("../include/freertos/FreeRTOS.h"),
+    ),
+    (
+        "include/freertos/event_groups.h",
+        include_str!("../include/freertos/event_groups.h"),
+    ),
+    (
+        "include/freertos/queue.h",
+        include_str!("../include/freertos/queue.h"),
+    ),
+    (
+        "include/freertos/semphr.h",
+        include_str!("../include/freertos/semphr.h"),
+    ),
+    (
+        "include/freertos/task.h",
+        include_str!("../include/freertos/task.h"),
+    ),
+    (
+        "include/freertos/timers.h",
+        include_str!("../include/freertos/timers.h"),
+    ),
+    (
+        "include/hal/gpio_hal.h",
+        include_str!("../include/hal/gpio_hal.h"),
+    ),
+    (
+        "include/hal/uart_periph.h",
+        include_str!("../include/hal/uart_periph.h"),
+    ),
     ("include/lwip/err.h", include_str!("../include/lwip/err.h")),
-    ("include/lwip/inet.h", include_str!("../include/lwip/inet.h")),
-    ("include/lwip/netdb.h", include_str!("../include/lwip/netdb.h")),
-    ("include/lwip/sockets.h", include_str!("../include/lwip/sockets.h")),
+    (
+        "include/lwip/inet.h",
+        include_str!("../include/lwip/inet.h"),
+    ),
+    (
+        "include/lwip/netdb.h",
+        include_str!("../include/lwip/netdb.h"),
+    ),
+    (
+        "include/lwip/sockets.h",
+        include_str!("../include/lwip/sockets.h"),
+    ),
     ("include/lwip/sys.h", include_str!("../include/lwip/sys.h")),
     ("include/netdb.h", include_str!("../include/netdb.h")),
-    ("include/nvs_flash.h", include_str!("../include/nvs_flash.h")),
-    ("include/protocol_examples_common.h", include_str!("../include/protocol_examples_common.h")),
-    ("include/soc/uart_periph.h", include_str!("../include/soc/uart_periph.h")),
-    ("include/spi_flash_mmap.h", include_str!("../include/spi_flash_mmap.h")),
-    ("include/sys/socket.h", include_str!("../include/sys/socket.h")),
+    (
+        "include/nvs_flash.h",
+        include_str!("../include/nvs_flash.h"),
+    ),
+    (
+        "include/protocol_examples_common.h",
+        include_str!("../include/protocol_examples_common.h"),
+    ),
+    (
+        "include/soc/uart_periph.h",
+        include_str!("../include/soc/uart_periph.h"),
+    ),
+    (
+        "include/spi_flash_mmap.h",
+        include_str!("../include/spi_flash_mmap.h"),
+    ),
+    (
+        "include/sys/socket.h",
+        include_str!("../include/sys/socket.h"),
+    ),
     ("kconfig/Kconfig", include_str!("../kconfig/Kconfig")),
-    ("kconfig/Kconfig.examples", include_str!("../kconfig/Kconfig.examples")),
-    ("kconfig/genconfig.py", include_str!("../kconfig/genconfig.py")),
-    ("vendor/argtable3/LICENSE", include_str!("../vendor/argtable3/LICENSE")),
-    ("vendor/argtable3/arg_cmd.c", include_str!("../vendor/argtable3/arg_cmd.c")),
-    ("vendor/argtable3/arg_date.c", include_str!("../vendor/argtable3/arg_date.c")),
-    ("vendor/argtable3/arg_dbl.c", include_str!("../vendor/argtable3/arg_dbl.c")),
-    ("vendor/argtable3/arg_dstr.c", include_str!("../vendor/argtable3/arg_dstr.c")),
-    ("vendor/argtable3/arg_end.c", include_str!("../vendor/argtable3/arg_end.c")),
-    ("vendor/argtable3/arg_file.c", include_str!("../vendor/argtable3/arg_file.c")),
-    ("vendor/argtable3/arg_hashtable.c", include_str!("../vendor/argtable3/arg_hashtable.c")),
-    ("vendor/argtable3/arg_int.c", include_str!("../vendor/argtable3/arg_int.c")),
-    ("vendor/argtable3/arg_lit.c", include_str!("../vendor/argtable3/arg_lit.c")),
-    ("vendor/argtable3/arg_rem.c", include_str!("../vendor/argtable3/arg_rem.c")),
-    ("vendor/argtable3/arg_rex.c", include_str!("../vendor/argtable3/arg_rex.c")),
-    ("vendor/argtable3/arg_str.c", include_str!("../vendor/argtable3/arg_str.c")),
-    ("vendor/argtable3/arg_utils.c", include_str!("../vendor/argtable3/arg_utils.c")),
-    ("vendor/argtable3/argtable3.c", include_str!("../vendor/argtable3/argtable3.c")),
-    ("vendor/argtable3/argtable3.h", include_str!("../vendor/argtable3/argtable3.h")),
-    ("vendor/argtable3/argtable3_private.h", include_str!("../vendor/argtable3/argtable3_private.h")),
-    ("vendor/argtable3/sbom.yml", include_str!("../vendor/argtable3/sbom.yml")),
-    ("vendor/linenoise/LICENSE", include_str!("../vendor/linenoise/LICENSE")),
-    ("vendor/linenoise/linenoise.c", include_str!("../vendor/linenoise/linenoise.c")),
-    ("vendor/linenoise/linenoise.h", include_str!("../vendor/linenoise/linenoise.h")),
+    (
+        "kconfig/Kconfig.examples",
+        include_str!("../kconfig/Kconfig.examples"),
+    ),
+    (
+        "kconfig/genconfig.py",
+        include_str!("../kconfig/genconfig.py"),
+    ),
+    (
+        "vendor/argtable3/LICENSE",
+        include_str!("../vendor/argtable3/LICENSE"),
+    ),
+    (
+        "vendor/argtable3/arg_cmd.c",
+        include_str!("../vendor/argtable3/arg_cmd.c"),
+    ),
+    (
+        "vendor/argtable3/arg_date.c",
+        include_str!("../vendor/argtable3/arg_date.c"),
+    ),
+    (
+        "vendor/argtable3/arg_dbl.c",
+        include_str!("../vendor/argtable3/arg_dbl.c"),
+    ),
+    (
+        "vendor/argtable3/arg_dstr.c",
+        include_str!("../vendor/argtable3/arg_dstr.c"),
+    ),
+    (
+        "vendor/argtable3/arg_end.c",
+        include_str!("../vendor/argtable3/arg_end.c"),
+    ),
+    (
+        "vendor/argtable3/arg_file.c",
+        include_str!("../vendor/argtable3/arg_file.c"),
+    ),
+    (
+        "vendor/argtable3/arg_hashtable.c",
+        include_str!("../vendor/argtable3/arg_hashtable.c"),
+    ),
+    (
+        "vendor/argtable3/arg_int.c",
+        include_str!("../vendor/argtable3/arg_int.c"),
+    ),
+    (
+        "vendor/argtable3/arg_lit.c",
+        include_str!("../vendor/argtable3/arg_lit.c"),
+    ),
+    (
+        "vendor/argtable3/arg_rem.c",
+        include_str!("../vendor/argtable3/arg_rem.c"),
+    ),
+    (
+        "vendor/argtable3/arg_rex.c",
+        include_str!("../vendor/argtable3/arg_rex.c"),
+    ),
+    (
+        "vendor/argtable3/arg_str.c",
+        include_str!("../vendor/argtable3/arg_str.c"),
+    ),
+    (
+        "vendor/argtable3/arg_utils.c",
+        include_str!("../vendor/argtable3/arg_utils.c"),
+    ),
+    (
+        "vendor/argtable3/argtable3.c",
+        include_str!("../vendor/argtable3/argtable3.c"),
+    ),
+    (
+        "vendor/argtable3/argtable3.h",
+        include_str!("../vendor/argtable3/argtable3.h"),
+    ),
+    (
+        "vendor/argtable3/argtable3_private.h",
+        include_str!("../vendor/argtable3/argtable3_private.h"),
+    ),
+    (
+        "vendor/argtable3/sbom.yml",
+        include_str!("../vendor/argtable3/sbom.yml"),
+    ),
+    (
+        "vendor/linenoise/LICENSE",
+        include_str!("../vendor/linenoise/LICENSE"),
+    ),
+    (
+        "vendor/linenoise/linenoise.c",
+        include_str!("../vendor/linenoise/linenoise.c"),
+    ),
+    (
+        "vendor/linenoise/linenoise.h",
+        include_str!("../vendor/linenoise/linenoise.h"),
+    ),
 ];
 
 /// The runtime's C sources, compiled with every app.

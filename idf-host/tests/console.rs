@@ -40,7 +40,10 @@ const BEFORE_THE_REPL: &[&str] = &[
 fn the_repl_ends_quietly_at_the_end_of_stdin_on_the_virtual_clock() {
     let rig = common::rig::ScriptedRig::start("console", Vec::new());
     let (lines, _) = rig.run_to_exit();
-    let lines: Vec<String> = lines.iter().map(|l| l.trim_end_matches('\r').to_string()).collect();
+    let lines: Vec<String> = lines
+        .iter()
+        .map(|l| l.trim_end_matches('\r').to_string())
+        .collect();
     let mut expected: Vec<String> = BEFORE_THE_REPL.iter().map(|l| l.to_string()).collect();
     expected.extend([
         // the dumb prompt, EOF, linenoise's newline; the probe waited 50 × 10 ms
@@ -77,7 +80,9 @@ impl Console {
     }
 
     fn type_line(&mut self, line: &str) {
-        self.master.write_all(format!("{line}\n").as_bytes()).unwrap();
+        self.master
+            .write_all(format!("{line}\n").as_bytes())
+            .unwrap();
     }
 }
 

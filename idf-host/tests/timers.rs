@@ -371,7 +371,8 @@ fn the_profiling_dump_counts_on_the_real_clock() {
             dumps.last_mut().expect("a row after a dump line").push(row);
         }
     }
-    let names = |dump: &[Vec<String>]| -> Vec<String> { dump.iter().map(|r| r[0].clone()).collect() };
+    let names =
+        |dump: &[Vec<String>]| -> Vec<String> { dump.iter().map(|r| r[0].clone()).collect() };
     assert_eq!(dumps.len(), 2, "{:#?}", app.seen);
     let (first, second) = (&dumps[0], &dumps[1]);
     let mut armed = names(&first[..2]);
@@ -390,14 +391,23 @@ fn the_profiling_dump_counts_on_the_real_clock() {
     assert_eq!(row(first, "periodic")[2], 1);
     assert_eq!(row(second, "periodic")[2], 2);
     assert_eq!(row(first, "skipper")[2], 1);
-    assert_eq!(row(second, "skipper")[..3], [5000, row(second, "skipper")[1], 1]);
+    assert_eq!(
+        row(second, "skipper")[..3],
+        [5000, row(second, "skipper")[1], 1]
+    );
     assert_eq!(row(first, "never"), [0, 0, 0, 0, 0, 0]);
     let slow = row(first, "slow");
     assert_eq!(slow[..5], [0, 0, 1, 1, 0], "{slow:?}");
-    assert!(slow[5] >= 1000, "slow's callback waited for the next tick: {slow:?}");
+    assert!(
+        slow[5] >= 1000,
+        "slow's callback waited for the next tick: {slow:?}"
+    );
     assert!(row(first, "periodic")[3] >= 1 && row(first, "skipper")[3] >= 1);
     assert!(row(second, "periodic")[3] > row(first, "periodic")[3]);
     for header in PROFILING_HEADER {
-        assert!(app.seen.iter().any(|l| l.trim_end() == header), "{header:?}");
+        assert!(
+            app.seen.iter().any(|l| l.trim_end() == header),
+            "{header:?}"
+        );
     }
 }
