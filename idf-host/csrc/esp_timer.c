@@ -318,6 +318,7 @@ esp_err_t esp_timer_dump(FILE *stream) {
 }
 #else
 esp_err_t esp_timer_dump(FILE *stream) {
+    if (!stream) return ESP_OK; /* ESP-IDF prints nothing then */
     hil_lock();
     fprintf(stream, "Timer stats:\nName                  Period      Alarm\n");
     for (struct esp_timer *t = armed; t; t = t->next)

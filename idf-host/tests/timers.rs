@@ -316,6 +316,7 @@ fn the_profiling_dump_counts_exactly_on_the_virtual_clock() {
         row("skipper", 5000, 35000, [1, 6, 2, 0]),
         row("slow", 0, 0, [1, 1, 0, 9000]),
     ]);
+    expected.push("dump to NULL: ESP_OK".into());
     expected.push("done".into());
     let trimmed: Vec<String> = lines.iter().map(|l| l.trim_end().to_string()).collect();
     let expected: Vec<String> = expected.iter().map(|l| l.trim_end().to_string()).collect();
@@ -344,6 +345,7 @@ fn without_profiling_the_dump_lists_the_armed_timers_only() {
             "Name                  Period      Alarm",
             "periodic              7000        34000",
             "skipper               5000        35000",
+            "dump to NULL: ESP_OK",
             "done",
         ]
     );

@@ -1,7 +1,7 @@
 /* esp_timer_dump with CONFIG_ESP_TIMER_PROFILING (sdkconfig.defaults): a periodic timer, one that
  * skips unhandled events, a one-shot whose callback waits a tick (holding the esp_timer task, so
  * the others fall behind) and one never armed; dumped at tick 2, then after a stop, a restart, a
- * second periodic start and a delete, again at tick 3. */
+ * second periodic start and a delete, again at tick 3; a dump to no stream prints nothing. */
 #include <stdio.h>
 #include "esp_timer.h"
 #include "freertos/FreeRTOS.h"
@@ -42,6 +42,7 @@ void app_main(void) {
     esp_timer_dump(stdout);
     ESP_ERROR_CHECK(esp_timer_stop(periodic));
     ESP_ERROR_CHECK(esp_timer_stop(skipper));
+    printf("dump to NULL: %s\n", esp_err_to_name(esp_timer_dump(NULL)));
     printf("done\n");
     fflush(stdout);
 }
