@@ -165,6 +165,8 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/esp_random.h",
         include_str!("../include/esp_random.h"),
+    ),
+    (
         "include/esp_rom_gpio.h",
         include_str!("../include/esp_rom_gpio.h"),
     ),
@@ -537,7 +539,7 @@ mod tests {
         let c_files: Vec<&str> = embedded
             .iter()
             .copied()
-            .filter(|p| p.starts_with("csrc/") && p.ends_with(".c"))
+            .filter(|p| (p.starts_with("csrc/") || p.starts_with("vendor/")) && p.ends_with(".c"))
             .collect();
         assert_eq!(c_files, SOURCES);
     }

@@ -52,7 +52,7 @@ fn the_repl_ends_quietly_at_the_end_of_stdin_on_the_virtual_clock() {
         "start again: ESP_ERR_INVALID_STATE".to_string(),
         "I (500) main_task: Returned from app_main()".to_string(),
     ]);
-    assert_eq!(lines, expected);
+    assert_eq!(common::after_start(lines), expected);
 }
 
 /// The far end of the app's console pty: what it printed so far, and waits for more.

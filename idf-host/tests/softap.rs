@@ -44,7 +44,7 @@ const EXPECTED: &[&str] = &[
 fn soft_ap_starts_and_stops_with_no_station_on_the_virtual_clock() {
     let rig = common::rig::ScriptedRig::start("softap", Vec::new());
     let (lines, said) = rig.run_to_exit();
-    assert_eq!(lines, EXPECTED);
+    assert_eq!(common::after_start(lines), EXPECTED);
     // a soft-AP is nothing the rig hears of
     assert!(
         said.iter().all(|(_, m)| matches!(
@@ -64,6 +64,7 @@ fn soft_ap_starts_and_stops_with_no_station_on_the_real_clock() {
         "main_task: Returned from app_main()",
         Duration::from_secs(20),
     );
+    app.seen = common::after_start(app.seen);
     assert_eq!(app.seen.len(), EXPECTED.len(), "{:#?}", app.seen);
     // the same lines; the ticks at or after the virtual clock's, late within LATE_TICKS; the
     // log lines' ms are the host's

@@ -45,8 +45,7 @@ fn event_groups_queues_semaphores_and_mutexes_behave_like_freertos() {
         "notified 2",
         "done",
     ];
-    let seen: Vec<String> = app
-        .seen
+    let seen: Vec<String> = common::after_start(app.seen.clone())
         .iter()
         .map(|l| common::ticks_about(l, "ticks", expected_ticks(l)))
         .collect();

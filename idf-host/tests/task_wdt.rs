@@ -97,7 +97,10 @@ fn expected() -> Vec<String> {
 fn the_task_watchdog_follows_esp_idf_on_the_virtual_clock() {
     let rig = common::rig::ScriptedRig::start("task_wdt", Vec::new());
     let (lines, _) = rig.run_to_exit();
-    let lines: Vec<String> = lines.iter().map(|l| without_source_lines(l)).collect();
+    let lines: Vec<String> = common::after_start(lines)
+        .iter()
+        .map(|l| without_source_lines(l))
+        .collect();
     assert_eq!(lines, expected());
 }
 
@@ -133,7 +136,7 @@ fn config_esp_task_wdt_panic_aborts_at_the_start_up_timeout() {
         "killed by signal 6 (SIGABRT, aborted)",
         "{stdout}"
     );
-    let lines: Vec<&str> = stdout.lines().collect();
+    let lines = common::after_start(stdout.lines().map(str::to_string).collect());
     let mut want: Vec<String> = vec!["0 add main: ESP_OK".into()];
     want.extend(TRIGGER[..1].iter().map(|l| format!("E (5000) {l}")));
     want.push("E (5000) task_wdt:  - main (CPU 0)".into());

@@ -35,6 +35,7 @@ fn script() -> Vec<(Duration, RigMessage)> {
 #[test]
 fn one_core_on_the_rigs_clock() {
     let (lines, said) = ScriptedRig::start("vclock", script()).run_to_exit();
+    let lines = common::after_start(lines);
     let expected = [
         // run-before-return: the new task read the creator's local before xTaskCreate returned
         "0 early sees 7",

@@ -10,7 +10,8 @@ fn wifi_events_arrive_in_order_with_the_static_ip() {
     let exe = common::build("wifi");
     let mut app = common::spawn(&exe, &[]);
     app.expect_line("done", Duration::from_secs(10));
-    let lines: Vec<&str> = app.seen.iter().map(String::as_str).collect();
+    let seen = common::after_start(app.seen.clone());
+    let lines: Vec<&str> = seen.iter().map(String::as_str).collect();
     let log = lines
         .iter()
         .position(|l| l.ends_with(") wifi-test: info 1"))

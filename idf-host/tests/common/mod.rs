@@ -238,11 +238,27 @@ pub fn is_main_task_line(line: &str) -> bool {
     main_task_line(line).is_some()
 }
 
+/// `lines` less the two main_task lines before app_main, which must come first (an app that
+/// may not return: its `Returned from app_main()` line, if any, stays).
+pub fn after_start(lines: Vec<String>) -> Vec<String> {
+    let first: Vec<Option<usize>> = lines.iter().take(2).map(|l| main_task_line(l)).collect();
+    assert_eq!(
+        first,
+        [Some(0), Some(1)],
+        "main_task's start lines first: {lines:#?}"
+    );
+    lines.into_iter().skip(2).collect()
+}
+
 /// The app's own lines: `lines` less the main_task lines, which must be there once each, in
 /// order (the app returned from app_main).
 pub fn app_lines(lines: Vec<String>) -> Vec<String> {
     let found: Vec<usize> = lines.iter().filter_map(|l| main_task_line(l)).collect();
-    assert_eq!(found, [0, 1, 2], "main_task's three lines once each: {lines:#?}");
+    assert_eq!(
+        found,
+        [0, 1, 2],
+        "main_task's three lines once each: {lines:#?}"
+    );
     lines
         .into_iter()
         .filter(|l| !is_main_task_line(l))
