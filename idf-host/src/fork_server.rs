@@ -30,8 +30,9 @@ pub const SERVER_FD_ENV: &str = "HIL_FORK_SERVER_FD";
 pub const SERVER_FD: RawFd = 3;
 /// Protocol version the server says when it is ready.
 pub const VERSION: u32 = 1;
-/// Longest request the server takes.
-pub const MAX_REQUEST: usize = 1 << 20;
+/// Longest request sent: one datagram, so within a socket's default send buffer (Linux's
+/// `wmem_default`, 208 KiB; the server reads up to 1 MiB).
+pub const MAX_REQUEST: usize = 128 << 10;
 /// Wall time a server gets to boot and say it is ready.
 const READY_LIMIT: Duration = Duration::from_secs(5);
 /// Wall time a server gets to stop its children and exit once its socket is closed.

@@ -143,11 +143,26 @@ fn runs_are_forked_with_their_settings_and_their_statuses_come_back() {
         "SIGTERM ends an app with 0"
     );
 
-    // a request larger than the server takes is refused before it is sent
-    let big = "x".repeat(idf_host::fork_server::MAX_REQUEST);
-    let too_large = [(OsStr::new("BIG"), OsStr::new(big.as_str()))];
+    // a request of MAX_REQUEST bytes is taken (one datagram), one byte more refused before it
+    // is sent
+    let cwd = "/";
+    let fixed = 4 + 4 + cwd.len() + 4 + 4 + 4 + "BIG=".len();
+    let fits = "x".repeat(idf_host::fork_server::MAX_REQUEST - fixed);
+    let largest = fork(
+        &mut server,
+        &[(OsStr::new("BIG"), OsStr::new(fits.as_str()))],
+        cwd,
+    )
+    .unwrap_or_else(|e| panic!("a request of MAX_REQUEST bytes: {e}"));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(largest.pid),
+        nix::sys::signal::SIGKILL,
+    )
+    .unwrap();
+    let one_more = format!("{fits}x");
+    let too_large = [(OsStr::new("BIG"), OsStr::new(one_more.as_str()))];
     assert!(matches!(
-        fork(&mut server, &too_large, "/"),
+        fork(&mut server, &too_large, cwd),
         Err(ForkError::Protocol(_))
     ));
     // and the server is still there for the next

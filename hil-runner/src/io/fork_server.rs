@@ -7,9 +7,10 @@
 //! back through a status pipe of its own ([`ForkedChild`]).
 //!
 //! A server is started on the first run of its executable and kept until the executable
-//! changes (another build at the same path) or the server dies; an app whose server cannot be
-//! used — its start-up prints (output every run would then have to show), it does not become
-//! ready — runs as fresh processes from then on, as it does with `HIL_FORK_SERVER=off`
+//! changes (another build at the same path); an app whose server cannot be used — its start-up
+//! prints (output every run would then have to show), it does not become ready, it fails a
+//! request (it died; an environment too large for one request) — runs as fresh processes from
+//! then on, as it does with `HIL_FORK_SERVER=off`
 //! ([`FORK_SERVER_ENV`]). A server ends when the runner closes its socket, whatever ends the
 //! runner, and takes any child still running with it.
 
@@ -151,9 +152,13 @@ pub fn fork_run(
     }
     let result = fork(&mut server.server, env, control, &cpus, cgroup_procs);
     if let Err(e) = &result {
-        // a server that failed a request is not trusted with the next: a new one then
-        tracing::info!("{}: fork server: {e}; starting it again", exe.display());
-        servers.remove(at);
+        // a server that failed a request is not trusted with the next, and a request it could
+        // not take (an environment over MAX_REQUEST) would fail again: fresh processes from now
+        tracing::info!(
+            "{}: fork server: {e}; its runs start the app afresh",
+            exe.display()
+        );
+        servers[at].1 = None;
         return None;
     }
     Some(result.map_err(|e| std::io::Error::other(e.to_string())))
