@@ -119,6 +119,7 @@ enum {
     HIL_MSG_TCP_EOF = 0xa4,
     HIL_MSG_TCP_RESET = 0xa5,
     HIL_MSG_UDP_DATA = 0xa6,
+    HIL_MSG_UDP_MULTICAST = 0xa7, /* group endpoint, from endpoint, the datagram */
 };
 #define HIL_VLINK_VERSION 1u
 

@@ -10,7 +10,9 @@
  * /dev/uart/N descriptors to the UART VFS (uart_vfs.c); select and poll are select.c's. A build with
  * CONFIG_HIL_NET_DIRECT has no map: every address is used as written, and the app starts only
  * inside a network namespace that `ip netns add` made (a test's, whose interfaces carry the lab
- * addresses), never in the host's. */
+ * addresses), never in the host's. IPv4 multicast never leaves the host either: a socket that
+ * sends to a group, joins one or sets a multicast option gets TTL 0, interface 127.0.0.1 and loop
+ * on, whatever the app asks; memberships are on loopback. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <dirent.h>
@@ -152,6 +154,7 @@ bool hil_net_init(void) {
 }
 
 static bool is_loopback(const struct sockaddr_in *a) { return (ntohl(a->sin_addr.s_addr) >> 24) == 127; }
+static bool is_multicast(const struct sockaddr_in *a) { return IN_MULTICAST(ntohl(a->sin_addr.s_addr)); }
 
 static struct mapping *find_mapping(in_addr_t addr, in_port_t port) {
     for (int i = 0; i < mapping_count; i++)
@@ -196,7 +199,7 @@ static const struct sockaddr *route(const char *call, const struct sockaddr *add
         }
         return (const struct sockaddr *)scratch;
     }
-    if (is_loopback(in)) return addr;
+    if (is_loopback(in) || is_multicast(in)) return addr; /* a group's datagrams stay on loopback */
     if (is_bind && in->sin_addr.s_addr == htonl(INADDR_ANY)) {
         /* an unmapped wildcard bind stays on loopback */
         *scratch = *in;
@@ -262,8 +265,97 @@ int __wrap_close(int fd) {
 }
 int __wrap_listen(int fd, int backlog) { return rig(fd) ? hil_vnet_listen(fd, backlog) : __real_listen(fd, backlog); }
 int __wrap_shutdown(int fd, int how) { return rig(fd) ? hil_vnet_shutdown(fd, how) : __real_shutdown(fd, how); }
+/* ---- IPv4 multicast on the real clock: it never leaves this host ---- */
+
+/* Sets the multicast options that keep a socket's group datagrams on this host, whatever the app
+ * asked: TTL 0 (no router forwards it, the kernel puts nothing on a wire), sent on loopback
+ * (127.0.0.1) and looped back to this host's members of the group. */
+static void keep_multicast_home(int fd) {
+    static bool said;
+    if (!said) {
+        said = true;
+        hil_log('I', "hil-net", "multicast stays on this host: TTL 0, interface 127.0.0.1, loop on");
+    }
+    int ttl = 0, loop = 1;
+    struct in_addr lo = {.s_addr = htonl(INADDR_LOOPBACK)};
+    (void)__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+    (void)__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop);
+    (void)__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &lo, sizeof lo);
+}
+
+/* A datagram socket bound to a loopback address (an app's wildcard bind stays on loopback, see
+ * route) hears no group: before it joins `group`, it is rebound to `group` and its port, the
+ * kernel's only local address that hears the group and nothing from elsewhere. Its O_NONBLOCK and
+ * receive/send timeouts carry over; unicast to the port no longer reaches it. */
+static void rebind_to_group(int fd, struct in_addr group) {
+    struct sockaddr_in now;
+    socklen_t len = sizeof now;
+    int type = 0;
+    socklen_t tlen = sizeof type;
+    if (__real_getsockname(fd, (struct sockaddr *)&now, &len) != 0 || now.sin_family != AF_INET || now.sin_port == 0 ||
+        !is_loopback(&now) || __real_getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &tlen) != 0 || type != SOCK_DGRAM)
+        return;
+    int fresh = __real_socket(AF_INET, SOCK_DGRAM, 0);
+    if (fresh < 0) return;
+    int one = 1;
+    (void)__real_setsockopt(fresh, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    struct sockaddr_in at = {.sin_family = AF_INET, .sin_port = now.sin_port, .sin_addr = group};
+    if (__real_bind(fresh, (const struct sockaddr *)&at, sizeof at) != 0) {
+        __real_close(fresh);
+        return;
+    }
+    (void)__real_fcntl(fresh, F_SETFL, __real_fcntl(fd, F_GETFL) & O_NONBLOCK);
+    static const int timeouts[] = {SO_RCVTIMEO, SO_SNDTIMEO};
+    for (size_t i = 0; i < sizeof timeouts / sizeof timeouts[0]; i++) {
+        struct timeval tv;
+        socklen_t tvlen = sizeof tv;
+        if (__real_getsockopt(fd, SOL_SOCKET, timeouts[i], &tv, &tvlen) == 0)
+            (void)__real_setsockopt(fresh, SOL_SOCKET, timeouts[i], &tv, tvlen);
+    }
+    int fd_flags = __real_fcntl(fd, F_GETFD);
+    if (dup2(fresh, fd) == fd) {
+        if (fd_flags >= 0) (void)__real_fcntl(fd, F_SETFD, fd_flags);
+        char from[32], to[32];
+        format_endpoint(&now, from, sizeof from);
+        format_endpoint(&at, to, sizeof to);
+        hil_log('I', "hil-net", "socket on %s rebound to %s to hear the group", from, to);
+    }
+    __real_close(fresh);
+}
+
+/* The host's setsockopt of a multicast option: TTL, IF and LOOP are those of keep_multicast_home
+ * whatever the app gives; a membership's interface is loopback. */
+static int host_multicast_option(int fd, int name, const void *value, socklen_t len) {
+    if (name == IP_MULTICAST_TTL || name == IP_MULTICAST_LOOP || name == IP_MULTICAST_IF) {
+        if (!value || len < 1) {
+            errno = EINVAL;
+            return -1;
+        }
+        keep_multicast_home(fd);
+        return 0;
+    }
+    if (!value || len < (socklen_t)sizeof(struct ip_mreq)) {
+        errno = EINVAL;
+        return -1;
+    }
+    struct ip_mreq m = {.imr_multiaddr = ((const struct ip_mreq *)value)->imr_multiaddr,
+                        .imr_interface = {.s_addr = htonl(INADDR_LOOPBACK)}};
+    if (name == IP_ADD_MEMBERSHIP && IN_MULTICAST(ntohl(m.imr_multiaddr.s_addr))) {
+        rebind_to_group(fd, m.imr_multiaddr);
+        keep_multicast_home(fd);
+    }
+    return __real_setsockopt(fd, IPPROTO_IP, name, &m, sizeof m);
+}
+
+static bool multicast_option(int level, int name) {
+    return level == IPPROTO_IP && (name == IP_MULTICAST_TTL || name == IP_MULTICAST_LOOP || name == IP_MULTICAST_IF ||
+                                   name == IP_ADD_MEMBERSHIP || name == IP_DROP_MEMBERSHIP);
+}
+
 int __wrap_setsockopt(int fd, int level, int name, const void *value, socklen_t len) {
-    return rig(fd) ? hil_vnet_setsockopt(fd, level, name, value, len) : __real_setsockopt(fd, level, name, value, len);
+    if (rig(fd)) return hil_vnet_setsockopt(fd, level, name, value, len);
+    if (multicast_option(level, name)) return host_multicast_option(fd, name, value, len);
+    return __real_setsockopt(fd, level, name, value, len);
 }
 int __wrap_getsockopt(int fd, int level, int name, void *value, socklen_t *len) {
     return rig(fd) ? hil_vnet_getsockopt(fd, level, name, value, len) : __real_getsockopt(fd, level, name, value, len);
@@ -311,11 +403,17 @@ static void bind_to_self(int fd, const struct sockaddr *to) {
     (void)__real_bind(fd, (const struct sockaddr *)&self, sizeof self);
 }
 
+/* Before a socket connects or sends to a multicast group: keep_multicast_home. */
+static void keep_group_home(int fd, const struct sockaddr *to) {
+    if (to && to->sa_family == AF_INET && is_multicast((const struct sockaddr_in *)to)) keep_multicast_home(fd);
+}
+
 int __wrap_connect(int fd, const struct sockaddr *addr, socklen_t len) {
     if (rig(fd)) return hil_vnet_connect(fd, addr, len);
     struct sockaddr_in scratch;
     const struct sockaddr *to = route("connect", addr, &len, &scratch, false);
     if (addr && !to) return -1;
+    keep_group_home(fd, to);
     bind_to_self(fd, to);
     OFF_CPU(int, __real_connect(fd, to, len));
 }
@@ -333,6 +431,7 @@ ssize_t __wrap_sendto(int fd, const void *buf, size_t n, int flags, const struct
     struct sockaddr_in scratch;
     const struct sockaddr *to = route("sendto", addr, &len, &scratch, false);
     if (addr && !to) return -1;
+    keep_group_home(fd, to);
     bind_to_self(fd, to);
     OFF_CPU(ssize_t, __real_sendto(fd, buf, n, flags, to, len));
 }

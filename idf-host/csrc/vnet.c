@@ -4,7 +4,10 @@
  * and closes go to the rig as messages (through the port's link to vlink.c); the rig answers with
  * connections, data, EOF and resets (vnet_rx.c). Addresses are the lab's as the app wrote them:
  * the rig decides what answers there. SO_RCVTIMEO is in milliseconds, waited in whole ticks
- * (ms / portTICK_PERIOD_MS), as in ESP-IDF's lwIP port. */
+ * (ms / portTICK_PERIOD_MS), as in ESP-IDF's lwIP port. IPv4 multicast: the IPPROTO_IP options are
+ * kept per socket (getsockopt returns them); a datagram to a group goes to the rig like any other
+ * (and, with IP_MULTICAST_LOOP, to the robot's own members of the group); the rig's datagrams to a
+ * group reach the sockets bound to its port that joined it. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <errno.h>
@@ -32,6 +35,8 @@ bool hil_vnet_owns(int fd) {
     hil_unlock();
     return owned;
 }
+
+struct vsock *hil_vnet_all(void) { return all; }
 
 struct vsock *hil_vnet_by_id(uint32_t id) {
     for (struct vsock *s = all; s; s = s->next)
@@ -84,6 +89,7 @@ struct vsock *hil_vnet_new_sock(int type, uint32_t id) {
     s->fd = -1;
     s->id = id;
     s->type = type;
+    s->mcast_ttl = 64; /* CONFIG_LWIP_IP_DEFAULT_TTL's default */
     s->next = all;
     all = s;
     return s;
@@ -113,6 +119,9 @@ static int fail(int e) {
     errno = e;
     return -1;
 }
+
+/* The socket's own port: the one bound, else an ephemeral one of its id. */
+static uint16_t local_port(const struct vsock *s) { return s->bound ? s->port : (uint16_t)(49152 + s->id % 16384); }
 
 /* Wait deadline for a socket timeout of `ms` milliseconds (0: none). */
 static uint64_t ms_deadline(uint32_t ms) {
@@ -297,6 +306,14 @@ ssize_t hil_vnet_sendto(int fd, const void *buf, size_t n, int flags, const stru
     uint8_t head[10];
     endpoint_head(head, s->id, to);
     hil_link_send_locked(HIL_MSG_UDP_SEND, head, sizeof head, buf, n);
+    if (IN_MULTICAST(ntohl(to->sin_addr.s_addr)) && s->mcast_loop) {
+        /* IP_MULTICAST_LOOP: the robot's own members of the group hear it too, as lwIP loops it
+         * back through its netif */
+        struct sockaddr_in self = {.sin_family = AF_INET, .sin_port = htons(local_port(s))};
+        self.sin_addr.s_addr = inet_addr(HIL_VNET_OWN_ADDRESS);
+        hil_vnet_deliver_group(to, &self, buf, n);
+        hil_wake_locked(hil_vnet_event());
+    }
     hil_unlock();
     return (ssize_t)n;
 }
@@ -368,11 +385,59 @@ int hil_vnet_shutdown(int fd, int how) {
     return rc;
 }
 
+/* IP_ADD_MEMBERSHIP / IP_DROP_MEMBERSHIP of `s` (struct ip_mreq), as lwIP answers them: a group
+ * that is not multicast, or a drop of one not joined, is EADDRNOTAVAIL; a second join of a group
+ * is a no-op; more than GROUPS_MAX groups is ENOMEM. */
+static int membership(struct vsock *s, bool join, const void *value, socklen_t len) {
+    if (!value || len < (socklen_t)sizeof(struct ip_mreq)) return fail(EINVAL);
+    if (s->type != SOCK_DGRAM) return fail(ENOPROTOOPT);
+    const struct ip_mreq *m = value;
+    struct in_addr group = m->imr_multiaddr;
+    if (!IN_MULTICAST(ntohl(group.s_addr))) return fail(EADDRNOTAVAIL);
+    int at = -1;
+    for (int i = 0; i < s->group_count; i++)
+        if (s->groups[i].s_addr == group.s_addr) at = i;
+    if (join) {
+        if (at >= 0) return 0;
+        if (s->group_count == GROUPS_MAX) return fail(ENOMEM);
+        s->groups[s->group_count++] = group;
+        return 0;
+    }
+    if (at < 0) return fail(EADDRNOTAVAIL);
+    s->groups[at] = s->groups[--s->group_count];
+    return 0;
+}
+
+/* The IPPROTO_IP options of `s`: lwIP reads TTL and LOOP as one byte (u8_t), IF as a struct
+ * in_addr. */
+static int ip_option(struct vsock *s, int name, const void *value, socklen_t len) {
+    switch (name) {
+    case IP_ADD_MEMBERSHIP:
+    case IP_DROP_MEMBERSHIP:
+        return membership(s, name == IP_ADD_MEMBERSHIP, value, len);
+    case IP_MULTICAST_TTL:
+    case IP_MULTICAST_LOOP:
+        if (!value || len < 1) return fail(EINVAL);
+        if (s->type != SOCK_DGRAM) return fail(ENOPROTOOPT);
+        if (name == IP_MULTICAST_TTL) s->mcast_ttl = *(const uint8_t *)value;
+        else s->mcast_loop = *(const uint8_t *)value != 0;
+        return 0;
+    case IP_MULTICAST_IF:
+        if (!value || len < (socklen_t)sizeof(struct in_addr)) return fail(EINVAL);
+        if (s->type != SOCK_DGRAM) return fail(ENOPROTOOPT);
+        memcpy(&s->mcast_if, value, sizeof s->mcast_if);
+        return 0;
+    }
+    return 0; /* IP_TOS, IP_TTL…: no effect here */
+}
+
 int hil_vnet_setsockopt(int fd, int level, int name, const void *value, socklen_t len) {
     hil_lock();
     struct vsock *s = hil_vnet_lookup(fd);
     int rc = 0;
-    if (level == SOL_SOCKET && name == SO_RCVTIMEO) {
+    if (level == IPPROTO_IP) {
+        rc = ip_option(s, name, value, len);
+    } else if (level == SOL_SOCKET && name == SO_RCVTIMEO) {
         if (!value || len < (socklen_t)sizeof(struct timeval)) rc = fail(EINVAL);
         else {
             const struct timeval *tv = value;
@@ -385,6 +450,18 @@ int hil_vnet_setsockopt(int fd, int level, int name, const void *value, socklen_
 }
 
 int hil_vnet_getsockopt(int fd, int level, int name, void *value, socklen_t *len) {
+    if (level == IPPROTO_IP && (name == IP_MULTICAST_TTL || name == IP_MULTICAST_LOOP || name == IP_MULTICAST_IF)) {
+        /* lwIP writes one byte (TTL, LOOP) or a struct in_addr (IF), and leaves *len as it was */
+        socklen_t need = name == IP_MULTICAST_IF ? (socklen_t)sizeof(struct in_addr) : 1;
+        if (!value || !len || *len < need) return fail(EINVAL);
+        hil_lock();
+        struct vsock *s = hil_vnet_lookup(fd);
+        if (name == IP_MULTICAST_TTL) *(uint8_t *)value = s->mcast_ttl;
+        else if (name == IP_MULTICAST_LOOP) *(uint8_t *)value = s->mcast_loop;
+        else memcpy(value, &s->mcast_if, sizeof s->mcast_if);
+        hil_unlock();
+        return 0;
+    }
     if (!value || !len || *len < (socklen_t)sizeof(int)) return fail(EINVAL);
     hil_lock();
     struct vsock *s = hil_vnet_lookup(fd);
@@ -438,8 +515,8 @@ int hil_vnet_getname(int fd, struct sockaddr *addr, socklen_t *len, bool peer) {
         if (s->state == VS_CONNECTED) a = s->peer;
         else rc = fail(ENOTCONN);
     } else {
-        a.sin_addr.s_addr = inet_addr("192.168.50.100"); /* the robot's address in the lab */
-        a.sin_port = htons(s->bound ? s->port : (uint16_t)(49152 + s->id % 16384));
+        a.sin_addr.s_addr = inet_addr(HIL_VNET_OWN_ADDRESS);
+        a.sin_port = htons(local_port(s));
     }
     if (rc == 0) {
         socklen_t n = *len < (socklen_t)sizeof a ? *len : (socklen_t)sizeof a;

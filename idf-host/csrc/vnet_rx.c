@@ -1,5 +1,5 @@
 /* The rig's sockets (virtual clock), the receiving side: what the rig delivers — connections,
- * data, EOF, resets, datagrams, through the handlers hil_vnet_init registers with the port — and
+ * data, EOF, resets, datagrams (to a socket, or to a multicast group's members), through the handlers hil_vnet_init registers with the port — and
  * the waits for it: readiness, lwIP's poll and select on the rig's sockets. Timeouts follow
  * ESP-IDF's lwIP port: select/poll in milliseconds, waited in whole ticks (ms / portTICK_PERIOD_MS). */
 #define _GNU_SOURCE
@@ -187,23 +187,56 @@ static void deliver(uint8_t type, const uint8_t *p, size_t n, uint64_t at_ns) {
         break;
     case HIL_MSG_UDP_DATA:
         if (s && s->type == SOCK_DGRAM && n >= 10) {
-            struct dgram *d = malloc(sizeof *d + (n - 10));
-            if (!d) return;
-            read_endpoint(p + 4, &d->from);
-            d->len = n - 10;
-            memcpy(d->data, p + 10, d->len);
-            d->next = NULL;
-            if (s->dq_tail) s->dq_tail->next = d;
-            else s->dq_head = d;
-            s->dq_tail = d;
+            struct sockaddr_in from;
+            read_endpoint(p + 4, &from);
+            hil_vnet_enqueue(s, &from, p + 10, n - 10);
         }
         break;
     }
     hil_wake_locked(&net_event);
 }
 
+/* A datagram to a multicast group (UDP_MULTICAST: group endpoint, from endpoint, data). */
+static void deliver_group(uint8_t type, const uint8_t *p, size_t n, uint64_t at_ns) {
+    (void)type;
+    (void)at_ns;
+    if (n < 12) return;
+    struct sockaddr_in group, from;
+    read_endpoint(p, &group);
+    read_endpoint(p + 6, &from);
+    hil_vnet_deliver_group(&group, &from, p + 12, n - 12);
+    hil_wake_locked(&net_event);
+}
+
+void hil_vnet_enqueue(struct vsock *s, const struct sockaddr_in *from, const uint8_t *data, size_t len) {
+    struct dgram *d = malloc(sizeof *d + len);
+    if (!d) return;
+    d->from = *from;
+    d->len = len;
+    memcpy(d->data, data, len);
+    d->next = NULL;
+    if (s->dq_tail) s->dq_tail->next = d;
+    else s->dq_head = d;
+    s->dq_tail = d;
+}
+
+static bool joined(const struct vsock *s, struct in_addr group) {
+    for (int i = 0; i < s->group_count; i++)
+        if (s->groups[i].s_addr == group.s_addr) return true;
+    return false;
+}
+
+void hil_vnet_deliver_group(const struct sockaddr_in *group, const struct sockaddr_in *from, const uint8_t *data,
+                            size_t len) {
+    for (struct vsock *s = hil_vnet_all(); s; s = s->next)
+        if (s->type == SOCK_DGRAM && s->fd >= 0 && s->bound && s->port == ntohs(group->sin_port) &&
+            joined(s, group->sin_addr))
+            hil_vnet_enqueue(s, from, data, len);
+}
+
 void hil_vnet_init(void) {
     static const uint8_t types[] = {HIL_MSG_TCP_CONNECTED, HIL_MSG_TCP_REFUSED, HIL_MSG_TCP_ACCEPTED, HIL_MSG_TCP_DATA,
                                     HIL_MSG_TCP_EOF,       HIL_MSG_TCP_RESET,   HIL_MSG_UDP_DATA};
     for (size_t i = 0; i < sizeof types; i++) hil_link_on(types[i], deliver);
+    hil_link_on(HIL_MSG_UDP_MULTICAST, deliver_group);
 }

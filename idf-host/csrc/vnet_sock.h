@@ -7,6 +7,8 @@
 #include "vnet.h"
 
 #define BACKLOG_MAX 8
+/* IPv4 multicast groups one socket may join */
+#define GROUPS_MAX 8
 
 enum vstate { VS_NEW, VS_CONNECTING, VS_CONNECTED, VS_LISTENING, VS_CLOSED };
 
@@ -28,6 +30,14 @@ struct vsock {
     uint16_t port;
     struct sockaddr_in peer;
     uint32_t rcvtimeo_ms;
+    /* IPv4 multicast, as lwIP keeps it per socket: IP_MULTICAST_TTL (CONFIG_LWIP_IP_DEFAULT_TTL,
+     * 64, until set), IP_MULTICAST_IF (any until set), IP_MULTICAST_LOOP (off until set) and the
+     * groups joined with IP_ADD_MEMBERSHIP */
+    uint8_t mcast_ttl;
+    bool mcast_loop;
+    struct in_addr mcast_if;
+    struct in_addr groups[GROUPS_MAX];
+    int group_count;
     uint8_t *rx;
     size_t rx_len, rx_cap;
     struct dgram *dq_head, *dq_tail;
@@ -39,11 +49,21 @@ struct vsock {
 
 /* The socket of descriptor `fd`, or NULL. */
 struct vsock *hil_vnet_lookup(int fd);
+/* Every socket, with or without a descriptor (linked by `next`). */
+struct vsock *hil_vnet_all(void);
 /* The socket of the rig's id `id`, or NULL. */
 struct vsock *hil_vnet_by_id(uint32_t id);
 /* A socket without a descriptor yet; NULL (errno ENOMEM) when none can be made. */
 struct vsock *hil_vnet_new_sock(int type, uint32_t id);
 /* A message to the rig naming only socket `id` (CLOSE). */
 void hil_vnet_send_id(uint8_t type, uint32_t id);
+/* Queues a datagram from `from` on `s`. */
+void hil_vnet_enqueue(struct vsock *s, const struct sockaddr_in *from, const uint8_t *data, size_t len);
+/* Queues a datagram to multicast `group` from `from` on every datagram socket bound to the group's
+ * port that joined the group. */
+void hil_vnet_deliver_group(const struct sockaddr_in *group, const struct sockaddr_in *from, const uint8_t *data,
+                            size_t len);
+/* The robot's own address in the lab, the source of what its sockets send. */
+#define HIL_VNET_OWN_ADDRESS "192.168.50.100"
 /* Whether a read of `s` would not block. */
 bool hil_vnet_readable(const struct vsock *s);

@@ -101,7 +101,9 @@ ESP_EVENT_DECLARE_BASE(IP_EVENT);
 #define ESP_IP4ADDR_INIT(a, b, c, d) { .type = 0, .u_addr = { .ip4 = { .addr = ESP_IP4TOADDR(a, b, c, d) } } }
 #define esp_netif_htonl(x) __builtin_bswap32((uint32_t)(x))
 #ifndef IP4_ADDR
+#ifndef IP4_ADDR /* lwip/sockets.h's is the same */
 #define IP4_ADDR(ipaddr, a, b, c, d) ((ipaddr)->addr = ESP_IP4TOADDR(a, b, c, d))
+#endif
 #endif
 
 esp_err_t esp_netif_init(void);

@@ -29,6 +29,7 @@ mod kind {
     pub const TCP_EOF: u8 = 0xa4;
     pub const TCP_RESET: u8 = 0xa5;
     pub const UDP_DATA: u8 = 0xa6;
+    pub const UDP_MULTICAST: u8 = 0xa7;
 }
 
 /// What the app tells the rig. Socket ids are the app's (its own counter), or the rig's for
@@ -183,6 +184,13 @@ pub enum RigMessage {
     },
     UdpData {
         sock: u32,
+        from: SocketAddrV4,
+        bytes: Vec<u8>,
+    },
+    /// A datagram to an IPv4 multicast group (`group`: its address and port): the app's sockets
+    /// bound to that port that joined the group (`IP_ADD_MEMBERSHIP`) each receive it.
+    UdpMulticast {
+        group: SocketAddrV4,
         from: SocketAddrV4,
         bytes: Vec<u8>,
     },
@@ -422,6 +430,12 @@ impl RigMessage {
                 p.extend(bytes);
                 kind::UDP_DATA
             }
+            RigMessage::UdpMulticast { group, from, bytes } => {
+                put_endpoint(&mut p, *group);
+                put_endpoint(&mut p, *from);
+                p.extend(bytes);
+                kind::UDP_MULTICAST
+            }
         };
         frame(out, kind, &p);
     }
@@ -465,6 +479,15 @@ impl RigMessage {
                 let from = f.endpoint()?;
                 Some(RigMessage::UdpData {
                     sock,
+                    from,
+                    bytes: f.rest(),
+                })
+            })(),
+            kind::UDP_MULTICAST => (|| {
+                let group = f.endpoint()?;
+                let from = f.endpoint()?;
+                Some(RigMessage::UdpMulticast {
+                    group,
                     from,
                     bytes: f.rest(),
                 })

@@ -112,6 +112,11 @@ fn every_message_round_trips() {
             from: lab,
             bytes: vec![4],
         },
+        RigMessage::UdpMulticast {
+            group: "232.10.11.12:3333".parse().unwrap(),
+            from: lab,
+            bytes: b"hi".to_vec(),
+        },
     ] {
         round_trip_rig(m);
     }
