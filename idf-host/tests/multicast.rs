@@ -134,8 +134,17 @@ fn a_member_of_a_group_hears_it_until_it_leaves_on_the_real_clock_and_nothing_le
         )
     );
     assert!(
-        app.seen.iter().any(|l| l
-            .contains("hil-net: multicast stays on this host: TTL 0, interface 127.0.0.1, loop on")),
+        app.seen.iter().any(|l| l.contains(
+            "hil-net: multicast stays on this host: TTL 0, interface 127.0.0.1, loop on"
+        )),
+        "{:#?}",
+        app.seen
+    );
+    // its wildcard bind stayed on loopback; joining rebinds it to the group
+    assert!(
+        app.seen.iter().any(|l| l.contains(
+            "hil-net: socket on 127.0.0.1:3333 rebound to 232.10.11.12:3333 to hear the group"
+        )),
         "{:#?}",
         app.seen
     );
