@@ -62,10 +62,7 @@ fn owned_by(owner: &str) -> Vec<i32> {
         .filter(|pid| {
             let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
             // zombies are reaped by whoever is their parent; they hold nothing
-            let state = stat
-                .rsplit(')')
-                .next()
-                .and_then(|s| s.split_whitespace().next());
+            let state = stat.rsplit(')').next().and_then(|s| s.split_whitespace().next());
             state != Some("Z")
                 && std::fs::read(format!("/proc/{pid}/environ"))
                     .unwrap_or_default()
@@ -86,28 +83,14 @@ fn forked_runs_are_the_fresh_processes_they_replace() {
     let owner = marker(2001);
     let env = [(OWNER, owner.as_str())];
     let (forked, fresh) = (scratch("fork-state-forked"), scratch("fork-state-fresh"));
-    let f = run_seeds(
-        app,
-        "fixtures/scenarios/idf-route1.toml",
-        "1..3",
-        &forked,
-        false,
-        &env,
-    );
+    let f = run_seeds(app, "fixtures/scenarios/idf-route1.toml", "1..3", &forked, false, &env);
     assert_eq!(
         stderr(&f).matches(STARTED).count(),
         1,
         "one server for three runs: {}",
         stderr(&f)
     );
-    let p = run_seeds(
-        app,
-        "fixtures/scenarios/idf-route1.toml",
-        "1..3",
-        &fresh,
-        true,
-        &env,
-    );
+    let p = run_seeds(app, "fixtures/scenarios/idf-route1.toml", "1..3", &fresh, true, &env);
     assert!(!stderr(&p).contains(STARTED), "off: {}", stderr(&p));
     for seed in 1..=3 {
         let dir = format!("idf-route1-seed-{seed}");
@@ -132,10 +115,7 @@ fn forked_runs_are_the_fresh_processes_they_replace() {
 #[test]
 fn the_example_app_traces_the_same_forked_and_fresh() {
     let app = "idf-host/examples/robotat-idf-app";
-    let (forked, fresh) = (
-        scratch("fork-example-forked"),
-        scratch("fork-example-fresh"),
-    );
+    let (forked, fresh) = (scratch("fork-example-forked"), scratch("fork-example-fresh"));
     let scenario = "fixtures/scenarios/idf-route1.toml";
     let mut codes = Vec::new();
     for (dir, off) in [(&forked, false), (&fresh, true)] {
@@ -218,11 +198,7 @@ fn no_server_or_run_outlives_a_killed_runner() {
     )
     .expect("running hil-runner");
     let both = wait_until(Duration::from_secs(20), || of_the_app() == 2);
-    assert!(
-        both.is_ok(),
-        "the server and its run: {:?}",
-        owned_by(&owner)
-    );
+    assert!(both.is_ok(), "the server and its run: {:?}", owned_by(&owner));
     runner.signal(libc::SIGKILL).unwrap();
     runner.wait().unwrap();
     assert_none_left(&owner, "after the runner was killed");

@@ -63,7 +63,10 @@ pub struct RunFds<'a> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Reply {
     /// A child runs: its pid; `cgroup_errno` when it could not be moved into the run's cgroup.
-    Forked { pid: i32, cgroup_errno: Option<i32> },
+    Forked {
+        pid: i32,
+        cgroup_errno: Option<i32>,
+    },
     /// No child: the errno and the server's words.
     Refused { errno: i32, words: String },
 }
@@ -97,10 +100,7 @@ pub fn encode_request(request: &ForkRequest<'_>) -> Vec<u8> {
     field(&mut out, request.cwd.as_bytes());
     field(
         &mut out,
-        request
-            .cgroup_procs
-            .map(OsStr::as_bytes)
-            .unwrap_or_default(),
+        request.cgroup_procs.map(OsStr::as_bytes).unwrap_or_default(),
     );
     out.extend_from_slice(&(request.env.len() as u32).to_le_bytes());
     let mut entry = Vec::new();
@@ -300,7 +300,13 @@ pub fn read_status(pipe: BorrowedFd<'_>, limit: Duration) -> io::Result<Option<E
     let mut got = 0;
     while got < 4 {
         // SAFETY: reads into the rest of a buffer we own.
-        let n = unsafe { libc::read(pipe.as_raw_fd(), word[got..].as_mut_ptr().cast(), 4 - got) };
+        let n = unsafe {
+            libc::read(
+                pipe.as_raw_fd(),
+                word[got..].as_mut_ptr().cast(),
+                4 - got,
+            )
+        };
         match n {
             n if n > 0 => got += n as usize,
             0 => {

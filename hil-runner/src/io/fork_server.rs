@@ -233,11 +233,7 @@ fn set_cpus(pid: u32, cpus: &[u8]) -> bool {
     }
     // SAFETY: `set` is plain data of exactly `size` bytes, and so is `cpus`.
     unsafe {
-        std::ptr::copy_nonoverlapping(
-            cpus.as_ptr(),
-            (&mut set as *mut libc::cpu_set_t).cast(),
-            size,
-        );
+        std::ptr::copy_nonoverlapping(cpus.as_ptr(), (&mut set as *mut libc::cpu_set_t).cast(), size);
         libc::sched_setaffinity(pid as libc::pid_t, size, &set) == 0
     }
 }

@@ -183,7 +183,8 @@ impl FirmwareProcess {
         };
         let (child, pipes) = match forked {
             Some(run) => {
-                let run = run.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
+                let run =
+                    run.map_err(|e| RunError::Setup(format!("starting `{command}`: {e}")))?;
                 if let Some(e) = run.cgroup_error {
                     // a cgroup the child could not enter: without it, as where there are none
                     tracing::warn!("a cgroup for `{command}`: {e}; tracking its processes by tag");
