@@ -269,18 +269,21 @@ int __wrap_shutdown(int fd, int how) { return rig(fd) ? hil_vnet_shutdown(fd, ho
 
 /* Sets the multicast options that keep a socket's group datagrams on this host, whatever the app
  * asked: TTL 0 (no router forwards it, the kernel puts nothing on a wire), sent on loopback
- * (127.0.0.1) and looped back to this host's members of the group. */
-static void keep_multicast_home(int fd) {
+ * (127.0.0.1) and looped back to this host's members of the group. -1 (errno set) when the kernel
+ * refuses one (not a socket, not IPv4). */
+static int keep_multicast_home(int fd) {
     static bool said;
+    int ttl = 0, loop = 1;
+    struct in_addr lo = {.s_addr = htonl(INADDR_LOOPBACK)};
+    if (__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0 ||
+        __real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0 ||
+        __real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &lo, sizeof lo) != 0)
+        return -1;
     if (!said) {
         said = true;
         hil_log('I', "hil-net", "multicast stays on this host: TTL 0, interface 127.0.0.1, loop on");
     }
-    int ttl = 0, loop = 1;
-    struct in_addr lo = {.s_addr = htonl(INADDR_LOOPBACK)};
-    (void)__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
-    (void)__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop);
-    (void)__real_setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &lo, sizeof lo);
+    return 0;
 }
 
 /* A datagram socket bound to a loopback address (an app's wildcard bind stays on loopback, see
@@ -331,8 +334,7 @@ static int host_multicast_option(int fd, int name, const void *value, socklen_t 
             errno = EINVAL;
             return -1;
         }
-        keep_multicast_home(fd);
-        return 0;
+        return keep_multicast_home(fd);
     }
     if (!value || len < (socklen_t)sizeof(struct ip_mreq)) {
         errno = EINVAL;
@@ -342,7 +344,7 @@ static int host_multicast_option(int fd, int name, const void *value, socklen_t 
                         .imr_interface = {.s_addr = htonl(INADDR_LOOPBACK)}};
     if (name == IP_ADD_MEMBERSHIP && IN_MULTICAST(ntohl(m.imr_multiaddr.s_addr))) {
         rebind_to_group(fd, m.imr_multiaddr);
-        keep_multicast_home(fd);
+        (void)keep_multicast_home(fd);
     }
     return __real_setsockopt(fd, IPPROTO_IP, name, &m, sizeof m);
 }
@@ -403,17 +405,18 @@ static void bind_to_self(int fd, const struct sockaddr *to) {
     (void)__real_bind(fd, (const struct sockaddr *)&self, sizeof self);
 }
 
-/* Before a socket connects or sends to a multicast group: keep_multicast_home. */
-static void keep_group_home(int fd, const struct sockaddr *to) {
-    if (to && to->sa_family == AF_INET && is_multicast((const struct sockaddr_in *)to)) keep_multicast_home(fd);
+/* Before a socket connects or sends to `to`: keep_multicast_home when it is a group; false (errno
+ * set) when that failed, and nothing must be sent. */
+static bool keep_group_home(int fd, const struct sockaddr *to) {
+    if (!to || to->sa_family != AF_INET || !is_multicast((const struct sockaddr_in *)to)) return true;
+    return keep_multicast_home(fd) == 0;
 }
 
 int __wrap_connect(int fd, const struct sockaddr *addr, socklen_t len) {
     if (rig(fd)) return hil_vnet_connect(fd, addr, len);
     struct sockaddr_in scratch;
     const struct sockaddr *to = route("connect", addr, &len, &scratch, false);
-    if (addr && !to) return -1;
-    keep_group_home(fd, to);
+    if ((addr && !to) || !keep_group_home(fd, to)) return -1;
     bind_to_self(fd, to);
     OFF_CPU(int, __real_connect(fd, to, len));
 }
@@ -430,8 +433,7 @@ ssize_t __wrap_sendto(int fd, const void *buf, size_t n, int flags, const struct
     if (rig(fd)) return hil_vnet_sendto(fd, buf, n, flags, addr, len);
     struct sockaddr_in scratch;
     const struct sockaddr *to = route("sendto", addr, &len, &scratch, false);
-    if (addr && !to) return -1;
-    keep_group_home(fd, to);
+    if ((addr && !to) || !keep_group_home(fd, to)) return -1;
     bind_to_self(fd, to);
     OFF_CPU(ssize_t, __real_sendto(fd, buf, n, flags, to, len));
 }

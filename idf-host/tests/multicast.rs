@@ -17,8 +17,9 @@ use idf_host::vclock::{AppMessage, RigMessage};
 const GROUP: SocketAddrV4 = SocketAddrV4::new(Ipv4Addr::new(232, 10, 11, 12), 3333);
 
 /// The app's lines from its helpers to its end; `own` is where its own datagram comes from,
-/// `peer` the sender of the outside one, `options` its getsockopt line.
-fn expected(own: &str, peer: &str, options: &str) -> Vec<String> {
+/// `peer` the sender of the outside one, `options` its getsockopt line, `plain_ttl` the TTL of a
+/// socket that set no option after it sent to the group.
+fn expected(own: &str, peer: &str, options: &str, plain_ttl: &str) -> Vec<String> {
     [
         "inet_aton: 1",
         "group 232.10.11.12 multicast 1 1",
@@ -40,6 +41,8 @@ fn expected(own: &str, peer: &str, options: &str) -> Vec<String> {
         "leave again: -1 EADDRNOTAVAIL",
         "waiting after leaving",
         "after leaving: -1 EAGAIN",
+        "plain send: 5",
+        plain_ttl,
         "done",
     ]
     .map(String::from)
@@ -94,7 +97,8 @@ fn a_member_of_a_group_hears_it_until_it_leaves_on_the_virtual_clock() {
         expected(
             "192.168.50.100",
             "192.168.50.116",
-            "options: ttl 3 loop 1 if 192.168.50.100"
+            "options: ttl 3 loop 1 if 192.168.50.100",
+            "plain ttl 64"
         )
     );
     // the datagram to the group went to the rig like any other
@@ -105,7 +109,13 @@ fn a_member_of_a_group_hears_it_until_it_leaves_on_the_virtual_clock() {
             _ => None,
         })
         .collect();
-    assert_eq!(sent, [(GROUP, b"hello group".to_vec())]);
+    assert_eq!(
+        sent,
+        [
+            (GROUP, b"hello group".to_vec()),
+            (GROUP, b"plain".to_vec())
+        ]
+    );
 }
 
 #[test]
@@ -130,7 +140,9 @@ fn a_member_of_a_group_hears_it_until_it_leaves_on_the_real_clock_and_nothing_le
         expected(
             "127.0.0.1",
             &sender_ip,
-            "options: ttl 0 loop 1 if 127.0.0.1"
+            "options: ttl 0 loop 1 if 127.0.0.1",
+            // sending to a group set it too
+            "plain ttl 0"
         )
     );
     assert!(

@@ -2,7 +2,7 @@
  * socket bound to the group's port that sets IP_MULTICAST_TTL/_LOOP/_IF (the interface from
  * esp_netif_get_ip_info) and joins the group; it hears its own datagram (loop on) and the rig's,
  * a socket on the same port that did not join hears neither, and after IP_DROP_MEMBERSHIP the
- * member hears the rig no more. */
+ * member hears the rig no more; a socket that set no option sends to the group as well. */
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
@@ -102,5 +102,13 @@ void app_main(void) {
     hear("after leaving", member, 1000);
     close(member);
     close(other);
+
+    /* a socket that set no multicast option sends to the group too */
+    int plain = socket(PF_INET, SOCK_DGRAM, IPPROTO_IP);
+    print_rc("plain send", (int)sendto(plain, "plain", 5, 0, (struct sockaddr *)&to, sizeof to));
+    l1 = sizeof got_ttl;
+    getsockopt(plain, IPPROTO_IP, IP_MULTICAST_TTL, &got_ttl, &l1);
+    printf("plain ttl %u\n", got_ttl);
+    close(plain);
     printf("done\n");
 }
