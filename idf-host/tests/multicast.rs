@@ -111,10 +111,7 @@ fn a_member_of_a_group_hears_it_until_it_leaves_on_the_virtual_clock() {
         .collect();
     assert_eq!(
         sent,
-        [
-            (GROUP, b"hello group".to_vec()),
-            (GROUP, b"plain".to_vec())
-        ]
+        [(GROUP, b"hello group".to_vec()), (GROUP, b"plain".to_vec())]
     );
 }
 
