@@ -1,5 +1,6 @@
-//! The host runtime (C headers under `include/`, implementation under `csrc/`, the Kconfig tree
-//! under `kconfig/`) and the host's ESP-IDF tree (`idf/`: `tools/cmake/project.cmake` and
+//! The host runtime (C headers under `include/`, implementation under `csrc/`, the third-party C
+//! libraries ESP-IDF ships under `vendor/` — argtable3 and linenoise, unmodified —, the Kconfig
+//! tree under `kconfig/`) and the host's ESP-IDF tree (`idf/`: `tools/cmake/project.cmake` and
 //! `examples/common_components/`), embedded in the crate and unpacked into the cache, so a
 //! build needs nothing but the compiler, CMake and Ninja; and the flags apps are compiled with.
 
@@ -17,6 +18,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("csrc/cbor_parser.c", include_str!("../csrc/cbor_parser.c")),
     ("csrc/chip.c", include_str!("../csrc/chip.c")),
     ("csrc/clock.c", include_str!("../csrc/clock.c")),
+    ("csrc/console.c", include_str!("../csrc/console.c")),
     ("csrc/esp.c", include_str!("../csrc/esp.c")),
     ("csrc/esp_timer.c", include_str!("../csrc/esp_timer.c")),
     (
@@ -29,6 +31,7 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../csrc/examples_common.c"),
     ),
     ("csrc/fork_server.c", include_str!("../csrc/fork_server.c")),
+    ("csrc/gpio_matrix.c", include_str!("../csrc/gpio_matrix.c")),
     ("csrc/hil_drivers.h", include_str!("../csrc/hil_drivers.h")),
     (
         "csrc/hil_fork_server.h",
@@ -132,6 +135,10 @@ pub const FILES: &[(&str, &str)] = &[
         "include/esp_chip_info.h",
         include_str!("../include/esp_chip_info.h"),
     ),
+    (
+        "include/esp_console.h",
+        include_str!("../include/esp_console.h"),
+    ),
     ("include/esp_err.h", include_str!("../include/esp_err.h")),
     (
         "include/esp_event.h",
@@ -158,6 +165,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "include/esp_random.h",
         include_str!("../include/esp_random.h"),
+    ),
+    (
+        "include/esp_rom_gpio.h",
+        include_str!("../include/esp_rom_gpio.h"),
     ),
     (
         "include/esp_spi_flash.h",
@@ -213,6 +224,14 @@ pub const FILES: &[(&str, &str)] = &[
         "include/freertos/timers.h",
         include_str!("../include/freertos/timers.h"),
     ),
+    (
+        "include/hal/gpio_hal.h",
+        include_str!("../include/hal/gpio_hal.h"),
+    ),
+    (
+        "include/hal/uart_periph.h",
+        include_str!("../include/hal/uart_periph.h"),
+    ),
     ("include/lwip/err.h", include_str!("../include/lwip/err.h")),
     (
         "include/lwip/inet.h",
@@ -237,6 +256,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../include/protocol_examples_common.h"),
     ),
     (
+        "include/soc/uart_periph.h",
+        include_str!("../include/soc/uart_periph.h"),
+    ),
+    (
         "include/spi_flash_mmap.h",
         include_str!("../include/spi_flash_mmap.h"),
     ),
@@ -253,6 +276,90 @@ pub const FILES: &[(&str, &str)] = &[
         "kconfig/genconfig.py",
         include_str!("../kconfig/genconfig.py"),
     ),
+    (
+        "vendor/argtable3/LICENSE",
+        include_str!("../vendor/argtable3/LICENSE"),
+    ),
+    (
+        "vendor/argtable3/arg_cmd.c",
+        include_str!("../vendor/argtable3/arg_cmd.c"),
+    ),
+    (
+        "vendor/argtable3/arg_date.c",
+        include_str!("../vendor/argtable3/arg_date.c"),
+    ),
+    (
+        "vendor/argtable3/arg_dbl.c",
+        include_str!("../vendor/argtable3/arg_dbl.c"),
+    ),
+    (
+        "vendor/argtable3/arg_dstr.c",
+        include_str!("../vendor/argtable3/arg_dstr.c"),
+    ),
+    (
+        "vendor/argtable3/arg_end.c",
+        include_str!("../vendor/argtable3/arg_end.c"),
+    ),
+    (
+        "vendor/argtable3/arg_file.c",
+        include_str!("../vendor/argtable3/arg_file.c"),
+    ),
+    (
+        "vendor/argtable3/arg_hashtable.c",
+        include_str!("../vendor/argtable3/arg_hashtable.c"),
+    ),
+    (
+        "vendor/argtable3/arg_int.c",
+        include_str!("../vendor/argtable3/arg_int.c"),
+    ),
+    (
+        "vendor/argtable3/arg_lit.c",
+        include_str!("../vendor/argtable3/arg_lit.c"),
+    ),
+    (
+        "vendor/argtable3/arg_rem.c",
+        include_str!("../vendor/argtable3/arg_rem.c"),
+    ),
+    (
+        "vendor/argtable3/arg_rex.c",
+        include_str!("../vendor/argtable3/arg_rex.c"),
+    ),
+    (
+        "vendor/argtable3/arg_str.c",
+        include_str!("../vendor/argtable3/arg_str.c"),
+    ),
+    (
+        "vendor/argtable3/arg_utils.c",
+        include_str!("../vendor/argtable3/arg_utils.c"),
+    ),
+    (
+        "vendor/argtable3/argtable3.c",
+        include_str!("../vendor/argtable3/argtable3.c"),
+    ),
+    (
+        "vendor/argtable3/argtable3.h",
+        include_str!("../vendor/argtable3/argtable3.h"),
+    ),
+    (
+        "vendor/argtable3/argtable3_private.h",
+        include_str!("../vendor/argtable3/argtable3_private.h"),
+    ),
+    (
+        "vendor/argtable3/sbom.yml",
+        include_str!("../vendor/argtable3/sbom.yml"),
+    ),
+    (
+        "vendor/linenoise/LICENSE",
+        include_str!("../vendor/linenoise/LICENSE"),
+    ),
+    (
+        "vendor/linenoise/linenoise.c",
+        include_str!("../vendor/linenoise/linenoise.c"),
+    ),
+    (
+        "vendor/linenoise/linenoise.h",
+        include_str!("../vendor/linenoise/linenoise.h"),
+    ),
 ];
 
 /// The runtime's C sources, compiled with every app.
@@ -261,12 +368,14 @@ pub const SOURCES: &[&str] = &[
     "csrc/cbor_parser.c",
     "csrc/chip.c",
     "csrc/clock.c",
+    "csrc/console.c",
     "csrc/esp.c",
     "csrc/esp_timer.c",
     "csrc/event_groups.c",
     "csrc/event_loop.c",
     "csrc/examples_common.c",
     "csrc/fork_server.c",
+    "csrc/gpio_matrix.c",
     "csrc/leds.c",
     "csrc/log.c",
     "csrc/log_buffer.c",
@@ -285,6 +394,21 @@ pub const SOURCES: &[&str] = &[
     "csrc/vnet.c",
     "csrc/vnet_rx.c",
     "csrc/wifi.c",
+    "vendor/argtable3/arg_cmd.c",
+    "vendor/argtable3/arg_date.c",
+    "vendor/argtable3/arg_dbl.c",
+    "vendor/argtable3/arg_dstr.c",
+    "vendor/argtable3/arg_end.c",
+    "vendor/argtable3/arg_file.c",
+    "vendor/argtable3/arg_hashtable.c",
+    "vendor/argtable3/arg_int.c",
+    "vendor/argtable3/arg_lit.c",
+    "vendor/argtable3/arg_rem.c",
+    "vendor/argtable3/arg_rex.c",
+    "vendor/argtable3/arg_str.c",
+    "vendor/argtable3/arg_utils.c",
+    "vendor/argtable3/argtable3.c",
+    "vendor/linenoise/linenoise.c",
 ];
 
 /// Where Debian's libcjson-dev puts `cJSON.h`.
@@ -408,13 +532,14 @@ mod tests {
         on_disk(&root.join("kconfig"), &mut files);
         on_disk(&root.join("include"), &mut files);
         on_disk(&root.join("csrc"), &mut files);
+        on_disk(&root.join("vendor"), &mut files);
         files.sort();
         let embedded: Vec<&str> = FILES.iter().map(|(p, _)| *p).collect();
         assert_eq!(files, embedded);
         let c_files: Vec<&str> = embedded
             .iter()
             .copied()
-            .filter(|p| p.starts_with("csrc/") && p.ends_with(".c"))
+            .filter(|p| (p.starts_with("csrc/") || p.starts_with("vendor/")) && p.ends_with(".c"))
             .collect();
         assert_eq!(c_files, SOURCES);
     }
