@@ -1,7 +1,8 @@
 /* lwip/sockets.h for the host build: the BSD socket API of the host. The blocking calls (connect,
  * accept, recv, recvfrom, send, sendto, select, poll, read) are redirected at link time to wrappers
  * that give up the FreeRTOS CPU token while they block; connect, sendto and bind rewrite lab
- * addresses through HIL_NET_MAP and refuse unmapped non-loopback ones. */
+ * addresses through HIL_NET_MAP and refuse unmapped non-loopback ones but multicast groups, whose
+ * datagrams the real clock keeps on this host (net.c). */
 #pragma once
 #include <arpa/inet.h>
 #include <errno.h>
