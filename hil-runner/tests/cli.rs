@@ -225,7 +225,11 @@ fn idf_build_set_config_reaches_the_app() {
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
         let exe = text(&o.stdout);
         let out = std::process::Command::new(exe.trim()).output().unwrap();
-        text(&out.stdout)
+        // the app's lines, after the runtime's main_task lines before app_main
+        let console = text(&out.stdout);
+        let start = "I (0) main_task: Started on CPU0\nI (0) main_task: Calling app_main()\n";
+        assert!(console.starts_with(start), "{console}");
+        console[start.len()..].to_string()
     };
     let plain = run(&["idf", "build", app]);
     assert!(plain.starts_with("agent=7\nssid=lab-net\n"), "{plain}");
