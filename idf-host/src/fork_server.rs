@@ -11,7 +11,7 @@
 //! blocking client over the server's `SOCK_SEQPACKET` socket.
 
 use std::ffi::OsStr;
-use std::io::{self, IoSlice, IoSliceMut};
+use std::io::{self, IoSlice, IoSliceMut, Read};
 use std::os::fd::{AsRawFd, BorrowedFd, OwnedFd, RawFd};
 use std::os::unix::ffi::OsStrExt;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -301,21 +301,16 @@ pub fn read_status(pipe: BorrowedFd<'_>, limit: Duration) -> io::Result<Option<E
         return Ok(None);
     }
     let mut word = [0u8; 4];
-    let mut got = 0;
-    while got < 4 {
-        // SAFETY: reads into the rest of a buffer we own.
-        let n = unsafe { libc::read(pipe.as_raw_fd(), word[got..].as_mut_ptr().cast(), 4 - got) };
-        match n {
-            n if n > 0 => got += n as usize,
-            0 => {
-                return Err(io::Error::new(
-                    io::ErrorKind::UnexpectedEof,
-                    "the fork server closed the status pipe without a status",
-                ))
-            }
-            _ if io::Error::last_os_error().kind() == io::ErrorKind::Interrupted => {}
-            _ => return Err(io::Error::last_os_error()),
+    let mut pipe = std::fs::File::from(pipe.try_clone_to_owned()?);
+    match pipe.read_exact(&mut word) {
+        Ok(()) => {}
+        Err(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
+            return Err(io::Error::new(
+                io::ErrorKind::UnexpectedEof,
+                "the fork server closed the status pipe without a status",
+            ))
         }
+        Err(e) => return Err(e),
     }
     Ok(Some(decode_status(word)))
 }

@@ -170,8 +170,9 @@ fn runs_are_forked_with_their_settings_and_their_statuses_come_back() {
     assert!(alive(third.pid));
     // closing the socket ends the server and its run
     drop(server);
+    // (the run, its server's child, is gone; the server, this process's child, reaped)
     let gone = test_support::wait_until(Duration::from_secs(5), || {
-        !alive(third.pid) && !alive(server_pid)
+        !alive(third.pid) && !std::path::Path::new(&format!("/proc/{server_pid}")).exists()
     });
     assert!(
         gone.is_ok(),
